@@ -1,0 +1,876 @@
+"""
+Many particles at once: the Simulator's phases and events, vectorized over members.
+
+A member is one particle with its own parameters (a Params: blade, friction, speed, start).
+Members do not interact. Each one goes through the same phases and events as the single
+``Simulator`` (sliding, stuck, flight; lift_off, landing, stick, the edges, end_time) and
+switches phase on its own; the engine advances all members of a phase together with numpy:
+
+- sliding: DOP853 with scipy's tableau (core/integrator.py), each member with its own step
+  size and accept/reject, the same initial step, error norm and step control as
+  ``integrator.Dop853``; events looked for at the same interior points (phases.INTERIOR) of
+  the dense output and located by a vectorized bracketing root finder (Illinois);
+- stuck: at rest, co-rotating, until its end time;
+- flight: the closed form of phases.Flight with its sub-steps, landing inelastic.
+
+The equations are those of dynamics.py and geometry.py, called on arrays of members; per
+member parameters come as a small struct of arrays with Blade's attribute names (r, p).
+Time is common to all members: ``advance_to(t)`` (a timer, the node) or ``run(t_end)``.
+The blade angle of every member is phi = -omega t (the Simulator's Frame(0, 0, omega)).
+
+"""
+
+from dataclasses import dataclass, fields
+import math
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from . import dynamics, geometry, results
+from .integrator import (_A, _A_EXTRA, _B, _C, _C_EXTRA, _D_MATRIX, _E3, _E5, _N,
+                         ERROR_EXPONENT, MAX_FACTOR, MIN_FACTOR, SAFETY)
+from .params import ParameterError, Params, SPECS
+from .phases import EDGE_TOL, INTERIOR, STOP_SPEED, TIME_TOL
+
+SLIDING, STUCK, FLIGHT, HELD = 0, 1, 2, 3
+PHASE_NAMES = (results.SLIDING, results.STUCK, results.FLIGHT)
+
+# Event types of the log, as codes: EVENT_NAMES[code].
+EVENT_NAMES = ('lift_off', 'landing', 'stick', 'at_casing', 'in_hole', 'at_shaft',
+               'under_blade', 'end_time', 'error')
+_EV = {name: code for code, name in enumerate(EVENT_NAMES)}
+# Pending events that end a segment: sliding (lift_off, stop, inner edge, casing), flight
+# (landing, under_blade, inner edge, casing), and end_time. 'inner' is at_shaft on a closed
+# blade and in_hole on an open one.
+_LIFT_OFF, _STOP, _INNER, _CASING, _END, _LANDING, _UNDER = range(7)
+_SLIDING_EVENTS = (_LIFT_OFF, _STOP, _INNER, _CASING)
+_FLIGHT_EVENTS = (_LANDING, _UNDER, _INNER, _CASING)
+_TERMINAL = (_INNER, _CASING, _END, _UNDER)
+
+# Parameters whose validity depends on others (checked by building a Params per distinct
+# combination); the rest are checked by range alone, vectorized.
+_COUPLED = ('helicoid_type', 'inner_radius', 'outer_radius', 'helix_angle_deg', 'casing',
+            'friction', 'static_friction', 'start_radius')
+_ROOT_ITERATIONS = 200
+
+
+class _Struct:
+    """A bag of per-member arrays: ``sub[idx]`` gives the same bag for some members."""
+
+    def __init__(self, **arrays):
+        self.__dict__.update(arrays)
+
+    def __getitem__(self, idx) -> '_Struct':
+        return _Struct(**{k: v[idx] for k, v in self.__dict__.items()})
+
+
+def _pymax(a, b):
+    """Return max(a, b) element by element as Python's max does (a unless b > a; NaN-safe)."""
+    return np.where(b > a, b, a)
+
+
+def _pymin(a, b):
+    """Return min(a, b) element by element as Python's min does (a unless b < a)."""
+    return np.where(b < a, b, a)
+
+
+def _combine(y, h, row, stages):
+    """Return y + h * sum_j a_j stages[j], summed in the order of integrator._combine."""
+    index, coeffs = row
+    acc = coeffs[0] * stages[index[0]]
+    for j, c in zip(index[1:], coeffs[1:]):
+        acc = acc + c * stages[j]
+    return y + h * acc
+
+
+def _sum4(q):
+    """Return q[0] + q[1] + q[2] + q[3] (the integrator's left-to-right sum over states)."""
+    return ((q[0] + q[1]) + q[2]) + q[3]
+
+
+def _rms(v):
+    return np.sqrt(_sum4(v * v) / 4.0)
+
+
+@dataclass(frozen=True)
+class Members:
+    """
+    The members' parameters as arrays of length n (SI units, as in Params).
+
+    Blade: r (m), p = R tan(beta) (m/rad), inner_radius, outer_radius (m), u_inner_edge (m),
+    u_max (m, inf without a casing), rho_max (m, inf without a casing), closed (bool);
+    particle: friction, f_static, gravity (m/s^2); omega (rad/s), end_time (s, 0 = none),
+    rtol, atol; start: u0 (m), a0 (rad), ud0 (m/s), ad0 (rad/s), z0 = p a0 (m).
+
+    """
+
+    r: np.ndarray
+    p: np.ndarray
+    inner_radius: np.ndarray
+    outer_radius: np.ndarray
+    u_inner_edge: np.ndarray
+    u_max: np.ndarray
+    rho_max: np.ndarray
+    closed: np.ndarray
+    friction: np.ndarray
+    f_static: np.ndarray
+    gravity: np.ndarray
+    omega: np.ndarray
+    end_time: np.ndarray
+    rtol: np.ndarray
+    atol: np.ndarray
+    u0: np.ndarray
+    a0: np.ndarray
+    ud0: np.ndarray
+    ad0: np.ndarray
+    z0: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.r)
+
+    def struct(self) -> _Struct:
+        """Return the arrays as a _Struct (indexable by members)."""
+        return _Struct(**{f.name: getattr(self, f.name) for f in fields(self)})
+
+
+def members_from_values(base: Params, values: Mapping[str, Sequence] = None) -> Members:
+    """
+    Return Members: ``base`` with the flat-named ``values`` (each a scalar or length n).
+
+    Every value is checked as Params checks it: the range of each (vectorized), and the
+    combinations of the coupled ones (blade, friction pair, start radius) by building one
+    Params per distinct combination. Raises ParameterError naming the problem.
+
+    """
+    values = dict(values or {})
+    flat = base.flat()
+    n = max([np.size(v) for v in values.values()] + [1])
+    cols = {}
+    for name in flat:
+        raw = values.get(name, flat[name])
+        cols[name] = _column(name, raw, n)
+    blades = _coupled(base, cols, n)
+    return _members(cols, blades, n)
+
+
+def members_from_params(params: Sequence[Params]) -> Members:
+    """Return Members for a sequence of Params, one member each."""
+    if not params:
+        raise ParameterError('a batch needs at least one member')
+    names = params[0].flat().keys()
+    flats = [p.flat() for p in params]
+    return members_from_values(params[0], {k: [f[k] for f in flats] for k in names})
+
+
+def _column(name: str, raw, n: int) -> np.ndarray:
+    spec = SPECS.get(name)
+    if spec is None:
+        raise ParameterError(f'unknown parameter {name!r}; known: {", ".join(SPECS)}')
+    arr = np.asarray(raw)
+    if arr.ndim > 1 or (arr.ndim == 1 and arr.size not in (1, n)):
+        raise ParameterError(f'{name} must be a scalar or have one value per member ({n})')
+    if spec.type is float:
+        if arr.dtype.kind not in 'iuf' or arr.dtype == bool:
+            raise ParameterError(f'{name} must be numbers, got {arr.dtype} values')
+        arr = arr.astype(float)
+        bad = ~np.isfinite(arr) | (arr < spec.low) | (arr > spec.high)
+        if bad.any():
+            i = int(np.flatnonzero(np.atleast_1d(bad))[0])
+            value = float(np.atleast_1d(arr)[i])
+            raise ParameterError(f'member {i}: {name} = {value} is outside '
+                                 f'[{spec.low}, {spec.high}] {spec.unit}'.strip())
+    return np.broadcast_to(arr, (n,)).copy()
+
+
+def _coupled(base: Params, cols: dict, n: int):
+    """Validate each distinct combination of the coupled values; return (Params, index)."""
+    keys = list(zip(*[cols[name].tolist() for name in _COUPLED]))
+    distinct, inverse = {}, np.empty(n, dtype=int)
+    for i, key in enumerate(keys):
+        if key not in distinct:
+            try:
+                distinct[key] = (len(distinct), base.with_values(**dict(zip(_COUPLED, key))))
+            except ParameterError as err:
+                raise ParameterError(f'member {i}: {err}') from None
+        inverse[i] = distinct[key][0]
+    return [p for _, p in distinct.values()], inverse
+
+
+def _members(cols: dict, blades, n: int) -> Members:
+    params, index = blades
+
+    def per_blade(get):
+        return np.array([get(p) for p in params], dtype=float)[index]
+
+    r = per_blade(lambda q: q.blade.r)
+    p = per_blade(lambda q: q.blade.p)
+    rho0 = cols['start_radius']
+    return Members(
+        r=r, p=p, inner_radius=cols['inner_radius'], outer_radius=cols['outer_radius'],
+        u_inner_edge=per_blade(lambda q: q.blade.u_inner_edge),
+        u_max=per_blade(lambda q: q.blade.u_max),
+        rho_max=np.where(cols['casing'], cols['outer_radius'], np.inf),
+        closed=cols['helicoid_type'] == 'closed',
+        friction=cols['friction'], f_static=per_blade(lambda q: q.particle.f_static),
+        gravity=cols['gravity'], omega=cols['omega'], end_time=cols['end_time'],
+        rtol=cols['rtol'], atol=cols['atol'],
+        u0=np.sqrt(np.maximum(rho0 * rho0 - r * r, 0.0)),  # Blade.u_of_rho
+        a0=cols['start_angle'], ud0=cols['start_u_dot'], ad0=cols['start_alpha_dot'],
+        z0=p * cols['start_angle'])
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """
+    What a batch run gives: positions at the output times, the end, and the events.
+
+    ``t`` (s, shape (k,)); ``x``, ``y``, ``z``, ``lift_height`` (m, shape (k, n)): absolute
+    position of each member at each time (held at a terminal event, as the Simulator does);
+    ``phase`` (n,): each member's phase at the end (results.MOVING_PHASES or
+    TERMINAL_PHASES); ``t_final`` (n,): when it ended (its terminal event, or t_end);
+    ``events``: a dict of equal-length arrays ``member``, ``type`` (names), ``t`` (s), ``x``,
+    ``y``, ``z`` (m) in order of occurrence per member.
+
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    lift_height: np.ndarray
+    phase: np.ndarray
+    t_final: np.ndarray
+    events: dict
+
+    def member_events(self, i: int) -> list:
+        """Return member i's events as (type, t) pairs, in order."""
+        ev = self.events
+        pick = ev['member'] == i
+        return list(zip(ev['type'][pick].tolist(), ev['t'][pick].tolist()))
+
+    def first_event_time(self, type_: str) -> np.ndarray:
+        """Return, per member, the time (s) of its first event of a type (NaN if none)."""
+        return self._first(type_, 't')
+
+    def first_event_z(self, type_: str) -> np.ndarray:
+        """Return, per member, z (m) at its first event of a type (NaN if none)."""
+        return self._first(type_, 'z')
+
+    def _first(self, type_: str, column: str) -> np.ndarray:
+        ev = self.events
+        out = np.full(len(self.phase), np.nan)
+        pick = np.flatnonzero(ev['type'] == type_)[::-1]  # the first one written last
+        out[ev['member'][pick]] = ev[column][pick]
+        return out
+
+
+class Batch:
+    """
+    Many non-interacting particles advanced together in simulated time (s).
+
+    Build it from Members (``members_from_params`` / ``members_from_values``). Then
+    ``advance_to(t)`` repeatedly and ``positions()``, or ``run(t_end, t_eval)``. ``refeed``
+    restarts some members from a new start angle at the current time (the node's stream).
+
+    """
+
+    def __init__(self, members: Members):
+        self.m = members
+        self.mp = members.struct()
+        n = len(members)
+        self.n = n
+        self.t = 0.0
+        self.a0, self.z0 = members.a0.copy(), members.z0.copy()  # refeed changes them
+        self.phase = np.full(n, SLIDING, dtype=np.int8)
+        self.terminal = np.full(n, '', dtype=object)
+        self.t_start = np.zeros(n)
+        self.t_bound = np.full(n, np.inf)
+        self.t_end = np.zeros(n)
+        self.pending = np.full(n, -1, dtype=np.int8)
+        self.pend_t = np.zeros(n)
+        self.pend_y = np.zeros((4, n))
+        self.held_t = np.zeros(n)
+        self.held_pos = np.zeros((3, n))
+        # Sliding: the solver's state, and the last step's dense output.
+        self.y = np.zeros((4, n))
+        self.f = np.zeros((4, n))
+        self.h_abs = np.zeros(n)
+        self.g = np.zeros((4, n))
+        self.has_step = np.zeros(n, dtype=bool)
+        self.step_t = np.zeros((2, n))
+        self.step_y = np.zeros((2, 4, n))
+        self.coeffs = np.zeros((7, 4, n))
+        # Flight: the closed form and the sheet tracked below.
+        self.pos0 = np.zeros((3, n))
+        self.vel0 = np.zeros((3, n))
+        self.t_fly = np.zeros(n)
+        self.a_prev = np.zeros(n)
+        self.a_end = np.zeros(n)
+        self.h_flight = np.zeros(n)
+        self._log = []  # (members, codes, t, x, y, z) arrays, in order
+        self._start(np.arange(n), 0.0, self._start_states(np.arange(n)))
+
+    # Public interface.
+
+    @property
+    def finished(self) -> np.ndarray:
+        """Tell, per member, whether a terminal event has ended its run."""
+        return self.phase == HELD
+
+    def phase_names(self) -> np.ndarray:
+        """Return each member's current phase name (object array)."""
+        names = np.array(PHASE_NAMES + ('',), dtype=object)[self.phase]
+        held = self.phase == HELD
+        names[held] = self.terminal[held]
+        return names
+
+    def advance_to(self, t: float) -> None:
+        """Advance every member to simulated time t (s), not earlier than ``self.t``."""
+        if not t >= self.t:
+            raise ValueError(f'cannot advance to t = {t} s: the batch is at {self.t} s')
+        while True:
+            need = (self.phase != HELD) & (self.t_end < t)
+            if not need.any():
+                break
+            has = need & (self.pending >= 0)
+            if has.any():
+                self._handle(np.flatnonzero(has))
+            for phase, step in ((SLIDING, self._slide), (FLIGHT, self._fly_step)):
+                idx = np.flatnonzero(need & ~has & (self.phase == phase))
+                if idx.size:
+                    step(idx)
+        self.t = t
+
+    def finish(self, t: float) -> None:
+        """Handle the events due at or before t (s), the end of a run (as Simulator.run)."""
+        while True:
+            due = (self.phase != HELD) & (self.pending >= 0) & (self.pend_t <= t)
+            if not due.any():
+                return
+            self._handle(np.flatnonzero(due))
+
+    def positions(self, t: float = None) -> np.ndarray:
+        """Return the absolute positions (m), shape (3, n), at time t (default: now)."""
+        t = self.t if t is None else t
+        out = self.held_pos.copy()
+        for phase in (SLIDING, STUCK, FLIGHT):
+            idx = np.flatnonzero(self.phase == phase)
+            if idx.size:
+                out[:, idx] = self._position(idx, phase, np.full(idx.size, t))
+        return out
+
+    def run(self, t_end: float, t_eval: Sequence[float] = None) -> BatchResult:
+        """Advance to t_end (s), sampling at t_eval (default: only t_end); return the result."""
+        t_eval = np.array([t_end] if t_eval is None else t_eval, dtype=float)
+        pos = np.empty((len(t_eval), 3, self.n))
+        for k, t in enumerate(t_eval):
+            self.advance_to(t)
+            pos[k] = self.positions(t)
+        self.advance_to(t_end)
+        self.finish(t_end)
+        held = self.phase == HELD
+        for k, t in enumerate(t_eval):  # a terminal event at or before t holds the state
+            late = held & (self.held_t <= t)
+            pos[k][:, late] = self.held_pos[:, late]
+        t_final = np.where(held, self.held_t, t_end)
+        return BatchResult(t_eval, pos[:, 0], pos[:, 1], pos[:, 2], pos[:, 2] - self.z0,
+                           self.phase_names(), t_final, self.events())
+
+    def events(self) -> dict:
+        """Return every event so far, grouped by member in order (see BatchResult)."""
+        if not self._log:
+            cols = [np.zeros(0, dtype=int), np.zeros(0, dtype=int)] + [np.zeros(0)] * 4
+        else:
+            cols = [np.concatenate(c) for c in zip(*self._log)]
+        order = np.argsort(cols[0], kind='stable')
+        member, code, t, x, y, z = (c[order] for c in cols)
+        return {'member': member, 'type': np.array(EVENT_NAMES, dtype=object)[code],
+                't': t, 'x': x, 'y': y, 'z': z}
+
+    def refeed(self, idx: np.ndarray, start_angle: np.ndarray) -> None:
+        """Restart members idx from their start with new start angles (rad), at ``self.t``."""
+        idx = np.asarray(idx, dtype=int)
+        self.a0[idx] = start_angle
+        self.z0[idx] = self.m.p[idx] * self.a0[idx]
+        self._start(idx, self.t, self._start_states(idx))
+
+    # Starting phases.
+
+    def _start_states(self, idx):
+        m = self.m
+        return np.array((m.u0[idx], self.a0[idx], m.ud0[idx], m.ad0[idx]))
+
+    def _start(self, idx, t, y):
+        end = self.m.end_time[idx]
+        self.t_start[idx] = t
+        self.t_bound[idx] = np.where(end > 0.0, t + end, np.inf)
+        self.terminal[idx] = ''
+        self._enter_contact(idx, np.full(idx.size, t), y)
+
+    def _enter_contact(self, idx, t, y):
+        """Start the phase a member on the blade in state y is in (Simulator._enter_contact)."""
+        mp = self.mp[idx]
+        leaves = self._leaves_blade(mp, y)
+        speed = dynamics.relative_speed(mp, y)
+        slide = ~leaves & (speed > STOP_SPEED)
+        rest = ~leaves & ~slide
+        stick = rest & dynamics.sticks_array(y, mp, mp.omega, mp.gravity, mp.f_static)
+        y_rest = np.where(rest, np.array((y[0], y[1], 0.0 * y[0], 0.0 * y[0])), y)
+        if leaves.any():
+            self._start_flight(idx[leaves], t[leaves], y[:, leaves])
+        move = slide | (rest & ~stick)
+        if move.any():
+            self._start_sliding(idx[move], t[move], y_rest[:, move])
+        if stick.any():
+            self._start_stuck(idx[stick], t[stick], y_rest[:, stick])
+
+    @staticmethod
+    def _leaves_blade(mp, y):
+        """Tell whether members in state y leave the blade (Simulator._leaves_blade)."""
+        n = dynamics.normal_force_per_mass(y, mp, mp.omega, mp.gravity)
+        zero = n == 0.0
+        out = n < 0.0
+        if zero.any():
+            rate = dynamics.sliding_rhs_array(y, mp, mp.omega, mp.friction, mp.gravity)
+            ahead = y + 1e-6 * rate
+            n_ahead = dynamics.normal_force_per_mass(ahead, mp, mp.omega, mp.gravity)
+            out = np.where(zero, n_ahead < 0.0, out)
+        return out
+
+    def _start_sliding(self, idx, t, y):
+        mp = self.mp[idx]
+        self.phase[idx] = SLIDING
+        self.pending[idx] = -1
+        self.t_end[idx] = t
+        self.y[:, idx] = y
+        f = self._rhs(mp, y)
+        self.f[:, idx] = f
+        self.h_abs[idx] = self._initial_step(mp, t, y, f, self.t_bound[idx])
+        self.g[:, idx] = self._sliding_g(mp, y)
+        self.has_step[idx] = False
+
+    def _start_stuck(self, idx, t, y):
+        self.phase[idx] = STUCK
+        self.y[:, idx] = y
+        bound = self.t_bound[idx]
+        self.t_end[idx] = bound
+        finite = np.isfinite(bound)
+        self.pending[idx] = np.where(finite, _END, -1)
+        self.pend_t[idx] = bound
+        self.pend_y[:, idx] = y
+        self._record(idx, _EV['stick'], t, self._position_on_blade(self.mp[idx], t, y))
+
+    def _start_flight(self, idx, t, y):
+        mp = self.mp[idx]
+        phi = -mp.omega * t
+        pos = np.array(geometry.absolute_position(mp, phi, y[0], y[1]))
+        vel = np.array(geometry.absolute_velocity(mp, mp.omega, phi, *y))
+        self.phase[idx] = FLIGHT
+        self.pending[idx] = -1
+        self.t_fly[idx] = t
+        self.t_end[idx] = t
+        self.pos0[:, idx], self.vel0[:, idx] = pos, vel
+        self.a_prev[idx] = self.a_end[idx] = y[1]
+        speed = np.hypot(vel[0], vel[1])
+        turn_rate = np.abs(mp.omega) + speed / _pymax(mp.inner_radius, 1e-3)
+        self.h_flight[idx] = _pymin(1e-3, 0.05 / (turn_rate + 1e-12))
+        g = self._flight_g(mp, self._probe(idx, t, y[1]))
+        g[0] = _pymax(g[0], math.ulp(0.0))  # leaving with zero gap, opening (phases.Flight)
+        self.g[:, idx] = g
+        self._record(idx, _EV['lift_off'], t, pos)
+
+    # Events and their handling.
+
+    def _handle(self, idx):
+        """End the members' segments at their pending events and start what follows."""
+        kind, t, y = self.pending[idx], self.pend_t[idx], self.pend_y[:, idx]
+        self.pending[idx] = -1
+        term = np.isin(kind, _TERMINAL)
+        if term.any():
+            self._hold(idx[term], kind[term], t[term], y[:, term])
+        lift = kind == _LIFT_OFF
+        if lift.any():
+            self._start_flight(idx[lift], t[lift], y[:, lift])
+        land = kind == _LANDING
+        if land.any():
+            pos = self._position(idx[land], FLIGHT, t[land])
+            self._record(idx[land], _EV['landing'], t[land], pos)
+            self._enter_contact(idx[land], t[land], y[:, land])
+        stop = kind == _STOP
+        if stop.any():
+            zero = 0.0 * t[stop]
+            rest = np.array((y[0, stop], y[1, stop], zero, zero))
+            self._enter_contact(idx[stop], t[stop], rest)
+
+    def _hold(self, idx, kind, t, y):
+        """A terminal event: the member's position there is held from then on."""
+        pos = np.empty((3, idx.size))
+        for phase in (SLIDING, STUCK, FLIGHT):
+            sel = self.phase[idx] == phase
+            if sel.any():
+                if phase == FLIGHT:
+                    pos[:, sel] = self._position(idx[sel], FLIGHT, t[sel])
+                else:
+                    pos[:, sel] = self._position_on_blade(self.mp[idx[sel]], t[sel], y[:, sel])
+        names = np.full(idx.size, results.ENDED, dtype=object)
+        names[kind == _CASING] = results.AT_CASING
+        names[kind == _UNDER] = results.UNDER_BLADE
+        inner = kind == _INNER
+        names[inner] = np.where(self.m.closed[idx[inner]], results.AT_SHAFT, results.IN_HOLE)
+        codes = np.array([_EV['end_time'] if k == _END else _EV[name]
+                          for k, name in zip(kind.tolist(), names.tolist())], dtype=int)
+        self.phase[idx] = HELD
+        self.terminal[idx] = names
+        self.held_t[idx] = t
+        self.held_pos[:, idx] = pos
+        self._record(idx, codes, t, pos)
+
+    def _record(self, idx, code, t, pos):
+        code = np.broadcast_to(np.asarray(code), idx.shape).astype(int)
+        self._log.append((idx.copy(), code, np.asarray(t, dtype=float).copy(),
+                          pos[0].copy(), pos[1].copy(), pos[2].copy()))
+
+    def _fail(self, idx, why_t):
+        """The step size underflowed or the state stopped being finite: phase error."""
+        pos = self._position_on_blade(self.mp[idx], self.t_end[idx], self.y[:, idx])
+        self.phase[idx] = HELD
+        self.terminal[idx] = results.ERROR
+        self.held_t[idx] = why_t
+        self.held_pos[:, idx] = pos
+        self._record(idx, _EV['error'], why_t, pos)
+
+    # Sliding: vectorized DOP853.
+
+    @staticmethod
+    def _rhs(mp, y):
+        return dynamics.sliding_rhs_array(y, mp, mp.omega, mp.friction, mp.gravity)
+
+    def _sliding_g(self, mp, y):
+        """Values of the sliding events (phases.Sliding._events), shape (4, n)."""
+        return np.array((dynamics.normal_force_per_mass(y, mp, mp.omega, mp.gravity),
+                         dynamics.relative_speed(mp, y) - STOP_SPEED,
+                         y[0] - (mp.u_inner_edge - EDGE_TOL),
+                         y[0] - mp.u_max))
+
+    def _initial_step(self, mp, t, y, f, t_bound):
+        """Hairer's starting step, as integrator.Dop853._initial_step, per member."""
+        interval = t_bound - t
+        scale = mp.atol + np.abs(y) * mp.rtol
+        d0, d1 = _rms(y / scale), _rms(f / scale)
+        with np.errstate(divide='ignore', invalid='ignore'):
+            h0 = np.where((d0 < 1e-5) | (d1 < 1e-5), 1e-6, 0.01 * d0 / d1)
+            h0 = _pymin(h0, interval)
+            f1 = self._rhs(mp, y + h0 * f)
+            d2 = _rms((f1 - f) / scale) / h0
+            h1 = np.where((d1 <= 1e-15) & (d2 <= 1e-15), _pymax(1e-6, h0 * 1e-3),
+                          (0.01 / _pymax(d1, d2)) ** (1.0 / 8.0))
+        h = _pymin(_pymin(_pymin(100.0 * h0, h1), interval), np.inf)
+        return np.where(interval <= 0.0, 0.0, h)
+
+    def _try(self, mp, t, y, f, h):
+        stages = [f]
+        for a in _A[1:]:
+            stages.append(self._rhs(mp, _combine(y, h, a, stages)))
+        y_new = _combine(y, h, _B, stages)
+        f_new = self._rhs(mp, y_new)
+        stages.append(f_new)
+        return y_new, f_new, stages
+
+    @staticmethod
+    def _error_norm(mp, y, stages, h, y_new):
+        scale = mp.atol + _pymax(np.abs(y), np.abs(y_new)) * mp.rtol
+        e5 = _sum4((_combine(0.0, 1.0, _E5, stages) / scale) ** 2)
+        e3 = _sum4((_combine(0.0, 1.0, _E3, stages) / scale) ** 2)
+        with np.errstate(divide='ignore', invalid='ignore'):
+            err = np.abs(h) * e5 / np.sqrt((e5 + 0.01 * e3) * 4)
+        return np.where((e5 == 0.0) & (e3 == 0.0), 0.0, err)
+
+    def _slide(self, idx):
+        """One accepted DOP853 step for each member idx, then its events (Sliding.step)."""
+        step = self._accepted_step(idx)
+        if step is None:
+            return
+        idx, t_old, t_new, h, y_old, y_new, f_old, f_new, stages, mp = step
+        coeffs = self._dense(mp, t_old, h, y_old, y_new, f_old, f_new, stages)
+        self.has_step[idx] = True
+        self.step_t[:, idx] = (t_old, t_new)
+        self.step_y[:, :, idx] = (y_old, y_new)
+        self.coeffs[:, :, idx] = coeffs
+        self.y[:, idx], self.f[:, idx] = y_new, f_new
+        dense = _Dense(t_old, t_new, y_old, y_new, coeffs)
+        self._sliding_events(idx, mp, dense, t_old, h)
+
+    def _accepted_step(self, idx):
+        """Try steps until accepted (integrator.Dop853.step); return the accepted data."""
+        mp = self.mp[idx]
+        t, y, f = self.t_end[idx], self.y[:, idx], self.f[:, idx]
+        bound = self.t_bound[idx]
+        min_step = 10.0 * np.abs(np.nextafter(t, np.inf) - t)
+        h_abs = _pymax(self.h_abs[idx], min_step)
+        rejected = np.zeros(idx.size, dtype=bool)
+        todo = np.arange(idx.size)
+        done = []  # (positions in idx, h, y_new, f_new, stages, next h_abs, t_new)
+        while todo.size:
+            under = h_abs[todo] < min_step[todo]
+            if under.any():
+                self._fail(idx[todo[under]], t[todo[under]])
+                todo = todo[~under]
+                if not todo.size:
+                    break
+            sub = mp[todo]
+            t_new = _pymin(t[todo] + h_abs[todo], bound[todo])
+            h = t_new - t[todo]
+            y_new, f_new, stages = self._try(sub, t[todo], y[:, todo], f[:, todo], h)
+            err = self._error_norm(sub, y[:, todo], stages, h, y_new)
+            ok = err < 1.0
+            with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
+                grow = SAFETY * err ** ERROR_EXPONENT
+            if ok.any():
+                factor = np.where(err == 0.0, MAX_FACTOR, _pymin(MAX_FACTOR, grow))
+                factor = np.where(rejected[todo], _pymin(1.0, factor), factor)
+                done.append((todo[ok], h[ok], y_new[:, ok], f_new[:, ok],
+                             [s[:, ok] for s in stages], (h * factor)[ok], t_new[ok]))
+            bad = todo[~ok]
+            h_abs[bad] = (h * _pymax(MIN_FACTOR, grow))[~ok]
+            rejected[bad] = True
+            todo = bad
+        if not done:
+            return None
+        pos = np.concatenate([d[0] for d in done])
+        self.h_abs[idx[pos]] = np.concatenate([d[5] for d in done])
+        h = np.concatenate([d[1] for d in done])
+        t_new = np.concatenate([d[6] for d in done])
+        y_new = np.concatenate([d[2] for d in done], axis=1)
+        f_new = np.concatenate([d[3] for d in done], axis=1)
+        stages = [np.concatenate([d[4][k] for d in done], axis=1) for k in range(_N + 1)]
+        return (idx[pos], t[pos], t_new, h, y[:, pos], y_new, f[:, pos], f_new, stages,
+                mp[pos])
+
+    def _dense(self, mp, t_old, h, y_old, y_new, f_old, f_new, stages):
+        """Return the interpolant's coefficients (7, 4, n), as integrator.DenseStep._build."""
+        stages = list(stages)
+        for a in _A_EXTRA:
+            stages.append(self._rhs(mp, _combine(y_old, h, a, stages)))
+        dy = y_new - y_old
+        coeffs = [dy, h * f_old - dy, 2.0 * dy - h * (f_new + f_old)]
+        extra = np.tensordot(_D_MATRIX, np.array(stages), axes=(1, 0))
+        return np.concatenate((np.array(coeffs), h * extra))
+
+    def _sliding_events(self, idx, mp, dense, t_old, h):
+        """Find the first event crossing at the interior points of each member's step."""
+        times = [t_old + frac * h for frac in INTERIOR] + [dense.t_new]
+        g_old = self.g[:, idx]
+        hit = np.zeros(idx.size, dtype=bool)
+        hit_t = np.zeros(idx.size)
+        hit_kind = np.full(idx.size, -1)
+        for k in range(1, len(times)):
+            g_new = self._sliding_g(mp, dense(times[k]))
+            crossed = self._crossed(_SLIDING_EVENTS, g_old, g_new) & ~hit
+            if crossed.any():
+                first = crossed.any(axis=0)
+                sel = np.flatnonzero(first)
+                t_hit, kind = self._earliest(
+                    crossed[:, sel], times[k - 1][sel], times[k][sel],
+                    lambda s, j: self._sliding_g(mp[sel[j]], dense.at(s, sel[j])),
+                    _SLIDING_EVENTS)
+                hit[sel], hit_t[sel], hit_kind[sel] = True, t_hit, kind
+            g_old = np.where(hit, g_old, g_new)
+        self.g[:, idx] = g_old
+        t_end = np.where(hit, hit_t, dense.t_new)
+        self.t_end[idx] = t_end
+        if hit.any():
+            sel = np.flatnonzero(hit)
+            self._set_pending(idx[sel], hit_kind[sel], hit_t[sel], dense.at(hit_t[sel], sel))
+        ended = ~hit & (dense.t_new >= self.t_bound[idx])
+        if ended.any():
+            sel = np.flatnonzero(ended)
+            self._set_pending(idx[sel], _END, dense.t_new[sel], dense.y_new[:, sel])
+
+    def _set_pending(self, idx, kind, t, y):
+        self.pending[idx] = kind
+        self.pend_t[idx] = t
+        self.pend_y[:, idx] = y
+
+    @staticmethod
+    def _crossed(kinds, g_old, g_new):
+        """Tell which events cross zero in their direction (phases.EdgeEvent.crossed)."""
+        out = np.empty(g_old.shape, dtype=bool)
+        for e, kind in enumerate(kinds):
+            direction = +1.0 if kind in (_CASING, _UNDER) else -1.0
+            a, b = -direction * g_old[e], -direction * g_new[e]
+            strict = kind in (_STOP, _LANDING)
+            out[e] = (a > 0.0) & (b <= 0.0) if strict else (a >= 0.0) & (b < 0.0)
+        return out
+
+    @staticmethod
+    def _earliest(crossed, t_lo, t_hi, values, kinds):
+        """
+        Return (t, kind) of the earliest root among the crossed events of each member.
+
+        ``values(s, j)`` gives the event values (e, len(j)) at times s for members j. Ties go
+        to the event listed first, as in phases.earliest_root.
+
+        """
+        best_t = np.full(crossed.shape[1], np.inf)
+        best_kind = np.full(crossed.shape[1], -1)
+        for e, kind in enumerate(kinds):
+            j = np.flatnonzero(crossed[e])
+            if not j.size:
+                continue
+            t = _roots(lambda s, jj: values(s, j[jj])[e], t_lo[j], t_hi[j])
+            better = t < best_t[j]
+            best_t[j[better]] = t[better]
+            best_kind[j[better]] = kind
+        return best_t, best_kind
+
+    # Flight.
+
+    def _probe(self, idx, t, a_near):
+        """Return (gap (m), rho (m), u, a) below members idx at times t (phases.Flight)."""
+        mp = self.mp[idx]
+        x, y, z = self._flight_position(idx, t)
+        u, a = geometry.blade_coordinates(mp, -mp.omega * t, x, y, a_near)
+        return np.array((z - mp.p * a, np.hypot(x, y), u, a))
+
+    @staticmethod
+    def _flight_g(mp, q):
+        """Values of the flight events: landing, under_blade, inner edge, casing, (4, n)."""
+        under = np.where(mp.p > 0.0, 2.0 * math.pi * mp.p, np.inf)
+        inner = np.where(mp.inner_radius > 0.0, mp.inner_radius, -np.inf)
+        return np.array((q[0], q[0] - under, q[1] - inner, q[1] - mp.rho_max))
+
+    def _flight_position(self, idx, t):
+        tau = t - self.t_fly[idx]
+        g = self.mp.gravity[idx]
+        (x, y, z), (vx, vy, vz) = self.pos0[:, idx], self.vel0[:, idx]
+        return np.array((x + vx * tau, y + vy * tau, z + vz * tau - 0.5 * g * tau * tau))
+
+    def _flight_velocity(self, idx, t):
+        vx, vy, vz = self.vel0[:, idx]
+        return np.array((vx, vy, vz - self.mp.gravity[idx] * (t - self.t_fly[idx])))
+
+    def _fly_step(self, idx):
+        """Advance flying members one sub-step each (phases.Flight.step)."""
+        mp = self.mp[idx]
+        t_old = self.t_end[idx]
+        t_new = _pymin(t_old + self.h_flight[idx], self.t_bound[idx])
+        a_near = self.a_end[idx]
+        q_new = self._probe(idx, t_new, a_near)
+        g_new = self._flight_g(mp, q_new)
+        crossed = self._crossed(_FLIGHT_EVENTS, self.g[:, idx], g_new)
+        self.a_prev[idx] = a_near
+        hit = crossed.any(axis=0)
+        if hit.any():
+            sel = np.flatnonzero(hit)
+            t_hit, kind = self._earliest(
+                crossed[:, sel], t_old[sel], t_new[sel],
+                lambda s, j: self._flight_g(mp[sel[j]], self._probe(idx[sel[j]], s,
+                                                                    a_near[sel[j]])),
+                _FLIGHT_EVENTS)
+            grazing = (kind == _LANDING) & (t_hit == self.t_fly[idx[sel]])
+            t_hit = np.where(grazing, t_new[sel], t_hit)
+            self.t_end[idx[sel]] = t_hit
+            self._set_pending(idx[sel], kind, t_hit, self._blade_state(idx[sel], t_hit))
+        go = ~hit
+        if go.any():
+            sel = idx[go]
+            self.g[:, sel] = g_new[:, go]
+            self.t_end[sel] = t_new[go]
+            self.a_end[sel] = q_new[3, go]
+            ended = t_new[go] >= self.t_bound[sel]
+            if ended.any():
+                e = sel[ended]
+                self._set_pending(e, _END, t_new[go][ended],
+                                  self._blade_state(e, t_new[go][ended]))
+
+    def _blade_state(self, idx, t):
+        """Return (u, a, u', a') of the blade below flying members (Flight.blade_state)."""
+        mp = self.mp[idx]
+        x, y, _ = self._flight_position(idx, t)
+        phi = -mp.omega * t
+        u, a = geometry.blade_coordinates(mp, phi, x, y, self.a_prev[idx])
+        bx, by, _ = geometry.blade_velocity(mp.omega, x, y)
+        vx, vy, vz = self._flight_velocity(idx, t)
+        u_dot, a_dot = geometry.blade_rates(mp, u, a, (vx - bx, vy - by, vz), phi)
+        return np.array((u, a, u_dot, a_dot))
+
+    # Output.
+
+    def _position_on_blade(self, mp, t, y):
+        return np.array(geometry.absolute_position(mp, -mp.omega * t, y[0], y[1]))
+
+    def _position(self, idx, phase, t):
+        """Return the absolute positions (3, len(idx)) at times t of members in a phase."""
+        if phase == FLIGHT:
+            return self._flight_position(idx, t)
+        y = self.y[:, idx].copy()
+        if phase == SLIDING:
+            stepped = self.has_step[idx]
+            if stepped.any():
+                j = np.flatnonzero(stepped)
+                k = idx[j]
+                dense = _Dense(self.step_t[0, k], self.step_t[1, k], self.step_y[0][:, k],
+                               self.step_y[1][:, k], self.coeffs[:, :, k])
+                y[:, j] = dense(t[j])
+        return self._position_on_blade(self.mp[idx], t, y)
+
+
+class _Dense:
+    """The dense output of one step for many members (integrator.DenseStep.__call__)."""
+
+    def __init__(self, t_old, t_new, y_old, y_new, coeffs):
+        self.t_old, self.t_new, self.y_old, self.y_new = t_old, t_new, y_old, y_new
+        self.coeffs = coeffs
+
+    def __call__(self, t):
+        """Return the states (4, n) at times t (n,)."""
+        return self._eval(t, self.t_old, self.t_new, self.y_old, self.y_new, self.coeffs)
+
+    def at(self, t, j):
+        """Return the states (4, len(j)) of members j at times t."""
+        return self._eval(t, self.t_old[j], self.t_new[j], self.y_old[:, j],
+                          self.y_new[:, j], self.coeffs[:, :, j])
+
+    @staticmethod
+    def _eval(t, t_old, t_new, y_old, y_new, coeffs):
+        x = (t - t_old) / (t_new - t_old)
+        y = 0.0
+        for i, f in enumerate(coeffs[::-1]):
+            y = (y + f) * (x if i % 2 == 0 else 1.0 - x)
+        out = y + y_old
+        out = np.where(t == t_old, y_old, out)
+        return np.where(t == t_new, y_new, out)
+
+
+def _roots(func, lo, hi):
+    """
+    Return the zeros (s) of func in [lo, hi] per member, as phases._root does.
+
+    ``func(s, j)`` gives the values at times s of members j. An end where no sign change is
+    seen is returned as phases._root does; otherwise the Illinois method, with a bisection
+    every third iteration, narrows each bracket to TIME_TOL (plus a few ulps of t).
+
+    """
+    j_all = np.arange(lo.size)
+    fa, fb = func(lo, j_all), func(hi, j_all)
+    out = np.where(fa == 0.0, lo, hi)
+    open_ = np.flatnonzero((fa != 0.0) & (fa * fb <= 0.0) & (fb != 0.0))
+    a, b, fa, fb = lo[open_], hi[open_], fa[open_], fb[open_]
+    for it in range(_ROOT_ITERATIONS):
+        if not open_.size:
+            break
+        with np.errstate(divide='ignore', invalid='ignore'):
+            c = b - fb * (b - a) / (fb - fa)
+        bad = ~((c > np.minimum(a, b)) & (c < np.maximum(a, b))) | (it % 3 == 2)
+        c = np.where(bad, 0.5 * (a + b), c)
+        fc = func(c, open_)
+        flip = fc * fb < 0.0
+        # Illinois: keep the bracket; halve the kept end's value when it is kept again.
+        a, fa = np.where(flip, b, a), np.where(flip, fb, 0.5 * fa)
+        b, fb = c, fc
+        done = (fc == 0.0) | (np.abs(b - a) <= TIME_TOL + 8.0 * np.finfo(float).eps * np.abs(b))
+        out[open_[done]] = b[done]
+        keep = ~done
+        open_, a, b, fa, fb = open_[keep], a[keep], b[keep], fa[keep], fb[keep]
+    out[open_] = b
+    return out
