@@ -27,8 +27,9 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from . import dynamics, geometry, results
-from .integrator import (_A, _A_EXTRA, _B, _C, _C_EXTRA, _D_MATRIX, _E3, _E5, _N,
-                         ERROR_EXPONENT, MAX_FACTOR, MIN_FACTOR, SAFETY)
+from scipy.integrate._ivp import dop853_coefficients as _c
+
+from .integrator import _D_MATRIX, _N, ERROR_EXPONENT, MAX_FACTOR, MIN_FACTOR, SAFETY
 from .params import ParameterError, Params, SPECS
 from .phases import EDGE_TOL, INTERIOR, STOP_SPEED, TIME_TOL
 
@@ -52,6 +53,39 @@ _TERMINAL = (_INNER, _CASING, _END, _UNDER)
 _COUPLED = ('helicoid_type', 'inner_radius', 'outer_radius', 'helix_angle_deg', 'casing',
             'friction', 'static_friction', 'start_radius')
 _ROOT_ITERATIONS = 200
+# scipy's DOP853 tableau (as core/integrator.py), dense rows: the stage sums are matrix
+# products over the members (BLAS), which changes only the rounding of each sum.
+_N_ALL = _c.N_STAGES_EXTENDED
+_A_DENSE = np.array(_c.A, dtype=float)
+_B_DENSE = np.array(_c.B, dtype=float)
+_E3_DENSE = np.array(_c.E3, dtype=float)
+_E5_DENSE = np.array(_c.E5, dtype=float)
+_SLIDE_KEYS = ('r', 'p', 'omega', 'friction', 'gravity', 'rtol', 'atol', 'u_inner_edge',
+               'u_max')
+
+
+def _interior_weights() -> np.ndarray:
+    """Return W with state(x) = y_old + W[k] . coeffs at x = INTERIOR[1:] (DenseStep)."""
+    x = np.array(INTERIOR[1:])
+    out = np.empty((x.size, 7))
+    for k in range(7):
+        coeffs = np.zeros((7, x.size))
+        coeffs[k] = 1.0
+        y = 0.0
+        for i, f in enumerate(coeffs[::-1]):
+            y = (y + f) * (x if i % 2 == 0 else 1.0 - x)
+        out[:, k] = y
+    return out
+
+
+_INTERIOR_WEIGHTS = _interior_weights()
+
+
+def _dot(weights, stacked):
+    """Return sum_k weights[..., k] stacked[k] for stacked of shape (k, 4, n): (..., 4, n)."""
+    k = stacked.shape[0]
+    flat = np.ascontiguousarray(stacked).reshape(k, -1)
+    return (weights[..., :k] @ flat).reshape(weights.shape[:-1] + stacked.shape[1:])
 
 
 class _Struct:
@@ -74,13 +108,11 @@ def _pymin(a, b):
     return np.where(b < a, b, a)
 
 
-def _combine(y, h, row, stages):
-    """Return y + h * sum_j a_j stages[j], summed in the order of integrator._combine."""
-    index, coeffs = row
-    acc = coeffs[0] * stages[index[0]]
-    for j, c in zip(index[1:], coeffs[1:]):
-        acc = acc + c * stages[j]
-    return y + h * acc
+def _advance(y, h, slope):
+    """Return y + h * slope, reusing slope's memory (a fresh array from _dot)."""
+    slope *= h
+    slope += y
+    return slope
 
 
 def _sum4(q):
@@ -277,6 +309,7 @@ class Batch:
     def __init__(self, members: Members):
         self.m = members
         self.mp = members.struct()
+        self._slide_all = _Struct(**{k: getattr(self.mp, k) for k in _SLIDE_KEYS})
         n = len(members)
         self.n = n
         self.t = 0.0
@@ -567,20 +600,21 @@ class Batch:
         h = _pymin(_pymin(_pymin(100.0 * h0, h1), interval), np.inf)
         return np.where(interval <= 0.0, 0.0, h)
 
-    def _try(self, mp, t, y, f, h):
-        stages = [f]
-        for a in _A[1:]:
-            stages.append(self._rhs(mp, _combine(y, h, a, stages)))
-        y_new = _combine(y, h, _B, stages)
-        f_new = self._rhs(mp, y_new)
-        stages.append(f_new)
-        return y_new, f_new, stages
+    def _try(self, mp, y, f, h, stages):
+        """Fill stages[:13] for a step h (s) from y; return y_new (integrator.Dop853._try)."""
+        stages[0] = f
+        for s in range(1, _N):
+            stages[s] = self._rhs(mp, _advance(y, h, _dot(_A_DENSE[s], stages[:s])))
+        y_new = _advance(y, h, _dot(_B_DENSE, stages[:_N]))
+        stages[_N] = self._rhs(mp, y_new)
+        return y_new
 
     @staticmethod
     def _error_norm(mp, y, stages, h, y_new):
+        """Return the RMS error of each member's step (integrator.Dop853._error_norm)."""
         scale = mp.atol + _pymax(np.abs(y), np.abs(y_new)) * mp.rtol
-        e5 = _sum4((_combine(0.0, 1.0, _E5, stages) / scale) ** 2)
-        e3 = _sum4((_combine(0.0, 1.0, _E3, stages) / scale) ** 2)
+        e5 = _sum4((_dot(_E5_DENSE, stages[:_N + 1]) / scale) ** 2)
+        e3 = _sum4((_dot(_E3_DENSE, stages[:_N + 1]) / scale) ** 2)
         with np.errstate(divide='ignore', invalid='ignore'):
             err = np.abs(h) * e5 / np.sqrt((e5 + 0.01 * e3) * 4)
         return np.where((e5 == 0.0) & (e3 == 0.0), 0.0, err)
@@ -590,26 +624,31 @@ class Batch:
         step = self._accepted_step(idx)
         if step is None:
             return
-        idx, t_old, t_new, h, y_old, y_new, f_old, f_new, stages, mp = step
-        coeffs = self._dense(mp, t_old, h, y_old, y_new, f_old, f_new, stages)
-        self.has_step[idx] = True
-        self.step_t[:, idx] = (t_old, t_new)
-        self.step_y[:, :, idx] = (y_old, y_new)
-        self.coeffs[:, :, idx] = coeffs
-        self.y[:, idx], self.f[:, idx] = y_new, f_new
+        idx, t_old, t_new, h, y_old, y_new, f_old, stages, mp = step
+        f_new = stages[_N]
+        coeffs = self._dense(mp, h, y_old, y_new, f_old, f_new, stages)
+        every = slice(None) if idx.size == self.n else idx  # a slice copies faster
+        self.has_step[every] = True
+        self.step_t[:, every] = (t_old, t_new)
+        self.step_y[:, :, every] = (y_old, y_new)
+        self.coeffs[:, :, every] = coeffs
+        self.y[:, every], self.f[:, every] = y_new, f_new
         dense = _Dense(t_old, t_new, y_old, y_new, coeffs)
         self._sliding_events(idx, mp, dense, t_old, h)
 
     def _accepted_step(self, idx):
         """Try steps until accepted (integrator.Dop853.step); return the accepted data."""
-        mp = self.mp[idx]
+        mp = self._sub(idx)
         t, y, f = self.t_end[idx], self.y[:, idx], self.f[:, idx]
         bound = self.t_bound[idx]
+        n = idx.size
         min_step = 10.0 * np.abs(np.nextafter(t, np.inf) - t)
         h_abs = _pymax(self.h_abs[idx], min_step)
-        rejected = np.zeros(idx.size, dtype=bool)
-        todo = np.arange(idx.size)
-        done = []  # (positions in idx, h, y_new, f_new, stages, next h_abs, t_new)
+        rejected = np.zeros(n, dtype=bool)
+        accepted = np.zeros(n, dtype=bool)
+        stages = np.empty((_N_ALL, 4, n))
+        y_new, t_new, h_used, h_next = np.empty((4, n)), np.empty(n), np.empty(n), np.empty(n)
+        todo = np.arange(n)
         while todo.size:
             under = h_abs[todo] < min_step[todo]
             if under.any():
@@ -617,70 +656,80 @@ class Batch:
                 todo = todo[~under]
                 if not todo.size:
                     break
-            sub = mp[todo]
-            t_new = _pymin(t[todo] + h_abs[todo], bound[todo])
-            h = t_new - t[todo]
-            y_new, f_new, stages = self._try(sub, t[todo], y[:, todo], f[:, todo], h)
-            err = self._error_norm(sub, y[:, todo], stages, h, y_new)
+            whole = todo.size == n
+            sub = mp if whole else mp[todo]
+            buf = stages if whole else np.empty((_N_ALL, 4, todo.size))
+            tn = _pymin(t[todo] + h_abs[todo], bound[todo])
+            h = tn - t[todo]
+            yn = self._try(sub, y[:, todo], f[:, todo], h, buf)
+            err = self._error_norm(sub, y[:, todo], buf, h, yn)
             ok = err < 1.0
             with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
                 grow = SAFETY * err ** ERROR_EXPONENT
-            if ok.any():
-                factor = np.where(err == 0.0, MAX_FACTOR, _pymin(MAX_FACTOR, grow))
-                factor = np.where(rejected[todo], _pymin(1.0, factor), factor)
-                done.append((todo[ok], h[ok], y_new[:, ok], f_new[:, ok],
-                             [s[:, ok] for s in stages], (h * factor)[ok], t_new[ok]))
+            factor = np.where(err == 0.0, MAX_FACTOR, _pymin(MAX_FACTOR, grow))
+            factor = np.where(rejected[todo], _pymin(1.0, factor), factor)
+            good = todo[ok]
+            accepted[good] = True
+            if whole:  # the rejected members' entries are overwritten by their retries
+                y_new, t_new, h_used, h_next = yn, tn, h, h * factor
+            else:
+                y_new[:, good], t_new[good], h_used[good] = yn[:, ok], tn[ok], h[ok]
+                h_next[good] = (h * factor)[ok]
+                stages[:, :, good] = buf[:, :, ok]
             bad = todo[~ok]
             h_abs[bad] = (h * _pymax(MIN_FACTOR, grow))[~ok]
             rejected[bad] = True
             todo = bad
-        if not done:
+        if not accepted.any():
             return None
-        pos = np.concatenate([d[0] for d in done])
-        self.h_abs[idx[pos]] = np.concatenate([d[5] for d in done])
-        h = np.concatenate([d[1] for d in done])
-        t_new = np.concatenate([d[6] for d in done])
-        y_new = np.concatenate([d[2] for d in done], axis=1)
-        f_new = np.concatenate([d[3] for d in done], axis=1)
-        stages = [np.concatenate([d[4][k] for d in done], axis=1) for k in range(_N + 1)]
-        return (idx[pos], t[pos], t_new, h, y[:, pos], y_new, f[:, pos], f_new, stages,
-                mp[pos])
+        if not accepted.all():
+            pos = np.flatnonzero(accepted)
+            idx, t, y, f, mp = idx[pos], t[pos], y[:, pos], f[:, pos], mp[pos]
+            y_new, t_new, h_used, h_next = y_new[:, pos], t_new[pos], h_used[pos], h_next[pos]
+            stages = stages[:, :, pos]
+        self.h_abs[idx] = h_next
+        return idx, t, t_new, h_used, y, y_new, f, stages, mp
 
-    def _dense(self, mp, t_old, h, y_old, y_new, f_old, f_new, stages):
+    def _sub(self, idx):
+        """Return the sliding members' parameters for members idx (all: no copy)."""
+        if idx.size == self.n:
+            return self._slide_all
+        return _Struct(**{k: getattr(self.mp, k)[idx] for k in _SLIDE_KEYS})
+
+    def _dense(self, mp, h, y_old, y_new, f_old, f_new, stages):
         """Return the interpolant's coefficients (7, 4, n), as integrator.DenseStep._build."""
-        stages = list(stages)
-        for a in _A_EXTRA:
-            stages.append(self._rhs(mp, _combine(y_old, h, a, stages)))
+        for s in range(_N + 1, _N_ALL):
+            stages[s] = self._rhs(mp, _advance(y_old, h, _dot(_A_DENSE[s], stages[:s])))
         dy = y_new - y_old
-        coeffs = [dy, h * f_old - dy, 2.0 * dy - h * (f_new + f_old)]
-        extra = np.tensordot(_D_MATRIX, np.array(stages), axes=(1, 0))
-        return np.concatenate((np.array(coeffs), h * extra))
+        coeffs = np.empty((7,) + dy.shape)
+        coeffs[0], coeffs[1], coeffs[2] = dy, h * f_old - dy, 2.0 * dy - h * (f_new + f_old)
+        coeffs[3:] = h * _dot(_D_MATRIX, stages)
+        return coeffs
 
     def _sliding_events(self, idx, mp, dense, t_old, h):
         """Find the first event crossing at the interior points of each member's step."""
-        times = [t_old + frac * h for frac in INTERIOR] + [dense.t_new]
-        g_old = self.g[:, idx]
-        hit = np.zeros(idx.size, dtype=bool)
-        hit_t = np.zeros(idx.size)
-        hit_kind = np.full(idx.size, -1)
-        for k in range(1, len(times)):
-            g_new = self._sliding_g(mp, dense(times[k]))
-            crossed = self._crossed(_SLIDING_EVENTS, g_old, g_new) & ~hit
-            if crossed.any():
-                first = crossed.any(axis=0)
-                sel = np.flatnonzero(first)
-                t_hit, kind = self._earliest(
-                    crossed[:, sel], times[k - 1][sel], times[k][sel],
-                    lambda s, j: self._sliding_g(mp[sel[j]], dense.at(s, sel[j])),
-                    _SLIDING_EVENTS)
-                hit[sel], hit_t[sel], hit_kind[sel] = True, t_hit, kind
-            g_old = np.where(hit, g_old, g_new)
-        self.g[:, idx] = g_old
-        t_end = np.where(hit, hit_t, dense.t_new)
-        self.t_end[idx] = t_end
+        n = idx.size
+        times = np.array([t_old + frac * h for frac in INTERIOR] + [dense.t_new])
+        states = np.empty((4, len(INTERIOR), n))
+        states[:, :-1] = (_dot(_INTERIOR_WEIGHTS, dense.coeffs) + dense.y_old).transpose(1, 0, 2)
+        states[:, -1] = dense.y_new
+        g = np.empty((4, len(INTERIOR) + 1, n))
+        g[:, 0] = self.g[:, idx]
+        g[:, 1:] = self._sliding_g(mp, states)
+        crossed = self._crossed(_SLIDING_EVENTS, g[:, :-1], g[:, 1:])  # (event, interval, n)
+        in_interval = crossed.any(axis=0)
+        hit = in_interval.any(axis=0)
+        self.g[:, idx] = g[:, -1]
+        self.t_end[idx] = dense.t_new
         if hit.any():
             sel = np.flatnonzero(hit)
-            self._set_pending(idx[sel], hit_kind[sel], hit_t[sel], dense.at(hit_t[sel], sel))
+            k = np.argmax(in_interval[:, sel], axis=0)  # the first interval with a crossing
+            t_hit, kind = self._earliest(
+                crossed[:, k, sel], times[k, sel], times[k + 1, sel],
+                lambda s, j: self._sliding_g(mp[sel[j]], dense.at(s, sel[j])),
+                _SLIDING_EVENTS)
+            self.t_end[idx[sel]] = t_hit
+            self._set_pending(idx[sel], kind, t_hit, dense.at(t_hit, sel))
         ended = ~hit & (dense.t_new >= self.t_bound[idx])
         if ended.any():
             sel = np.flatnonzero(ended)
