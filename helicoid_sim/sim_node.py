@@ -32,6 +32,7 @@ from helicoid_sim.core.params import checked
 from helicoid_sim.core.results import ERROR
 from helicoid_sim.node_params import NODE_PARAMETERS, READ_ONLY
 from helicoid_sim.realtime import RealTimeClock, Ticker
+from helicoid_sim.topics import message_class, TOPICS
 from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
                                 SetParametersResult)
 import rclpy
@@ -139,11 +140,8 @@ class SimNode(Node):
         self._published = False  # whether a state went out at _last_ns
         self._changed = False  # whether a change made a new state since
 
-        self._pub_pose = self._publisher(PoseStamped, 'pose')
-        self._pub_velocity = self._publisher(TwistStamped, 'velocity')
-        self._pub_normal_force = self._publisher(Float64, 'normal_force')
-        self._pub_lift_height = self._publisher(Float64, 'lift_height')
-        self._pub_phase = self._publisher(String, 'phase')
+        self._pubs = {topic.name: self._publisher(message_class(topic.type), topic.name)
+                      for topic in TOPICS}
         self._pub_clock = (self.create_publisher(ClockMsg, '/clock', state_qos())
                            if values['publish_clock'] else None)
 
@@ -423,11 +421,11 @@ class SimNode(Node):
             twist.twist.linear.x = sample.vx
             twist.twist.linear.y = sample.vy
             twist.twist.linear.z = sample.vz
-            self._pub_pose.publish(pose)
-            self._pub_velocity.publish(twist)
-            self._pub_normal_force.publish(Float64(data=sample.normal_force))
-            self._pub_lift_height.publish(Float64(data=sample.lift_height))
-        self._pub_phase.publish(String(data=phase))
+            self._pubs['pose'].publish(pose)
+            self._pubs['velocity'].publish(twist)
+            self._pubs['normal_force'].publish(Float64(data=sample.normal_force))
+            self._pubs['lift_height'].publish(Float64(data=sample.lift_height))
+        self._pubs['phase'].publish(String(data=phase))
 
     def _publisher(self, msg_type, topic: str):
         return self.create_publisher(

@@ -154,10 +154,9 @@ def make_node(context, monkeypatch, overrides=(), simulator=None):
         monkeypatch.setattr(sim_node, 'Simulator', simulator)
     node = sim_node.SimNode(context=context, parameter_overrides=list(overrides))
     # The ticks are not started (start_ticking): the test calls the tick itself.
-    node.recorders = {}
-    for name in ('pose', 'velocity', 'normal_force', 'lift_height', 'phase', 'clock'):
-        node.recorders[name] = Recorder()
-        setattr(node, f'_pub_{name}', node.recorders[name])
+    node.recorders = {name: Recorder() for name in node._pubs}
+    node._pubs = dict(node.recorders)
+    node.recorders['clock'] = node._pub_clock = Recorder()
     return node
 
 

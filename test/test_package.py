@@ -15,6 +15,7 @@ import subprocess
 import sys
 
 from helicoid_sim.core import PARAMETERS
+from helicoid_sim.topics import TOPICS
 import node_harness as harness
 import pytest
 
@@ -124,8 +125,9 @@ def test_readme_documents_every_parameter_with_its_default_and_unit():
                   'applies at once' if spec.live or spec in NODE_PARAMETERS else
                   'restarts the particle')
         assert row[6] == change, row
-    for topic in ('pose', 'velocity', 'normal_force', 'lift_height', 'phase', '/clock'):
-        assert f'`{topic}`' in readme
+    for topic in TOPICS:  # every topic the node publishes has a README row with its type
+        assert f'| `{topic.name}` | {topic.type} |' in readme, topic.name
+    assert '| `/clock` | rosgraph_msgs/msg/Clock |' in readme
     for command in ('make test', 'make run', 'colcon build', 'source install/setup.bash',
                     'ros2 run helicoid_sim sim_node --ros-args --params-file',
                     'ros2 bag record'):

@@ -1,0 +1,76 @@
+"""
+The offline command line of helicoid_sim: ``helicoid-sim COMMAND``.
+
+Runs the physics core without ROS. It reads the node's params files and parameter names, so
+one file configures both::
+
+    helicoid-sim simulate --params-file config/closed.yaml --duration 1 --output traj.csv
+    helicoid-sim simulate -p omega:=20 -p casing:=false --duration 1 --output traj.csv
+    helicoid-sim params
+
+Each subcommand is a module of this package with ``add_parser(commands, formatter)`` and
+``run(args) -> int``, listed in COMMANDS; heavy imports happen inside ``run``, so that every
+command starts fast.
+
+Exit codes: 0 done (a terminal event such as reaching the shaft may end a run early: that is a
+result, not an error); 1 a run failed (state no longer finite; what was computed is written)
+or an output could not be written; 2 bad input, reported in one line on stderr before
+anything runs or is written; 130 and 143 on SIGINT and SIGTERM. Outputs are written to a
+temporary file beside the target and renamed into place, so no run leaves a partial file.
+
+"""
+
+from importlib import import_module
+import sys
+
+from .common import Formatter, Parser, PROG, RunError, Terminated, UsageError
+
+# The subcommands, in the order --help lists them: module names in this package.
+COMMANDS = ('simulate', 'params')
+
+
+def _modules():
+    return [import_module(f'{__name__}.{name}') for name in COMMANDS]
+
+
+def build_parser():
+    """Return the argument parser of ``helicoid-sim`` (defaults shown in --help)."""
+    parser = Parser(prog=PROG, formatter_class=Formatter,
+                    description='Simulate a particle on the rotating blade of a vertical '
+                                'screw conveyor, offline (no ROS needed).')
+    commands = parser.add_subparsers(dest='command', metavar='COMMAND', parser_class=Parser)
+    commands.required = True
+    for module in _modules():
+        module.add_parser(commands, Formatter).set_defaults(run=module.run)
+    return parser
+
+
+def main(argv=None) -> int:
+    """
+    Run the command line with argv (default: sys.argv[1:]) and return the exit code.
+
+    0: done; 1: a run failed or an output could not be written; 2: bad input (one line on
+    stderr, nothing written); 130, 143: interrupted by SIGINT, SIGTERM.
+
+    """
+    try:
+        args = build_parser().parse_args(argv)
+        return args.run(args)
+    except UsageError as error:
+        print(f'{PROG}: error: {error}', file=sys.stderr)
+        return 2
+    except RunError as error:
+        print(f'{PROG}: error: {error}', file=sys.stderr)
+        return 1
+    except Terminated:
+        print(f'{PROG}: terminated', file=sys.stderr)
+        return 143
+    except SystemExit as done:  # --help prints and exits through argparse
+        return done.code if isinstance(done.code, int) else 0
+    except KeyboardInterrupt:
+        print(f'{PROG}: interrupted', file=sys.stderr)
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,216 @@
+"""
+What every ``helicoid-sim`` subcommand shares: errors, argument parsing, parameters, outputs.
+
+Errors map to exit codes in ``helicoid_sim.cli.main``: UsageError 2 (bad input, one line on
+stderr, nothing written), RunError 1 (a run that could not finish), Terminated 143 (SIGTERM).
+Outputs go to a temporary file beside each target, renamed into place at the end, so no
+command ever leaves a partial file.
+
+"""
+
+import argparse
+from contextlib import contextmanager
+import math
+import os
+import signal
+import tempfile
+import threading
+
+PROG = 'helicoid-sim'
+
+
+class UsageError(Exception):
+    """Bad input on the command line: reported in one line, exit code 2."""
+
+
+class RunError(Exception):
+    """A run that could not finish (an output could not be written): one line, exit code 1."""
+
+
+class Terminated(Exception):
+    """SIGTERM arrived: stop, removing temporary files on the way out."""
+
+
+class Formatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Show defaults in --help, except where there is none to show."""
+
+    def _get_help_string(self, action):
+        if action.default in (None, [], False):
+            return action.help
+        return super()._get_help_string(action)
+
+
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line (no usage block), for main to report."""
+
+    def error(self, message):
+        raise UsageError(f'{message} (see {PROG} {self._subcommand()}--help)')
+
+    def _subcommand(self):
+        words = self.prog.split()
+        return ' '.join(words[1:]) + ' ' if len(words) > 1 else ''
+
+
+def add_params_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add --params-file and -p, which set the model's parameters as for the ROS node."""
+    parser.add_argument('--params-file', metavar='FILE.yaml', action='append', default=[],
+                        help='ROS 2 params file (helicoid_sim: or /**: ros__parameters:); '
+                             'may be repeated, later files win')
+    parser.add_argument('-p', '--param', metavar='NAME:=VALUE', action='append',
+                        default=[], dest='overrides',
+                        help='set one parameter, value typed as ROS types YAML (10, 1e-3, '
+                             'true, open); may be repeated, applied after the files')
+
+
+def resolve_params(files, overrides):
+    """
+    Return validated Params (defaults, files, -p in order) and the node-only names seen.
+
+    A value the model refuses raises UsageError with the core's one-line reason.
+
+    """
+    from ..core import ParameterError, Params
+    from ..params_file import load_params_file, parse_override, split_node_only
+    try:
+        values = {}
+        for path in files:
+            values.update(load_params_file(path))
+        for text in overrides:
+            name, value = parse_override(text)
+            values[name] = value
+        core, node_only = split_node_only(values)  # node-only names configure sim_node only
+        return Params.from_flat(core), sorted(node_only)
+    except ParameterError as error:
+        raise UsageError(str(error)) from None
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated()
+
+
+@contextmanager
+def sigterm_unwinds():
+    """Within the block, SIGTERM raises Terminated, so finally clauses remove temporaries."""
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+class Outputs:
+    """
+    Output files written all-or-nothing: temporary files beside each target, renamed at the end.
+
+    Creating the temporary files first checks that every target can be written before the
+    simulation runs. A target that exists and is not a regular file (/dev/null, a pipe) is
+    written directly. A symbolic link is followed: the file it names is replaced.
+
+    """
+
+    def __init__(self, targets):
+        self._temps, self._targets, self._options = [], [], []
+        seen = {}
+        try:
+            for option, path in targets:
+                self._add(option, path, seen)
+        except UsageError:
+            self.discard()
+            raise
+
+    def _add(self, option, path, seen):
+        real = os.path.realpath(path)
+        if real in seen:
+            raise UsageError(f'{option} and {seen[real]} name the same file {path}')
+        seen[real] = option
+        if os.path.isdir(real):
+            raise UsageError(f'{option} {path}: is a directory')
+        temp = None
+        if not os.path.exists(real) or os.path.isfile(real):
+            try:
+                fd, temp = tempfile.mkstemp(dir=os.path.dirname(real), suffix='.tmp',
+                                            prefix=f'.{os.path.basename(real)}.')
+            except OSError as error:
+                raise UsageError(f'{option} {path}: cannot write there: '
+                                 f'{error.strerror or error}') from None
+            os.close(fd)
+        elif not os.access(real, os.W_OK):
+            raise UsageError(f'{option} {path}: not writable')
+        self._temps.append(temp)
+        self._targets.append(real)
+        self._options.append(f'{option} {path}')
+
+    def path(self, index) -> str:
+        """Return the file to fill for target number index (its temporary file)."""
+        return self._temps[index] or self._targets[index]
+
+    def write(self, index, writer, mode='w'):
+        """Fill target number index (its temporary file), calling writer(stream) on it."""
+        encoding = None if 'b' in mode else 'utf-8'
+        newline = None if 'b' in mode else ''
+        try:
+            with open(self.path(index), mode, encoding=encoding, newline=newline) as stream:
+                writer(stream)
+        except OSError as error:
+            raise RunError(f'{self._options[index]}: cannot write: '
+                           f'{error.strerror or error}') from None
+
+    def commit(self):
+        """Give the files the mode a new file gets, and rename each onto its target."""
+        umask = os.umask(0)
+        os.umask(umask)
+        try:
+            for index, (temp, target) in enumerate(zip(self._temps, self._targets)):
+                if temp is not None:
+                    os.chmod(temp, 0o666 & ~umask)
+                    os.replace(temp, target)
+                    self._temps[index] = None
+        except OSError as error:
+            raise RunError(f'{self._options[index]}: cannot write: '
+                           f'{error.strerror or error}') from None
+
+    def discard(self):
+        """Remove the temporary files not renamed yet."""
+        for temp in self._temps:
+            if temp is not None:
+                try:
+                    os.remove(temp)
+                except OSError:
+                    pass
+        self._temps = [None] * len(self._temps)
+
+
+def json_safe(value):
+    """Return value with numpy values as Python ones, tuples as lists, NaN and inf as None."""
+    if isinstance(value, dict):
+        return {key: json_safe(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(item) for item in value]
+    if isinstance(value, str):
+        return str(value)
+    if isinstance(value, bool) or value is None:
+        return value
+    if hasattr(value, 'tolist') and getattr(value, 'ndim', 0) > 0:  # a numpy array
+        return json_safe(value.tolist())
+    if isinstance(value, int):
+        return int(value)
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        return str(value)
+    return number if math.isfinite(number) else None
+
+
+def yaml_scalar(value) -> str:
+    """Return value as a params file would write it (true/false for booleans)."""
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    return str(value)
+
+
+def plural(count: int, word: str) -> str:
+    """Return '1 row', '2 rows'."""
+    return f'{count} {word}' if count == 1 else f'{count} {word}s'

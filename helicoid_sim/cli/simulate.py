@@ -1,0 +1,167 @@
+"""
+``helicoid-sim simulate``: one run of the physics core, written as CSV (and a JSON summary).
+
+    helicoid-sim simulate --params-file config/closed.yaml --duration 1 --output traj.csv
+
+Rows are every --dt of simulated time, interpolated on the integrator's dense output; a
+terminal event ends them early with the state at the event as the last row (exit 0).
+
+"""
+
+import math
+import sys
+
+from .common import (add_params_arguments, json_safe, Outputs, plural, PROG, resolve_params,
+                     sigterm_unwinds, UsageError)
+
+DEFAULT_DT = 0.001  # seconds between output rows
+MAX_ROWS = 10_000_000  # more output rows than this is taken for a mistake in --dt
+
+
+def add_parser(commands, formatter):
+    """Add the ``simulate`` subcommand to the subparsers ``commands``; return its parser."""
+    simulate = commands.add_parser(
+        'simulate', formatter_class=formatter,
+        help='run one simulation and write its trajectory as CSV',
+        description='Run one simulation and write its trajectory as CSV (SI units). '
+                    'Parameters: the core defaults, then each --params-file in order, then '
+                    'each -p in order; names as for the ROS node (helicoid-sim params lists '
+                    'them). Node-only parameters (rate_hz, frame_id, ...) are accepted and '
+                    'ignored.',
+        epilog='A terminal event (casing, hole, shaft, end_time) may end the run before '
+               '--duration; the CSV then ends with the state at the event, and the exit '
+               'code is 0.')
+    add_params_arguments(simulate)
+    simulate.add_argument('--duration', metavar='T', type=float, required=True,
+                          help='simulated time to run, s')
+    simulate.add_argument('--dt', metavar='DT', type=float, default=DEFAULT_DT,
+                          help='interval between output rows, s (the integrator takes its '
+                               'own steps; rows are interpolated on its dense output)')
+    simulate.add_argument('--output', metavar='traj.csv', required=True,
+                          help='trajectory CSV to write: header line, then one row per '
+                               'output time')
+    simulate.add_argument('--summary', metavar='summary.json', default=None,
+                          help='JSON summary to write: parameters, events, end phase, status')
+    simulate.add_argument('-q', '--quiet', action='store_true',
+                          help='print nothing on success')
+    return simulate
+
+
+def run(args) -> int:
+    """Run the simulation, write its outputs all-or-nothing; return the exit code."""
+    from ..core import ParameterError
+    params, ignored = resolve_params(args.params_file, args.overrides)
+    t_eval = _output_times(args.duration, args.dt)
+    outputs = None
+    # On SIGTERM, unwind through the finally below, which removes the temporary files.
+    with sigterm_unwinds():
+        try:
+            outputs = Outputs([('--output', args.output)] +
+                              ([('--summary', args.summary)] if args.summary else []))
+            try:
+                trajectory, rows = _run(params, args.duration, t_eval)
+            except ParameterError as error:
+                raise UsageError(str(error)) from None
+            outputs.write(0, lambda stream: _write_csv(stream, rows))
+            if args.summary:
+                outputs.write(1, lambda stream: _write_summary(
+                    stream, params, ignored, args, trajectory, rows))
+            outputs.commit()
+        finally:
+            if outputs is not None:
+                outputs.discard()
+    count, last = len(rows['t']), _row(rows, -1)
+    failed = trajectory.phase == 'error'
+    if failed:
+        print(f'{PROG}: integration failed at t = {last["t"]:.6g} s: {trajectory.message}',
+              file=sys.stderr)
+    elif not args.quiet:
+        print(f'{plural(count, "row")} to {args.output}: end phase {trajectory.phase} '
+              f'at t = {last["t"]:.6g} s, lift height {last["lift_height"]:.6g} m, '
+              f'{plural(len(trajectory.events), "event")}')
+    return 1 if failed else 0
+
+
+def _output_times(duration: float, dt: float):
+    """Return the output times 0, dt, 2 dt, ... and duration itself, s."""
+    import numpy as np
+    if not (math.isfinite(duration) and duration > 0.0):
+        raise UsageError(f'--duration must be a positive number of seconds, got {duration}')
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise UsageError(f'--dt must be a positive number of seconds, got {dt}')
+    steps = math.floor(duration / dt * (1.0 + 1e-12))
+    if steps + 2 > MAX_ROWS:
+        raise UsageError(f'--dt {dt} s over --duration {duration} s gives {steps + 1} rows, '
+                         f'more than {MAX_ROWS}; use a larger --dt')
+    times = np.arange(steps + 1) * dt
+    # Round i*dt to the decimals dt is written with, so 0.001 * 7 reads 0.007, not
+    # 0.007000000000000001 (a sub-ulp change of an output time, not of the physics).
+    decimals = _decimals(dt)
+    if decimals is not None:
+        times = np.round(times, decimals)
+    times = times[times < duration]
+    return np.append(times, duration)
+
+
+def _decimals(value: float):
+    """Return the number of decimals of value as repr writes it, or None beyond 15."""
+    mantissa, _, exponent = repr(value).partition('e')
+    decimals = len(mantissa.partition('.')[2]) - int(exponent or 0)
+    return max(decimals, 0) if decimals <= 15 else None
+
+
+def _run(params, duration, t_eval):
+    """
+    Run the simulation; return the trajectory and its rows (Sample field -> array).
+
+    The core ends the rows at a terminal event, with the state there as the last row, and
+    after a failure holds the last good state.
+
+    """
+    from ..core import Simulator
+    from ..core.results import SAMPLE_FIELDS
+    trajectory = Simulator(params).run(duration, t_eval=t_eval)
+    return trajectory, {name: trajectory.column(name) for name in SAMPLE_FIELDS}
+
+
+def _row(rows, i) -> dict:
+    """Return row i as a dict of Sample field names to values (see common.json_safe for JSON)."""
+    return {name: column[i] for name, column in rows.items()}
+
+
+def _write_csv(stream, rows, block=10000):
+    """Write the CSV_COLUMNS of every row, floats at full precision (repr), block by block."""
+    from ..core import CSV_COLUMNS
+    stream.write(','.join(CSV_COLUMNS) + '\n')
+    for start in range(0, len(rows['t']), block):
+        columns = [_csv_strings(name, rows[name][start:start + block]) for name in CSV_COLUMNS]
+        stream.writelines(','.join(fields) + '\n' for fields in zip(*columns))
+
+
+def _csv_strings(name, column):
+    values = column.tolist()
+    return list(map(str, values)) if name == 'phase' else list(map(float.__repr__, values))
+
+
+def _write_summary(stream, params, ignored, args, trajectory, rows):
+    import json
+    from dataclasses import asdict
+    last = _row(rows, -1)
+    summary = {
+        'parameters': params.flat(),
+        'ignored_node_parameters': ignored,
+        'params_files': list(args.params_file),
+        'overrides': list(args.overrides),
+        'duration': args.duration,
+        'dt': args.dt,
+        'rows': len(rows['t']),
+        'end_phase': trajectory.phase,
+        'end_time': last['t'],
+        'final_state': last,
+        'status': trajectory.status,
+        'message': trajectory.message,
+        'events': [{'type': event.type, 't': event.t, 'detail': event.detail,
+                    'state': asdict(event.sample)} for event in trajectory.events],
+    }
+    json.dump(json_safe(summary), stream, indent=2, allow_nan=False)
+    stream.write('\n')

@@ -1,0 +1,50 @@
+"""
+The node's topics in one table: name, message type, QoS kind and meaning.
+
+The node creates its publishers from it, and whatever records or replays the node's output
+(a recorder, an offline bag writer, the README) reads the same table. Names are relative, as
+in turtlesim, so a namespace or a remapping moves them all. No rclpy here; message classes
+are imported on demand by ``message_class``.
+
+QoS kinds: ``state``, a stream of states: reliable, keep last 10, volatile.
+
+"""
+
+from dataclasses import dataclass
+from importlib import import_module
+
+STATE = 'state'
+QOS_KINDS = (STATE,)
+
+
+@dataclass(frozen=True)
+class Topic:
+    """One published topic: relative name, ROS type name (pkg/msg/Type), QoS kind, meaning."""
+
+    name: str
+    type: str  # noqa: A003 (the ROS message type, as rosbag2 writes it)
+    qos: str
+    description: str
+
+
+TOPICS = (
+    Topic('pose', 'geometry_msgs/msg/PoseStamped', STATE,
+          'position (m) and the blade surface frame at the particle (x along the '
+          'generatrix, z along the normal)'),
+    Topic('velocity', 'geometry_msgs/msg/TwistStamped', STATE,
+          'absolute velocity, m/s (linear only)'),
+    Topic('normal_force', 'std_msgs/msg/Float64', STATE,
+          'normal reaction N of the blade, N (0 in flight)'),
+    Topic('lift_height', 'std_msgs/msg/Float64', STATE,
+          'z - z0 from the start point, m'),
+    Topic('phase', 'std_msgs/msg/String', STATE,
+          'the phase: a contact phase while moving, or the terminal phase that ended the run'),
+)
+
+BY_NAME = {topic.name: topic for topic in TOPICS}
+
+
+def message_class(type_name: str):
+    """Return the message class of a ROS type name such as 'std_msgs/msg/Float64'."""
+    package, kind, name = type_name.split('/')
+    return getattr(import_module(f'{package}.{kind}'), name)
