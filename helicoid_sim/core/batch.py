@@ -25,10 +25,9 @@ import math
 from typing import Mapping, Sequence
 
 import numpy as np
-
-from . import dynamics, geometry, results
 from scipy.integrate._ivp import dop853_coefficients as _c
 
+from . import dynamics, geometry, results
 from .integrator import _D_MATRIX, _N, ERROR_EXPONENT, MAX_FACTOR, MIN_FACTOR, SAFETY
 from .params import ParameterError, Params, SPECS
 from .phases import EDGE_TOL, INTERIOR, STOP_SPEED, TIME_TOL
@@ -176,6 +175,9 @@ def members_from_values(base: Params, values: Mapping[str, Sequence] = None) -> 
     """
     values = dict(values or {})
     flat = base.flat()
+    for name in values:
+        if name not in flat:
+            raise ParameterError(f'unknown parameter {name!r}; known: {", ".join(flat)}')
     n = max([np.size(v) for v in values.values()] + [1])
     cols = {}
     for name in flat:
@@ -383,7 +385,7 @@ class Batch:
             self._handle(np.flatnonzero(due))
 
     def positions(self, t: float = None) -> np.ndarray:
-        """Return the absolute positions (m), shape (3, n), at time t (default: now)."""
+        """Return the absolute position (m) of every member, shape (3, n), at t (s; now)."""
         t = self.t if t is None else t
         out = self.held_pos.copy()
         for phase in (SLIDING, STUCK, FLIGHT):
@@ -536,7 +538,7 @@ class Batch:
             self._enter_contact(idx[stop], t[stop], rest)
 
     def _hold(self, idx, kind, t, y):
-        """A terminal event: the member's position there is held from then on."""
+        """End the members' runs at a terminal event; hold their positions from then on."""
         pos = np.empty((3, idx.size))
         for phase in (SLIDING, STUCK, FLIGHT):
             sel = self.phase[idx] == phase
@@ -564,7 +566,7 @@ class Batch:
                           pos[0].copy(), pos[1].copy(), pos[2].copy()))
 
     def _fail(self, idx, why_t):
-        """The step size underflowed or the state stopped being finite: phase error."""
+        """End the members' runs in phase error (step size underflow, state not finite)."""
         pos = self._position_on_blade(self.mp[idx], self.t_end[idx], self.y[:, idx])
         self.phase[idx] = HELD
         self.terminal[idx] = results.ERROR

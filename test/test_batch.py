@@ -1,0 +1,126 @@
+"""The batch engine against the single-particle Simulator, member by member."""
+
+from helicoid_sim.core import ParameterError, Params, Simulator
+from helicoid_sim.core.batch import Batch, members_from_params, members_from_values
+import numpy as np
+import pytest
+
+T_END = 0.6
+T_EVAL = np.linspace(0.0, T_END, 13)
+POSITION_TOL = 1e-9  # m
+TIME_TOL = 1e-9  # s
+
+# Members chosen (from a seeded search with the Simulator) to meet the rarer events.
+SPECIAL = [
+    # At rest on the vertical inner edge of an open blade: lift-off, flight, landing.
+    {'helicoid_type': 'open', 'inner_radius': 0.03, 'helix_angle_deg': 32.5,
+     'omega': 6.07, 'friction': 0.143, 'start_radius': 0.0338, 'start_u_dot': -0.233,
+     'start_alpha_dot': -5.49},
+    {'helicoid_type': 'closed', 'inner_radius': 0.03, 'helix_angle_deg': 33.9,
+     'omega': -2.53, 'friction': 0.247, 'start_radius': 0.0774, 'start_u_dot': -0.878,
+     'start_alpha_dot': 3.34},
+    {'helicoid_type': 'open', 'inner_radius': 0.01, 'helix_angle_deg': 39.5,
+     'omega': -9.02, 'friction': 0.128, 'start_radius': 0.0165, 'start_u_dot': -0.375,
+     'start_alpha_dot': 3.63},
+    # A hop under the next turn of a flat blade.
+    {'helicoid_type': 'open', 'inner_radius': 0.01, 'helix_angle_deg': 2.196284317504552,
+     'omega': -12.206932838475531, 'friction': 0.06087352566405486,
+     'start_radius': 0.019309844698142994, 'casing': False,
+     'start_u_dot': -1.7225508301479648, 'start_alpha_dot': 83.09287942478164},
+    # A stationary blade: slides down, stops and sticks.
+    {'omega': 0.0, 'start_radius': 0.05, 'helix_angle_deg': 20.0, 'casing': False},
+    # The paper's open start at rest on the inner edge.
+    {'helicoid_type': 'open', 'inner_radius': 0.03, 'start_radius': 0.03, 'omega': 10.0},
+]
+
+
+def random_members(seed: int, count: int) -> list:
+    """Return a seeded, varied set of flat parameter dicts."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(count):
+        kind = str(rng.choice(['closed', 'open']))
+        inner = float(rng.choice([0.0, 0.02, 0.03] if kind == 'closed' else [0.02, 0.03]))
+        out.append({
+            'helicoid_type': kind, 'inner_radius': inner,
+            'helix_angle_deg': float(rng.uniform(3, 35)), 'omega': float(rng.uniform(-5, 30)),
+            'friction': float(rng.uniform(0.05, 0.8)), 'start_angle': float(rng.uniform(-3, 3)),
+            'start_radius': float(rng.uniform(max(inner, 0.001), 0.1)),
+            'casing': bool(rng.random() < 0.8), 'end_time': float(rng.choice([0.0, 0.3])),
+            'start_u_dot': float(rng.choice([0.0, rng.uniform(-0.3, 0.3)]))})
+    return out
+
+
+@pytest.fixture(scope='module')
+def runs():
+    params = [Params.from_flat(v) for v in SPECIAL + random_members(3, 60)]
+    batch = Batch(members_from_params(params)).run(T_END, T_EVAL)
+    singles = []
+    for p in params:
+        sim = Simulator(p)
+        singles.append([sim.advance_to(t) for t in T_EVAL] + [sim])
+    return params, batch, singles
+
+
+def test_the_members_meet_every_kind_of_phase_and_event(runs):
+    _, batch, _ = runs
+    kinds = set(batch.events['type'].tolist()) | set(batch.phase.tolist())
+    needed = {'lift_off', 'landing', 'stick', 'stuck', 'sliding', 'at_casing', 'in_hole',
+              'at_shaft', 'under_blade', 'end_time', 'ended'}
+    assert needed <= kinds, needed - kinds
+
+
+def test_positions_equal_the_simulator_member_by_member(runs):
+    params, batch, singles = runs
+    for i, samples in enumerate(singles):
+        for k, sample in enumerate(samples[:-1]):
+            got = (batch.x[k, i], batch.y[k, i], batch.z[k, i])
+            assert np.allclose(got, (sample.x, sample.y, sample.z), rtol=0.0,
+                               atol=POSITION_TOL), (i, T_EVAL[k], params[i].flat())
+
+
+def test_events_and_end_phases_equal_the_simulator(runs):
+    params, batch, singles = runs
+    for i, samples in enumerate(singles):
+        sim = samples[-1]
+        sim.run(T_END, [T_END])  # handles an event at T_END exactly, as Batch.run does
+        expected = [(e.type, e.t) for e in sim.events]
+        got = batch.member_events(i)
+        assert [k for k, _ in got] == [k for k, _ in expected], (i, got, expected)
+        assert np.allclose([t for _, t in got], [t for _, t in expected], rtol=0.0,
+                           atol=TIME_TOL), i
+        assert batch.phase[i] == sim.phase, i
+
+
+def test_advance_to_in_small_steps_gives_the_same_run():
+    params = [Params.from_flat(v) for v in SPECIAL]
+    batch = Batch(members_from_params(params))
+    for t in np.linspace(0.0, 0.3, 31):
+        batch.advance_to(t)
+    whole = Batch(members_from_params(params)).run(0.3)
+    assert np.allclose(batch.positions(), np.array([whole.x[-1], whole.y[-1], whole.z[-1]]),
+                       rtol=0.0, atol=POSITION_TOL)
+
+
+def test_refeed_restarts_a_member_like_a_fresh_simulator_later():
+    base = Params.from_flat({'omega': 10.0, 'casing': True})
+    batch = Batch(members_from_values(base, {'start_angle': np.zeros(3)}))
+    batch.advance_to(0.1)
+    batch.refeed(np.array([1]), np.array([0.7]))
+    batch.advance_to(0.3)
+    # The refed member started at t = 0.1 with start_angle 0.7 on a blade turned by then;
+    # its blade coordinates are those of a fresh run of 0.2 s, so its lift is the same.
+    fresh = Simulator(base.with_values(start_angle=0.7)).advance_to(0.2)
+    z = batch.positions()[2, 1]
+    assert abs((z - base.blade.p * 0.7) - fresh.lift_height) < POSITION_TOL
+    assert np.isclose(np.hypot(*batch.positions()[:2, 1]), fresh.rho, rtol=0, atol=1e-9)
+
+
+def test_values_are_checked_like_params():
+    base = Params()
+    with pytest.raises(ParameterError, match='member 2: omega'):
+        members_from_values(base, {'omega': [1.0, 2.0, 5000.0]})
+    with pytest.raises(ParameterError, match='member 1: inner_radius'):
+        members_from_values(base, {'inner_radius': [0.03, 0.2]})
+    with pytest.raises(ParameterError, match='unknown parameter'):
+        members_from_values(base, {'omegaa': [1.0]})
