@@ -1,0 +1,308 @@
+"""
+``helicoid-sim sweep``: a grid of parameter sets, run together by the batch engine.
+
+    helicoid-sim sweep -s omega=0:30:61 -s helix_angle_deg=5:30:26 --duration 1 \\
+        --output sweep.csv --heatmap sweep.png
+
+Each ``-s NAME=START:STOP:COUNT`` (numpy linspace: COUNT values from START to STOP, both
+included) or ``-s NAME=A,B,C`` (a list, values typed as for -p) is an axis; the members are
+every combination (the first axis varies slowest). Base parameters come from --params-file and
+-p as for ``simulate``. One CSV row per member: the swept values, then
+
+- ``lift_height``: z - z0 at --duration (m), or where a terminal event held the particle;
+- ``casing_time``, ``casing_height``: time (s) and lift height (m) at which it reached the
+  casing (at_casing), empty when it did not;
+- ``end_phase``, ``end_time``: the phase at the end, and when the run ended (s);
+- ``mean_lift_speed``: lift_height / end_time (m/s).
+
+Members run in chunks; the rows of each finished chunk are written at once, so an interrupt
+(Ctrl-C, SIGTERM) keeps the finished chunks in a complete file (exit 130 or 143).
+
+"""
+
+import math
+import sys
+import time
+
+from .common import (add_params_arguments, Outputs, plural, PROG, resolve_params, RunError,
+                     sigterm_unwinds, Terminated, UsageError)
+
+RESULT_COLUMNS = ('lift_height', 'casing_time', 'casing_height', 'end_phase', 'end_time',
+                  'mean_lift_speed')
+MAX_MEMBERS = 10_000_000
+DEFAULT_CHUNK = 2000
+
+
+def add_parser(commands, formatter):
+    """Add the ``sweep`` subcommand to the subparsers ``commands``; return its parser."""
+    sweep = commands.add_parser(
+        'sweep', formatter_class=formatter,
+        help='run a grid of parameter sets together and write one CSV row per member',
+        description='Run every combination of the -s axes (the batch engine, all members '
+                    'together) for --duration and write one CSV row per member: the swept '
+                    'values, lift_height, casing_time, casing_height, end_phase, end_time, '
+                    'mean_lift_speed (SI units). Base parameters as for simulate.',
+        epilog='Interrupting (Ctrl-C, SIGTERM) keeps the rows of the finished chunks: the '
+               'output is then a complete CSV of fewer rows, and the exit code 130 or 143.')
+    add_params_arguments(sweep)
+    sweep.add_argument('-s', '--sweep', metavar='NAME=START:STOP:COUNT', action='append',
+                       default=[], dest='axes', required=True,
+                       help='one axis: COUNT values from START to STOP (numpy linspace), or '
+                            'NAME=A,B,C (a list); may be repeated, the grid is every '
+                            'combination')
+    sweep.add_argument('--duration', metavar='T', type=float, required=True,
+                       help='simulated time to run each member, s')
+    sweep.add_argument('--output', metavar='sweep.csv', required=True,
+                       help='CSV to write: header, then one row per member')
+    sweep.add_argument('--parquet', metavar='sweep.parquet', default=None,
+                       help='also write the rows as Parquet (needs pyarrow installed)')
+    sweep.add_argument('--heatmap', metavar='fig.png', default=None,
+                       help='plot a heat map of --value over a 2-axis grid (PNG, SVG, PDF)')
+    sweep.add_argument('--value', default='lift_height', choices=('lift_height',
+                       'casing_time', 'casing_height', 'end_time', 'mean_lift_speed'),
+                       help='the column the heat map shows')
+    sweep.add_argument('--chunk', metavar='N', type=int, default=DEFAULT_CHUNK,
+                       help='members per chunk (written as each chunk finishes)')
+    sweep.add_argument('-q', '--quiet', action='store_true',
+                       help='print nothing on success, and no progress bar')
+    return sweep
+
+
+def parse_axis(text: str):
+    """Return (name, values) of one ``NAME=START:STOP:COUNT`` or ``NAME=A,B,C`` axis."""
+    import numpy as np
+    from ..core import ParameterError
+    from ..core.params import SPECS
+    from ..params_file import parse_override
+    name, sep, spec = text.partition('=')
+    name = name.strip()
+    if not sep or not name or not spec:
+        raise UsageError(f'-s {text}: expected NAME=START:STOP:COUNT or NAME=A,B,C')
+    if name not in SPECS:
+        raise UsageError(f'-s {text}: unknown parameter {name!r}; see {PROG} params')
+    parts = spec.split(':')
+    if len(parts) == 3:
+        try:
+            start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
+        except ValueError:
+            raise UsageError(f'-s {text}: START and STOP must be numbers, COUNT an '
+                             'integer') from None
+        if SPECS[name].type is not float:
+            raise UsageError(f'-s {text}: {name} is not a number; give a list A,B')
+        if count < 1 or not (math.isfinite(start) and math.isfinite(stop)):
+            raise UsageError(f'-s {text}: COUNT must be at least 1, START and STOP finite')
+        return name, np.linspace(start, stop, count).tolist()
+    if len(parts) != 1:
+        raise UsageError(f'-s {text}: expected NAME=START:STOP:COUNT or NAME=A,B,C')
+    values = []
+    for item in spec.split(','):
+        try:
+            values.append(parse_override(f'{name}:={item.strip()}')[1])
+        except ParameterError as error:
+            raise UsageError(f'-s {text}: {error}') from None
+    return name, values
+
+
+def grid(axes):
+    """Return {name: values per member} for every combination of the axes (first slowest)."""
+    import itertools
+    names = [name for name, _ in axes]
+    if len(set(names)) != len(names):
+        raise UsageError('-s names a parameter twice')
+    total = math.prod(len(values) for _, values in axes)
+    if total > MAX_MEMBERS:
+        raise UsageError(f'the grid has {total} members, more than {MAX_MEMBERS}')
+    combos = list(itertools.product(*[values for _, values in axes]))
+    return {name: [c[i] for c in combos] for i, name in enumerate(names)}
+
+
+def run(args) -> int:
+    """Run the sweep chunk by chunk, writing rows as chunks finish; return the exit code."""
+    from ..core import ParameterError
+    from ..core.batch import members_from_values
+    base, _ = resolve_params(args.params_file, args.overrides)
+    if not (math.isfinite(args.duration) and args.duration > 0.0):
+        raise UsageError(f'--duration must be a positive number of seconds, got '
+                         f'{args.duration}')
+    if args.chunk < 1:
+        raise UsageError(f'--chunk must be at least 1, got {args.chunk}')
+    axes = [parse_axis(text) for text in args.axes]
+    if args.heatmap and (len(axes) != 2 or min(len(v) for _, v in axes) < 2):
+        raise UsageError('--heatmap needs exactly two -s axes of at least 2 values each')
+    if args.parquet:
+        _require_pyarrow()
+    values = grid(axes)
+    try:
+        members = members_from_values(base, values)
+    except ParameterError as error:
+        raise UsageError(str(error)) from None
+    targets = [('--output', args.output)]
+    targets += [('--parquet', args.parquet)] if args.parquet else []
+    with sigterm_unwinds():
+        outputs = figure = None
+        try:
+            outputs = Outputs(targets)
+            # The figure apart: an interrupted sweep keeps its rows, but draws no figure.
+            figure = Outputs([('--heatmap', args.heatmap)]) if args.heatmap else None
+            rows = _run_chunks(outputs, figure, members, values, args)
+        finally:
+            for out in (outputs, figure):
+                if out is not None:
+                    out.discard()
+    if not args.quiet:
+        phases = _count(rows['end_phase'])
+        print(f'{plural(len(rows["end_phase"]), "member")} to {args.output}: end phases '
+              + ', '.join(f'{name} {count}' for name, count in phases))
+    return 0
+
+
+def _run_chunks(outputs, figure, members, values, args):
+    """Run and write chunk by chunk; on an interrupt, commit the finished rows and re-raise."""
+    names = list(values)
+    header = names + list(RESULT_COLUMNS)
+    total = len(members)
+    rows = {name: [] for name in header}
+    progress = _Progress(total, enabled=not args.quiet and sys.stderr.isatty())
+    try:
+        with open(outputs.path(0), 'w', encoding='utf-8', newline='') as stream:
+            stream.write(','.join(header) + '\n')
+            stream.flush()
+            for start in range(0, total, args.chunk):
+                chunk = _run_chunk(members, start, min(start + args.chunk, total),
+                                   args.duration)
+                for name in names:
+                    chunk[name] = values[name][start:start + len(chunk['end_phase'])]
+                _write_rows(stream, header, chunk)
+                for name in header:
+                    rows[name].extend(chunk[name])
+                progress.update(len(rows['end_phase']))
+    except OSError as error:
+        raise RunError(f'--output {args.output}: cannot write: '
+                       f'{error.strerror or error}') from None
+    except (KeyboardInterrupt, Terminated):
+        progress.close()
+        _finish(outputs, None, rows, header, args)
+        print(f'{PROG}: kept {plural(len(rows["end_phase"]), "finished member")} of {total} '
+              f'in {args.output}', file=sys.stderr)
+        raise
+    progress.close()
+    _finish(outputs, figure, rows, header, args)
+    return rows
+
+
+def _finish(outputs, figure, rows, header, args):
+    """Write Parquet and the heat map (figure None: none), then rename into place."""
+    if args.parquet:
+        outputs.write(1, lambda stream: _write_parquet(stream, rows, header), mode='wb')
+    outputs.commit()
+    if figure is not None:
+        _plot(figure.path(0), rows, args)
+        figure.commit()
+
+
+def _run_chunk(members, start, stop, duration):
+    """Run members[start:stop] to duration (s); return their result columns as lists."""
+    import numpy as np
+    from ..core.batch import Batch, Members
+    from dataclasses import fields
+    part = Members(**{f.name: getattr(members, f.name)[start:stop] for f in fields(Members)})
+    result = Batch(part).run(duration)
+    lift = result.lift_height[-1]
+    casing_time = result.first_event_time('at_casing')
+    casing_height = result.first_event_z('at_casing') - part.z0
+    end_time = result.t_final
+    with np.errstate(divide='ignore', invalid='ignore'):
+        speed = np.where(end_time > 0.0, lift / end_time, np.nan)
+    return {'lift_height': lift.tolist(), 'casing_time': casing_time.tolist(),
+            'casing_height': casing_height.tolist(), 'end_phase': result.phase.tolist(),
+            'end_time': end_time.tolist(), 'mean_lift_speed': speed.tolist()}
+
+
+def _cell(value) -> str:
+    if isinstance(value, str):
+        return value
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, float):
+        return '' if math.isnan(value) else float.__repr__(value)
+    return str(value)
+
+
+def _write_rows(stream, header, chunk):
+    columns = [chunk[name] for name in header]
+    # One write per chunk: an interrupt comes between chunks, never inside a row.
+    stream.write(''.join(','.join(map(_cell, row)) + '\n' for row in zip(*columns)))
+    stream.flush()
+
+
+def _require_pyarrow():
+    try:
+        import pyarrow  # noqa: F401
+        import pyarrow.parquet  # noqa: F401
+    except ImportError:
+        raise UsageError('--parquet needs pyarrow (pip install pyarrow)') from None
+
+
+def _write_parquet(stream, rows, header):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+    pq.write_table(pa.table({name: rows[name] for name in header}), stream)
+
+
+def _plot(path, rows, args):
+    import numpy as np
+    from ..plotting import figure_format, heatmap
+    axes = [parse_axis(text) for text in args.axes]
+    (x_name, x_values), (y_name, y_values) = axes
+    z = np.array(rows[args.value], dtype=float).reshape(len(x_values), len(y_values))
+    try:
+        heatmap(path, np.array(x_values, dtype=float), np.array(y_values, dtype=float), z.T,
+                x_label=_label(x_name), y_label=_label(y_name), value_label=_label(args.value),
+                title=f'{args.value} after {args.duration:g} s', fmt=figure_format(args.heatmap))
+    except OSError as error:
+        raise RunError(f'--heatmap {args.heatmap}: cannot write: '
+                       f'{error.strerror or error}') from None
+
+
+def _label(name: str) -> str:
+    """Return a column or parameter name with its unit, for a figure."""
+    from ..core.params import SPECS
+    units = {'lift_height': 'm', 'casing_time': 's', 'casing_height': 'm', 'end_time': 's',
+             'mean_lift_speed': 'm/s'}
+    unit = units.get(name) or (SPECS[name].unit if name in SPECS else '')
+    return f'{name} ({unit})' if unit else name
+
+
+def _count(phases):
+    counts = {}
+    for phase in phases:
+        counts[phase] = counts.get(phase, 0) + 1
+    return sorted(counts.items(), key=lambda item: -item[1])
+
+
+class _Progress:
+    """A one-line progress bar on stderr (a terminal only): members done, rate, time left."""
+
+    def __init__(self, total: int, enabled: bool):
+        self.total, self.enabled = total, enabled
+        self.start = time.monotonic()
+        self.update(0)
+
+    def update(self, done: int) -> None:
+        """Redraw the bar with done members finished."""
+        if not self.enabled:
+            return
+        elapsed = time.monotonic() - self.start
+        width = 30
+        filled = int(width * done / max(self.total, 1))
+        rate = done / elapsed if elapsed > 0 and done else 0.0
+        left = f', {(self.total - done) / rate:.0f} s left' if rate else ''
+        sys.stderr.write(f'\r[{"#" * filled}{"." * (width - filled)}] {done}/{self.total} '
+                         f'members, {rate:.0f}/s{left}   ')
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        """End the bar's line."""
+        if self.enabled:
+            sys.stderr.write('\n')
+            sys.stderr.flush()
