@@ -1,4 +1,4 @@
-"""
+r"""
 ``helicoid-sim sweep``: a grid of parameter sets, run together by the batch engine.
 
     helicoid-sim sweep -s omega=0:30:61 -s helix_angle_deg=5:30:26 --duration 1 \\
@@ -72,7 +72,7 @@ def parse_axis(text: str):
     """Return (name, values) of one ``NAME=START:STOP:COUNT`` or ``NAME=A,B,C`` axis."""
     import numpy as np
     from ..core import ParameterError
-    from ..core.params import SPECS
+    from ..core.params import checked, SPECS
     from ..params_file import parse_override
     name, sep, spec = text.partition('=')
     name = name.strip()
@@ -91,16 +91,20 @@ def parse_axis(text: str):
             raise UsageError(f'-s {text}: {name} is not a number; give a list A,B')
         if count < 1 or not (math.isfinite(start) and math.isfinite(stop)):
             raise UsageError(f'-s {text}: COUNT must be at least 1, START and STOP finite')
-        return name, np.linspace(start, stop, count).tolist()
-    if len(parts) != 1:
+        values = np.linspace(start, stop, count).tolist()
+    elif len(parts) == 1:
+        values = []
+        for item in spec.split(','):
+            try:
+                values.append(parse_override(f'{name}:={item.strip()}')[1])
+            except ParameterError as error:
+                raise UsageError(f'-s {text}: {error}') from None
+    else:
         raise UsageError(f'-s {text}: expected NAME=START:STOP:COUNT or NAME=A,B,C')
-    values = []
-    for item in spec.split(','):
-        try:
-            values.append(parse_override(f'{name}:={item.strip()}')[1])
-        except ParameterError as error:
-            raise UsageError(f'-s {text}: {error}') from None
-    return name, values
+    try:
+        return name, [checked(SPECS[name], value) for value in values]
+    except ParameterError as error:
+        raise UsageError(f'-s {text}: {error}') from None
 
 
 def grid(axes):
