@@ -1,0 +1,91 @@
+"""
+The node's stream of grains: non-interacting particles fed at the inner edge (no rclpy).
+
+Particle 0 is the node's single Simulator; the grains 1 .. particles - 1 run in one Batch
+(core/batch.py). The feed rule:
+
+- every grain starts like particle 0 (start_radius, start_u_dot, start_alpha_dot: by default
+  at rest at the inner edge, rho = 0.03 m) but at a start angle drawn uniformly from
+  [0, 2 pi) rad by a generator seeded with ``SEED``, so runs repeat;
+- a grain whose run ends (casing, hole, shaft, under_blade, end_time, error) is fed again at
+  the inner edge at the next tick, at a new random angle: the cloud is a steady stream;
+- a parameter change, or a reset, feeds every grain again at the current time, on the blade
+  as it has turned by then.
+
+``pose_array_cdr`` encodes the cloud as a serialized geometry_msgs/PoseArray (CDR): building
+999 Pose objects and converting them costs about 5 ms a tick, the encoding 0.05 ms.
+
+"""
+
+import math
+import struct
+
+import numpy as np
+
+from .core.batch import Batch, members_from_values
+from .core.params import Params
+
+SEED = 20260
+_IDENTITY = (0.0, 0.0, 0.0, 1.0)
+
+
+class Cloud:
+    """The grains 1 .. count of the node's stream, advanced in simulated time (s)."""
+
+    def __init__(self, params: Params, count: int, t: float = 0.0, phi: float = 0.0):
+        self.count = count
+        self.rng = np.random.default_rng(SEED)
+        self.refed = 0  # grains fed again after their run ended
+        self.restart(params, t, phi)
+
+    def restart(self, params: Params, t: float, phi: float) -> None:
+        """Feed every grain again at time t (s), the blade then at angle phi (rad)."""
+        self.params, self.t0 = params, t
+        self.batch = None
+        if self.count > 0:
+            angles = self._angles(self.count)
+            members = members_from_values(params, {'start_angle': angles})
+            self.batch = Batch(members, phi0=phi)
+
+    def phi(self, t: float) -> float:
+        """Return the blade angle (rad) at time t (s), continuous across restarts."""
+        if self.batch is None:
+            return 0.0
+        return self.batch.phi0 - self.params.omega * (t - self.t0)
+
+    def advance_to(self, t: float) -> np.ndarray:
+        """Advance every grain to t (s); feed the finished ones again; return (3, count) m."""
+        if self.batch is None:
+            return np.zeros((3, 0))
+        self.batch.advance_to(t - self.t0)
+        done = np.flatnonzero(self.batch.finished)
+        if done.size:
+            self.batch.refeed(done, self._angles(done.size))
+            self.refed += done.size
+        return self.batch.positions()
+
+    def _angles(self, n: int) -> np.ndarray:
+        return self.rng.uniform(0.0, 2.0 * math.pi, n)
+
+
+def pose_array_cdr(sec: int, nanosec: int, frame_id: str, positions: np.ndarray) -> bytes:
+    """
+    Return a geometry_msgs/PoseArray serialized as rmw does (CDR, little endian).
+
+    positions: (3, n) m; every orientation is the identity. The layout: the encapsulation
+    header, std_msgs/Header (stamp int32 sec, uint32 nanosec; frame_id as uint32 length with
+    the NUL, bytes, NUL), then uint32 n and n poses of 7 float64 aligned to 8 (the alignment
+    counts from after the 4-byte encapsulation header).
+
+    """
+    name = frame_id.encode('utf-8') + b'\0'
+    body = struct.pack('<iII', sec, nanosec, len(name)) + name
+    body += b'\0' * (-len(body) % 4)
+    n = positions.shape[1]
+    body += struct.pack('<I', n)
+    if n:
+        body += b'\0' * (-len(body) % 8)
+    poses = np.empty((n, 7))
+    poses[:, :3] = positions.T
+    poses[:, 3:] = _IDENTITY
+    return b'\0\1\0\0' + body + poses.astype('<f8').tobytes()
