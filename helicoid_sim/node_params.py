@@ -23,13 +23,17 @@ NODE_PARAMETERS = (
                   'when a terminal event ends the run: hold keeps publishing the final '
                   'state; restart starts the particle again from its start',
                   live=True, choices=ON_END_CHOICES),
+    ParameterSpec('particles', int, 1,
+                  'number of grains: particle 0 is the one of the single-particle topics, '
+                  'all of them are on cloud; the others are fed at the inner edge at random '
+                  'start angles and fed again when their run ends', '', 1, 100000),
     ParameterSpec('publish_clock', bool, True,
                   'publish the simulated time on /clock (rosgraph_msgs/Clock), as simulators '
                   'do; give other nodes use_sim_time:=true to follow it'),
 )
 """The parameters of the node itself."""
 
-READ_ONLY = frozenset(('rate_hz', 'frame_id', 'publish_clock'))
+READ_ONLY = frozenset(('rate_hz', 'frame_id', 'publish_clock', 'particles'))
 """Node parameters fixed at start-up (``--ros-args -p`` or a params file)."""
 
 STANDARD_ROS_PARAMETERS = {

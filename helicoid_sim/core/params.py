@@ -121,6 +121,10 @@ def checked(spec: ParameterSpec, value: Any) -> Any:
 
 
 def _coerce(spec: ParameterSpec, value: Any) -> Any:
+    if spec.type is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ParameterError(f'{spec.name} must be an integer, got {value!r}')
+        return value
     if spec.type is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ParameterError(f'{spec.name} must be a number, got {value!r}')
@@ -132,7 +136,7 @@ def _coerce(spec: ParameterSpec, value: Any) -> Any:
 
 
 def _check_range(spec: ParameterSpec, value: Any) -> None:
-    if spec.type is float:
+    if spec.type in (float, int):
         if not math.isfinite(value):
             raise ParameterError(f'{spec.name} must be finite, got {value}')
         if (spec.low is not None and value < spec.low) or (
