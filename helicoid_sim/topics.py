@@ -39,6 +39,8 @@ TOPICS = (
           'z - z0 from the start point, m'),
     Topic('phase', 'std_msgs/msg/String', STATE,
           'the phase: a contact phase while moving, or the terminal phase that ended the run'),
+    Topic('cloud', 'geometry_msgs/msg/PoseArray', STATE,
+          'positions (m) of all `particles` grains, particle 0 first (orientation identity)'),
 )
 
 BY_NAME = {topic.name: topic for topic in TOPICS}
