@@ -11,6 +11,8 @@ with one stamp (the simulated time) and one frame (``frame_id``):
 - ``velocity`` (geometry_msgs/TwistStamped): absolute linear velocity, m/s;
 - ``normal_force`` (std_msgs/Float64, N), ``lift_height`` (std_msgs/Float64, m, z - z0);
 - ``phase`` (std_msgs/String): sliding, stuck, flight, at_casing, ..., error;
+- ``cloud`` (geometry_msgs/PoseArray): the positions of all ``particles`` grains, particle 0
+  (the one above) first, the others a stream fed at the inner edge (helicoid_sim/cloud.py);
 - ``/clock`` (rosgraph_msgs/Clock) with the same simulated time, when ``publish_clock``.
 
 Services: ``reset`` (std_srvs/Trigger) and ``pause`` (std_srvs/SetBool). The node computes no
@@ -26,6 +28,7 @@ from typing import Dict, List, Optional, Tuple
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, TwistStamped
+from helicoid_sim.cloud import Cloud, pose_array_cdr
 from helicoid_sim.core import (ParameterError, PARAMETERS, ParameterSpec, Params, Sample,
                                Simulator)
 from helicoid_sim.core.params import checked
@@ -33,8 +36,9 @@ from helicoid_sim.core.results import ERROR
 from helicoid_sim.node_params import NODE_PARAMETERS, READ_ONLY
 from helicoid_sim.realtime import RealTimeClock, Ticker
 from helicoid_sim.topics import message_class, TOPICS
-from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
-                                SetParametersResult)
+import numpy as np
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType, SetParametersResult)
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -68,7 +72,8 @@ def state_qos() -> QoSProfile:
                       depth=10, durability=DurabilityPolicy.VOLATILE)
 
 
-_ROS_TYPES = {float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING,
+_ROS_TYPES = {float: ParameterType.PARAMETER_DOUBLE, int: ParameterType.PARAMETER_INTEGER,
+              str: ParameterType.PARAMETER_STRING,
               bool: ParameterType.PARAMETER_BOOL}
 
 
@@ -99,6 +104,9 @@ def describe(spec: ParameterSpec) -> ParameterDescriptor:
     if spec.type is float and spec.low is not None and spec.high is not None:
         descriptor.floating_point_range = [
             FloatingPointRange(from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
+    if spec.type is int and spec.low is not None and spec.high is not None:
+        descriptor.integer_range = [
+            IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)]
     if spec.choices:
         descriptor.additional_constraints = 'one of: ' + ', '.join(spec.choices)
     return descriptor
@@ -133,6 +141,9 @@ class SimNode(Node):
         self._on_end = values['on_end']
         self._rate_hz = values['rate_hz']
         self._sim = Simulator(self._params)
+        # Grains 1 .. particles - 1 of the cloud (particle 0 is self._sim): see cloud.py.
+        self._cloud = Cloud(self._params, values['particles'] - 1)
+        self._cloud_positions = None
         self._n_events = 0
         self._last_good: Optional[Sample] = None
         self._error = False
@@ -278,6 +289,7 @@ class SimNode(Node):
                             if old[n] != v)
         restarted = self._sim.set_params(new_params)
         self._params = new_params
+        self._restart_cloud()
         self._changed = True
         if restarted:
             self._clear_error()
@@ -298,6 +310,7 @@ class SimNode(Node):
         """Put the particle back at its start state, at the current simulated time."""
         with self._lock:
             self._sim.reset()
+            self._restart_cloud()
             self._clear_error()
             self._changed = True
         response.success = True
@@ -356,6 +369,7 @@ class SimNode(Node):
             self._rt_clock.step_forward(1, now)
             t_ns = self._rt_clock.sim_ns(now)
         sample = self._advance(t_ns / 1e9)
+        self._cloud_positions = self._cloud.advance_to(t_ns / 1e9)
         self._last_ns = t_ns
         self._publish(t_ns, sample)
         self._published, self._changed = True, False
@@ -425,7 +439,23 @@ class SimNode(Node):
             self._pubs['velocity'].publish(twist)
             self._pubs['normal_force'].publish(Float64(data=sample.normal_force))
             self._pubs['lift_height'].publish(Float64(data=sample.lift_height))
+            self._publish_cloud(stamp, sample)
         self._pubs['phase'].publish(String(data=phase))
+
+    def _restart_cloud(self) -> None:
+        """Feed every grain of the cloud again now, with the parameters in force."""
+        t = self._sim.t
+        self._cloud.restart(self._params, t, self._cloud.phi(t))
+
+    def _publish_cloud(self, stamp: Time, sample: Sample) -> None:
+        """Publish every particle's position, particle 0 (the single Simulator's) first."""
+        grains = self._cloud_positions
+        positions = np.empty((3, 1 + grains.shape[1]))
+        positions[:, 0] = (sample.x, sample.y, sample.z)
+        positions[:, 1:] = grains
+        # Serialized here (as rmw would): converting 1000 Pose objects costs ~5 ms a tick.
+        self._pubs['cloud'].publish(
+            pose_array_cdr(stamp.sec, stamp.nanosec, self._frame_id, positions))
 
     def _publisher(self, msg_type, topic: str):
         return self.create_publisher(
