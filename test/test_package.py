@@ -44,11 +44,18 @@ def test_package_xml_is_format_3_and_depends_on_everything_imported():
     assert package.name == 'helicoid_sim'
     assert package.get_build_type() == 'ament_python'
     exec_depends = {d.name for d in package.exec_depends}
-    keys = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml'}
+    keys = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
+            'matplotlib': 'python3-matplotlib'}
     stdlib = set(sys.stdlib_module_names) | {'helicoid_sim'}
     imported = set()
     for path in (REPO / 'helicoid_sim').rglob('*.py'):
-        for node in ast.walk(ast.parse(path.read_text())):
+        tree = ast.parse(path.read_text())
+        optional = {id(n) for t in ast.walk(tree) if isinstance(t, ast.Try) and any(
+            isinstance(h.type, ast.Name) and h.type.id == 'ImportError' for h in t.handlers)
+            for n in ast.walk(t)}  # imports under `except ImportError` are optional
+        for node in ast.walk(tree):
+            if id(node) in optional:
+                continue
             if isinstance(node, ast.Import):
                 imported.update(a.name.split('.')[0] for a in node.names)
             elif isinstance(node, ast.ImportFrom) and node.level == 0:
@@ -118,7 +125,8 @@ def test_readme_documents_every_parameter_with_its_default_and_unit():
         row = rows.get(f'`{spec.name}`')
         assert row, f'README has no table row for {spec.name}'
         # | name | type | default | unit | range | meaning | while running |
-        assert row[1] == {float: 'double', str: 'string', bool: 'bool'}[spec.type], row
+        assert row[1] == {float: 'double', int: 'integer', str: 'string',
+                          bool: 'bool'}[spec.type], row
         assert row[2] == f'`{readme_value(spec.default)}`', row
         assert row[3] == (spec.unit or '-'), row
         change = ('read only' if spec.name in READ_ONLY else
