@@ -240,16 +240,17 @@ def _write_rows(stream, header, chunk):
 
 
 def _require_pyarrow():
+    """Return pyarrow and pyarrow.parquet: optional, needed for --parquet only."""
     try:
-        import pyarrow  # noqa: F401
-        import pyarrow.parquet  # noqa: F401
+        import pyarrow
+        import pyarrow.parquet
     except ImportError:
         raise UsageError('--parquet needs pyarrow (pip install pyarrow)') from None
+    return pyarrow, pyarrow.parquet
 
 
 def _write_parquet(stream, rows, header):
-    import pyarrow as pa
-    import pyarrow.parquet as pq
+    pa, pq = _require_pyarrow()
     pq.write_table(pa.table({name: rows[name] for name in header}), stream)
 
 

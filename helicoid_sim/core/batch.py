@@ -16,7 +16,8 @@ switches phase on its own; the engine advances all members of a phase together w
 The equations are those of dynamics.py and geometry.py, called on arrays of members; per
 member parameters come as a small struct of arrays with Blade's attribute names (r, p).
 Time is common to all members: ``advance_to(t)`` (a timer, the node) or ``run(t_end)``.
-The blade angle of every member is phi = -omega t (the Simulator's Frame(0, 0, omega)).
+The blade angle of every member is phi = phi0 - omega t (phi0 = 0 by default: the
+Simulator's Frame(0, 0, omega)).
 
 """
 
@@ -308,8 +309,9 @@ class Batch:
 
     """
 
-    def __init__(self, members: Members):
+    def __init__(self, members: Members, phi0: float = 0.0):
         self.m = members
+        self.phi0 = phi0  # blade angle at t = 0, rad; it turns as phi0 - omega t
         self.mp = members.struct()
         self._slide_all = _Struct(**{k: getattr(self.mp, k) for k in _SLIDE_KEYS})
         n = len(members)
@@ -497,7 +499,7 @@ class Batch:
 
     def _start_flight(self, idx, t, y):
         mp = self.mp[idx]
-        phi = -mp.omega * t
+        phi = self.phi0 - mp.omega * t
         pos = np.array(geometry.absolute_position(mp, phi, y[0], y[1]))
         vel = np.array(geometry.absolute_velocity(mp, mp.omega, phi, *y))
         self.phase[idx] = FLIGHT
@@ -780,7 +782,7 @@ class Batch:
         """Return (gap (m), rho (m), u, a) below members idx at times t (phases.Flight)."""
         mp = self.mp[idx]
         x, y, z = self._flight_position(idx, t)
-        u, a = geometry.blade_coordinates(mp, -mp.omega * t, x, y, a_near)
+        u, a = geometry.blade_coordinates(mp, self.phi0 - mp.omega * t, x, y, a_near)
         return np.array((z - mp.p * a, np.hypot(x, y), u, a))
 
     @staticmethod
@@ -838,7 +840,7 @@ class Batch:
         """Return (u, a, u', a') of the blade below flying members (Flight.blade_state)."""
         mp = self.mp[idx]
         x, y, _ = self._flight_position(idx, t)
-        phi = -mp.omega * t
+        phi = self.phi0 - mp.omega * t
         u, a = geometry.blade_coordinates(mp, phi, x, y, self.a_prev[idx])
         bx, by, _ = geometry.blade_velocity(mp.omega, x, y)
         vx, vy, vz = self._flight_velocity(idx, t)
@@ -848,7 +850,7 @@ class Batch:
     # Output.
 
     def _position_on_blade(self, mp, t, y):
-        return np.array(geometry.absolute_position(mp, -mp.omega * t, y[0], y[1]))
+        return np.array(geometry.absolute_position(mp, self.phi0 - mp.omega * t, y[0], y[1]))
 
     def _position(self, idx, phase, t):
         """Return the absolute positions (3, len(idx)) at times t of members in a phase."""
