@@ -29,7 +29,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 help:
 	@echo 'make test   set up if needed, colcon build, run every test (pytest over test/)'
 	@echo 'make run    set up if needed, colcon build, run the node with $(PARAMS)'
-	@echo 'make bench  the benchmarks: core against solve_ivp, then the node (benchmarks/)'
+	@echo 'make bench  the benchmarks: core and batch against solve_ivp, the node (benchmarks/)'
 	@echo 'make clean  remove build/, install/, log/ (keeps .venv)'
 
 setup: $(STAMP)
@@ -63,6 +63,7 @@ run: build
 bench: build
 	$(VENV)/bin/python benchmarks/bench_core.py
 	set +u && source install/setup.bash && set -u && $(VENV)/bin/python benchmarks/bench_node.py
+	set +u && source install/setup.bash && set -u && $(VENV)/bin/python benchmarks/bench_batch.py
 
 clean:
 	rm -rf build install log
