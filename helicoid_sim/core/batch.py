@@ -9,7 +9,10 @@ switches phase on its own; the engine advances all members of a phase together w
 - sliding: DOP853 with scipy's tableau (core/integrator.py), each member with its own step
   size and accept/reject, the same initial step, error norm and step control as
   ``integrator.Dop853``; events looked for at the same interior points (phases.INTERIOR) of
-  the dense output and located by a vectorized bracketing root finder (Illinois);
+  the dense output and located by a vectorized bracketing root finder (Illinois). The
+  stages, the interpolant and the event values at the interior points run in a compiled
+  kernel (core/_kernel.py, numba), which compiles dynamics.sliding_rhs itself: in numpy
+  the same step cost twice as much, short of the target (see the README);
 - stuck: at rest, co-rotating, until its end time;
 - flight: the closed form of phases.Flight with its sub-steps, landing inelastic.
 
@@ -53,8 +56,7 @@ _TERMINAL = (_INNER, _CASING, _END, _UNDER)
 _COUPLED = ('helicoid_type', 'inner_radius', 'outer_radius', 'helix_angle_deg', 'casing',
             'friction', 'static_friction', 'start_radius')
 _ROOT_ITERATIONS = 200
-# scipy's DOP853 tableau (as core/integrator.py), dense rows: the stage sums are matrix
-# products over the members (BLAS), which changes only the rounding of each sum.
+# scipy's DOP853 tableau (as core/integrator.py), as dense rows for the kernel.
 _N_ALL = _c.N_STAGES_EXTENDED
 _A_DENSE = np.array(_c.A, dtype=float)
 _B_DENSE = np.array(_c.B, dtype=float)
@@ -81,13 +83,6 @@ def _interior_weights() -> np.ndarray:
 _INTERIOR_WEIGHTS = _interior_weights()
 
 
-def _dot(weights, stacked):
-    """Return sum_k weights[..., k] stacked[k] for stacked of shape (k, 4, n): (..., 4, n)."""
-    k = stacked.shape[0]
-    flat = np.ascontiguousarray(stacked).reshape(k, -1)
-    return (weights[..., :k] @ flat).reshape(weights.shape[:-1] + stacked.shape[1:])
-
-
 class _Struct:
     """A bag of per-member arrays: ``sub[idx]`` gives the same bag for some members."""
 
@@ -108,11 +103,10 @@ def _pymin(a, b):
     return np.where(b < a, b, a)
 
 
-def _advance(y, h, slope):
-    """Return y + h * slope, reusing slope's memory (a fresh array from _dot)."""
-    slope *= h
-    slope += y
-    return slope
+def _kernel():
+    """Return the compiled DOP853 kernel module (imports numba, compiles on first use)."""
+    from . import _kernel as kernel
+    return kernel
 
 
 def _sum4(q):
@@ -604,24 +598,20 @@ class Batch:
         h = _pymin(_pymin(_pymin(100.0 * h0, h1), interval), np.inf)
         return np.where(interval <= 0.0, 0.0, h)
 
-    def _try(self, mp, y, f, h, stages):
-        """Fill stages[:13] for a step h (s) from y; return y_new (integrator.Dop853._try)."""
-        stages[0] = f
-        for s in range(1, _N):
-            stages[s] = self._rhs(mp, _advance(y, h, _dot(_A_DENSE[s], stages[:s])))
-        y_new = _advance(y, h, _dot(_B_DENSE, stages[:_N]))
-        stages[_N] = self._rhs(mp, y_new)
-        return y_new
-
     @staticmethod
-    def _error_norm(mp, y, stages, h, y_new):
-        """Return the RMS error of each member's step (integrator.Dop853._error_norm)."""
-        scale = mp.atol + _pymax(np.abs(y), np.abs(y_new)) * mp.rtol
-        e5 = _sum4((_dot(_E5_DENSE, stages[:_N + 1]) / scale) ** 2)
-        e3 = _sum4((_dot(_E3_DENSE, stages[:_N + 1]) / scale) ** 2)
-        with np.errstate(divide='ignore', invalid='ignore'):
-            err = np.abs(h) * e5 / np.sqrt((e5 + 0.01 * e3) * 4)
-        return np.where((e5 == 0.0) & (e3 == 0.0), 0.0, err)
+    def _attempt(mp, y, f, h, stages):
+        """
+        Try a step h (s) from y for each member: fill stages[:13]; return (y_new, error).
+
+        The compiled kernel (core/_kernel.py): integrator.Dop853._try and _error_norm.
+
+        """
+        kernel = _kernel()
+        y_new, err = np.empty_like(y), np.empty_like(h)
+        kernel.attempt(np.ascontiguousarray(y), np.ascontiguousarray(f), h, mp.r, mp.p,
+                       mp.omega, mp.friction, mp.gravity, mp.rtol, mp.atol, _A_DENSE,
+                       _B_DENSE, _E3_DENSE, _E5_DENSE, stages, y_new, err)
+        return y_new, err
 
     def _slide(self, idx):
         """One accepted DOP853 step for each member idx, then its events (Sliding.step)."""
@@ -665,8 +655,7 @@ class Batch:
             buf = stages if whole else np.empty((_N_ALL, 4, todo.size))
             tn = _pymin(t[todo] + h_abs[todo], bound[todo])
             h = tn - t[todo]
-            yn = self._try(sub, y[:, todo], f[:, todo], h, buf)
-            err = self._error_norm(sub, y[:, todo], buf, h, yn)
+            yn, err = self._attempt(sub, y[:, todo], f[:, todo], h, buf)
             ok = err < 1.0
             with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
                 grow = SAFETY * err ** ERROR_EXPONENT
@@ -702,24 +691,27 @@ class Batch:
 
     def _dense(self, mp, h, y_old, y_new, f_old, f_new, stages):
         """Return the interpolant's coefficients (7, 4, n), as integrator.DenseStep._build."""
-        for s in range(_N + 1, _N_ALL):
-            stages[s] = self._rhs(mp, _advance(y_old, h, _dot(_A_DENSE[s], stages[:s])))
-        dy = y_new - y_old
-        coeffs = np.empty((7,) + dy.shape)
-        coeffs[0], coeffs[1], coeffs[2] = dy, h * f_old - dy, 2.0 * dy - h * (f_new + f_old)
-        coeffs[3:] = h * _dot(_D_MATRIX, stages)
+        kernel = _kernel()
+        y_old, f_old = np.ascontiguousarray(y_old), np.ascontiguousarray(f_old)
+        kernel.extra_stages(y_old, h, mp.r, mp.p, mp.omega, mp.friction, mp.gravity,
+                            _A_DENSE, stages, _N + 1)
+        coeffs = np.empty((7,) + y_old.shape)
+        kernel.interpolant(y_old, np.ascontiguousarray(y_new), f_old,
+                           np.ascontiguousarray(f_new), h, stages, _D_MATRIX, coeffs)
         return coeffs
 
     def _sliding_events(self, idx, mp, dense, t_old, h):
         """Find the first event crossing at the interior points of each member's step."""
         n = idx.size
         times = np.array([t_old + frac * h for frac in INTERIOR] + [dense.t_new])
-        states = np.empty((4, len(INTERIOR), n))
-        states[:, :-1] = (_dot(_INTERIOR_WEIGHTS, dense.coeffs) + dense.y_old).transpose(1, 0, 2)
-        states[:, -1] = dense.y_new
         g = np.empty((4, len(INTERIOR) + 1, n))
         g[:, 0] = self.g[:, idx]
-        g[:, 1:] = self._sliding_g(mp, states)
+        inside = np.empty((4, len(INTERIOR), n))
+        _kernel().sliding_events(
+            np.ascontiguousarray(dense.y_old), np.ascontiguousarray(dense.y_new),
+            dense.coeffs, _INTERIOR_WEIGHTS, mp.r, mp.p, mp.omega, mp.gravity,
+            mp.u_inner_edge - EDGE_TOL, mp.u_max, STOP_SPEED, inside)
+        g[:, 1:] = inside
         crossed = self._crossed(_SLIDING_EVENTS, g[:, :-1], g[:, 1:])  # (event, interval, n)
         in_interval = crossed.any(axis=0)
         hit = in_interval.any(axis=0)

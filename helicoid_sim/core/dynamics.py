@@ -57,7 +57,7 @@ def metric_norm(blade: Blade, u: float, du: float, da: float) -> float:
 
 
 def sliding_rhs(t: float, y: Sequence[float], blade: Blade, omega: float, friction: float,
-                gravity: float) -> list:
+                gravity: float) -> tuple:
     """
     Return y' = [u', alpha', u'', alpha''] while sliding: the corrected eq. (14).
 
@@ -75,7 +75,7 @@ def sliding_rhs(t: float, y: Sequence[float], blade: Blade, omega: float, fricti
     else:
         size = metric_norm(blade, u, u_dd, a_dd)
         du, da = (u_dd / size, a_dd / size) if size > 0.0 else (0.0, 0.0)
-    return [ud, ad, u_dd - k * du, a_dd - k * da]
+    return (ud, ad, u_dd - k * du, a_dd - k * da)
 
 
 def holding_force_per_mass(y: Sequence[float], blade: Blade, omega: float,
