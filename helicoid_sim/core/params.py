@@ -83,8 +83,15 @@ PARAMETERS = (
     ParameterSpec('start_alpha_dot', float, 0.0,
                   'start rate of alpha, relative to the blade', 'rad/s', -1000.0, 1000.0),
     ParameterSpec('casing', bool, True,
-                  'true: the run ends when the particle reaches R (phase at_casing); false: '
-                  'the blade runs on past R without bound (the paper, Fig. 5)'),
+                  'true: a fixed cylinder at R; the particle reaching it slides on blade and '
+                  'casing at once (stage 2); false: the blade runs on past R without bound '
+                  '(the paper, Fig. 5)'),
+    ParameterSpec('casing_friction', float, -1.0,
+                  'coefficient of sliding friction f2 between particle and casing; -1 (any '
+                  'negative) means equal to friction', '', -1.0, 10.0, live=True),
+    ParameterSpec('conveyor_height', float, 0.0,
+                  'absolute height z of the discharge at the top: reaching it ends the run '
+                  '(phase discharged); 0 means no top', 'm', 0.0, 1e6),
     ParameterSpec('end_time', float, 0.0,
                   'the run ends this long after the start or the last restart (phase ended; '
                   'it then stays ended until a reset); 0 means no end',
@@ -151,7 +158,8 @@ class Blade:
 
     Attributes: helicoid_type ('closed' | 'open'); inner_radius (m): the shaft of a closed
     blade or the hole r of an open one, so switching type keeps the compartment;
-    outer_radius R (m); helix_angle_deg beta (deg); casing: whether the blade ends at R.
+    outer_radius R (m); helix_angle_deg beta (deg); casing: whether the blade ends at R, in
+    a fixed cylinder; conveyor_height (m): the absolute z of the discharge, 0 for none.
 
     """
 
@@ -160,6 +168,7 @@ class Blade:
     outer_radius: float = 0.1
     helix_angle_deg: float = 15.0
     casing: bool = True
+    conveyor_height: float = 0.0
 
     def __post_init__(self):
         _validate(self)
@@ -229,7 +238,7 @@ class Particle:
     The particle and its contact with the blade.
 
     Attributes: mass (kg), friction f, static_friction (negative: equal to f), gravity g
-    (m/s^2).
+    (m/s^2), casing_friction f2 with the casing (negative: equal to f).
 
     """
 
@@ -237,6 +246,7 @@ class Particle:
     friction: float = 0.3
     static_friction: float = -1.0
     gravity: float = 9.81
+    casing_friction: float = -1.0
 
     def __post_init__(self):
         _validate(self)
@@ -249,6 +259,11 @@ class Particle:
     def f_static(self) -> float:
         """Coefficient of static friction actually used."""
         return self.friction if self.static_friction < 0.0 else self.static_friction
+
+    @property
+    def f_casing(self) -> float:
+        """Coefficient of sliding friction with the casing actually used, f2."""
+        return self.friction if self.casing_friction < 0.0 else self.casing_friction
 
 
 @dataclass(frozen=True)
@@ -305,6 +320,11 @@ class Params:
             raise ParameterError(
                 f'start_radius ({rho0} m) must be on the blade, in {where} m for a '
                 f'{blade.helicoid_type} helicoid with inner_radius {blade.inner_radius} m')
+        z0 = blade.p * self.start.start_angle
+        if blade.conveyor_height > 0.0 and z0 >= blade.conveyor_height:
+            raise ParameterError(
+                f'conveyor_height ({blade.conveyor_height} m) must be above the start height '
+                f'z0 = p start_angle ({z0:.6g} m), or 0 for no top')
 
     @classmethod
     def from_flat(cls, values: Mapping[str, Any] = None) -> 'Params':

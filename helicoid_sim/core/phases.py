@@ -1,9 +1,10 @@
 """
-The three contact phases as segments of a trajectory: sliding, stuck and flight.
+The stage-1 phases as segments of a trajectory: sliding, stuck and flight.
 
 A segment starts at a time and state, extends itself one natural step at a time
 (``step``), can be sampled anywhere in its last step (``state_at``), and ends at an event
-(``pending``: the event's name, time and state). The simulator joins segments.
+(``pending``: the event's name, time and state). The simulator joins segments. The stage-2
+phases, at the casing, are in casing_phases.py.
 
 Blade angle: phi(t) = phi0 - omega (t - t0) within a segment (the blade turns clockwise
 seen from above for omega > 0, as in the paper).
@@ -78,6 +79,14 @@ class EdgeEvent:
         return a >= 0.0 and b < 0.0
 
 
+def discharge_events(blade, z_of: Callable[[Sequence[float]], float]) -> List[EdgeEvent]:
+    """Return [the discharge event] when the conveyor has a top, else []; z_of gives z (m)."""
+    top = blade.conveyor_height
+    if top <= 0.0:
+        return []
+    return [EdgeEvent('discharge', lambda y: z_of(y) - top, +1)]
+
+
 def _root(func: Callable[[float], float], t_old: float, t_new: float) -> float:
     """Return the zero of func in [t_old, t_new] (s); an end where no sign change is seen."""
     fa, fb = func(t_old), func(t_new)
@@ -123,11 +132,7 @@ class Sliding:
     def __init__(self, params: Params, frame: Frame, t0: float, y0: Sequence[float],
                  t_bound: float):
         self.params, self.frame, self.t_bound = params, frame, t_bound
-        blade, part = params.blade, params.particle
-        om, f, g = frame.omega, part.friction, part.gravity
-        rhs = dynamics.sliding_rhs
-        self.solver = Dop853(lambda t, y: rhs(t, y, blade, om, f, g), t0, y0, t_bound,
-                             params.rtol, params.atol)
+        self.solver = Dop853(self._rhs(), t0, y0, t_bound, params.rtol, params.atol)
         self.events = self._events()
         self.g = [e.func(y0) for e in self.events]
         self.last = None  # the last accepted step (DenseStep)
@@ -136,9 +141,15 @@ class Sliding:
         self.y0 = tuple(y0)
         self.pending: Optional[Pending] = None
 
+    def _rhs(self) -> Callable[[float, Sequence[float]], list]:
+        """Return the right-hand side y' = rhs(t, y) of this phase."""
+        blade, part, om = self.params.blade, self.params.particle, self.frame.omega
+        f, g, rhs = part.friction, part.gravity, dynamics.sliding_rhs
+        return lambda t, y: rhs(t, y, blade, om, f, g)
+
     def _events(self) -> List[EdgeEvent]:
         blade, om, g = self.params.blade, self.frame.omega, self.params.particle.gravity
-        events = [
+        events = discharge_events(blade, lambda y: blade.p * y[1]) + [
             EdgeEvent('lift_off', lambda y: dynamics.normal_force_per_mass(y, blade, om, g), -1),
             EdgeEvent('stop', lambda y: dynamics.relative_speed(blade, y) - STOP_SPEED, -1,
                       strict=True),
@@ -249,14 +260,15 @@ class Flight:
         return (vx, vy, vz - self.params.particle.gravity * (t - self.t_start))
 
     def _probe(self, t: float, a_near: float) -> Tuple[float, ...]:
-        """Return (gap to the sheet below (m), rho (m), u, a) at time t (s)."""
+        """Return (gap to the sheet below (m), rho (m), u, a, z (m)) at time t (s)."""
         x, y, z = self.position(t)
         u, a = geometry.blade_coordinates(self.params.blade, self.frame.phi(t), x, y, a_near)
-        return (z - self.params.blade.p * a, math.hypot(x, y), u, a)
+        return (z - self.params.blade.p * a, math.hypot(x, y), u, a, z)
 
     def _events(self) -> List[EdgeEvent]:
         blade = self.params.blade
         events = [EdgeEvent('landing', lambda q: q[0], -1, strict=True)]
+        events += discharge_events(blade, lambda q: q[4])
         if blade.p > 0.0:
             events.append(EdgeEvent('under_blade', lambda q: q[0] - 2.0 * math.pi * blade.p, +1))
         if blade.inner_radius > 0.0:

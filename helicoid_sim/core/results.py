@@ -16,16 +16,25 @@ import numpy as np
 SLIDING = 'sliding'
 STUCK = 'stuck'
 FLIGHT = 'flight'
+# Stage 2, at the casing (rho = R): on the blade's outer edge and on the casing, sliding on
+# both (the lift speed is negative when it slides down the edge, below the co-rotation band);
+# at rest on the blade, co-rotating and sliding on the casing only, no lift; off the blade, on
+# the casing wall alone until it lands on the blade's edge again.
+LIFTING = 'lifting'
+CARRIED = 'carried'
+ON_CASING = 'on_casing'
+# The event of reaching the casing (no longer a phase: stage 2 follows).
+AT_CASING = 'at_casing'
 # Terminal phases: the run is over; the position and forces at the event are held, with the
 # particle standing still (zero velocities) from then on.
-AT_CASING = 'at_casing'
+DISCHARGED = 'discharged'
 IN_HOLE = 'in_hole'
 AT_SHAFT = 'at_shaft'
 UNDER_BLADE = 'under_blade'
 ENDED = 'ended'
 ERROR = 'error'
-MOVING_PHASES = (SLIDING, STUCK, FLIGHT)
-TERMINAL_PHASES = (AT_CASING, IN_HOLE, AT_SHAFT, UNDER_BLADE, ENDED, ERROR)
+MOVING_PHASES = (SLIDING, STUCK, FLIGHT, LIFTING, CARRIED, ON_CASING)
+TERMINAL_PHASES = (DISCHARGED, IN_HOLE, AT_SHAFT, UNDER_BLADE, ENDED, ERROR)
 
 
 @dataclass(frozen=True)
@@ -39,17 +48,18 @@ class Sample:
     phase : one of MOVING_PHASES or TERMINAL_PHASES.
     x, y, z : absolute position, m (eq. 5; z up, the axis of the blade is the z axis).
     vx, vy, vz : absolute velocity, m/s.
-    u, alpha : blade coordinates of eq. (1), m and rad. In flight: those of the point of the
-        blade sheet directly below the particle.
+    u, alpha : blade coordinates of eq. (1), m and rad. In flight and on the casing wall
+        alone: those of the point of the blade sheet directly below the particle.
     u_dot, alpha_dot : their rates, relative to the blade, m/s and rad/s.
     rho : distance from the axis, m.
     lift_height : z - z0, m, from the start point.
-    normal_force : normal reaction N of the blade, N (0 in flight).
+    normal_force : normal reaction N (N1) of the blade, N (0 in flight and on the wall alone).
     friction_force : magnitude of the friction force, N (at most f N).
     relative_speed : speed V relative to the blade, m/s.
     quaternion : (qx, qy, qz, qw), unit quaternion of the blade's surface frame at the
         particle in the absolute frame: x along the generatrix (increasing u), z along the
         blade's upward unit normal, y = z cross x.
+    casing_force : normal reaction N2 of the casing, N, radially inward (0 off the casing).
 
     """
 
@@ -71,6 +81,7 @@ class Sample:
     friction_force: float
     relative_speed: float
     quaternion: Tuple[float, float, float, float]
+    casing_force: float = 0.0
 
     def is_finite(self) -> bool:
         """Tell whether every number of the sample is finite."""
@@ -101,16 +112,21 @@ class Event:
 
 
 EVENT_TYPES = {
-    'lift_off': 'N would turn negative: the particle leaves the blade',
+    'lift_off': 'N would turn negative: the particle leaves the blade (at the casing: for the '
+                'casing wall alone)',
     'landing': 'the particle meets the blade again; the normal part of its relative velocity '
-               'is lost (energy_lost, J)',
-    'stick': 'the particle comes to rest on the blade and co-rotates',
+               'is lost (energy_lost, J); at the casing, all but its part along the edge',
+    'stick': 'the particle comes to rest on the blade and co-rotates (at the casing: carried)',
     'slip': 'the holding force exceeds the static friction: sliding starts',
-    'at_casing': 'the particle reaches the outer radius R',
+    'at_casing': 'the particle reaches the casing at R and stays on it (stage 2); the normal '
+                 'part of its velocity is lost (energy_lost, J)',
+    'discharge': 'the particle reaches conveyor_height: the run ends (phase discharged)',
     'in_hole': 'the particle falls through the hole of an open helicoid',
     'at_shaft': 'the particle meets the shaft of a closed helicoid',
     'under_blade': 'in flight the particle meets the underside of the next turn',
     'end_time': 'the optional end time is reached',
+    'leave_casing': 'N2 would turn negative: the particle leaves the casing for the blade '
+                    '(a guard: N2 >= 0 while N1 >= 0, so lift_off comes first)',
     'error': 'the state stopped being finite',
     'restart': 'the particle restarts from its start state',
 }
@@ -181,4 +197,4 @@ def sample_columns(sample: Sample) -> dict:
 
 
 CSV_COLUMNS = ('t', 'x', 'y', 'z', 'u', 'alpha', 'u_dot', 'alpha_dot', 'rho', 'lift_height',
-               'normal_force', 'phase')
+               'normal_force', 'phase', 'casing_force')

@@ -1,4 +1,4 @@
-"""The hybrid simulator: sliding, stuck and flight phases joined by events."""
+"""The hybrid simulator: the stage-1 phases and, at the casing, the stage-2 ones, joined by events."""
 
 from dataclasses import replace
 import math
@@ -6,12 +6,14 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from . import dynamics, geometry, results
+from . import casing, dynamics, geometry, results
+from .casing_phases import Carried, Lifting, OnCasing
 from .params import Params
-from .phases import Flight, Frame, Pending, relative_velocity, Sliding, STOP_SPEED, Stuck
+from .phases import EDGE_TOL, Flight, Frame, Pending, relative_velocity, Sliding, STOP_SPEED, \
+    Stuck
 from .results import Event, Sample, Trajectory
 
-TERMINAL_OF_EVENT = {'at_casing': results.AT_CASING, 'in_hole': results.IN_HOLE,
+TERMINAL_OF_EVENT = {'discharge': results.DISCHARGED, 'in_hole': results.IN_HOLE,
                      'at_shaft': results.AT_SHAFT, 'under_blade': results.UNDER_BLADE,
                      'end_time': results.ENDED}
 
@@ -228,6 +230,10 @@ class Simulator:
     def _enter_contact(self, t: float, y: Sequence[float]) -> None:
         """Start the phase that a particle on the blade in state y (at time t, s) is in."""
         blade, part, omega = self._params.blade, self._params.particle, self._frame.omega
+        if isinstance(self._seg, (Lifting, Carried)) or (
+                blade.casing and y[0] >= blade.u_max - EDGE_TOL):
+            self._enter_edge(t, y[1], y[3])
+            return
         was_stuck = isinstance(self._seg, Stuck)
         if self._leaves_blade(y):
             self._fly(t, y)
@@ -243,6 +249,58 @@ class Simulator:
             if was_stuck:
                 self._record('slip', t, 'the holding force exceeds static friction')
 
+    def _enter_edge(self, t: float, a: float, a_dot: float) -> None:
+        """Start the stage-2 phase of a particle on the edge at alpha a, rate a_dot (rad/s)."""
+        blade, part, omega = self._params.blade, self._params.particle, self._frame.omega
+        f2, g = part.f_casing, part.gravity
+        y = (casing.edge_terms(blade)[0], a, 0.0, a_dot)
+        was_carried = isinstance(self._seg, Carried)
+        if a_dot == 0.0 and casing.carried(blade, omega, f2, g, part.f_static):
+            self._seg = Carried(self._params, self._frame, t, y, self._t_bound())
+            if not was_carried:
+                self._record('stick', t)
+            return
+        s1 = math.copysign(1.0, a_dot) if a_dot != 0.0 else casing.slip_sign(
+            blade, omega, f2, g)
+        n1 = casing.contact_forces(a_dot, blade, omega, part.friction, f2, g, s1)[1]
+        if n1 < 0.0:
+            self._to_wall(t, y)
+            return
+        self._seg = Lifting(self._params, self._frame, t, y, self._t_bound(), s1)
+        if was_carried:
+            self._record('slip', t, 'the holding force exceeds static friction')
+
+    def _to_wall(self, t: float, y: Sequence[float]) -> None:
+        """Leave the blade's edge (N1 < 0) for the casing wall alone."""
+        blade, phi = self._params.blade, self._frame.phi(t)
+        pos = geometry.absolute_position(blade, phi, *y[:2])
+        vel = geometry.absolute_velocity(blade, self._frame.omega, phi, *y)
+        self._seg = OnCasing(self._params, self._frame, t, _wall_state(pos, vel), y[1],
+                             self._t_bound())
+        self._record('lift_off', t, 'onto the casing wall alone')
+
+    def _reach_casing(self, old, t: float, y: Sequence[float]) -> None:
+        """
+        Enter stage 2: an inelastic impact with the casing, no friction impulse.
+
+        From the blade: frictionless impulses along n1 and -e_r keep the relative velocity's
+        part along the edge (casing.entry_alpha_dot). From a flight: the radial velocity is
+        lost and the particle goes on along the wall.
+
+        """
+        blade, mass, first = self._params.blade, self._params.particle.mass, len(self._events)
+        if isinstance(old, Flight):
+            pos, vel = old.position(t), old.velocity(t)
+            radial = (pos[0] * vel[0] + pos[1] * vel[1]) / math.hypot(pos[0], pos[1])
+            lost = 0.5 * mass * radial * radial
+            self._seg = OnCasing(self._params, self._frame, t, _wall_state(pos, vel), y[1],
+                                 self._t_bound())
+        else:
+            lost = mass * casing.entry_energy_lost(blade, y[2])
+            self._enter_edge(t, y[1], casing.entry_alpha_dot(blade, y[2], y[3]))
+        self._events.insert(first, Event('at_casing', t, self._sample(self._seg, t),
+                                         f'lost {lost:.6g} J at the casing', float(lost)))
+
     def _fly(self, t: float, y: Sequence[float]) -> None:
         blade, phi = self._params.blade, self._frame.phi(t)
         pos = geometry.absolute_position(blade, phi, y[0], y[1])
@@ -257,15 +315,29 @@ class Simulator:
             phase = TERMINAL_OF_EVENT[pending.type]
             self._held = replace(self._sample(old, t), phase=phase)
             self._events.append(Event(pending.type, t, self._held))
+        elif pending.type == 'at_casing':
+            self._reach_casing(old, t, pending.y)
+        elif pending.type == 'lift_off' and isinstance(old, Lifting):
+            self._to_wall(t, pending.y)
         elif pending.type == 'lift_off':
             self._fly(t, pending.y)
         elif pending.type == 'landing':
             self._land(old, t)
         elif pending.type == 'stop':
             self._enter_contact(t, (pending.y[0], pending.y[1], 0.0, 0.0))
+        elif pending.type == 'leave_casing':
+            self._seg = Sliding(self._params, self._frame, t, pending.y, self._t_bound())
+            self._record('leave_casing', t)
 
-    def _land(self, flight: Flight, t: float) -> None:
+    def _land(self, flight, t: float) -> None:
         """Inelastic landing: the normal part of the relative velocity is lost."""
+        if isinstance(flight, OnCasing):  # on the edge: all but the part along it is lost
+            lost = self._params.particle.mass * flight.energy_lost_at_landing(t)
+            first = len(self._events)
+            self._enter_edge(t, *flight.state_at(t)[1::2])
+            self._events.insert(first, Event('landing', t, self._sample(self._seg, t),
+                                             f'lost {lost:.6g} J landing on the edge', lost))
+            return
         blade, phi = self._params.blade, flight.frame.phi(t)
         x, y, _ = flight.position(t)
         state = flight.blade_state(t)
@@ -286,6 +358,11 @@ class Simulator:
         if isinstance(seg, Flight):
             self._seg = Flight(self._params, self._frame, t, seg.position(t), seg.velocity(t),
                                seg.blade_state(t)[1], self._t_bound())
+        elif isinstance(seg, OnCasing):
+            pos, vel = (tuple(float(v[0]) for v in seg.position(t)),
+                        tuple(float(v[0]) for v in seg.velocity(t)))
+            self._seg = OnCasing(self._params, self._frame, t, _wall_state(pos, vel),
+                                 seg.state_at(t)[1], self._t_bound())
         else:
             self._enter_contact(t, seg.state_at(t))
 
@@ -311,32 +388,60 @@ class Simulator:
         y = states.T
         u, a = y[0], y[1]
         phi = frame.phi(t)
-        if isinstance(seg, Flight):
+        on_casing = np.zeros_like(t)
+        if isinstance(seg, (Flight, OnCasing)):
             pos, vel = seg.position(t), seg.velocity(t)
             vel = (vel[0] + 0.0 * t, vel[1] + 0.0 * t, vel[2])
             v_rel = relative_velocity(frame.omega, pos[:2], vel)
             speed = np.sqrt(v_rel[0] ** 2 + v_rel[1] ** 2 + v_rel[2] ** 2)
             normal = friction = np.zeros_like(t)
             rho = np.hypot(pos[0], pos[1])
+            if isinstance(seg, OnCasing):
+                on_casing = mass * seg.casing_force_per_mass(t)
         else:
             pos = geometry.absolute_position(blade, phi, u, a)
             vel = geometry.absolute_velocity(blade, frame.omega, phi, *y)
-            normal = mass * dynamics.normal_force_per_mass(y, blade, frame.omega, g)
             speed = dynamics.relative_speed(blade, y)
-            if isinstance(seg, Stuck):
-                friction = mass * dynamics.holding_force_per_mass(y, blade, frame.omega, g)
-            else:
-                friction = params.particle.friction * normal
+            normal, friction, on_casing = self._contact_forces(seg, y)
             rho = np.hypot(blade.r, u)
         zeros = 0.0 * t  # broadcasts the constants of a flight or a stuck state
         columns = {'t': t, 'x': pos[0], 'y': pos[1], 'z': pos[2] + zeros, 'vx': vel[0],
                    'vy': vel[1], 'vz': vel[2] + zeros, 'u': u, 'alpha': a, 'u_dot': y[2],
                    'alpha_dot': y[3], 'rho': rho, 'lift_height': pos[2] - self._z0 + zeros,
                    'normal_force': normal, 'friction_force': friction,
-                   'relative_speed': speed}
+                   'relative_speed': speed, 'casing_force': on_casing + zeros}
         columns['quaternion'] = np.column_stack(geometry.surface_quaternion(blade, phi, u, a))
         columns['phase'] = np.full(len(t), seg.phase, dtype=object)
         return columns
+
+
+    @staticmethod
+    def _contact_forces(seg, y: np.ndarray):
+        """Return (N, friction, N2) in newtons of a segment on the blade, states y (4, n)."""
+        params, omega = seg.params, seg.frame.omega
+        blade, part = params.blade, params.particle
+        mass, g = part.mass, part.gravity
+        if isinstance(seg, Lifting):
+            _, n1, n2 = seg.forces(y)
+            return mass * n1, part.friction * mass * n1, mass * n2
+        if isinstance(seg, Carried):
+            n1, n2, hold = casing.holding_forces(blade, omega, part.f_casing, g)
+            return mass * n1 + 0.0 * y[0], mass * abs(hold) + 0.0 * y[0], mass * n2 + 0.0 * y[0]
+        normal = mass * dynamics.normal_force_per_mass(y, blade, omega, g)
+        if isinstance(seg, Stuck):
+            friction = mass * dynamics.holding_force_per_mass(y, blade, omega, g)
+        else:
+            friction = part.friction * normal
+        return normal, friction, 0.0 * y[0]
+
+
+def _wall_state(pos: Sequence[float], vel: Sequence[float]) -> tuple:
+    """Return [psi, z, psi', z'] on the wall from an absolute position and velocity."""
+    x, y, z = pos
+    psi = math.atan2(x, y)  # x = R sin psi, y = R cos psi
+    radius = math.hypot(x, y)
+    psi_dot = (vel[0] * math.cos(psi) - vel[1] * math.sin(psi)) / radius
+    return (psi, z, psi_dot, vel[2])
 
 
 class _Batch:

@@ -1,0 +1,181 @@
+"""
+Stage 2: the particle at the casing, on the blade's outer edge and on the fixed cylinder.
+
+Per unit mass throughout (forces in m/s^2; multiply by the mass for newtons). Plain
+arithmetic, so the functions also run element by element on numpy arrays (a vectorized
+engine imports them); ``holding_forces`` uses numpy's sign.
+
+On the edge rho = R, u = u_c = sqrt(R^2 - r^2) and the one degree of freedom is alpha (a).
+Write u_c = R cos(eps), r = R sin(eps). By eq. (5) the particle's absolute polar angle is
+psi = theta + eps (x = R sin psi, y = R cos psi, theta = omega t - a), so its absolute angular
+velocity is Omega = omega - a' and, with e_psi = (cos psi, -sin psi, 0), e_r = (x, y, 0) / R:
+
+    v = R Omega e_psi + p a' e_z,   acceleration = -R Omega^2 e_r - R a'' e_psi + p a'' e_z.
+
+The velocity relative to the blade is w = a' P_a, P_a = dP/da = -R e_psi + p e_z,
+|P_a| = L = sqrt(R^2 + p^2). The blade's upward unit normal there is
+n1 = (p r / R, p u_c / R, u_c) / D in (e_r, e_psi, e_z), D = sqrt(p^2 + u_c^2). Forces: gravity,
+N1 n1, blade friction -f1 N1 s1 P_a / L (s1 = sign a'), the casing's reaction -N2 e_r and its
+friction -f2 N2 v / |v|. With c = R Omega / |v|, s = p a' / |v|, k = p r / (R D):
+
+    e_r:   -R Omega^2 = N1 k - N2
+    e_psi: -R a''     = N1 p u_c / (R D) + f1 N1 s1 R / L - f2 N2 c
+    e_z:    p a''     = -g + N1 u_c / D - f1 N1 s1 p / L - f2 N2 s
+
+Along P_a (the only free direction) and along p e_psi + R e_z (normal to P_a and e_r):
+
+    L^2 a'' = -g p - f1 s1 L N1 + f2 N2 (R c - p s)                                  (C1)
+    N1 u_c L^2 / (R D) = R g + f2 N2 q,   q = c p + R s = R p omega / |v|             (C2)
+    N2 = R Omega^2 + k N1                                                           (C3)
+
+so N1 = R (g + f2 Omega^2 q) / (u_c L^2 / (R D) - f2 k q). N2 >= 0 whenever N1 >= 0
+(k >= 0), so the particle can leave the casing only by leaving the blade first (N1 < 0).
+Without friction a'' = -g p / L^2, whatever omega. ``test/test_stage2_equations.py`` derives
+the same from the parametrisation with sympy.
+
+"""
+
+import numpy as np
+
+
+def edge_terms(blade):
+    """
+    Return (u_c, D, L, k) of the blade's outer edge.
+
+    u_c = sqrt(R^2 - r^2) (m), D = sqrt(p^2 + u_c^2) (m), L = sqrt(R^2 + p^2) = |P_a| (m),
+    k = p r / (R D) (the radial component of the blade normal n1).
+
+    """
+    big_r, r, p = blade.outer_radius, blade.r, blade.p
+    u_c = (big_r * big_r - r * r) ** 0.5
+    d = (p * p + u_c * u_c) ** 0.5
+    return u_c, d, (big_r * big_r + p * p) ** 0.5, p * r / (big_r * d)
+
+
+def contact_forces(a_dot, blade, omega, friction, casing_friction, gravity, s1):
+    """
+    Return (a'', N1/m, N2/m) while sliding on blade and casing: eqs. (C1)-(C3).
+
+    a_dot is alpha' (rad/s), omega the blade's speed (rad/s), s1 = +1 or -1 the sign of
+    alpha' that the blade friction opposes (fixed for a phase; it matters at alpha' = 0).
+    Returns rad/s^2, m/s^2, m/s^2. At v = 0 (omega = alpha' = 0, sliding starts from rest on
+    a still blade) the casing friction takes the direction the particle starts in, s1 P_a / L:
+    the limits q -> 0 and R c - p s -> -s1 L.
+
+    """
+    u_c, d, length, k = edge_terms(blade)
+    big_r, p = blade.outer_radius, blade.p
+    big_omega = omega - a_dot
+    speed = (big_r * big_r * big_omega * big_omega + p * p * a_dot * a_dot) ** 0.5
+    at_rest = speed == 0.0
+    safe = speed + at_rest
+    q = big_r * p * omega / safe
+    f2 = casing_friction
+    n1 = big_r * (gravity + f2 * big_omega * big_omega * q) / (
+        u_c * length * length / (big_r * d) - f2 * k * q)
+    n2 = big_r * big_omega * big_omega + k * n1
+    # R c - p s, the casing friction's share along P_a per unit f2 N2.
+    tangential = (big_r * big_r * big_omega - p * p * a_dot) / safe - s1 * length * at_rest
+    a_dd = (-gravity * p - friction * s1 * length * n1 + f2 * n2 * tangential) / (
+        length * length)
+    return a_dd, n1, n2
+
+
+def edge_rhs(t, y, blade, omega, friction, casing_friction, gravity, s1):
+    """
+    Return y' for y = [u, alpha, u', alpha'] on the edge: [0, alpha', 0, alpha''] (C1).
+
+    u stays u_c and u' zero: the state keeps the blade's layout so that the stage-1 tools
+    (positions, velocities, events) apply unchanged.
+
+    """
+    a_dd = contact_forces(y[3], blade, omega, friction, casing_friction, gravity, s1)[0]
+    return [0.0, y[3], 0.0, a_dd]
+
+
+def holding_forces(blade, omega, casing_friction, gravity):
+    """
+    Return (N1/m, N2/m, F/m) for a particle carried at rest on the edge (alpha' = 0).
+
+    F (m/s^2) is the blade's friction needed to hold it, along +P_a / L (up the edge): gravity
+    pulls it down the edge (-g p / L), the casing's friction, against v = R omega e_psi,
+    pushes it up (+f2 N2 R c / L), c = sign(omega). At omega = 0 both contacts are static and
+    the forces are statically indeterminate; the rule used here: the casing takes no friction
+    (c = 0) and the blade alone holds the particle.
+
+    """
+    u_c, d, length, k = edge_terms(blade)
+    big_r, p, f2 = blade.outer_radius, blade.p, casing_friction
+    c = np.sign(omega)
+    q = c * p
+    n1 = big_r * (gravity + f2 * omega * omega * q) / (
+        u_c * length * length / (big_r * d) - f2 * k * q)
+    n2 = big_r * omega * omega + k * n1
+    return n1, n2, (gravity * p - f2 * n2 * big_r * c) / length
+
+
+def carried(blade, omega, casing_friction, gravity, static_friction):
+    """Tell whether a particle at rest on the edge stays there: N1 > 0, |F| <= f_s N1."""
+    n1, _, hold = holding_forces(blade, omega, casing_friction, gravity)
+    return bool(n1 > 0.0 and abs(hold) <= static_friction * n1)
+
+
+def slip_sign(blade, omega, casing_friction, gravity):
+    """Return the sign of alpha' with which a particle that cannot be held starts to slide."""
+    return -1.0 if holding_forces(blade, omega, casing_friction, gravity)[2] > 0.0 else 1.0
+
+
+def wall_rhs(t, y, radius, casing_friction, gravity):
+    """
+    Return y' on the casing wall alone, y = [psi, z, psi', z'] (rad, m, rad/s, m/s).
+
+    psi is the absolute polar angle of the particle (x = R sin psi, y = R cos psi). The wall
+    pushes inward with N2/m = R psi'^2 and rubs with f2 N2 against v (zero when v = 0).
+
+    """
+    psi_d, z_d = y[2], y[3]
+    speed = (radius * radius * psi_d * psi_d + z_d * z_d) ** 0.5
+    drag = casing_friction * radius * psi_d * psi_d / (speed + (speed == 0.0))
+    return [psi_d, z_d, -drag * psi_d, -gravity - drag * z_d]
+
+
+def entry_alpha_dot(blade, u_dot, a_dot):
+    """
+    Return alpha' (rad/s) just after the particle reaches the casing sliding on the blade.
+
+    Frictionless impulses along n1 and -e_r leave the projection of the relative velocity
+    w = e_u u' + P_a a' on P_a: alpha'+ = (w . P_a) / L^2 = a' + r u' / L^2 (e_u . P_a = r).
+
+    """
+    length2 = blade.outer_radius ** 2 + blade.p ** 2
+    return a_dot + blade.r * u_dot / length2
+
+
+def entry_energy_lost(blade, u_dot):
+    """
+    Return the kinetic energy per mass (J/kg) lost at that entry.
+
+    1/2 (|w|^2 - (w . P_a)^2 / L^2) = 1/2 u'^2 (1 - r^2 / L^2).
+
+    """
+    length2 = blade.outer_radius ** 2 + blade.p ** 2
+    return 0.5 * u_dot * u_dot * (1.0 - blade.r ** 2 / length2)
+
+
+def lift_speed(blade, a_dot):
+    """Return the lift speed dz/dt = p alpha' (m/s) on the edge."""
+    return blade.p * a_dot
+
+
+def blade_power(a_dot, blade, omega, friction, casing_friction, gravity, s1):
+    """
+    Return the power per mass (W/kg) the blade gives the particle while sliding on the edge.
+
+    The blade's contact force (N1 n1 - f1 N1 s1 P_a / L) dotted with the velocity of the blade
+    point, R omega e_psi: omega N1 (p u_c / D + f1 s1 R^2 / L).
+
+    """
+    u_c, d, length, _ = edge_terms(blade)
+    big_r, p = blade.outer_radius, blade.p
+    n1 = contact_forces(a_dot, blade, omega, friction, casing_friction, gravity, s1)[1]
+    return omega * n1 * (p * u_c / d + friction * s1 * big_r * big_r / length)

@@ -1,0 +1,190 @@
+"""
+Closed-form steady state of stage 2: steady lift, critical speed, co-rotation band.
+
+At steady sliding on blade and casing (alpha'' = 0), with the climb angle gamma of the
+absolute velocity (tan gamma = p alpha' / (R Omega)), s1 = sign alpha' and
+
+    A1 = p u_c / (R D) + s1 f1 R / L,   A2 = u_c / D - s1 f1 p / L,   k = p r / (R D)
+
+(see casing.py for u_c, D, L), the e_psi and e_z equations give
+
+    N1 = g cos(gamma) / (A2 cos(gamma) - A1 sin(gamma)),   N2 = N1 A1 / (f2 cos(gamma)),
+    R Omega^2 = N2 - k N1,   omega = Omega (1 + R tan(gamma) / p),   lift speed p alpha',
+
+explicit in gamma; a given omega is matched by solving omega(gamma) = omega (monotone in
+gamma, checked by a test) with brentq. gamma -> 0 gives the critical blade speed
+
+    omega_cr^2 = g (A1 - f2 k) / (f2 R A2)       (r = 0: g tan(beta + atan f1) / (f2 R)),
+
+above which the particle rises. The co-rotation band is where a particle at rest on the edge
+stays there (casing.carried, with the static friction): its upper edge is omega_cr with f_s
+for f1, its lower edge the same with -f_s (sliding down); when that omega^2 <= 0 the band
+starts at 0. Below the band the particle slides down the edge (s1 = -1, gamma < 0). A flat
+blade (p = 0) cannot lift: above omega_cr it slides round at Omega = omega_cr.
+
+"""
+
+from dataclasses import asdict, dataclass
+import math
+import sys
+
+from scipy.optimize import brentq
+
+from . import casing
+from .params import Params
+
+# Regimes of the steady state.
+LIFTING = 'lifting'
+CARRIED = 'carried'
+DESCENDING = 'descending'
+NONE = 'none'
+
+
+@dataclass(frozen=True)
+class SteadyState:
+    """
+    The steady motion on the edge at one blade speed.
+
+    Attributes
+    ----------
+    omega : blade speed, rad/s.
+    regime : 'lifting' (rises, or slides round on a flat blade), 'carried' (co-rotates at
+        rest on the blade), 'descending' (slides down the edge) or 'none' (omega < 0, or no
+        steady state: see ``message``).
+    angular_velocity : the particle's absolute angular velocity Omega, rad/s.
+    alpha_dot : alpha' = omega - Omega, rad/s, relative to the blade.
+    lift_speed : dz/dt = p alpha', m/s.
+    climb_angle : gamma, rad.
+    normal_force, casing_force : N1 and N2, N.
+    message : what the regime means here, in words.
+
+    """
+
+    omega: float
+    regime: str
+    angular_velocity: float
+    alpha_dot: float
+    lift_speed: float
+    climb_angle: float
+    normal_force: float
+    casing_force: float
+    message: str = ''
+
+    def as_dict(self) -> dict:
+        """Return the fields as a dict (for JSON)."""
+        return asdict(self)
+
+
+def _coefficients(params: Params, s1: float, f1: float):
+    """Return (A1, A2, k) for blade friction f1 opposing s1 = sign(alpha')."""
+    blade = params.blade
+    u_c, d, length, k = casing.edge_terms(blade)
+    big_r, p = blade.outer_radius, blade.p
+    return (p * u_c / (big_r * d) + s1 * f1 * big_r / length,
+            u_c / d - s1 * f1 * p / length, k)
+
+
+def _edge_speed(params: Params, s1: float, f1: float) -> float:
+    """Return the blade speed (rad/s) of gamma -> 0 with s1, f1; nan when omega^2 <= 0."""
+    a1, a2, k = _coefficients(params, s1, f1)
+    f2, g = params.particle.f_casing, params.particle.gravity
+    if f2 <= 0.0 or a2 <= 0.0:
+        return math.inf if s1 > 0.0 else math.nan
+    square = g * (a1 - f2 * k) / (f2 * params.blade.outer_radius * a2)
+    return math.sqrt(square) if square > 0.0 else math.nan
+
+
+def critical_speed(params: Params) -> float:
+    """
+    Return omega_cr (rad/s): above it a sliding particle rises at a steady speed.
+
+    Sliding friction f1 (``friction``). Infinite without casing friction (f2 = 0) or when the
+    blade is too steep for friction to let it slide up (A2 <= 0).
+
+    """
+    return _edge_speed(params, 1.0, params.particle.friction)
+
+
+def co_rotation_band(params: Params):
+    """
+    Return (low, high) (rad/s): between them a particle at rest on the edge stays at rest.
+
+    Static friction f_s. ``low`` is 0 when the blade holds the particle even at rest.
+
+    """
+    f_s = params.particle.f_static
+    low = _edge_speed(params, -1.0, f_s)
+    return (0.0 if math.isnan(low) else low), _edge_speed(params, 1.0, f_s)
+
+
+def _state_of_gamma(params: Params, gamma: float, s1: float):
+    """Return (omega, Omega, N1/m, N2/m) of the steady sliding with climb angle gamma."""
+    a1, a2, k = _coefficients(params, s1, params.particle.friction)
+    g, f2 = params.particle.gravity, params.particle.f_casing
+    big_r, p = params.blade.outer_radius, params.blade.p
+    n1 = g * math.cos(gamma) / (a2 * math.cos(gamma) - a1 * math.sin(gamma))
+    n2 = n1 * a1 / (f2 * math.cos(gamma))
+    big_omega = math.sqrt(max(n2 - k * n1, 0.0) / big_r)
+    return big_omega * (1.0 + big_r * math.tan(gamma) / p), big_omega, n1, n2
+
+
+def blade_speed_of_climb(params: Params, gamma: float) -> float:
+    """Return the blade speed omega (rad/s) whose steady state has climb angle gamma (rad)."""
+    return _state_of_gamma(params, gamma, 1.0 if gamma >= 0.0 else -1.0)[0]
+
+
+def climb_range(params: Params, s1: float):
+    """Return the open interval of climb angles (rad) with s1 = sign(alpha') and N1 > 0."""
+    if s1 < 0.0:
+        return -params.blade.beta, 0.0
+    a1, a2, _ = _coefficients(params, 1.0, params.particle.friction)
+    return 0.0, (math.atan2(a2, a1) if a1 > 0.0 else 0.5 * math.pi)
+
+
+def steady_state(params: Params, omega: float = None) -> SteadyState:
+    """Return the steady state at blade speed omega (rad/s; default params.omega)."""
+    omega = params.omega if omega is None else float(omega)
+    blade, part = params.blade, params.particle
+    mass, f2, g = part.mass, part.f_casing, part.gravity
+    if omega < 0.0:
+        return _none(omega, 'omega < 0 turns the blade against the lift: not computed')
+    if casing.carried(blade, omega, f2, g, part.f_static):
+        n1, n2, _ = casing.holding_forces(blade, omega, f2, g)
+        return SteadyState(omega, CARRIED, omega, 0.0, 0.0, 0.0, mass * n1, mass * n2,
+                           'co-rotates at rest on the blade: no lift')
+    high, low = critical_speed(params), _edge_speed(params, -1.0, part.friction)
+    if omega > high:
+        return _lifting(params, omega)
+    if not math.isnan(low) and omega < low:
+        return _sliding(params, omega, -1.0, DESCENDING, 'slides down the edge')
+    return _none(omega, 'between the sliding and static limits: no steady sliding')
+
+
+def _lifting(params: Params, omega: float) -> SteadyState:
+    if params.blade.p == 0.0:  # a flat blade: the particle slides round at omega_cr
+        big_omega = critical_speed(params)
+        _, n1, n2 = casing.contact_forces(omega - big_omega, params.blade, omega,
+                                          params.particle.friction, params.particle.f_casing,
+                                          params.particle.gravity, 1.0)
+        mass = params.particle.mass
+        return SteadyState(omega, LIFTING, big_omega, omega - big_omega, 0.0, 0.0,
+                           mass * n1, mass * n2, 'flat blade: slides round, no lift')
+    return _sliding(params, omega, 1.0, LIFTING, 'rises at a steady speed')
+
+
+def _sliding(params: Params, omega: float, s1: float, regime: str, message: str):
+    lo, hi = climb_range(params, s1)
+    span = hi - lo
+    lo, hi = (lo, hi - 1e-12 * span) if s1 > 0.0 else (lo + 1e-12 * span, hi)
+    gamma = brentq(lambda x: _state_of_gamma(params, x, s1)[0] - omega, lo, hi,
+                   xtol=1e-15, rtol=4 * sys.float_info.epsilon, maxiter=200)
+    _, big_omega, n1, n2 = _state_of_gamma(params, gamma, s1)
+    a_dot = omega - big_omega
+    mass = params.particle.mass
+    return SteadyState(omega, regime, big_omega, a_dot, params.blade.p * a_dot, gamma,
+                       mass * n1, mass * n2, message)
+
+
+def _none(omega: float, message: str) -> SteadyState:
+    nan = math.nan
+    return SteadyState(omega, NONE, nan, nan, nan, nan, nan, nan, message)
