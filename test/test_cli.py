@@ -74,12 +74,13 @@ def check_trajectory(csv_path, summary_path):
     header, rows = read_csv(csv_path)
     assert tuple(header) == CSV_COLUMNS
     assert rows, 'no data rows'
-    numbers = [[float(value) for value in row[:-1]] for row in rows]
+    phase_at = header.index('phase')
+    numbers = [[float(value) for i, value in enumerate(row) if i != phase_at] for row in rows]
     assert all(math.isfinite(value) for row in numbers for value in row)
     times = [row[0] for row in numbers]
     assert times[0] == 0.0
     assert all(later > earlier for earlier, later in zip(times, times[1:]))
-    phases = [row[-1] for row in rows]
+    phases = [row[phase_at] for row in rows]
     assert set(phases) <= set(MOVING_PHASES) | set(TERMINAL_PHASES)
     with open(summary_path) as stream:
         summary = json.load(stream)

@@ -4,7 +4,7 @@ import math
 import subprocess
 import sys
 
-from helicoid_sim.core import Params, Simulator
+from helicoid_sim.core import MOVING_PHASES, Params, Simulator, TERMINAL_PHASES
 import numpy as np
 import pytest
 
@@ -47,10 +47,12 @@ def test_stationary_blade_slides_down_and_out_then_sticks_for_good():
 
 
 def test_stationary_bounded_blade_reaches_the_casing_first():
+    # Then it stays on the edge (stage 2) and stops there: tan(beta) < f.
     params = Params.from_flat(dict(PAPER, omega=0.0, start_radius=0.03, casing=True))
     run = Simulator(params).run(12.0)
-    assert run.phase == 'at_casing' and run.status == 1
-    assert [e.type for e in run.events] == ['at_casing']
+    assert run.phase == 'carried' and run.status == 0
+    assert [e.type for e in run.events] == ['at_casing', 'stick']
+    assert run.events[0].t == pytest.approx(0.322, abs=1e-3)
     assert run.column('rho')[-1] == pytest.approx(0.1, abs=1e-12)
 
 
@@ -72,8 +74,8 @@ def switch_omega(rho, f=0.3, g=9.81, p=0.1 * math.tan(math.radians(15.0))):
 
 @pytest.mark.parametrize('rho', [0.095, 0.1])
 def test_switch_omega_matches_the_static_balance(rho):
-    def first_phase(omega):
-        params = Params.from_flat(dict(PAPER, omega=omega, start_radius=rho))
+    def first_phase(omega):  # on the blade alone: no casing at R
+        params = Params.from_flat(dict(PAPER, omega=omega, start_radius=rho, casing=False))
         return Simulator(params).phase
 
     low, high = 0.0, 20.0
@@ -101,7 +103,7 @@ def test_fast_blade_slides_the_particle_off_outward():
     sim = Simulator(params)
     assert sim.phase == 'sliding'
     run = sim.run(2.0)
-    assert run.phase == 'at_casing'
+    assert run.events[0].type == 'at_casing' and run.phase == 'carried'
     assert np.all(np.diff(run.column('rho')) >= 0.0)
 
 
@@ -147,8 +149,7 @@ def test_normal_force_is_never_negative_and_phases_are_known():
             params = Params.from_flat(dict(PAPER, helicoid_type=kind, omega=omega))
             run = Simulator(params).run(1.0)
             assert np.all(run.column('normal_force') >= -1e-9)
-            assert set(run.column('phase')) <= {'sliding', 'stuck', 'flight', 'at_casing',
-                                                'in_hole', 'at_shaft', 'ended'}
+            assert set(run.column('phase')) <= set(MOVING_PHASES + TERMINAL_PHASES)
 
 
 def test_end_time_ends_the_run():
@@ -200,7 +201,7 @@ def test_omega_change_carries_on_and_blade_change_restarts():
 
 
 def test_reset_returns_to_the_start_and_keeps_time():
-    sim = Simulator(Params.from_flat(dict(PAPER)))
+    sim = Simulator(Params.from_flat(dict(PAPER, end_time=0.25)))
     sim.advance_to(0.3)
     assert sim.finished
     sim.reset()
@@ -221,7 +222,7 @@ def test_open_blade_at_rest_lets_the_particle_slide_off_its_vertical_edge():
     # under the particle, which slides down and out, pressed on (not falling into the hole).
     params = Params.from_flat(dict(PAPER, helicoid_type='open', omega=0.0))
     run = Simulator(params).run(1.0)
-    assert run.events[0].type == 'at_casing' and len(run.events) == 1
+    assert run.events[0].type == 'at_casing' and run.events[-1].type == 'stick'
     assert run.column('phase')[0] == 'sliding'
     assert np.all(run.column('normal_force')[1:] > 0.0)
     assert np.all(np.diff(run.column('rho')) >= 0.0) and run.column('lift_height')[-1] < 0.0
@@ -273,16 +274,17 @@ def test_a_contact_starting_at_n_zero_and_rising_slides():
     # particle on as soon as it moves out, so it slides: no flight through the blade.
     run = Simulator(Params.from_flat({'gravity': 0.0})).run(0.4)
     assert [e.type for e in run.events] == ['at_casing']
-    assert set(run.column('phase')) == {'sliding', 'at_casing'}
+    assert set(run.column('phase')) == {'sliding', 'lifting'}
     assert np.all(run.column('normal_force') >= 0.0)
 
 
 def test_after_a_terminal_event_the_held_particle_stands_still():
-    sim = Simulator(Params.from_flat(dict(PAPER)))
+    sim = Simulator(Params.from_flat(dict(PAPER, omega=20.0, conveyor_height=0.05)))
     sim.advance_to(0.5)
     event = sim.events[-1]
-    assert event.type == 'at_casing' and event.sample.relative_speed > 0.0
+    assert event.type == 'discharge' and event.sample.relative_speed > 0.0
+    assert event.sample.z == pytest.approx(0.05, abs=1e-12)
     held = sim.advance_to(0.6)
     assert (held.x, held.y, held.z) == (event.sample.x, event.sample.y, event.sample.z)
     assert (held.vx, held.vy, held.vz, held.relative_speed) == (0.0, 0.0, 0.0, 0.0)
-    assert held.phase == 'at_casing' and held.t == 0.6
+    assert held.phase == 'discharged' and held.t == 0.6

@@ -314,7 +314,12 @@ class Simulator:
         if pending.type in TERMINAL_OF_EVENT:
             phase = TERMINAL_OF_EVENT[pending.type]
             self._held = replace(self._sample(old, t), phase=phase)
-            self._events.append(Event(pending.type, t, self._held))
+            detail = ''
+            if pending.type == 'discharge':
+                held = self._held
+                speed = math.sqrt(held.vx ** 2 + held.vy ** 2 + held.vz ** 2)
+                detail = f'absolute speed {speed:.9g} m/s'
+            self._events.append(Event(pending.type, t, self._held, detail))
         elif pending.type == 'at_casing':
             self._reach_casing(old, t, pending.y)
         elif pending.type == 'lift_off' and isinstance(old, Lifting):
