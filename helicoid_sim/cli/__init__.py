@@ -7,6 +7,7 @@ one file configures both::
     helicoid-sim simulate --params-file config/closed.yaml --duration 1 --output traj.csv
     helicoid-sim simulate -p omega:=20 -p casing:=false --duration 1 --output traj.csv
     helicoid-sim params
+    helicoid-sim steady --params-file config/closed.yaml --omega 10 --omega 20
 
 Each subcommand is a module of this package with ``add_parser(commands, formatter)`` and
 ``run(args) -> int``, listed in COMMANDS; heavy imports happen inside ``run``, so that every
@@ -26,7 +27,7 @@ import sys
 from .common import Formatter, Parser, PROG, RunError, Terminated, UsageError
 
 # The subcommands, in the order --help lists them: module names in this package.
-COMMANDS = ('simulate', 'params')
+COMMANDS = ('simulate', 'params', 'steady')
 
 
 def _modules():

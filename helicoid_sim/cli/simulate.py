@@ -28,7 +28,8 @@ def add_parser(commands, formatter):
                     'each -p in order; names as for the ROS node (helicoid-sim params lists '
                     'them). Node-only parameters (rate_hz, frame_id, ...) are accepted and '
                     'ignored.',
-        epilog='A terminal event (casing, hole, shaft, end_time) may end the run before '
+        epilog='A terminal event (discharge at conveyor_height, hole, shaft, end_time) may '
+               'end the run before '
                '--duration; the CSV then ends with the state at the event, and the exit '
                'code is 0.')
     add_params_arguments(simulate)
@@ -162,6 +163,36 @@ def _write_summary(stream, params, ignored, args, trajectory, rows):
         'message': trajectory.message,
         'events': [{'type': event.type, 't': event.t, 'detail': event.detail,
                     'state': asdict(event.sample)} for event in trajectory.events],
+        'stage2': _stage2_summary(params, trajectory, last),
     }
     json.dump(json_safe(summary), stream, indent=2, allow_nan=False)
     stream.write('\n')
+
+
+def _stage2_summary(params, trajectory, last) -> dict:
+    """
+    Return what the run did at the casing: entry, lift speed reached, discharge.
+
+    ``casing_time`` (s), ``casing_height`` (lift height z - z0 there, m) and
+    ``casing_energy_lost`` (J) of the first ``at_casing`` event; ``steady_lift_speed``, the
+    closed form at omega (m/s, core/steady.py), and ``final_lift_speed``, vz at the end (m/s);
+    ``discharge_time`` (s) and ``discharge_speed`` (absolute, m/s). None where it did not
+    happen (or no steady state exists).
+
+    """
+    import math
+    from ..core import steady
+    entry = next((e for e in trajectory.events if e.type == 'at_casing'), None)
+    top = next((e for e in trajectory.events if e.type == 'discharge'), None)
+    state = steady.steady_state(params) if params.blade.casing else None
+    return {
+        'casing_time': entry.t if entry else None,
+        'casing_height': entry.sample.lift_height if entry else None,
+        'casing_energy_lost': entry.energy_lost if entry else None,
+        'steady_regime': state.regime if state else None,
+        'steady_lift_speed': state.lift_speed if state else None,
+        'final_lift_speed': last['vz'],
+        'discharge_time': top.t if top else None,
+        'discharge_speed': math.sqrt(top.sample.vx ** 2 + top.sample.vy ** 2 +
+                                     top.sample.vz ** 2) if top else None,
+    }

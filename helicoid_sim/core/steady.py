@@ -150,7 +150,8 @@ def steady_state(params: Params, omega: float = None) -> SteadyState:
         return _none(omega, 'omega < 0 turns the blade against the lift: not computed')
     if casing.carried(blade, omega, f2, g, part.f_static):
         n1, n2, _ = casing.holding_forces(blade, omega, f2, g)
-        return SteadyState(omega, CARRIED, omega, 0.0, 0.0, 0.0, mass * n1, mass * n2,
+        return SteadyState(omega, CARRIED, omega, 0.0, 0.0, 0.0, float(mass * n1),
+                           float(mass * n2),
                            'co-rotates at rest on the blade: no lift')
     high, low = critical_speed(params), _edge_speed(params, -1.0, part.friction)
     if omega > high:

@@ -1,0 +1,78 @@
+"""
+``helicoid-sim steady``: the closed-form steady state at the casing (stage 2), as a table.
+
+    helicoid-sim steady --params-file config/closed.yaml
+    helicoid-sim steady -p helicoid_type:=open --omega 10 --omega 20 --json
+
+The critical blade speed omega_cr, the co-rotation band, and for each blade speed the
+steady regime, the particle's angular velocity, its lift speed, N1 and N2 (core/steady.py).
+
+"""
+
+from .common import add_params_arguments, json_safe, resolve_params, UsageError
+
+COLUMNS = (('omega', 'omega rad/s'), ('regime', 'regime'),
+           ('angular_velocity', 'Omega rad/s'), ('lift_speed', 'lift m/s'),
+           ('climb_angle', 'climb rad'), ('normal_force', 'N1 N'), ('casing_force', 'N2 N'))
+
+
+def add_parser(commands, formatter):
+    """Add the ``steady`` subcommand to the subparsers ``commands``; return its parser."""
+    steady = commands.add_parser(
+        'steady', formatter_class=formatter,
+        help='print the steady lift at the casing and the critical speed (closed form)',
+        description='Print the closed-form steady state of stage 2 (the particle on the '
+                    "blade's outer edge and on the casing): the critical blade speed "
+                    'omega_cr above which it rises, the co-rotation band in which it rides '
+                    'round at rest on the blade, and the steady motion at each blade speed. '
+                    'Parameters as for simulate.')
+    add_params_arguments(steady)
+    steady.add_argument('--omega', metavar='W', type=float, action='append', default=[],
+                        help='blade speed to evaluate, rad/s; may be repeated (default: the '
+                             'omega parameter)')
+    steady.add_argument('--json', action='store_true',
+                        help='print JSON instead of the table (NaN and inf as null)')
+    return steady
+
+
+def run(args) -> int:
+    """Print the steady states; return 0."""
+    import math
+    from ..core import steady
+    params, _ = resolve_params(args.params_file, args.overrides)
+    omegas = args.omega or [params.omega]
+    for omega in omegas:
+        if not math.isfinite(omega):
+            raise UsageError(f'--omega must be a finite number of rad/s, got {omega}')
+    low, high = steady.co_rotation_band(params)
+    result = {
+        'critical_speed': steady.critical_speed(params),
+        'co_rotation_band': [low, high],
+        'states': [steady.steady_state(params, omega).as_dict() for omega in omegas],
+    }
+    if args.json:
+        import json
+        print(json.dumps(json_safe(dict(result, parameters=params.flat())), indent=2))
+        return 0
+    _print_table(params, result)
+    return 0
+
+
+def _print_table(params, result) -> None:
+    blade, part = params.blade, params.particle
+    print(f'{blade.helicoid_type} blade, R = {blade.outer_radius:g} m, beta = '
+          f'{blade.helix_angle_deg:g} deg, r = {blade.r:g} m; f1 = {part.friction:g}, '
+          f'f2 = {part.f_casing:g}, f_s = {part.f_static:g}, m = {part.mass:g} kg')
+    low, high = result['co_rotation_band']
+    print(f'critical speed omega_cr = {result["critical_speed"]:.9g} rad/s; co-rotation band '
+          f'[{low:.9g}, {high:.9g}] rad/s')
+    rows = [[name for _, name in COLUMNS]]
+    for state in result['states']:
+        rows.append([_cell(state[key]) for key, _ in COLUMNS])
+    widths = [max(len(row[i]) for row in rows) for i in range(len(COLUMNS))]
+    for row in rows:
+        print('  '.join(cell.rjust(width) for cell, width in zip(row, widths)))
+
+
+def _cell(value) -> str:
+    return value if isinstance(value, str) else f'{value:.9g}'
