@@ -10,7 +10,9 @@ with one stamp (the simulated time) and one frame (``frame_id``):
   surface frame at the particle (x along the generatrix, z along the upward normal);
 - ``velocity`` (geometry_msgs/TwistStamped): absolute linear velocity, m/s;
 - ``normal_force`` (std_msgs/Float64, N), ``lift_height`` (std_msgs/Float64, m, z - z0);
-- ``phase`` (std_msgs/String): sliding, stuck, flight, at_casing, ..., error;
+- ``phase`` (std_msgs/String): sliding, stuck, flight, lifting, carried, on_casing while it
+  moves; discharged, in_hole, ..., error once a terminal event ended the run;
+- ``casing_force`` (std_msgs/Float64, N): the casing's normal reaction N2 (stage 2);
 - ``/clock`` (rosgraph_msgs/Clock) with the same simulated time, when ``publish_clock``.
 
 Services: ``reset`` (std_srvs/Trigger) and ``pause`` (std_srvs/SetBool). The node computes no
@@ -425,6 +427,7 @@ class SimNode(Node):
             self._pubs['velocity'].publish(twist)
             self._pubs['normal_force'].publish(Float64(data=sample.normal_force))
             self._pubs['lift_height'].publish(Float64(data=sample.lift_height))
+            self._pubs['casing_force'].publish(Float64(data=sample.casing_force))
         self._pubs['phase'].publish(String(data=phase))
 
     def _publisher(self, msg_type, topic: str):

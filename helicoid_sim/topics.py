@@ -39,6 +39,8 @@ TOPICS = (
           'z - z0 from the start point, m'),
     Topic('phase', 'std_msgs/msg/String', STATE,
           'the phase: a contact phase while moving, or the terminal phase that ended the run'),
+    Topic('casing_force', 'std_msgs/msg/Float64', STATE,
+          'normal reaction N2 of the casing, N, radially inward (0 off the casing)'),
 )
 
 BY_NAME = {topic.name: topic for topic in TOPICS}

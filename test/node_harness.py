@@ -166,6 +166,7 @@ class Tester:
         'normal_force': 'std_msgs.msg.Float64',
         'lift_height': 'std_msgs.msg.Float64',
         'phase': 'std_msgs.msg.String',
+        'casing_force': 'std_msgs.msg.Float64',
     }
 
     def __init__(self, namespace: str = '', watch: bool = True):
