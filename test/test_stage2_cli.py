@@ -15,6 +15,7 @@ import sys
 
 from helicoid_sim.cli import main
 from helicoid_sim.core import Params, steady
+import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parent.parent
@@ -94,3 +95,22 @@ def test_simulate_summary_without_a_casing_has_no_stage2_values(tmp_path):
     stage2 = json.loads((tmp_path / 'summary.json').read_text())['stage2']
     assert stage2['casing_time'] is None and stage2['discharge_time'] is None
     assert stage2['steady_lift_speed'] is None
+
+
+def test_steady_plot_writes_a_png_and_nothing_else(tmp_path):
+    result = cli('steady', '--plot', 'lift.png', '--omega-max', 30, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / 'lift.png').read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    assert sorted(os.listdir(tmp_path)) == ['lift.png']
+    bad = cli('steady', '--plot', 'lift2.png', '--omega-max', 0, cwd=tmp_path)
+    assert bad.returncode == 2 and '--omega-max' in bad.stderr
+    assert sorted(os.listdir(tmp_path)) == ['lift.png']
+
+
+def test_steady_curves_are_zero_below_and_rising_above_omega_cr():
+    from helicoid_sim.steady_plot import steady_curves
+    omegas = np.linspace(0.0, 40.0, 81)
+    for kind, (speeds, omega_cr) in steady_curves(Params(), omegas).items():
+        assert np.all(speeds[omegas < omega_cr] == 0.0)
+        above = speeds[omegas > omega_cr]
+        assert np.all(above > 0.0) and np.all(np.diff(above) > 0.0)

@@ -32,6 +32,11 @@ def add_parser(commands, formatter):
                              'omega parameter)')
     steady.add_argument('--json', action='store_true',
                         help='print JSON instead of the table (NaN and inf as null)')
+    steady.add_argument('--plot', metavar='FILE.png', default=None,
+                        help='also write a PNG of the steady lift speed against omega, for '
+                             'the closed and the open blade of this compartment')
+    steady.add_argument('--omega-max', metavar='W', type=float, default=40.0,
+                        help='upper end of the plot, rad/s')
     return steady
 
 
@@ -44,18 +49,34 @@ def run(args) -> int:
     for omega in omegas:
         if not math.isfinite(omega):
             raise UsageError(f'--omega must be a finite number of rad/s, got {omega}')
+    if args.plot and not (math.isfinite(args.omega_max) and args.omega_max > 0.0):
+        raise UsageError(f'--omega-max must be a positive number of rad/s, got {args.omega_max}')
     low, high = steady.co_rotation_band(params)
     result = {
         'critical_speed': steady.critical_speed(params),
         'co_rotation_band': [low, high],
         'states': [steady.steady_state(params, omega).as_dict() for omega in omegas],
     }
+    if args.plot:
+        _write_plot(params, args.plot, args.omega_max)
     if args.json:
         import json
         print(json.dumps(json_safe(dict(result, parameters=params.flat())), indent=2))
         return 0
     _print_table(params, result)
     return 0
+
+
+def _write_plot(params, path: str, omega_max: float) -> None:
+    """Write the plot all-or-nothing (a temporary file beside path, renamed at the end)."""
+    from .common import Outputs
+    from ..steady_plot import plot_steady_lift
+    outputs = Outputs([('--plot', path)])
+    try:
+        outputs.write(0, lambda stream: plot_steady_lift(params, stream, omega_max), mode='wb')
+        outputs.commit()
+    finally:
+        outputs.discard()
 
 
 def _print_table(params, result) -> None:
