@@ -3,7 +3,7 @@
 # With beta = 0 and r = 0 the equations of motion reduce to the paper's eq. (16) (polar
 # coordinates on a turning disk) and N = m g. A particle at rest 0.03 m from the axis of a disk
 # turning at 10 rad/s slides outward, since omega^2 rho = 3.0 m/s^2 exceeds f g = 2.94 m/s^2,
-# and the run ends when it reaches the rim at R (phase at_casing).
+# reaches the rim at R and slides round it (stage 2: on a flat blade there is no lift).
 # Units: SI (m, s, rad, kg), except helix_angle_deg.
 helicoid_sim:
   ros__parameters:
@@ -19,5 +19,7 @@ helicoid_sim:
     start_angle: 0.0       # rad
     start_u_dot: 0.0       # at rest relative to the disk
     start_alpha_dot: 0.0
-    casing: true           # the run ends at the rim
+    casing: true           # a fixed cylinder at R: stage 2, on blade and casing at once
+    casing_friction: -1.0  # f2, particle on casing; negative: equal to friction
+    conveyor_height: 0.0   # m, absolute z of the discharge at the top; 0: no top
     end_time: 0.0          # s; 0: no end time

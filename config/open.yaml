@@ -20,5 +20,7 @@ helicoid_sim:
     start_angle: 0.0       # alpha0, rad
     start_u_dot: 0.0       # at rest relative to the blade
     start_alpha_dot: 0.0
-    casing: true           # the run ends when the particle reaches R (phase at_casing)
+    casing: true           # a fixed cylinder at R: stage 2, on blade and casing at once
+    casing_friction: -1.0  # f2, particle on casing; negative: equal to friction
+    conveyor_height: 0.0   # m, absolute z of the discharge at the top; 0: no top
     end_time: 0.0          # s; 0: no end time

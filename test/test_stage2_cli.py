@@ -34,7 +34,7 @@ def test_steady_json_matches_the_core_for_both_blades():
                      '--omega', 20, '--json')
         assert result.returncode == 0 and result.stderr == ''
         out = json.loads(result.stdout)
-        params = Params.from_flat(dict(helicoid_type=kind))
+        params = Params.from_flat({'helicoid_type': kind})
         assert out['critical_speed'] == steady.critical_speed(params)
         assert out['co_rotation_band'] == list(steady.co_rotation_band(params))
         carried, lifting = out['states']
@@ -77,7 +77,7 @@ def test_simulate_summary_reports_the_casing_the_steady_lift_and_the_discharge(t
     assert stage2['casing_time'] == entry['t'] and 0.1 < entry['t'] < 0.2
     assert stage2['casing_height'] == entry['state']['lift_height']
     assert stage2['steady_regime'] == 'lifting'
-    params = Params.from_flat(dict(omega=20.0))
+    params = Params.from_flat({'omega': 20.0})
     assert stage2['steady_lift_speed'] == steady.steady_state(params).lift_speed
     assert stage2['discharge_time'] == top['t'] == summary['end_time']
     state = top['state']

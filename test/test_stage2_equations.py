@@ -42,9 +42,9 @@ def derived():
     rest = accel.subs(a2, 0)
     tangent = surface.diff(a_sym).subs(on_edge)   # P_a: relative velocity = a' P_a
     radial = sp.Matrix([position[0], position[1], 0]) / big_r
-    parts = [e.subs(alpha, sp.Symbol('al')) for e in (along, rest, normal.subs(on_edge),
-                                                       tangent, radial, velocity)]
     al = sp.Symbol('al')
+    exprs = (along, rest, normal.subs(on_edge), tangent, radial, velocity)
+    parts = [e.subs(alpha, al) for e in exprs]
     funcs = [sp.lambdify((t, al, a1, om, big_r, r, p), e, 'numpy') for e in parts]
 
     def solve(t_, a_, a_dot, omega, big_r_, r_, p_, f1, f2, s1):

@@ -2,8 +2,9 @@
 Stage 2 live: the node carries the particle through the casing, publishing N2 and the phases.
 
 The colcon-built sim_node in its own process (config/closed.yaml at omega 20; time stands
-still until the subscriptions are matched, then runs at half real time) on its own ROS_DOMAIN_ID, over DDS; the poses are checked against the core run offline
-at the same stamps, and every casing_force value against the offline N2 at those stamps.
+still until the subscriptions are matched, then runs at half real time) on its own
+ROS_DOMAIN_ID, over DDS; the poses are checked against the core run offline at the same
+stamps, and every casing_force value against the offline N2 at those stamps.
 
 """
 

@@ -17,7 +17,7 @@ import numpy as np
 from . import casing
 from .integrator import Dop853
 from .params import Params
-from .phases import discharge_events, EdgeEvent, earliest_root, Frame, INTERIOR, Pending, \
+from .phases import discharge_events, earliest_root, EdgeEvent, Frame, INTERIOR, Pending, \
     Sliding, Stuck
 
 

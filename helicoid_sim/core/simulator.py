@@ -1,4 +1,4 @@
-"""The hybrid simulator: the stage-1 phases and, at the casing, the stage-2 ones, joined by events."""
+"""The hybrid simulator: the phases on the blade and, at the casing, stage 2, joined by events."""
 
 from dataclasses import replace
 import math
@@ -389,7 +389,7 @@ class Simulator:
     def _columns(self, seg, t: np.ndarray, states: np.ndarray) -> dict:
         """Return the output columns of segment seg at times t (s), blade states (n, 4)."""
         params, frame = seg.params, seg.frame
-        blade, mass, g = params.blade, params.particle.mass, params.particle.gravity
+        blade, mass = params.blade, params.particle.mass
         y = states.T
         u, a = y[0], y[1]
         phi = frame.phi(t)
@@ -418,7 +418,6 @@ class Simulator:
         columns['quaternion'] = np.column_stack(geometry.surface_quaternion(blade, phi, u, a))
         columns['phase'] = np.full(len(t), seg.phase, dtype=object)
         return columns
-
 
     @staticmethod
     def _contact_forces(seg, y: np.ndarray):

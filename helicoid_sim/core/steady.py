@@ -178,8 +178,11 @@ def _sliding(params: Params, omega: float, s1: float, regime: str, message: str)
     # Lifting: omega(gamma) grows without bound towards hi (N1 -> infinity). Descending:
     # gamma = lo = -beta is the still blade (the particle follows the fixed helix down).
     hi = hi - 1e-12 * (hi - lo) if s1 > 0.0 else hi
-    gamma = lo if omega == 0.0 and s1 < 0.0 else brentq(lambda x: _state_of_gamma(params, x, s1)[0] - omega, lo, hi,
-                   xtol=1e-15, rtol=4 * sys.float_info.epsilon, maxiter=200)
+    if omega == 0.0 and s1 < 0.0:
+        gamma = lo
+    else:
+        gamma = brentq(lambda x: _state_of_gamma(params, x, s1)[0] - omega, lo, hi,
+                       xtol=1e-15, rtol=4 * sys.float_info.epsilon, maxiter=200)
     _, big_omega, n1, n2 = _state_of_gamma(params, gamma, s1)
     a_dot = omega - big_omega
     mass = params.particle.mass
