@@ -53,9 +53,11 @@ def nodes(env, tmp_path_factory):
         'int_arg': ['-p', 'omega:=20', '-p', 'omgea:=3.0', '-r', 'pose:=particle_pose',
                     '-p', 'qos_overrides./int_arg/lift_height.publisher.reliability:=best_effort',
                     '-r', '__ns:=/int_arg'],
-        # -p with a double; on_end restart on the paper's closed blade, which ends at R.
+        # -p with a double; on_end restart on the paper's closed blade, lifting at the casing
+        # to a discharge at 0.05 m.
         'restart': ['--params-file', 'config/closed.yaml', '-p', 'omega:=20.0',
-                    '-p', 'on_end:=restart', '-r', '__ns:=/restart'],
+                    '-p', 'conveyor_height:=0.05', '-p', 'on_end:=restart',
+                    '-r', '__ns:=/restart'],
         # end_time with on_end restart: a run of 0.2 s, again and again.
         'loop': ['--params-file', 'config/unbounded.yaml', '-p', 'end_time:=0.2',
                  '-p', 'on_end:=restart', '-r', '__ns:=/loop'],
@@ -143,13 +145,13 @@ def test_on_end_restart_starts_the_particle_again(nodes, tester):
     got = tester.get_parameters('/restart/helicoid_sim', ['omega', 'on_end'])
     assert got['omega'] == (ParameterType.PARAMETER_DOUBLE, 20.0)
     assert got['on_end'] == (ParameterType.PARAMETER_STRING, 'restart')
-    pattern = (r'run ended \(at_casing at t = [0-9.]+ s\); on_end restart: the particle '
+    pattern = (r'run ended \(discharged at t = [0-9.]+ s\); on_end restart: the particle '
                r'restarts from its start at t = ([0-9.]+) s')
     received = tester.received['/restart/phase']
 
     def restarted():  # the end, then the particle moving again
         phases = [m.data for m in received]
-        return 'at_casing' in phases and 'sliding' in phases[phases.index('at_casing'):]
+        return 'discharged' in phases and 'sliding' in phases[phases.index('discharged'):]
 
     assert tester.spin_until(restarted, 20.0), [m.data for m in received]
     harness.logged_times_ns(node, pattern, 2, timeout=20.0, tester=tester)
