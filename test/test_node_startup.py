@@ -160,7 +160,8 @@ def test_on_end_restart_starts_the_particle_again(nodes, tester):
     code, seconds = node.stop(signal.SIGINT)
     assert code == 0 and seconds < 2.0, node.output()
     restarts = harness.logged_times_ns(node, pattern, 2)
-    harness.assert_poses_match_offline(poses, dict(config('closed.yaml'), omega=20.0),
+    harness.assert_poses_match_offline(poses, dict(config('closed.yaml'), omega=20.0,
+                                                   conveyor_height=0.05),
                                        [(t, 'reset', None) for t in restarts])
 
 
