@@ -203,3 +203,23 @@ def test_below_the_band_it_descends_and_inside_it_is_carried():
     assert middle.regime == 'carried' and middle.lift_speed == 0.0
     still = steady.steady_state(params, 0.0)
     assert still.climb_angle == pytest.approx(-math.radians(30.0), rel=1e-15)
+
+
+def test_edge_functions_run_element_wise_on_arrays():
+    # A vectorized engine calls them on arrays of states: same numbers as one by one.
+    blade = Edge(0.03, 0.1 * math.tan(math.radians(15.0)), 0.1)
+    rng = np.random.default_rng(11)
+    a_dot, omega = rng.uniform(-20, 20, 50), rng.uniform(-30, 30, 50)
+    a_dot[0] = omega[0] = 0.0     # the start from rest on a still blade
+    s1 = np.where(rng.uniform(size=50) < 0.5, -1.0, 1.0)
+    together = casing.contact_forces(a_dot, blade, omega, 0.3, 0.4, G, s1)
+    for i in range(50):
+        alone = casing.contact_forces(float(a_dot[i]), blade, float(omega[i]), 0.3, 0.4, G,
+                                      float(s1[i]))
+        assert [float(x[i]) for x in together] == pytest.approx(alone, rel=1e-15, abs=0.0)
+    held = casing.holding_forces(blade, omega, 0.4, G)
+    assert [float(x[3]) for x in held] == pytest.approx(
+        [float(x) for x in casing.holding_forces(blade, float(omega[3]), 0.4, G)], rel=1e-15)
+    wall = casing.wall_rhs(0.0, np.array([np.zeros(50), np.zeros(50), omega, a_dot]), 0.1,
+                           0.4, G)
+    assert np.all(np.isfinite(np.array(wall[2:])))

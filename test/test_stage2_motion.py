@@ -8,7 +8,7 @@ motion (f = 0), with the closed forms of core/steady.py (f > 0), or with a power
 
 import math
 
-from helicoid_sim.core import Params, Simulator, steady
+from helicoid_sim.core import ParameterError, Params, Simulator, steady
 import numpy as np
 import pytest
 
@@ -239,3 +239,39 @@ def test_a_backward_blade_throws_the_particle_onto_the_wall_and_it_lands_again()
     assert wall.sum() > 10
     assert np.all(np.abs(run.column('rho') - 0.1) < 1e-12)
     assert np.all(run.column('normal_force') >= 0.0)
+
+
+def test_slowing_the_blade_while_lifting_brings_the_particle_to_co_rotation():
+    params = Params.from_flat(dict(PAPER, omega=20.0))
+    sim = Simulator(params)
+    sim.advance_to(2.0)
+    assert sim.phase == 'lifting' and not sim.params.needs_restart(
+        params.with_values(omega=10.0, casing_friction=0.5))
+    assert sim.set_params(params.with_values(omega=10.0, casing_friction=0.5)) is False
+    run = sim.run(4.0)
+    assert run.phase == 'carried' and [e.type for e in run.events] == ['stick']
+    stuck = run.column('phase') == 'carried'
+    assert np.ptp(run.column('z')[stuck]) == 0.0
+    expected = steady.steady_state(sim.params)
+    assert run.column('casing_force')[-1] == pytest.approx(expected.casing_force, rel=1e-12)
+    # Speeding it up again: it slips and lifts.
+    sim.set_params(sim.params.with_values(omega=20.0))
+    run = sim.run(5.0)
+    assert [e.type for e in run.events] == ['slip'] and run.phase == 'lifting'
+    assert run.column('vz')[-1] > 0.1
+
+
+@pytest.mark.parametrize('flat,words', [
+    ({'conveyor_height': 0.05, 'start_angle': 2.0}, 'conveyor_height (0.05 m) must be above'),
+    ({'casing_friction': 11.0}, 'casing_friction = 11.0 is outside'),
+    ({'conveyor_height': -0.5}, 'conveyor_height = -0.5 is outside'),
+])
+def test_stage2_parameters_are_validated(flat, words):
+    with pytest.raises(ParameterError, match=words.replace('(', r'\(').replace(')', r'\)')):
+        Params.from_flat(flat)
+
+
+def test_casing_friction_defaults_to_the_blade_friction():
+    assert Params.from_flat({'friction': 0.4}).particle.f_casing == 0.4
+    assert Params.from_flat({'friction': 0.4, 'casing_friction': 0.1}).particle.f_casing == 0.1
+    assert Params.from_flat({'casing_friction': 0.0}).particle.f_casing == 0.0

@@ -50,7 +50,9 @@ class Sample:
     vx, vy, vz : absolute velocity, m/s.
     u, alpha : blade coordinates of eq. (1), m and rad. In flight and on the casing wall
         alone: those of the point of the blade sheet directly below the particle.
-    u_dot, alpha_dot : their rates, relative to the blade, m/s and rad/s.
+    u_dot, alpha_dot : their rates, relative to the blade, m/s and rad/s. At the casing
+        u = sqrt(R^2 - r^2) and u_dot = 0; on the wall alone alpha_dot is the part of the
+        relative velocity along the blade's edge (what a landing keeps).
     rho : distance from the axis, m.
     lift_height : z - z0, m, from the start point.
     normal_force : normal reaction N (N1) of the blade, N (0 in flight and on the wall alone).
