@@ -5,6 +5,7 @@ Imports numpy and scipy only (never rclpy or matplotlib).
 
 """
 
+from . import casing, steady
 from .params import Blade, ParameterError, PARAMETERS, ParameterSpec, Params, Particle, Start
 from .results import (CSV_COLUMNS, Event, EVENT_TYPES, MOVING_PHASES, Sample,
                       TERMINAL_PHASES, Trajectory)
@@ -13,5 +14,5 @@ from .simulator import Simulator
 __all__ = [
     'Blade', 'CSV_COLUMNS', 'Event', 'EVENT_TYPES', 'MOVING_PHASES', 'PARAMETERS',
     'ParameterError', 'ParameterSpec', 'Params', 'Particle', 'Sample', 'Simulator', 'Start',
-    'TERMINAL_PHASES', 'Trajectory',
+    'TERMINAL_PHASES', 'Trajectory', 'casing', 'steady',
 ]
