@@ -335,9 +335,9 @@ class Simulator:
             self._record('leave_casing', t)
 
     def _land(self, flight, t: float) -> None:
-        """Inelastic landing: the normal part of the relative velocity is lost."""
+        """Inelastic landing (from a Flight or OnCasing): the normal part of w is lost."""
         if isinstance(flight, OnCasing):  # on the edge: all but the part along it is lost
-            lost = self._params.particle.mass * flight.energy_lost_at_landing(t)
+            lost = float(self._params.particle.mass * flight.energy_lost_at_landing(t))
             first = len(self._events)
             self._enter_edge(t, *flight.state_at(t)[1::2])
             self._events.insert(first, Event('landing', t, self._sample(self._seg, t),
