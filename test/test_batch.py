@@ -1,10 +1,17 @@
-"""The batch engine against the single-particle Simulator, member by member."""
+"""
+The batch engine against the single-particle Simulator, member by member.
 
-from helicoid_sim.core import ParameterError, Params, Simulator
+The batch covers stage 1 (on the blade); a member that reaches the casing ends there in
+phase reached_casing, where the Simulator goes on with stage 2: up to that time they agree.
+
+"""
+
+from helicoid_sim.core import ParameterError, Params, Simulator, TERMINAL_PHASES
 from helicoid_sim.core.batch import Batch, members_from_params, members_from_values
 import numpy as np
 import pytest
 
+STAGE_2 = ('lifting', 'carried', 'on_casing')
 T_END = 0.6
 T_EVAL = np.linspace(0.0, T_END, 13)
 POSITION_TOL = 1e-9  # m
@@ -66,14 +73,22 @@ def test_the_members_meet_every_kind_of_phase_and_event(runs):
     _, batch, _ = runs
     kinds = set(batch.events['type'].tolist()) | set(batch.phase.tolist())
     needed = {'lift_off', 'landing', 'stick', 'stuck', 'sliding', 'at_casing', 'in_hole',
-              'at_shaft', 'under_blade', 'end_time', 'ended'}
+              'at_shaft', 'under_blade', 'end_time', 'ended', 'reached_casing'}
     assert needed <= kinds, needed - kinds
+
+
+def casing_time(batch, i) -> float:
+    """Return when member i reached the casing (s), or inf."""
+    return batch.t_final[i] if batch.phase[i] == 'reached_casing' else np.inf
 
 
 def test_positions_equal_the_simulator_member_by_member(runs):
     params, batch, singles = runs
     for i, samples in enumerate(singles):
         for k, sample in enumerate(samples[:-1]):
+            if T_EVAL[k] > casing_time(batch, i):
+                assert sample.phase in STAGE_2 + TERMINAL_PHASES, (i, sample.phase)
+                continue
             got = (batch.x[k, i], batch.y[k, i], batch.z[k, i])
             assert np.allclose(got, (sample.x, sample.y, sample.z), rtol=0.0,
                                atol=POSITION_TOL), (i, T_EVAL[k], params[i].flat())
@@ -84,12 +99,19 @@ def test_events_and_end_phases_equal_the_simulator(runs):
     for i, samples in enumerate(singles):
         sim = samples[-1]
         sim.run(T_END, [T_END])  # handles an event at T_END exactly, as Batch.run does
-        expected = [(e.type, e.t) for e in sim.events]
-        got = batch.member_events(i)
+        t_c = casing_time(batch, i)
+        expected = [(e.type, e.t) for e in sim.events if e.t < t_c - TIME_TOL]
+        got = [(k, t) for k, t in batch.member_events(i) if t < t_c - TIME_TOL]
         assert [k for k, _ in got] == [k for k, _ in expected], (i, got, expected)
         assert np.allclose([t for _, t in got], [t for _, t in expected], rtol=0.0,
                            atol=TIME_TOL), i
-        assert batch.phase[i] == sim.phase, i
+        if np.isfinite(t_c):  # the Simulator met the casing then too, and went on
+            assert batch.member_events(i)[-1][0] == 'at_casing'
+            assert any(abs(e.t - t_c) < TIME_TOL and e.type in ('at_casing', 'landing')
+                       for e in sim.events) or t_c == 0.0, (i, sim.events)
+            assert sim.phase in STAGE_2 + TERMINAL_PHASES, i
+        else:
+            assert batch.phase[i] == sim.phase, i
 
 
 def test_advance_to_in_small_steps_gives_the_same_run():
@@ -124,3 +146,5 @@ def test_values_are_checked_like_params():
         members_from_values(base, {'inner_radius': [0.03, 0.2]})
     with pytest.raises(ParameterError, match='unknown parameter'):
         members_from_values(base, {'omegaa': [1.0]})
+    with pytest.raises(ParameterError, match='conveyor_height'):
+        members_from_values(base, {'conveyor_height': [0.0, 1.0]})

@@ -10,6 +10,8 @@ every combination (the first axis varies slowest). Base parameters come from --p
 -p as for ``simulate``. One CSV row per member: the swept values, then
 
 - ``lift_height``: z - z0 at --duration (m), or where a terminal event held the particle;
+  members that reach the casing are finished by the single-particle Simulator (stage 2,
+  lifting along the casing), the others by the batch engine alone;
 - ``casing_time``, ``casing_height``: time (s) and lift height (m) at which it reached the
   casing (at_casing), empty when it did not;
 - ``end_phase``, ``end_time``: the phase at the end, and when the run ended (s);
@@ -30,7 +32,7 @@ from .common import (add_params_arguments, Outputs, plural, PROG, resolve_params
 RESULT_COLUMNS = ('lift_height', 'casing_time', 'casing_height', 'end_phase', 'end_time',
                   'mean_lift_speed')
 MAX_MEMBERS = 10_000_000
-DEFAULT_CHUNK = 2000
+CHUNK_RANGE = (200, 5000)  # members per chunk by default: about a twentieth of the grid
 
 
 def add_parser(commands, formatter):
@@ -61,8 +63,10 @@ def add_parser(commands, formatter):
     sweep.add_argument('--value', default='lift_height', choices=('lift_height',
                        'casing_time', 'casing_height', 'end_time', 'mean_lift_speed'),
                        help='the column the heat map shows')
-    sweep.add_argument('--chunk', metavar='N', type=int, default=DEFAULT_CHUNK,
-                       help='members per chunk (written as each chunk finishes)')
+    sweep.add_argument('--chunk', metavar='N', type=int, default=None,
+                       help='members per chunk, written as each chunk finishes (default: a '
+                            f'twentieth of the grid, within {CHUNK_RANGE[0]} to '
+                            f'{CHUNK_RANGE[1]})')
     sweep.add_argument('-q', '--quiet', action='store_true',
                        help='print nothing on success, and no progress bar')
     return sweep
@@ -128,7 +132,7 @@ def run(args) -> int:
     if not (math.isfinite(args.duration) and args.duration > 0.0):
         raise UsageError(f'--duration must be a positive number of seconds, got '
                          f'{args.duration}')
-    if args.chunk < 1:
+    if args.chunk is not None and args.chunk < 1:
         raise UsageError(f'--chunk must be at least 1, got {args.chunk}')
     axes = [parse_axis(text) for text in args.axes]
     if args.heatmap and (len(axes) != 2 or min(len(v) for _, v in axes) < 2):
@@ -136,6 +140,9 @@ def run(args) -> int:
     if args.parquet:
         _require_pyarrow()
     values = grid(axes)
+    if args.chunk is None:
+        total = len(next(iter(values.values())))
+        args.chunk = min(max(CHUNK_RANGE[0], math.ceil(total / 20)), CHUNK_RANGE[1])
     try:
         members = members_from_values(base, values)
     except ParameterError as error:
@@ -148,7 +155,7 @@ def run(args) -> int:
             outputs = Outputs(targets)
             # The figure apart: an interrupted sweep keeps its rows, but draws no figure.
             figure = Outputs([('--heatmap', args.heatmap)]) if args.heatmap else None
-            rows = _run_chunks(outputs, figure, members, values, args)
+            rows = _run_chunks(outputs, figure, base, members, values, args)
         finally:
             for out in (outputs, figure):
                 if out is not None:
@@ -160,7 +167,7 @@ def run(args) -> int:
     return 0
 
 
-def _run_chunks(outputs, figure, members, values, args):
+def _run_chunks(outputs, figure, base, members, values, args):
     """Run and write chunk by chunk; on an interrupt, commit the finished rows and re-raise."""
     names = list(values)
     header = names + list(RESULT_COLUMNS)
@@ -172,8 +179,8 @@ def _run_chunks(outputs, figure, members, values, args):
             stream.write(','.join(header) + '\n')
             stream.flush()
             for start in range(0, total, args.chunk):
-                chunk = _run_chunk(members, start, min(start + args.chunk, total),
-                                   args.duration)
+                chunk = _run_chunk(base, values, members, start,
+                                   min(start + args.chunk, total), args.duration)
                 for name in names:
                     chunk[name] = values[name][start:start + len(chunk['end_phase'])]
                 _write_rows(stream, header, chunk)
@@ -204,21 +211,32 @@ def _finish(outputs, figure, rows, header, args):
         figure.commit()
 
 
-def _run_chunk(members, start, stop, duration):
-    """Run members[start:stop] to duration (s); return their result columns as lists."""
-    import numpy as np
-    from ..core.batch import Batch, Members
+def _run_chunk(base, values, members, start, stop, duration):
+    """
+    Run members[start:stop] to duration (s); return their result columns as lists.
+
+    The batch engine runs stage 1 (on the blade); the members that reach the casing are run
+    again, each by the Simulator, which goes on with stage 2 (lifting along the casing).
+
+    """
     from dataclasses import fields
+    import numpy as np
+    from ..core import Simulator
+    from ..core.batch import Batch, Members, REACHED_CASING
     part = Members(**{f.name: getattr(members, f.name)[start:stop] for f in fields(Members)})
     result = Batch(part).run(duration)
-    lift = result.lift_height[-1]
+    lift, phase, end_time = result.lift_height[-1], result.phase, result.t_final
+    for i in np.flatnonzero(phase == REACHED_CASING):
+        params = base.with_values(**{name: values[name][start + i] for name in values})
+        run = Simulator(params).run(duration, [0.0, duration])
+        lift[i], phase[i] = run.column('lift_height')[-1], run.phase
+        end_time[i] = run.events[-1].t if run.status == 1 else duration
     casing_time = result.first_event_time('at_casing')
     casing_height = result.first_event_z('at_casing') - part.z0
-    end_time = result.t_final
     with np.errstate(divide='ignore', invalid='ignore'):
         speed = np.where(end_time > 0.0, lift / end_time, np.nan)
     return {'lift_height': lift.tolist(), 'casing_time': casing_time.tolist(),
-            'casing_height': casing_height.tolist(), 'end_phase': result.phase.tolist(),
+            'casing_height': casing_height.tolist(), 'end_phase': phase.tolist(),
             'end_time': end_time.tolist(), 'mean_lift_speed': speed.tolist()}
 
 

@@ -38,6 +38,10 @@ from .phases import EDGE_TOL, INTERIOR, STOP_SPEED, TIME_TOL
 
 SLIDING, STUCK, FLIGHT, HELD = 0, 1, 2, 3
 PHASE_NAMES = (results.SLIDING, results.STUCK, results.FLIGHT)
+# Stage 2 (the particle at the casing, core/casing_phases.py) is not in the batch engine: a
+# member that reaches the casing ends there, in this terminal phase of the batch only, at
+# the Simulator's at_casing event (the Simulator goes on along the casing).
+REACHED_CASING = 'reached_casing'
 
 # Event types of the log, as codes: EVENT_NAMES[code].
 EVENT_NAMES = ('lift_off', 'landing', 'stick', 'at_casing', 'in_hole', 'at_shaft',
@@ -173,6 +177,9 @@ def members_from_values(base: Params, values: Mapping[str, Sequence] = None) -> 
     for name in values:
         if name not in flat:
             raise ParameterError(f'unknown parameter {name!r}; known: {", ".join(flat)}')
+    if np.any(np.asarray(values.get('conveyor_height', flat['conveyor_height'])) > 0.0):
+        raise ParameterError('conveyor_height: the batch engine has no discharge at the top '
+                             '(stage 2); give 0')
     n = max([np.size(v) for v in values.values()] + [1])
     cols = {}
     for name in flat:
@@ -440,6 +447,13 @@ class Batch:
 
     def _enter_contact(self, idx, t, y):
         """Start the phase a member on the blade in state y is in (Simulator._enter_contact)."""
+        on_edge = y[0] >= self.m.u_max[idx] - EDGE_TOL  # where the Simulator enters stage 2
+        if on_edge.any():
+            self._hold(idx[on_edge], np.full(int(on_edge.sum()), _CASING), t[on_edge],
+                       y[:, on_edge], SLIDING)
+            idx, t, y = idx[~on_edge], t[~on_edge], y[:, ~on_edge]
+            if not idx.size:
+                return
         mp = self.mp[idx]
         leaves = self._leaves_blade(mp, y)
         speed = dynamics.relative_speed(mp, y)
@@ -533,23 +547,25 @@ class Batch:
             rest = np.array((y[0, stop], y[1, stop], zero, zero))
             self._enter_contact(idx[stop], t[stop], rest)
 
-    def _hold(self, idx, kind, t, y):
+    def _hold(self, idx, kind, t, y, phase_now=None):
         """End the members' runs at a terminal event; hold their positions from then on."""
         pos = np.empty((3, idx.size))
+        now = self.phase[idx] if phase_now is None else np.full(idx.size, phase_now)
         for phase in (SLIDING, STUCK, FLIGHT):
-            sel = self.phase[idx] == phase
+            sel = now == phase
             if sel.any():
                 if phase == FLIGHT:
                     pos[:, sel] = self._position(idx[sel], FLIGHT, t[sel])
                 else:
                     pos[:, sel] = self._position_on_blade(self.mp[idx[sel]], t[sel], y[:, sel])
         names = np.full(idx.size, results.ENDED, dtype=object)
-        names[kind == _CASING] = results.AT_CASING
+        names[kind == _CASING] = REACHED_CASING
         names[kind == _UNDER] = results.UNDER_BLADE
         inner = kind == _INNER
         names[inner] = np.where(self.m.closed[idx[inner]], results.AT_SHAFT, results.IN_HOLE)
-        codes = np.array([_EV['end_time'] if k == _END else _EV[name]
-                          for k, name in zip(kind.tolist(), names.tolist())], dtype=int)
+        event = {_END: 'end_time', _CASING: 'at_casing'}
+        codes = np.array([_EV[event.get(k, name)] for k, name in zip(kind.tolist(),
+                                                                      names.tolist())])
         self.phase[idx] = HELD
         self.terminal[idx] = names
         self.held_t[idx] = t
