@@ -3,7 +3,8 @@ Benchmark the batch engine against a loop of solve_ivp, and the node with many p
 
 Part 1, in one process and on the same cases: N members (closed blade without a casing,
 omega uniform in [5, 25] rad/s, start angle uniform in [-pi, pi], seeded; each slides for the
-whole 1 s) run by ``Batch.run(1.0)`` (members built, validated and run), and by a loop of
+whole 1 s) run by ``Batch.run(1.0)`` (members built, validated and run, after a warm-up run
+that loads the compiled kernel), and by a loop of
 ``scipy.integrate.solve_ivp`` (DOP853, the same rtol 1e-10 and atol 1e-12, the Python
 right-hand side ``dynamics.sliding_rhs``, no events) per member. For 10 000 and 100 000
 members the baseline is timed on a sample of members (``--sample``, default 200) and its
@@ -94,6 +95,7 @@ def baseline(indices, n: int):
 def bench_members(counts, sample: int) -> list:
     """Print and return a row per member count: members/s of each, ratio, memory."""
     rows = []
+    run_batch(10)  # loads (or, in a fresh install, compiles) the kernel: not timed
     print(f'{"members":>8} {"batch s":>9} {"batch /s":>10} {"baseline /s":>12} '
           f'{"ratio":>7} {"agree m":>9} {"peak MB":>8}  baseline timed on', flush=True)
     for n in counts:

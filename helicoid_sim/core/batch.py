@@ -564,8 +564,8 @@ class Batch:
         inner = kind == _INNER
         names[inner] = np.where(self.m.closed[idx[inner]], results.AT_SHAFT, results.IN_HOLE)
         event = {_END: 'end_time', _CASING: 'at_casing'}
-        codes = np.array([_EV[event.get(k, name)] for k, name in zip(kind.tolist(),
-                                                                      names.tolist())])
+        pairs = zip(kind.tolist(), names.tolist())
+        codes = np.array([_EV[event.get(k, name)] for k, name in pairs])
         self.phase[idx] = HELD
         self.terminal[idx] = names
         self.held_t[idx] = t
