@@ -37,6 +37,9 @@ class Cloud:
         self.rng = np.random.default_rng(SEED)
         self.refed = 0  # grains fed again after their run ended
         self.restart(params, t, phi)
+        if count > 0:
+            # Load the compiled kernel now, not at the first tick (it would stall the ticks).
+            Batch(members_from_values(params, {'start_angle': [0.0]})).run(1e-3)
 
     def restart(self, params: Params, t: float, phi: float) -> None:
         """Feed every grain again at time t (s), the blade then at angle phi (rad)."""
