@@ -112,3 +112,45 @@ def test_an_interrupt_keeps_the_finished_chunks_in_a_complete_file(tmp_path, sig
     rows = read_rows(tmp_path / 'out.csv')
     assert 0 < len(rows) < 100000 and len(rows) % 50 == 0
     assert all(row['end_phase'] == 'sliding' and row['mean_lift_speed'] for row in rows)
+
+
+def test_progress_bar_on_a_terminal_only(tmp_path):
+    import pty
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    argv = [sys.executable, '-m', 'helicoid_sim.cli', 'sweep', '-p', 'casing:=false', '-s',
+            'omega=5:20:400', '--duration', '0.05', '--chunk', '100', '--output', 'out.csv']
+    leader, follower = pty.openpty()
+    try:
+        code = subprocess.run(argv, cwd=tmp_path, env=env, stderr=follower,
+                              stdout=subprocess.DEVNULL, timeout=120).returncode
+        os.close(follower)
+        shown = b''
+        while True:
+            try:
+                chunk = os.read(leader, 65536)
+            except OSError:
+                break
+            if not chunk:
+                break
+            shown += chunk
+    finally:
+        os.close(leader)
+    assert code == 0
+    assert b'] 400/400 members' in shown and b'\r[' in shown
+    piped = subprocess.run(argv, cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert piped.returncode == 0 and piped.stderr == ''
+
+
+def test_parquet_is_written_with_pyarrow_and_refused_without(tmp_path, capsys):
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        assert main(['sweep', '-s', 'omega=1,2', '--duration', '0.1', '--output',
+                     str(tmp_path / 'a.csv'), '--parquet', str(tmp_path / 'a.parquet')]) == 2
+        assert 'needs pyarrow' in capsys.readouterr().err
+        assert os.listdir(tmp_path) == []
+    else:
+        assert main(['sweep', '-s', 'omega=1,2', '--duration', '0.1', '--output',
+                     str(tmp_path / 'a.csv'), '--parquet', str(tmp_path / 'a.parquet')]) == 0
+        import pyarrow.parquet as pq
+        assert pq.read_table(tmp_path / 'a.parquet').num_rows == 2

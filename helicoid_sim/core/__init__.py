@@ -1,7 +1,8 @@
 """
 The ROS-free physics core of helicoid_sim: a particle on a rotating vertical helicoid.
 
-Imports numpy and scipy only (never rclpy or matplotlib).
+Imports numpy and scipy only (never rclpy or matplotlib). The batch engine (batch.py, not
+imported here) loads its compiled kernel (_kernel.py, numba) on first use.
 
 """
 
