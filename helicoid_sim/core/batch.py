@@ -60,6 +60,7 @@ _TERMINAL = (_INNER, _CASING, _END, _UNDER)
 _COUPLED = ('helicoid_type', 'inner_radius', 'outer_radius', 'helix_angle_deg', 'casing',
             'friction', 'static_friction', 'start_radius')
 _ROOT_ITERATIONS = 200
+BLOCK = 4096  # members stepped together at most (measured: 4096 beat 2048, 8192 and all)
 # scipy's DOP853 tableau (as core/integrator.py), as dense rows for the kernel.
 _N_ALL = _c.N_STAGES_EXTENDED
 _A_DENSE = np.array(_c.A, dtype=float)
@@ -105,6 +106,13 @@ def _pymax(a, b):
 def _pymin(a, b):
     """Return min(a, b) element by element as Python's min does (a unless b < a)."""
     return np.where(b < a, b, a)
+
+
+def _as_slice(idx):
+    """Return idx (sorted, distinct) as a slice when it is a run of consecutive members."""
+    if idx.size and idx[-1] - idx[0] + 1 == idx.size:
+        return slice(int(idx[0]), int(idx[-1]) + 1)
+    return idx
 
 
 def _kernel():
@@ -375,8 +383,9 @@ class Batch:
                 self._handle(np.flatnonzero(has))
             for phase, step in ((SLIDING, self._slide), (FLIGHT, self._fly_step)):
                 idx = np.flatnonzero(need & ~has & (self.phase == phase))
-                if idx.size:
-                    step(idx)
+                # In blocks, so that a step's stages (16 x 4 doubles a member) stay in cache.
+                for start in range(0, idx.size, BLOCK):
+                    step(idx[start:start + BLOCK])
         self.t = t
 
     def finish(self, t: float) -> None:
@@ -637,7 +646,7 @@ class Batch:
         idx, t_old, t_new, h, y_old, y_new, f_old, stages, mp = step
         f_new = stages[_N]
         coeffs = self._dense(mp, h, y_old, y_new, f_old, f_new, stages)
-        every = slice(None) if idx.size == self.n else idx  # a slice copies faster
+        every = _as_slice(idx)  # a slice copies faster
         self.has_step[every] = True
         self.step_t[:, every] = (t_old, t_new)
         self.step_y[:, :, every] = (y_old, y_new)
@@ -703,7 +712,8 @@ class Batch:
         """Return the sliding members' parameters for members idx (all: no copy)."""
         if idx.size == self.n:
             return self._slide_all
-        return _Struct(**{k: getattr(self.mp, k)[idx] for k in _SLIDE_KEYS})
+        where = _as_slice(idx)
+        return _Struct(**{k: getattr(self.mp, k)[where] for k in _SLIDE_KEYS})
 
     def _dense(self, mp, h, y_old, y_new, f_old, f_new, stages):
         """Return the interpolant's coefficients (7, 4, n), as integrator.DenseStep._build."""
