@@ -148,3 +148,12 @@ def test_values_are_checked_like_params():
         members_from_values(base, {'omegaa': [1.0]})
     with pytest.raises(ParameterError, match='conveyor_height'):
         members_from_values(base, {'conveyor_height': [0.0, 1.0]})
+
+
+def test_stepping_in_blocks_changes_nothing(runs, monkeypatch):
+    from helicoid_sim.core import batch as batch_module
+    params, whole, _ = runs
+    monkeypatch.setattr(batch_module, 'BLOCK', 7)
+    blocks = Batch(members_from_params(params)).run(T_END, T_EVAL)
+    assert np.array_equal(blocks.z, whole.z) and np.array_equal(blocks.x, whole.x)
+    assert blocks.phase.tolist() == whole.phase.tolist()
