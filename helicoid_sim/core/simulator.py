@@ -59,6 +59,11 @@ class Simulator:
         return self._held is not None
 
     @property
+    def blade_angle(self) -> float:
+        """Return the blade angle phi (rad) at the current time: it turns at -omega."""
+        return self._frame.phi(self._t)
+
+    @property
     def events(self) -> tuple:
         """Every event so far, in order."""
         return tuple(self._events)
