@@ -26,6 +26,19 @@ NODE_PARAMETERS = (
     ParameterSpec('publish_clock', bool, True,
                   'publish the simulated time on /clock (rosgraph_msgs/Clock), as simulators '
                   'do; give other nodes use_sim_time:=true to follow it'),
+    ParameterSpec('path_length', int, 500,
+                  'most poses in the path topic (nav_msgs/Path): the recent trajectory',
+                  'poses', 1, 100000, live=True),
+    ParameterSpec('path_rate_hz', float, 10.0,
+                  'how often path is published, per simulated second (every state joins it)',
+                  'Hz', 0.1, 1000.0, live=True),
+    ParameterSpec('markers_rate_hz', float, 1.0,
+                  'how often markers (RViz: blade mesh, casing, shaft or hole, particle) is '
+                  'published, per simulated second; also at once when the blade changes',
+                  'Hz', 0.1, 100.0, live=True),
+    ParameterSpec('blade_turns', float, 2.0,
+                  'turns of the blade drawn in markers, centred on the start angle',
+                  'turns', 0.25, 10.0, live=True),
 )
 """The parameters of the node itself."""
 
@@ -37,3 +50,6 @@ STANDARD_ROS_PARAMETERS = {
     'start_type_description_service': 'standard ROS parameter of every Jazzy node',
 }
 """Parameters every rclpy node has, which a params file may set."""
+
+NODE_DEFAULTS = {spec.name: spec.default for spec in NODE_PARAMETERS}
+"""The node parameters' defaults, by name."""

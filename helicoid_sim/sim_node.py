@@ -24,16 +24,18 @@ import threading
 import time
 from typing import Dict, List, Optional, Tuple
 
-from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from helicoid_sim.core import (ParameterError, PARAMETERS, ParameterSpec, Params, Sample,
                                Simulator)
 from helicoid_sim.core.params import checked
 from helicoid_sim.core.results import ERROR
+from helicoid_sim.markers import Views
+from helicoid_sim.messages import clock_message, state_messages
 from helicoid_sim.node_params import NODE_PARAMETERS, READ_ONLY
 from helicoid_sim.realtime import RealTimeClock, Ticker
-from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
-                                SetParametersResult)
+from nav_msgs.msg import Path
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType, SetParametersResult)
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -43,8 +45,10 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 from std_srvs.srv import SetBool, Trigger
+from visualization_msgs.msg import MarkerArray
 
 NODE_NAME = 'helicoid_sim'
 
@@ -53,6 +57,17 @@ ERROR_PHASE = ERROR  # the core's phase name for a state that stopped being fini
 CORE_NAMES = frozenset(spec.name for spec in PARAMETERS)
 ALL_SPECS = {spec.name: spec for spec in PARAMETERS + NODE_PARAMETERS}
 DOUBLE_NAMES = frozenset(spec.name for spec in ALL_SPECS.values() if spec.type is float)
+
+
+STATE_TOPICS = {'pose': PoseStamped, 'velocity': TwistStamped, 'blade_coordinates': JointState,
+                'normal_force': Float64, 'lift_height': Float64, 'phase': String,
+                'path': Path}
+
+
+def latched_qos() -> QoSProfile:
+    """Return the QoS of markers: reliable, transient local, keep last 1."""
+    return QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                      depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def state_qos() -> QoSProfile:
@@ -68,7 +83,7 @@ def state_qos() -> QoSProfile:
 
 
 _ROS_TYPES = {float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING,
-              bool: ParameterType.PARAMETER_BOOL}
+              bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER}
 
 
 RCLError = _rclpy.RCLError
@@ -98,15 +113,12 @@ def describe(spec: ParameterSpec) -> ParameterDescriptor:
     if spec.type is float and spec.low is not None and spec.high is not None:
         descriptor.floating_point_range = [
             FloatingPointRange(from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
+    if spec.type is int and spec.low is not None and spec.high is not None:
+        descriptor.integer_range = [
+            IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)]
     if spec.choices:
         descriptor.additional_constraints = 'one of: ' + ', '.join(spec.choices)
     return descriptor
-
-
-def to_stamp(t_ns: int) -> Time:
-    """Return a builtin_interfaces/Time for a time in integer nanoseconds."""
-    sec, nanosec = divmod(int(t_ns), 1_000_000_000)
-    return Time(sec=sec, nanosec=nanosec)
 
 
 class SimNode(Node):
@@ -139,11 +151,12 @@ class SimNode(Node):
         self._published = False  # whether a state went out at _last_ns
         self._changed = False  # whether a change made a new state since
 
-        self._pub_pose = self._publisher(PoseStamped, 'pose')
-        self._pub_velocity = self._publisher(TwistStamped, 'velocity')
-        self._pub_normal_force = self._publisher(Float64, 'normal_force')
-        self._pub_lift_height = self._publisher(Float64, 'lift_height')
-        self._pub_phase = self._publisher(String, 'phase')
+        self._pubs = {topic: self._publisher(msg_type, topic, state_qos())
+                      for topic, msg_type in STATE_TOPICS.items()}
+        # Late subscribers (RViz) get the last markers at once: transient local, depth 1.
+        self._pubs['markers'] = self._publisher(MarkerArray, 'markers', latched_qos())
+        self._views = Views(values['blade_turns'], values['path_length'],
+                            values['markers_rate_hz'], values['path_rate_hz'])
         self._pub_clock = (self.create_publisher(ClockMsg, '/clock', state_qos())
                            if values['publish_clock'] else None)
 
@@ -273,6 +286,7 @@ class SimNode(Node):
             self._rt_clock.set_factor(node['real_time_factor'], time.monotonic_ns())
         if 'on_end' in node:
             self._on_end = node['on_end']
+        self._apply_views(node)
         if new_params is None or new_params == self._params:
             return
         old = self._params.flat()
@@ -283,6 +297,7 @@ class SimNode(Node):
         self._changed = True
         if restarted:
             self._clear_error()
+            self._views.restart()
             self.get_logger().info(
                 f'{changed}: the blade or the start changed, the particle restarts from its '
                 f'start at t = {self._sim.t:.9f} s')
@@ -294,6 +309,18 @@ class SimNode(Node):
             self.get_logger().info(
                 f'{changed}: applied at t = {self._sim.t:.9f} s, the particle carries on')
 
+    def _apply_views(self, node: Dict) -> None:
+        """Apply changes of the path's and the markers' node parameters."""
+        views = self._views
+        if 'path_length' in node:
+            views.path.resize(node['path_length'])
+        if 'path_rate_hz' in node:
+            views.path_rate_hz = node['path_rate_hz']
+        if 'markers_rate_hz' in node:
+            views.markers_rate_hz = node['markers_rate_hz']
+        if 'blade_turns' in node:
+            views.turns = node['blade_turns']
+
     # Services ------------------------------------------------------------------------------
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response):
@@ -301,6 +328,7 @@ class SimNode(Node):
         with self._lock:
             self._sim.reset()
             self._clear_error()
+            self._views.restart()
             self._changed = True
         response.success = True
         response.message = f'particle back at its start state at t = {self._sim.t:.9f} s'
@@ -353,7 +381,7 @@ class SimNode(Node):
         if t_ns == self._last_ns and self._published:
             if not self._changed:
                 if self._pub_clock is not None:
-                    self._pub_clock.publish(ClockMsg(clock=to_stamp(t_ns)))
+                    self._pub_clock.publish(clock_message(t_ns))
                 return
             self._rt_clock.step_forward(1, now)
             t_ns = self._rt_clock.sim_ns(now)
@@ -369,6 +397,7 @@ class SimNode(Node):
                 f'run ended ({sample.phase}{when}); on_end restart: the particle restarts from '
                 f'its start at t = {t_ns / 1e9:.9f} s')
             self._n_events = len(self._sim.events)
+            self._views.restart()
             self._changed = True
 
     def _advance(self, t: float) -> Optional[Sample]:
@@ -404,34 +433,19 @@ class SimNode(Node):
         self._n_events = len(self._sim.events)  # we log restarts ourselves
 
     def _publish(self, t_ns: int, sample: Optional[Sample]) -> None:
-        """Publish /clock, then every state topic, all stamped t_ns, in frame_id."""
-        stamp = to_stamp(t_ns)
+        """Publish /clock, then every state topic and the views due, stamped t_ns."""
         if self._pub_clock is not None:
-            self._pub_clock.publish(ClockMsg(clock=stamp))
-        phase = ERROR_PHASE if self._error else sample.phase
-        if sample is not None:
-            pose = PoseStamped()
-            pose.header.stamp = stamp
-            pose.header.frame_id = self._frame_id
-            pose.pose.position.x = sample.x
-            pose.pose.position.y = sample.y
-            pose.pose.position.z = sample.z
-            q = pose.pose.orientation
-            q.x, q.y, q.z, q.w = (float(c) for c in sample.quaternion)
-            twist = TwistStamped()
-            twist.header = pose.header
-            twist.twist.linear.x = sample.vx
-            twist.twist.linear.y = sample.vy
-            twist.twist.linear.z = sample.vz
-            self._pub_pose.publish(pose)
-            self._pub_velocity.publish(twist)
-            self._pub_normal_force.publish(Float64(data=sample.normal_force))
-            self._pub_lift_height.publish(Float64(data=sample.lift_height))
-        self._pub_phase.publish(String(data=phase))
+            self._pub_clock.publish(clock_message(t_ns))
+        phase = ERROR_PHASE if self._error else None
+        messages = state_messages(sample, t_ns, self._frame_id, phase)
+        messages.update(self._views.messages(t_ns, self._params, self._sim.blade_angle, sample,
+                                             messages.get('pose'), self._frame_id, phase))
+        for topic, msg in messages.items():
+            self._pubs[topic].publish(msg)
 
-    def _publisher(self, msg_type, topic: str):
+    def _publisher(self, msg_type, topic: str, qos: QoSProfile):
         return self.create_publisher(
-            msg_type, topic, state_qos(),
+            msg_type, topic, qos,
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
 
 

@@ -147,6 +147,18 @@ class NodeProcess:
         self._log.close()
 
 
+def message_numbers(msg):
+    """Yield every float of a ROS message, recursively (sequences and nested messages)."""
+    if isinstance(msg, float):
+        yield msg
+    elif isinstance(msg, (list, tuple)) or type(msg).__name__ == 'array':
+        for item in msg:
+            yield from message_numbers(item)
+    elif hasattr(msg, 'get_fields_and_field_types'):
+        for name in msg.get_fields_and_field_types():
+            yield from message_numbers(getattr(msg, name))
+
+
 def stamp_ns(stamp) -> int:
     """Return a builtin_interfaces/Time as integer nanoseconds."""
     return stamp.sec * 1_000_000_000 + stamp.nanosec

@@ -4,7 +4,8 @@ import math
 
 from helicoid_sim.core import Blade
 from helicoid_sim.core import geometry
-from helicoid_sim.core.mesh import (blade_mesh, blade_u_range, rotation_z_quaternion,
+from helicoid_sim.core.mesh import (blade_mesh, blade_u_range, RADIAL_SEGMENTS,
+                                    rotation_z_quaternion, SEGMENTS_PER_TURN,
                                     triangle_points)
 import numpy as np
 import pytest
@@ -35,7 +36,7 @@ def test_vertices_lie_on_eq1_between_the_edges(blade, turns):
     assert np.all(np.isfinite(vertices))
     assert triangles.dtype.kind == 'i' and triangles.min() == 0
     assert triangles.max() == len(vertices) - 1
-    assert len(triangles) == 2 * math.ceil(72 * turns) * 6
+    assert len(triangles) == 2 * math.ceil(SEGMENTS_PER_TURN * turns) * RADIAL_SEGMENTS
 
 
 @pytest.mark.parametrize('blade', BLADES[:2], ids=['closed', 'open'])

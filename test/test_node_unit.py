@@ -116,6 +116,7 @@ class FailingSimulator:
         self.events = ()
         self.finished = False
         self.phase = 'sliding'
+        self.blade_angle = 0.0
 
     def sample(self) -> Sample:
         bad = self.steps > self.good_steps
@@ -155,9 +156,9 @@ def make_node(context, monkeypatch, overrides=(), simulator=None):
     node = sim_node.SimNode(context=context, parameter_overrides=list(overrides))
     # The ticks are not started (start_ticking): the test calls the tick itself.
     node.recorders = {}
-    for name in ('pose', 'velocity', 'normal_force', 'lift_height', 'phase', 'clock'):
-        node.recorders[name] = Recorder()
-        setattr(node, f'_pub_{name}', node.recorders[name])
+    for name in node._pubs:
+        node.recorders[name] = node._pubs[name] = Recorder()
+    node.recorders['clock'] = node._pub_clock = Recorder()
     return node
 
 
@@ -170,6 +171,9 @@ def published_numbers(node):
         yield from (v.x, v.y, v.z)
     for name in ('normal_force', 'lift_height'):
         yield from (m.data for m in node.recorders[name].messages)
+    for name in ('blade_coordinates', 'path', 'markers'):
+        for msg in node.recorders[name].messages:
+            yield from harness.message_numbers(msg)
 
 
 @pytest.mark.parametrize('failure', ['nan', 'raise'])

@@ -43,7 +43,8 @@ def test_package_xml_is_format_3_and_depends_on_everything_imported():
     assert package.name == 'helicoid_sim'
     assert package.get_build_type() == 'ament_python'
     exec_depends = {d.name for d in package.exec_depends}
-    keys = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml'}
+    keys = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
+            'rosbags': 'python3-rosbags'}
     stdlib = set(sys.stdlib_module_names) | {'helicoid_sim'}
     imported = set()
     for path in (REPO / 'helicoid_sim').rglob('*.py'):
@@ -117,7 +118,8 @@ def test_readme_documents_every_parameter_with_its_default_and_unit():
         row = rows.get(f'`{spec.name}`')
         assert row, f'README has no table row for {spec.name}'
         # | name | type | default | unit | range | meaning | while running |
-        assert row[1] == {float: 'double', str: 'string', bool: 'bool'}[spec.type], row
+        assert row[1] == {float: 'double', str: 'string', bool: 'bool',
+                          int: 'integer'}[spec.type], row
         assert row[2] == f'`{readme_value(spec.default)}`', row
         assert row[3] == (spec.unit or '-'), row
         change = ('read only' if spec.name in READ_ONLY else

@@ -15,7 +15,7 @@ import numpy as np
 from . import geometry
 from .params import Blade
 
-SEGMENTS_PER_TURN = 72  # angular cells per turn of alpha: a 5 deg chord, under 0.1 % of R
+SEGMENTS_PER_TURN = 48  # angular cells per turn of alpha: 7.5 deg, a chord within 0.3 % of R
 RADIAL_SEGMENTS = 6  # cells across the blade, between its inner and outer edges
 
 
@@ -37,7 +37,9 @@ def blade_mesh(blade: Blade, turns: float = 2.0, alpha_center: float = 0.0,
     Return (vertices, triangles) of the blade over ``turns`` turns of alpha around alpha_center.
 
     vertices: (n, 3) float, m, the points of eq. (1) on a grid of u (``blade_u_range``) and
-    alpha in [alpha_center - pi turns, alpha_center + pi turns] (rad), blade frame (phi = 0).
+    alpha in [alpha_center - pi turns, alpha_center + pi turns] (rad), blade frame (phi = 0);
+    row-major, alpha by alpha: vertex i (radial_segments + 1) + j is alpha number i, u
+    number j (j = 0: the inner edge).
     triangles: (m, 3) int, indices into vertices, two per grid cell, wound counter-clockwise
     seen from the upward normal (eq. 11).
 

@@ -121,6 +121,8 @@ def checked(spec: ParameterSpec, value: Any) -> Any:
 
 
 def _coerce(spec: ParameterSpec, value: Any) -> Any:
+    if spec.type is int and isinstance(value, bool):
+        raise ParameterError(f'{spec.name} must be an integer, got {value!r}')
     if spec.type is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ParameterError(f'{spec.name} must be a number, got {value!r}')
@@ -132,6 +134,10 @@ def _coerce(spec: ParameterSpec, value: Any) -> Any:
 
 
 def _check_range(spec: ParameterSpec, value: Any) -> None:
+    if spec.type is int and ((spec.low is not None and value < spec.low) or (
+            spec.high is not None and value > spec.high)):
+        raise ParameterError(
+            f'{spec.name} = {value} is outside [{spec.low}, {spec.high}] {spec.unit}'.strip())
     if spec.type is float:
         if not math.isfinite(value):
             raise ParameterError(f'{spec.name} must be finite, got {value}')

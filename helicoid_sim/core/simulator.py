@@ -322,7 +322,6 @@ class Simulator:
             v_rel = relative_velocity(frame.omega, pos[:2], vel)
             speed = np.sqrt(v_rel[0] ** 2 + v_rel[1] ** 2 + v_rel[2] ** 2)
             normal = friction = np.zeros_like(t)
-            rho = np.hypot(pos[0], pos[1])
         else:
             pos = geometry.absolute_position(blade, phi, u, a)
             vel = geometry.absolute_velocity(blade, frame.omega, phi, *y)
@@ -332,7 +331,9 @@ class Simulator:
                 friction = mass * dynamics.holding_force_per_mass(y, blade, frame.omega, g)
             else:
                 friction = params.particle.friction * normal
-            rho = np.hypot(blade.r, u)
+        # The distance from the axis of the position itself (= sqrt(r^2 + u^2) on the blade),
+        # so that a reader of the published pose gets the same number.
+        rho = np.hypot(pos[0], pos[1])
         zeros = 0.0 * t  # broadcasts the constants of a flight or a stuck state
         columns = {'t': t, 'x': pos[0], 'y': pos[1], 'z': pos[2] + zeros, 'vx': vel[0],
                    'vy': vel[1], 'vz': vel[2] + zeros, 'u': u, 'alpha': a, 'u_dot': y[2],

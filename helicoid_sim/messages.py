@@ -1,0 +1,75 @@
+"""
+The one conversion of a core Sample to the node's state messages, shared by every writer.
+
+The live node publishes these, ``record``'s offline twin and ``helicoid-sim simulate --bag``
+write them to a bag: the same messages for the same Sample, stamped with the simulated time.
+
+"""
+
+from typing import Dict, Optional
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseStamped, TwistStamped
+from helicoid_sim.core import Sample
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64, Header, String
+
+
+BLADE_COORDINATES = ('u', 'alpha')
+"""The names in ``blade_coordinates``: position u (m), alpha (rad); velocity relative to the
+blade, u' (m/s), alpha' (rad/s) (eq. 1; in flight, of the blade point below the particle)."""
+
+
+def to_stamp(t_ns: int) -> Time:
+    """Return a builtin_interfaces/Time for a time in integer nanoseconds."""
+    sec, nanosec = divmod(int(t_ns), 1_000_000_000)
+    return Time(sec=sec, nanosec=nanosec)
+
+
+def stamp_ns(stamp: Time) -> int:
+    """Return a builtin_interfaces/Time as integer nanoseconds."""
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def clock_message(t_ns: int) -> Clock:
+    """Return the /clock message of simulated time t_ns (ns)."""
+    return Clock(clock=to_stamp(t_ns))
+
+
+def pose_message(sample: Sample, header: Header) -> PoseStamped:
+    """Return the particle's pose: position (m) and the blade's surface frame there."""
+    pose = PoseStamped(header=header)
+    position = pose.pose.position
+    position.x, position.y, position.z = float(sample.x), float(sample.y), float(sample.z)
+    q = pose.pose.orientation
+    q.x, q.y, q.z, q.w = (float(c) for c in sample.quaternion)
+    return pose
+
+
+def state_messages(sample: Optional[Sample], t_ns: int, frame_id: str,
+                   phase: Optional[str] = None) -> Dict[str, object]:
+    """
+    Return the state topics' messages of one tick, by relative topic name, in publish order.
+
+    Every message of the tick has the stamp t_ns (simulated time, ns) and ``frame_id``.
+    ``phase`` replaces the sample's phase (the node's ``error``); with no sample (the core
+    failed before any good state) only ``phase`` is there.
+
+    """
+    out = {}
+    if sample is not None:
+        header = Header(stamp=to_stamp(t_ns), frame_id=frame_id)
+        out['pose'] = pose_message(sample, header)
+        twist = TwistStamped(header=header)
+        v = twist.twist.linear
+        v.x, v.y, v.z = float(sample.vx), float(sample.vy), float(sample.vz)
+        out['velocity'] = twist
+        out['blade_coordinates'] = JointState(
+            header=header, name=list(BLADE_COORDINATES),
+            position=[float(sample.u), float(sample.alpha)],
+            velocity=[float(sample.u_dot), float(sample.alpha_dot)])
+        out['normal_force'] = Float64(data=float(sample.normal_force))
+        out['lift_height'] = Float64(data=float(sample.lift_height))
+    out['phase'] = String(data=phase if phase is not None else sample.phase)
+    return out
