@@ -1,0 +1,186 @@
+"""
+``record``: a rosbag2 bag of the node's topics where ``ros2 bag record`` is not installed.
+
+Run it with ``ros2 run helicoid_sim record -o run1`` (or install/.../lib/helicoid_sim/record).
+It subscribes to every topic of sim_node (helicoid_sim/topics.py) and /clock, with the QoS the
+node offers (as ros2 bag record adapts its requests to the publishers), and writes each message
+as received, serialized, with its receive time, into a new bag directory: MCAP storage,
+metadata version 9, as Jazzy's ros2 bag record does. Ctrl-C (SIGINT) or SIGTERM stops it with
+every received message on disk and metadata.yaml written, exit code 0. Bad input (an existing
+output directory, an unknown topic) is one line on stderr and exit code 2, before anything is
+written.
+
+"""
+
+import argparse
+import datetime
+import importlib
+import signal
+import sys
+from typing import Dict, Tuple
+
+PROG = 'record'
+
+
+class UsageError(Exception):
+    """Bad input on the command line: one line on stderr, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise UsageError(f'{message} (see {PROG} --help)')
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the argument parser of ``record`` (its ROS arguments are removed first)."""
+    from helicoid_sim.topics import TOPICS
+    parser = _Parser(
+        prog=PROG, formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        description="Record helicoid_sim's topics into a rosbag2 bag (MCAP, metadata version "
+                    '9) until Ctrl-C or SIGTERM, as ros2 bag record does.',
+        epilog='Topics: ' + ', '.join(topic.name for topic in TOPICS) + '. Timestamps in the '
+               'bag are receive times; the header stamps are the simulated time.')
+    parser.add_argument('-o', '--output', metavar='DIR', default=None,
+                        help='bag directory to create; it must not exist (default: '
+                             'rosbag2_YYYY_MM_DD-HH_MM_SS, as ros2 bag record names it)')
+    parser.add_argument('--namespace', metavar='NS', default='',
+                        help="the node's namespace (sim_node --ros-args -r __ns:=NS), e.g. "
+                             '/conveyor1')
+    parser.add_argument('--topics', metavar='TOPIC', nargs='+', default=None,
+                        help='record only these topics: names of the node (pose, markers, '
+                             '...) relative to the namespace, or /clock (default: all)')
+    parser.add_argument('-q', '--quiet', action='store_true',
+                        help='print nothing but errors')
+    return parser
+
+
+def resolve_topics(namespace: str, names=None) -> Dict[str, Tuple[str, str]]:
+    """
+    Return {absolute topic name: (type name, QoS kind)} of the topics to record.
+
+    Raises UsageError for a namespace or a topic name the node does not have.
+
+    """
+    from helicoid_sim.topics import TOPICS
+    if namespace and not namespace.startswith('/') or namespace.endswith('/') and \
+            namespace != '/':
+        raise UsageError(f'--namespace {namespace!r}: give an absolute namespace such as '
+                         '/conveyor1')
+    prefix = namespace.rstrip('/') + '/'
+    table = {topic.name: topic for topic in TOPICS}
+    chosen = list(table) if names is None else []
+    for name in names or ():
+        relative = name[len(prefix):] if name.startswith(prefix) else name
+        if relative not in table:
+            raise UsageError(f'unknown topic {name!r}; the node has: {", ".join(table)}')
+        chosen.append(relative)
+    return {_absolute(prefix, name): (table[name].type_name, table[name].qos)
+            for name in dict.fromkeys(chosen)}
+
+
+def _absolute(prefix: str, name: str) -> str:
+    return name if name.startswith('/') else prefix + name
+
+
+def default_output() -> str:
+    """Return the bag name ros2 bag record uses: rosbag2_YYYY_MM_DD-HH_MM_SS, local time."""
+    return datetime.datetime.now().strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
+
+
+def message_class(type_name: str):
+    """Return the rclpy message class of 'package/msg/Name'."""
+    package, _, name = type_name.split('/')
+    return getattr(importlib.import_module(f'{package}.msg'), name)
+
+
+def subscription_qos(kind: str):
+    """
+    Return the QoS the recorder requests for a QoS kind of topics.py.
+
+    As ros2 bag record does when every publisher offers the same: reliable, and transient
+    local where the publisher is (latched markers: the last one is received at once). The
+    state topics get a deeper queue than the publisher's 10 so that a busy recorder loses
+    nothing.
+
+    """
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    latched = kind == 'latched'
+    return QoSProfile(
+        reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+        depth=1 if latched else 1000,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+def make_recorder(writer, topics: Dict[str, Tuple[str, str]], **node_kwargs):
+    """Return an rclpy node that writes every message of topics, raw, at its receive time."""
+    from rclpy.node import Node
+    node = Node('helicoid_sim_record', **node_kwargs)
+    clock = node.get_clock()
+
+    def writer_of(topic):
+        def write(data: bytes) -> None:
+            writer.write(topic, clock.now().nanoseconds, data)
+        return write
+
+    for topic, (type_name, kind) in topics.items():
+        node.create_subscription(message_class(type_name), topic, writer_of(topic),
+                                 subscription_qos(kind), raw=True)
+    return node
+
+
+def main(args=None) -> int:
+    """Record until SIGINT or SIGTERM; return 0 then, 2 for bad input (one line, no bag)."""
+    from rclpy.utilities import remove_ros_args
+    argv = remove_ros_args(sys.argv if args is None else args)[1:]
+    try:
+        options = build_parser().parse_args(argv)
+        topics = resolve_topics(options.namespace, options.topics)
+        from helicoid_sim.bag import BagError, check_new_bag_dir
+        try:
+            path = check_new_bag_dir(options.output or default_output())
+        except BagError as error:
+            raise UsageError(str(error)) from None
+    except UsageError as error:
+        print(f'{PROG}: error: {error}', file=sys.stderr)
+        return 2
+    except SystemExit as done:  # --help
+        return done.code if isinstance(done.code, int) else 0
+    return _record(args, path, topics, options.quiet)
+
+
+def _record(args, path, topics, quiet: bool) -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from helicoid_sim.bag import BagWriter
+    rclpy.init(args=args)
+    writer = BagWriter(path, topics)
+    node = None
+    try:
+        node = make_recorder(writer, topics)
+        if not quiet:
+            node.get_logger().info(f'recording {len(topics)} topics into {path}: '
+                                   f'{", ".join(topics)}')
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        # spin_once with a timeout: a shutdown by SIGINT or SIGTERM is seen within 0.1 s.
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        # A second Ctrl-C must not cut the bag short while it is finalized.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        if node is not None:
+            node.destroy_node()
+        writer.close()
+        rclpy.try_shutdown()
+    if not quiet:
+        counts = ', '.join(f'{topic} {count}' for topic, count in writer.counts.items())
+        print(f'{PROG}: {sum(writer.counts.values())} messages in {path} ({counts})',
+              file=sys.stderr)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
