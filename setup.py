@@ -9,11 +9,12 @@ package_name = 'helicoid_sim'
 setup(
     name=package_name,
     version='0.1.0',
-    packages=[package_name, package_name + '.core'],
+    packages=[package_name, package_name + '.cli', package_name + '.core'],
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', sorted(glob('config/*.yaml'))),
+        ('share/' + package_name + '/rviz', sorted(glob('rviz/*.rviz'))),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -25,6 +26,7 @@ setup(
         'console_scripts': [
             'sim_node = helicoid_sim.sim_node:main',
             'helicoid-sim = helicoid_sim.cli:main',
+            'record = helicoid_sim.record:main',
         ],
     },
 )

@@ -3,9 +3,10 @@ rosbag2 bags of helicoid_sim runs, written and read with the ``rosbags`` library
 
 A bag is what ``ros2 bag record`` writes on Jazzy: a directory with metadata.yaml (version 9)
 and one MCAP file of CDR messages. ``BagWriter`` writes one from serialized messages (the
-``record`` executable, from what it receives); ``write_run`` writes an offline run, stamped
-and timed with simulated time, into a new directory atomically (``helicoid-sim simulate
---bag``); ``read_columns`` reads either back as the CSV's columns.
+``record`` executable, from what it receives); ``NewBag`` with ``serialized_run_messages``
+writes an offline run, stamped and timed with simulated time, into a new directory
+atomically (``helicoid-sim simulate --bag``); ``read_columns`` reads either back as the CSV's
+columns.
 
 """
 
@@ -17,16 +18,19 @@ from typing import Dict, Iterable, Mapping, Optional, Tuple
 
 import numpy as np
 
-# The rosbag2 QoS of each kind of topic, as the node offers it (topics.py): ros2 bag play
-# offers the recorded profile again, so a replayed ``markers`` is transient local too.
-QOS_KINDS = ('state', 'latched')
-
 
 def _qos(kind: str):
+    """
+    Return the rosbags Qos offered by the node's publishers of a topics.py QoS kind.
+
+    ros2 bag play offers the recorded profile again, so a replayed markers is transient local.
+
+    """
+    from helicoid_sim.topics import LATCHED
     from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
                                     QosReliability, QosTime)
     never = QosTime(sec=0, nsec=0)
-    latched = kind == 'latched'
+    latched = kind == LATCHED
     return Qos(history=QosHistory.KEEP_LAST, depth=1 if latched else 10,
                reliability=QosReliability.RELIABLE,
                durability=QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE,
@@ -102,26 +106,50 @@ class BagWriter:
         self.close()
 
 
-def write_atomically(target, topics: Mapping[str, Tuple[str, str]],
-                     messages: Iterable[Tuple[str, int, bytes]]) -> pathlib.Path:
+class NewBag:
     """
-    Write a bag of (topic, t_ns, CDR bytes) into the new directory target, all or nothing.
+    A bag directory created all or nothing.
 
-    The bag is written in a temporary directory beside target and renamed onto it at the end,
-    so an interrupted or failed write leaves nothing at target.
+    It is written in a temporary directory beside target and renamed onto target by
+    ``commit``; ``discard`` (always call it, e.g. in a finally) removes what was not
+    committed.
+
+    Raises BagError at construction when target exists or its directory cannot be written.
 
     """
-    target = check_new_bag_dir(target)
-    temp = pathlib.Path(tempfile.mkdtemp(prefix=f'.{target.name}.', suffix='.tmp',
-                                         dir=target.parent))
-    try:
-        with BagWriter(temp / target.name, topics) as writer:
+
+    def __init__(self, target):
+        self.target = check_new_bag_dir(target)
+        self._temp = pathlib.Path(tempfile.mkdtemp(
+            prefix=f'.{self.target.name}.', suffix='.tmp', dir=self.target.parent))
+
+    def write(self, topics: Mapping[str, Tuple[str, str]],
+              messages: Iterable[Tuple[str, int, bytes]]) -> Dict[str, int]:
+        """Write (topic, t_ns, CDR bytes) messages; return the count per topic."""
+        with BagWriter(self._temp / self.target.name, topics) as writer:
             for topic, t_ns, data in messages:
                 writer.write(topic, t_ns, data)
-        os.rename(temp / target.name, target)
-    finally:
-        shutil.rmtree(temp, ignore_errors=True)
-    return target
+        return writer.counts
+
+    def commit(self) -> pathlib.Path:
+        """Rename the finished bag onto target; return target."""
+        os.rename(self._temp / self.target.name, self.target)
+        self.discard()
+        return self.target
+
+    def discard(self) -> None:
+        """Remove the temporary directory and anything left in it."""
+        shutil.rmtree(self._temp, ignore_errors=True)
+
+
+def node_topics(namespace: str = '', clock: bool = True) -> Dict[str, Tuple[str, str]]:
+    """Return {absolute name: (type name, QoS kind)} of the node's topics (topics.py)."""
+    from helicoid_sim.topics import CLOCK, TOPICS
+    prefix = namespace.rstrip('/') + '/'
+    out = {prefix + topic.name: (topic.type, topic.qos) for topic in TOPICS}
+    if clock:
+        out[CLOCK.name] = (CLOCK.type, CLOCK.qos)
+    return out
 
 
 def read_messages(bag_dir, topics: Optional[Iterable[str]] = None):
@@ -239,16 +267,13 @@ def run_messages(params, trajectory, frame_id: str = 'world', namespace: str = '
             yield prefix + topic, t_ns, msg
 
 
-def write_run(target, params, trajectory, topics: Mapping[str, Tuple[str, str]],
-              frame_id: str = 'world') -> pathlib.Path:
+def serialized_run_messages(params, trajectory, frame_id: str = 'world'):
     """
-    Write an offline run (see ``run_messages``) as a new bag directory target, atomically.
+    Yield (topic, t_ns, CDR bytes) of an offline run (see ``run_messages``).
 
     Bag timestamps are the simulated times too, so ``ros2 bag play`` keeps the spacing.
-    ``topics`` maps absolute topic names to (type name, QoS kind), as for BagWriter.
 
     """
     from rclpy.serialization import serialize_message
-    messages = ((topic, t_ns, serialize_message(msg))
-                for topic, t_ns, msg in run_messages(params, trajectory, frame_id))
-    return write_atomically(target, topics, messages)
+    for topic, t_ns, msg in run_messages(params, trajectory, frame_id):
+        yield topic, t_ns, serialize_message(msg)

@@ -18,7 +18,8 @@ from std_msgs.msg import Float64, Header, String
 
 BLADE_COORDINATES = ('u', 'alpha')
 """The names in ``blade_coordinates``: position u (m), alpha (rad); velocity relative to the
-blade, u' (m/s), alpha' (rad/s) (eq. 1; in flight, of the blade point below the particle)."""
+blade, u' (m/s), alpha' (rad/s) (eq. 1; in flight, of the blade point below the particle);
+effort 0 (none is computed)."""
 
 
 def to_stamp(t_ns: int) -> Time:
@@ -68,7 +69,10 @@ def state_messages(sample: Optional[Sample], t_ns: int, frame_id: str,
         out['blade_coordinates'] = JointState(
             header=header, name=list(BLADE_COORDINATES),
             position=[float(sample.u), float(sample.alpha)],
-            velocity=[float(sample.u_dot), float(sample.alpha_dot)])
+            velocity=[float(sample.u_dot), float(sample.alpha_dot)],
+            # Not a measured effort: zeros rather than an empty sequence, which Fast CDR pads
+            # at the end of the message in a way rosbags 0.11 refuses to read.
+            effort=[0.0, 0.0])
         out['normal_force'] = Float64(data=float(sample.normal_force))
         out['lift_height'] = Float64(data=float(sample.lift_height))
     out['phase'] = String(data=phase if phase is not None else sample.phase)

@@ -14,7 +14,6 @@ written.
 
 import argparse
 import datetime
-import importlib
 import signal
 import sys
 from typing import Dict, Tuple
@@ -33,13 +32,14 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``record`` (its ROS arguments are removed first)."""
-    from helicoid_sim.topics import TOPICS
+    from helicoid_sim.topics import CLOCK, TOPICS
     parser = _Parser(
         prog=PROG, formatter_class=argparse.ArgumentDefaultsHelpFormatter,
         description="Record helicoid_sim's topics into a rosbag2 bag (MCAP, metadata version "
                     '9) until Ctrl-C or SIGTERM, as ros2 bag record does.',
-        epilog='Topics: ' + ', '.join(topic.name for topic in TOPICS) + '. Timestamps in the '
-               'bag are receive times; the header stamps are the simulated time.')
+        epilog='Topics: ' + ', '.join(topic.name for topic in TOPICS + (CLOCK,))
+               + '. Timestamps in the bag are receive times; the header stamps are the '
+               'simulated time.')
     parser.add_argument('-o', '--output', metavar='DIR', default=None,
                         help='bag directory to create; it must not exist (default: '
                              'rosbag2_YYYY_MM_DD-HH_MM_SS, as ros2 bag record names it)')
@@ -61,20 +61,19 @@ def resolve_topics(namespace: str, names=None) -> Dict[str, Tuple[str, str]]:
     Raises UsageError for a namespace or a topic name the node does not have.
 
     """
-    from helicoid_sim.topics import TOPICS
-    if namespace and not namespace.startswith('/') or namespace.endswith('/') and \
-            namespace != '/':
+    from helicoid_sim.topics import CLOCK, TOPICS
+    if namespace not in ('', '/') and (namespace[0] != '/' or namespace[-1] == '/'):
         raise UsageError(f'--namespace {namespace!r}: give an absolute namespace such as '
                          '/conveyor1')
     prefix = namespace.rstrip('/') + '/'
-    table = {topic.name: topic for topic in TOPICS}
+    table = {topic.name: topic for topic in TOPICS + (CLOCK,)}
     chosen = list(table) if names is None else []
     for name in names or ():
         relative = name[len(prefix):] if name.startswith(prefix) else name
         if relative not in table:
             raise UsageError(f'unknown topic {name!r}; the node has: {", ".join(table)}')
         chosen.append(relative)
-    return {_absolute(prefix, name): (table[name].type_name, table[name].qos)
+    return {_absolute(prefix, name): (table[name].type, table[name].qos)
             for name in dict.fromkeys(chosen)}
 
 
@@ -85,12 +84,6 @@ def _absolute(prefix: str, name: str) -> str:
 def default_output() -> str:
     """Return the bag name ros2 bag record uses: rosbag2_YYYY_MM_DD-HH_MM_SS, local time."""
     return datetime.datetime.now().strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
-
-
-def message_class(type_name: str):
-    """Return the rclpy message class of 'package/msg/Name'."""
-    package, _, name = type_name.split('/')
-    return getattr(importlib.import_module(f'{package}.msg'), name)
 
 
 def subscription_qos(kind: str):
@@ -104,7 +97,8 @@ def subscription_qos(kind: str):
 
     """
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-    latched = kind == 'latched'
+    from helicoid_sim.topics import LATCHED
+    latched = kind == LATCHED
     return QoSProfile(
         reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
         depth=1 if latched else 1000,
@@ -114,6 +108,7 @@ def subscription_qos(kind: str):
 def make_recorder(writer, topics: Dict[str, Tuple[str, str]], **node_kwargs):
     """Return an rclpy node that writes every message of topics, raw, at its receive time."""
     from rclpy.node import Node
+    from helicoid_sim.topics import message_class
     node = Node('helicoid_sim_record', **node_kwargs)
     clock = node.get_clock()
 

@@ -11,6 +11,10 @@ with one stamp (the simulated time) and one frame (``frame_id``):
 - ``velocity`` (geometry_msgs/TwistStamped): absolute linear velocity, m/s;
 - ``normal_force`` (std_msgs/Float64, N), ``lift_height`` (std_msgs/Float64, m, z - z0);
 - ``phase`` (std_msgs/String): sliding, stuck, flight, at_casing, ..., error;
+- ``blade_coordinates`` (sensor_msgs/JointState): u (m), alpha (rad) and their rates;
+- ``path`` (nav_msgs/Path): the recent poses, every 1 / path_rate_hz simulated seconds;
+- ``markers`` (visualization_msgs/MarkerArray, transient local): the blade turned to its
+  angle, the casing, the shaft or hole, the particle, every 1 / markers_rate_hz s;
 - ``/clock`` (rosgraph_msgs/Clock) with the same simulated time, when ``publish_clock``.
 
 Services: ``reset`` (std_srvs/Trigger) and ``pause`` (std_srvs/SetBool). The node computes no
@@ -24,7 +28,6 @@ import threading
 import time
 from typing import Dict, List, Optional, Tuple
 
-from geometry_msgs.msg import PoseStamped, TwistStamped
 from helicoid_sim.core import (ParameterError, PARAMETERS, ParameterSpec, Params, Sample,
                                Simulator)
 from helicoid_sim.core.params import checked
@@ -33,7 +36,7 @@ from helicoid_sim.markers import Views
 from helicoid_sim.messages import clock_message, state_messages
 from helicoid_sim.node_params import NODE_PARAMETERS, READ_ONLY
 from helicoid_sim.realtime import RealTimeClock, Ticker
-from nav_msgs.msg import Path
+from helicoid_sim.topics import LATCHED, message_class, TOPICS
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
 import rclpy
@@ -45,10 +48,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64, String
 from std_srvs.srv import SetBool, Trigger
-from visualization_msgs.msg import MarkerArray
 
 NODE_NAME = 'helicoid_sim'
 
@@ -57,11 +57,6 @@ ERROR_PHASE = ERROR  # the core's phase name for a state that stopped being fini
 CORE_NAMES = frozenset(spec.name for spec in PARAMETERS)
 ALL_SPECS = {spec.name: spec for spec in PARAMETERS + NODE_PARAMETERS}
 DOUBLE_NAMES = frozenset(spec.name for spec in ALL_SPECS.values() if spec.type is float)
-
-
-STATE_TOPICS = {'pose': PoseStamped, 'velocity': TwistStamped, 'blade_coordinates': JointState,
-                'normal_force': Float64, 'lift_height': Float64, 'phase': String,
-                'path': Path}
 
 
 def latched_qos() -> QoSProfile:
@@ -151,10 +146,10 @@ class SimNode(Node):
         self._published = False  # whether a state went out at _last_ns
         self._changed = False  # whether a change made a new state since
 
-        self._pubs = {topic: self._publisher(msg_type, topic, state_qos())
-                      for topic, msg_type in STATE_TOPICS.items()}
         # Late subscribers (RViz) get the last markers at once: transient local, depth 1.
-        self._pubs['markers'] = self._publisher(MarkerArray, 'markers', latched_qos())
+        self._pubs = {topic.name: self._publisher(
+            message_class(topic.type), topic.name,
+            latched_qos() if topic.qos == LATCHED else state_qos()) for topic in TOPICS}
         self._views = Views(values['blade_turns'], values['path_length'],
                             values['markers_rate_hz'], values['path_rate_hz'])
         self._pub_clock = (self.create_publisher(ClockMsg, '/clock', state_qos())
