@@ -189,35 +189,63 @@ def read_columns(bag_dir) -> Dict[str, np.ndarray]:
     One row per simulated time (header stamp, s) at which every state topic is in the bag:
     ``pose`` (x, y, z; rho = hypot(x, y)), ``velocity`` (vx, vy, vz), ``blade_coordinates``
     (u, alpha, u_dot, alpha_dot), and ``normal_force``, ``lift_height``, ``phase``, which
-    carry no stamp and are taken as those of the ``pose`` recorded just before them (the node
-    publishes a tick's pose first). t is exact to the nanosecond of the stamps. Topics in a
+    carry no stamp (see ``_align``). t is exact to the nanosecond of the stamps. Topics in a
     namespace (/ns/pose) are read as well; a bag with more than one run is refused.
 
     """
-    ticks: Dict[int, dict] = {}
-    current = None
+    stamped = {name: {} for name in STAMPED}  # name -> {stamp ns: message}
+    poses = []  # (bag time ns, stamp ns) of each pose, in order
+    unstamped = {name: [] for name in UNSTAMPED}  # name -> [(bag time ns, message)]
     seen_topics = {}
-    for topic, _, _, msg in read_messages(bag_dir, STAMPED + UNSTAMPED):
+    for topic, _, t_bag, msg in read_messages(bag_dir, STAMPED + UNSTAMPED):
         name = _topic_base(topic)
         seen_topics.setdefault(name, set()).add(topic)
         if name in STAMPED:
             t_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-            row = ticks.setdefault(t_ns, {})
-            row[name] = msg
+            stamped[name][t_ns] = msg
             if name == 'pose':
-                current = row
-        elif current is not None:
-            current[name] = msg
+                poses.append((t_bag, t_ns))
+        else:
+            unstamped[name].append((t_bag, msg))
     several = [name for name, found in seen_topics.items() if len(found) > 1]
     if several:
         raise BagError(f'{bag_dir}: several runs in one bag ({", ".join(sorted(several))} on '
                        f'{", ".join(sorted(seen_topics[several[0]]))}); read one namespace')
-    rows = [(t_ns, row) for t_ns, row in sorted(ticks.items())
-            if all(name in row for name in STAMPED + UNSTAMPED)]
-    if not rows:
+    rows = {t_ns: {name: stamped[name].get(t_ns) for name in STAMPED} for _, t_ns in poses}
+    for name, messages in unstamped.items():
+        for t_ns, msg in _align(poses, messages):
+            rows[t_ns][name] = msg
+    complete = [(t_ns, row) for t_ns, row in sorted(rows.items())
+                if all(row.get(name) is not None for name in STAMPED + UNSTAMPED)]
+    if not complete:
         raise BagError(f'{bag_dir}: no complete state (every one of {", ".join(STAMPED)}, '
                        f'{", ".join(UNSTAMPED)}) at any stamp')
-    return _columns(rows)
+    return _columns(complete)
+
+
+def _align(poses, messages):
+    """
+    Yield (pose stamp ns, message) for the messages of one unstamped topic.
+
+    The node publishes every topic once per tick, pose first, and no message is lost on a
+    reliable topic, so message j of the topic belongs to pose j + offset, with one offset
+    for the topic (its subscription matched at some tick). The offset is the most common
+    one between each message and the pose recorded last before it: a message received a tick
+    early or late (the recorder takes ready topics in its own order) does not move it. In a
+    bag of simulated time every message has its pose's time, so the offset is exact.
+
+    """
+    if not poses or not messages:
+        return
+    pose_times = np.array([t_bag for t_bag, _ in poses])
+    times = np.array([t_bag for t_bag, _ in messages])
+    before = np.searchsorted(pose_times, times, side='right') - 1
+    offsets = before - np.arange(len(times))
+    values, counts = np.unique(offsets, return_counts=True)
+    offset = int(values[np.argmax(counts)])
+    for j, (_, msg) in enumerate(messages):
+        if 0 <= j + offset < len(poses):
+            yield poses[j + offset][1], msg
 
 
 def _columns(rows) -> Dict[str, np.ndarray]:

@@ -146,7 +146,9 @@ def main(args=None) -> int:
 def _record(args, path, topics, quiet: bool) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.impl.implementation_singleton import rclpy_implementation
     from helicoid_sim.bag import BagWriter
+    RCLError = rclpy_implementation.RCLError
     rclpy.init(args=args)
     writer = BagWriter(path, topics)
     node = None
@@ -162,6 +164,10 @@ def _record(args, path, topics, quiet: bool) -> int:
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RCLError:
+        # A signal may shut the context down between rclpy.ok() and the executor's wait.
+        if rclpy.ok():
+            raise
     finally:
         # A second Ctrl-C must not cut the bag short while it is finalized.
         signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -12,6 +12,7 @@ temporary directory first.
 """
 
 import functools
+import math
 import os
 import pathlib
 import signal
@@ -157,6 +158,30 @@ def message_numbers(msg):
     elif hasattr(msg, 'get_fields_and_field_types'):
         for name in msg.get_fields_and_field_types():
             yield from message_numbers(getattr(msg, name))
+
+
+def assert_rviz_accepts(array, frame_id='world'):
+    """Assert the rules RViz applies to a MarkerArray (rviz_default_plugins' marker display)."""
+    from visualization_msgs.msg import Marker
+    keys = [(m.ns, m.id) for m in array.markers]
+    assert len(set(keys)) == len(keys), f'duplicate (ns, id): {keys}'
+    for marker in array.markers:
+        assert marker.header.frame_id == frame_id
+        values = list(message_numbers(marker))
+        assert values and all(math.isfinite(v) for v in values), marker.ns
+        if marker.action == Marker.DELETE:
+            continue
+        assert marker.action == Marker.ADD
+        q = marker.pose.orientation
+        assert math.isclose(q.x ** 2 + q.y ** 2 + q.z ** 2 + q.w ** 2, 1.0, abs_tol=1e-12)
+        assert marker.color.a > 0.0, marker.ns
+        if marker.type == Marker.TRIANGLE_LIST:
+            assert len(marker.points) > 0 and len(marker.points) % 3 == 0
+            assert (marker.scale.x, marker.scale.y, marker.scale.z) == (1.0, 1.0, 1.0)
+        elif marker.type == Marker.LINE_STRIP:
+            assert len(marker.points) >= 2 and marker.scale.x > 0.0
+        else:
+            assert min(marker.scale.x, marker.scale.y, marker.scale.z) > 0.0, marker.ns
 
 
 def stamp_ns(stamp) -> int:

@@ -19,29 +19,6 @@ CASES = {
 }
 
 
-def assert_rviz_accepts(array, frame_id='world'):
-    """Assert the rules RViz applies to a MarkerArray (rviz_default_plugins' marker display)."""
-    keys = [(m.ns, m.id) for m in array.markers]
-    assert len(set(keys)) == len(keys), f'duplicate (ns, id): {keys}'
-    for marker in array.markers:
-        assert marker.header.frame_id == frame_id
-        values = list(harness.message_numbers(marker))
-        assert values and all(math.isfinite(v) for v in values), marker.ns
-        if marker.action == Marker.DELETE:
-            continue
-        assert marker.action == Marker.ADD
-        q = marker.pose.orientation
-        assert math.isclose(q.x ** 2 + q.y ** 2 + q.z ** 2 + q.w ** 2, 1.0, abs_tol=1e-12)
-        assert marker.color.a > 0.0, marker.ns
-        if marker.type == Marker.TRIANGLE_LIST:
-            assert len(marker.points) > 0 and len(marker.points) % 3 == 0
-            assert (marker.scale.x, marker.scale.y, marker.scale.z) == (1.0, 1.0, 1.0)
-        elif marker.type == Marker.LINE_STRIP:
-            assert len(marker.points) >= 2 and marker.scale.x > 0.0
-        else:
-            assert min(marker.scale.x, marker.scale.y, marker.scale.z) > 0.0, marker.ns
-
-
 def run(case, t=0.05):
     params = Params.from_flat(CASES[case])
     sim = Simulator(params)
@@ -53,7 +30,7 @@ def run(case, t=0.05):
 def test_markers_pass_rviz_rules_and_show_what_the_blade_has(case):
     params, sim, sample = run(case)
     array = BladeMarkers(params, 2.0).message(sim.blade_angle, sample, 50_000_000, 'world')
-    assert_rviz_accepts(array)
+    harness.assert_rviz_accepts(array)
     by_ns = {m.ns: m for m in array.markers}
     assert set(by_ns) == {'blade', 'casing', 'shaft', 'hole', 'particle'}
     blade = params.blade
@@ -128,7 +105,7 @@ def test_views_schedule_in_simulated_time_and_at_a_restart():
         for topic, msg in views.messages(t_ns, params, sim.blade_angle, sample, pose,
                                          'world').items():
             due[topic].append(t_ns // 10_000_000)
-            assert_rviz_accepts(msg) if topic == 'markers' else None
+            harness.assert_rviz_accepts(msg) if topic == 'markers' else None
     assert due['markers'] == [0, 50, 70]
     assert due['path'] == list(range(0, 70, 5)) + list(range(70, 101, 5))
     # A blade change rebuilds the mesh and makes the markers due at once.
