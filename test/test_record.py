@@ -63,6 +63,7 @@ def bags(env, tmp_path_factory):
             assert harness.wait_until(lambda: f'recording {len(node_topics())} topics' in
                                       output_of(process),
                                       timeout=20.0), output_of(process)
+
         # Discovery takes a while on a busy machine: wait until the graph shows both
         # recorders' subscriptions on every topic, then record 3 s of the node.
         def subscribed():
@@ -155,8 +156,8 @@ def test_every_topic_with_its_type_increasing_stamps_and_the_offline_values(bags
     replayed = harness.replay(closed_unbounded(), (), [round(t * 1e9) for t in columns['t']])
     for i, s in enumerate(replayed):
         assert abs(columns['lift_height'][i] - s.lift_height) < TOL
-        assert abs(columns['normal_force'][i] - s.normal_force) < TOL * max(1.0,
-                                                                             s.normal_force)
+        assert abs(columns['normal_force'][i] - s.normal_force) < TOL * max(
+            1.0, s.normal_force)
         assert columns['phase'][i] == s.phase
         assert columns['rho'][i] == pytest.approx(s.rho, abs=TOL)
     # markers: the first one recorded at once (transient local), then at 2 Hz; RViz's rules.
@@ -178,8 +179,8 @@ def test_every_topic_with_its_type_increasing_stamps_and_the_offline_values(bags
                 f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
             decoded.setdefault(channel.topic, []).append((message.log_time, msg))
     assert {t: len(e) for t, e in decoded.items()} == {t: len(e) for t, e in messages.items()}
-    assert [m.pose.position.z for _, m in decoded['/pose']] == [p.pose.position.z
-                                                                 for p in poses]
+    assert [m.pose.position.z for _, m in decoded['/pose']] == [
+        p.pose.position.z for p in poses]
     assert [t for t, _ in decoded['/pose']] == [t for t, *_ in messages['/pose']]
 
 
