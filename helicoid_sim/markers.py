@@ -152,10 +152,13 @@ class PathHistory:
         """Forget the poses (a restart: the particle is somewhere else)."""
         self._poses.clear()
 
-    def add(self, pose: PoseStamped) -> Path:
-        """Add a pose; return the path of the recent poses, stamped and framed as the pose."""
+    def add(self, pose: PoseStamped) -> None:
+        """Add a pose (the oldest one goes when there are length of them)."""
         self._poses.append(pose)
-        return Path(header=pose.header, poses=list(self._poses))
+
+    def message(self) -> Path:
+        """Return the path of the recent poses, stamped and framed as the newest one."""
+        return Path(header=self._poses[-1].header, poses=list(self._poses))
 
 
 def blade_key(params: Params, turns: float) -> tuple:
@@ -206,9 +209,9 @@ class Views:
         """
         out = {}
         if pose is not None:
-            path = self.path.add(pose)
+            self.path.add(pose)
             if self._next_path_ns is None or t_ns >= self._next_path_ns:
-                out['path'] = path
+                out['path'] = self.path.message()
                 self._next_path_ns = t_ns + round(1e9 / self.path_rate_hz)
         blade = markers_for(self._blade, params, self.turns)
         if blade is not self._blade:

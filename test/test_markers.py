@@ -79,16 +79,20 @@ def test_path_is_bounded_and_keeps_the_newest_poses():
     for i in range(12):
         t_ns = i * 10_000_000
         pose = state_messages(sim.advance_to(t_ns / 1e9), t_ns, 'world')['pose']
-        path = history.add(pose)
+        history.add(pose)
+        path = history.message()
         stamps.append(t_ns)
         assert len(path.poses) == min(i + 1, 5)
         assert path.header.stamp == pose.header.stamp and path.header.frame_id == 'world'
     assert [p.header.stamp.nanosec for p in path.poses] == stamps[-5:]
     history.resize(3)
-    assert [p.header.stamp.nanosec for p in history.add(pose).poses] == stamps[-2:] * 1 + \
+    assert history.length == 3
+    history.add(pose)
+    assert [p.header.stamp.nanosec for p in history.message().poses] == stamps[-2:] + \
         [stamps[-1]]
     history.clear()
-    assert len(history.add(pose).poses) == 1
+    history.add(pose)
+    assert len(history.message().poses) == 1
 
 
 def test_views_schedule_in_simulated_time_and_at_a_restart():

@@ -57,9 +57,11 @@ def test_path_grows_to_path_length_and_stays_bounded(running):
         assert all(p.header.frame_id == 'world' for p in path.poses)
         assert path.header.frame_id == 'world'
     # Consecutive paths overlap: the window slides by the ticks between them.
-    first, second = paths[-2], paths[-1]
-    assert [harness.stamp_ns(p.header.stamp) for p in first.poses][2:] == \
-        [harness.stamp_ns(p.header.stamp) for p in second.poses][:-2]
+    for first, second in zip(paths[-10:], paths[-9:]):
+        old = [harness.stamp_ns(p.header.stamp) for p in first.poses]
+        new = [harness.stamp_ns(p.header.stamp) for p in second.poses]
+        common = [t for t in new if t <= old[-1]]
+        assert common and common == old[len(old) - len(common):]
 
 
 def test_a_late_subscriber_gets_the_markers_at_once_and_a_blade_change_republishes(running):
