@@ -10,6 +10,7 @@ columns.
 
 """
 
+import importlib.util
 import os
 import pathlib
 import shutil
@@ -46,9 +47,12 @@ def check_new_bag_dir(path) -> pathlib.Path:
     """
     Return path as an absolute Path if a bag can be created there; else raise BagError.
 
-    Like ``ros2 bag record -o``, an existing path is refused rather than overwritten.
+    Like ``ros2 bag record -o``, an existing path is refused rather than overwritten; so is
+    any path when the rosbags package is missing.
 
     """
+    if importlib.util.find_spec('rosbags') is None:
+        raise BagError('writing a bag needs the rosbags package: pip install rosbags==0.11.9')
     path = pathlib.Path(path).absolute()
     if path.exists() or path.is_symlink():
         raise BagError(f'{path}: already exists; give a new directory for the bag')

@@ -44,8 +44,10 @@ def test_package_xml_is_format_3_and_depends_on_everything_imported():
     assert package.name == 'helicoid_sim'
     assert package.get_build_type() == 'ament_python'
     exec_depends = {d.name for d in package.exec_depends}
-    keys = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
-            'rosbags': 'python3-rosbags'}
+    keys = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml'}
+    # rosbags has no rosdep key (ros/rosdistro rosdep/python.yaml): the README says to pip
+    # install it for record and simulate --bag, which import it only when they run.
+    pip_only = {'rosbags'}
     stdlib = set(sys.stdlib_module_names) | {'helicoid_sim'}
     imported = set()
     for path in (REPO / 'helicoid_sim').rglob('*.py'):
@@ -54,7 +56,7 @@ def test_package_xml_is_format_3_and_depends_on_everything_imported():
                 imported.update(a.name.split('.')[0] for a in node.names)
             elif isinstance(node, ast.ImportFrom) and node.level == 0:
                 imported.add(node.module.split('.')[0])
-    needed = {keys.get(name, name) for name in imported - stdlib}
+    needed = {keys.get(name, name) for name in imported - stdlib - pip_only}
     assert needed <= exec_depends, f'missing exec_depend: {sorted(needed - exec_depends)}'
 
 
