@@ -183,7 +183,7 @@ def _topic_base(topic: str) -> str:
 
 
 STAMPED = ('pose', 'velocity', 'blade_coordinates')
-UNSTAMPED = ('normal_force', 'lift_height', 'phase')
+UNSTAMPED = ('normal_force', 'casing_force', 'lift_height', 'phase')
 
 
 def read_columns(bag_dir) -> Dict[str, np.ndarray]:
@@ -191,10 +191,12 @@ def read_columns(bag_dir) -> Dict[str, np.ndarray]:
     Return the run in a bag as columns named as the CSV's (core CSV_COLUMNS), plus vx, vy, vz.
 
     One row per simulated time (header stamp, s) at which every state topic is in the bag:
-    ``pose`` (x, y, z; rho = hypot(x, y)), ``velocity`` (vx, vy, vz), ``blade_coordinates``
-    (u, alpha, u_dot, alpha_dot), and ``normal_force``, ``lift_height``, ``phase``, which
-    carry no stamp (see ``_align``). t is exact to the nanosecond of the stamps. Topics in a
-    namespace (/ns/pose) are read as well; a bag with more than one run is refused.
+    ``pose`` (x, y, z; rho = hypot(x, y), which may differ from the core's sqrt(r^2 + u^2)
+    in the last bit), ``velocity`` (vx, vy, vz), ``blade_coordinates``
+    (u, alpha, u_dot, alpha_dot), and ``normal_force``, ``casing_force``, ``lift_height``,
+    ``phase``, which carry no stamp (see ``_align``). t is exact to the nanosecond of the
+    stamps. Topics in a namespace (/ns/pose) are read as well; a bag with more than one run
+    is refused.
 
     """
     stamped = {name: {} for name in STAMPED}  # name -> {stamp ns: message}
@@ -267,6 +269,7 @@ def _columns(rows) -> Dict[str, np.ndarray]:
     out['rho'] = np.hypot(out['x'], out['y'])
     out['lift_height'] = column(lambda row: row['lift_height'].data)
     out['normal_force'] = column(lambda row: row['normal_force'].data)
+    out['casing_force'] = column(lambda row: row['casing_force'].data)
     out['phase'] = np.array([row['phase'].data for _, row in rows], dtype=object)
     return out
 

@@ -75,5 +75,6 @@ def state_messages(sample: Optional[Sample], t_ns: int, frame_id: str,
             effort=[0.0, 0.0])
         out['normal_force'] = Float64(data=float(sample.normal_force))
         out['lift_height'] = Float64(data=float(sample.lift_height))
+        out['casing_force'] = Float64(data=float(sample.casing_force))
     out['phase'] = String(data=phase if phase is not None else sample.phase)
     return out

@@ -41,6 +41,8 @@ TOPICS = (
           'z - z0 from the start point, m'),
     Topic('phase', 'std_msgs/msg/String', STATE,
           'the phase: a contact phase while moving, or the terminal phase that ended the run'),
+    Topic('casing_force', 'std_msgs/msg/Float64', STATE,
+          'normal reaction N2 of the casing, N, radially inward (0 off the casing)'),
     Topic('blade_coordinates', 'sensor_msgs/msg/JointState', STATE,
           'the blade coordinates of eq. (1): position u (m), alpha (rad); velocity du/dt, '
           'dalpha/dt relative to the blade (m/s, rad/s); effort 0'),

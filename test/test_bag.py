@@ -45,6 +45,8 @@ def test_the_bag_reads_back_as_the_csv_columns(tmp_path, args):
             on_grid = np.round(expected['t'] * 1e9) == expected['t'] * 1e9
             assert np.array_equal(got['t'][on_grid[:-1].nonzero()],
                                   expected['t'][on_grid[:-1].nonzero()])
+        elif name == 'rho':  # hypot(x, y) of the pose; the core's sqrt(r^2 + u^2) on the blade
+            assert np.allclose(got['rho'], expected['rho'], rtol=4e-16, atol=0.0)
         else:
             assert np.array_equal(got[name], expected[name]), name
     # Nothing but the bag was left beside it.

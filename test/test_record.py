@@ -159,6 +159,7 @@ def test_every_topic_with_its_type_increasing_stamps_and_the_offline_values(bags
         assert abs(columns['normal_force'][i] - s.normal_force) < TOL * max(
             1.0, s.normal_force)
         assert columns['phase'][i] == s.phase
+        assert columns['casing_force'][i] == s.casing_force
         assert columns['rho'][i] == pytest.approx(s.rho, abs=TOL)
     # markers: the first one recorded at once (transient local), then at 2 Hz; RViz's rules.
     markers = messages['/markers']
