@@ -32,9 +32,10 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``record`` (its ROS arguments are removed first)."""
+    from helicoid_sim.cli.common import Formatter
     from helicoid_sim.topics import CLOCK, TOPICS
     parser = _Parser(
-        prog=PROG, formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        prog=PROG, formatter_class=Formatter,
         description="Record helicoid_sim's topics into a rosbag2 bag (MCAP, metadata version "
                     '9) until Ctrl-C or SIGTERM, as ros2 bag record does.',
         epilog='Topics: ' + ', '.join(topic.name for topic in TOPICS + (CLOCK,))
@@ -43,12 +44,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('-o', '--output', metavar='DIR', default=None,
                         help='bag directory to create; it must not exist (default: '
                              'rosbag2_YYYY_MM_DD-HH_MM_SS, as ros2 bag record names it)')
-    parser.add_argument('--namespace', metavar='NS', default='',
+    parser.add_argument('--namespace', metavar='NS', default=None,
                         help="the node's namespace (sim_node --ros-args -r __ns:=NS), e.g. "
                              '/conveyor1')
     parser.add_argument('--topics', metavar='TOPIC', nargs='+', default=None,
                         help='record only these topics: names of the node (pose, markers, '
-                             '...) relative to the namespace, or /clock (default: all)')
+                             '...) relative to the namespace, or /clock; default: all')
     parser.add_argument('-q', '--quiet', action='store_true',
                         help='print nothing but errors')
     return parser
@@ -129,7 +130,7 @@ def main(args=None) -> int:
     argv = remove_ros_args(sys.argv if args is None else args)[1:]
     try:
         options = build_parser().parse_args(argv)
-        topics = resolve_topics(options.namespace, options.topics)
+        topics = resolve_topics(options.namespace or '', options.topics)
         from helicoid_sim.bag import BagError, check_new_bag_dir
         try:
             path = check_new_bag_dir(options.output or default_output())

@@ -213,3 +213,38 @@ def test_topics_and_namespace_resolve_like_ros_names():
     assert list(chosen) == ['/conveyor1/pose', '/conveyor1/markers', '/clock']
     with pytest.raises(UsageError, match='unknown topic'):
         resolve_topics('/conveyor1', ['/other/pose'])
+
+
+def test_a_namespaced_node_and_a_choice_of_topics(env, tmp_path):
+    from helicoid_sim.bag import BagError
+    node = harness.NodeProcess(harness.find_executable(env), env,
+                               ['-r', '__ns:=/conveyor1', '-p', 'publish_clock:=false'],
+                               tmp_path)
+    tester = harness.Tester(namespace='/conveyor1')
+    recorder = None
+    try:
+        tester.wait_for_messages('/conveyor1/pose', 10, timeout=30.0)
+        recorder = start_recorder(env, tmp_path / 'ns_bag', tmp_path, '--namespace',
+                                  '/conveyor1', '--topics', 'pose', 'markers')
+
+        def subscribed():
+            return all(any(info.node_name == 'helicoid_sim_record' for info in
+                           tester.node.get_subscriptions_info_by_topic(topic))
+                       for topic in ('/conveyor1/pose', '/conveyor1/markers'))
+
+        assert tester.spin_until(subscribed, timeout=30.0), output_of(recorder)
+        tester.wait_for_messages('/conveyor1/pose', 100, timeout=20.0)
+        recorder.send_signal(signal.SIGINT)
+        assert recorder.wait(timeout=10.0) == 0, output_of(recorder)
+    finally:
+        if recorder is not None and recorder.poll() is None:
+            recorder.kill()
+        tester.close()
+        node.kill()
+    messages = read_bag(tmp_path / 'ns_bag')
+    assert set(messages) == {'/conveyor1/pose', '/conveyor1/markers'}
+    assert len(messages['/conveyor1/pose']) >= 20
+    assert len(messages['/conveyor1/markers']) >= 1  # the kept one, at least
+    harness.assert_poses_match_offline([m for *_, m in messages['/conveyor1/pose']], {})
+    with pytest.raises(BagError, match='no complete state'):
+        read_columns(tmp_path / 'ns_bag')
