@@ -18,7 +18,7 @@ PYTEST_ARGS ?=
 # No test may hang the run (a lost DDS peer, say): pytest-timeout ends it, in seconds.
 PYTEST_TIMEOUT ?= 600
 SOURCES := package.xml setup.py setup.cfg resource/helicoid_sim \
-	$(shell find helicoid_sim -name '*.py' 2>/dev/null) $(wildcard config/*.yaml)
+	$(shell find helicoid_sim -name '*.py' 2>/dev/null) $(wildcard config/*.yaml) $(wildcard rviz/*.rviz)
 # The venv's tools first.
 export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
 # DDS discovery on this machine only, unless the caller says otherwise.

@@ -14,6 +14,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', sorted(glob('config/*.yaml'))),
+        ('share/' + package_name + '/rviz', sorted(glob('rviz/*.rviz'))),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -25,6 +26,7 @@ setup(
         'console_scripts': [
             'sim_node = helicoid_sim.sim_node:main',
             'helicoid-sim = helicoid_sim.cli:main',
+            'record = helicoid_sim.record:main',
         ],
     },
 )

@@ -12,7 +12,7 @@ import math
 import sys
 
 from .common import (add_params_arguments, json_safe, Outputs, plural, PROG, resolve_params,
-                     sigterm_unwinds, UsageError)
+                     RunError, sigterm_unwinds, UsageError)
 
 DEFAULT_DT = 0.001  # seconds between output rows
 MAX_ROWS = 10_000_000  # more output rows than this is taken for a mistake in --dt
@@ -43,6 +43,10 @@ def add_parser(commands, formatter):
                                'output time')
     simulate.add_argument('--summary', metavar='summary.json', default=None,
                           help='JSON summary to write: parameters, events, end phase, status')
+    simulate.add_argument('--bag', metavar='DIR', default=None,
+                          help='also write the run as a rosbag2 bag (MCAP) in the new '
+                               "directory DIR: the node's topics, one tick per row, stamped "
+                               'and timed with simulated time (needs rclpy)')
     simulate.add_argument('-q', '--quiet', action='store_true',
                           help='print nothing on success')
     return simulate
@@ -53,12 +57,13 @@ def run(args) -> int:
     from ..core import ParameterError
     params, ignored = resolve_params(args.params_file, args.overrides)
     t_eval = _output_times(args.duration, args.dt)
-    outputs = None
+    outputs = bag = None
     # On SIGTERM, unwind through the finally below, which removes the temporary files.
     with sigterm_unwinds():
         try:
             outputs = Outputs([('--output', args.output)] +
                               ([('--summary', args.summary)] if args.summary else []))
+            bag = _new_bag(args.bag) if args.bag else None
             try:
                 trajectory, rows = _run(params, args.duration, t_eval)
             except ParameterError as error:
@@ -67,10 +72,15 @@ def run(args) -> int:
             if args.summary:
                 outputs.write(1, lambda stream: _write_summary(
                     stream, params, ignored, args, trajectory, rows))
+            if bag is not None:
+                _write_bag(bag, params, trajectory)
             outputs.commit()
+            if bag is not None:
+                bag.commit()
         finally:
-            if outputs is not None:
-                outputs.discard()
+            for pending in (outputs, bag):
+                if pending is not None:
+                    pending.discard()
     count, last = len(rows['t']), _row(rows, -1)
     failed = trajectory.phase == 'error'
     if failed:
@@ -81,6 +91,26 @@ def run(args) -> int:
               f'at t = {last["t"]:.6g} s, lift height {last["lift_height"]:.6g} m, '
               f'{plural(len(trajectory.events), "event")}')
     return 1 if failed else 0
+
+
+def _new_bag(path):
+    """Return a NewBag at path (``--bag``), or raise UsageError (it exists, say)."""
+    from ..bag import BagError, NewBag
+    try:
+        return NewBag(path)
+    except BagError as error:
+        raise UsageError(f'--bag {error}') from None
+
+
+def _write_bag(bag, params, trajectory) -> None:
+    """Write the run's ticks into bag, as the node publishes them (bag.run_messages)."""
+    from ..bag import node_topics, serialized_run_messages
+    from ..node_params import NODE_DEFAULTS
+    try:
+        bag.write(node_topics(), serialized_run_messages(params, trajectory,
+                                                         NODE_DEFAULTS['frame_id']))
+    except OSError as error:
+        raise RunError(f'--bag {bag.target}: cannot write: {error.strerror or error}') from None
 
 
 def _output_times(duration: float, dt: float):
