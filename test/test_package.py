@@ -46,6 +46,9 @@ def test_package_xml_is_format_3_and_depends_on_everything_imported():
     exec_depends = {d.name for d in package.exec_depends}
     keys = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
             'matplotlib': 'python3-matplotlib', 'numba': 'python3-numba'}
+    # rosbags has no rosdep key (ros/rosdistro rosdep/python.yaml): the README says to pip
+    # install it for record and simulate --bag, which import it only when they run.
+    pip_only = {'rosbags'}
     stdlib = set(sys.stdlib_module_names) | {'helicoid_sim'}
     imported = set()
     for path in (REPO / 'helicoid_sim').rglob('*.py'):
@@ -60,7 +63,7 @@ def test_package_xml_is_format_3_and_depends_on_everything_imported():
                 imported.update(a.name.split('.')[0] for a in node.names)
             elif isinstance(node, ast.ImportFrom) and node.level == 0:
                 imported.add(node.module.split('.')[0])
-    needed = {keys.get(name, name) for name in imported - stdlib}
+    needed = {keys.get(name, name) for name in imported - stdlib - pip_only}
     assert needed <= exec_depends, f'missing exec_depend: {sorted(needed - exec_depends)}'
 
 
@@ -125,8 +128,8 @@ def test_readme_documents_every_parameter_with_its_default_and_unit():
         row = rows.get(f'`{spec.name}`')
         assert row, f'README has no table row for {spec.name}'
         # | name | type | default | unit | range | meaning | while running |
-        assert row[1] == {float: 'double', int: 'integer', str: 'string',
-                          bool: 'bool'}[spec.type], row
+        assert row[1] == {float: 'double', str: 'string', bool: 'bool',
+                          int: 'integer'}[spec.type], row
         assert row[2] == f'`{readme_value(spec.default)}`', row
         assert row[3] == (spec.unit or '-'), row
         change = ('read only' if spec.name in READ_ONLY else
