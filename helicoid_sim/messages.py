@@ -9,7 +9,7 @@ write them to a bag: the same messages for the same Sample, stamped with the sim
 from typing import Dict, Optional
 
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PoseStamped, TwistStamped
+from geometry_msgs.msg import Point, Pose, PoseArray, PoseStamped, TwistStamped
 from helicoid_sim.core import Sample
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -76,5 +76,8 @@ def state_messages(sample: Optional[Sample], t_ns: int, frame_id: str,
         out['normal_force'] = Float64(data=float(sample.normal_force))
         out['lift_height'] = Float64(data=float(sample.lift_height))
         out['casing_force'] = Float64(data=float(sample.casing_force))
+        # The particle alone (particles = 1); the node puts its other grains after it.
+        out['cloud'] = PoseArray(header=header, poses=[Pose(position=Point(
+            x=float(sample.x), y=float(sample.y), z=float(sample.z)))])
     out['phase'] = String(data=phase if phase is not None else sample.phase)
     return out

@@ -447,25 +447,25 @@ class SimNode(Node):
         messages = state_messages(sample, t_ns, self._frame_id, phase)
         messages.update(self._views.messages(t_ns, self._params, self._sim.blade_angle, sample,
                                              messages.get('pose'), self._frame_id, phase))
+        if 'cloud' in messages and self._cloud.count:
+            messages['cloud'] = self._cloud_bytes(t_ns, sample)
         for topic, msg in messages.items():
             self._pubs[topic].publish(msg)
-        if sample is not None:
-            self._publish_cloud(t_ns, sample)
 
     def _restart_cloud(self) -> None:
         """Feed every grain of the cloud again now, with the parameters in force."""
         t = self._sim.t
         self._cloud.restart(self._params, t, self._cloud.phi(t))
 
-    def _publish_cloud(self, t_ns: int, sample: Sample) -> None:
-        """Publish every particle's position, particle 0 (the single Simulator's) first."""
+    def _cloud_bytes(self, t_ns: int, sample: Sample) -> bytes:
+        """Return the cloud, particle 0 (the single Simulator's) first, serialized."""
         grains = self._cloud_positions
         positions = np.empty((3, 1 + grains.shape[1]))
         positions[:, 0] = (sample.x, sample.y, sample.z)
         positions[:, 1:] = grains
         # Serialized here (as rmw would): converting 1000 Pose objects costs ~5 ms a tick.
         sec, nanosec = divmod(int(t_ns), 1_000_000_000)
-        self._pubs['cloud'].publish(pose_array_cdr(sec, nanosec, self._frame_id, positions))
+        return pose_array_cdr(sec, nanosec, self._frame_id, positions)
 
     def _publisher(self, msg_type, topic: str, qos: QoSProfile):
         return self.create_publisher(
