@@ -43,7 +43,9 @@ def add_parser(commands, formatter):
         description='Run every combination of the -s axes (the batch engine, all members '
                     'together) for --duration and write one CSV row per member: the swept '
                     'values, lift_height, casing_time, casing_height, end_phase, end_time, '
-                    'mean_lift_speed (SI units). Base parameters as for simulate.',
+                    'mean_lift_speed (SI units). Members that reach the casing are finished '
+                    'by the single-particle Simulator (stage 2). Base parameters as for '
+                    'simulate.',
         epilog='Interrupting (Ctrl-C, SIGTERM) keeps the rows of the finished chunks: the '
                'output is then a complete CSV of fewer rows, and the exit code 130 or 143.')
     add_params_arguments(sweep)
