@@ -146,10 +146,9 @@ def main(args=None) -> int:
 
 def _record(args, path, topics, quiet: bool) -> int:
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-    from rclpy.impl.implementation_singleton import rclpy_implementation
+    from rclpy.executors import ExternalShutdownException
     from helicoid_sim.bag import BagWriter
-    RCLError = rclpy_implementation.RCLError
+    from helicoid_sim.spinning import spin_until_shutdown
     rclpy.init(args=args)
     writer = BagWriter(path, topics)
     node = None
@@ -158,17 +157,9 @@ def _record(args, path, topics, quiet: bool) -> int:
         if not quiet:
             node.get_logger().info(f'recording {len(topics)} topics into {path}: '
                                    f'{", ".join(topics)}')
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        # spin_once with a timeout: a shutdown by SIGINT or SIGTERM is seen within 0.1 s.
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
+        spin_until_shutdown(node)
+    except (KeyboardInterrupt, ExternalShutdownException):  # during construction
         pass
-    except RCLError:
-        # A signal may shut the context down between rclpy.ok() and the executor's wait.
-        if rclpy.ok():
-            raise
     finally:
         # A second Ctrl-C must not cut the bag short while it is finalized.
         signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -38,12 +38,13 @@ from helicoid_sim.markers import Views
 from helicoid_sim.messages import clock_message, state_messages
 from helicoid_sim.node_params import NODE_PARAMETERS, READ_ONLY
 from helicoid_sim.realtime import RealTimeClock, Ticker
+from helicoid_sim.spinning import spin_until_shutdown
 from helicoid_sim.topics import LATCHED, message_class, TOPICS
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -466,13 +467,8 @@ def main(args=None) -> int:
     try:
         node = SimNode()
         node.start_ticking()
-        # spin_once with a timeout rather than spin: the loop sees a shutdown by SIGINT or
-        # SIGTERM within 0.1 s even if the executor's wake-up is missed.
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
+        spin_until_shutdown(node)
+    except (KeyboardInterrupt, ExternalShutdownException):  # during construction
         pass
     except StartupError as err:
         rclpy.logging.get_logger(NODE_NAME).fatal(f'cannot start: {err}')
