@@ -48,7 +48,7 @@ class Cloud:
         if self.count > 0:
             angles = self._angles(self.count)
             members = members_from_values(params, {'start_angle': angles})
-            self.batch = Batch(members, phi0=phi)
+            self.batch = Batch(members, phi0=phi, keep_events=False)
 
     def phi(self, t: float) -> float:
         """Return the blade angle (rad) at time t (s), continuous across restarts."""

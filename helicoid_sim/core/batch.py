@@ -318,8 +318,10 @@ class Batch:
 
     """
 
-    def __init__(self, members: Members, phi0: float = 0.0):
+    def __init__(self, members: Members, phi0: float = 0.0, keep_events: bool = True):
         self.m = members
+        # A stream that runs for hours (the node's cloud) keeps no event log.
+        self.keep_events = keep_events
         self.phi0 = phi0  # blade angle at t = 0, rad; it turns as phi0 - omega t
         self.mp = members.struct()
         self._slide_all = _Struct(**{k: getattr(self.mp, k) for k in _SLIDE_KEYS})
@@ -582,6 +584,8 @@ class Batch:
         self._record(idx, codes, t, pos)
 
     def _record(self, idx, code, t, pos):
+        if not self.keep_events:
+            return
         code = np.broadcast_to(np.asarray(code), idx.shape).astype(int)
         self._log.append((idx.copy(), code, np.asarray(t, dtype=float).copy(),
                           pos[0].copy(), pos[1].copy(), pos[2].copy()))
@@ -918,8 +922,9 @@ def _roots(func, lo, hi):
     Return the zeros (s) of func in [lo, hi] per member, as phases._root does.
 
     ``func(s, j)`` gives the values at times s of members j. An end where no sign change is
-    seen is returned as phases._root does; otherwise the Illinois method, with a bisection
-    every third iteration, narrows each bracket to TIME_TOL (plus a few ulps of t).
+    seen is returned as phases._root does; otherwise the Illinois method (a bisection every
+    eighth iteration, or when a step would leave the bracket) until the bracket or the last
+    secant step is within TIME_TOL (plus a few ulps of t).
 
     """
     j_all = np.arange(lo.size)
@@ -932,14 +937,16 @@ def _roots(func, lo, hi):
             break
         with np.errstate(divide='ignore', invalid='ignore'):
             c = b - fb * (b - a) / (fb - fa)
-        bad = ~((c > np.minimum(a, b)) & (c < np.maximum(a, b))) | (it % 3 == 2)
+        bad = ~((c > np.minimum(a, b)) & (c < np.maximum(a, b))) | (it % 8 == 7)
         c = np.where(bad, 0.5 * (a + b), c)
+        tol = TIME_TOL + 8.0 * np.finfo(float).eps * np.abs(c)
+        settled = ~bad & (np.abs(c - b) <= tol)  # a secant step this small: converged
         fc = func(c, open_)
         flip = fc * fb < 0.0
         # Illinois: keep the bracket; halve the kept end's value when it is kept again.
         a, fa = np.where(flip, b, a), np.where(flip, fb, 0.5 * fa)
         b, fb = c, fc
-        done = (fc == 0.0) | (np.abs(b - a) <= TIME_TOL + 8.0 * np.finfo(float).eps * np.abs(b))
+        done = (fc == 0.0) | settled | (np.abs(b - a) <= tol)
         out[open_[done]] = b[done]
         keep = ~done
         open_, a, b, fa, fb = open_[keep], a[keep], b[keep], fa[keep], fb[keep]
