@@ -1,8 +1,9 @@
 """
 The batch engine against the single-particle Simulator, member by member.
 
-The batch covers stage 1 (on the blade); a member that reaches the casing ends there in
-phase reached_casing, where the Simulator goes on with stage 2: up to that time they agree.
+The batch covers stage 1 (on the blade) and, of stage 2, lifting and carried on the blade's
+edge; a member that goes onto the casing wall alone ends there in phase reached_casing, where
+the Simulator goes on: up to that time they agree.
 
 """
 
@@ -36,6 +37,11 @@ SPECIAL = [
      'start_u_dot': -1.7225508301479648, 'start_alpha_dot': 83.09287942478164},
     # A stationary blade: slides down, stops and sticks.
     {'omega': 0.0, 'start_radius': 0.05, 'helix_angle_deg': 20.0, 'casing': False},
+    # Flies off the blade into the casing: on the wall alone, which the batch does not model.
+    {'helicoid_type': 'closed', 'inner_radius': 0.03, 'omega': -27.0226050600702,
+     'friction': 0.5715806493104763, 'helix_angle_deg': 26.7659257478734,
+     'start_radius': 0.05546052553735558, 'start_u_dot': 0.5227800436065253,
+     'start_alpha_dot': 6.513718100671969},
     # The paper's open start at rest on the inner edge.
     {'helicoid_type': 'open', 'inner_radius': 0.03, 'start_radius': 0.03, 'omega': 10.0},
 ]
@@ -73,7 +79,8 @@ def test_the_members_meet_every_kind_of_phase_and_event(runs):
     _, batch, _ = runs
     kinds = set(batch.events['type'].tolist()) | set(batch.phase.tolist())
     needed = {'lift_off', 'landing', 'stick', 'stuck', 'sliding', 'at_casing', 'in_hole',
-              'at_shaft', 'under_blade', 'end_time', 'ended', 'reached_casing'}
+              'at_shaft', 'under_blade', 'end_time', 'ended', 'reached_casing', 'lifting',
+              'carried'}
     assert needed <= kinds, needed - kinds
 
 

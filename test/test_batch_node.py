@@ -34,19 +34,21 @@ def test_pose_array_encoding_is_what_rclpy_serializes(frame, n):
 
 
 def test_cloud_refeeds_finished_grains_at_the_inner_edge():
-    params = Params.from_flat(closed_values())
+    params = Params.from_flat(dict(closed_values(), end_time=0.1))
     cloud = Cloud(params, 30)
     first = cloud.advance_to(0.0)
     angles = np.arctan2(first[1], first[0])
     assert np.ptp(angles) > 3.0  # random start angles all round
     assert np.allclose(np.hypot(first[0], first[1]), params.start.start_radius)
-    for t in np.arange(0.01, 0.5, 0.01):
-        positions = cloud.advance_to(t)
-    rho = np.hypot(positions[0], positions[1])
-    # Every grain reached the casing (about 0.22 s) and was fed again at the inner edge.
-    assert cloud.refed >= 30
-    assert np.all(rho <= params.blade.outer_radius + 1e-12)
-    assert np.all(rho >= params.blade.inner_radius - 1e-12)
+    for t in np.arange(0.01, 0.105, 0.01):
+        before = cloud.advance_to(t)
+    assert cloud.refed == 0 and np.all(np.hypot(before[0], before[1]) > 0.031)
+    # Every grain's run ends at end_time (0.1 s): at the next tick all are fed again, at
+    # the inner edge and at new angles.
+    again = cloud.advance_to(0.11)
+    assert cloud.refed == 30
+    assert np.allclose(np.hypot(again[0], again[1]), params.start.start_radius, atol=1e-3)
+    assert not np.allclose(np.arctan2(again[1], again[0]), angles, atol=0.1)
 
 
 @pytest.fixture(scope='module')

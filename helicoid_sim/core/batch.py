@@ -31,34 +31,36 @@ from typing import Mapping, Sequence
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _c
 
-from . import dynamics, geometry, results
+from . import casing, dynamics, geometry, results
 from .integrator import _D_MATRIX, _N, ERROR_EXPONENT, MAX_FACTOR, MIN_FACTOR, SAFETY
 from .params import ParameterError, Params, SPECS
 from .phases import EDGE_TOL, INTERIOR, STOP_SPEED, TIME_TOL
 
-SLIDING, STUCK, FLIGHT, HELD = 0, 1, 2, 3
-PHASE_NAMES = (results.SLIDING, results.STUCK, results.FLIGHT)
-# Stage 2 (the particle at the casing, core/casing_phases.py) is not in the batch engine: a
-# member that reaches the casing ends there, in this terminal phase of the batch only, at
-# the Simulator's at_casing event (the Simulator goes on along the casing).
+SLIDING, STUCK, FLIGHT, HELD, LIFTING, CARRIED = range(6)
+PHASE_NAMES = (results.SLIDING, results.STUCK, results.FLIGHT, '', results.LIFTING,
+               results.CARRIED)
+# Of stage 2 (core/casing_phases.py) the batch has lifting and carried, on the blade's edge;
+# a member that would go onto the casing wall alone (on_casing: off the blade, or entering
+# the casing from a flight) ends there, in this terminal phase of the batch only.
 REACHED_CASING = 'reached_casing'
 
 # Event types of the log, as codes: EVENT_NAMES[code].
 EVENT_NAMES = ('lift_off', 'landing', 'stick', 'at_casing', 'in_hole', 'at_shaft',
-               'under_blade', 'end_time', 'error')
+               'under_blade', 'end_time', 'error', 'leave_casing')
 _EV = {name: code for code, name in enumerate(EVENT_NAMES)}
 # Pending events that end a segment: sliding (lift_off, stop, inner edge, casing), flight
 # (landing, under_blade, inner edge, casing), and end_time. 'inner' is at_shaft on a closed
 # blade and in_hole on an open one.
-_LIFT_OFF, _STOP, _INNER, _CASING, _END, _LANDING, _UNDER = range(7)
+_LIFT_OFF, _STOP, _INNER, _CASING, _END, _LANDING, _UNDER, _LEAVE = range(8)
 _SLIDING_EVENTS = (_LIFT_OFF, _STOP, _INNER, _CASING)
 _FLIGHT_EVENTS = (_LANDING, _UNDER, _INNER, _CASING)
-_TERMINAL = (_INNER, _CASING, _END, _UNDER)
+_LIFTING_EVENTS = (_STOP, _LIFT_OFF, _LEAVE)  # casing_phases.Lifting, without a top
+_TERMINAL = (_INNER, _END, _UNDER)
 
 # Parameters whose validity depends on others (checked by building a Params per distinct
 # combination); the rest are checked by range alone, vectorized.
 _COUPLED = ('helicoid_type', 'inner_radius', 'outer_radius', 'helix_angle_deg', 'casing',
-            'friction', 'static_friction', 'start_radius')
+            'friction', 'static_friction', 'start_radius', 'casing_friction')
 _ROOT_ITERATIONS = 200
 BLOCK = 4096  # members stepped together at most (measured: 4096 beat 2048, 8192 and all)
 # scipy's DOP853 tableau (as core/integrator.py), as dense rows for the kernel.
@@ -69,6 +71,8 @@ _E3_DENSE = np.array(_c.E3, dtype=float)
 _E5_DENSE = np.array(_c.E5, dtype=float)
 _SLIDE_KEYS = ('r', 'p', 'omega', 'friction', 'gravity', 'rtol', 'atol', 'u_inner_edge',
                'u_max')
+_LIFT_KEYS = ('r', 'p', 'outer_radius', 'omega', 'friction', 'f_casing', 'gravity', 'rtol',
+              'atol')
 
 
 def _interior_weights() -> np.ndarray:
@@ -137,7 +141,7 @@ class Members:
 
     Blade: r (m), p = R tan(beta) (m/rad), inner_radius, outer_radius (m), u_inner_edge (m),
     u_max (m, inf without a casing), rho_max (m, inf without a casing), closed (bool);
-    particle: friction, f_static, gravity (m/s^2); omega (rad/s), end_time (s, 0 = none),
+    particle: friction, f_static, f_casing, gravity (m/s^2); omega (rad/s), end_time (s),
     rtol, atol; start: u0 (m), a0 (rad), ud0 (m/s), ad0 (rad/s), z0 = p a0 (m).
 
     """
@@ -152,6 +156,7 @@ class Members:
     closed: np.ndarray
     friction: np.ndarray
     f_static: np.ndarray
+    f_casing: np.ndarray
     gravity: np.ndarray
     omega: np.ndarray
     end_time: np.ndarray
@@ -256,6 +261,7 @@ def _members(cols: dict, blades, n: int) -> Members:
         rho_max=np.where(cols['casing'], cols['outer_radius'], np.inf),
         closed=cols['helicoid_type'] == 'closed',
         friction=cols['friction'], f_static=per_blade(lambda q: q.particle.f_static),
+        f_casing=per_blade(lambda q: q.particle.f_casing),
         gravity=cols['gravity'], omega=cols['omega'], end_time=cols['end_time'],
         rtol=cols['rtol'], atol=cols['atol'],
         u0=np.sqrt(np.maximum(rho0 * rho0 - r * r, 0.0)),  # Blade.u_of_rho
@@ -355,6 +361,7 @@ class Batch:
         self.a_prev = np.zeros(n)
         self.a_end = np.zeros(n)
         self.h_flight = np.zeros(n)
+        self.s1 = np.ones(n)  # lifting: the sign of alpha' that the blade friction opposes
         self._log = []  # (members, codes, t, x, y, z) arrays, in order
         self._start(np.arange(n), 0.0, self._start_states(np.arange(n)))
 
@@ -367,7 +374,7 @@ class Batch:
 
     def phase_names(self) -> np.ndarray:
         """Return each member's current phase name (object array)."""
-        names = np.array(PHASE_NAMES + ('',), dtype=object)[self.phase]
+        names = np.array(PHASE_NAMES, dtype=object)[self.phase]
         held = self.phase == HELD
         names[held] = self.terminal[held]
         return names
@@ -383,7 +390,8 @@ class Batch:
             has = need & (self.pending >= 0)
             if has.any():
                 self._handle(np.flatnonzero(has))
-            for phase, step in ((SLIDING, self._slide), (FLIGHT, self._fly_step)):
+            for phase, step in ((SLIDING, self._slide), (FLIGHT, self._fly_step),
+                                (LIFTING, self._lift)):
                 idx = np.flatnonzero(need & ~has & (self.phase == phase))
                 # In blocks, so that a step's stages (16 x 4 doubles a member) stay in cache.
                 for start in range(0, idx.size, BLOCK):
@@ -402,7 +410,7 @@ class Batch:
         """Return the absolute position (m) of every member, shape (3, n), at t (s; now)."""
         t = self.t if t is None else t
         out = self.held_pos.copy()
-        for phase in (SLIDING, STUCK, FLIGHT):
+        for phase in (SLIDING, STUCK, FLIGHT, LIFTING, CARRIED):
             idx = np.flatnonzero(self.phase == phase)
             if idx.size:
                 out[:, idx] = self._position(idx, phase, np.full(idx.size, t))
@@ -460,8 +468,7 @@ class Batch:
         """Start the phase a member on the blade in state y is in (Simulator._enter_contact)."""
         on_edge = y[0] >= self.m.u_max[idx] - EDGE_TOL  # where the Simulator enters stage 2
         if on_edge.any():
-            self._hold(idx[on_edge], np.full(int(on_edge.sum()), _CASING), t[on_edge],
-                       y[:, on_edge], SLIDING)
+            self._enter_edge(idx[on_edge], t[on_edge], y[1, on_edge], y[3, on_edge])
             idx, t, y = idx[~on_edge], t[~on_edge], y[:, ~on_edge]
             if not idx.size:
                 return
@@ -505,8 +512,8 @@ class Batch:
         self.g[:, idx] = self._sliding_g(mp, y)
         self.has_step[idx] = False
 
-    def _start_stuck(self, idx, t, y):
-        self.phase[idx] = STUCK
+    def _start_stuck(self, idx, t, y, phase=STUCK):
+        self.phase[idx] = phase
         self.y[:, idx] = y
         bound = self.t_bound[idx]
         self.t_end[idx] = bound
@@ -515,6 +522,41 @@ class Batch:
         self.pend_t[idx] = bound
         self.pend_y[:, idx] = y
         self._record(idx, _EV['stick'], t, self._position_on_blade(self.mp[idx], t, y))
+
+    def _enter_edge(self, idx, t, a, a_dot):
+        """Start the stage-2 phase of members on the edge at alpha a, rate a_dot (rad/s)."""
+        mp = self.mp[idx]
+        y = np.array((mp.u_max, a, 0.0 * a, a_dot))
+        n1_rest, _, hold = casing.holding_forces(mp, mp.omega, mp.f_casing, mp.gravity)
+        carried = (a_dot == 0.0) & (n1_rest > 0.0) & (np.abs(hold) <= mp.f_static * n1_rest)
+        s1 = np.where(a_dot != 0.0, np.copysign(1.0, a_dot), np.where(hold > 0.0, -1.0, 1.0))
+        n1 = casing.contact_forces(a_dot, mp, mp.omega, mp.friction, mp.f_casing, mp.gravity,
+                                   s1)[1]
+        wall = ~carried & (n1 < 0.0)
+        lift = ~carried & ~wall
+        if carried.any():
+            self._start_stuck(idx[carried], t[carried], y[:, carried], CARRIED)
+        if wall.any():  # onto the casing wall alone: not in the batch
+            j = idx[wall]
+            pos = self._position_on_blade(self.mp[j], t[wall], y[:, wall])
+            self._record(j, _EV['lift_off'], t[wall], pos)
+            self._hold(j, np.full(j.size, _CASING), t[wall], y[:, wall], SLIDING,
+                       record=False)
+        if lift.any():
+            self._start_lifting(idx[lift], t[lift], y[:, lift], s1[lift])
+
+    def _start_lifting(self, idx, t, y, s1):
+        self.phase[idx] = LIFTING
+        self.pending[idx] = -1
+        self.t_end[idx] = t
+        self.y[:, idx] = y
+        self.s1[idx] = s1
+        mp = self._lift_sub(idx)
+        f = self._lift_rhs(mp, y)
+        self.f[:, idx] = f
+        self.h_abs[idx] = self._initial_step(mp, t, y, f, self.t_bound[idx], self._lift_rhs)
+        self.g[:3, idx] = self._lifting_g(mp, y)
+        self.has_step[idx] = False
 
     def _start_flight(self, idx, t, y):
         mp = self.mp[idx]
@@ -541,10 +583,30 @@ class Batch:
         """End the members' segments at their pending events and start what follows."""
         kind, t, y = self.pending[idx], self.pend_t[idx], self.pend_y[:, idx]
         self.pending[idx] = -1
-        term = np.isin(kind, _TERMINAL)
+        phase = self.phase[idx]
+        term = np.isin(kind, _TERMINAL) | ((kind == _CASING) & (phase == FLIGHT))
         if term.any():
             self._hold(idx[term], kind[term], t[term], y[:, term])
-        lift = kind == _LIFT_OFF
+        entry = (kind == _CASING) & (phase == SLIDING)
+        if entry.any():  # Simulator._reach_casing from the blade
+            j = idx[entry]
+            mp = self.mp[j]
+            self._record(j, _EV['at_casing'], t[entry],
+                         self._position_on_blade(mp, t[entry], y[:, entry]))
+            a_dot = casing.entry_alpha_dot(mp, y[2, entry], y[3, entry])
+            self._enter_edge(j, t[entry], y[1, entry], a_dot)
+        edge = phase == LIFTING
+        off = edge & np.isin(kind, (_LIFT_OFF, _LEAVE))
+        if off.any():  # onto the wall alone, or the guard leave_casing: not in the batch
+            j = idx[off]
+            pos = self._position_on_blade(self.mp[j], t[off], y[:, off])
+            codes = np.where(kind[off] == _LEAVE, _EV['leave_casing'], _EV['lift_off'])
+            self._record(j, codes, t[off], pos)
+            self._hold(j, np.full(j.size, _CASING), t[off], y[:, off], SLIDING, record=False)
+        halt = edge & (kind == _STOP)
+        if halt.any():
+            self._enter_edge(idx[halt], t[halt], y[1, halt], 0.0 * t[halt])
+        lift = (kind == _LIFT_OFF) & ~edge
         if lift.any():
             self._start_flight(idx[lift], t[lift], y[:, lift])
         land = kind == _LANDING
@@ -552,17 +614,17 @@ class Batch:
             pos = self._position(idx[land], FLIGHT, t[land])
             self._record(idx[land], _EV['landing'], t[land], pos)
             self._enter_contact(idx[land], t[land], y[:, land])
-        stop = kind == _STOP
+        stop = (kind == _STOP) & ~edge
         if stop.any():
             zero = 0.0 * t[stop]
             rest = np.array((y[0, stop], y[1, stop], zero, zero))
             self._enter_contact(idx[stop], t[stop], rest)
 
-    def _hold(self, idx, kind, t, y, phase_now=None):
+    def _hold(self, idx, kind, t, y, phase_now=None, record=True):
         """End the members' runs at a terminal event; hold their positions from then on."""
         pos = np.empty((3, idx.size))
         now = self.phase[idx] if phase_now is None else np.full(idx.size, phase_now)
-        for phase in (SLIDING, STUCK, FLIGHT):
+        for phase in (SLIDING, STUCK, FLIGHT, LIFTING, CARRIED):
             sel = now == phase
             if sel.any():
                 if phase == FLIGHT:
@@ -581,7 +643,8 @@ class Batch:
         self.terminal[idx] = names
         self.held_t[idx] = t
         self.held_pos[:, idx] = pos
-        self._record(idx, codes, t, pos)
+        if record:
+            self._record(idx, codes, t, pos)
 
     def _record(self, idx, code, t, pos):
         if not self.keep_events:
@@ -612,15 +675,16 @@ class Batch:
                          y[0] - (mp.u_inner_edge - EDGE_TOL),
                          y[0] - mp.u_max))
 
-    def _initial_step(self, mp, t, y, f, t_bound):
+    def _initial_step(self, mp, t, y, f, t_bound, rhs=None):
         """Hairer's starting step, as integrator.Dop853._initial_step, per member."""
+        rhs = rhs or self._rhs
         interval = t_bound - t
         scale = mp.atol + np.abs(y) * mp.rtol
         d0, d1 = _rms(y / scale), _rms(f / scale)
         with np.errstate(divide='ignore', invalid='ignore'):
             h0 = np.where((d0 < 1e-5) | (d1 < 1e-5), 1e-6, 0.01 * d0 / d1)
             h0 = _pymin(h0, interval)
-            f1 = self._rhs(mp, y + h0 * f)
+            f1 = rhs(mp, y + h0 * f)
             d2 = _rms((f1 - f) / scale) / h0
             h1 = np.where((d1 <= 1e-15) & (d2 <= 1e-15), _pymax(1e-6, h0 * 1e-3),
                           (0.01 / _pymax(d1, d2)) ** (1.0 / 8.0))
@@ -644,24 +708,27 @@ class Batch:
 
     def _slide(self, idx):
         """One accepted DOP853 step for each member idx, then its events (Sliding.step)."""
-        step = self._accepted_step(idx)
+        step = self._accepted_step(idx, self._sub(idx), self._attempt)
         if step is None:
             return
         idx, t_old, t_new, h, y_old, y_new, f_old, stages, mp = step
         f_new = stages[_N]
         coeffs = self._dense(mp, h, y_old, y_new, f_old, f_new, stages)
+        dense = self._keep_step(idx, t_old, t_new, y_old, y_new, f_new, coeffs)
+        self._sliding_events(idx, mp, dense, t_old, h)
+
+    def _keep_step(self, idx, t_old, t_new, y_old, y_new, f_new, coeffs):
+        """Store an accepted step (the solver's state and dense output); return the latter."""
         every = _as_slice(idx)  # a slice copies faster
         self.has_step[every] = True
         self.step_t[:, every] = (t_old, t_new)
         self.step_y[:, :, every] = (y_old, y_new)
         self.coeffs[:, :, every] = coeffs
         self.y[:, every], self.f[:, every] = y_new, f_new
-        dense = _Dense(t_old, t_new, y_old, y_new, coeffs)
-        self._sliding_events(idx, mp, dense, t_old, h)
+        return _Dense(t_old, t_new, y_old, y_new, coeffs)
 
-    def _accepted_step(self, idx):
+    def _accepted_step(self, idx, mp, attempt):
         """Try steps until accepted (integrator.Dop853.step); return the accepted data."""
-        mp = self._sub(idx)
         t, y, f = self.t_end[idx], self.y[:, idx], self.f[:, idx]
         bound = self.t_bound[idx]
         n = idx.size
@@ -684,7 +751,7 @@ class Batch:
             buf = stages if whole else np.empty((_N_ALL, 4, todo.size))
             tn = _pymin(t[todo] + h_abs[todo], bound[todo])
             h = tn - t[todo]
-            yn, err = self._attempt(sub, y[:, todo], f[:, todo], h, buf)
+            yn, err = attempt(sub, y[:, todo], f[:, todo], h, buf)
             ok = err < 1.0
             with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
                 grow = SAFETY * err ** ERROR_EXPONENT
@@ -711,6 +778,68 @@ class Batch:
             stages = stages[:, :, pos]
         self.h_abs[idx] = h_next
         return idx, t, t_new, h_used, y, y_new, f, stages, mp
+
+    # Lifting, on the blade's edge and the casing: DOP853 in numpy (one degree of freedom).
+
+    @staticmethod
+    def _lift_rhs(mp, y):
+        """Return casing.edge_rhs for many members: [0, alpha', 0, alpha''] (eq. C1)."""
+        out = np.zeros_like(y)
+        out[1] = y[3]
+        out[3] = casing.contact_forces(y[3], mp, mp.omega, mp.friction, mp.f_casing,
+                                       mp.gravity, mp.s1)[0]
+        return out
+
+    @staticmethod
+    def _lifting_g(mp, y):
+        """Values of the lifting events (s1 alpha', N1/m, N2/m), shape (3, n)."""
+        _, n1, n2 = casing.contact_forces(y[3], mp, mp.omega, mp.friction, mp.f_casing,
+                                          mp.gravity, mp.s1)
+        return np.array((mp.s1 * y[3], n1, n2))
+
+    def _lift_sub(self, idx):
+        where = _as_slice(idx)
+        sub = _Struct(**{k: getattr(self.mp, k)[where] for k in _LIFT_KEYS})
+        sub.s1 = self.s1[where]
+        return sub
+
+    def _lift_attempt(self, mp, y, f, h, stages):
+        """Try a step h (s) of the lifting equation: integrator.Dop853._try, _error_norm."""
+        stages[0] = f
+        for s in range(1, _N):
+            stages[s] = self._lift_rhs(mp, y + h * np.tensordot(_A_DENSE[s, :s], stages[:s], 1))
+        y_new = y + h * np.tensordot(_B_DENSE, stages[:_N], 1)
+        stages[_N] = self._lift_rhs(mp, y_new)
+        scale = mp.atol + _pymax(np.abs(y), np.abs(y_new)) * mp.rtol
+        e5 = _sum4((np.tensordot(_E5_DENSE, stages[:_N + 1], 1) / scale) ** 2)
+        e3 = _sum4((np.tensordot(_E3_DENSE, stages[:_N + 1], 1) / scale) ** 2)
+        with np.errstate(divide='ignore', invalid='ignore'):
+            err = np.abs(h) * e5 / np.sqrt((e5 + 0.01 * e3) * 4)
+        return y_new, np.where((e5 == 0.0) & (e3 == 0.0), 0.0, err)
+
+    def _lift(self, idx):
+        """One accepted step for each lifting member idx, then its events (Lifting.step)."""
+        step = self._accepted_step(idx, self._lift_sub(idx), self._lift_attempt)
+        if step is None:
+            return
+        idx, t_old, t_new, h, y_old, y_new, f_old, stages, mp = step
+        for s in range(_N + 1, _N_ALL):
+            stages[s] = self._lift_rhs(
+                mp, y_old + h * np.tensordot(_A_DENSE[s, :s], stages[:s], 1))
+        coeffs = np.empty((7,) + y_old.shape)
+        _kernel().interpolant(np.ascontiguousarray(y_old), np.ascontiguousarray(y_new),
+                              np.ascontiguousarray(f_old), np.ascontiguousarray(stages[_N]),
+                              h, stages, _D_MATRIX, coeffs)
+        dense = self._keep_step(idx, t_old, t_new, y_old, y_new, stages[_N], coeffs)
+        inside = np.tensordot(_INTERIOR_WEIGHTS, coeffs, 1) + y_old
+        g = np.empty((3, len(INTERIOR) + 1, idx.size))
+        g[:, 0] = self.g[:3, idx]
+        for k in range(len(INTERIOR)):
+            g[:, k + 1] = self._lifting_g(mp, inside[k] if k < len(INTERIOR) - 1 else y_new)
+        times = np.array([t_old + frac * h for frac in INTERIOR] + [t_new])
+        self._first_events(idx, g, times, dense, _LIFTING_EVENTS,
+                           lambda s, j: self._lifting_g(mp[j], dense.at(s, j)))
+        self.g[:3, idx] = g[:, -1]
 
     def _sub(self, idx):
         """Return the sliding members' parameters for members idx (all: no copy)."""
@@ -742,18 +871,27 @@ class Batch:
             dense.coeffs, _INTERIOR_WEIGHTS, mp.r, mp.p, mp.omega, mp.gravity,
             mp.u_inner_edge - EDGE_TOL, mp.u_max, STOP_SPEED, inside)
         g[:, 1:] = inside
-        crossed = self._crossed(_SLIDING_EVENTS, g[:, :-1], g[:, 1:])  # (event, interval, n)
+        self.g[:, idx] = g[:, -1]
+        self._first_events(idx, g, times, dense, _SLIDING_EVENTS,
+                           lambda s, j: self._sliding_g(mp[j], dense.at(s, j)))
+
+    def _first_events(self, idx, g, times, dense, kinds, values):
+        """
+        Set the first event crossing of each member's step as pending (earliest_root).
+
+        g: the events' values (event, time, n) at times (time, n); values(s, j) gives them
+        at times s for members j (positions in idx).
+
+        """
+        crossed = self._crossed(kinds, g[:, :-1], g[:, 1:])  # (event, interval, n)
         in_interval = crossed.any(axis=0)
         hit = in_interval.any(axis=0)
-        self.g[:, idx] = g[:, -1]
         self.t_end[idx] = dense.t_new
         if hit.any():
             sel = np.flatnonzero(hit)
             k = np.argmax(in_interval[:, sel], axis=0)  # the first interval with a crossing
-            t_hit, kind = self._earliest(
-                crossed[:, k, sel], times[k, sel], times[k + 1, sel],
-                lambda s, j: self._sliding_g(mp[sel[j]], dense.at(s, sel[j])),
-                _SLIDING_EVENTS)
+            t_hit, kind = self._earliest(crossed[:, k, sel], times[k, sel], times[k + 1, sel],
+                                         lambda s, j: values(s, sel[j]), kinds)
             self.t_end[idx[sel]] = t_hit
             self._set_pending(idx[sel], kind, t_hit, dense.at(t_hit, sel))
         ended = ~hit & (dense.t_new >= self.t_bound[idx])
@@ -769,7 +907,7 @@ class Batch:
     @staticmethod
     def _crossed(kinds, g_old, g_new):
         """Tell which events cross zero in their direction (phases.EdgeEvent.crossed)."""
-        out = np.empty(g_old.shape, dtype=bool)
+        out = np.empty((len(kinds),) + g_old.shape[1:], dtype=bool)
         for e, kind in enumerate(kinds):
             direction = +1.0 if kind in (_CASING, _UNDER) else -1.0
             a, b = -direction * g_old[e], -direction * g_new[e]
@@ -879,7 +1017,7 @@ class Batch:
         if phase == FLIGHT:
             return self._flight_position(idx, t)
         y = self.y[:, idx].copy()
-        if phase == SLIDING:
+        if phase in (SLIDING, LIFTING):
             stepped = self.has_step[idx]
             if stepped.any():
                 j = np.flatnonzero(stepped)
