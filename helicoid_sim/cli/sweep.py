@@ -10,8 +10,8 @@ every combination (the first axis varies slowest). Base parameters come from --p
 -p as for ``simulate``. One CSV row per member: the swept values, then
 
 - ``lift_height``: z - z0 at --duration (m), or where a terminal event held the particle;
-  members that reach the casing are finished by the single-particle Simulator (stage 2,
-  lifting along the casing), the others by the batch engine alone;
+  members that go onto the casing wall alone (which the batch engine does not model) are
+  finished by the single-particle Simulator, the others by the batch engine alone;
 - ``casing_time``, ``casing_height``: time (s) and lift height (m) at which it reached the
   casing (at_casing), empty when it did not;
 - ``end_phase``, ``end_time``: the phase at the end, and when the run ended (s);
@@ -43,8 +43,8 @@ def add_parser(commands, formatter):
         description='Run every combination of the -s axes (the batch engine, all members '
                     'together) for --duration and write one CSV row per member: the swept '
                     'values, lift_height, casing_time, casing_height, end_phase, end_time, '
-                    'mean_lift_speed (SI units). Members that reach the casing are finished '
-                    'by the single-particle Simulator (stage 2). Base parameters as for '
+                    'mean_lift_speed (SI units). Members that go onto the casing wall alone '
+                    'are finished by the single-particle Simulator. Base parameters as for '
                     'simulate.',
         epilog='Interrupting (Ctrl-C, SIGTERM) keeps the rows of the finished chunks: the '
                'output is then a complete CSV of fewer rows, and the exit code 130 or 143.')
@@ -217,8 +217,8 @@ def _run_chunk(base, values, members, start, stop, duration):
     """
     Run members[start:stop] to duration (s); return their result columns as lists.
 
-    The batch engine runs stage 1 (on the blade); the members that reach the casing are run
-    again, each by the Simulator, which goes on with stage 2 (lifting along the casing).
+    The batch engine runs them; those that go onto the casing wall alone (reached_casing,
+    which it does not model) are run again, each by the Simulator.
 
     """
     from dataclasses import fields

@@ -14,9 +14,13 @@ switches phase on its own; the engine advances all members of a phase together w
   kernel (core/_kernel.py, numba), which compiles dynamics.sliding_rhs itself: in numpy
   the same step cost twice as much, short of the target (see the README);
 - stuck: at rest, co-rotating, until its end time;
-- flight: the closed form of phases.Flight with its sub-steps, landing inelastic.
+- flight: the closed form of phases.Flight with its sub-steps, landing inelastic;
+- at the casing (stage 2, casing_phases.py) on the blade's edge: lifting (casing.edge_rhs by
+  the same DOP853, in numpy: one degree of freedom) and carried; the casing wall alone
+  (on_casing) is not modelled: a member going there ends, in phase REACHED_CASING.
 
-The equations are those of dynamics.py and geometry.py, called on arrays of members; per
+The equations are those of dynamics.py, casing.py and geometry.py, called on arrays of
+members; per
 member parameters come as a small struct of arrays with Blade's attribute names (r, p).
 Time is common to all members: ``advance_to(t)`` (a timer, the node) or ``run(t_end)``.
 The blade angle of every member is phi = phi0 - omega t (phi0 = 0 by default: the
