@@ -43,7 +43,8 @@ def test_package_xml_is_format_3_and_depends_on_everything_imported():
     assert package.name == 'helicoid_sim'
     assert package.get_build_type() == 'ament_python'
     exec_depends = {d.name for d in package.exec_depends}
-    keys = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml'}
+    keys = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
+            'matplotlib': 'python3-matplotlib'}
     stdlib = set(sys.stdlib_module_names) | {'helicoid_sim'}
     imported = set()
     for path in (REPO / 'helicoid_sim').rglob('*.py'):
