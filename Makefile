@@ -24,12 +24,13 @@ export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
 # DDS discovery on this machine only, unless the caller says otherwise.
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: help setup build test run bench clean
+.PHONY: help setup build test run bench docs clean
 
 help:
 	@echo 'make test   set up if needed, colcon build, run every test (pytest over test/)'
 	@echo 'make run    set up if needed, colcon build, run the node with $(PARAMS)'
 	@echo 'make bench  the benchmarks: core against solve_ivp, then the node (benchmarks/)'
+	@echo 'make docs   regenerate docs/report/ (report.md and its figures) from the core'
 	@echo 'make clean  remove build/, install/, log/ (keeps .venv)'
 
 setup: $(STAMP)
@@ -63,6 +64,11 @@ run: build
 bench: build
 	$(VENV)/bin/python benchmarks/bench_core.py
 	set +u && source install/setup.bash && set -u && $(VENV)/bin/python benchmarks/bench_node.py
+
+# The comparison report and its figures, from this checkout (test/test_report.py checks that
+# the committed numbers are the ones the core gives).
+docs: $(STAMP)
+	$(VENV)/bin/python -m helicoid_sim.cli report --output docs/report
 
 clean:
 	rm -rf build install log

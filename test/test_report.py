@@ -7,12 +7,17 @@ the committed docs/report/report.md is checked to hold the numbers the core give
 
 """
 
+from io import BytesIO
+import os
 from pathlib import Path
 import re
+import subprocess
+import sys
 
 from helicoid_sim import plotting, report
 from helicoid_sim.core import Params, Simulator
 from helicoid_sim.params_file import load_params_file
+from matplotlib.image import imread
 import numpy as np
 import pytest
 
@@ -106,8 +111,6 @@ def test_figure_data_is_the_simulation(figures):
 
 
 def test_figures_render(figures):
-    from io import BytesIO
-    from matplotlib.image import imread
     assert sorted(figures) == sorted(report.FIGURE_FILES)
     for name, fig in figures.items():
         image = imread(BytesIO(plotting.png_bytes(fig)), format='png')
@@ -140,18 +143,29 @@ def test_report_numbers_are_the_core(runs):
     assert abs(number(paper[1]) - (free - 0.056)) <= 0.5e-4
 
 
-def test_committed_report_has_todays_numbers(runs):
-    """docs/report/report.md holds what the core gives now (regenerate: make docs)."""
+def test_regenerated_report_has_the_committed_numbers(tmp_path):
+    """`helicoid-sim report` into a temp dir gives the numbers of docs/report/report.md."""
+    env = dict(os.environ)
+    env['PYTHONPATH'] = os.pathsep.join(
+        [str(REPO)] + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
+    result = subprocess.run([sys.executable, '-m', 'helicoid_sim.cli', 'report', '--output',
+                             str(tmp_path / 'report')], env=env, capture_output=True,
+                            text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    print(result.stdout.strip())  # the wall time, for the record (not asserted)
+    fresh = (tmp_path / 'report' / report.REPORT_FILE).read_text(encoding='utf-8')
     committed = (DOCS / report.REPORT_FILE).read_text(encoding='utf-8')
-    fresh = table_numbers(report.markdown(runs))
-    old = table_numbers(committed)
-    assert len(fresh) == len(old), 'the tables changed shape: run make docs'
-    for (new, _), (value, decimals) in zip(fresh, old):
-        assert abs(new - value) <= 10.0 ** -decimals + 1e-12, \
-            f'{value} in docs/report/report.md is now {new}: run make docs'
+    new, old = table_numbers(fresh), table_numbers(committed)
+    assert len(new) == len(old), 'the tables changed shape: run make docs'
+    for (value, _), (was, decimals) in zip(new, old):
+        assert abs(value - was) <= 10.0 ** -decimals + 1e-12, \
+            f'{was} in docs/report/report.md is now {value}: run make docs'
     for name in report.FIGURE_FILES:
+        image = imread(BytesIO((tmp_path / 'report' / name).read_bytes()), format='png')
+        assert image.shape[0] >= 300 and image.shape[1] >= 500, name
+        assert image[..., :3].mean(axis=2).std() > 0.03, f'{name} looks blank'
+        assert f']({name})' in fresh and f']({name})' in committed
         assert (DOCS / name).stat().st_size > 10_000, name
-        assert f']({name})' in committed
 
 
 def test_number_check_catches_a_change():

@@ -26,7 +26,7 @@ import sys
 from .common import Formatter, Parser, PROG, RunError, Terminated, UsageError
 
 # The subcommands, in the order --help lists them: module names in this package.
-COMMANDS = ('simulate', 'params')
+COMMANDS = ('simulate', 'plot', 'figures', 'report', 'params')
 
 
 def _modules():

@@ -1,0 +1,169 @@
+"""
+``helicoid-sim plot INPUT --output fig.png``: one run at a glance, from a CSV or a bag.
+
+    helicoid-sim simulate --params-file config/open.yaml --duration 1 --output run.csv
+    helicoid-sim plot run.csv --params-file config/open.yaml --output run.png
+
+INPUT is a trajectory CSV written by ``helicoid-sim simulate`` or a rosbag2 directory (read
+by ``helicoid_sim.bag.read_columns``). The figure shows the path on the blade seen from above
+with the blade's edges, z(t), N(t) and the phases. The edges come from the run's parameters,
+given as for ``simulate``; they are checked against the data, which tell the offset r of the
+generatrix (rho^2 = r^2 + u^2) and how far from the axis the particle went.
+
+"""
+
+import math
+import os
+
+from .common import add_params_arguments, Outputs, resolve_params, sigterm_unwinds, UsageError
+
+NAME = 'plot'
+# The columns the figure needs (of CSV_COLUMNS); text columns, the others are numbers.
+NEEDED = ('t', 'x', 'y', 'z', 'u', 'alpha', 'rho', 'normal_force', 'phase')
+TEXT_COLUMNS = ('phase',)
+R_TOLERANCE = 1e-6  # m: how closely the data's r and rho must fit the parameters' blade
+
+
+def add_parser(commands, formatter):
+    """Add the ``plot`` subcommand to the subparsers ``commands``; return its parser."""
+    parser = commands.add_parser(
+        NAME, formatter_class=formatter,
+        help='draw one run (a CSV or a rosbag2 directory) as a PNG',
+        description='Draw one run at a glance as a PNG: its path on the blade seen from '
+                    "above with the blade's edges, z(t), N(t) and its phases. INPUT: a "
+                    'trajectory CSV from helicoid-sim simulate, or a rosbag2 directory '
+                    '(simulate --bag, record). Give the parameters of the run (--params-file, '
+                    "-p, as for simulate) for the blade's edges; they are checked against "
+                    'the data.')
+    parser.add_argument('input', metavar='INPUT',
+                        help='trajectory CSV (simulate --output) or rosbag2 directory')
+    add_params_arguments(parser)
+    parser.add_argument('--output', metavar='fig.png', required=True, help='PNG to write')
+    parser.add_argument('--title', default=None, help='figure title (default: INPUT)')
+    parser.add_argument('-q', '--quiet', action='store_true', help='print nothing on success')
+    return parser
+
+
+def run(args) -> int:
+    """Read INPUT, draw it, write the PNG all-or-nothing; return the exit code."""
+    params, _ = resolve_params(args.params_file, args.overrides)
+    if not args.output.lower().endswith('.png'):
+        raise UsageError(f'--output {args.output}: must be a .png file')
+    columns = read_input(args.input)
+    check_blade(params.blade, columns, args.input)
+    outputs = None
+    with sigterm_unwinds():
+        try:
+            outputs = Outputs([('--output', args.output)])
+            from .. import plotting
+            title = args.title if args.title is not None else os.path.basename(
+                os.path.normpath(args.input))
+            fig = plotting.overview(columns, params.blade, label=title, title=title)
+            data = plotting.png_bytes(fig)
+            outputs.write(0, lambda stream: stream.write(data), mode='wb')
+            outputs.commit()
+        finally:
+            if outputs is not None:
+                outputs.discard()
+    if not args.quiet:
+        rows = len(columns['t'])
+        print(f'{rows} rows of {args.input} to {args.output}: t from {columns["t"][0]:.6g} '
+              f'to {columns["t"][-1]:.6g} s, end phase {columns["phase"][-1]}')
+    return 0
+
+
+def read_input(path: str) -> dict:
+    """Return the columns of a trajectory CSV or a rosbag2 directory (UsageError if neither)."""
+    if os.path.isdir(path):
+        columns = _read_bag(path)
+    elif os.path.exists(path):
+        columns = read_csv(path)
+    else:
+        raise UsageError(f'{path}: no such file or directory')
+    return _checked_columns(path, columns)
+
+
+def read_csv(path: str) -> dict:
+    """
+    Return the columns of a trajectory CSV written by ``simulate`` (name -> numpy array).
+
+    Numbers as float arrays (s, m, rad, m/s, rad/s, N), ``phase`` as strings; UsageError
+    names the line of a malformed row.
+
+    """
+    import csv
+    try:
+        with open(path, newline='', encoding='utf-8') as stream:
+            table = list(csv.reader(stream))
+    except OSError as error:
+        raise UsageError(f'{path}: cannot read: {error.strerror or error}') from None
+    except (UnicodeDecodeError, csv.Error) as error:
+        raise UsageError(f'{path}: not a trajectory CSV ({error})') from None
+    if not table:
+        raise UsageError(f'{path}: empty, not a trajectory CSV')
+    header, rows = table[0], table[1:]
+    for number, row in enumerate(rows, start=2):
+        if len(row) != len(header):
+            raise UsageError(f'{path}, line {number}: {len(row)} fields, the header has '
+                             f'{len(header)}')
+    return {name: _column(path, name, [row[i] for row in rows])
+            for i, name in enumerate(header) if name in NEEDED}
+
+
+def _column(path, name, texts):
+    import numpy as np
+    if name in TEXT_COLUMNS:
+        return np.array(texts, dtype=object)
+    try:
+        return np.array([float(text) for text in texts])
+    except ValueError:
+        line = next(i for i, text in enumerate(texts, start=2) if not _is_number(text))
+        raise UsageError(f'{path}, line {line}: column {name} is not a number: '
+                         f'{texts[line - 2]!r}') from None
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _read_bag(path: str) -> dict:
+    try:
+        from ..bag import read_columns
+    except ImportError:
+        raise UsageError(f'{path} is a directory: reading a rosbag2 bag needs '
+                         'helicoid_sim.bag, which this installation does not have') from None
+    try:
+        return read_columns(path)
+    except (OSError, ValueError, KeyError) as error:
+        raise UsageError(f'{path}: cannot read it as a helicoid_sim bag: {error}') from None
+
+
+def _checked_columns(path: str, columns: dict) -> dict:
+    missing = [name for name in NEEDED if name not in columns]
+    if missing:
+        raise UsageError(f'{path}: not a helicoid-sim trajectory: no column '
+                         f'{", ".join(missing)}')
+    if len(columns['t']) == 0:
+        raise UsageError(f'{path}: no rows')
+    return columns
+
+
+def check_blade(blade, columns: dict, path: str) -> None:
+    """Raise UsageError when the data were not run on this blade (r, and R with a casing)."""
+    import numpy as np
+    rho, u = np.asarray(columns['rho'], float), np.asarray(columns['u'], float)
+    r = float(np.median(np.sqrt(np.maximum(rho * rho - u * u, 0.0))))
+    if not math.isclose(r, blade.r, abs_tol=R_TOLERANCE):
+        kind = f'an open blade with r = {r:.6g} m' if r > R_TOLERANCE else 'a closed blade'
+        raise UsageError(f'{path} was run on {kind}, but the parameters give a '
+                         f'{blade.helicoid_type} one (r = {blade.r:g} m): give the '
+                         'parameters of the run (--params-file, -p helicoid_type:=...)')
+    far = float(np.max(rho))
+    if blade.casing and far > blade.outer_radius * (1.0 + 1e-9) + R_TOLERANCE:
+        raise UsageError(f'{path} goes out to rho = {far:.6g} m, beyond R = '
+                         f'{blade.outer_radius:g} m of a blade with a casing: give the '
+                         'parameters of the run (--params-file, -p casing:=false, ...)')
