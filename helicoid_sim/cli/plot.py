@@ -138,7 +138,7 @@ def _read_bag(path: str) -> dict:
                          'helicoid_sim.bag, which this installation does not have') from None
     try:
         return read_columns(path)
-    except (OSError, ValueError, KeyError) as error:
+    except Exception as error:  # any failure to read INPUT is bad input (rosbags has its own)
         raise UsageError(f'{path}: cannot read it as a helicoid_sim bag: {error}') from None
 
 
