@@ -33,6 +33,8 @@ from .core.results import MOVING_PHASES, TERMINAL_PHASES
 
 Columns = Mapping[str, np.ndarray]
 Runs = Mapping[str, Columns]
+# Optional line properties per run label, e.g. {'open, 10': {'color': 'C1', 'linestyle': '--'}}.
+Styles = Optional[Mapping[str, Mapping[str, object]]]
 
 # One style for every figure (applied while a figure is built).
 STYLE = {
@@ -137,17 +139,18 @@ def png_bytes(fig: Figure) -> bytes:
 # Figures.
 
 @matplotlib.rc_context(STYLE)
-def path_and_height(runs: Runs, blade: Blade, title: str = '') -> Figure:
+def path_and_height(runs: Runs, blade: Blade, title: str = '', styles: Styles = None) -> Figure:
     """
     Return the paper's Fig. 3 / 4 for runs on one blade: a, path on the blade; b, z(t).
 
     Panel 'path' (a): the path on the blade seen from above (X, Y of eq. 1, m) with the
-    blade's edges; panel 'z' (b): the height z (m) against t (s).
+    blade's edges; panel 'z' (b): the height z (m) against t (s). ``styles``: line
+    properties by run label (colour, line style); default the style's colour cycle.
 
     """
     fig = _figure(1, 2, title)
-    draw_path_on_blade(fig.add_subplot(1, 2, 1, label='path'), runs, blade)
-    draw_series(fig.add_subplot(1, 2, 2, label='z'), runs, 'z', 'height z, m')
+    draw_path_on_blade(fig.add_subplot(1, 2, 1, label='path'), runs, blade, styles)
+    draw_series(fig.add_subplot(1, 2, 2, label='z'), runs, 'z', 'height z, m', styles)
     fig.axes[0].set_title('a: path on the blade, seen from above')
     fig.axes[1].set_title('b: height z(t)')
     return fig
@@ -189,11 +192,11 @@ def absolute_paths(runs: Runs, blade: Blade, title: str = '') -> Figure:
 
 
 @matplotlib.rc_context(STYLE)
-def normal_force(runs: Runs, title: str = '') -> Figure:
+def normal_force(runs: Runs, title: str = '', styles: Styles = None) -> Figure:
     """Return N(t): the blade's normal reaction (N) against t (s), panel 'normal_force'."""
     fig = _figure(1, 1, title, width=1.5)
     draw_series(fig.add_subplot(1, 1, 1, label='normal_force'), runs, 'normal_force',
-                'normal force N, N')
+                'normal force N, N', styles)
     return fig
 
 
@@ -257,10 +260,11 @@ def heatmap(grid_x: Sequence[float], grid_y: Sequence[float], values: np.ndarray
 
 # Panels.
 
-def draw_path_on_blade(ax, runs: Runs, blade: Blade) -> None:
+def draw_path_on_blade(ax, runs: Runs, blade: Blade, styles: Styles = None) -> None:
     """Draw each run's path on the blade from above (eq. 1, m) and the blade's edges."""
     for label, columns in runs.items():
-        ax.plot(*path_on_blade(blade, columns), label=label, gid=label)
+        ax.plot(*path_on_blade(blade, columns), label=label, gid=label,
+                **_style(styles, label))
         ax.plot(*path_on_blade(blade, _first(columns)), 'o', color='k', markersize=3)
     draw_edges(ax, blade)
     _plan_axes(ax, 'X (blade frame), m', 'Y (blade frame), m')
@@ -283,10 +287,11 @@ def draw_edges(ax, blade: Blade) -> None:
     ax.legend(loc='best')
 
 
-def draw_series(ax, runs: Runs, column: str, ylabel: str) -> None:
+def draw_series(ax, runs: Runs, column: str, ylabel: str, styles: Styles = None) -> None:
     """Draw one column (see CSV_COLUMNS) of each run against t (s)."""
     for label, columns in runs.items():
-        ax.plot(_f(columns['t']), _f(columns[column]), label=label, gid=label)
+        ax.plot(_f(columns['t']), _f(columns[column]), label=label, gid=label,
+                **_style(styles, label))
     ax.set_xlabel('time t, s')
     ax.set_ylabel(ylabel)
     ax.legend()
@@ -350,6 +355,10 @@ def _draw_circles_3d(ax, blade: Blade) -> None:
         if radius > 0.0:
             ax.plot(radius * np.cos(angle), radius * np.sin(angle), np.zeros_like(angle),
                     style, color='k', linewidth=0.8)
+
+
+def _style(styles: Styles, label: str) -> dict:
+    return dict(styles.get(label, {})) if styles else {}
 
 
 def _first(columns: Columns) -> dict:

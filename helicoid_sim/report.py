@@ -98,12 +98,16 @@ def figures(runs: PaperRuns) -> Dict[str, object]:
     """Return the figures by file name (FIGURE_FILES): matplotlib Figures."""
     from . import plotting
     blade = case_params('closed', 0.0).blade
+    # One colour per omega, solid for closed and dashed for open, in every figure.
+    styles = {case_label(kind, w): {'color': f'C{i}', 'linestyle': '-' if kind == 'closed'
+                                    else '--'}
+              for kind in HELICOID_TYPES for i, w in enumerate(OMEGAS)}
     fig = {}
     for name, kind, paper in (('fig3.png', 'closed', 'Fig. 3'), ('fig4.png', 'open', 'Fig. 4')):
         fig[name] = plotting.path_and_height(
             {case_label(kind, w): runs.bounded[(kind, w)].columns for w in OMEGAS},
             case_params(kind, 0.0).blade,
-            f'{paper}: {kind} helicoid, R = {blade.outer_radius:g} m, with its casing')
+            f'{paper}: {kind} helicoid, R = {blade.outer_radius:g} m, with its casing', styles)
     fig['fig5.png'] = plotting.absolute_paths(
         {kind: runs.fig5[kind].columns for kind in HELICOID_TYPES},
         case_params('closed', FIG5_OMEGA, casing=False).blade,
@@ -111,7 +115,7 @@ def figures(runs: PaperRuns) -> Dict[str, object]:
         'unbounded blade')
     bounded = {case_label(*c): run.columns for c, run in runs.bounded.items()}
     fig['normal_force.png'] = plotting.normal_force(
-        bounded, 'Normal reaction of the blade, m = 1 kg (0 in flight)')
+        bounded, 'Normal reaction of the blade, m = 1 kg (0 in flight)', styles)
     fig['phases.png'] = plotting.phase_bands(
         dict(bounded, **{f'{kind}, ω = {FIG5_OMEGA:g} rad/s, unbounded': run.columns
                          for kind, run in runs.fig5.items()}),

@@ -159,3 +159,14 @@ def test_core_and_cli_do_not_load_matplotlib():
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == 'False'
+
+
+def test_styles_apply_to_the_runs_named(runs):
+    label = 'omega 10'
+    fig = plotting.path_and_height(runs, Params().blade,
+                                   styles={label: {'color': 'red', 'linestyle': '--'}})
+    for ax in fig.axes:
+        line = [line for line in ax.get_lines() if line.get_gid() == label][0]
+        assert line.get_color() == 'red' and line.get_linestyle() == '--'
+        other = [line for line in ax.get_lines() if line.get_gid() == 'omega 0'][0]
+        assert other.get_linestyle() == '-'
