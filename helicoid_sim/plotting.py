@@ -126,14 +126,27 @@ def plotted_lines(fig: Figure) -> Dict[Tuple[str, str], Tuple[np.ndarray, ...]]:
     return out
 
 
-def png_bytes(fig: Figure) -> bytes:
-    """Return the figure rendered as PNG (Agg canvas, DPI dots per inch)."""
+FORMATS = ('png', 'svg', 'pdf')
+
+
+def figure_bytes(fig: Figure, fmt: str = 'png') -> bytes:
+    """Return the figure rendered in fmt (one of FORMATS; PNG at DPI dots per inch)."""
     from io import BytesIO
+    if fmt not in FORMATS:
+        raise ValueError(f'fmt must be one of {", ".join(FORMATS)}, got {fmt!r}')
     buffer = BytesIO()
     if not isinstance(fig.canvas, FigureCanvasAgg):
         FigureCanvasAgg(fig)
-    fig.savefig(buffer, format='png', dpi=DPI)
+    # No creation date in the metadata, so the same figure gives the same bytes.
+    metadata = {'CreationDate': None} if fmt == 'pdf' else {'Date': None} if fmt == 'svg' \
+        else None
+    fig.savefig(buffer, format=fmt, dpi=DPI, metadata=metadata)
     return buffer.getvalue()
+
+
+def png_bytes(fig: Figure) -> bytes:
+    """Return the figure rendered as PNG (Agg canvas, DPI dots per inch)."""
+    return figure_bytes(fig, 'png')
 
 
 # Figures.
@@ -237,8 +250,8 @@ def heatmap(grid_x: Sequence[float], grid_y: Sequence[float], values: np.ndarray
     Return a heat map of values over a grid (panel 'heatmap', its QuadMesh has gid 'values').
 
     grid_x (nx,) and grid_y (ny,) are the centres of the cells, increasing; values has shape
-    (ny, nx) (row j at grid_y[j]); NaN cells are left blank. Labels should carry units
-    ('omega, rad/s').
+    (ny, nx) (row j at grid_y[j]); NaN cells (no value) are grey. Labels should carry units
+    ('omega, rad/s'). Save it with figure_bytes (PNG, SVG or PDF).
 
     """
     x, y = np.asarray(grid_x, dtype=float), np.asarray(grid_y, dtype=float)
@@ -248,7 +261,8 @@ def heatmap(grid_x: Sequence[float], grid_y: Sequence[float], values: np.ndarray
                          f'{(y.size, x.size)}, got {values.shape}')
     fig = _figure(1, 1, title, width=1.2)
     ax = fig.add_subplot(1, 1, 1, label='heatmap')
-    mesh = ax.pcolormesh(_edges(x), _edges(y), np.ma.masked_invalid(values), cmap=cmap,
+    colours = matplotlib.colormaps[cmap].with_extremes(bad='0.75')
+    mesh = ax.pcolormesh(_edges(x), _edges(y), np.ma.masked_invalid(values), cmap=colours,
                          shading='flat')
     mesh.set_gid('values')
     fig.colorbar(mesh, ax=ax, label=value_label)

@@ -170,3 +170,12 @@ def test_styles_apply_to_the_runs_named(runs):
         assert line.get_color() == 'red' and line.get_linestyle() == '--'
         other = [line for line in ax.get_lines() if line.get_gid() == 'omega 0'][0]
         assert other.get_linestyle() == '-'
+
+
+def test_figure_bytes_formats():
+    fig = plotting.heatmap([0.0, 1.0], [0.0], [[1.0, 2.0]], 'x, m', 'y, m', 'v')
+    assert plotting.figure_bytes(fig, 'pdf').startswith(b'%PDF')
+    assert b'<svg' in plotting.figure_bytes(fig, 'svg')
+    assert plotting.figure_bytes(fig, 'png') == plotting.png_bytes(fig)
+    with pytest.raises(ValueError, match='fmt'):
+        plotting.figure_bytes(fig, 'gif')
