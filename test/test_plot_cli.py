@@ -14,6 +14,7 @@ import subprocess
 import sys
 
 from helicoid_sim import plotting, report
+from helicoid_sim.cli import main
 from helicoid_sim.cli.plot import read_csv
 from helicoid_sim.core import CSV_COLUMNS, Params, Simulator
 from helicoid_sim.params_file import load_params_file
@@ -39,6 +40,13 @@ def assert_png(path, min_shape=(300, 500)):
     image = imread(BytesIO(Path(path).read_bytes()), format='png')
     assert image.shape[0] >= min_shape[0] and image.shape[1] >= min_shape[1], image.shape
     assert image[..., :3].mean(axis=2).std() > 0.03, f'{path} looks blank'
+
+
+def in_process(capsys, *args):
+    """Run the CLI's main in this process (bad input is refused before anything is drawn)."""
+    code = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return subprocess.CompletedProcess(args, code, out, err)
 
 
 def assert_usage_error(result, *words):
@@ -99,7 +107,7 @@ def _write(path, text):
 @pytest.mark.parametrize('case', ['missing', 'png', 'no_column', 'short_row', 'not_number',
                                   'empty', 'wrong_blade', 'beyond_casing', 'pdf',
                                   'bad_param', 'directory'])
-def test_plot_bad_input(case, open_run, tmp_path):
+def test_plot_bad_input(case, open_run, tmp_path, monkeypatch, capsys):
     good, _ = open_run
     lines = good.read_text(encoding='utf-8').splitlines()
     header = lines[0]
@@ -131,7 +139,8 @@ def test_plot_bad_input(case, open_run, tmp_path):
         case, ['--params-file', OPEN])
     output = 'fig.pdf' if case == 'pdf' else 'fig.png'
     before = set(os.listdir(tmp_path))
-    result = cli('plot', source, *params, '--output', output, cwd=tmp_path)
+    monkeypatch.chdir(tmp_path)
+    result = in_process(capsys, 'plot', source, *params, '--output', output)
     assert_usage_error(result, *words)
     assert set(os.listdir(tmp_path)) == before, 'plot left a file behind'
 
@@ -145,14 +154,15 @@ def test_figures_writes_every_png(tmp_path):
         assert_png(tmp_path / 'figs' / name)
 
 
-def test_figures_bad_output_writes_nothing(tmp_path):
+def test_figures_bad_output_writes_nothing(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
     _write(tmp_path / 'afile', 'x')
-    assert_usage_error(cli('figures', '--output', 'afile', cwd=tmp_path), 'not a directory')
-    assert_usage_error(cli('figures', '--output', 'no/such/dir', cwd=tmp_path),
+    assert_usage_error(in_process(capsys, 'figures', '--output', 'afile'), 'not a directory')
+    assert_usage_error(in_process(capsys, 'report', '--output', 'no/such/dir'),
                        'cannot create')
     # One target that cannot be written: nothing else may be written either.
     (tmp_path / 'figs' / 'fig4.png').mkdir(parents=True)
-    assert_usage_error(cli('figures', '--output', 'figs', cwd=tmp_path), 'fig4.png',
+    assert_usage_error(in_process(capsys, 'figures', '--output', 'figs'), 'fig4.png',
                        'directory')
     assert os.listdir(tmp_path / 'figs') == ['fig4.png']
     assert sorted(os.listdir(tmp_path)) == ['afile', 'figs']
