@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import math
 from typing import Dict, List, Tuple
 
-from .core import dynamics, Params, Simulator, Trajectory
+from .core import dynamics, Params, Simulator, steady, Trajectory
 
 PAPER = ('Volina, Pylypaka et al. (2026), "Construction of a generalized mathematical model '
          'for particle sliding on the surface of a rotating vertical straight helicoid", '
@@ -181,7 +181,24 @@ def statements(runs: PaperRuns) -> List[List[str]]:
         f'{_m(low["open"][1])} at {_s(low["open"][0])}, against {_m(low["closed"][1])} for '
         'the closed one): the paper integrates through that flight'])
     rows.append(_stationary_row(runs))
+    rows.append(_casing_row())
     return rows
+
+
+def _casing_row() -> List[str]:
+    lifts = [(kind, w, steady.steady_state(case_params(kind, w))) for kind in HELICOID_TYPES
+             for w in OMEGAS[1:]]
+    critical = ', '.join(f'{kind} {_rad_s(steady.critical_speed(case_params(kind, 0.0)))}'
+                         for kind in HELICOID_TYPES)
+    return [
+        'the paper stops where the particle meets the casing: the main lift comes after, '
+        '"which requires separate studies"',
+        'steady lift speed on the edge and the casing (stage 2, closed form): ' + '; '.join(
+            f'{kind}, ω = {w:g} rad/s: {_speed(state.lift_speed)} ({state.regime})'
+            for kind, w, state in lifts) + f'; critical speed ω_cr: {critical}',
+        'not in the paper',
+        'stage 2: the particle slides on the blade\'s edge and on the casing at once; above '
+        'ω_cr it tends to a steady lift, below it the blade carries it round without lift']
 
 
 def _stationary_row(runs: PaperRuns) -> List[str]:
@@ -220,7 +237,17 @@ def model_rows(runs: PaperRuns) -> List[List[str]]:
             _casing_words(runs.bounded[(kind, w)]) for w in OMEGAS])
         rows.append([f'{kind}, at {_s(FIGURE_DURATION)} with the casing'] + [
             _end_words(runs.bounded[(kind, w)]) for w in OMEGAS])
+        params = case_params(kind, 0.0)
+        rows.append([f'{kind}, steady state at the casing (ω_cr = '
+                     f'{_rad_s(steady.critical_speed(params))})'] + [
+            _steady_words(steady.steady_state(params, w)) for w in OMEGAS])
     return rows
+
+
+def _steady_words(state) -> str:
+    if math.isnan(state.lift_speed):
+        return state.regime
+    return f'{state.regime}, lift speed {_speed(state.lift_speed)}'
 
 
 def _casing_words(run: Trajectory) -> str:
@@ -294,6 +321,14 @@ def _n(value: float) -> str:
     return f'{_number(value, 2)} N'
 
 
+def _speed(value: float) -> str:
+    return f'{_number(value, 4)} m/s'
+
+
+def _rad_s(value: float) -> str:
+    return f'{_number(value, 3)} rad/s'
+
+
 def _deg(radians: float) -> str:
     return f'{_number(math.degrees(radians), 1)}°'
 
@@ -335,8 +370,9 @@ _MODEL_INTRO = """
 
 Lift is z − z0 (m). "Unbounded": no casing, the blade runs on past R (as in Fig. 5); the
 bound p ω t (p = R tan β) is the most a particle starting at rest relative to the blade can
-rise in t = {t}. The last rows: the state at {duration} on the blade with its casing (a
-terminal phase is held from its time on).
+rise in t = {t}. With the casing: when the particle reaches R, then its state at {duration}
+(a terminal phase is held from its time on), and the steady state it tends to on the edge and
+the casing (stage 2, in closed form: `helicoid-sim steady`).
 """
 
 _FIGURES = """

@@ -15,7 +15,7 @@ import subprocess
 import sys
 
 from helicoid_sim import plotting, report
-from helicoid_sim.core import Params, Simulator
+from helicoid_sim.core import Params, Simulator, steady
 from helicoid_sim.params_file import load_params_file
 from matplotlib.image import imread
 import numpy as np
@@ -132,6 +132,13 @@ def test_report_numbers_are_the_core(runs):
             assert abs(number(casing) - event.t) <= 0.5e-3 + 1e-12
             shown = float(NUMBER.findall(casing)[1].replace('−', '-'))
             assert abs(shown - event.sample.lift_height) <= 0.5e-4 + 1e-12
+        params = config_params(kind)
+        critical = steady.critical_speed(params)
+        cells = rows[f'{kind}, steady state at the casing (ω_cr = {critical:.3f} rad/s)']
+        for omega, cell in zip(report.OMEGAS, cells):
+            state = steady.steady_state(params, omega)
+            assert cell.startswith(state.regime)
+            assert abs(float(NUMBER.findall(cell)[-1]) - state.lift_speed) <= 0.5e-4 + 1e-12
         bounds = rows[f'{kind}, bound p ω t at 0.100 s']
         p = config_params(kind).blade.p
         for omega, bound in zip(report.OMEGAS, bounds):
