@@ -197,7 +197,7 @@ def _casing_row() -> List[str]:
             f'{kind}, ω = {w:g} rad/s: {_speed(state.lift_speed)} ({state.regime})'
             for kind, w, state in lifts) + f'; critical speed ω_cr: {critical}',
         'not in the paper',
-        'stage 2: the particle slides on the blade\'s edge and on the casing at once; above '
+        'stage 2: the particle slides on the edge of the blade and on the casing at once; above '
         'ω_cr it tends to a steady lift, below it the blade carries it round without lift']
 
 
