@@ -6,7 +6,8 @@ The node creates its publishers from it, and whatever records or replays the nod
 in turtlesim, so a namespace or a remapping moves them all. No rclpy here; message classes
 are imported on demand by ``message_class``.
 
-QoS kinds: ``state``, a stream of states: reliable, keep last 10, volatile.
+QoS kinds: ``state``, a stream of states: reliable, keep last 10, volatile; ``latched``,
+what a late subscriber needs once (the markers): reliable, keep last 1, transient local.
 
 """
 
@@ -14,7 +15,8 @@ from dataclasses import dataclass
 from importlib import import_module
 
 STATE = 'state'
-QOS_KINDS = (STATE,)
+LATCHED = 'latched'
+QOS_KINDS = (STATE, LATCHED)
 
 
 @dataclass(frozen=True)
@@ -41,9 +43,21 @@ TOPICS = (
           'the phase: a contact phase while moving, or the terminal phase that ended the run'),
     Topic('casing_force', 'std_msgs/msg/Float64', STATE,
           'normal reaction N2 of the casing, N, radially inward (0 off the casing)'),
+    Topic('blade_coordinates', 'sensor_msgs/msg/JointState', STATE,
+          'the blade coordinates of eq. (1): position u (m), alpha (rad); velocity du/dt, '
+          'dalpha/dt relative to the blade (m/s, rad/s); effort 0'),
+    Topic('path', 'nav_msgs/msg/Path', STATE,
+          'the last path_length poses, every 1 / path_rate_hz simulated seconds'),
+    Topic('markers', 'visualization_msgs/msg/MarkerArray', LATCHED,
+          'RViz: the blade mesh turned to its angle, the casing, the shaft or hole, the '
+          'particle; every 1 / markers_rate_hz simulated seconds and when the blade changes'),
 )
 
 BY_NAME = {topic.name: topic for topic in TOPICS}
+
+CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock', STATE,
+              'the simulated time of each tick, published first (when publish_clock)')
+"""The node's one absolute topic, which it publishes only with publish_clock."""
 
 
 def message_class(type_name: str):
