@@ -5,7 +5,8 @@ One run is written both ways by ``helicoid-sim simulate --output run.csv --bag r
 ``helicoid-sim plot`` reads each (the bag through helicoid_sim.bag.read_columns), and the
 columns it reads and the lines it draws from them must be equal: exactly, except the times,
 which a bag holds as integer nanoseconds (header stamps), so a time that is not on that grid
-(a terminal event's) is within half a nanosecond.
+(a terminal event's) is within half a nanosecond, and rho, which a bag does not hold (read
+back as hypot(x, y), to the last bits of the core's value; no figure draws it).
 
 """
 
@@ -58,6 +59,8 @@ def test_bag_reads_as_the_csv(both):
         elif name == 't':
             np.testing.assert_allclose(from_bag[name], from_csv[name], rtol=0,
                                        atol=STAMP_ROUNDING)
+        elif name == 'rho':
+            np.testing.assert_allclose(from_bag[name], from_csv[name], rtol=1e-15, atol=0)
         else:
             np.testing.assert_array_equal(from_bag[name], from_csv[name], err_msg=name)
 
