@@ -132,12 +132,14 @@ def _is_number(text: str) -> bool:
 
 def _read_bag(path: str) -> dict:
     try:
-        from ..bag import read_columns
+        from ..bag import BagError, read_columns
     except ImportError:
         raise UsageError(f'{path} is a directory: reading a rosbag2 bag needs '
                          'helicoid_sim.bag, which this installation does not have') from None
     try:
         return read_columns(path)
+    except BagError as error:  # its message names the directory and the problem
+        raise UsageError(str(error)) from None
     except Exception as error:  # any failure to read INPUT is bad input (rosbags has its own)
         raise UsageError(f'{path}: cannot read it as a helicoid_sim bag: {error}') from None
 
