@@ -125,7 +125,7 @@ def test_plot_bad_input(case, open_run, tmp_path, monkeypatch, capsys):
         'beyond_casing': (good, ('beyond R',)),
         'pdf': (good, ('.png',)),
         'bad_param': (good, ('omega',)),
-        'directory': (tmp_path / 'adir', ()),
+        'directory': (tmp_path / 'adir', ('adir',)),
     }
     source, words = inputs[case]
     if case == 'png':
