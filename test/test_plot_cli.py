@@ -10,8 +10,10 @@ stderr, exit code 2 and no file at all (not even a temporary one).
 from io import BytesIO
 import os
 from pathlib import Path
+import signal
 import subprocess
 import sys
+import time
 
 from helicoid_sim import plotting, report
 from helicoid_sim.cli import main
@@ -166,3 +168,28 @@ def test_figures_bad_output_writes_nothing(tmp_path, monkeypatch, capsys):
                        'directory')
     assert os.listdir(tmp_path / 'figs') == ['fig4.png']
     assert sorted(os.listdir(tmp_path)) == ['afile', 'figs']
+
+
+@pytest.mark.parametrize('signum, code', [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_figures_interrupted_leaves_nothing(tmp_path, signum, code):
+    """Stopped while drawing: exit 143 / 130, no figure, no temporary file, no new directory."""
+    env = dict(os.environ)
+    env['PYTHONPATH'] = os.pathsep.join(
+        [str(REPO)] + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
+    process = subprocess.Popen([sys.executable, '-m', 'helicoid_sim.cli', 'figures',
+                                '--output', 'figs'], cwd=tmp_path, env=env,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    figs = tmp_path / 'figs'
+    deadline = time.monotonic() + 60.0
+    # The temporary files exist from before the cases run until the renames at the end.
+    while not (figs.is_dir() and len(os.listdir(figs)) == len(report.FIGURE_FILES)):
+        assert process.poll() is None, 'figures ended before it could be interrupted'
+        assert time.monotonic() < deadline, 'no temporary files within 60 s'
+        time.sleep(0.005)
+    process.send_signal(signum)
+    _, err = process.communicate(timeout=60)
+    if process.returncode == 0:
+        pytest.skip('figures finished before the signal arrived')
+    assert process.returncode == code, err
+    assert 'Traceback' not in err
+    assert not figs.exists(), os.listdir(figs)

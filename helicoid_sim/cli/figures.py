@@ -73,22 +73,27 @@ def directory_outputs(directory: str, names):
     """
     if os.path.exists(directory) and not os.path.isdir(directory):
         raise UsageError(f'--output {directory}: exists and is not a directory')
-    created = False
-    if not os.path.exists(directory):
+    # SIGTERM from here on unwinds through the finally below.
+    with sigterm_unwinds():
+        created = _make_directory(directory)
+        outputs = None
         try:
-            os.mkdir(directory)
-        except OSError as error:
-            raise UsageError(f'--output {directory}: cannot create the directory: '
-                             f'{error.strerror or error}') from None
-        created = True
-    outputs = None
-    try:
-        with sigterm_unwinds():
-            outputs = Outputs([('--output', os.path.join(directory, name))
-                               for name in names])
+            outputs = Outputs([('--output', os.path.join(directory, name)) for name in names])
             yield outputs
-    finally:
-        if outputs is not None:
-            outputs.discard()
-        if created and not os.listdir(directory):
-            os.rmdir(directory)
+        finally:
+            if outputs is not None:
+                outputs.discard()
+            if created and not os.listdir(directory):
+                os.rmdir(directory)
+
+
+def _make_directory(directory: str) -> bool:
+    """Create directory unless it exists; return whether it was created here."""
+    if os.path.isdir(directory):
+        return False
+    try:
+        os.mkdir(directory)
+    except OSError as error:
+        raise UsageError(f'--output {directory}: cannot create the directory: '
+                         f'{error.strerror or error}') from None
+    return True
