@@ -180,3 +180,18 @@ def test_number_check_catches_a_change():
     assert table_numbers(text) == [(-0.007, 4), (0.216, 3)]
     moved = table_numbers(text.replace('0.216', '0.218'))
     assert abs(moved[1][0] - 0.216) > 10.0 ** -3
+
+
+def test_every_axis_has_a_label_with_its_unit(figures):
+    units = (', m', ', s', ', N')
+    for name, fig in figures.items():
+        for ax in fig.axes:
+            labels = [ax.get_xlabel(), ax.get_ylabel()]
+            if hasattr(ax, 'get_zlabel'):
+                labels.append(ax.get_zlabel())
+            if ax.get_label() == 'phases':  # y: one band per run, named by its ticks
+                labels = labels[:1]
+                assert [t.get_text() for t in ax.get_yticklabels()]
+            for label in labels:
+                assert label.endswith(units), (name, ax.get_label(), label)
+            assert ax.get_legend() is not None, (name, ax.get_label())
