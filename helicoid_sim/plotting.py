@@ -27,8 +27,8 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Rectangle
 import numpy as np
 
-from .core import geometry
-from .core.params import Blade
+from .core import geometry, steady
+from .core.params import Blade, Params
 from .core.results import MOVING_PHASES, TERMINAL_PHASES
 
 Columns = Mapping[str, np.ndarray]
@@ -269,6 +269,37 @@ def heatmap(grid_x: Sequence[float], grid_y: Sequence[float], values: np.ndarray
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.grid(False)
+    return fig
+
+
+@matplotlib.rc_context(STYLE)
+def steady_lift(params: Params, omega_max: float = 40.0,
+                marks: Sequence[float] = (10.0, 20.0)) -> Figure:
+    """
+    Return the steady lift speed at the casing against omega in [0, omega_max] (rad/s).
+
+    One line per blade type (gids 'closed blade', 'open blade'; core.steady), omega_cr as a
+    dashed vertical line (gids 'closed cr', 'open cr'), and dots at the blade speeds ``marks``.
+
+    """
+    omegas = np.linspace(0.0, omega_max, 801)
+    blade, part = params.blade, params.particle
+    fig = _figure(1, 1, f'Steady lift at the casing: R = {blade.outer_radius:g} m, '
+                        f'$\\beta$ = {blade.helix_angle_deg:g}°, inner radius '
+                        f'{blade.inner_radius:g} m, $f_1$ = {part.friction:g}, '
+                        f'$f_2$ = {part.f_casing:g}', width=1.6)
+    ax = fig.add_subplot(1, 1, 1, label='steady lift')
+    for (kind, (speeds, omega_cr)), colour in zip(
+            steady.lift_speed_curves(params, omegas).items(), ('tab:blue', 'tab:orange')):
+        ax.plot(omegas, speeds, color=colour, label=f'{kind} blade', gid=f'{kind} blade')
+        ax.axvline(omega_cr, color=colour, linestyle='--', linewidth=0.8, gid=f'{kind} cr',
+                   label=f'{kind}: $\\omega_{{cr}}$ = {omega_cr:.3f} rad/s')
+        typed = params.with_values(helicoid_type=kind)
+        ax.plot(marks, [steady.steady_state(typed, w).lift_speed for w in marks], 'o',
+                color=colour, markersize=4)
+    ax.set_xlabel('blade speed $\\omega$, rad/s')
+    ax.set_ylabel('steady lift speed, m/s')
+    ax.legend(loc='upper left')
     return fig
 
 

@@ -108,9 +108,22 @@ def test_steady_plot_writes_a_png_and_nothing_else(tmp_path):
 
 
 def test_steady_curves_are_zero_below_and_rising_above_omega_cr():
-    from helicoid_sim.steady_plot import steady_curves
+    from helicoid_sim.core.steady import lift_speed_curves
     omegas = np.linspace(0.0, 40.0, 81)
-    for kind, (speeds, omega_cr) in steady_curves(Params(), omegas).items():
+    for kind, (speeds, omega_cr) in lift_speed_curves(Params(), omegas).items():
         assert np.all(speeds[omegas < omega_cr] == 0.0)
         above = speeds[omegas > omega_cr]
         assert np.all(above > 0.0) and np.all(np.diff(above) > 0.0)
+
+
+def test_steady_plot_draws_the_closed_form():
+    from helicoid_sim.core.steady import critical_speed, steady_state
+    from helicoid_sim.plotting import plotted_lines, steady_lift
+    lines = plotted_lines(steady_lift(Params(), omega_max=30.0))
+    for kind in ('closed', 'open'):
+        blade = Params().with_values(helicoid_type=kind)
+        omegas, speeds = lines[('steady lift', f'{kind} blade')][:2]
+        assert omegas[0] == 0.0 and omegas[-1] == 30.0
+        expected = [steady_state(blade, w).lift_speed for w in omegas]
+        np.testing.assert_array_equal(speeds, expected)
+        assert np.all(lines[('steady lift', f'{kind} cr')][0] == critical_speed(blade))

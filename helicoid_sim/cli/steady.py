@@ -70,10 +70,11 @@ def run(args) -> int:
 def _write_plot(params, path: str, omega_max: float) -> None:
     """Write the plot all-or-nothing (a temporary file beside path, renamed at the end)."""
     from .common import Outputs
-    from ..steady_plot import plot_steady_lift
+    from ..plotting import figure_bytes, steady_lift
     outputs = Outputs([('--plot', path)])
     try:
-        outputs.write(0, lambda stream: plot_steady_lift(params, stream, omega_max), mode='wb')
+        png = figure_bytes(steady_lift(params, omega_max), 'png')
+        outputs.write(0, lambda stream: stream.write(png), mode='wb')
         outputs.commit()
     finally:
         outputs.discard()

@@ -28,6 +28,7 @@ from dataclasses import asdict, dataclass
 import math
 import sys
 
+import numpy as np
 from scipy.optimize import brentq
 
 from . import casing
@@ -193,3 +194,21 @@ def _sliding(params: Params, omega: float, s1: float, regime: str, message: str)
 def _none(omega: float, message: str) -> SteadyState:
     nan = math.nan
     return SteadyState(omega, NONE, nan, nan, nan, nan, nan, nan, message)
+
+
+BLADE_TYPES = ('closed', 'open')
+
+
+def lift_speed_curves(params: Params, omegas) -> dict:
+    """
+    Return {blade type: (steady lift speeds (m/s) at omegas (rad/s), omega_cr (rad/s))}.
+
+    Both blade types on the compartment of ``params`` (same inner_radius, R, beta, f1, f2).
+
+    """
+    out = {}
+    for kind in BLADE_TYPES:
+        blade = params.with_values(helicoid_type=kind)
+        speeds = [steady_state(blade, float(w)).lift_speed for w in omegas]
+        out[kind] = (np.array(speeds, dtype=float), critical_speed(blade))
+    return out
