@@ -276,14 +276,23 @@ def _write_parquet(stream, rows, header):
 
 def _plot(path, rows, args):
     import numpy as np
-    from ..plotting import figure_format, heatmap
+    from ..plotting import figure_bytes, heatmap
     axes = [parse_axis(text) for text in args.axes]
     (x_name, x_values), (y_name, y_values) = axes
     z = np.array(rows[args.value], dtype=float).reshape(len(x_values), len(y_values))
+    x, y = np.array(x_values, dtype=float), np.array(y_values, dtype=float)
+    # plotting.heatmap wants increasing centres: flip an axis given high to low.
+    if x.size > 1 and x[0] > x[-1]:
+        x, z = x[::-1], z[::-1]
+    if y.size > 1 and y[0] > y[-1]:
+        y, z = y[::-1], z[:, ::-1]
+    figure = heatmap(x, y, z.T, _label(x_name), _label(y_name), _label(args.value),
+                     title=f'{args.value} after {args.duration:g} s')
+    ext = args.heatmap.rsplit('.', 1)[-1].lower() if '.' in args.heatmap else 'png'
+    data = figure_bytes(figure, ext if ext in ('png', 'svg', 'pdf') else 'png')
     try:
-        heatmap(path, np.array(x_values, dtype=float), np.array(y_values, dtype=float), z.T,
-                x_label=_label(x_name), y_label=_label(y_name), value_label=_label(args.value),
-                title=f'{args.value} after {args.duration:g} s', fmt=figure_format(args.heatmap))
+        with open(path, 'wb') as stream:
+            stream.write(data)
     except OSError as error:
         raise RunError(f'--heatmap {args.heatmap}: cannot write: '
                        f'{error.strerror or error}') from None
