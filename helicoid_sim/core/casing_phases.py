@@ -95,6 +95,10 @@ class OnCasing:
         # Leaving the blade with zero gap, opening: as for a flight, just positive.
         self.g[0] = max(self.g[0], math.ulp(0.0))
         self.last, self.steps = None, 0
+        # Every step is kept: the simulator samples a segment's output times after it has
+        # stepped on, and the wall state, unlike a blade state, is not in those samples.
+        # A segment is short (the particle falls onto the turning edge), so is the list.
+        self.history, self.ends = [], []
         self.t_start = self.t_end = t0
         self.y0 = tuple(y0)
         self.pending = None
@@ -123,6 +127,8 @@ class OnCasing:
         """Take one natural step; set ``pending`` if an event or t_bound ends the segment."""
         step = self.solver.step()
         self.last = step
+        self.history.append(step)
+        self.ends.append(step.t_new)
         self.steps += 1
         h = step.t_new - step.t_old
         times = [step.t_old + f * h for f in INTERIOR] + [step.t_new]
@@ -138,19 +144,26 @@ class OnCasing:
                 self.pending = Pending('end_time', step.t_new, self.state_at(step.t_new))
 
     def wall_states(self, ts) -> np.ndarray:
-        """Return [psi, z, psi', z'] at the times ts (s) in the last step, shape (n, 4)."""
-        if self.last is None:
+        """Return [psi, z, psi', z'] at the times ts (s) in the segment, shape (n, 4)."""
+        ts = np.atleast_1d(np.asarray(ts, dtype=float))
+        if not self.history:
             return np.tile(self.y0, (len(ts), 1))
-        return self.last.many(ts)
+        # The step that holds each time (its end included), on that step's interpolant.
+        which = np.minimum(np.searchsorted(self.ends, ts), len(self.ends) - 1)
+        out = np.empty((len(ts), 4))
+        for i in np.unique(which):
+            mask = which == i
+            out[mask] = self.history[i].many(ts[mask])
+        return out
 
     def position(self, t):
-        """Return the absolute x, y, z (m) at time(s) t (s) in the last step."""
+        """Return the absolute x, y, z (m) at time(s) t (s) in the segment."""
         psi, z, _, _ = self.wall_states(np.atleast_1d(t)).T
         radius = self.params.blade.outer_radius
         return radius * np.sin(psi), radius * np.cos(psi), z
 
     def velocity(self, t):
-        """Return the absolute vx, vy, vz (m/s) at time(s) t (s) in the last step."""
+        """Return the absolute vx, vy, vz (m/s) at time(s) t (s) in the segment."""
         psi, _, psi_d, z_d = self.wall_states(np.atleast_1d(t)).T
         radius = self.params.blade.outer_radius
         return radius * psi_d * np.cos(psi), -radius * psi_d * np.sin(psi), z_d
