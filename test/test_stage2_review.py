@@ -8,6 +8,7 @@ closed forms.
 """
 
 import math
+import signal
 
 from helicoid_sim.core import Params, Simulator
 import numpy as np
@@ -57,3 +58,70 @@ def test_on_casing_output_of_one_run_is_the_wall_motion():
                       for s in t])
     run = np.column_stack([trajectory.column(c) for c in ('x', 'y', 'z')])
     assert np.abs(timer - run).max() < 1e-9
+
+
+class _Deadline:
+    """Raise TimeoutError in the test after seconds: a hang fails instead of blocking."""
+
+    def __init__(self, seconds):
+        self.seconds = seconds
+
+    def __enter__(self):
+        def expire(*_):
+            raise TimeoutError(f'no answer within {self.seconds} s')
+        self.old = signal.signal(signal.SIGALRM, expire)
+        signal.alarm(self.seconds)
+
+    def __exit__(self, *exc):
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, self.old)
+
+
+def painleve_denominator(sample, params):
+    """Return u_c L^2 / (R D) - f2 k R p omega / |v| (m) from a sample's absolute velocity."""
+    blade, f2 = params.blade, params.particle.f_casing
+    big_r, r, p = blade.outer_radius, blade.r, blade.p
+    u_c = math.sqrt(big_r ** 2 - r ** 2)
+    d, length2 = math.hypot(p, u_c), big_r ** 2 + p ** 2
+    speed = math.sqrt(sample.vx ** 2 + sample.vy ** 2 + sample.vz ** 2)
+    return u_c * length2 / (big_r * d) - f2 * (p * r / (big_r * d)) * big_r * p * (
+        params.omega / speed)
+
+
+def test_painleve_at_the_start_on_the_edge_ends_in_error_not_a_hang():
+    # u_c L^2/(R D) - f2 k p < 0 at rest on the edge: N1 from (C2) is negative, yet no
+    # motion on the wall alone is consistent either; the simulator used to loop for ever.
+    params = Params.from_flat({'helicoid_type': 'open', 'inner_radius': 0.06,
+                               'helix_angle_deg': 45.0, 'casing_friction': 5.0,
+                               'omega': 20.0, 'start_radius': 0.1})
+    blade = params.blade
+    u_c = math.sqrt(0.1 ** 2 - 0.06 ** 2)
+    d = math.hypot(blade.p, u_c)
+    assert u_c * (0.01 + blade.p ** 2) / (0.1 * d) - 5.0 * blade.p * 0.06 / (0.1 * d) * \
+        blade.p < 0.0
+    with _Deadline(20):
+        trajectory = Simulator(params).run(0.1)
+    assert trajectory.phase == 'error'
+    assert 'Painleve' in trajectory.events[-1].detail
+
+
+def test_painleve_reached_while_lifting_is_reported_as_such():
+    # Sliding up the edge, alpha' drives q = R p omega/|v| up until the denominator of N1
+    # vanishes (N1 without bound): the run ends there with the Painleve error, not with the
+    # integrator's failure.
+    params = Params.from_flat({'helicoid_type': 'open', 'inner_radius': 0.0516649959928102,
+                               'helix_angle_deg': 17.183137235753076,
+                               'casing_friction': 7.541946470346503,
+                               'friction': 0.31095778433338944, 'omega': 4.242584771952217,
+                               'start_radius': 0.09864181869653946})
+    with _Deadline(60):
+        trajectory = Simulator(params).run(1.0)
+    types = [e.type for e in trajectory.events]
+    assert types[0] == 'at_casing' and types[-1] == 'error', types
+    error = trajectory.events[-1]
+    assert 'Painleve' in error.detail
+    blade = params.blade
+    u_c = math.sqrt(blade.outer_radius ** 2 - blade.r ** 2)
+    frictionless = u_c * (blade.outer_radius ** 2 + blade.p ** 2) / (
+        blade.outer_radius * math.hypot(blade.p, u_c))
+    assert 0.0 < painleve_denominator(error.sample, params) / frictionless < 1e-5

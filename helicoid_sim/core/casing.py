@@ -52,6 +52,52 @@ def edge_terms(blade):
     return u_c, d, (big_r * big_r + p * p) ** 0.5, p * r / (big_r * d)
 
 
+# Painleve's paradox is declared this close to it (relative to the frictionless value of
+# the denominator of N1): the denominator goes to 0 like a square root in finite time, N1 and
+# alpha'' without bound, and no integrator reaches the zero itself. N1 is then 1e6 times its
+# frictionless value.
+PAINLEVE_MARGIN = 1e-6
+
+
+def normal_denominator(a_dot, blade, omega, casing_friction):
+    """
+    Return u_c L^2 / (R D) - f2 k q (m), the denominator of N1 in (C2), at alpha' = a_dot.
+
+    q = R p omega / |v| (0 at v = 0). It is positive but for large casing friction on an
+    open blade turning forwards (f2 k q > u_c L^2 / (R D)): there Coulomb friction has no
+    consistent contact forces (Painleve's paradox) and the simulator stops with an error.
+
+    """
+    return _denominator(blade, casing_friction, _casing_terms(a_dot, blade, omega)[3])
+
+
+def painleve_margin(a_dot, blade, omega, casing_friction):
+    """
+    Return the denominator of N1 over its value without casing friction, less the margin.
+
+    Zero or less: Painleve's paradox (PAINLEVE_MARGIN): no consistent contact forces.
+
+    """
+    return (normal_denominator(a_dot, blade, omega, casing_friction) /
+            _denominator(blade, 0.0, 0.0) - PAINLEVE_MARGIN)
+
+
+def _denominator(blade, casing_friction, q):
+    """Return u_c L^2 / (R D) - f2 k q (m) for q (m)."""
+    u_c, d, length, k = edge_terms(blade)
+    return u_c * length * length / (blade.outer_radius * d) - casing_friction * k * q
+
+
+def _casing_terms(a_dot, blade, omega):
+    """Return (Omega (rad/s), at_rest (v = 0), |v| or 1 at rest (m/s), q (m)) on the edge."""
+    big_r, p = blade.outer_radius, blade.p
+    big_omega = omega - a_dot
+    speed = (big_r * big_r * big_omega * big_omega + p * p * a_dot * a_dot) ** 0.5
+    at_rest = speed == 0.0
+    safe = speed + at_rest
+    return big_omega, at_rest, safe, big_r * p * omega / safe
+
+
 def contact_forces(a_dot, blade, omega, friction, casing_friction, gravity, s1):
     """
     Return (a'', N1/m, N2/m) while sliding on blade and casing: eqs. (C1)-(C3).
@@ -63,16 +109,11 @@ def contact_forces(a_dot, blade, omega, friction, casing_friction, gravity, s1):
     the limits q -> 0 and R c - p s -> -s1 L.
 
     """
-    u_c, d, length, k = edge_terms(blade)
+    _, _, length, k = edge_terms(blade)
     big_r, p = blade.outer_radius, blade.p
-    big_omega = omega - a_dot
-    speed = (big_r * big_r * big_omega * big_omega + p * p * a_dot * a_dot) ** 0.5
-    at_rest = speed == 0.0
-    safe = speed + at_rest
-    q = big_r * p * omega / safe
+    big_omega, at_rest, safe, q = _casing_terms(a_dot, blade, omega)
     f2 = casing_friction
-    n1 = big_r * (gravity + f2 * big_omega * big_omega * q) / (
-        u_c * length * length / (big_r * d) - f2 * k * q)
+    n1 = big_r * (gravity + f2 * big_omega * big_omega * q) / _denominator(blade, f2, q)
     n2 = big_r * big_omega * big_omega + k * n1
     # R c - p s, the casing friction's share along P_a per unit f2 N2.
     tangential = (big_r * big_r * big_omega - p * p * a_dot) / safe - s1 * length * at_rest
@@ -104,12 +145,11 @@ def holding_forces(blade, omega, casing_friction, gravity):
     (c = 0) and the blade alone holds the particle.
 
     """
-    u_c, d, length, k = edge_terms(blade)
+    _, _, length, k = edge_terms(blade)
     big_r, p, f2 = blade.outer_radius, blade.p, casing_friction
     c = np.sign(omega)
     q = c * p
-    n1 = big_r * (gravity + f2 * omega * omega * q) / (
-        u_c * length * length / (big_r * d) - f2 * k * q)
+    n1 = big_r * (gravity + f2 * omega * omega * q) / _denominator(blade, f2, q)
     n2 = big_r * omega * omega + k * n1
     return n1, n2, (gravity * p - f2 * n2 * big_r * c) / length
 

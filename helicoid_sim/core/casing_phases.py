@@ -28,8 +28,10 @@ class Lifting(Sliding):
     ``s1`` (+1 or -1) is the sign of alpha' in this segment: the lift speed p alpha' is
     negative (it slides down the edge) when s1 = -1, which happens below the co-rotation
     band. alpha' reaching 0 ends the segment (``stop``); so do N1 < 0 (``lift_off``, onto
-    the wall alone) and, as a guard, N2 < 0 (``leave_casing``; it cannot come first, since
-    N2 >= 0 while N1 >= 0).
+    the wall alone), as a guard N2 < 0 (``leave_casing``; it cannot come first, since
+    N2 >= 0 while N1 >= 0), and the denominator of N1 reaching 0 (``painleve``, within
+    casing.PAINLEVE_MARGIN: no consistent contact forces; the simulator ends the run with an
+    error).
 
     """
 
@@ -57,6 +59,8 @@ class Lifting(Sliding):
             EdgeEvent('stop', lambda y: self.s1 * y[3], -1, strict=True),
             EdgeEvent('lift_off', lambda y: self.forces(y)[1], -1),
             EdgeEvent('leave_casing', lambda y: self.forces(y)[2], -1),
+            EdgeEvent('painleve', lambda y: casing.painleve_margin(
+                y[3], blade, self.frame.omega, self.params.particle.f_casing), -1),
         ]
 
 

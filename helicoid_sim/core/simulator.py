@@ -254,6 +254,9 @@ class Simulator:
         blade, part, omega = self._params.blade, self._params.particle, self._frame.omega
         f2, g = part.f_casing, part.gravity
         y = (casing.edge_terms(blade)[0], a, 0.0, a_dot)
+        if casing.painleve_margin(a_dot, blade, omega, f2) <= 0.0:
+            self._painleve(t, y)
+            return
         was_carried = isinstance(self._seg, Carried)
         if a_dot == 0.0 and casing.carried(blade, omega, f2, g, part.f_static):
             self._seg = Carried(self._params, self._frame, t, y, self._t_bound())
@@ -269,6 +272,25 @@ class Simulator:
         self._seg = Lifting(self._params, self._frame, t, y, self._t_bound(), s1)
         if was_carried:
             self._record('slip', t, 'the holding force exceeds static friction')
+
+    def _painleve(self, t: float, y: Sequence[float]) -> None:
+        """
+        End the run (phase error) where the edge has no consistent contact forces.
+
+        The denominator of N1 (casing.normal_denominator) is 0 (casing.painleve_margin):
+        Coulomb friction at the casing is too large for this open blade (Painleve's paradox).
+        Without this stop the particle would leave the edge and land on it again in zero
+        time, for ever, or the integrator would fail at N1 growing without bound. The state
+        held is that of the segment that led here (the start state at a start on the edge).
+
+        """
+        seg = self._seg if self._seg is not None else Stuck(
+            self._params, self._frame, t, y, self._t_bound())
+        self._held = replace(self._sample(seg, t), phase=results.ERROR)
+        why = (f'no consistent contact forces on the edge at t = {t:.9g} s (Painleve: '
+               f'casing_friction {self._params.particle.f_casing:g} is too large for this '
+               'blade)')
+        self._events.append(Event('error', t, self._held, why))
 
     def _to_wall(self, t: float, y: Sequence[float]) -> None:
         """Leave the blade's edge (N1 < 0) for the casing wall alone."""
@@ -330,6 +352,8 @@ class Simulator:
             self._land(old, t)
         elif pending.type == 'stop':
             self._enter_contact(t, (pending.y[0], pending.y[1], 0.0, 0.0))
+        elif pending.type == 'painleve':
+            self._painleve(t, pending.y)
         elif pending.type == 'leave_casing':
             self._seg = Sliding(self._params, self._frame, t, pending.y, self._t_bound())
             self._record('leave_casing', t)
