@@ -8,13 +8,20 @@ closed forms.
 """
 
 import math
+import os
+from pathlib import Path
 import signal
+import subprocess
+import sys
 
-from helicoid_sim.core import Params, Simulator
+from helicoid_sim.core import ParameterError, Params, Simulator, steady
+from helicoid_sim.core.params import SPECS
 import numpy as np
+import pytest
 from scipy.integrate import solve_ivp
 
 G = 9.81
+REPO = Path(__file__).resolve().parent.parent
 
 
 def wall_reference(sample, big_r, f2, t0, times):
@@ -125,3 +132,23 @@ def test_painleve_reached_while_lifting_is_reported_as_such():
     frictionless = u_c * (blade.outer_radius ** 2 + blade.p ** 2) / (
         blade.outer_radius * math.hypot(blade.p, u_c))
     assert 0.0 < painleve_denominator(error.sample, params) / frictionless < 1e-5
+
+
+@pytest.mark.parametrize('args', [['--omega', '1e20'], ['--omega', '-2000'],
+                                  ['--plot', 'x.png', '--omega-max', '1e20']])
+def test_steady_blade_speed_outside_the_omega_range_exits_2_in_one_line(args, tmp_path):
+    # --omega 1e20 used to end in brentq's traceback (exit 1): no climb angle in the
+    # bracket reaches that speed. The range is that of the omega parameter.
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    result = subprocess.run([sys.executable, '-m', 'helicoid_sim.cli', 'steady', *args],
+                            cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and result.stdout == ''
+    assert len(result.stderr.splitlines()) == 1 and '--omega' in result.stderr
+    assert os.listdir(tmp_path) == []
+
+
+def test_steady_state_refuses_a_blade_speed_outside_the_omega_range():
+    with pytest.raises(ParameterError, match='omega'):
+        steady.steady_state(Params(), 1e20)
+    high = SPECS['omega'].high
+    assert steady.steady_state(Params(), high).regime == 'lifting'

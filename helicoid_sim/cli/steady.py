@@ -44,13 +44,17 @@ def run(args) -> int:
     """Print the steady states; return 0."""
     import math
     from ..core import steady
+    from ..core.params import SPECS
     params, _ = resolve_params(args.params_file, args.overrides)
     omegas = args.omega or [params.omega]
+    top = SPECS['omega'].high  # the range of the omega parameter
     for omega in omegas:
-        if not math.isfinite(omega):
-            raise UsageError(f'--omega must be a finite number of rad/s, got {omega}')
-    if args.plot and not (math.isfinite(args.omega_max) and args.omega_max > 0.0):
-        raise UsageError(f'--omega-max must be a positive number of rad/s, got {args.omega_max}')
+        if not (math.isfinite(omega) and abs(omega) <= top):
+            raise UsageError(f'--omega must be a finite number of rad/s in [-{top:g}, {top:g}], '
+                             f'got {omega}')
+    if args.plot and not (math.isfinite(args.omega_max) and 0.0 < args.omega_max <= top):
+        raise UsageError(f'--omega-max must be a positive number of rad/s up to {top:g}, got '
+                         f'{args.omega_max}')
     low, high = steady.co_rotation_band(params)
     result = {
         'critical_speed': steady.critical_speed(params),

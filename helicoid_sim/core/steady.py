@@ -31,7 +31,7 @@ import sys
 from scipy.optimize import brentq
 
 from . import casing
-from .params import Params
+from .params import checked, Params, SPECS
 
 # Regimes of the steady state.
 LIFTING = 'lifting'
@@ -142,8 +142,13 @@ def climb_range(params: Params, s1: float):
 
 
 def steady_state(params: Params, omega: float = None) -> SteadyState:
-    """Return the steady state at blade speed omega (rad/s; default params.omega)."""
-    omega = params.omega if omega is None else float(omega)
+    """
+    Return the steady state at blade speed omega (rad/s; default params.omega).
+
+    omega must be within the range of the ``omega`` parameter (ParameterError otherwise).
+
+    """
+    omega = params.omega if omega is None else checked(SPECS['omega'], omega)
     blade, part = params.blade, params.particle
     mass, f2, g = part.mass, part.f_casing, part.gravity
     if omega < 0.0:
