@@ -152,3 +152,45 @@ def test_steady_state_refuses_a_blade_speed_outside_the_omega_range():
         steady.steady_state(Params(), 1e20)
     high = SPECS['omega'].high
     assert steady.steady_state(Params(), high).regime == 'lifting'
+
+
+def test_co_rotation_band_without_casing_friction_follows_the_friction_angle():
+    # f2 = 0: at rest on the closed blade's edge N1 = g cos(beta) and the friction needed is
+    # g sin(beta), whatever omega: held for tan(beta) <= f_s at every speed, else never.
+    # The band used to be (0, inf) on any blade.
+    for beta, held in ((10.0, True), (30.0, False)):
+        params = Params.from_flat({'helix_angle_deg': beta, 'casing_friction': 0.0,
+                                   'friction': 0.3, 'start_radius': 0.1, 'omega': 10.0})
+        assert (math.tan(math.radians(beta)) <= 0.3) is held
+        low, high = steady.co_rotation_band(params)
+        if held:
+            assert (low, high) == (0.0, math.inf)
+        else:
+            assert math.isnan(low) and math.isnan(high)
+            state = steady.steady_state(params)
+            assert state.regime == 'none' and 'casing friction' in state.message
+        phases = set(Simulator(params).run(0.5).column('phase'))
+        assert ('carried' in phases) is held, phases
+
+
+def test_co_rotation_band_is_empty_where_the_edge_is_painleve_at_rest():
+    params = Params.from_flat({'helicoid_type': 'open', 'inner_radius': 0.06,
+                               'helix_angle_deg': 45.0, 'casing_friction': 5.0,
+                               'start_radius': 0.1})
+    low, high = steady.co_rotation_band(params)
+    assert math.isnan(low) and math.isnan(high)
+    assert steady.steady_state(params, 10.0).regime != 'carried'
+
+
+def test_steady_state_exactly_at_the_critical_speed_is_at_rest_not_none():
+    # At omega = omega_cr (f_s = f1) the holding test is decided by rounding; the steady
+    # state there is alpha' = 0: no lift. It used to be 'none' for the closed blade.
+    for kind in ('closed', 'open'):
+        params = Params.from_flat({'helicoid_type': kind})
+        omega_cr = steady.critical_speed(params)
+        for omega in (math.nextafter(omega_cr, 0.0), omega_cr):
+            state = steady.steady_state(params, omega)
+            assert state.regime == 'carried', (kind, omega, state)
+            assert state.lift_speed == 0.0
+        above = steady.steady_state(params, math.nextafter(omega_cr, 100.0))
+        assert above.regime == 'lifting' and 0.0 <= above.lift_speed < 1e-6

@@ -84,13 +84,15 @@ def _write_plot(params, path: str, omega_max: float) -> None:
 
 
 def _print_table(params, result) -> None:
+    import math
     blade, part = params.blade, params.particle
     print(f'{blade.helicoid_type} blade, R = {blade.outer_radius:g} m, beta = '
           f'{blade.helix_angle_deg:g} deg, r = {blade.r:g} m; f1 = {part.friction:g}, '
           f'f2 = {part.f_casing:g}, f_s = {part.f_static:g}, m = {part.mass:g} kg')
     low, high = result['co_rotation_band']
+    band = 'none' if math.isnan(low) else f'[{low:.9g}, {high:.9g}] rad/s'
     print(f'critical speed omega_cr = {result["critical_speed"]:.9g} rad/s; co-rotation band '
-          f'[{low:.9g}, {high:.9g}] rad/s')
+          f'{band}')
     rows = [[name for _, name in COLUMNS]]
     for state in result['states']:
         rows.append([_cell(state[key]) for key, _ in COLUMNS])

@@ -109,10 +109,18 @@ def co_rotation_band(params: Params):
     """
     Return (low, high) (rad/s): between them a particle at rest on the edge stays at rest.
 
-    Static friction f_s. ``low`` is 0 when the blade holds the particle even at rest.
+    Static friction f_s. ``low`` is 0 when the blade holds the particle even at rest. Without
+    casing friction (f2 = 0) holding does not depend on omega: the band is (0, inf) or, on a
+    blade too steep for f_s, empty: (nan, nan). Empty too where the edge has no consistent
+    contact forces at rest (Painleve, casing.painleve_margin; it does not depend on omega > 0).
 
     """
     f_s = params.particle.f_static
+    if casing.painleve_margin(0.0, params.blade, 1.0, params.particle.f_casing) <= 0.0:
+        return math.nan, math.nan
+    if params.particle.f_casing <= 0.0:
+        held = casing.carried(params.blade, 1.0, 0.0, params.particle.gravity, f_s)
+        return (0.0, math.inf) if held else (math.nan, math.nan)
     low = _edge_speed(params, -1.0, f_s)
     return (0.0 if math.isnan(low) else low), _edge_speed(params, 1.0, f_s)
 
@@ -153,15 +161,21 @@ def steady_state(params: Params, omega: float = None) -> SteadyState:
     mass, f2, g = part.mass, part.f_casing, part.gravity
     if omega < 0.0:
         return _none(omega, 'omega < 0 turns the blade against the lift: not computed')
-    if casing.carried(blade, omega, f2, g, part.f_static):
+    low_s, high_s = co_rotation_band(params)
+    # The band's edges by their closed form too: at omega = omega_cr the holding test is
+    # decided by rounding.
+    if casing.carried(blade, omega, f2, g, part.f_static) or low_s <= omega <= high_s:
         n1, n2, _ = casing.holding_forces(blade, omega, f2, g)
         return SteadyState(omega, CARRIED, omega, 0.0, 0.0, 0.0, float(mass * n1),
                            float(mass * n2),
                            'co-rotates at rest on the blade: no lift')
+    if f2 <= 0.0:
+        return _none(omega, 'no casing friction: it slides down the edge ever faster, no '
+                            'steady state')
     high, low = critical_speed(params), _edge_speed(params, -1.0, part.friction)
-    if omega > high:
+    if omega >= high:
         return _lifting(params, omega)
-    if not math.isnan(low) and omega < low:
+    if not math.isnan(low) and omega <= low:
         return _sliding(params, omega, -1.0, DESCENDING, 'slides down the edge')
     return _none(omega, 'between the sliding and static limits: no steady sliding')
 
