@@ -194,3 +194,34 @@ def test_steady_state_exactly_at_the_critical_speed_is_at_rest_not_none():
             assert state.lift_speed == 0.0
         above = steady.steady_state(params, math.nextafter(omega_cr, 100.0))
         assert above.regime == 'lifting' and 0.0 <= above.lift_speed < 1e-6
+
+
+def test_casing_friction_that_drives_the_particle_up_at_any_speed():
+    # Open blade, f2 = 10: A1 < f2 k, so omega_cr^2 = g (A1 - f2 k)/(f2 R A2) < 0: at rest on
+    # the edge the casing's friction pushes the particle up at any positive speed. The
+    # critical speed is 0, not nan, and the steady lift exists: the closed form used to say
+    # 'none' while the integration rises to it.
+    params = Params.from_flat({'helicoid_type': 'open', 'omega': 10.0, 'casing_friction': 10.0,
+                               'start_radius': 0.1, 'rtol': 1e-12, 'atol': 1e-14})
+    blade = params.blade
+    u_c = math.sqrt(blade.outer_radius ** 2 - blade.r ** 2)
+    d, length = math.hypot(blade.p, u_c), math.hypot(blade.outer_radius, blade.p)
+    a1 = blade.p * u_c / (blade.outer_radius * d) + 0.3 * blade.outer_radius / length
+    assert a1 < 10.0 * blade.p * blade.r / (blade.outer_radius * d)
+    assert steady.critical_speed(params) == 0.0
+    assert steady.co_rotation_band(params) == (0.0, 0.0)
+    state = steady.steady_state(params)
+    assert state.regime == 'lifting'
+    sim = Simulator(params)
+    end = sim.advance_to(20.0)
+    assert end.phase == 'lifting'
+    assert end.vz == pytest.approx(state.lift_speed, rel=1e-9)
+    assert params.omega - end.alpha_dot == pytest.approx(state.angular_velocity, rel=1e-9)
+    assert end.normal_force == pytest.approx(state.normal_force, rel=1e-9)
+    assert end.casing_force == pytest.approx(state.casing_force, rel=1e-9)
+    # Where no climb angle reaches the blade speed there is no steady state, not an error.
+    params = Params.from_flat({'helicoid_type': 'open', 'inner_radius': 0.0555,
+                               'helix_angle_deg': 37.0, 'friction': 0.127,
+                               'casing_friction': 4.07, 'start_radius': 0.1, 'omega': 46.0})
+    assert steady.critical_speed(params) == 0.0
+    assert steady.steady_state(params).regime == 'none'

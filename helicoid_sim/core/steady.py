@@ -85,13 +85,21 @@ def _coefficients(params: Params, s1: float, f1: float):
 
 
 def _edge_speed(params: Params, s1: float, f1: float) -> float:
-    """Return the blade speed (rad/s) of gamma -> 0 with s1, f1; nan when omega^2 <= 0."""
+    """
+    Return the blade speed (rad/s) of gamma -> 0 with s1, f1.
+
+    When omega^2 <= 0: nan for s1 = -1 (no lower edge), 0 for s1 = +1 (A1 < f2 k: the
+    casing's friction pushes the particle up the edge at any positive speed).
+
+    """
     a1, a2, k = _coefficients(params, s1, f1)
     f2, g = params.particle.f_casing, params.particle.gravity
     if f2 <= 0.0 or a2 <= 0.0:
         return math.inf if s1 > 0.0 else math.nan
     square = g * (a1 - f2 * k) / (f2 * params.blade.outer_radius * a2)
-    return math.sqrt(square) if square > 0.0 else math.nan
+    if square > 0.0:
+        return math.sqrt(square)
+    return 0.0 if s1 > 0.0 else math.nan
 
 
 def critical_speed(params: Params) -> float:
@@ -99,7 +107,8 @@ def critical_speed(params: Params) -> float:
     Return omega_cr (rad/s): above it a sliding particle rises at a steady speed.
 
     Sliding friction f1 (``friction``). Infinite without casing friction (f2 = 0) or when the
-    blade is too steep for friction to let it slide up (A2 <= 0).
+    blade is too steep for friction to let it slide up (A2 <= 0); 0 when the casing's
+    friction drives it up at any positive speed (A1 < f2 k: an open blade, large f2).
 
     """
     return _edge_speed(params, 1.0, params.particle.friction)
@@ -112,7 +121,9 @@ def co_rotation_band(params: Params):
     Static friction f_s. ``low`` is 0 when the blade holds the particle even at rest. Without
     casing friction (f2 = 0) holding does not depend on omega: the band is (0, inf) or, on a
     blade too steep for f_s, empty: (nan, nan). Empty too where the edge has no consistent
-    contact forces at rest (Painleve, casing.painleve_margin; it does not depend on omega > 0).
+    contact forces at rest (Painleve, casing.painleve_margin; it does not depend on omega > 0),
+    and (0, 0) or empty where the casing's friction drives the particle up at any positive
+    speed (critical_speed 0).
 
     """
     f_s = params.particle.f_static
@@ -121,8 +132,12 @@ def co_rotation_band(params: Params):
     if params.particle.f_casing <= 0.0:
         held = casing.carried(params.blade, 1.0, 0.0, params.particle.gravity, f_s)
         return (0.0, math.inf) if held else (math.nan, math.nan)
-    low = _edge_speed(params, -1.0, f_s)
-    return (0.0 if math.isnan(low) else low), _edge_speed(params, 1.0, f_s)
+    low, high = _edge_speed(params, -1.0, f_s), _edge_speed(params, 1.0, f_s)
+    if high == 0.0:  # pushed up the edge at any positive speed: held at most standing still
+        held = casing.carried(params.blade, 0.0, params.particle.f_casing,
+                              params.particle.gravity, f_s)
+        return (0.0, 0.0) if held else (math.nan, math.nan)
+    return (0.0 if math.isnan(low) else low), high
 
 
 def _state_of_gamma(params: Params, gamma: float, s1: float):
@@ -163,8 +178,9 @@ def steady_state(params: Params, omega: float = None) -> SteadyState:
         return _none(omega, 'omega < 0 turns the blade against the lift: not computed')
     low_s, high_s = co_rotation_band(params)
     # The band's edges by their closed form too: at omega = omega_cr the holding test is
-    # decided by rounding.
-    if casing.carried(blade, omega, f2, g, part.f_static) or low_s <= omega <= high_s:
+    # decided by rounding (at omega = 0 by the rule of casing.holding_forces alone).
+    if casing.carried(blade, omega, f2, g, part.f_static) or (
+            omega > 0.0 and low_s <= omega <= high_s):
         n1, n2, _ = casing.holding_forces(blade, omega, f2, g)
         return SteadyState(omega, CARRIED, omega, 0.0, 0.0, 0.0, float(mass * n1),
                            float(mass * n2),
@@ -197,11 +213,18 @@ def _sliding(params: Params, omega: float, s1: float, regime: str, message: str)
     # Lifting: omega(gamma) grows without bound towards hi (N1 -> infinity). Descending:
     # gamma = lo = -beta is the still blade (the particle follows the fixed helix down).
     hi = hi - 1e-12 * (hi - lo) if s1 > 0.0 else hi
+    def mismatch(x):
+        return _state_of_gamma(params, x, s1)[0] - omega
+
     if omega == 0.0 and s1 < 0.0:
         gamma = lo
+    elif mismatch(lo) * mismatch(hi) > 0.0:
+        # R Omega^2 = N2 - k N1 < 0 over the whole range (A1 < f2 k cos gamma: an open
+        # blade, a large f2): no steady sliding has this blade speed.
+        return _none(omega, 'no steady sliding at this blade speed (large casing friction)')
     else:
-        gamma = brentq(lambda x: _state_of_gamma(params, x, s1)[0] - omega, lo, hi,
-                       xtol=1e-15, rtol=4 * sys.float_info.epsilon, maxiter=200)
+        gamma = brentq(mismatch, lo, hi, xtol=1e-15, rtol=4 * sys.float_info.epsilon,
+                       maxiter=200)
     _, big_omega, n1, n2 = _state_of_gamma(params, gamma, s1)
     a_dot = omega - big_omega
     mass = params.particle.mass
