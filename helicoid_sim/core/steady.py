@@ -213,6 +213,7 @@ def _sliding(params: Params, omega: float, s1: float, regime: str, message: str)
     # Lifting: omega(gamma) grows without bound towards hi (N1 -> infinity). Descending:
     # gamma = lo = -beta is the still blade (the particle follows the fixed helix down).
     hi = hi - 1e-12 * (hi - lo) if s1 > 0.0 else hi
+
     def mismatch(x):
         return _state_of_gamma(params, x, s1)[0] - omega
 
