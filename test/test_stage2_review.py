@@ -225,3 +225,28 @@ def test_casing_friction_that_drives_the_particle_up_at_any_speed():
                                'casing_friction': 4.07, 'start_radius': 0.1, 'omega': 46.0})
     assert steady.critical_speed(params) == 0.0
     assert steady.steady_state(params).regime == 'none'
+
+
+def test_still_blade_held_by_the_casing_friction_comes_to_rest_not_a_stall():
+    # omega = 0, f1 = 0, f2 = 10, open blade: sliding down the edge, the casing's friction
+    # (f2 N2 along the edge, N2 = R alpha'^2 + k N1) stops the particle, and at rest it can
+    # hold it: g p / L <= f2 k N1 (N1 = g R^2 D / (u_c L^2) from eq. C2 at v = 0). The old
+    # rule (at omega = 0 the casing holds nothing) let it slip, but sliding down is then
+    # impossible too: the integrator stalled near alpha' = 0 for ever.
+    params = Params.from_flat({'helicoid_type': 'open', 'omega': 0.0, 'friction': 0.0,
+                               'casing_friction': 10.0, 'start_radius': 0.05})
+    blade = params.blade
+    big_r, r, p = blade.outer_radius, blade.r, blade.p
+    u_c = math.sqrt(big_r ** 2 - r ** 2)
+    d, length = math.hypot(p, u_c), math.hypot(big_r, p)
+    n1 = G * big_r ** 2 * d / (u_c * length ** 2)
+    assert G * p / length <= 10.0 * (p * r / (big_r * d)) * n1
+    with _Deadline(30):
+        trajectory = Simulator(params).run(1.0)
+    assert [e.type for e in trajectory.events] == ['at_casing', 'stick']
+    assert trajectory.phase == 'carried'
+    stuck = trajectory.column('phase') == 'carried'
+    assert np.all(trajectory.column('vz')[stuck] == 0.0)
+    assert trajectory.column('normal_force')[stuck][0] == pytest.approx(n1, rel=1e-12)
+    # The blade holds nothing there: the casing holds it all.
+    assert trajectory.column('friction_force')[stuck][0] == 0.0

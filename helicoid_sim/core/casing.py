@@ -141,8 +141,10 @@ def holding_forces(blade, omega, casing_friction, gravity):
     F (m/s^2) is the blade's friction needed to hold it, along +P_a / L (up the edge): gravity
     pulls it down the edge (-g p / L), the casing's friction, against v = R omega e_psi,
     pushes it up (+f2 N2 R c / L), c = sign(omega). At omega = 0 both contacts are static and
-    the forces are statically indeterminate; the rule used here: the casing takes no friction
-    (c = 0) and the blade alone holds the particle.
+    the forces are statically indeterminate; the rule used here: the casing's friction holds
+    what it can, up to f2 N2 along the edge, and the blade the rest. So a particle is held
+    exactly when the two together can hold it, and one that is not held slides down
+    consistently: gravity beats f1 N1 + f2 N2 (f1 <= f_s), the friction of sliding down.
 
     """
     _, _, length, k = edge_terms(blade)
@@ -151,7 +153,9 @@ def holding_forces(blade, omega, casing_friction, gravity):
     q = c * p
     n1 = big_r * (gravity + f2 * omega * omega * q) / _denominator(blade, f2, q)
     n2 = big_r * omega * omega + k * n1
-    return n1, n2, (gravity * p - f2 * n2 * big_r * c) / length
+    hold = np.where(c == 0.0, np.maximum(gravity * p / length - f2 * n2, 0.0),
+                    (gravity * p - f2 * n2 * big_r * c) / length)
+    return n1, n2, hold
 
 
 def carried(blade, omega, casing_friction, gravity, static_friction):

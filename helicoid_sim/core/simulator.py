@@ -265,9 +265,17 @@ class Simulator:
             return
         s1 = math.copysign(1.0, a_dot) if a_dot != 0.0 else casing.slip_sign(
             blade, omega, f2, g)
-        n1 = casing.contact_forces(a_dot, blade, omega, part.friction, f2, g, s1)[1]
+        a_dd, n1, _ = casing.contact_forces(a_dot, blade, omega, part.friction, f2, g, s1)
         if n1 < 0.0:
             self._to_wall(t, y)
+            return
+        if a_dot == 0.0 and s1 * a_dd <= 0.0:
+            # It cannot start to slide the way the holding force says: at the band's edge
+            # (omega = omega_cr) the holding test is decided by rounding. Held; otherwise it
+            # would creep the wrong way with friction pushing it, the stop event unseen.
+            self._seg = Carried(self._params, self._frame, t, y, self._t_bound())
+            if not was_carried:
+                self._record('stick', t)
             return
         self._seg = Lifting(self._params, self._frame, t, y, self._t_bound(), s1)
         if was_carried:
