@@ -250,3 +250,15 @@ def test_still_blade_held_by_the_casing_friction_comes_to_rest_not_a_stall():
     assert trajectory.column('normal_force')[stuck][0] == pytest.approx(n1, rel=1e-12)
     # The blade holds nothing there: the casing holds it all.
     assert trajectory.column('friction_force')[stuck][0] == 0.0
+
+
+def test_simulate_says_why_a_run_at_the_casing_failed(tmp_path):
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    args = ['-p', 'helicoid_type:=open', '-p', 'inner_radius:=0.06', '-p', 'helix_angle_deg:=45',
+            '-p', 'casing_friction:=5', '-p', 'omega:=20', '-p', 'start_radius:=0.07']
+    result = subprocess.run([sys.executable, '-m', 'helicoid_sim.cli', 'simulate', *args,
+                             '--duration', '0.5', '--output', 'traj.csv'], cwd=tmp_path,
+                            env=env, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 1
+    assert len(result.stderr.splitlines()) == 1 and 'Painleve' in result.stderr
+    assert (tmp_path / 'traj.csv').exists()

@@ -74,7 +74,7 @@ def run(args) -> int:
     count, last = len(rows['t']), _row(rows, -1)
     failed = trajectory.phase == 'error'
     if failed:
-        print(f'{PROG}: integration failed at t = {last["t"]:.6g} s: {trajectory.message}',
+        print(f'{PROG}: the run failed at t = {last["t"]:.6g} s: {trajectory.message}',
               file=sys.stderr)
     elif not args.quiet:
         print(f'{plural(count, "row")} to {args.output}: end phase {trajectory.phase} '

@@ -110,6 +110,8 @@ class Simulator:
         status = 1 if held is not None else 0
         message = (f'{held.phase} at t = {held.t:.9g} s' if held is not None
                    else f'reached t = {t_end:.9g} s')
+        if held is not None and held.phase == results.ERROR:  # say why
+            message += f': {self._events[-1].detail}'
         return Trajectory(columns, tuple(self._events[first_event:]), self.phase, status,
                           message)
 
