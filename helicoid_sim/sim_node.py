@@ -13,6 +13,10 @@ with one stamp (the simulated time) and one frame (``frame_id``):
 - ``phase`` (std_msgs/String): sliding, stuck, flight, lifting, carried, on_casing while it
   moves; discharged, in_hole, ..., error once a terminal event ended the run;
 - ``casing_force`` (std_msgs/Float64, N): the casing's normal reaction N2 (stage 2);
+- ``blade_coordinates`` (sensor_msgs/JointState): u (m), alpha (rad) and their rates;
+- ``path`` (nav_msgs/Path): the recent poses, every 1 / path_rate_hz simulated seconds;
+- ``markers`` (visualization_msgs/MarkerArray, transient local): the blade turned to its
+  angle, the casing, the shaft or hole, the particle, every 1 / markers_rate_hz s;
 - ``/clock`` (rosgraph_msgs/Clock) with the same simulated time, when ``publish_clock``.
 
 Services: ``reset`` (std_srvs/Trigger) and ``pause`` (std_srvs/SetBool). The node computes no
@@ -26,27 +30,27 @@ import threading
 import time
 from typing import Dict, List, Optional, Tuple
 
-from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PoseStamped, TwistStamped
 from helicoid_sim.core import (ParameterError, PARAMETERS, ParameterSpec, Params, Sample,
                                Simulator)
 from helicoid_sim.core.params import checked
 from helicoid_sim.core.results import ERROR
+from helicoid_sim.markers import Views
+from helicoid_sim.messages import clock_message, state_messages
 from helicoid_sim.node_params import NODE_PARAMETERS, READ_ONLY
 from helicoid_sim.realtime import RealTimeClock, Ticker
-from helicoid_sim.topics import message_class, TOPICS
-from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
-                                SetParametersResult)
+from helicoid_sim.spinning import spin_until_shutdown
+from helicoid_sim.topics import LATCHED, message_class, TOPICS
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType, SetParametersResult)
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
-from std_msgs.msg import Float64, String
 from std_srvs.srv import SetBool, Trigger
 
 NODE_NAME = 'helicoid_sim'
@@ -56,6 +60,12 @@ ERROR_PHASE = ERROR  # the core's phase name for a state that stopped being fini
 CORE_NAMES = frozenset(spec.name for spec in PARAMETERS)
 ALL_SPECS = {spec.name: spec for spec in PARAMETERS + NODE_PARAMETERS}
 DOUBLE_NAMES = frozenset(spec.name for spec in ALL_SPECS.values() if spec.type is float)
+
+
+def latched_qos() -> QoSProfile:
+    """Return the QoS of markers: reliable, transient local, keep last 1."""
+    return QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                      depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def state_qos() -> QoSProfile:
@@ -71,7 +81,7 @@ def state_qos() -> QoSProfile:
 
 
 _ROS_TYPES = {float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING,
-              bool: ParameterType.PARAMETER_BOOL}
+              bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER}
 
 
 RCLError = _rclpy.RCLError
@@ -101,15 +111,12 @@ def describe(spec: ParameterSpec) -> ParameterDescriptor:
     if spec.type is float and spec.low is not None and spec.high is not None:
         descriptor.floating_point_range = [
             FloatingPointRange(from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
+    if spec.type is int and spec.low is not None and spec.high is not None:
+        descriptor.integer_range = [
+            IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)]
     if spec.choices:
         descriptor.additional_constraints = 'one of: ' + ', '.join(spec.choices)
     return descriptor
-
-
-def to_stamp(t_ns: int) -> Time:
-    """Return a builtin_interfaces/Time for a time in integer nanoseconds."""
-    sec, nanosec = divmod(int(t_ns), 1_000_000_000)
-    return Time(sec=sec, nanosec=nanosec)
 
 
 class SimNode(Node):
@@ -142,8 +149,12 @@ class SimNode(Node):
         self._published = False  # whether a state went out at _last_ns
         self._changed = False  # whether a change made a new state since
 
-        self._pubs = {topic.name: self._publisher(message_class(topic.type), topic.name)
-                      for topic in TOPICS}
+        # Late subscribers (RViz) get the last markers at once: transient local, depth 1.
+        self._pubs = {topic.name: self._publisher(
+            message_class(topic.type), topic.name,
+            latched_qos() if topic.qos == LATCHED else state_qos()) for topic in TOPICS}
+        self._views = Views(values['blade_turns'], values['path_length'],
+                            values['markers_rate_hz'], values['path_rate_hz'])
         self._pub_clock = (self.create_publisher(ClockMsg, '/clock', state_qos())
                            if values['publish_clock'] else None)
 
@@ -273,6 +284,7 @@ class SimNode(Node):
             self._rt_clock.set_factor(node['real_time_factor'], time.monotonic_ns())
         if 'on_end' in node:
             self._on_end = node['on_end']
+        self._apply_views(node)
         if new_params is None or new_params == self._params:
             return
         old = self._params.flat()
@@ -283,6 +295,7 @@ class SimNode(Node):
         self._changed = True
         if restarted:
             self._clear_error()
+            self._views.restart()
             self.get_logger().info(
                 f'{changed}: the blade or the start changed, the particle restarts from its '
                 f'start at t = {self._sim.t:.9f} s')
@@ -294,6 +307,18 @@ class SimNode(Node):
             self.get_logger().info(
                 f'{changed}: applied at t = {self._sim.t:.9f} s, the particle carries on')
 
+    def _apply_views(self, node: Dict) -> None:
+        """Apply changes of the path's and the markers' node parameters."""
+        views = self._views
+        if 'path_length' in node:
+            views.path.resize(node['path_length'])
+        if 'path_rate_hz' in node:
+            views.path_rate_hz = node['path_rate_hz']
+        if 'markers_rate_hz' in node:
+            views.markers_rate_hz = node['markers_rate_hz']
+        if 'blade_turns' in node:
+            views.turns = node['blade_turns']
+
     # Services ------------------------------------------------------------------------------
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response):
@@ -301,6 +326,7 @@ class SimNode(Node):
         with self._lock:
             self._sim.reset()
             self._clear_error()
+            self._views.restart()
             self._changed = True
         response.success = True
         response.message = f'particle back at its start state at t = {self._sim.t:.9f} s'
@@ -353,7 +379,7 @@ class SimNode(Node):
         if t_ns == self._last_ns and self._published:
             if not self._changed:
                 if self._pub_clock is not None:
-                    self._pub_clock.publish(ClockMsg(clock=to_stamp(t_ns)))
+                    self._pub_clock.publish(clock_message(t_ns))
                 return
             self._rt_clock.step_forward(1, now)
             t_ns = self._rt_clock.sim_ns(now)
@@ -369,6 +395,7 @@ class SimNode(Node):
                 f'run ended ({sample.phase}{when}); on_end restart: the particle restarts from '
                 f'its start at t = {t_ns / 1e9:.9f} s')
             self._n_events = len(self._sim.events)
+            self._views.restart()
             self._changed = True
 
     def _advance(self, t: float) -> Optional[Sample]:
@@ -404,35 +431,19 @@ class SimNode(Node):
         self._n_events = len(self._sim.events)  # we log restarts ourselves
 
     def _publish(self, t_ns: int, sample: Optional[Sample]) -> None:
-        """Publish /clock, then every state topic, all stamped t_ns, in frame_id."""
-        stamp = to_stamp(t_ns)
+        """Publish /clock, then every state topic and the views due, stamped t_ns."""
         if self._pub_clock is not None:
-            self._pub_clock.publish(ClockMsg(clock=stamp))
-        phase = ERROR_PHASE if self._error else sample.phase
-        if sample is not None:
-            pose = PoseStamped()
-            pose.header.stamp = stamp
-            pose.header.frame_id = self._frame_id
-            pose.pose.position.x = sample.x
-            pose.pose.position.y = sample.y
-            pose.pose.position.z = sample.z
-            q = pose.pose.orientation
-            q.x, q.y, q.z, q.w = (float(c) for c in sample.quaternion)
-            twist = TwistStamped()
-            twist.header = pose.header
-            twist.twist.linear.x = sample.vx
-            twist.twist.linear.y = sample.vy
-            twist.twist.linear.z = sample.vz
-            self._pubs['pose'].publish(pose)
-            self._pubs['velocity'].publish(twist)
-            self._pubs['normal_force'].publish(Float64(data=sample.normal_force))
-            self._pubs['lift_height'].publish(Float64(data=sample.lift_height))
-            self._pubs['casing_force'].publish(Float64(data=sample.casing_force))
-        self._pubs['phase'].publish(String(data=phase))
+            self._pub_clock.publish(clock_message(t_ns))
+        phase = ERROR_PHASE if self._error else None
+        messages = state_messages(sample, t_ns, self._frame_id, phase)
+        messages.update(self._views.messages(t_ns, self._params, self._sim.blade_angle, sample,
+                                             messages.get('pose'), self._frame_id, phase))
+        for topic, msg in messages.items():
+            self._pubs[topic].publish(msg)
 
-    def _publisher(self, msg_type, topic: str):
+    def _publisher(self, msg_type, topic: str, qos: QoSProfile):
         return self.create_publisher(
-            msg_type, topic, state_qos(),
+            msg_type, topic, qos,
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
 
 
@@ -456,13 +467,8 @@ def main(args=None) -> int:
     try:
         node = SimNode()
         node.start_ticking()
-        # spin_once with a timeout rather than spin: the loop sees a shutdown by SIGINT or
-        # SIGTERM within 0.1 s even if the executor's wake-up is missed.
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
+        spin_until_shutdown(node)
+    except (KeyboardInterrupt, ExternalShutdownException):  # during construction
         pass
     except StartupError as err:
         rclpy.logging.get_logger(NODE_NAME).fatal(f'cannot start: {err}')

@@ -116,6 +116,7 @@ class FailingSimulator:
         self.events = ()
         self.finished = False
         self.phase = 'sliding'
+        self.blade_angle = 0.0
 
     def sample(self) -> Sample:
         bad = self.steps > self.good_steps
@@ -169,6 +170,9 @@ def published_numbers(node):
         yield from (v.x, v.y, v.z)
     for name in ('normal_force', 'lift_height'):
         yield from (m.data for m in node.recorders[name].messages)
+    for name in ('blade_coordinates', 'path', 'markers'):
+        for msg in node.recorders[name].messages:
+            yield from harness.message_numbers(msg)
 
 
 @pytest.mark.parametrize('failure', ['nan', 'raise'])
