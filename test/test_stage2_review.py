@@ -262,3 +262,62 @@ def test_simulate_says_why_a_run_at_the_casing_failed(tmp_path):
     assert result.returncode == 1
     assert len(result.stderr.splitlines()) == 1 and 'Painleve' in result.stderr
     assert (tmp_path / 'traj.csv').exists()
+
+
+def random_flat_params(rng) -> dict:
+    """Return random stage-2 parameters: both blades, omega in [-30, 60], f2 up to 10."""
+    kind = str(rng.choice(['closed', 'open']))
+    inner = rng.uniform(0.005, 0.06)
+    friction = rng.uniform(0.0, 0.8)
+    values = {'helicoid_type': kind, 'inner_radius': inner,
+              'helix_angle_deg': rng.uniform(1.0, 45.0),
+              'omega': float(rng.choice([0.0, rng.uniform(-30.0, 60.0)])),
+              'friction': friction,
+              'static_friction': float(rng.choice([-1.0, friction + rng.uniform(0.0, 0.3)])),
+              'casing_friction': float(rng.choice([-1.0, rng.uniform(0.0, 1.0),
+                                                   rng.uniform(0.0, 10.0)])),
+              'start_radius': float(rng.choice([0.1, rng.uniform(inner + 1e-3, 0.1)])),
+              'start_angle': rng.uniform(-1.0, 1.0),
+              'start_u_dot': float(rng.choice([0.0, rng.uniform(-1.0, 1.0)])),
+              'start_alpha_dot': float(rng.choice([0.0, rng.uniform(-5.0, 5.0)]))}
+    if rng.random() < 0.5:
+        p = 0.1 * math.tan(math.radians(values['helix_angle_deg']))
+        values['conveyor_height'] = max(p * values['start_angle'], 0.0) + rng.uniform(0.01, 0.3)
+    return values
+
+
+def test_random_runs_keep_the_stage2_invariants():
+    # Seeded: rho = R on the casing, N1, N2 >= 0 in contact, above the edge on the wall,
+    # events in order, and the timer path (advance_to at uneven times) equal to one run.
+    rng = np.random.default_rng(2026)
+    on_casing = 0
+    for _ in range(24):
+        params = Params.from_flat(random_flat_params(rng))
+        with _Deadline(30):
+            trajectory = Simulator(params).run(1.0)
+        columns, phase = trajectory.columns, trajectory.column('phase')
+        assert trajectory.phase != 'error' or 'Painleve' in trajectory.message
+        for name, column in columns.items():
+            assert name == 'phase' or np.all(np.isfinite(np.asarray(column, dtype=float)))
+        edge = np.isin(phase, ['lifting', 'carried', 'on_casing'])
+        assert np.all(np.abs(columns['rho'][edge] - 0.1) <= 1e-12)
+        contact = np.isin(phase, ['lifting', 'carried', 'sliding', 'stuck'])
+        assert np.all(columns['normal_force'][contact] >= -1e-9)
+        assert np.all(columns['casing_force'][edge] >= -1e-9)
+        wall = phase == 'on_casing'
+        on_casing += wall.any()
+        gap = columns['z'][wall] - params.blade.p * columns['alpha'][wall]
+        assert np.all(gap >= -1e-9)
+        times = [e.t for e in trajectory.events]
+        assert times == sorted(times)
+        sim = Simulator(params)
+        extra = set(np.sort(rng.uniform(0.0, 1.0, 20)).tolist())
+        timer = {}
+        for t in sorted(extra | set(columns['t'].tolist())):
+            sample = sim.advance_to(t)
+            timer[t] = (sample.x, sample.y, sample.z)
+        got = np.array([timer[t] for t in columns['t'].tolist()])
+        run = np.column_stack([columns[c] for c in ('x', 'y', 'z')])
+        assert np.abs(got - run).max() < 1e-9
+        assert [e.type for e in sim.events] == [e.type for e in trajectory.events]
+    assert on_casing > 0  # the wall phase is exercised
