@@ -44,13 +44,17 @@ def run(args) -> int:
     """Print the steady states; return 0."""
     import math
     from ..core import steady
+    from ..core.params import SPECS
     params, _ = resolve_params(args.params_file, args.overrides)
     omegas = args.omega or [params.omega]
+    top = SPECS['omega'].high  # the range of the omega parameter
     for omega in omegas:
-        if not math.isfinite(omega):
-            raise UsageError(f'--omega must be a finite number of rad/s, got {omega}')
-    if args.plot and not (math.isfinite(args.omega_max) and args.omega_max > 0.0):
-        raise UsageError(f'--omega-max must be a positive number of rad/s, got {args.omega_max}')
+        if not (math.isfinite(omega) and abs(omega) <= top):
+            raise UsageError(f'--omega must be a finite number of rad/s in [-{top:g}, {top:g}], '
+                             f'got {omega}')
+    if args.plot and not (math.isfinite(args.omega_max) and 0.0 < args.omega_max <= top):
+        raise UsageError(f'--omega-max must be a positive number of rad/s up to {top:g}, got '
+                         f'{args.omega_max}')
     low, high = steady.co_rotation_band(params)
     result = {
         'critical_speed': steady.critical_speed(params),
@@ -81,13 +85,15 @@ def _write_plot(params, path: str, omega_max: float) -> None:
 
 
 def _print_table(params, result) -> None:
+    import math
     blade, part = params.blade, params.particle
     print(f'{blade.helicoid_type} blade, R = {blade.outer_radius:g} m, beta = '
           f'{blade.helix_angle_deg:g} deg, r = {blade.r:g} m; f1 = {part.friction:g}, '
           f'f2 = {part.f_casing:g}, f_s = {part.f_static:g}, m = {part.mass:g} kg')
     low, high = result['co_rotation_band']
+    band = 'none' if math.isnan(low) else f'[{low:.9g}, {high:.9g}] rad/s'
     print(f'critical speed omega_cr = {result["critical_speed"]:.9g} rad/s; co-rotation band '
-          f'[{low:.9g}, {high:.9g}] rad/s')
+          f'{band}')
     rows = [[name for _, name in COLUMNS]]
     for state in result['states']:
         rows.append([_cell(state[key]) for key, _ in COLUMNS])
