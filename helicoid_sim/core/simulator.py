@@ -115,6 +115,8 @@ class Simulator:
         status = 1 if held is not None else 0
         message = (f'{held.phase} at t = {held.t:.9g} s' if held is not None
                    else f'reached t = {t_end:.9g} s')
+        if held is not None and held.phase == results.ERROR:  # say why
+            message += f': {self._events[-1].detail}'
         return Trajectory(columns, tuple(self._events[first_event:]), self.phase, status,
                           message)
 
@@ -259,6 +261,9 @@ class Simulator:
         blade, part, omega = self._params.blade, self._params.particle, self._frame.omega
         f2, g = part.f_casing, part.gravity
         y = (casing.edge_terms(blade)[0], a, 0.0, a_dot)
+        if casing.painleve_margin(a_dot, blade, omega, f2) <= 0.0:
+            self._painleve(t, y)
+            return
         was_carried = isinstance(self._seg, Carried)
         if a_dot == 0.0 and casing.carried(blade, omega, f2, g, part.f_static):
             self._seg = Carried(self._params, self._frame, t, y, self._t_bound())
@@ -267,13 +272,40 @@ class Simulator:
             return
         s1 = math.copysign(1.0, a_dot) if a_dot != 0.0 else casing.slip_sign(
             blade, omega, f2, g)
-        n1 = casing.contact_forces(a_dot, blade, omega, part.friction, f2, g, s1)[1]
+        a_dd, n1, _ = casing.contact_forces(a_dot, blade, omega, part.friction, f2, g, s1)
         if n1 < 0.0:
             self._to_wall(t, y)
+            return
+        if a_dot == 0.0 and s1 * a_dd <= 0.0:
+            # It cannot start to slide the way the holding force says: at the band's edge
+            # (omega = omega_cr) the holding test is decided by rounding. Held; otherwise it
+            # would creep the wrong way with friction pushing it, the stop event unseen.
+            self._seg = Carried(self._params, self._frame, t, y, self._t_bound())
+            if not was_carried:
+                self._record('stick', t)
             return
         self._seg = Lifting(self._params, self._frame, t, y, self._t_bound(), s1)
         if was_carried:
             self._record('slip', t, 'the holding force exceeds static friction')
+
+    def _painleve(self, t: float, y: Sequence[float]) -> None:
+        """
+        End the run (phase error) where the edge has no consistent contact forces.
+
+        The denominator of N1 (casing.normal_denominator) is 0 (casing.painleve_margin):
+        Coulomb friction at the casing is too large for this open blade (Painleve's paradox).
+        Without this stop the particle would leave the edge and land on it again in zero
+        time, for ever, or the integrator would fail at N1 growing without bound. The state
+        held is that of the segment that led here (the start state at a start on the edge).
+
+        """
+        seg = self._seg if self._seg is not None else Stuck(
+            self._params, self._frame, t, y, self._t_bound())
+        self._held = replace(self._sample(seg, t), phase=results.ERROR)
+        why = (f'no consistent contact forces on the edge at t = {t:.9g} s (Painleve: '
+               f'casing_friction {self._params.particle.f_casing:g} is too large for this '
+               'blade)')
+        self._events.append(Event('error', t, self._held, why))
 
     def _to_wall(self, t: float, y: Sequence[float]) -> None:
         """Leave the blade's edge (N1 < 0) for the casing wall alone."""
@@ -335,6 +367,8 @@ class Simulator:
             self._land(old, t)
         elif pending.type == 'stop':
             self._enter_contact(t, (pending.y[0], pending.y[1], 0.0, 0.0))
+        elif pending.type == 'painleve':
+            self._painleve(t, pending.y)
         elif pending.type == 'leave_casing':
             self._seg = Sliding(self._params, self._frame, t, pending.y, self._t_bound())
             self._record('leave_casing', t)
