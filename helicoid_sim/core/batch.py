@@ -55,10 +55,10 @@ _EV = {name: code for code, name in enumerate(EVENT_NAMES)}
 # Pending events that end a segment: sliding (lift_off, stop, inner edge, casing), flight
 # (landing, under_blade, inner edge, casing), and end_time. 'inner' is at_shaft on a closed
 # blade and in_hole on an open one.
-_LIFT_OFF, _STOP, _INNER, _CASING, _END, _LANDING, _UNDER, _LEAVE = range(8)
+_LIFT_OFF, _STOP, _INNER, _CASING, _END, _LANDING, _UNDER, _LEAVE, _PAINLEVE = range(9)
 _SLIDING_EVENTS = (_LIFT_OFF, _STOP, _INNER, _CASING)
 _FLIGHT_EVENTS = (_LANDING, _UNDER, _INNER, _CASING)
-_LIFTING_EVENTS = (_STOP, _LIFT_OFF, _LEAVE)  # casing_phases.Lifting, without a top
+_LIFTING_EVENTS = (_STOP, _LIFT_OFF, _LEAVE, _PAINLEVE)  # casing_phases.Lifting, no top
 _TERMINAL = (_INNER, _END, _UNDER)
 
 # Parameters whose validity depends on others (checked by building a Params per distinct
@@ -531,12 +531,20 @@ class Batch:
         """Start the stage-2 phase of members on the edge at alpha a, rate a_dot (rad/s)."""
         mp = self.mp[idx]
         y = np.array((mp.u_max, a, 0.0 * a, a_dot))
+        paradox = casing.painleve_margin(a_dot, mp, mp.omega, mp.f_casing) <= 0.0
+        if paradox.any():  # Simulator._painleve: no consistent contact forces
+            self._fail(idx[paradox], t[paradox], y[:, paradox])
+            keep = ~paradox
+            idx, t, a, a_dot, y, mp = idx[keep], t[keep], a[keep], a_dot[keep], y[:, keep], \
+                mp[keep]
         n1_rest, _, hold = casing.holding_forces(mp, mp.omega, mp.f_casing, mp.gravity)
         carried = (a_dot == 0.0) & (n1_rest > 0.0) & (np.abs(hold) <= mp.f_static * n1_rest)
         s1 = np.where(a_dot != 0.0, np.copysign(1.0, a_dot), np.where(hold > 0.0, -1.0, 1.0))
-        n1 = casing.contact_forces(a_dot, mp, mp.omega, mp.friction, mp.f_casing, mp.gravity,
-                                   s1)[1]
+        a_dd, n1, _ = casing.contact_forces(a_dot, mp, mp.omega, mp.friction, mp.f_casing,
+                                            mp.gravity, s1)
         wall = ~carried & (n1 < 0.0)
+        # At rest and unable to start the way the holding force says (the band's edge): held.
+        carried |= ~wall & (a_dot == 0.0) & (s1 * a_dd <= 0.0)
         lift = ~carried & ~wall
         if carried.any():
             self._start_stuck(idx[carried], t[carried], y[:, carried], CARRIED)
@@ -559,7 +567,7 @@ class Batch:
         f = self._lift_rhs(mp, y)
         self.f[:, idx] = f
         self.h_abs[idx] = self._initial_step(mp, t, y, f, self.t_bound[idx], self._lift_rhs)
-        self.g[:3, idx] = self._lifting_g(mp, y)
+        self.g[:, idx] = self._lifting_g(mp, y)
         self.has_step[idx] = False
 
     def _start_flight(self, idx, t, y):
@@ -607,6 +615,9 @@ class Batch:
             codes = np.where(kind[off] == _LEAVE, _EV['leave_casing'], _EV['lift_off'])
             self._record(j, codes, t[off], pos)
             self._hold(j, np.full(j.size, _CASING), t[off], y[:, off], SLIDING, record=False)
+        paradox = edge & (kind == _PAINLEVE)
+        if paradox.any():
+            self._fail(idx[paradox], t[paradox], y[:, paradox])
         halt = edge & (kind == _STOP)
         if halt.any():
             self._enter_edge(idx[halt], t[halt], y[1, halt], 0.0 * t[halt])
@@ -657,9 +668,12 @@ class Batch:
         self._log.append((idx.copy(), code, np.asarray(t, dtype=float).copy(),
                           pos[0].copy(), pos[1].copy(), pos[2].copy()))
 
-    def _fail(self, idx, why_t):
-        """End the members' runs in phase error (step size underflow, state not finite)."""
-        pos = self._position_on_blade(self.mp[idx], self.t_end[idx], self.y[:, idx])
+    def _fail(self, idx, why_t, y=None):
+        """End the members' runs in phase error (step size underflow, Painleve's paradox)."""
+        if y is None:
+            pos = self._position_on_blade(self.mp[idx], self.t_end[idx], self.y[:, idx])
+        else:
+            pos = self._position_on_blade(self.mp[idx], why_t, y)
         self.phase[idx] = HELD
         self.terminal[idx] = results.ERROR
         self.held_t[idx] = why_t
@@ -796,10 +810,11 @@ class Batch:
 
     @staticmethod
     def _lifting_g(mp, y):
-        """Values of the lifting events (s1 alpha', N1/m, N2/m), shape (3, n)."""
+        """Values of the lifting events (s1 alpha', N1/m, N2/m, Painleve margin), (4, n)."""
         _, n1, n2 = casing.contact_forces(y[3], mp, mp.omega, mp.friction, mp.f_casing,
                                           mp.gravity, mp.s1)
-        return np.array((mp.s1 * y[3], n1, n2))
+        margin = casing.painleve_margin(y[3], mp, mp.omega, mp.f_casing)
+        return np.array((mp.s1 * y[3], n1, n2, margin))
 
     def _lift_sub(self, idx):
         where = _as_slice(idx)
@@ -836,14 +851,14 @@ class Batch:
                               h, stages, _D_MATRIX, coeffs)
         dense = self._keep_step(idx, t_old, t_new, y_old, y_new, stages[_N], coeffs)
         inside = np.tensordot(_INTERIOR_WEIGHTS, coeffs, 1) + y_old
-        g = np.empty((3, len(INTERIOR) + 1, idx.size))
-        g[:, 0] = self.g[:3, idx]
+        g = np.empty((4, len(INTERIOR) + 1, idx.size))
+        g[:, 0] = self.g[:, idx]
         for k in range(len(INTERIOR)):
             g[:, k + 1] = self._lifting_g(mp, inside[k] if k < len(INTERIOR) - 1 else y_new)
         times = np.array([t_old + frac * h for frac in INTERIOR] + [t_new])
         self._first_events(idx, g, times, dense, _LIFTING_EVENTS,
                            lambda s, j: self._lifting_g(mp[j], dense.at(s, j)))
-        self.g[:3, idx] = g[:, -1]
+        self.g[:, idx] = g[:, -1]
 
     def _sub(self, idx):
         """Return the sliding members' parameters for members idx (all: no copy)."""
