@@ -355,3 +355,16 @@ def test_sigterm_leaves_no_temporary_file(tmp_path):
     assert process.returncode == 143, stderr
     assert stderr.strip() == 'helicoid-sim: terminated'
     assert os.listdir(tmp_path) == []
+
+
+def test_a_reader_going_away_is_a_quiet_exit():
+    # `helicoid-sim steady --json | head`: the pipe closes while the command still writes.
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(REPO)] + [p for p in os.environ.get('PYTHONPATH', '').split(os.pathsep) if p]))
+    omegas = [word for w in range(1, 800) for word in ('--omega', str(w))]
+    proc = subprocess.Popen([sys.executable, '-m', 'helicoid_sim.cli', 'steady', '--json',
+                             *omegas], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    proc.stdout.read(10)
+    proc.stdout.close()  # the reader is gone before the output is all written
+    assert proc.wait(timeout=120) == 141
+    assert proc.stderr.read() == b''

@@ -16,12 +16,14 @@ command starts fast.
 Exit codes: 0 done (a terminal event such as reaching the shaft may end a run early: that is a
 result, not an error); 1 a run failed (state no longer finite; what was computed is written)
 or an output could not be written; 2 bad input, reported in one line on stderr before
-anything runs or is written; 130 and 143 on SIGINT and SIGTERM. Outputs are written to a
+anything runs or is written; 130 and 143 on SIGINT and SIGTERM; 141 when the reader of its
+output went away (``| head``). Outputs are written to a
 temporary file beside the target and renamed into place, so no run leaves a partial file.
 
 """
 
 from importlib import import_module
+import os
 import sys
 
 from .common import Formatter, Parser, PROG, RunError, Terminated, UsageError
@@ -71,6 +73,11 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f'{PROG}: interrupted', file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader went away (``| head``): stop quietly, as a process killed by SIGPIPE
+        # does, and keep Python from reporting the pipe again when it flushes at exit.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 if __name__ == '__main__':
