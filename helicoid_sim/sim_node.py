@@ -17,6 +17,8 @@ with one stamp (the simulated time) and one frame (``frame_id``):
 - ``path`` (nav_msgs/Path): the recent poses, every 1 / path_rate_hz simulated seconds;
 - ``markers`` (visualization_msgs/MarkerArray, transient local): the blade turned to its
   angle, the casing, the shaft or hole, the particle, every 1 / markers_rate_hz s;
+- ``cloud`` (geometry_msgs/PoseArray): the positions of all ``particles`` grains, particle 0
+  (the one above) first, the others a stream fed at the inner edge (helicoid_sim/cloud.py);
 - ``/clock`` (rosgraph_msgs/Clock) with the same simulated time, when ``publish_clock``.
 
 Services: ``reset`` (std_srvs/Trigger) and ``pause`` (std_srvs/SetBool). The node computes no
@@ -30,6 +32,7 @@ import threading
 import time
 from typing import Dict, List, Optional, Tuple
 
+from helicoid_sim.cloud import Cloud, pose_array_cdr
 from helicoid_sim.core import (ParameterError, PARAMETERS, ParameterSpec, Params, Sample,
                                Simulator)
 from helicoid_sim.core.params import checked
@@ -40,6 +43,7 @@ from helicoid_sim.node_params import NODE_PARAMETERS, READ_ONLY
 from helicoid_sim.realtime import RealTimeClock, Ticker
 from helicoid_sim.spinning import spin_until_shutdown
 from helicoid_sim.topics import LATCHED, message_class, TOPICS
+import numpy as np
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
 import rclpy
@@ -142,6 +146,9 @@ class SimNode(Node):
         self._on_end = values['on_end']
         self._rate_hz = values['rate_hz']
         self._sim = Simulator(self._params)
+        # Grains 1 .. particles - 1 of the cloud (particle 0 is self._sim): see cloud.py.
+        self._cloud = Cloud(self._params, values['particles'] - 1)
+        self._cloud_positions = None
         self._n_events = 0
         self._last_good: Optional[Sample] = None
         self._error = False
@@ -292,6 +299,7 @@ class SimNode(Node):
                             if old[n] != v)
         restarted = self._sim.set_params(new_params)
         self._params = new_params
+        self._restart_cloud()
         self._changed = True
         if restarted:
             self._clear_error()
@@ -325,6 +333,7 @@ class SimNode(Node):
         """Put the particle back at its start state, at the current simulated time."""
         with self._lock:
             self._sim.reset()
+            self._restart_cloud()
             self._clear_error()
             self._views.restart()
             self._changed = True
@@ -384,6 +393,7 @@ class SimNode(Node):
             self._rt_clock.step_forward(1, now)
             t_ns = self._rt_clock.sim_ns(now)
         sample = self._advance(t_ns / 1e9)
+        self._cloud_positions = self._cloud.advance_to(t_ns / 1e9)
         self._last_ns = t_ns
         self._publish(t_ns, sample)
         self._published, self._changed = True, False
@@ -438,8 +448,25 @@ class SimNode(Node):
         messages = state_messages(sample, t_ns, self._frame_id, phase)
         messages.update(self._views.messages(t_ns, self._params, self._sim.blade_angle, sample,
                                              messages.get('pose'), self._frame_id, phase))
+        if 'cloud' in messages and self._cloud.count:
+            messages['cloud'] = self._cloud_bytes(t_ns, sample)
         for topic, msg in messages.items():
             self._pubs[topic].publish(msg)
+
+    def _restart_cloud(self) -> None:
+        """Feed every grain of the cloud again now, with the parameters in force."""
+        t = self._sim.t
+        self._cloud.restart(self._params, t, self._cloud.phi(t))
+
+    def _cloud_bytes(self, t_ns: int, sample: Sample) -> bytes:
+        """Return the cloud, particle 0 (the single Simulator's) first, serialized."""
+        grains = self._cloud_positions
+        positions = np.empty((3, 1 + grains.shape[1]))
+        positions[:, 0] = (sample.x, sample.y, sample.z)
+        positions[:, 1:] = grains
+        # Serialized here (as rmw would): converting 1000 Pose objects costs ~5 ms a tick.
+        sec, nanosec = divmod(int(t_ns), 1_000_000_000)
+        return pose_array_cdr(sec, nanosec, self._frame_id, positions)
 
     def _publisher(self, msg_type, topic: str, qos: QoSProfile):
         return self.create_publisher(

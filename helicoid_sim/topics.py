@@ -51,6 +51,8 @@ TOPICS = (
     Topic('markers', 'visualization_msgs/msg/MarkerArray', LATCHED,
           'RViz: the blade mesh turned to its angle, the casing, the shaft or hole, the '
           'particle; every 1 / markers_rate_hz simulated seconds and when the blade changes'),
+    Topic('cloud', 'geometry_msgs/msg/PoseArray', STATE,
+          'positions (m) of all `particles` grains, particle 0 first (orientation identity)'),
 )
 
 BY_NAME = {topic.name: topic for topic in TOPICS}

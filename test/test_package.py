@@ -45,14 +45,20 @@ def test_package_xml_is_format_3_and_depends_on_everything_imported():
     assert package.get_build_type() == 'ament_python'
     exec_depends = {d.name for d in package.exec_depends}
     keys = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
-            'matplotlib': 'python3-matplotlib'}
+            'matplotlib': 'python3-matplotlib', 'numba': 'python3-numba'}
     # rosbags has no rosdep key (ros/rosdistro rosdep/python.yaml): the README says to pip
     # install it for record and simulate --bag, which import it only when they run.
     pip_only = {'rosbags'}
     stdlib = set(sys.stdlib_module_names) | {'helicoid_sim'}
     imported = set()
     for path in (REPO / 'helicoid_sim').rglob('*.py'):
-        for node in ast.walk(ast.parse(path.read_text())):
+        tree = ast.parse(path.read_text())
+        optional = {id(n) for t in ast.walk(tree) if isinstance(t, ast.Try) and any(
+            isinstance(h.type, ast.Name) and h.type.id == 'ImportError' for h in t.handlers)
+            for n in ast.walk(t)}  # imports under `except ImportError` are optional
+        for node in ast.walk(tree):
+            if id(node) in optional:
+                continue
             if isinstance(node, ast.Import):
                 imported.update(a.name.split('.')[0] for a in node.names)
             elif isinstance(node, ast.ImportFrom) and node.level == 0:
