@@ -38,22 +38,21 @@ from .phases import EDGE_TOL, INTERIOR, STOP_SPEED, TIME_TOL
 
 SLIDING, STUCK, FLIGHT, HELD = 0, 1, 2, 3
 PHASE_NAMES = (results.SLIDING, results.STUCK, results.FLIGHT)
-# Stage 2 (the particle at the casing, core/casing_phases.py) is not in the batch engine: a
-# member that reaches the casing ends there, in this terminal phase of the batch only, at
-# the Simulator's at_casing event (the Simulator goes on along the casing).
-REACHED_CASING = 'reached_casing'
+# Stage 2 (at the casing: lifting, carried, on_casing, codes 4 to 6) is in batch_casing.py;
+# a member reaching the casing is handed over to it (Batch._handle, _enter_contact).
 
 # Event types of the log, as codes: EVENT_NAMES[code].
 EVENT_NAMES = ('lift_off', 'landing', 'stick', 'at_casing', 'in_hole', 'at_shaft',
-               'under_blade', 'end_time', 'error')
+               'under_blade', 'end_time', 'error', 'discharge', 'leave_casing')
 _EV = {name: code for code, name in enumerate(EVENT_NAMES)}
-# Pending events that end a segment: sliding (lift_off, stop, inner edge, casing), flight
-# (landing, under_blade, inner edge, casing), and end_time. 'inner' is at_shaft on a closed
-# blade and in_hole on an open one.
-_LIFT_OFF, _STOP, _INNER, _CASING, _END, _LANDING, _UNDER = range(7)
-_SLIDING_EVENTS = (_LIFT_OFF, _STOP, _INNER, _CASING)
-_FLIGHT_EVENTS = (_LANDING, _UNDER, _INNER, _CASING)
-_TERMINAL = (_INNER, _CASING, _END, _UNDER)
+# Pending events that end a segment: sliding (discharge, lift_off, stop, inner edge, casing),
+# flight (landing, discharge, under_blade, inner edge, casing), and end_time, in the order of
+# the Simulator's lists (ties go to the first). 'inner' is at_shaft on a closed blade and
+# in_hole on an open one; discharge (z reaching conveyor_height) never crosses without a top.
+_LIFT_OFF, _STOP, _INNER, _CASING, _END, _LANDING, _UNDER, _DISCHARGE = range(8)
+_SLIDING_EVENTS = (_DISCHARGE, _LIFT_OFF, _STOP, _INNER, _CASING)
+_FLIGHT_EVENTS = (_LANDING, _DISCHARGE, _UNDER, _INNER, _CASING)
+_TERMINAL = (_INNER, _END, _UNDER, _DISCHARGE)
 
 # Parameters whose validity depends on others (checked by building a Params per distinct
 # combination); the rest are checked by range alone, vectorized.
@@ -68,7 +67,7 @@ _B_DENSE = np.array(_c.B, dtype=float)
 _E3_DENSE = np.array(_c.E3, dtype=float)
 _E5_DENSE = np.array(_c.E5, dtype=float)
 _SLIDE_KEYS = ('r', 'p', 'omega', 'friction', 'gravity', 'rtol', 'atol', 'u_inner_edge',
-               'u_max')
+               'u_max', 'conveyor_height')
 
 
 def _interior_weights() -> np.ndarray:
@@ -115,6 +114,12 @@ def _as_slice(idx):
     return idx
 
 
+def _stage2():
+    """Return the module of the stage-2 phases (batch_casing, which imports this one)."""
+    from . import batch_casing
+    return batch_casing
+
+
 def _kernel():
     """Return the compiled DOP853 kernel module (imports numba, compiles on first use)."""
     from . import _kernel as kernel
@@ -137,7 +142,8 @@ class Members:
 
     Blade: r (m), p = R tan(beta) (m/rad), inner_radius, outer_radius (m), u_inner_edge (m),
     u_max (m, inf without a casing), rho_max (m, inf without a casing), closed (bool);
-    particle: friction, f_static, gravity (m/s^2); omega (rad/s), end_time (s, 0 = none),
+    conveyor_height (m, 0 = none); particle: friction, f_static, f_casing, gravity (m/s^2),
+    mass (kg); omega (rad/s), end_time (s, 0 = none),
     rtol, atol; start: u0 (m), a0 (rad), ud0 (m/s), ad0 (rad/s), z0 = p a0 (m).
 
     """
@@ -150,9 +156,12 @@ class Members:
     u_max: np.ndarray
     rho_max: np.ndarray
     closed: np.ndarray
+    conveyor_height: np.ndarray
     friction: np.ndarray
     f_static: np.ndarray
+    f_casing: np.ndarray
     gravity: np.ndarray
+    mass: np.ndarray
     omega: np.ndarray
     end_time: np.ndarray
     rtol: np.ndarray
@@ -185,9 +194,6 @@ def members_from_values(base: Params, values: Mapping[str, Sequence] = None) -> 
     for name in values:
         if name not in flat:
             raise ParameterError(f'unknown parameter {name!r}; known: {", ".join(flat)}')
-    if np.any(np.asarray(values.get('conveyor_height', flat['conveyor_height'])) > 0.0):
-        raise ParameterError('conveyor_height: the batch engine has no discharge at the top '
-                             '(stage 2); give 0')
     n = max([np.size(v) for v in values.values()] + [1])
     cols = {}
     for name in flat:
@@ -255,8 +261,11 @@ def _members(cols: dict, blades, n: int) -> Members:
         u_max=per_blade(lambda q: q.blade.u_max),
         rho_max=np.where(cols['casing'], cols['outer_radius'], np.inf),
         closed=cols['helicoid_type'] == 'closed',
+        conveyor_height=cols['conveyor_height'],
         friction=cols['friction'], f_static=per_blade(lambda q: q.particle.f_static),
-        gravity=cols['gravity'], omega=cols['omega'], end_time=cols['end_time'],
+        f_casing=np.where(cols['casing_friction'] < 0.0, cols['friction'],
+                          cols['casing_friction']),  # Particle.f_casing
+        gravity=cols['gravity'], mass=cols['mass'], omega=cols['omega'], end_time=cols['end_time'],
         rtol=cols['rtol'], atol=cols['atol'],
         u0=np.sqrt(np.maximum(rho0 * rho0 - r * r, 0.0)),  # Blade.u_of_rho
         a0=cols['start_angle'], ud0=cols['start_u_dot'], ad0=cols['start_alpha_dot'],
@@ -341,7 +350,7 @@ class Batch:
         self.y = np.zeros((4, n))
         self.f = np.zeros((4, n))
         self.h_abs = np.zeros(n)
-        self.g = np.zeros((4, n))
+        self.g = np.zeros((len(_SLIDING_EVENTS), n))
         self.has_step = np.zeros(n, dtype=bool)
         self.step_t = np.zeros((2, n))
         self.step_y = np.zeros((2, 4, n))
@@ -353,7 +362,9 @@ class Batch:
         self.a_prev = np.zeros(n)
         self.a_end = np.zeros(n)
         self.h_flight = np.zeros(n)
-        self._log = []  # (members, codes, t, x, y, z) arrays, in order
+        self._log = []  # (members, codes, t, x, y, z, energy) arrays, in order
+        from .batch_casing import CasingStage  # stage 2 (it imports this module)
+        self.stage2 = CasingStage(self)
         self._start(np.arange(n), 0.0, self._start_states(np.arange(n)))
 
     # Public interface.
@@ -365,7 +376,7 @@ class Batch:
 
     def phase_names(self) -> np.ndarray:
         """Return each member's current phase name (object array)."""
-        names = np.array(PHASE_NAMES + ('',), dtype=object)[self.phase]
+        names = np.array(PHASE_NAMES + ('',) + _stage2().PHASE_NAMES, dtype=object)[self.phase]
         held = self.phase == HELD
         names[held] = self.terminal[held]
         return names
@@ -381,7 +392,8 @@ class Batch:
             has = need & (self.pending >= 0)
             if has.any():
                 self._handle(np.flatnonzero(has))
-            for phase, step in ((SLIDING, self._slide), (FLIGHT, self._fly_step)):
+            for phase, step in ((SLIDING, self._slide), (FLIGHT, self._fly_step)) + tuple(
+                    (p, lambda i, p=p: self.stage2.step(i, p)) for p in _stage2().STEPPED):
                 idx = np.flatnonzero(need & ~has & (self.phase == phase))
                 # In blocks, so that a step's stages (16 x 4 doubles a member) stay in cache.
                 for start in range(0, idx.size, BLOCK):
@@ -400,7 +412,7 @@ class Batch:
         """Return the absolute position (m) of every member, shape (3, n), at t (s; now)."""
         t = self.t if t is None else t
         out = self.held_pos.copy()
-        for phase in (SLIDING, STUCK, FLIGHT):
+        for phase in (SLIDING, STUCK, FLIGHT) + _stage2().MOVING:
             idx = np.flatnonzero(self.phase == phase)
             if idx.size:
                 out[:, idx] = self._position(idx, phase, np.full(idx.size, t))
@@ -426,13 +438,13 @@ class Batch:
     def events(self) -> dict:
         """Return every event so far, grouped by member in order (see BatchResult)."""
         if not self._log:
-            cols = [np.zeros(0, dtype=int), np.zeros(0, dtype=int)] + [np.zeros(0)] * 4
+            cols = [np.zeros(0, dtype=int), np.zeros(0, dtype=int)] + [np.zeros(0)] * 5
         else:
             cols = [np.concatenate(c) for c in zip(*self._log)]
         order = np.argsort(cols[0], kind='stable')
-        member, code, t, x, y, z = (c[order] for c in cols)
+        member, code, t, x, y, z, energy = (c[order] for c in cols)
         return {'member': member, 'type': np.array(EVENT_NAMES, dtype=object)[code],
-                't': t, 'x': x, 'y': y, 'z': z}
+                't': t, 'x': x, 'y': y, 'z': z, 'energy_lost': energy}
 
     def refeed(self, idx: np.ndarray, start_angle: np.ndarray) -> None:
         """Restart members idx from their start with new start angles (rad), at ``self.t``."""
@@ -458,8 +470,7 @@ class Batch:
         """Start the phase a member on the blade in state y is in (Simulator._enter_contact)."""
         on_edge = y[0] >= self.m.u_max[idx] - EDGE_TOL  # where the Simulator enters stage 2
         if on_edge.any():
-            self._hold(idx[on_edge], np.full(int(on_edge.sum()), _CASING), t[on_edge],
-                       y[:, on_edge], SLIDING)
+            self.stage2.enter_edge(idx[on_edge], t[on_edge], y[1, on_edge], y[3, on_edge])
             idx, t, y = idx[~on_edge], t[~on_edge], y[:, ~on_edge]
             if not idx.size:
                 return
@@ -537,8 +548,16 @@ class Batch:
 
     def _handle(self, idx):
         """End the members' segments at their pending events and start what follows."""
+        stage2 = np.isin(self.phase[idx], _stage2().MOVING)
+        if stage2.any():
+            self.stage2.handle(idx[stage2])
+            idx = idx[~stage2]
         kind, t, y = self.pending[idx], self.pend_t[idx], self.pend_y[:, idx]
         self.pending[idx] = -1
+        casing = kind == _CASING
+        if casing.any():  # the hand-over to stage 2
+            self.stage2.reach_casing(idx[casing], t[casing], y[:, casing],
+                                     self.phase[idx[casing]] == FLIGHT)
         term = np.isin(kind, _TERMINAL)
         if term.any():
             self._hold(idx[term], kind[term], t[term], y[:, term])
@@ -548,13 +567,23 @@ class Batch:
         land = kind == _LANDING
         if land.any():
             pos = self._position(idx[land], FLIGHT, t[land])
-            self._record(idx[land], _EV['landing'], t[land], pos)
+            lost = self._landing_loss(idx[land], t[land], pos, y[:, land])
+            self._record(idx[land], _EV['landing'], t[land], pos, lost)
             self._enter_contact(idx[land], t[land], y[:, land])
         stop = kind == _STOP
         if stop.any():
             zero = 0.0 * t[stop]
             rest = np.array((y[0, stop], y[1, stop], zero, zero))
             self._enter_contact(idx[stop], t[stop], rest)
+
+    def _landing_loss(self, idx, t, pos, y):
+        """Return the energy (J) of the normal relative velocity lost landing (Simulator._land)."""
+        mp = self.mp[idx]
+        vel = self._flight_velocity(idx, t)
+        bx, by, _ = geometry.blade_velocity(mp.omega, pos[0], pos[1])
+        normal = geometry.unit_normal(mp, self.phi0 - mp.omega * t, y[0], y[1])
+        v_n = (vel[0] - bx) * normal[0] + (vel[1] - by) * normal[1] + vel[2] * normal[2]
+        return 0.5 * self.m.mass[idx] * v_n * v_n
 
     def _hold(self, idx, kind, t, y, phase_now=None):
         """End the members' runs at a terminal event; hold their positions from then on."""
@@ -568,11 +597,11 @@ class Batch:
                 else:
                     pos[:, sel] = self._position_on_blade(self.mp[idx[sel]], t[sel], y[:, sel])
         names = np.full(idx.size, results.ENDED, dtype=object)
-        names[kind == _CASING] = REACHED_CASING
         names[kind == _UNDER] = results.UNDER_BLADE
+        names[kind == _DISCHARGE] = results.DISCHARGED
         inner = kind == _INNER
         names[inner] = np.where(self.m.closed[idx[inner]], results.AT_SHAFT, results.IN_HOLE)
-        event = {_END: 'end_time', _CASING: 'at_casing'}
+        event = {_END: 'end_time', _DISCHARGE: 'discharge'}
         pairs = zip(kind.tolist(), names.tolist())
         codes = np.array([_EV[event.get(k, name)] for k, name in pairs])
         self.phase[idx] = HELD
@@ -581,10 +610,12 @@ class Batch:
         self.held_pos[:, idx] = pos
         self._record(idx, codes, t, pos)
 
-    def _record(self, idx, code, t, pos):
+    def _record(self, idx, code, t, pos, energy=0.0):
+        """Log events of members idx at times t (s), positions pos (m); energy lost (J)."""
         code = np.broadcast_to(np.asarray(code), idx.shape).astype(int)
+        energy = np.broadcast_to(np.asarray(energy, dtype=float), idx.shape).copy()
         self._log.append((idx.copy(), code, np.asarray(t, dtype=float).copy(),
-                          pos[0].copy(), pos[1].copy(), pos[2].copy()))
+                          pos[0].copy(), pos[1].copy(), pos[2].copy(), energy))
 
     def _fail(self, idx, why_t):
         """End the members' runs in phase error (step size underflow, state not finite)."""
@@ -602,21 +633,24 @@ class Batch:
         return dynamics.sliding_rhs_array(y, mp, mp.omega, mp.friction, mp.gravity)
 
     def _sliding_g(self, mp, y):
-        """Values of the sliding events (phases.Sliding._events), shape (4, n)."""
-        return np.array((dynamics.normal_force_per_mass(y, mp, mp.omega, mp.gravity),
+        """Values of the sliding events (phases.Sliding._events), shape (5, n)."""
+        top = mp.conveyor_height
+        return np.array((np.where(top > 0.0, mp.p * y[1] - top, -np.inf),
+                         dynamics.normal_force_per_mass(y, mp, mp.omega, mp.gravity),
                          dynamics.relative_speed(mp, y) - STOP_SPEED,
                          y[0] - (mp.u_inner_edge - EDGE_TOL),
                          y[0] - mp.u_max))
 
-    def _initial_step(self, mp, t, y, f, t_bound):
+    def _initial_step(self, mp, t, y, f, t_bound, rhs=None):
         """Hairer's starting step, as integrator.Dop853._initial_step, per member."""
+        rhs = rhs or self._rhs
         interval = t_bound - t
         scale = mp.atol + np.abs(y) * mp.rtol
         d0, d1 = _rms(y / scale), _rms(f / scale)
         with np.errstate(divide='ignore', invalid='ignore'):
             h0 = np.where((d0 < 1e-5) | (d1 < 1e-5), 1e-6, 0.01 * d0 / d1)
             h0 = _pymin(h0, interval)
-            f1 = self._rhs(mp, y + h0 * f)
+            f1 = rhs(mp, y + h0 * f)
             d2 = _rms((f1 - f) / scale) / h0
             h1 = np.where((d1 <= 1e-15) & (d2 <= 1e-15), _pymax(1e-6, h0 * 1e-3),
                           (0.01 / _pymax(d1, d2)) ** (1.0 / 8.0))
@@ -655,9 +689,16 @@ class Batch:
         dense = _Dense(t_old, t_new, y_old, y_new, coeffs)
         self._sliding_events(idx, mp, dense, t_old, h)
 
-    def _accepted_step(self, idx):
-        """Try steps until accepted (integrator.Dop853.step); return the accepted data."""
-        mp = self._sub(idx)
+    def _accepted_step(self, idx, attempt=None, mp=None, fail=None):
+        """
+        Try steps until accepted (integrator.Dop853.step); return the accepted data.
+
+        attempt, mp and fail default to sliding's (the kernel, its parameters, _fail); the
+        stage-2 phases pass their own.
+
+        """
+        attempt, fail = attempt or self._attempt, fail or self._fail
+        mp = self._sub(idx) if mp is None else mp
         t, y, f = self.t_end[idx], self.y[:, idx], self.f[:, idx]
         bound = self.t_bound[idx]
         n = idx.size
@@ -671,7 +712,7 @@ class Batch:
         while todo.size:
             under = h_abs[todo] < min_step[todo]
             if under.any():
-                self._fail(idx[todo[under]], t[todo[under]])
+                fail(idx[todo[under]], t[todo[under]])
                 todo = todo[~under]
                 if not todo.size:
                     break
@@ -680,7 +721,7 @@ class Batch:
             buf = stages if whole else np.empty((_N_ALL, 4, todo.size))
             tn = _pymin(t[todo] + h_abs[todo], bound[todo])
             h = tn - t[todo]
-            yn, err = self._attempt(sub, y[:, todo], f[:, todo], h, buf)
+            yn, err = attempt(sub, y[:, todo], f[:, todo], h, buf)
             ok = err < 1.0
             with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
                 grow = SAFETY * err ** ERROR_EXPONENT
@@ -730,14 +771,20 @@ class Batch:
         """Find the first event crossing at the interior points of each member's step."""
         n = idx.size
         times = np.array([t_old + frac * h for frac in INTERIOR] + [dense.t_new])
-        g = np.empty((4, len(INTERIOR) + 1, n))
+        g = np.empty((5, len(INTERIOR) + 1, n))
         g[:, 0] = self.g[:, idx]
         inside = np.empty((4, len(INTERIOR), n))
         _kernel().sliding_events(
             np.ascontiguousarray(dense.y_old), np.ascontiguousarray(dense.y_new),
             dense.coeffs, _INTERIOR_WEIGHTS, mp.r, mp.p, mp.omega, mp.gravity,
             mp.u_inner_edge - EDGE_TOL, mp.u_max, STOP_SPEED, inside)
-        g[:, 1:] = inside
+        g[1:, 1:] = inside
+        g[0, 1:] = -np.inf
+        top = mp.conveyor_height > 0.0
+        if top.any():  # z = p alpha at the same points, from the interpolant, in numpy
+            j = np.flatnonzero(top)
+            for k, t in enumerate(times[1:], 1):
+                g[0, k, j] = mp.p[j] * dense.at(t[j], j)[1] - mp.conveyor_height[j]
         crossed = self._crossed(_SLIDING_EVENTS, g[:, :-1], g[:, 1:])  # (event, interval, n)
         in_interval = crossed.any(axis=0)
         hit = in_interval.any(axis=0)
@@ -767,7 +814,7 @@ class Batch:
         """Tell which events cross zero in their direction (phases.EdgeEvent.crossed)."""
         out = np.empty(g_old.shape, dtype=bool)
         for e, kind in enumerate(kinds):
-            direction = +1.0 if kind in (_CASING, _UNDER) else -1.0
+            direction = +1.0 if kind in (_CASING, _UNDER, _DISCHARGE) else -1.0
             a, b = -direction * g_old[e], -direction * g_new[e]
             strict = kind in (_STOP, _LANDING)
             out[e] = (a > 0.0) & (b <= 0.0) if strict else (a >= 0.0) & (b < 0.0)
@@ -797,18 +844,20 @@ class Batch:
     # Flight.
 
     def _probe(self, idx, t, a_near):
-        """Return (gap (m), rho (m), u, a) below members idx at times t (phases.Flight)."""
+        """Return (gap (m), rho (m), u, a, z (m)) below members idx at t (phases.Flight)."""
         mp = self.mp[idx]
         x, y, z = self._flight_position(idx, t)
         u, a = geometry.blade_coordinates(mp, self.phi0 - mp.omega * t, x, y, a_near)
-        return np.array((z - mp.p * a, np.hypot(x, y), u, a))
+        return np.array((z - mp.p * a, np.hypot(x, y), u, a, z))
 
     @staticmethod
     def _flight_g(mp, q):
-        """Values of the flight events: landing, under_blade, inner edge, casing, (4, n)."""
+        """Values of the flight events (_FLIGHT_EVENTS), shape (5, n)."""
         under = np.where(mp.p > 0.0, 2.0 * math.pi * mp.p, np.inf)
         inner = np.where(mp.inner_radius > 0.0, mp.inner_radius, -np.inf)
-        return np.array((q[0], q[0] - under, q[1] - inner, q[1] - mp.rho_max))
+        top = mp.conveyor_height
+        return np.array((q[0], np.where(top > 0.0, q[4] - top, -np.inf), q[0] - under,
+                         q[1] - inner, q[1] - mp.rho_max))
 
     def _flight_position(self, idx, t):
         tau = t - self.t_fly[idx]
@@ -872,6 +921,8 @@ class Batch:
 
     def _position(self, idx, phase, t):
         """Return the absolute positions (3, len(idx)) at times t of members in a phase."""
+        if phase in _stage2().MOVING:
+            return self.stage2.position(idx, phase, t)
         if phase == FLIGHT:
             return self._flight_position(idx, t)
         y = self.y[:, idx].copy()
