@@ -1,17 +1,16 @@
 """
 The batch engine against the single-particle Simulator, member by member.
 
-The batch covers stage 1 (on the blade); a member that reaches the casing ends there in
-phase reached_casing, where the Simulator goes on with stage 2: up to that time they agree.
+Through both stages: on the blade (stage 1) and at the casing (stage 2: lifting, carried,
+on_casing, discharge at the top), every position, event, event time and end phase.
 
 """
 
-from helicoid_sim.core import ParameterError, Params, Simulator, TERMINAL_PHASES
+from helicoid_sim.core import ParameterError, Params, Simulator
 from helicoid_sim.core.batch import Batch, members_from_params, members_from_values
 import numpy as np
 import pytest
 
-STAGE_2 = ('lifting', 'carried', 'on_casing')
 T_END = 0.6
 T_EVAL = np.linspace(0.0, T_END, 13)
 POSITION_TOL = 1e-9  # m
@@ -38,7 +37,24 @@ SPECIAL = [
     {'omega': 0.0, 'start_radius': 0.05, 'helix_angle_deg': 20.0, 'casing': False},
     # The paper's open start at rest on the inner edge.
     {'helicoid_type': 'open', 'inner_radius': 0.03, 'start_radius': 0.03, 'omega': 10.0},
+    # Stage 2: on the edge with N1 < 0, off onto the casing wall, under the next turn.
+    {'helicoid_type': 'closed', 'inner_radius': 0.02, 'helix_angle_deg': 28.19003567669405,
+     'omega': -51.307489796272996, 'friction': 0.7848456058455751,
+     'casing_friction': 0.5575349454281405, 'start_radius': 0.1,
+     'start_alpha_dot': 16.58625458555207, 'end_time': 0.3},
+    # Stage 2: entering the casing carried at once (stick on the edge).
+    {'helicoid_type': 'closed', 'inner_radius': 0.02, 'helix_angle_deg': 20.687476600715776,
+     'omega': 6.384720713909857, 'friction': 0.08500964095900576,
+     'casing_friction': 0.8643755631011325, 'start_radius': 0.1,
+     'start_alpha_dot': -35.40858895451008, 'end_time': 0.3},
 ]
+STAGE_2_KINDS = {  # (phase before, event, phase after) met in stage 2
+    ('sliding', 'at_casing', 'lifting'), ('flight', 'at_casing', 'on_casing'),
+    ('on_casing', 'landing', 'lifting'), ('lifting', 'stick', 'carried'),
+    ('lifting', 'discharge', 'discharged'), ('on_casing', 'discharge', 'discharged'),
+    ('on_casing', 'under_blade', 'under_blade'), ('lifting', 'end_time', 'ended'),
+    ('carried', 'end_time', 'ended'), (None, 'lift_off', 'on_casing'),
+}
 
 
 def random_members(seed: int, count: int) -> list:
@@ -58,14 +74,30 @@ def random_members(seed: int, count: int) -> list:
     return out
 
 
+def stage_2_members(seed: int, count: int) -> list:
+    """Return a seeded set of members that mostly reach the casing, some with a top."""
+    rng = np.random.default_rng(seed)
+    return [{
+        'helicoid_type': str(rng.choice(['closed', 'open'])), 'inner_radius': 0.02,
+        'helix_angle_deg': float(rng.uniform(5, 35)), 'omega': float(rng.uniform(-40, 40)),
+        'friction': float(rng.uniform(0.05, 0.8)),
+        'casing_friction': float(rng.uniform(0.0, 0.8)),
+        'start_radius': float(rng.uniform(0.02, 0.1)), 'start_u_dot': float(rng.uniform(0, 2)),
+        'start_alpha_dot': float(rng.uniform(-30, 30)),
+        'conveyor_height': float(rng.choice([0.0, 0.005, 0.02, 0.05, 0.2])),
+        'end_time': float(rng.choice([0.0, 0.4]))} for _ in range(count)]
+
+
 @pytest.fixture(scope='module')
 def runs():
-    params = [Params.from_flat(v) for v in SPECIAL + random_members(3, 60)]
+    values = SPECIAL + random_members(3, 60) + stage_2_members(11, 80)
+    params = [Params.from_flat(v) for v in values]
     batch = Batch(members_from_params(params)).run(T_END, T_EVAL)
     singles = []
     for p in params:
         sim = Simulator(p)
         singles.append([sim.advance_to(t) for t in T_EVAL] + [sim])
+        sim.run(T_END, [T_END])  # handles an event at T_END exactly, as Batch.run does
     return params, batch, singles
 
 
@@ -73,22 +105,27 @@ def test_the_members_meet_every_kind_of_phase_and_event(runs):
     _, batch, _ = runs
     kinds = set(batch.events['type'].tolist()) | set(batch.phase.tolist())
     needed = {'lift_off', 'landing', 'stick', 'stuck', 'sliding', 'at_casing', 'in_hole',
-              'at_shaft', 'under_blade', 'end_time', 'ended', 'reached_casing'}
+              'at_shaft', 'under_blade', 'end_time', 'ended', 'discharge', 'discharged',
+              'lifting', 'carried'}
     assert needed <= kinds, needed - kinds
 
 
-def casing_time(batch, i) -> float:
-    """Return when member i reached the casing (s), or inf."""
-    return batch.t_final[i] if batch.phase[i] == 'reached_casing' else np.inf
+def test_the_members_meet_every_kind_of_stage_2_transition(runs):
+    _, _, singles = runs
+    met = set()
+    for samples in singles:
+        sim = samples[-1]
+        before = None
+        for event in sim.events:
+            met.add((before, event.type, event.sample.phase))
+            before = event.sample.phase
+    assert STAGE_2_KINDS <= met, STAGE_2_KINDS - met
 
 
 def test_positions_equal_the_simulator_member_by_member(runs):
     params, batch, singles = runs
     for i, samples in enumerate(singles):
         for k, sample in enumerate(samples[:-1]):
-            if T_EVAL[k] > casing_time(batch, i):
-                assert sample.phase in STAGE_2 + TERMINAL_PHASES, (i, sample.phase)
-                continue
             got = (batch.x[k, i], batch.y[k, i], batch.z[k, i])
             assert np.allclose(got, (sample.x, sample.y, sample.z), rtol=0.0,
                                atol=POSITION_TOL), (i, T_EVAL[k], params[i].flat())
@@ -98,20 +135,22 @@ def test_events_and_end_phases_equal_the_simulator(runs):
     params, batch, singles = runs
     for i, samples in enumerate(singles):
         sim = samples[-1]
-        sim.run(T_END, [T_END])  # handles an event at T_END exactly, as Batch.run does
-        t_c = casing_time(batch, i)
-        expected = [(e.type, e.t) for e in sim.events if e.t < t_c - TIME_TOL]
-        got = [(k, t) for k, t in batch.member_events(i) if t < t_c - TIME_TOL]
+        expected = [(e.type, e.t) for e in sim.events]
+        got = batch.member_events(i)
         assert [k for k, _ in got] == [k for k, _ in expected], (i, got, expected)
         assert np.allclose([t for _, t in got], [t for _, t in expected], rtol=0.0,
                            atol=TIME_TOL), i
-        if np.isfinite(t_c):  # the Simulator met the casing then too, and went on
-            assert batch.member_events(i)[-1][0] == 'at_casing'
-            assert any(abs(e.t - t_c) < TIME_TOL and e.type in ('at_casing', 'landing')
-                       for e in sim.events) or t_c == 0.0, (i, sim.events)
-            assert sim.phase in STAGE_2 + TERMINAL_PHASES, i
-        else:
-            assert batch.phase[i] == sim.phase, i
+        assert batch.phase[i] == sim.phase, i
+
+
+def test_impact_energies_equal_the_simulator(runs):
+    _, batch, singles = runs
+    ev = batch.events
+    for i, samples in enumerate(singles):
+        impacts = [e.energy_lost for e in samples[-1].events
+                   if e.type in ('at_casing', 'landing')]
+        pick = (ev['member'] == i) & np.isin(ev['type'], ['at_casing', 'landing'])
+        assert np.allclose(ev['energy_lost'][pick], impacts, rtol=1e-9, atol=1e-15), i
 
 
 def test_advance_to_in_small_steps_gives_the_same_run():
@@ -146,8 +185,6 @@ def test_values_are_checked_like_params():
         members_from_values(base, {'inner_radius': [0.03, 0.2]})
     with pytest.raises(ParameterError, match='unknown parameter'):
         members_from_values(base, {'omegaa': [1.0]})
-    with pytest.raises(ParameterError, match='conveyor_height'):
-        members_from_values(base, {'conveyor_height': [0.0, 1.0]})
 
 
 def test_stepping_in_blocks_changes_nothing(runs, monkeypatch):

@@ -366,4 +366,3 @@ class CasingStage:
                            b.step_y[1][:, k], b.coeffs[:, :, k])
             y[:, j] = dense(t[j])
         return self._position_of(idx, phase, t, y)
-
