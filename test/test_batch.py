@@ -35,6 +35,11 @@ SPECIAL = [
      'start_u_dot': -1.7225508301479648, 'start_alpha_dot': 83.09287942478164},
     # A stationary blade: slides down, stops and sticks.
     {'omega': 0.0, 'start_radius': 0.05, 'helix_angle_deg': 20.0, 'casing': False},
+    # Flies off the blade into the casing, onto the wall alone.
+    {'helicoid_type': 'closed', 'inner_radius': 0.03, 'omega': -27.0226050600702,
+     'friction': 0.5715806493104763, 'helix_angle_deg': 26.7659257478734,
+     'start_radius': 0.05546052553735558, 'start_u_dot': 0.5227800436065253,
+     'start_alpha_dot': 6.513718100671969},
     # The paper's open start at rest on the inner edge.
     {'helicoid_type': 'open', 'inner_radius': 0.03, 'start_radius': 0.03, 'omega': 10.0},
     # Stage 2: on the edge with N1 < 0, off onto the casing wall, under the next turn.

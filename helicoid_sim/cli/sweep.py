@@ -9,9 +9,8 @@ included) or ``-s NAME=A,B,C`` (a list, values typed as for -p) is an axis; the 
 every combination (the first axis varies slowest). Base parameters come from --params-file and
 -p as for ``simulate``. One CSV row per member: the swept values, then
 
-- ``lift_height``: z - z0 at --duration (m), or where a terminal event held the particle;
-  members that reach the casing are finished by the single-particle Simulator (stage 2,
-  lifting along the casing), the others by the batch engine alone;
+- ``lift_height``: z - z0 at --duration (m), or where a terminal event held the particle
+  (both stages, on the blade and at the casing, all in the batch engine);
 - ``casing_time``, ``casing_height``: time (s) and lift height (m) at which it reached the
   casing (at_casing), empty when it did not;
 - ``end_phase``, ``end_time``: the phase at the end, and when the run ended (s);
@@ -43,9 +42,8 @@ def add_parser(commands, formatter):
         description='Run every combination of the -s axes (the batch engine, all members '
                     'together) for --duration and write one CSV row per member: the swept '
                     'values, lift_height, casing_time, casing_height, end_phase, end_time, '
-                    'mean_lift_speed (SI units). Members that reach the casing are finished '
-                    'by the single-particle Simulator (stage 2). Base parameters as for '
-                    'simulate.',
+                    'mean_lift_speed (SI units), through both stages (on the blade, then at '
+                    'the casing up to conveyor_height). Base parameters as for simulate.',
         epilog='Interrupting (Ctrl-C, SIGTERM) keeps the rows of the finished chunks: the '
                'output is then a complete CSV of fewer rows, and the exit code 130 or 143.')
     add_params_arguments(sweep)
@@ -157,7 +155,7 @@ def run(args) -> int:
             outputs = Outputs(targets)
             # The figure apart: an interrupted sweep keeps its rows, but draws no figure.
             figure = Outputs([('--heatmap', args.heatmap)]) if args.heatmap else None
-            rows = _run_chunks(outputs, figure, base, members, values, args)
+            rows = _run_chunks(outputs, figure, members, values, args)
         finally:
             for out in (outputs, figure):
                 if out is not None:
@@ -169,7 +167,7 @@ def run(args) -> int:
     return 0
 
 
-def _run_chunks(outputs, figure, base, members, values, args):
+def _run_chunks(outputs, figure, members, values, args):
     """Run and write chunk by chunk; on an interrupt, commit the finished rows and re-raise."""
     names = list(values)
     header = names + list(RESULT_COLUMNS)
@@ -181,8 +179,8 @@ def _run_chunks(outputs, figure, base, members, values, args):
             stream.write(','.join(header) + '\n')
             stream.flush()
             for start in range(0, total, args.chunk):
-                chunk = _run_chunk(base, values, members, start,
-                                   min(start + args.chunk, total), args.duration)
+                chunk = _run_chunk(members, start, min(start + args.chunk, total),
+                                   args.duration)
                 for name in names:
                     chunk[name] = values[name][start:start + len(chunk['end_phase'])]
                 _write_rows(stream, header, chunk)
@@ -213,26 +211,19 @@ def _finish(outputs, figure, rows, header, args):
         figure.commit()
 
 
-def _run_chunk(base, values, members, start, stop, duration):
+def _run_chunk(members, start, stop, duration):
     """
     Run members[start:stop] to duration (s); return their result columns as lists.
 
-    The batch engine runs stage 1 (on the blade); the members that reach the casing are run
-    again, each by the Simulator, which goes on with stage 2 (lifting along the casing).
+    The batch engine runs them through both stages, as the Simulator would one by one.
 
     """
     from dataclasses import fields
     import numpy as np
-    from ..core import Simulator
-    from ..core.batch import Batch, Members, REACHED_CASING
+    from ..core.batch import Batch, Members
     part = Members(**{f.name: getattr(members, f.name)[start:stop] for f in fields(Members)})
     result = Batch(part).run(duration)
     lift, phase, end_time = result.lift_height[-1], result.phase, result.t_final
-    for i in np.flatnonzero(phase == REACHED_CASING):
-        params = base.with_values(**{name: values[name][start + i] for name in values})
-        run = Simulator(params).run(duration, [0.0, duration])
-        lift[i], phase[i] = run.column('lift_height')[-1], run.phase
-        end_time[i] = run.events[-1].t if run.status == 1 else duration
     casing_time = result.first_event_time('at_casing')
     casing_height = result.first_event_z('at_casing') - part.z0
     with np.errstate(divide='ignore', invalid='ignore'):
@@ -276,14 +267,23 @@ def _write_parquet(stream, rows, header):
 
 def _plot(path, rows, args):
     import numpy as np
-    from ..plotting import figure_format, heatmap
+    from ..plotting import figure_bytes, heatmap
     axes = [parse_axis(text) for text in args.axes]
     (x_name, x_values), (y_name, y_values) = axes
     z = np.array(rows[args.value], dtype=float).reshape(len(x_values), len(y_values))
+    x, y = np.array(x_values, dtype=float), np.array(y_values, dtype=float)
+    # plotting.heatmap wants increasing centres: flip an axis given high to low.
+    if x.size > 1 and x[0] > x[-1]:
+        x, z = x[::-1], z[::-1]
+    if y.size > 1 and y[0] > y[-1]:
+        y, z = y[::-1], z[:, ::-1]
+    figure = heatmap(x, y, z.T, _label(x_name), _label(y_name), _label(args.value),
+                     title=f'{args.value} after {args.duration:g} s')
+    ext = args.heatmap.rsplit('.', 1)[-1].lower() if '.' in args.heatmap else 'png'
+    data = figure_bytes(figure, ext if ext in ('png', 'svg', 'pdf') else 'png')
     try:
-        heatmap(path, np.array(x_values, dtype=float), np.array(y_values, dtype=float), z.T,
-                x_label=_label(x_name), y_label=_label(y_name), value_label=_label(args.value),
-                title=f'{args.value} after {args.duration:g} s', fmt=figure_format(args.heatmap))
+        with open(path, 'wb') as stream:
+            stream.write(data)
     except OSError as error:
         raise RunError(f'--heatmap {args.heatmap}: cannot write: '
                        f'{error.strerror or error}') from None

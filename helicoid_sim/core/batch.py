@@ -14,10 +14,15 @@ switches phase on its own; the engine advances all members of a phase together w
   kernel (core/_kernel.py, numba), which compiles dynamics.sliding_rhs itself: in numpy
   the same step cost twice as much, short of the target (see the README);
 - stuck: at rest, co-rotating, until its end time;
-- flight: the closed form of phases.Flight with its sub-steps, landing inelastic.
+- flight: the closed form of phases.Flight with its sub-steps, landing inelastic;
+- at the casing (stage 2, casing_phases.py) on the blade's edge: lifting (casing.edge_rhs by
+  the same DOP853, in numpy: one degree of freedom) and carried; on the casing wall alone
+  (on_casing, casing.wall_rhs by the same numpy DOP853) in batch_casing.py, entered from a
+  flight or off the edge, back on the edge at a landing; discharge at conveyor_height.
 
-The equations are those of dynamics.py and geometry.py, called on arrays of members; per
-member parameters come as a small struct of arrays with Blade's attribute names (r, p).
+The equations are those of dynamics.py, casing.py and geometry.py, called on arrays of
+members; per member parameters come as a small struct of arrays with Blade's attribute
+names (r, p).
 Time is common to all members: ``advance_to(t)`` (a timer, the node) or ``run(t_end)``.
 The blade angle of every member is phi = phi0 - omega t (phi0 = 0 by default: the
 Simulator's Frame(0, 0, omega)).
@@ -31,33 +36,34 @@ from typing import Mapping, Sequence
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _c
 
-from . import dynamics, geometry, results
+from . import casing, dynamics, geometry, results
 from .integrator import _D_MATRIX, _N, ERROR_EXPONENT, MAX_FACTOR, MIN_FACTOR, SAFETY
 from .params import ParameterError, Params, SPECS
 from .phases import EDGE_TOL, INTERIOR, STOP_SPEED, TIME_TOL
 
-SLIDING, STUCK, FLIGHT, HELD = 0, 1, 2, 3
-PHASE_NAMES = (results.SLIDING, results.STUCK, results.FLIGHT)
-# Stage 2 (at the casing: lifting, carried, on_casing, codes 4 to 6) is in batch_casing.py;
-# a member reaching the casing is handed over to it (Batch._handle, _enter_contact).
+SLIDING, STUCK, FLIGHT, HELD, LIFTING, CARRIED, ON_CASING = range(7)
+PHASE_NAMES = (results.SLIDING, results.STUCK, results.FLIGHT, '', results.LIFTING,
+               results.CARRIED, results.ON_CASING)
 
 # Event types of the log, as codes: EVENT_NAMES[code].
 EVENT_NAMES = ('lift_off', 'landing', 'stick', 'at_casing', 'in_hole', 'at_shaft',
-               'under_blade', 'end_time', 'error', 'discharge', 'leave_casing')
+               'under_blade', 'end_time', 'error', 'leave_casing', 'discharge')
 _EV = {name: code for code, name in enumerate(EVENT_NAMES)}
-# Pending events that end a segment: sliding (discharge, lift_off, stop, inner edge, casing),
-# flight (landing, discharge, under_blade, inner edge, casing), and end_time, in the order of
-# the Simulator's lists (ties go to the first). 'inner' is at_shaft on a closed blade and
-# in_hole on an open one; discharge (z reaching conveyor_height) never crosses without a top.
-_LIFT_OFF, _STOP, _INNER, _CASING, _END, _LANDING, _UNDER, _DISCHARGE = range(8)
+# Pending events that end a segment, in the order of the Simulator's lists (ties go to the
+# first): sliding, flight, lifting, the wall alone (casing_phases.OnCasing); and end_time.
+# 'inner' is at_shaft on a closed blade and in_hole on an open one; discharge (z reaching
+# conveyor_height) never crosses without a top (its value is -inf).
+_LIFT_OFF, _STOP, _INNER, _CASING, _END, _LANDING, _UNDER, _LEAVE, _DISCHARGE = range(9)
 _SLIDING_EVENTS = (_DISCHARGE, _LIFT_OFF, _STOP, _INNER, _CASING)
 _FLIGHT_EVENTS = (_LANDING, _DISCHARGE, _UNDER, _INNER, _CASING)
+_LIFTING_EVENTS = (_DISCHARGE, _STOP, _LIFT_OFF, _LEAVE)
+_WALL_EVENTS = (_LANDING, _DISCHARGE, _UNDER)
 _TERMINAL = (_INNER, _END, _UNDER, _DISCHARGE)
 
 # Parameters whose validity depends on others (checked by building a Params per distinct
 # combination); the rest are checked by range alone, vectorized.
 _COUPLED = ('helicoid_type', 'inner_radius', 'outer_radius', 'helix_angle_deg', 'casing',
-            'friction', 'static_friction', 'start_radius')
+            'friction', 'static_friction', 'start_radius', 'casing_friction')
 _ROOT_ITERATIONS = 200
 BLOCK = 4096  # members stepped together at most (measured: 4096 beat 2048, 8192 and all)
 # scipy's DOP853 tableau (as core/integrator.py), as dense rows for the kernel.
@@ -68,6 +74,8 @@ _E3_DENSE = np.array(_c.E3, dtype=float)
 _E5_DENSE = np.array(_c.E5, dtype=float)
 _SLIDE_KEYS = ('r', 'p', 'omega', 'friction', 'gravity', 'rtol', 'atol', 'u_inner_edge',
                'u_max', 'conveyor_height')
+_LIFT_KEYS = ('r', 'p', 'outer_radius', 'omega', 'friction', 'f_casing', 'gravity', 'rtol',
+              'atol', 'conveyor_height')
 
 
 def _interior_weights() -> np.ndarray:
@@ -114,10 +122,10 @@ def _as_slice(idx):
     return idx
 
 
-def _stage2():
-    """Return the module of the stage-2 phases (batch_casing, which imports this one)."""
-    from . import batch_casing
-    return batch_casing
+def _discharge_g(mp, z):
+    """Return the discharge event's value z - conveyor_height (m); -inf without a top."""
+    top = mp.conveyor_height
+    return np.where(top > 0.0, z - top, -np.inf)
 
 
 def _kernel():
@@ -143,7 +151,7 @@ class Members:
     Blade: r (m), p = R tan(beta) (m/rad), inner_radius, outer_radius (m), u_inner_edge (m),
     u_max (m, inf without a casing), rho_max (m, inf without a casing), closed (bool);
     conveyor_height (m, 0 = none); particle: friction, f_static, f_casing, gravity (m/s^2),
-    mass (kg); omega (rad/s), end_time (s, 0 = none),
+    mass (kg); omega (rad/s), end_time (s),
     rtol, atol; start: u0 (m), a0 (rad), ud0 (m/s), ad0 (rad/s), z0 = p a0 (m).
 
     """
@@ -260,11 +268,9 @@ def _members(cols: dict, blades, n: int) -> Members:
         u_inner_edge=per_blade(lambda q: q.blade.u_inner_edge),
         u_max=per_blade(lambda q: q.blade.u_max),
         rho_max=np.where(cols['casing'], cols['outer_radius'], np.inf),
-        closed=cols['helicoid_type'] == 'closed',
-        conveyor_height=cols['conveyor_height'],
+        closed=cols['helicoid_type'] == 'closed', conveyor_height=cols['conveyor_height'],
         friction=cols['friction'], f_static=per_blade(lambda q: q.particle.f_static),
-        f_casing=np.where(cols['casing_friction'] < 0.0, cols['friction'],
-                          cols['casing_friction']),  # Particle.f_casing
+        f_casing=per_blade(lambda q: q.particle.f_casing),
         gravity=cols['gravity'], mass=cols['mass'], omega=cols['omega'], end_time=cols['end_time'],
         rtol=cols['rtol'], atol=cols['atol'],
         u0=np.sqrt(np.maximum(rho0 * rho0 - r * r, 0.0)),  # Blade.u_of_rho
@@ -282,7 +288,8 @@ class BatchResult:
     ``phase`` (n,): each member's phase at the end (results.MOVING_PHASES or
     TERMINAL_PHASES); ``t_final`` (n,): when it ended (its terminal event, or t_end);
     ``events``: a dict of equal-length arrays ``member``, ``type`` (names), ``t`` (s), ``x``,
-    ``y``, ``z`` (m) in order of occurrence per member.
+    ``y``, ``z`` (m), ``energy_lost`` (J: the kinetic energy an impact takes, at at_casing
+    and landing; 0 for the other events) in order of occurrence per member.
 
     """
 
@@ -327,8 +334,10 @@ class Batch:
 
     """
 
-    def __init__(self, members: Members, phi0: float = 0.0):
+    def __init__(self, members: Members, phi0: float = 0.0, keep_events: bool = True):
         self.m = members
+        # A stream that runs for hours (the node's cloud) keeps no event log.
+        self.keep_events = keep_events
         self.phi0 = phi0  # blade angle at t = 0, rad; it turns as phi0 - omega t
         self.mp = members.struct()
         self._slide_all = _Struct(**{k: getattr(self.mp, k) for k in _SLIDE_KEYS})
@@ -362,9 +371,10 @@ class Batch:
         self.a_prev = np.zeros(n)
         self.a_end = np.zeros(n)
         self.h_flight = np.zeros(n)
-        self._log = []  # (members, codes, t, x, y, z, energy) arrays, in order
-        from .batch_casing import CasingStage  # stage 2 (it imports this module)
-        self.stage2 = CasingStage(self)
+        self.s1 = np.ones(n)  # lifting: the sign of alpha' that the blade friction opposes
+        self._log = []  # (members, codes, t, x, y, z, energy lost) arrays, in order
+        from .batch_casing import CasingWall  # stage 2 off the blade (it imports this module)
+        self.wall = CasingWall(self)
         self._start(np.arange(n), 0.0, self._start_states(np.arange(n)))
 
     # Public interface.
@@ -376,7 +386,7 @@ class Batch:
 
     def phase_names(self) -> np.ndarray:
         """Return each member's current phase name (object array)."""
-        names = np.array(PHASE_NAMES + ('',) + _stage2().PHASE_NAMES, dtype=object)[self.phase]
+        names = np.array(PHASE_NAMES, dtype=object)[self.phase]
         held = self.phase == HELD
         names[held] = self.terminal[held]
         return names
@@ -392,8 +402,8 @@ class Batch:
             has = need & (self.pending >= 0)
             if has.any():
                 self._handle(np.flatnonzero(has))
-            for phase, step in ((SLIDING, self._slide), (FLIGHT, self._fly_step)) + tuple(
-                    (p, lambda i, p=p: self.stage2.step(i, p)) for p in _stage2().STEPPED):
+            for phase, step in ((SLIDING, self._slide), (FLIGHT, self._fly_step),
+                                (LIFTING, self._lift), (ON_CASING, self.wall.step)):
                 idx = np.flatnonzero(need & ~has & (self.phase == phase))
                 # In blocks, so that a step's stages (16 x 4 doubles a member) stay in cache.
                 for start in range(0, idx.size, BLOCK):
@@ -412,7 +422,7 @@ class Batch:
         """Return the absolute position (m) of every member, shape (3, n), at t (s; now)."""
         t = self.t if t is None else t
         out = self.held_pos.copy()
-        for phase in (SLIDING, STUCK, FLIGHT) + _stage2().MOVING:
+        for phase in (SLIDING, STUCK, FLIGHT, LIFTING, CARRIED, ON_CASING):
             idx = np.flatnonzero(self.phase == phase)
             if idx.size:
                 out[:, idx] = self._position(idx, phase, np.full(idx.size, t))
@@ -442,9 +452,9 @@ class Batch:
         else:
             cols = [np.concatenate(c) for c in zip(*self._log)]
         order = np.argsort(cols[0], kind='stable')
-        member, code, t, x, y, z, energy = (c[order] for c in cols)
+        member, code, t, x, y, z, lost = (c[order] for c in cols)
         return {'member': member, 'type': np.array(EVENT_NAMES, dtype=object)[code],
-                't': t, 'x': x, 'y': y, 'z': z, 'energy_lost': energy}
+                't': t, 'x': x, 'y': y, 'z': z, 'energy_lost': lost}
 
     def refeed(self, idx: np.ndarray, start_angle: np.ndarray) -> None:
         """Restart members idx from their start with new start angles (rad), at ``self.t``."""
@@ -470,7 +480,7 @@ class Batch:
         """Start the phase a member on the blade in state y is in (Simulator._enter_contact)."""
         on_edge = y[0] >= self.m.u_max[idx] - EDGE_TOL  # where the Simulator enters stage 2
         if on_edge.any():
-            self.stage2.enter_edge(idx[on_edge], t[on_edge], y[1, on_edge], y[3, on_edge])
+            self._enter_edge(idx[on_edge], t[on_edge], y[1, on_edge], y[3, on_edge])
             idx, t, y = idx[~on_edge], t[~on_edge], y[:, ~on_edge]
             if not idx.size:
                 return
@@ -514,8 +524,8 @@ class Batch:
         self.g[:, idx] = self._sliding_g(mp, y)
         self.has_step[idx] = False
 
-    def _start_stuck(self, idx, t, y):
-        self.phase[idx] = STUCK
+    def _start_stuck(self, idx, t, y, phase=STUCK):
+        self.phase[idx] = phase
         self.y[:, idx] = y
         bound = self.t_bound[idx]
         self.t_end[idx] = bound
@@ -524,6 +534,37 @@ class Batch:
         self.pend_t[idx] = bound
         self.pend_y[:, idx] = y
         self._record(idx, _EV['stick'], t, self._position_on_blade(self.mp[idx], t, y))
+
+    def _enter_edge(self, idx, t, a, a_dot):
+        """Start the stage-2 phase of members on the edge at alpha a, rate a_dot (rad/s)."""
+        mp = self.mp[idx]
+        y = np.array((mp.u_max, a, 0.0 * a, a_dot))
+        n1_rest, _, hold = casing.holding_forces(mp, mp.omega, mp.f_casing, mp.gravity)
+        carried = (a_dot == 0.0) & (n1_rest > 0.0) & (np.abs(hold) <= mp.f_static * n1_rest)
+        s1 = np.where(a_dot != 0.0, np.copysign(1.0, a_dot), np.where(hold > 0.0, -1.0, 1.0))
+        n1 = casing.contact_forces(a_dot, mp, mp.omega, mp.friction, mp.f_casing, mp.gravity,
+                                   s1)[1]
+        wall = ~carried & (n1 < 0.0)
+        lift = ~carried & ~wall
+        if carried.any():
+            self._start_stuck(idx[carried], t[carried], y[:, carried], CARRIED)
+        if wall.any():  # onto the casing wall alone (batch_casing.py)
+            self.wall.leave_edge(idx[wall], t[wall], y[:, wall])
+        if lift.any():
+            self._start_lifting(idx[lift], t[lift], y[:, lift], s1[lift])
+
+    def _start_lifting(self, idx, t, y, s1):
+        self.phase[idx] = LIFTING
+        self.pending[idx] = -1
+        self.t_end[idx] = t
+        self.y[:, idx] = y
+        self.s1[idx] = s1
+        mp = self._lift_sub(idx)
+        f = self._lift_rhs(mp, y)
+        self.f[:, idx] = f
+        self.h_abs[idx] = self._initial_step(mp, t, y, f, self.t_bound[idx], self._lift_rhs)
+        self.g[:4, idx] = self._lifting_g(mp, y)
+        self.has_step[idx] = False
 
     def _start_flight(self, idx, t, y):
         mp = self.mp[idx]
@@ -548,52 +589,68 @@ class Batch:
 
     def _handle(self, idx):
         """End the members' segments at their pending events and start what follows."""
-        stage2 = np.isin(self.phase[idx], _stage2().MOVING)
-        if stage2.any():
-            self.stage2.handle(idx[stage2])
-            idx = idx[~stage2]
         kind, t, y = self.pending[idx], self.pend_t[idx], self.pend_y[:, idx]
         self.pending[idx] = -1
-        casing = kind == _CASING
-        if casing.any():  # the hand-over to stage 2
-            self.stage2.reach_casing(idx[casing], t[casing], y[:, casing],
-                                     self.phase[idx[casing]] == FLIGHT)
+        phase = self.phase[idx]
         term = np.isin(kind, _TERMINAL)
         if term.any():
             self._hold(idx[term], kind[term], t[term], y[:, term])
-        lift = kind == _LIFT_OFF
+        entry = (kind == _CASING) & (phase == SLIDING)
+        if entry.any():  # Simulator._reach_casing from the blade
+            j = idx[entry]
+            mp = self.mp[j]
+            lost = self.m.mass[j] * casing.entry_energy_lost(mp, y[2, entry])
+            a_dot = casing.entry_alpha_dot(mp, y[2, entry], y[3, entry])
+            at = np.array((mp.u_max, y[1, entry], 0.0 * a_dot, a_dot))
+            self._record(j, _EV['at_casing'], t[entry],
+                         self._position_on_blade(mp, t[entry], at), lost)
+            self._enter_edge(j, t[entry], y[1, entry], a_dot)
+        # Stage 2 off the blade (batch_casing.py): from a flight into the casing, off the
+        # edge (N1 < 0), and back onto the edge from the wall.
+        into = (kind == _CASING) & (phase == FLIGHT)
+        if into.any():
+            self.wall.enter_from_flight(idx[into], t[into], y[:, into])
+        edge = phase == LIFTING
+        off = edge & (kind == _LIFT_OFF)
+        if off.any():
+            self.wall.leave_edge(idx[off], t[off], y[:, off])
+        back = (phase == ON_CASING) & (kind == _LANDING)
+        if back.any():
+            self.wall.land(idx[back], t[back], y[:, back])
+        leave = edge & (kind == _LEAVE)
+        if leave.any():  # the guard: N2 < 0 cannot come first (casing.py), as the Simulator
+            self._start_sliding(idx[leave], t[leave], y[:, leave])
+            self._record(idx[leave], _EV['leave_casing'], t[leave],
+                         self._position_on_blade(self.mp[idx[leave]], t[leave], y[:, leave]))
+        halt = edge & (kind == _STOP)
+        if halt.any():
+            self._enter_edge(idx[halt], t[halt], y[1, halt], 0.0 * t[halt])
+        lift = (kind == _LIFT_OFF) & ~edge
         if lift.any():
             self._start_flight(idx[lift], t[lift], y[:, lift])
-        land = kind == _LANDING
+        land = (kind == _LANDING) & (phase == FLIGHT)
         if land.any():
             pos = self._position(idx[land], FLIGHT, t[land])
             lost = self._landing_loss(idx[land], t[land], pos, y[:, land])
             self._record(idx[land], _EV['landing'], t[land], pos, lost)
             self._enter_contact(idx[land], t[land], y[:, land])
-        stop = kind == _STOP
+        stop = (kind == _STOP) & ~edge
         if stop.any():
             zero = 0.0 * t[stop]
             rest = np.array((y[0, stop], y[1, stop], zero, zero))
             self._enter_contact(idx[stop], t[stop], rest)
 
-    def _landing_loss(self, idx, t, pos, y):
-        """Return the energy (J) of the normal relative velocity lost landing (Simulator._land)."""
-        mp = self.mp[idx]
-        vel = self._flight_velocity(idx, t)
-        bx, by, _ = geometry.blade_velocity(mp.omega, pos[0], pos[1])
-        normal = geometry.unit_normal(mp, self.phi0 - mp.omega * t, y[0], y[1])
-        v_n = (vel[0] - bx) * normal[0] + (vel[1] - by) * normal[1] + vel[2] * normal[2]
-        return 0.5 * self.m.mass[idx] * v_n * v_n
-
-    def _hold(self, idx, kind, t, y, phase_now=None):
+    def _hold(self, idx, kind, t, y, phase_now=None, record=True):
         """End the members' runs at a terminal event; hold their positions from then on."""
         pos = np.empty((3, idx.size))
         now = self.phase[idx] if phase_now is None else np.full(idx.size, phase_now)
-        for phase in (SLIDING, STUCK, FLIGHT):
+        for phase in (SLIDING, STUCK, FLIGHT, LIFTING, CARRIED, ON_CASING):
             sel = now == phase
             if sel.any():
                 if phase == FLIGHT:
                     pos[:, sel] = self._position(idx[sel], FLIGHT, t[sel])
+                elif phase == ON_CASING:
+                    pos[:, sel] = self.wall.position_of(idx[sel], y[:, sel])
                 else:
                     pos[:, sel] = self._position_on_blade(self.mp[idx[sel]], t[sel], y[:, sel])
         names = np.full(idx.size, results.ENDED, dtype=object)
@@ -608,10 +665,22 @@ class Batch:
         self.terminal[idx] = names
         self.held_t[idx] = t
         self.held_pos[:, idx] = pos
-        self._record(idx, codes, t, pos)
+        if record:
+            self._record(idx, codes, t, pos)
+
+    def _landing_loss(self, idx, t, pos, y):
+        """Return the energy (J) of the normal relative velocity lost landing (Simulator._land)."""
+        mp = self.mp[idx]
+        vel = self._flight_velocity(idx, t)
+        bx, by, _ = geometry.blade_velocity(mp.omega, pos[0], pos[1])
+        normal = geometry.unit_normal(mp, self.phi0 - mp.omega * t, y[0], y[1])
+        v_n = (vel[0] - bx) * normal[0] + (vel[1] - by) * normal[1] + vel[2] * normal[2]
+        return 0.5 * self.m.mass[idx] * v_n * v_n
 
     def _record(self, idx, code, t, pos, energy=0.0):
-        """Log events of members idx at times t (s), positions pos (m); energy lost (J)."""
+        """Log events of members idx at times t (s), positions pos (m), energy lost (J)."""
+        if not self.keep_events:
+            return
         code = np.broadcast_to(np.asarray(code), idx.shape).astype(int)
         energy = np.broadcast_to(np.asarray(energy, dtype=float), idx.shape).copy()
         self._log.append((idx.copy(), code, np.asarray(t, dtype=float).copy(),
@@ -620,6 +689,8 @@ class Batch:
     def _fail(self, idx, why_t):
         """End the members' runs in phase error (step size underflow, state not finite)."""
         pos = self._position_on_blade(self.mp[idx], self.t_end[idx], self.y[:, idx])
+        wall = self.phase[idx] == ON_CASING
+        pos[:, wall] = self.wall.position_of(idx[wall], self.y[:, idx[wall]])
         self.phase[idx] = HELD
         self.terminal[idx] = results.ERROR
         self.held_t[idx] = why_t
@@ -633,9 +704,8 @@ class Batch:
         return dynamics.sliding_rhs_array(y, mp, mp.omega, mp.friction, mp.gravity)
 
     def _sliding_g(self, mp, y):
-        """Values of the sliding events (phases.Sliding._events), shape (5, n)."""
-        top = mp.conveyor_height
-        return np.array((np.where(top > 0.0, mp.p * y[1] - top, -np.inf),
+        """Values of the sliding events (_SLIDING_EVENTS), shape (5, n)."""
+        return np.array((_discharge_g(mp, mp.p * y[1]),
                          dynamics.normal_force_per_mass(y, mp, mp.omega, mp.gravity),
                          dynamics.relative_speed(mp, y) - STOP_SPEED,
                          y[0] - (mp.u_inner_edge - EDGE_TOL),
@@ -674,31 +744,27 @@ class Batch:
 
     def _slide(self, idx):
         """One accepted DOP853 step for each member idx, then its events (Sliding.step)."""
-        step = self._accepted_step(idx)
+        step = self._accepted_step(idx, self._sub(idx), self._attempt)
         if step is None:
             return
         idx, t_old, t_new, h, y_old, y_new, f_old, stages, mp = step
         f_new = stages[_N]
         coeffs = self._dense(mp, h, y_old, y_new, f_old, f_new, stages)
+        dense = self._keep_step(idx, t_old, t_new, y_old, y_new, f_new, coeffs)
+        self._sliding_events(idx, mp, dense, t_old, h)
+
+    def _keep_step(self, idx, t_old, t_new, y_old, y_new, f_new, coeffs):
+        """Store an accepted step (the solver's state and dense output); return the latter."""
         every = _as_slice(idx)  # a slice copies faster
         self.has_step[every] = True
         self.step_t[:, every] = (t_old, t_new)
         self.step_y[:, :, every] = (y_old, y_new)
         self.coeffs[:, :, every] = coeffs
         self.y[:, every], self.f[:, every] = y_new, f_new
-        dense = _Dense(t_old, t_new, y_old, y_new, coeffs)
-        self._sliding_events(idx, mp, dense, t_old, h)
+        return _Dense(t_old, t_new, y_old, y_new, coeffs)
 
-    def _accepted_step(self, idx, attempt=None, mp=None, fail=None):
-        """
-        Try steps until accepted (integrator.Dop853.step); return the accepted data.
-
-        attempt, mp and fail default to sliding's (the kernel, its parameters, _fail); the
-        stage-2 phases pass their own.
-
-        """
-        attempt, fail = attempt or self._attempt, fail or self._fail
-        mp = self._sub(idx) if mp is None else mp
+    def _accepted_step(self, idx, mp, attempt):
+        """Try steps until accepted (integrator.Dop853.step); return the accepted data."""
         t, y, f = self.t_end[idx], self.y[:, idx], self.f[:, idx]
         bound = self.t_bound[idx]
         n = idx.size
@@ -712,7 +778,7 @@ class Batch:
         while todo.size:
             under = h_abs[todo] < min_step[todo]
             if under.any():
-                fail(idx[todo[under]], t[todo[under]])
+                self._fail(idx[todo[under]], t[todo[under]])
                 todo = todo[~under]
                 if not todo.size:
                     break
@@ -749,6 +815,87 @@ class Batch:
         self.h_abs[idx] = h_next
         return idx, t, t_new, h_used, y, y_new, f, stages, mp
 
+    # Lifting, on the blade's edge and the casing: DOP853 in numpy (one degree of freedom).
+
+    @staticmethod
+    def _lift_rhs(mp, y):
+        """Return casing.edge_rhs for many members: [0, alpha', 0, alpha''] (eq. C1)."""
+        out = np.zeros_like(y)
+        out[1] = y[3]
+        out[3] = casing.contact_forces(y[3], mp, mp.omega, mp.friction, mp.f_casing,
+                                       mp.gravity, mp.s1)[0]
+        return out
+
+    @staticmethod
+    def _lifting_g(mp, y):
+        """Values of the lifting events (z - top, s1 alpha', N1/m, N2/m), shape (4, n)."""
+        _, n1, n2 = casing.contact_forces(y[3], mp, mp.omega, mp.friction, mp.f_casing,
+                                          mp.gravity, mp.s1)
+        return np.array((_discharge_g(mp, mp.p * y[1]), mp.s1 * y[3], n1, n2))
+
+    def _lift_sub(self, idx):
+        where = _as_slice(idx)
+        sub = _Struct(**{k: getattr(self.mp, k)[where] for k in _LIFT_KEYS})
+        sub.s1 = self.s1[where]
+        return sub
+
+    def _lift_attempt(self, mp, y, f, h, stages, rhs=None):
+        """
+        Try a step h (s) of the lifting equation: integrator.Dop853._try, _error_norm.
+
+        rhs(mp, y), default the lifting equation, may be another (the casing wall's).
+
+        """
+        rhs = rhs or self._lift_rhs
+        stages[0] = f
+        for s in range(1, _N):
+            stages[s] = rhs(mp, y + h * np.tensordot(_A_DENSE[s, :s], stages[:s], 1))
+        y_new = y + h * np.tensordot(_B_DENSE, stages[:_N], 1)
+        stages[_N] = rhs(mp, y_new)
+        scale = mp.atol + _pymax(np.abs(y), np.abs(y_new)) * mp.rtol
+        e5 = _sum4((np.tensordot(_E5_DENSE, stages[:_N + 1], 1) / scale) ** 2)
+        e3 = _sum4((np.tensordot(_E3_DENSE, stages[:_N + 1], 1) / scale) ** 2)
+        with np.errstate(divide='ignore', invalid='ignore'):
+            err = np.abs(h) * e5 / np.sqrt((e5 + 0.01 * e3) * 4)
+        return y_new, np.where((e5 == 0.0) & (e3 == 0.0), 0.0, err)
+
+    def _lift(self, idx):
+        """One accepted step for each lifting member idx, then its events (Lifting.step)."""
+        self._numpy_step(idx, self._lift_sub(idx), self._lift_rhs, _LIFTING_EVENTS,
+                         lambda mp, members, t, y: self._lifting_g(mp, y))
+
+    def _numpy_step(self, idx, mp, rhs, kinds, values):
+        """
+        One accepted DOP853 step of y' = rhs(mp, y) in numpy for members idx, then its events.
+
+        Lifting's, and the casing wall's (batch_casing.py). values(mp, members, t, y) gives
+        the values (event, n) of the events ``kinds`` of those members at times t, states y.
+
+        """
+        step = self._accepted_step(
+            idx, mp, lambda q, y, f, h, st: self._lift_attempt(q, y, f, h, st, rhs))
+        if step is None:
+            return
+        idx, t_old, t_new, h, y_old, y_new, f_old, stages, mp = step
+        for s in range(_N + 1, _N_ALL):
+            stages[s] = rhs(mp, y_old + h * np.tensordot(_A_DENSE[s, :s], stages[:s], 1))
+        coeffs = np.empty((7,) + y_old.shape)
+        _kernel().interpolant(np.ascontiguousarray(y_old), np.ascontiguousarray(y_new),
+                              np.ascontiguousarray(f_old), np.ascontiguousarray(stages[_N]),
+                              h, stages, _D_MATRIX, coeffs)
+        dense = self._keep_step(idx, t_old, t_new, y_old, y_new, stages[_N], coeffs)
+        inside = np.tensordot(_INTERIOR_WEIGHTS, coeffs, 1) + y_old
+        rows = len(kinds)
+        g = np.empty((rows, len(INTERIOR) + 1, idx.size))
+        g[:, 0] = self.g[:rows, idx]
+        times = np.array([t_old + frac * h for frac in INTERIOR] + [t_new])
+        for k in range(len(INTERIOR)):
+            g[:, k + 1] = values(mp, idx, times[k + 1],
+                                 inside[k] if k < len(INTERIOR) - 1 else y_new)
+        self._first_events(idx, g, times, dense, kinds,
+                           lambda s, j: values(mp[j], idx[j], s, dense.at(s, j)))
+        self.g[:rows, idx] = g[:, -1]
+
     def _sub(self, idx):
         """Return the sliding members' parameters for members idx (all: no copy)."""
         if idx.size == self.n:
@@ -780,23 +927,32 @@ class Batch:
             mp.u_inner_edge - EDGE_TOL, mp.u_max, STOP_SPEED, inside)
         g[1:, 1:] = inside
         g[0, 1:] = -np.inf
-        top = mp.conveyor_height > 0.0
-        if top.any():  # z = p alpha at the same points, from the interpolant, in numpy
-            j = np.flatnonzero(top)
+        top = np.flatnonzero(mp.conveyor_height > 0.0)
+        if top.size:  # discharge: z = p alpha at the same points (numpy, members with a top)
             for k, t in enumerate(times[1:], 1):
-                g[0, k, j] = mp.p[j] * dense.at(t[j], j)[1] - mp.conveyor_height[j]
-        crossed = self._crossed(_SLIDING_EVENTS, g[:, :-1], g[:, 1:])  # (event, interval, n)
+                z = mp.p[top] * dense.at(t[top], top)[1]
+                g[0, k, top] = _discharge_g(mp[top], z)
+        self.g[:, idx] = g[:, -1]
+        self._first_events(idx, g, times, dense, _SLIDING_EVENTS,
+                           lambda s, j: self._sliding_g(mp[j], dense.at(s, j)))
+
+    def _first_events(self, idx, g, times, dense, kinds, values):
+        """
+        Set the first event crossing of each member's step as pending (earliest_root).
+
+        g: the events' values (event, time, n) at times (time, n); values(s, j) gives them
+        at times s for members j (positions in idx).
+
+        """
+        crossed = self._crossed(kinds, g[:, :-1], g[:, 1:])  # (event, interval, n)
         in_interval = crossed.any(axis=0)
         hit = in_interval.any(axis=0)
-        self.g[:, idx] = g[:, -1]
         self.t_end[idx] = dense.t_new
         if hit.any():
             sel = np.flatnonzero(hit)
             k = np.argmax(in_interval[:, sel], axis=0)  # the first interval with a crossing
-            t_hit, kind = self._earliest(
-                crossed[:, k, sel], times[k, sel], times[k + 1, sel],
-                lambda s, j: self._sliding_g(mp[sel[j]], dense.at(s, sel[j])),
-                _SLIDING_EVENTS)
+            t_hit, kind = self._earliest(crossed[:, k, sel], times[k, sel], times[k + 1, sel],
+                                         lambda s, j: values(s, sel[j]), kinds)
             self.t_end[idx[sel]] = t_hit
             self._set_pending(idx[sel], kind, t_hit, dense.at(t_hit, sel))
         ended = ~hit & (dense.t_new >= self.t_bound[idx])
@@ -812,7 +968,7 @@ class Batch:
     @staticmethod
     def _crossed(kinds, g_old, g_new):
         """Tell which events cross zero in their direction (phases.EdgeEvent.crossed)."""
-        out = np.empty(g_old.shape, dtype=bool)
+        out = np.empty((len(kinds),) + g_old.shape[1:], dtype=bool)
         for e, kind in enumerate(kinds):
             direction = +1.0 if kind in (_CASING, _UNDER, _DISCHARGE) else -1.0
             a, b = -direction * g_old[e], -direction * g_new[e]
@@ -855,9 +1011,8 @@ class Batch:
         """Values of the flight events (_FLIGHT_EVENTS), shape (5, n)."""
         under = np.where(mp.p > 0.0, 2.0 * math.pi * mp.p, np.inf)
         inner = np.where(mp.inner_radius > 0.0, mp.inner_radius, -np.inf)
-        top = mp.conveyor_height
-        return np.array((q[0], np.where(top > 0.0, q[4] - top, -np.inf), q[0] - under,
-                         q[1] - inner, q[1] - mp.rho_max))
+        return np.array((q[0], _discharge_g(mp, q[4]), q[0] - under, q[1] - inner,
+                         q[1] - mp.rho_max))
 
     def _flight_position(self, idx, t):
         tau = t - self.t_fly[idx]
@@ -921,12 +1076,10 @@ class Batch:
 
     def _position(self, idx, phase, t):
         """Return the absolute positions (3, len(idx)) at times t of members in a phase."""
-        if phase in _stage2().MOVING:
-            return self.stage2.position(idx, phase, t)
         if phase == FLIGHT:
             return self._flight_position(idx, t)
         y = self.y[:, idx].copy()
-        if phase == SLIDING:
+        if phase in (SLIDING, LIFTING, ON_CASING):
             stepped = self.has_step[idx]
             if stepped.any():
                 j = np.flatnonzero(stepped)
@@ -934,6 +1087,8 @@ class Batch:
                 dense = _Dense(self.step_t[0, k], self.step_t[1, k], self.step_y[0][:, k],
                                self.step_y[1][:, k], self.coeffs[:, :, k])
                 y[:, j] = dense(t[j])
+        if phase == ON_CASING:
+            return self.wall.position_of(idx, y)
         return self._position_on_blade(self.mp[idx], t, y)
 
 
@@ -969,8 +1124,9 @@ def _roots(func, lo, hi):
     Return the zeros (s) of func in [lo, hi] per member, as phases._root does.
 
     ``func(s, j)`` gives the values at times s of members j. An end where no sign change is
-    seen is returned as phases._root does; otherwise the Illinois method, with a bisection
-    every third iteration, narrows each bracket to TIME_TOL (plus a few ulps of t).
+    seen is returned as phases._root does; otherwise the Illinois method (a bisection every
+    eighth iteration, or when a step would leave the bracket) until the bracket or the last
+    secant step is within TIME_TOL (plus a few ulps of t).
 
     """
     j_all = np.arange(lo.size)
@@ -983,14 +1139,16 @@ def _roots(func, lo, hi):
             break
         with np.errstate(divide='ignore', invalid='ignore'):
             c = b - fb * (b - a) / (fb - fa)
-        bad = ~((c > np.minimum(a, b)) & (c < np.maximum(a, b))) | (it % 3 == 2)
+        bad = ~((c > np.minimum(a, b)) & (c < np.maximum(a, b))) | (it % 8 == 7)
         c = np.where(bad, 0.5 * (a + b), c)
+        tol = TIME_TOL + 8.0 * np.finfo(float).eps * np.abs(c)
+        settled = ~bad & (np.abs(c - b) <= tol)  # a secant step this small: converged
         fc = func(c, open_)
         flip = fc * fb < 0.0
         # Illinois: keep the bracket; halve the kept end's value when it is kept again.
         a, fa = np.where(flip, b, a), np.where(flip, fb, 0.5 * fa)
         b, fb = c, fc
-        done = (fc == 0.0) | (np.abs(b - a) <= TIME_TOL + 8.0 * np.finfo(float).eps * np.abs(b))
+        done = (fc == 0.0) | settled | (np.abs(b - a) <= tol)
         out[open_[done]] = b[done]
         keep = ~done
         open_, a, b, fa, fb = open_[keep], a[keep], b[keep], fa[keep], fb[keep]
