@@ -7,9 +7,9 @@ Particle 0 is the node's single Simulator; the grains 1 .. particles - 1 run in 
 - every grain starts like particle 0 (start_radius, start_u_dot, start_alpha_dot: by default
   at rest at the inner edge, rho = 0.03 m) but at a start angle drawn uniformly from
   [0, 2 pi) rad by a generator seeded with ``SEED``, so runs repeat;
-- a grain whose run ends (hole, shaft, under_blade, end_time, error, or the casing wall
-  alone, which the batch does not model) is fed again at the inner edge at the next tick, at
-  a new random angle; at the casing the grains lift or are carried, as particle 0 does;
+- a grain whose run ends (hole, shaft, under_blade, discharge, end_time, error) is fed
+  again at the inner edge at the next tick, at a new random angle; at the casing the grains
+  lift, are carried or go along the wall, as particle 0 does;
 - a parameter change, or a reset, feeds every grain again at the current time, on the blade
   as it has turned by then.
 
