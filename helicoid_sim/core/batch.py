@@ -53,10 +53,11 @@ _EV = {name: code for code, name in enumerate(EVENT_NAMES)}
 # first): sliding, flight, lifting, the wall alone (casing_phases.OnCasing); and end_time.
 # 'inner' is at_shaft on a closed blade and in_hole on an open one; discharge (z reaching
 # conveyor_height) never crosses without a top (its value is -inf).
-_LIFT_OFF, _STOP, _INNER, _CASING, _END, _LANDING, _UNDER, _LEAVE, _DISCHARGE = range(9)
+_LIFT_OFF, _STOP, _INNER, _CASING, _END, _LANDING, _UNDER, _LEAVE, _PAINLEVE, _DISCHARGE = \
+    range(10)
 _SLIDING_EVENTS = (_DISCHARGE, _LIFT_OFF, _STOP, _INNER, _CASING)
 _FLIGHT_EVENTS = (_LANDING, _DISCHARGE, _UNDER, _INNER, _CASING)
-_LIFTING_EVENTS = (_DISCHARGE, _STOP, _LIFT_OFF, _LEAVE)
+_LIFTING_EVENTS = (_DISCHARGE, _STOP, _LIFT_OFF, _LEAVE, _PAINLEVE)
 _WALL_EVENTS = (_LANDING, _DISCHARGE, _UNDER)
 _TERMINAL = (_INNER, _END, _UNDER, _DISCHARGE)
 
@@ -539,12 +540,20 @@ class Batch:
         """Start the stage-2 phase of members on the edge at alpha a, rate a_dot (rad/s)."""
         mp = self.mp[idx]
         y = np.array((mp.u_max, a, 0.0 * a, a_dot))
+        paradox = casing.painleve_margin(a_dot, mp, mp.omega, mp.f_casing) <= 0.0
+        if paradox.any():  # Simulator._painleve: no consistent contact forces
+            self._fail(idx[paradox], t[paradox], y[:, paradox])
+            keep = ~paradox
+            idx, t, a, a_dot, y, mp = idx[keep], t[keep], a[keep], a_dot[keep], y[:, keep], \
+                mp[keep]
         n1_rest, _, hold = casing.holding_forces(mp, mp.omega, mp.f_casing, mp.gravity)
         carried = (a_dot == 0.0) & (n1_rest > 0.0) & (np.abs(hold) <= mp.f_static * n1_rest)
         s1 = np.where(a_dot != 0.0, np.copysign(1.0, a_dot), np.where(hold > 0.0, -1.0, 1.0))
-        n1 = casing.contact_forces(a_dot, mp, mp.omega, mp.friction, mp.f_casing, mp.gravity,
-                                   s1)[1]
+        a_dd, n1, _ = casing.contact_forces(a_dot, mp, mp.omega, mp.friction, mp.f_casing,
+                                            mp.gravity, s1)
         wall = ~carried & (n1 < 0.0)
+        # At rest and unable to start the way the holding force says (the band's edge): held.
+        carried |= ~wall & (a_dot == 0.0) & (s1 * a_dd <= 0.0)
         lift = ~carried & ~wall
         if carried.any():
             self._start_stuck(idx[carried], t[carried], y[:, carried], CARRIED)
@@ -563,7 +572,7 @@ class Batch:
         f = self._lift_rhs(mp, y)
         self.f[:, idx] = f
         self.h_abs[idx] = self._initial_step(mp, t, y, f, self.t_bound[idx], self._lift_rhs)
-        self.g[:4, idx] = self._lifting_g(mp, y)
+        self.g[:, idx] = self._lifting_g(mp, y)
         self.has_step[idx] = False
 
     def _start_flight(self, idx, t, y):
@@ -622,6 +631,9 @@ class Batch:
             self._start_sliding(idx[leave], t[leave], y[:, leave])
             self._record(idx[leave], _EV['leave_casing'], t[leave],
                          self._position_on_blade(self.mp[idx[leave]], t[leave], y[:, leave]))
+        paradox = edge & (kind == _PAINLEVE)
+        if paradox.any():
+            self._fail(idx[paradox], t[paradox], y[:, paradox])
         halt = edge & (kind == _STOP)
         if halt.any():
             self._enter_edge(idx[halt], t[halt], y[1, halt], 0.0 * t[halt])
@@ -686,11 +698,14 @@ class Batch:
         self._log.append((idx.copy(), code, np.asarray(t, dtype=float).copy(),
                           pos[0].copy(), pos[1].copy(), pos[2].copy(), energy))
 
-    def _fail(self, idx, why_t):
-        """End the members' runs in phase error (step size underflow, state not finite)."""
-        pos = self._position_on_blade(self.mp[idx], self.t_end[idx], self.y[:, idx])
-        wall = self.phase[idx] == ON_CASING
-        pos[:, wall] = self.wall.position_of(idx[wall], self.y[:, idx[wall]])
+    def _fail(self, idx, why_t, y=None):
+        """End the members' runs in phase error (step size underflow, Painleve's paradox)."""
+        if y is None:
+            pos = self._position_on_blade(self.mp[idx], self.t_end[idx], self.y[:, idx])
+            wall = self.phase[idx] == ON_CASING
+            pos[:, wall] = self.wall.position_of(idx[wall], self.y[:, idx[wall]])
+        else:
+            pos = self._position_on_blade(self.mp[idx], why_t, y)
         self.phase[idx] = HELD
         self.terminal[idx] = results.ERROR
         self.held_t[idx] = why_t
@@ -828,10 +843,11 @@ class Batch:
 
     @staticmethod
     def _lifting_g(mp, y):
-        """Values of the lifting events (z - top, s1 alpha', N1/m, N2/m), shape (4, n)."""
+        """Values of the lifting events (_LIFTING_EVENTS), shape (5, n)."""
         _, n1, n2 = casing.contact_forces(y[3], mp, mp.omega, mp.friction, mp.f_casing,
                                           mp.gravity, mp.s1)
-        return np.array((_discharge_g(mp, mp.p * y[1]), mp.s1 * y[3], n1, n2))
+        margin = casing.painleve_margin(y[3], mp, mp.omega, mp.f_casing)
+        return np.array((_discharge_g(mp, mp.p * y[1]), mp.s1 * y[3], n1, n2, margin))
 
     def _lift_sub(self, idx):
         where = _as_slice(idx)
