@@ -16,12 +16,13 @@ switches phase on its own; the engine advances all members of a phase together w
 - stuck: at rest, co-rotating, until its end time;
 - flight: the closed form of phases.Flight with its sub-steps, landing inelastic;
 - at the casing (stage 2, casing_phases.py) on the blade's edge: lifting (casing.edge_rhs by
-  the same DOP853, in numpy: one degree of freedom) and carried; the casing wall alone
-  (on_casing) is not modelled: a member going there ends, in phase REACHED_CASING.
+  the same DOP853, in numpy: one degree of freedom) and carried; on the casing wall alone
+  (on_casing, casing.wall_rhs by the same numpy DOP853) in batch_casing.py, entered from a
+  flight or off the edge, back on the edge at a landing; discharge at conveyor_height.
 
 The equations are those of dynamics.py, casing.py and geometry.py, called on arrays of
-members; per
-member parameters come as a small struct of arrays with Blade's attribute names (r, p).
+members; per member parameters come as a small struct of arrays with Blade's attribute
+names (r, p).
 Time is common to all members: ``advance_to(t)`` (a timer, the node) or ``run(t_end)``.
 The blade angle of every member is phi = phi0 - omega t (phi0 = 0 by default: the
 Simulator's Frame(0, 0, omega)).
@@ -40,26 +41,25 @@ from .integrator import _D_MATRIX, _N, ERROR_EXPONENT, MAX_FACTOR, MIN_FACTOR, S
 from .params import ParameterError, Params, SPECS
 from .phases import EDGE_TOL, INTERIOR, STOP_SPEED, TIME_TOL
 
-SLIDING, STUCK, FLIGHT, HELD, LIFTING, CARRIED = range(6)
+SLIDING, STUCK, FLIGHT, HELD, LIFTING, CARRIED, ON_CASING = range(7)
 PHASE_NAMES = (results.SLIDING, results.STUCK, results.FLIGHT, '', results.LIFTING,
-               results.CARRIED)
-# Of stage 2 (core/casing_phases.py) the batch has lifting and carried, on the blade's edge;
-# a member that would go onto the casing wall alone (on_casing: off the blade, or entering
-# the casing from a flight) ends there, in this terminal phase of the batch only.
-REACHED_CASING = 'reached_casing'
+               results.CARRIED, results.ON_CASING)
 
 # Event types of the log, as codes: EVENT_NAMES[code].
 EVENT_NAMES = ('lift_off', 'landing', 'stick', 'at_casing', 'in_hole', 'at_shaft',
-               'under_blade', 'end_time', 'error', 'leave_casing')
+               'under_blade', 'end_time', 'error', 'leave_casing', 'discharge')
 _EV = {name: code for code, name in enumerate(EVENT_NAMES)}
-# Pending events that end a segment: sliding (lift_off, stop, inner edge, casing), flight
-# (landing, under_blade, inner edge, casing), and end_time. 'inner' is at_shaft on a closed
-# blade and in_hole on an open one.
-_LIFT_OFF, _STOP, _INNER, _CASING, _END, _LANDING, _UNDER, _LEAVE, _PAINLEVE = range(9)
-_SLIDING_EVENTS = (_LIFT_OFF, _STOP, _INNER, _CASING)
-_FLIGHT_EVENTS = (_LANDING, _UNDER, _INNER, _CASING)
-_LIFTING_EVENTS = (_STOP, _LIFT_OFF, _LEAVE, _PAINLEVE)  # casing_phases.Lifting, no top
-_TERMINAL = (_INNER, _END, _UNDER)
+# Pending events that end a segment, in the order of the Simulator's lists (ties go to the
+# first): sliding, flight, lifting, the wall alone (casing_phases.OnCasing); and end_time.
+# 'inner' is at_shaft on a closed blade and in_hole on an open one; discharge (z reaching
+# conveyor_height) never crosses without a top (its value is -inf).
+_LIFT_OFF, _STOP, _INNER, _CASING, _END, _LANDING, _UNDER, _LEAVE, _PAINLEVE, _DISCHARGE = \
+    range(10)
+_SLIDING_EVENTS = (_DISCHARGE, _LIFT_OFF, _STOP, _INNER, _CASING)
+_FLIGHT_EVENTS = (_LANDING, _DISCHARGE, _UNDER, _INNER, _CASING)
+_LIFTING_EVENTS = (_DISCHARGE, _STOP, _LIFT_OFF, _LEAVE, _PAINLEVE)
+_WALL_EVENTS = (_LANDING, _DISCHARGE, _UNDER)
+_TERMINAL = (_INNER, _END, _UNDER, _DISCHARGE)
 
 # Parameters whose validity depends on others (checked by building a Params per distinct
 # combination); the rest are checked by range alone, vectorized.
@@ -74,9 +74,9 @@ _B_DENSE = np.array(_c.B, dtype=float)
 _E3_DENSE = np.array(_c.E3, dtype=float)
 _E5_DENSE = np.array(_c.E5, dtype=float)
 _SLIDE_KEYS = ('r', 'p', 'omega', 'friction', 'gravity', 'rtol', 'atol', 'u_inner_edge',
-               'u_max')
+               'u_max', 'conveyor_height')
 _LIFT_KEYS = ('r', 'p', 'outer_radius', 'omega', 'friction', 'f_casing', 'gravity', 'rtol',
-              'atol')
+              'atol', 'conveyor_height')
 
 
 def _interior_weights() -> np.ndarray:
@@ -123,6 +123,12 @@ def _as_slice(idx):
     return idx
 
 
+def _discharge_g(mp, z):
+    """Return the discharge event's value z - conveyor_height (m); -inf without a top."""
+    top = mp.conveyor_height
+    return np.where(top > 0.0, z - top, -np.inf)
+
+
 def _kernel():
     """Return the compiled DOP853 kernel module (imports numba, compiles on first use)."""
     from . import _kernel as kernel
@@ -145,7 +151,8 @@ class Members:
 
     Blade: r (m), p = R tan(beta) (m/rad), inner_radius, outer_radius (m), u_inner_edge (m),
     u_max (m, inf without a casing), rho_max (m, inf without a casing), closed (bool);
-    particle: friction, f_static, f_casing, gravity (m/s^2); omega (rad/s), end_time (s),
+    conveyor_height (m, 0 = none); particle: friction, f_static, f_casing, gravity (m/s^2),
+    mass (kg); omega (rad/s), end_time (s),
     rtol, atol; start: u0 (m), a0 (rad), ud0 (m/s), ad0 (rad/s), z0 = p a0 (m).
 
     """
@@ -158,10 +165,12 @@ class Members:
     u_max: np.ndarray
     rho_max: np.ndarray
     closed: np.ndarray
+    conveyor_height: np.ndarray
     friction: np.ndarray
     f_static: np.ndarray
     f_casing: np.ndarray
     gravity: np.ndarray
+    mass: np.ndarray
     omega: np.ndarray
     end_time: np.ndarray
     rtol: np.ndarray
@@ -194,9 +203,6 @@ def members_from_values(base: Params, values: Mapping[str, Sequence] = None) -> 
     for name in values:
         if name not in flat:
             raise ParameterError(f'unknown parameter {name!r}; known: {", ".join(flat)}')
-    if np.any(np.asarray(values.get('conveyor_height', flat['conveyor_height'])) > 0.0):
-        raise ParameterError('conveyor_height: the batch engine has no discharge at the top '
-                             '(stage 2); give 0')
     n = max([np.size(v) for v in values.values()] + [1])
     cols = {}
     for name in flat:
@@ -263,10 +269,10 @@ def _members(cols: dict, blades, n: int) -> Members:
         u_inner_edge=per_blade(lambda q: q.blade.u_inner_edge),
         u_max=per_blade(lambda q: q.blade.u_max),
         rho_max=np.where(cols['casing'], cols['outer_radius'], np.inf),
-        closed=cols['helicoid_type'] == 'closed',
+        closed=cols['helicoid_type'] == 'closed', conveyor_height=cols['conveyor_height'],
         friction=cols['friction'], f_static=per_blade(lambda q: q.particle.f_static),
         f_casing=per_blade(lambda q: q.particle.f_casing),
-        gravity=cols['gravity'], omega=cols['omega'], end_time=cols['end_time'],
+        gravity=cols['gravity'], mass=cols['mass'], omega=cols['omega'], end_time=cols['end_time'],
         rtol=cols['rtol'], atol=cols['atol'],
         u0=np.sqrt(np.maximum(rho0 * rho0 - r * r, 0.0)),  # Blade.u_of_rho
         a0=cols['start_angle'], ud0=cols['start_u_dot'], ad0=cols['start_alpha_dot'],
@@ -283,7 +289,8 @@ class BatchResult:
     ``phase`` (n,): each member's phase at the end (results.MOVING_PHASES or
     TERMINAL_PHASES); ``t_final`` (n,): when it ended (its terminal event, or t_end);
     ``events``: a dict of equal-length arrays ``member``, ``type`` (names), ``t`` (s), ``x``,
-    ``y``, ``z`` (m) in order of occurrence per member.
+    ``y``, ``z`` (m), ``energy_lost`` (J: the kinetic energy an impact takes, at at_casing
+    and landing; 0 for the other events) in order of occurrence per member.
 
     """
 
@@ -353,7 +360,7 @@ class Batch:
         self.y = np.zeros((4, n))
         self.f = np.zeros((4, n))
         self.h_abs = np.zeros(n)
-        self.g = np.zeros((4, n))
+        self.g = np.zeros((len(_SLIDING_EVENTS), n))
         self.has_step = np.zeros(n, dtype=bool)
         self.step_t = np.zeros((2, n))
         self.step_y = np.zeros((2, 4, n))
@@ -366,7 +373,9 @@ class Batch:
         self.a_end = np.zeros(n)
         self.h_flight = np.zeros(n)
         self.s1 = np.ones(n)  # lifting: the sign of alpha' that the blade friction opposes
-        self._log = []  # (members, codes, t, x, y, z) arrays, in order
+        self._log = []  # (members, codes, t, x, y, z, energy lost) arrays, in order
+        from .batch_casing import CasingWall  # stage 2 off the blade (it imports this module)
+        self.wall = CasingWall(self)
         self._start(np.arange(n), 0.0, self._start_states(np.arange(n)))
 
     # Public interface.
@@ -395,7 +404,7 @@ class Batch:
             if has.any():
                 self._handle(np.flatnonzero(has))
             for phase, step in ((SLIDING, self._slide), (FLIGHT, self._fly_step),
-                                (LIFTING, self._lift)):
+                                (LIFTING, self._lift), (ON_CASING, self.wall.step)):
                 idx = np.flatnonzero(need & ~has & (self.phase == phase))
                 # In blocks, so that a step's stages (16 x 4 doubles a member) stay in cache.
                 for start in range(0, idx.size, BLOCK):
@@ -414,7 +423,7 @@ class Batch:
         """Return the absolute position (m) of every member, shape (3, n), at t (s; now)."""
         t = self.t if t is None else t
         out = self.held_pos.copy()
-        for phase in (SLIDING, STUCK, FLIGHT, LIFTING, CARRIED):
+        for phase in (SLIDING, STUCK, FLIGHT, LIFTING, CARRIED, ON_CASING):
             idx = np.flatnonzero(self.phase == phase)
             if idx.size:
                 out[:, idx] = self._position(idx, phase, np.full(idx.size, t))
@@ -440,13 +449,13 @@ class Batch:
     def events(self) -> dict:
         """Return every event so far, grouped by member in order (see BatchResult)."""
         if not self._log:
-            cols = [np.zeros(0, dtype=int), np.zeros(0, dtype=int)] + [np.zeros(0)] * 4
+            cols = [np.zeros(0, dtype=int), np.zeros(0, dtype=int)] + [np.zeros(0)] * 5
         else:
             cols = [np.concatenate(c) for c in zip(*self._log)]
         order = np.argsort(cols[0], kind='stable')
-        member, code, t, x, y, z = (c[order] for c in cols)
+        member, code, t, x, y, z, lost = (c[order] for c in cols)
         return {'member': member, 'type': np.array(EVENT_NAMES, dtype=object)[code],
-                't': t, 'x': x, 'y': y, 'z': z}
+                't': t, 'x': x, 'y': y, 'z': z, 'energy_lost': lost}
 
     def refeed(self, idx: np.ndarray, start_angle: np.ndarray) -> None:
         """Restart members idx from their start with new start angles (rad), at ``self.t``."""
@@ -548,12 +557,8 @@ class Batch:
         lift = ~carried & ~wall
         if carried.any():
             self._start_stuck(idx[carried], t[carried], y[:, carried], CARRIED)
-        if wall.any():  # onto the casing wall alone: not in the batch
-            j = idx[wall]
-            pos = self._position_on_blade(self.mp[j], t[wall], y[:, wall])
-            self._record(j, _EV['lift_off'], t[wall], pos)
-            self._hold(j, np.full(j.size, _CASING), t[wall], y[:, wall], SLIDING,
-                       record=False)
+        if wall.any():  # onto the casing wall alone (batch_casing.py)
+            self.wall.leave_edge(idx[wall], t[wall], y[:, wall])
         if lift.any():
             self._start_lifting(idx[lift], t[lift], y[:, lift], s1[lift])
 
@@ -596,25 +601,36 @@ class Batch:
         kind, t, y = self.pending[idx], self.pend_t[idx], self.pend_y[:, idx]
         self.pending[idx] = -1
         phase = self.phase[idx]
-        term = np.isin(kind, _TERMINAL) | ((kind == _CASING) & (phase == FLIGHT))
+        term = np.isin(kind, _TERMINAL)
         if term.any():
             self._hold(idx[term], kind[term], t[term], y[:, term])
         entry = (kind == _CASING) & (phase == SLIDING)
         if entry.any():  # Simulator._reach_casing from the blade
             j = idx[entry]
             mp = self.mp[j]
-            self._record(j, _EV['at_casing'], t[entry],
-                         self._position_on_blade(mp, t[entry], y[:, entry]))
+            lost = self.m.mass[j] * casing.entry_energy_lost(mp, y[2, entry])
             a_dot = casing.entry_alpha_dot(mp, y[2, entry], y[3, entry])
+            at = np.array((mp.u_max, y[1, entry], 0.0 * a_dot, a_dot))
+            self._record(j, _EV['at_casing'], t[entry],
+                         self._position_on_blade(mp, t[entry], at), lost)
             self._enter_edge(j, t[entry], y[1, entry], a_dot)
+        # Stage 2 off the blade (batch_casing.py): from a flight into the casing, off the
+        # edge (N1 < 0), and back onto the edge from the wall.
+        into = (kind == _CASING) & (phase == FLIGHT)
+        if into.any():
+            self.wall.enter_from_flight(idx[into], t[into], y[:, into])
         edge = phase == LIFTING
-        off = edge & np.isin(kind, (_LIFT_OFF, _LEAVE))
-        if off.any():  # onto the wall alone, or the guard leave_casing: not in the batch
-            j = idx[off]
-            pos = self._position_on_blade(self.mp[j], t[off], y[:, off])
-            codes = np.where(kind[off] == _LEAVE, _EV['leave_casing'], _EV['lift_off'])
-            self._record(j, codes, t[off], pos)
-            self._hold(j, np.full(j.size, _CASING), t[off], y[:, off], SLIDING, record=False)
+        off = edge & (kind == _LIFT_OFF)
+        if off.any():
+            self.wall.leave_edge(idx[off], t[off], y[:, off])
+        back = (phase == ON_CASING) & (kind == _LANDING)
+        if back.any():
+            self.wall.land(idx[back], t[back], y[:, back])
+        leave = edge & (kind == _LEAVE)
+        if leave.any():  # the guard: N2 < 0 cannot come first (casing.py), as the Simulator
+            self._start_sliding(idx[leave], t[leave], y[:, leave])
+            self._record(idx[leave], _EV['leave_casing'], t[leave],
+                         self._position_on_blade(self.mp[idx[leave]], t[leave], y[:, leave]))
         paradox = edge & (kind == _PAINLEVE)
         if paradox.any():
             self._fail(idx[paradox], t[paradox], y[:, paradox])
@@ -624,10 +640,11 @@ class Batch:
         lift = (kind == _LIFT_OFF) & ~edge
         if lift.any():
             self._start_flight(idx[lift], t[lift], y[:, lift])
-        land = kind == _LANDING
+        land = (kind == _LANDING) & (phase == FLIGHT)
         if land.any():
             pos = self._position(idx[land], FLIGHT, t[land])
-            self._record(idx[land], _EV['landing'], t[land], pos)
+            lost = self._landing_loss(idx[land], t[land], pos, y[:, land])
+            self._record(idx[land], _EV['landing'], t[land], pos, lost)
             self._enter_contact(idx[land], t[land], y[:, land])
         stop = (kind == _STOP) & ~edge
         if stop.any():
@@ -639,19 +656,21 @@ class Batch:
         """End the members' runs at a terminal event; hold their positions from then on."""
         pos = np.empty((3, idx.size))
         now = self.phase[idx] if phase_now is None else np.full(idx.size, phase_now)
-        for phase in (SLIDING, STUCK, FLIGHT, LIFTING, CARRIED):
+        for phase in (SLIDING, STUCK, FLIGHT, LIFTING, CARRIED, ON_CASING):
             sel = now == phase
             if sel.any():
                 if phase == FLIGHT:
                     pos[:, sel] = self._position(idx[sel], FLIGHT, t[sel])
+                elif phase == ON_CASING:
+                    pos[:, sel] = self.wall.position_of(idx[sel], y[:, sel])
                 else:
                     pos[:, sel] = self._position_on_blade(self.mp[idx[sel]], t[sel], y[:, sel])
         names = np.full(idx.size, results.ENDED, dtype=object)
-        names[kind == _CASING] = REACHED_CASING
         names[kind == _UNDER] = results.UNDER_BLADE
+        names[kind == _DISCHARGE] = results.DISCHARGED
         inner = kind == _INNER
         names[inner] = np.where(self.m.closed[idx[inner]], results.AT_SHAFT, results.IN_HOLE)
-        event = {_END: 'end_time', _CASING: 'at_casing'}
+        event = {_END: 'end_time', _DISCHARGE: 'discharge'}
         pairs = zip(kind.tolist(), names.tolist())
         codes = np.array([_EV[event.get(k, name)] for k, name in pairs])
         self.phase[idx] = HELD
@@ -661,17 +680,30 @@ class Batch:
         if record:
             self._record(idx, codes, t, pos)
 
-    def _record(self, idx, code, t, pos):
+    def _landing_loss(self, idx, t, pos, y):
+        """Return the energy (J) of the normal relative velocity lost landing (Simulator._land)."""
+        mp = self.mp[idx]
+        vel = self._flight_velocity(idx, t)
+        bx, by, _ = geometry.blade_velocity(mp.omega, pos[0], pos[1])
+        normal = geometry.unit_normal(mp, self.phi0 - mp.omega * t, y[0], y[1])
+        v_n = (vel[0] - bx) * normal[0] + (vel[1] - by) * normal[1] + vel[2] * normal[2]
+        return 0.5 * self.m.mass[idx] * v_n * v_n
+
+    def _record(self, idx, code, t, pos, energy=0.0):
+        """Log events of members idx at times t (s), positions pos (m), energy lost (J)."""
         if not self.keep_events:
             return
         code = np.broadcast_to(np.asarray(code), idx.shape).astype(int)
+        energy = np.broadcast_to(np.asarray(energy, dtype=float), idx.shape).copy()
         self._log.append((idx.copy(), code, np.asarray(t, dtype=float).copy(),
-                          pos[0].copy(), pos[1].copy(), pos[2].copy()))
+                          pos[0].copy(), pos[1].copy(), pos[2].copy(), energy))
 
     def _fail(self, idx, why_t, y=None):
         """End the members' runs in phase error (step size underflow, Painleve's paradox)."""
         if y is None:
             pos = self._position_on_blade(self.mp[idx], self.t_end[idx], self.y[:, idx])
+            wall = self.phase[idx] == ON_CASING
+            pos[:, wall] = self.wall.position_of(idx[wall], self.y[:, idx[wall]])
         else:
             pos = self._position_on_blade(self.mp[idx], why_t, y)
         self.phase[idx] = HELD
@@ -687,8 +719,9 @@ class Batch:
         return dynamics.sliding_rhs_array(y, mp, mp.omega, mp.friction, mp.gravity)
 
     def _sliding_g(self, mp, y):
-        """Values of the sliding events (phases.Sliding._events), shape (4, n)."""
-        return np.array((dynamics.normal_force_per_mass(y, mp, mp.omega, mp.gravity),
+        """Values of the sliding events (_SLIDING_EVENTS), shape (5, n)."""
+        return np.array((_discharge_g(mp, mp.p * y[1]),
+                         dynamics.normal_force_per_mass(y, mp, mp.omega, mp.gravity),
                          dynamics.relative_speed(mp, y) - STOP_SPEED,
                          y[0] - (mp.u_inner_edge - EDGE_TOL),
                          y[0] - mp.u_max))
@@ -810,11 +843,11 @@ class Batch:
 
     @staticmethod
     def _lifting_g(mp, y):
-        """Values of the lifting events (s1 alpha', N1/m, N2/m, Painleve margin), (4, n)."""
+        """Values of the lifting events (_LIFTING_EVENTS), shape (5, n)."""
         _, n1, n2 = casing.contact_forces(y[3], mp, mp.omega, mp.friction, mp.f_casing,
                                           mp.gravity, mp.s1)
         margin = casing.painleve_margin(y[3], mp, mp.omega, mp.f_casing)
-        return np.array((mp.s1 * y[3], n1, n2, margin))
+        return np.array((_discharge_g(mp, mp.p * y[1]), mp.s1 * y[3], n1, n2, margin))
 
     def _lift_sub(self, idx):
         where = _as_slice(idx)
@@ -822,13 +855,19 @@ class Batch:
         sub.s1 = self.s1[where]
         return sub
 
-    def _lift_attempt(self, mp, y, f, h, stages):
-        """Try a step h (s) of the lifting equation: integrator.Dop853._try, _error_norm."""
+    def _lift_attempt(self, mp, y, f, h, stages, rhs=None):
+        """
+        Try a step h (s) of the lifting equation: integrator.Dop853._try, _error_norm.
+
+        rhs(mp, y), default the lifting equation, may be another (the casing wall's).
+
+        """
+        rhs = rhs or self._lift_rhs
         stages[0] = f
         for s in range(1, _N):
-            stages[s] = self._lift_rhs(mp, y + h * np.tensordot(_A_DENSE[s, :s], stages[:s], 1))
+            stages[s] = rhs(mp, y + h * np.tensordot(_A_DENSE[s, :s], stages[:s], 1))
         y_new = y + h * np.tensordot(_B_DENSE, stages[:_N], 1)
-        stages[_N] = self._lift_rhs(mp, y_new)
+        stages[_N] = rhs(mp, y_new)
         scale = mp.atol + _pymax(np.abs(y), np.abs(y_new)) * mp.rtol
         e5 = _sum4((np.tensordot(_E5_DENSE, stages[:_N + 1], 1) / scale) ** 2)
         e3 = _sum4((np.tensordot(_E3_DENSE, stages[:_N + 1], 1) / scale) ** 2)
@@ -838,27 +877,40 @@ class Batch:
 
     def _lift(self, idx):
         """One accepted step for each lifting member idx, then its events (Lifting.step)."""
-        step = self._accepted_step(idx, self._lift_sub(idx), self._lift_attempt)
+        self._numpy_step(idx, self._lift_sub(idx), self._lift_rhs, _LIFTING_EVENTS,
+                         lambda mp, members, t, y: self._lifting_g(mp, y))
+
+    def _numpy_step(self, idx, mp, rhs, kinds, values):
+        """
+        One accepted DOP853 step of y' = rhs(mp, y) in numpy for members idx, then its events.
+
+        Lifting's, and the casing wall's (batch_casing.py). values(mp, members, t, y) gives
+        the values (event, n) of the events ``kinds`` of those members at times t, states y.
+
+        """
+        step = self._accepted_step(
+            idx, mp, lambda q, y, f, h, st: self._lift_attempt(q, y, f, h, st, rhs))
         if step is None:
             return
         idx, t_old, t_new, h, y_old, y_new, f_old, stages, mp = step
         for s in range(_N + 1, _N_ALL):
-            stages[s] = self._lift_rhs(
-                mp, y_old + h * np.tensordot(_A_DENSE[s, :s], stages[:s], 1))
+            stages[s] = rhs(mp, y_old + h * np.tensordot(_A_DENSE[s, :s], stages[:s], 1))
         coeffs = np.empty((7,) + y_old.shape)
         _kernel().interpolant(np.ascontiguousarray(y_old), np.ascontiguousarray(y_new),
                               np.ascontiguousarray(f_old), np.ascontiguousarray(stages[_N]),
                               h, stages, _D_MATRIX, coeffs)
         dense = self._keep_step(idx, t_old, t_new, y_old, y_new, stages[_N], coeffs)
         inside = np.tensordot(_INTERIOR_WEIGHTS, coeffs, 1) + y_old
-        g = np.empty((4, len(INTERIOR) + 1, idx.size))
-        g[:, 0] = self.g[:, idx]
-        for k in range(len(INTERIOR)):
-            g[:, k + 1] = self._lifting_g(mp, inside[k] if k < len(INTERIOR) - 1 else y_new)
+        rows = len(kinds)
+        g = np.empty((rows, len(INTERIOR) + 1, idx.size))
+        g[:, 0] = self.g[:rows, idx]
         times = np.array([t_old + frac * h for frac in INTERIOR] + [t_new])
-        self._first_events(idx, g, times, dense, _LIFTING_EVENTS,
-                           lambda s, j: self._lifting_g(mp[j], dense.at(s, j)))
-        self.g[:, idx] = g[:, -1]
+        for k in range(len(INTERIOR)):
+            g[:, k + 1] = values(mp, idx, times[k + 1],
+                                 inside[k] if k < len(INTERIOR) - 1 else y_new)
+        self._first_events(idx, g, times, dense, kinds,
+                           lambda s, j: values(mp[j], idx[j], s, dense.at(s, j)))
+        self.g[:rows, idx] = g[:, -1]
 
     def _sub(self, idx):
         """Return the sliding members' parameters for members idx (all: no copy)."""
@@ -882,14 +934,20 @@ class Batch:
         """Find the first event crossing at the interior points of each member's step."""
         n = idx.size
         times = np.array([t_old + frac * h for frac in INTERIOR] + [dense.t_new])
-        g = np.empty((4, len(INTERIOR) + 1, n))
+        g = np.empty((5, len(INTERIOR) + 1, n))
         g[:, 0] = self.g[:, idx]
         inside = np.empty((4, len(INTERIOR), n))
         _kernel().sliding_events(
             np.ascontiguousarray(dense.y_old), np.ascontiguousarray(dense.y_new),
             dense.coeffs, _INTERIOR_WEIGHTS, mp.r, mp.p, mp.omega, mp.gravity,
             mp.u_inner_edge - EDGE_TOL, mp.u_max, STOP_SPEED, inside)
-        g[:, 1:] = inside
+        g[1:, 1:] = inside
+        g[0, 1:] = -np.inf
+        top = np.flatnonzero(mp.conveyor_height > 0.0)
+        if top.size:  # discharge: z = p alpha at the same points (numpy, members with a top)
+            for k, t in enumerate(times[1:], 1):
+                z = mp.p[top] * dense.at(t[top], top)[1]
+                g[0, k, top] = _discharge_g(mp[top], z)
         self.g[:, idx] = g[:, -1]
         self._first_events(idx, g, times, dense, _SLIDING_EVENTS,
                            lambda s, j: self._sliding_g(mp[j], dense.at(s, j)))
@@ -928,7 +986,7 @@ class Batch:
         """Tell which events cross zero in their direction (phases.EdgeEvent.crossed)."""
         out = np.empty((len(kinds),) + g_old.shape[1:], dtype=bool)
         for e, kind in enumerate(kinds):
-            direction = +1.0 if kind in (_CASING, _UNDER) else -1.0
+            direction = +1.0 if kind in (_CASING, _UNDER, _DISCHARGE) else -1.0
             a, b = -direction * g_old[e], -direction * g_new[e]
             strict = kind in (_STOP, _LANDING)
             out[e] = (a > 0.0) & (b <= 0.0) if strict else (a >= 0.0) & (b < 0.0)
@@ -958,18 +1016,19 @@ class Batch:
     # Flight.
 
     def _probe(self, idx, t, a_near):
-        """Return (gap (m), rho (m), u, a) below members idx at times t (phases.Flight)."""
+        """Return (gap (m), rho (m), u, a, z (m)) below members idx at t (phases.Flight)."""
         mp = self.mp[idx]
         x, y, z = self._flight_position(idx, t)
         u, a = geometry.blade_coordinates(mp, self.phi0 - mp.omega * t, x, y, a_near)
-        return np.array((z - mp.p * a, np.hypot(x, y), u, a))
+        return np.array((z - mp.p * a, np.hypot(x, y), u, a, z))
 
     @staticmethod
     def _flight_g(mp, q):
-        """Values of the flight events: landing, under_blade, inner edge, casing, (4, n)."""
+        """Values of the flight events (_FLIGHT_EVENTS), shape (5, n)."""
         under = np.where(mp.p > 0.0, 2.0 * math.pi * mp.p, np.inf)
         inner = np.where(mp.inner_radius > 0.0, mp.inner_radius, -np.inf)
-        return np.array((q[0], q[0] - under, q[1] - inner, q[1] - mp.rho_max))
+        return np.array((q[0], _discharge_g(mp, q[4]), q[0] - under, q[1] - inner,
+                         q[1] - mp.rho_max))
 
     def _flight_position(self, idx, t):
         tau = t - self.t_fly[idx]
@@ -1036,7 +1095,7 @@ class Batch:
         if phase == FLIGHT:
             return self._flight_position(idx, t)
         y = self.y[:, idx].copy()
-        if phase in (SLIDING, LIFTING):
+        if phase in (SLIDING, LIFTING, ON_CASING):
             stepped = self.has_step[idx]
             if stepped.any():
                 j = np.flatnonzero(stepped)
@@ -1044,6 +1103,8 @@ class Batch:
                 dense = _Dense(self.step_t[0, k], self.step_t[1, k], self.step_y[0][:, k],
                                self.step_y[1][:, k], self.coeffs[:, :, k])
                 y[:, j] = dense(t[j])
+        if phase == ON_CASING:
+            return self.wall.position_of(idx, y)
         return self._position_on_blade(self.mp[idx], t, y)
 
 
