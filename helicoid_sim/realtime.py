@@ -118,12 +118,14 @@ class Ticker:
 
     """
 
-    def __init__(self, period_ns: int, tick, max_lag_periods: int = 10, name: str = 'ticker'):
+    def __init__(self, period_ns: int, tick, max_lag_periods: int = 10, name: str = 'ticker',
+                 clock=time.monotonic_ns):
         import threading
         if period_ns <= 0:
             raise ValueError(f'period must be positive, got {period_ns} ns')
         self._period = int(period_ns)
         self._tick = tick
+        self._clock = clock  # the steady clock, ns (a test may give another)
         self._max_lag = int(max_lag_periods)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
@@ -141,9 +143,9 @@ class Ticker:
             self._thread.join(timeout)
 
     def _run(self) -> None:
-        next_ns = time.monotonic_ns()
+        next_ns = self._clock()
         while not self._stop.is_set():
-            now = time.monotonic_ns()
+            now = self._clock()
             if now < next_ns:
                 self._stop.wait((next_ns - now) / 1e9)
                 continue
@@ -151,7 +153,7 @@ class Ticker:
             if self._tick() is False:
                 return
             next_ns += self._period
-            behind = time.monotonic_ns() - next_ns
+            behind = self._clock() - next_ns
             if behind > self._max_lag * self._period:
                 missed = behind // self._period + 1
                 self.skipped += missed

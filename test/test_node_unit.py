@@ -53,24 +53,42 @@ def test_pause_stops_time_and_resume_carries_on_from_there():
 
 
 def test_the_ticker_keeps_its_rate_against_absolute_deadlines():
+    # On a clock of the test's own, calls that take up to 1.2 periods (seeded; 0.85 on
+    # average with the loop's cost) must neither drift nor come early: call k is at or after
+    # deadline k and never more than max_lag periods behind it (a loop that slept a period
+    # after each call would fall 0.85 periods further behind with every call). One call
+    # that stalls 20 periods skips the deadlines it missed.
+    import random
     import threading
-    import time
+    period = 1_000_000
+    clock = {'now': 0}
+    rng = random.Random(7)
+    times, skipped_before = [], []
     done = threading.Event()
-    times = []
+
+    def read_clock():
+        clock['now'] += period // 8  # the loop's own cost, and what lets a wait end
+        return clock['now']
 
     def tick():
-        times.append(time.monotonic_ns())
-        if len(times) == 200:
+        times.append(clock['now'])
+        skipped_before.append(ticker.skipped)
+        clock['now'] += int(rng.uniform(0.0, 1.2) * period) if len(times) != 100 \
+            else 20 * period  # one stall beyond max_lag_periods
+        if len(times) == 300:
             done.set()
             return False
         return True
 
-    ticker = Ticker(2_000_000, tick)  # 500 Hz
+    ticker = Ticker(period, tick, max_lag_periods=10, clock=read_clock)
     ticker.start()
-    assert done.wait(10.0)
+    assert done.wait(30.0)
     ticker.stop()
-    span = (times[-1] - times[0]) / 1e9
-    assert abs(span - 199 * 0.002) < 0.02, span  # no drift: 199 periods, late calls or not
+    assert ticker.skipped > 0 and skipped_before[-1] == ticker.skipped
+    # Call k is due at first + (k + deadlines skipped so far) periods: its lateness.
+    late = [t - (k + skips) * period for k, (t, skips) in enumerate(zip(times, skipped_before))]
+    first = times[0] - period // 8  # the first deadline: the clock read before the first call
+    assert min(late) >= first and max(late) < first + 12 * period, (min(late), max(late))
 
 
 def test_the_ticker_skips_deadlines_it_cannot_keep():
