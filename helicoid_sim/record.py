@@ -114,8 +114,13 @@ def make_recorder(writer, topics: Dict[str, Tuple[str, str]], **node_kwargs):
     clock = node.get_clock()
 
     def writer_of(topic):
+        first = [True]
+
         def write(data: bytes) -> None:
             writer.write(topic, clock.now().nanoseconds, data)
+            if first[0]:  # discovery can take seconds: say when a topic's data arrives
+                first[0] = False
+                node.get_logger().info(f'receiving {topic}')
         return write
 
     for topic, (type_name, kind) in topics.items():

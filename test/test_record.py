@@ -48,6 +48,11 @@ def output_of(process) -> str:
         return f.read()
 
 
+def wait_for_line(process, text: str, timeout: float = 30.0) -> bool:
+    """Wait until the recorder's output holds text; False after timeout (s)."""
+    return harness.wait_until(lambda: text in output_of(process), timeout=timeout)
+
+
 @pytest.fixture(scope='module')
 def bags(env, tmp_path_factory):
     """Record a running node with two recorders; stop one by SIGINT, one by SIGTERM."""
@@ -72,6 +77,9 @@ def bags(env, tmp_path_factory):
                        for topic in node_topics())
 
         assert tester.spin_until(subscribed, timeout=30.0), 'the recorders never subscribed'
+        # The graph shows a subscription before the node's publisher has matched it.
+        for process in recorders.values():
+            assert wait_for_line(process, 'receiving /pose'), output_of(process)
         tester.wait_for_messages('/pose', 300, timeout=20.0)
         results = {}
         for sig, process in recorders.items():
@@ -233,6 +241,9 @@ def test_a_namespaced_node_and_a_choice_of_topics(env, tmp_path):
                        for topic in ('/conveyor1/pose', '/conveyor1/markers'))
 
         assert tester.spin_until(subscribed, timeout=30.0), output_of(recorder)
+        # The graph shows a subscription before the node's publisher has matched it.
+        for topic in ('/conveyor1/pose', '/conveyor1/markers'):
+            assert wait_for_line(recorder, f'receiving {topic}'), output_of(recorder)
         tester.wait_for_messages('/conveyor1/pose', 100, timeout=20.0)
         recorder.send_signal(signal.SIGINT)
         assert recorder.wait(timeout=10.0) == 0, output_of(recorder)
