@@ -2,13 +2,13 @@
 ``record``: a rosbag2 bag of the node's topics where ``ros2 bag record`` is not installed.
 
 Run it with ``ros2 run helicoid_sim record -o run1`` (or install/.../lib/helicoid_sim/record).
-It subscribes to every topic of sim_node (helicoid_sim/topics.py) and /clock, with the QoS the
-node offers (as ros2 bag record adapts its requests to the publishers), and writes each message
-as received, serialized, with its receive time, into a new bag directory: MCAP storage,
-metadata version 9, as Jazzy's ros2 bag record does. Ctrl-C (SIGINT) or SIGTERM stops it with
-every received message on disk and metadata.yaml written, exit code 0. Bad input (an existing
-output directory, an unknown topic) is one line on stderr and exit code 2, before anything is
-written.
+It subscribes to every topic of sim_node (helicoid_sim/topics.py) and /clock once it is
+advertised, with the QoS its publishers offer (as ros2 bag record adapts its requests to
+them), and writes each message as received, serialized, with its receive time, into a new
+bag directory: MCAP storage, metadata version 9, as Jazzy's ros2 bag record does. Ctrl-C
+(SIGINT) or SIGTERM stops it with every received message on disk and metadata.yaml written,
+exit code 0. Bad input (an existing output directory, an unknown topic) is one line on stderr
+and exit code 2, before anything is written.
 
 """
 
@@ -87,40 +87,71 @@ def default_output() -> str:
     return datetime.datetime.now().strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
 
 
-def subscription_qos(kind: str):
+def subscription_qos(kind: str, offers=()):
     """
-    Return the QoS the recorder requests for a QoS kind of topics.py.
+    Return the QoS the recorder requests for a topic of a QoS kind of topics.py.
 
-    As ros2 bag record does when every publisher offers the same: reliable, and transient
-    local where the publisher is (latched markers: the last one is received at once). The
-    state topics get a deeper queue than the publisher's 10 so that a busy recorder loses
-    nothing.
+    As ros2 bag record does (rosbag2_transport's adapt_request_to_offers), from the QoS
+    profiles ``offers`` of the publishers found on the topic: reliable if every one is
+    reliable, else best effort (a reliable request matches no best-effort publisher: the
+    node's ``qos_overrides./pose.publisher.reliability:=best_effort``); transient local if
+    every one is transient local (latched markers: the last one is received at once), else
+    volatile. With no offer, what the node offers for that kind. The state topics get a
+    deeper queue than the publisher's 10 so that a busy recorder loses nothing.
 
     """
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     from helicoid_sim.topics import LATCHED
     latched = kind == LATCHED
+    offers = list(offers)
+    reliable = all(o.reliability == ReliabilityPolicy.RELIABLE for o in offers)
+    transient = (all(o.durability == DurabilityPolicy.TRANSIENT_LOCAL for o in offers)
+                 if offers else latched)
     return QoSProfile(
-        reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-        depth=1 if latched else 1000,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        history=HistoryPolicy.KEEP_LAST, depth=1 if latched else 1000,
+        durability=(DurabilityPolicy.TRANSIENT_LOCAL if transient
+                    else DurabilityPolicy.VOLATILE))
+
+
+DISCOVERY_PERIOD = 0.1  # s: how often topics not yet advertised are looked for (rosbag2's)
 
 
 def make_recorder(writer, topics: Dict[str, Tuple[str, str]], **node_kwargs):
-    """Return an rclpy node that writes every message of topics, raw, at its receive time."""
+    """
+    Return an rclpy node that writes every message of topics, raw, at its receive time.
+
+    Like ros2 bag record, it subscribes to a topic once a publisher of it is discovered
+    (looked for every DISCOVERY_PERIOD s), with the QoS adapted to what is offered
+    (``subscription_qos``), so it can start before the node.
+
+    """
     from rclpy.node import Node
     from helicoid_sim.topics import message_class
     node = Node('helicoid_sim_record', **node_kwargs)
     clock = node.get_clock()
+    waiting = dict(topics)
 
     def writer_of(topic):
         def write(data: bytes) -> None:
             writer.write(topic, clock.now().nanoseconds, data)
         return write
 
-    for topic, (type_name, kind) in topics.items():
-        node.create_subscription(message_class(type_name), topic, writer_of(topic),
-                                 subscription_qos(kind), raw=True)
+    def subscribe_advertised():
+        for topic, (type_name, kind) in list(waiting.items()):
+            offers = [info.qos_profile for info in node.get_publishers_info_by_topic(topic)]
+            if not offers:
+                continue
+            qos = subscription_qos(kind, offers)
+            node.create_subscription(message_class(type_name), topic, writer_of(topic), qos,
+                                     raw=True)
+            del waiting[topic]
+            node.get_logger().debug(f'subscribed to {topic}')
+        if not waiting:
+            timer.cancel()
+
+    timer = node.create_timer(DISCOVERY_PERIOD, subscribe_advertised)
+    subscribe_advertised()
     return node
 
 

@@ -248,3 +248,70 @@ def test_a_namespaced_node_and_a_choice_of_topics(env, tmp_path):
     harness.assert_poses_match_offline([m for *_, m in messages['/conveyor1/pose']], {})
     with pytest.raises(BagError, match='no complete state'):
         read_columns(tmp_path / 'ns_bag')
+
+
+def test_the_requested_qos_adapts_to_the_offers_as_rosbag2_does():
+    from rclpy.qos import DurabilityPolicy as D, QoSProfile, ReliabilityPolicy as R
+    from helicoid_sim.record import subscription_qos
+    from helicoid_sim.topics import LATCHED, STATE
+
+    def offer(reliability, durability):
+        return QoSProfile(depth=10, reliability=reliability, durability=durability)
+
+    def asked(kind, *offers):
+        qos = subscription_qos(kind, offers)
+        return qos.reliability, qos.durability
+
+    assert asked(STATE) == (R.RELIABLE, D.VOLATILE)
+    assert asked(LATCHED) == (R.RELIABLE, D.TRANSIENT_LOCAL)
+    assert asked(STATE, offer(R.RELIABLE, D.VOLATILE)) == (R.RELIABLE, D.VOLATILE)
+    assert asked(STATE, offer(R.BEST_EFFORT, D.VOLATILE)) == (R.BEST_EFFORT, D.VOLATILE)
+    assert asked(LATCHED, offer(R.RELIABLE, D.TRANSIENT_LOCAL)) == (R.RELIABLE,
+                                                                    D.TRANSIENT_LOCAL)
+    # Some, but not all, publishers reliable or transient local: what matches them all.
+    assert asked(LATCHED, offer(R.RELIABLE, D.TRANSIENT_LOCAL),
+                 offer(R.BEST_EFFORT, D.VOLATILE)) == (R.BEST_EFFORT, D.VOLATILE)
+    assert subscription_qos(STATE).depth == 1000 and subscription_qos(LATCHED).depth == 1
+
+
+def test_a_recorder_started_first_waits_for_the_node_and_adapts_to_a_best_effort_pose(
+        env, tmp_path):
+    # As ros2 bag record: topics are subscribed as they appear, with the offered QoS. In a
+    # namespace of its own: the module's other node (reliable) may still be running.
+    recorder = start_recorder(env, tmp_path / 'be_bag', tmp_path, '--namespace', '/be',
+                              '--topics', 'pose', 'velocity', 'markers')
+    node = tester = None
+    try:
+        assert harness.wait_until(lambda: 'recording 3 topics' in output_of(recorder),
+                                  timeout=20.0), output_of(recorder)
+        node = harness.NodeProcess(
+            harness.find_executable(env), env,
+            ['-r', '__ns:=/be', '-p', 'qos_overrides./pose.publisher.reliability:=best_effort',
+             '-p', 'publish_clock:=false'], tmp_path)
+        tester = harness.Tester(namespace='/be')
+
+        def subscribed():
+            return all(any(info.node_name == 'helicoid_sim_record' for info in
+                           tester.node.get_subscriptions_info_by_topic(topic))
+                       for topic in ('/be/pose', '/be/velocity', '/be/markers'))
+
+        assert tester.spin_until(subscribed, timeout=30.0), output_of(recorder)
+        tester.wait_for_messages('/be/velocity', 200, timeout=20.0)
+        recorder.send_signal(signal.SIGINT)
+        assert recorder.wait(timeout=10.0) == 0, output_of(recorder)
+    finally:
+        if recorder.poll() is None:
+            recorder.kill()
+        if tester is not None:
+            tester.close()
+        if node is not None:
+            node.kill()
+    output = output_of(recorder)
+    assert 'WARN' not in output and 'incompatible' not in output, output
+    messages = read_bag(tmp_path / 'be_bag')
+    poses, velocities = messages['/be/pose'], messages['/be/velocity']
+    assert len(velocities) >= 150
+    # Best effort on one machine loses little or nothing; a reliable request gets nothing.
+    assert len(poses) >= 0.9 * len(velocities), (len(poses), len(velocities))
+    assert len(messages['/be/markers']) >= 1
+    harness.assert_poses_match_offline([m for *_, m in poses], {})
