@@ -52,6 +52,13 @@ SPECIAL = [
      'omega': 6.384720713909857, 'friction': 0.08500964095900576,
      'casing_friction': 0.8643755631011325, 'start_radius': 0.1,
      'start_alpha_dot': -35.40858895451008, 'end_time': 0.3},
+    # Lifting with a frictionless casing: alpha'' is constant, the error estimate is rounding
+    # alone and sets the step sizes; the top is met between the samples of a longer step.
+    {'helicoid_type': 'open', 'inner_radius': 0.03, 'helix_angle_deg': 11.819967593715393,
+     'omega': 12.014264400818156, 'friction': 0.6273562074727244,
+     'static_friction': 1.1214285179089054, 'casing_friction': 0.0,
+     'start_angle': -0.40855303284879874, 'start_radius': 0.1,
+     'start_alpha_dot': 12.00002786857636, 'conveyor_height': 0.009928435418433232},
 ]
 STAGE_2_KINDS = {  # (phase before, event, phase after) met in stage 2
     ('sliding', 'at_casing', 'lifting'), ('flight', 'at_casing', 'on_casing'),

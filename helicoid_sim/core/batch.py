@@ -140,6 +140,20 @@ def _sum4(q):
     return ((q[0] + q[1]) + q[2]) + q[3]
 
 
+def _combine(row, stages):
+    """
+    Return sum_j row[j] stages[j] over the non-zero row[j], in order (integrator._combine).
+
+    In that order, not as a BLAS dot product: where the error estimate is rounding alone
+    (a right-hand side constant along a step), its rounding sets the next step's size.
+
+    """
+    out = 0.0
+    for j in np.flatnonzero(row):
+        out = out + row[j] * stages[j]
+    return out
+
+
 def _rms(v):
     return np.sqrt(_sum4(v * v) / 4.0)
 
@@ -865,12 +879,12 @@ class Batch:
         rhs = rhs or self._lift_rhs
         stages[0] = f
         for s in range(1, _N):
-            stages[s] = rhs(mp, y + h * np.tensordot(_A_DENSE[s, :s], stages[:s], 1))
-        y_new = y + h * np.tensordot(_B_DENSE, stages[:_N], 1)
+            stages[s] = rhs(mp, y + h * _combine(_A_DENSE[s], stages))
+        y_new = y + h * _combine(_B_DENSE, stages)
         stages[_N] = rhs(mp, y_new)
         scale = mp.atol + _pymax(np.abs(y), np.abs(y_new)) * mp.rtol
-        e5 = _sum4((np.tensordot(_E5_DENSE, stages[:_N + 1], 1) / scale) ** 2)
-        e3 = _sum4((np.tensordot(_E3_DENSE, stages[:_N + 1], 1) / scale) ** 2)
+        e5 = _sum4((_combine(_E5_DENSE, stages) / scale) ** 2)
+        e3 = _sum4((_combine(_E3_DENSE, stages) / scale) ** 2)
         with np.errstate(divide='ignore', invalid='ignore'):
             err = np.abs(h) * e5 / np.sqrt((e5 + 0.01 * e3) * 4)
         return y_new, np.where((e5 == 0.0) & (e3 == 0.0), 0.0, err)
@@ -894,7 +908,7 @@ class Batch:
             return
         idx, t_old, t_new, h, y_old, y_new, f_old, stages, mp = step
         for s in range(_N + 1, _N_ALL):
-            stages[s] = rhs(mp, y_old + h * np.tensordot(_A_DENSE[s, :s], stages[:s], 1))
+            stages[s] = rhs(mp, y_old + h * _combine(_A_DENSE[s], stages))
         coeffs = np.empty((7,) + y_old.shape)
         _kernel().interpolant(np.ascontiguousarray(y_old), np.ascontiguousarray(y_new),
                               np.ascontiguousarray(f_old), np.ascontiguousarray(stages[_N]),
