@@ -206,3 +206,17 @@ def test_stepping_in_blocks_changes_nothing(runs, monkeypatch):
     blocks = Batch(members_from_params(params)).run(T_END, T_EVAL)
     assert np.array_equal(blocks.z, whole.z) and np.array_equal(blocks.x, whole.x)
     assert blocks.phase.tolist() == whole.phase.tolist()
+
+
+def test_the_top_is_not_passed_while_a_member_stops_at_its_highest_point():
+    # The Simulator's case of the same name (test_stage2_review), with its neighbours in
+    # tolerance: both engines look at every event again at the root they found.
+    values = [{'helicoid_type': 'open', 'start_radius': 0.03, 'omega': 30.0,
+               'helix_angle_deg': 3.0, 'casing_friction': 0.0, 'conveyor_height': 0.05,
+               'rtol': rtol} for rtol in (1e-10, 1e-9, 1e-8, 1e-7)]
+    params = [Params.from_flat(v) for v in values]
+    result = Batch(members_from_params(params)).run(1.5)
+    for i, p in enumerate(params):
+        single = Simulator(p).run(1.5)
+        assert result.phase[i] == single.phase == 'discharged'
+        assert abs(result.first_event_time('discharge')[i] - single.events[-1].t) < 1e-9

@@ -321,3 +321,16 @@ def test_random_runs_keep_the_stage2_invariants():
         assert np.abs(got - run).max() < 1e-9
         assert [e.type for e in sim.events] == [e.type for e in trajectory.events]
     assert on_casing > 0  # the wall phase is exercised
+
+
+def test_the_top_is_not_passed_while_the_particle_stops_at_its_highest_point():
+    # Frictionless casing: the step sizes are set by rounding alone and grow long; z rose over
+    # the top and fell back within one interval between looks, while the stop at the highest
+    # point was found, so the particle went over the top with no discharge (review of issue 6).
+    params = Params.from_flat({'helicoid_type': 'open', 'start_radius': 0.03, 'omega': 30.0,
+                               'helix_angle_deg': 3.0, 'casing_friction': 0.0,
+                               'conveyor_height': 0.05})
+    trajectory = Simulator(params).run(1.5)
+    assert trajectory.phase == 'discharged'
+    assert abs(trajectory.events[-1].t - 0.783833387) < 1e-8
+    assert trajectory.column('z').max() <= 0.05 + 1e-12

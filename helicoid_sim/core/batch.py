@@ -983,12 +983,37 @@ class Batch:
             k = np.argmax(in_interval[:, sel], axis=0)  # the first interval with a crossing
             t_hit, kind = self._earliest(crossed[:, k, sel], times[k, sel], times[k + 1, sel],
                                          lambda s, j: values(s, sel[j]), kinds)
+            self._no_earlier_crossing(g[:, k, sel], times[k, sel], t_hit, kind, kinds,
+                                      lambda s, j: values(s, sel[j]))
             self.t_end[idx[sel]] = t_hit
             self._set_pending(idx[sel], kind, t_hit, dense.at(t_hit, sel))
         ended = ~hit & (dense.t_new >= self.t_bound[idx])
         if ended.any():
             sel = np.flatnonzero(ended)
             self._set_pending(idx[sel], _END, dense.t_new[sel], dense.y_new[:, sel])
+
+    def _no_earlier_crossing(self, g_lo, t_lo, t_hit, kind, kinds, values):
+        """
+        Move t_hit, kind (in place) to an earlier root of an event crossed by t_hit.
+
+        As phases.earliest_root does: an event may cross and cross back between two looks,
+        so every other event is looked at again at the root found. g_lo: the events' values
+        at t_lo, the start of each member's interval; values(s, j) as for _earliest.
+
+        """
+        codes = np.asarray(kinds)[:, None]
+        members = np.arange(t_hit.size)
+        while members.size:
+            again = self._crossed(kinds, g_lo[:, members], values(t_hit[members], members))
+            again &= codes != kind[members]
+            members = members[again.any(axis=0)]
+            if not members.size:
+                return
+            t, code = self._earliest(again[:, again.any(axis=0)], t_lo[members],
+                                     t_hit[members], lambda s, j: values(s, members[j]), kinds)
+            better = t < t_hit[members]
+            members = members[better]
+            t_hit[members], kind[members] = t[better], code[better]
 
     def _set_pending(self, idx, kind, t, y):
         self.pending[idx] = kind

@@ -119,9 +119,32 @@ def earliest_root(events, value_at, times: Sequence[float], g_old: List[float], 
                 if best is None or t < best[0]:
                     best = (t, e)
         if best is not None:
-            return best, g_new
+            return _no_earlier_crossing(events, value_at, t_old, g_old, best), g_new
         g_old = g_new
     return None, g_old
+
+
+def _no_earlier_crossing(events, value_at, t_old: float, g_old: List[float], best):
+    """
+    Return best (t, event), or an earlier root of another event that is crossed by then.
+
+    An event can cross and cross back between two looks (z over the top of the conveyor
+    and down again while the particle stops at its highest point): at the root found, every
+    other event is looked at again, so none is passed unnoticed.
+
+    """
+    while True:
+        t_best, chosen = best
+        state = value_at(t_best)
+        earlier = None
+        for e, a in zip(events, g_old):
+            if e is not chosen and e.crossed(a, e.func(state)):
+                t = _root(lambda s: e.func(value_at(s)), t_old, t_best)
+                if t < t_best and (earlier is None or t < earlier[0]):
+                    earlier = (t, e)
+        if earlier is None:
+            return best
+        best = earlier
 
 
 class Sliding:
