@@ -61,6 +61,15 @@ def install_base() -> pathlib.Path:
     return build_install_base()
 
 
+def closed_unbounded() -> dict:
+    """Return the values of config/closed.yaml with casing false (the START_ARGS of tests)."""
+    import yaml
+    with open(REPO / 'config' / 'closed.yaml') as f:
+        values = yaml.safe_load(f)['helicoid_sim']['ros__parameters']
+    values['casing'] = False
+    return values
+
+
 def wait_until(condition, timeout: float = 10.0, poll: float = 0.02) -> bool:
     """Poll ``condition()`` until it is true; tell whether it became true within timeout."""
     deadline = time.monotonic() + timeout

@@ -22,11 +22,7 @@ START_ARGS = ['--params-file', 'config/closed.yaml', '-p', 'casing:=false',
 TOL = harness.TOL
 
 
-def closed_unbounded() -> dict:
-    with open(harness.REPO / 'config' / 'closed.yaml') as f:
-        values = yaml.safe_load(f)['helicoid_sim']['ros__parameters']
-    values['casing'] = False
-    return values
+closed_unbounded = harness.closed_unbounded
 
 
 @pytest.fixture(scope='module')
