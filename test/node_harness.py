@@ -61,6 +61,21 @@ def install_base() -> pathlib.Path:
     return build_install_base()
 
 
+def source_env() -> dict:
+    """Return this environment with the source tree first on PYTHONPATH."""
+    env = dict(os.environ)
+    env['PYTHONPATH'] = os.pathsep.join(
+        [str(REPO)] + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
+    return env
+
+
+def run_cli(*args, cwd, timeout: float = 120.0):
+    """Run ``python -m helicoid_sim.cli`` from the source tree in cwd; the CompletedProcess."""
+    return subprocess.run([sys.executable, '-m', 'helicoid_sim.cli', *map(str, args)],
+                          cwd=cwd, env=source_env(), capture_output=True, text=True,
+                          timeout=timeout)
+
+
 def closed_unbounded() -> dict:
     """Return the values of config/closed.yaml with casing false (the START_ARGS of tests)."""
     import yaml

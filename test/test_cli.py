@@ -23,6 +23,7 @@ import time
 from helicoid_sim.cli import main
 from helicoid_sim.core import CSV_COLUMNS, MOVING_PHASES, Sample, TERMINAL_PHASES
 from helicoid_sim.params_file import load_params_file, NODE_ONLY_PARAMETERS
+import node_harness as harness
 import pytest
 
 REPO = Path(__file__).resolve().parent.parent
@@ -359,8 +360,7 @@ def test_sigterm_leaves_no_temporary_file(tmp_path):
 
 def test_a_reader_going_away_is_a_quiet_exit():
     # `helicoid-sim steady --json | head`: the pipe closes while the command still writes.
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(REPO)] + [p for p in os.environ.get('PYTHONPATH', '').split(os.pathsep) if p]))
+    env = harness.source_env()
     omegas = [word for w in range(1, 800) for word in ('--omega', str(w))]
     proc = subprocess.Popen([sys.executable, '-m', 'helicoid_sim.cli', 'steady', '--json',
                              *omegas], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)

@@ -10,16 +10,13 @@ back as hypot(x, y), to the last bits of the core's value; no figure draws it).
 
 """
 
-import importlib.util
-import os
 from pathlib import Path
-import subprocess
-import sys
 
 from helicoid_sim import plotting
 from helicoid_sim.cli.plot import NEEDED, read_input
 from helicoid_sim.core import Params
 from helicoid_sim.params_file import load_params_file
+import node_harness as harness
 import numpy as np
 import pytest
 
@@ -27,17 +24,7 @@ REPO = Path(__file__).resolve().parent.parent
 OPEN = str(REPO / 'config' / 'open.yaml')
 STAMP_ROUNDING = 0.5e-9 * (1.0 + 1e-6)  # s: a stamp is the time to the nearest nanosecond
 
-pytestmark = pytest.mark.skipif(importlib.util.find_spec('helicoid_sim.bag') is None,
-                                reason='helicoid_sim.bag (simulate --bag) is not here yet')
-
-
-def cli(*args, cwd):
-    """Run ``python -m helicoid_sim.cli`` from this source tree in cwd."""
-    env = dict(os.environ)
-    env['PYTHONPATH'] = os.pathsep.join(
-        [str(REPO)] + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
-    return subprocess.run([sys.executable, '-m', 'helicoid_sim.cli', *map(str, args)],
-                          cwd=cwd, env=env, capture_output=True, text=True, timeout=120)
+cli = harness.run_cli
 
 
 @pytest.fixture(scope='module')

@@ -21,6 +21,7 @@ from helicoid_sim.cli.plot import read_csv
 from helicoid_sim.core import CSV_COLUMNS, Params, Simulator
 from helicoid_sim.params_file import load_params_file
 from matplotlib.image import imread
+import node_harness as harness
 import numpy as np
 import pytest
 
@@ -28,13 +29,7 @@ REPO = Path(__file__).resolve().parent.parent
 OPEN = str(REPO / 'config' / 'open.yaml')
 
 
-def cli(*args, cwd):
-    """Run ``python -m helicoid_sim.cli`` from this source tree in cwd."""
-    env = dict(os.environ)
-    env['PYTHONPATH'] = os.pathsep.join(
-        [str(REPO)] + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
-    return subprocess.run([sys.executable, '-m', 'helicoid_sim.cli', *map(str, args)],
-                          cwd=cwd, env=env, capture_output=True, text=True, timeout=120)
+cli = harness.run_cli
 
 
 def assert_png(path, min_shape=(300, 500)):
