@@ -9,7 +9,9 @@ package_name = 'helicoid_sim'
 setup(
     name=package_name,
     version='0.1.0',
-    packages=[package_name, package_name + '.cli', package_name + '.core'],
+    # The layers: core (physics, no ROS), ros (the node), viz (figures), cli (on top).
+    packages=[package_name] + [f'{package_name}.{layer}'
+                               for layer in ('core', 'ros', 'viz', 'cli')],
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -24,9 +26,9 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'sim_node = helicoid_sim.sim_node:main',
+            'sim_node = helicoid_sim.ros.sim_node:main',
             'helicoid-sim = helicoid_sim.cli:main',
-            'record = helicoid_sim.record:main',
+            'record = helicoid_sim.cli.record:main',
         ],
     },
 )

@@ -44,11 +44,7 @@ class Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line (no usage block), for main to report."""
 
     def error(self, message):
-        raise UsageError(f'{message} (see {PROG} {self._subcommand()}--help)')
-
-    def _subcommand(self):
-        words = self.prog.split()
-        return ' '.join(words[1:]) + ' ' if len(words) > 1 else ''
+        raise UsageError(f'{message} (see {self.prog} --help)')
 
 
 def add_params_arguments(parser: argparse.ArgumentParser) -> None:
@@ -70,7 +66,7 @@ def resolve_params(files, overrides):
 
     """
     from ..core import ParameterError, Params
-    from ..params_file import load_params_file, parse_override, split_node_only
+    from ..ros.params_file import load_params_file, parse_override, split_node_only
     try:
         values = {}
         for path in files:

@@ -3,7 +3,7 @@
 
     helicoid-sim figures --output figs/
 
-Runs the paper's cases with the core (``helicoid_sim.report.PaperRuns``) and writes
+Runs the paper's cases with the core (``helicoid_sim.viz.report.PaperRuns``) and writes
 fig3.png, fig4.png, fig5.png, normal_force.png and phases.png into DIR, all-or-nothing.
 
 """
@@ -43,7 +43,7 @@ def add_output_directory(parser, what: str) -> None:
 def run(args) -> int:
     """Run the cases, write the figures all-or-nothing; return the exit code."""
     start = time.perf_counter()
-    from .. import report
+    from ..viz import report
     with directory_outputs(args.output, report.FIGURE_FILES) as outputs:
         figures = report.figures(report.PaperRuns.compute())
         write_figures(outputs, figures, report.FIGURE_FILES)
@@ -56,7 +56,7 @@ def run(args) -> int:
 
 def write_figures(outputs: Outputs, figures: dict, names, first: int = 0) -> None:
     """Write figures[name] as PNG to output number first + i, for the i-th name."""
-    from ..plotting import png_bytes
+    from ..viz.plotting import png_bytes
     for index, name in enumerate(names, start=first):
         data = png_bytes(figures[name])
         outputs.write(index, lambda stream: stream.write(data), mode='wb')

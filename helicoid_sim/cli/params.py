@@ -13,7 +13,7 @@ def add_parser(commands, formatter):
 def run(args) -> int:
     """Print one line per parameter; return 0."""
     from ..core import PARAMETERS
-    from ..params_file import NODE_ONLY_PARAMETERS
+    from ..ros.params_file import NODE_ONLY_PARAMETERS
     from .common import yaml_scalar
     for spec in PARAMETERS:
         if spec.choices:

@@ -5,7 +5,7 @@
     helicoid-sim plot run.csv --params-file config/open.yaml --output run.png
 
 INPUT is a trajectory CSV written by ``helicoid-sim simulate`` or a rosbag2 directory (read
-by ``helicoid_sim.bag.read_columns``). The figure shows the path on the blade seen from above
+by ``helicoid_sim.ros.bag.read_columns``). The figure shows the path on the blade seen from above
 with the blade's edges, z(t), N(t) and the phases. The edges come from the run's parameters,
 given as for ``simulate``; they are checked against the data, which tell the offset r of the
 generatrix (rho^2 = r^2 + u^2) and how far from the axis the particle went.
@@ -55,7 +55,7 @@ def run(args) -> int:
     with sigterm_unwinds():
         try:
             outputs = Outputs([('--output', args.output)])
-            from .. import plotting
+            from ..viz import plotting
             title = args.title if args.title is not None else os.path.basename(
                 os.path.normpath(args.input))
             fig = plotting.overview(columns, params.blade, label=title, title=title)
@@ -132,10 +132,10 @@ def _is_number(text: str) -> bool:
 
 def _read_bag(path: str) -> dict:
     try:
-        from ..bag import BagError, read_columns
+        from ..ros.bag import BagError, read_columns
     except ImportError:
         raise UsageError(f'{path} is a directory: reading a rosbag2 bag needs '
-                         'helicoid_sim.bag, which this installation does not have') from None
+                         'helicoid_sim.ros.bag, which this installation does not have') from None
     try:
         return read_columns(path)
     except BagError as error:  # its message names the directory and the problem

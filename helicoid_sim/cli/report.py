@@ -34,7 +34,7 @@ def add_parser(commands, formatter):
 def run(args) -> int:
     """Run the cases, write the report and its figures all-or-nothing; return the exit code."""
     start = time.perf_counter()
-    from .. import report
+    from ..viz import report
     names = (report.REPORT_FILE,) + report.FIGURE_FILES
     with directory_outputs(args.output, names) as outputs:
         runs = report.PaperRuns.compute()

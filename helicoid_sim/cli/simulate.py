@@ -95,7 +95,7 @@ def run(args) -> int:
 
 def _new_bag(path):
     """Return a NewBag at path (``--bag``), or raise UsageError (it exists, say)."""
-    from ..bag import BagError, NewBag
+    from ..ros.bag import BagError, NewBag
     try:
         return NewBag(path)
     except BagError as error:
@@ -104,8 +104,8 @@ def _new_bag(path):
 
 def _write_bag(bag, params, trajectory) -> None:
     """Write the run's ticks into bag, as the node publishes them (bag.run_messages)."""
-    from ..bag import node_topics, serialized_run_messages
-    from ..node_params import NODE_DEFAULTS
+    from ..ros.bag import node_topics, serialized_run_messages
+    from ..ros.node_params import NODE_DEFAULTS
     try:
         bag.write(node_topics(), serialized_run_messages(params, trajectory,
                                                          NODE_DEFAULTS['frame_id']))

@@ -74,7 +74,7 @@ def run(args) -> int:
 def _write_plot(params, path: str, omega_max: float) -> None:
     """Write the plot all-or-nothing (a temporary file beside path, renamed at the end)."""
     from .common import Outputs
-    from ..plotting import figure_bytes, steady_lift
+    from ..viz.plotting import figure_bytes, steady_lift
     outputs = Outputs([('--plot', path)])
     try:
         png = figure_bytes(steady_lift(params, omega_max), 'png')

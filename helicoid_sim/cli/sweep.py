@@ -77,7 +77,7 @@ def parse_axis(text: str):
     import numpy as np
     from ..core import ParameterError
     from ..core.params import checked, SPECS
-    from ..params_file import parse_override
+    from ..ros.params_file import parse_override
     name, sep, spec = text.partition('=')
     name = name.strip()
     if not sep or not name or not spec:
@@ -267,7 +267,7 @@ def _write_parquet(stream, rows, header):
 
 def _plot(path, rows, args):
     import numpy as np
-    from ..plotting import figure_bytes, heatmap
+    from ..viz.plotting import figure_bytes, heatmap
     axes = [parse_axis(text) for text in args.axes]
     (x_name, x_values), (y_name, y_values) = axes
     z = np.array(rows[args.value], dtype=float).reshape(len(x_values), len(y_values))

@@ -1,0 +1,314 @@
+"""
+rosbag2 bags of helicoid_sim runs, written and read with the ``rosbags`` library (no rosbag2).
+
+A bag is what ``ros2 bag record`` writes on Jazzy: a directory with metadata.yaml (version 9)
+and one MCAP file of CDR messages. ``BagWriter`` writes one from serialized messages (the
+``record`` executable, from what it receives); ``NewBag`` with ``serialized_run_messages``
+writes an offline run, stamped and timed with simulated time, into a new directory
+atomically (``helicoid-sim simulate --bag``); ``read_columns`` reads either back as the CSV's
+columns.
+
+"""
+
+import importlib.util
+import os
+import pathlib
+import shutil
+import tempfile
+from typing import Dict, Iterable, Mapping, Optional, Tuple
+
+import numpy as np
+
+
+def _qos(kind: str):
+    """
+    Return the rosbags Qos offered by the node's publishers of a topics.py QoS kind.
+
+    ros2 bag play offers the recorded profile again, so a replayed markers is transient local.
+
+    """
+    from helicoid_sim.ros.topics import LATCHED
+    from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
+                                    QosReliability, QosTime)
+    never = QosTime(sec=0, nsec=0)
+    latched = kind == LATCHED
+    return Qos(history=QosHistory.KEEP_LAST, depth=1 if latched else 10,
+               reliability=QosReliability.RELIABLE,
+               durability=QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE,
+               deadline=never, lifespan=never, liveliness=QosLiveliness.AUTOMATIC,
+               liveliness_lease_duration=never, avoid_ros_namespace_conventions=False)
+
+
+class BagError(Exception):
+    """A bag that cannot be written or read: the message says which and why, in one line."""
+
+
+def check_new_bag_dir(path) -> pathlib.Path:
+    """
+    Return path as an absolute Path if a bag can be created there; else raise BagError.
+
+    Like ``ros2 bag record -o``, an existing path is refused rather than overwritten; so is
+    any path when the rosbags package is missing.
+
+    """
+    if importlib.util.find_spec('rosbags') is None:
+        raise BagError('writing a bag needs the rosbags package: pip install rosbags==0.11.9')
+    path = pathlib.Path(path).absolute()
+    if path.exists() or path.is_symlink():
+        raise BagError(f'{path}: already exists; give a new directory for the bag')
+    if not path.parent.is_dir():
+        raise BagError(f'{path.parent}: no such directory')
+    if not os.access(path.parent, os.W_OK):
+        raise BagError(f'{path.parent}: not writable')
+    return path
+
+
+class BagWriter:
+    """
+    A rosbag2 bag (MCAP storage, metadata version 9) being written.
+
+    ``topics`` maps each absolute topic name to (type name, QoS kind), e.g.
+    ``{'/pose': ('geometry_msgs/msg/PoseStamped', 'state')}``. ``write`` takes CDR bytes (from
+    ``rclpy.serialization.serialize_message`` or a raw subscription) and a timestamp in ns;
+    ``close`` finalizes metadata.yaml. A message is on disk when ``write`` returns... once
+    the MCAP chunk holding it is flushed, at the latest at ``close``.
+
+    """
+
+    def __init__(self, path, topics: Mapping[str, Tuple[str, str]]):
+        from rosbags.rosbag2 import StoragePlugin, Writer
+        from rosbags.typesys import get_typestore, Stores
+        self.path = pathlib.Path(path)
+        self.counts = dict.fromkeys(topics, 0)
+        typestore = get_typestore(Stores.ROS2_JAZZY)
+        self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self._writer.open()
+        try:
+            self._connections = {
+                topic: self._writer.add_connection(topic, msgtype, typestore=typestore,
+                                                   offered_qos_profiles=[_qos(kind)])
+                for topic, (msgtype, kind) in topics.items()}
+        except Exception:
+            self.close()
+            raise
+
+    def write(self, topic: str, t_ns: int, data: bytes) -> None:
+        """Write one serialized message on topic with timestamp t_ns (ns)."""
+        self._writer.write(self._connections[topic], int(t_ns), bytes(data))
+        self.counts[topic] += 1
+
+    def close(self) -> None:
+        """Finish the MCAP file and write metadata.yaml."""
+        if self._writer is not None:
+            writer, self._writer = self._writer, None
+            writer.close()
+
+    def __enter__(self) -> 'BagWriter':
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class NewBag:
+    """
+    A bag directory created all or nothing.
+
+    It is written in a temporary directory beside target and renamed onto target by
+    ``commit``; ``discard`` (always call it, e.g. in a finally) removes what was not
+    committed.
+
+    Raises BagError at construction when target exists or its directory cannot be written.
+
+    """
+
+    def __init__(self, target):
+        self.target = check_new_bag_dir(target)
+        self._temp = pathlib.Path(tempfile.mkdtemp(
+            prefix=f'.{self.target.name}.', suffix='.tmp', dir=self.target.parent))
+
+    def write(self, topics: Mapping[str, Tuple[str, str]],
+              messages: Iterable[Tuple[str, int, bytes]]) -> Dict[str, int]:
+        """Write (topic, t_ns, CDR bytes) messages; return the count per topic."""
+        with BagWriter(self._temp / self.target.name, topics) as writer:
+            for topic, t_ns, data in messages:
+                writer.write(topic, t_ns, data)
+        return writer.counts
+
+    def commit(self) -> pathlib.Path:
+        """Rename the finished bag onto target; return target."""
+        os.rename(self._temp / self.target.name, self.target)
+        self.discard()
+        return self.target
+
+    def discard(self) -> None:
+        """Remove the temporary directory and anything left in it."""
+        shutil.rmtree(self._temp, ignore_errors=True)
+
+
+def node_topics(namespace: str = '', clock: bool = True) -> Dict[str, Tuple[str, str]]:
+    """Return {absolute name: (type name, QoS kind)} of the node's topics (topics.py)."""
+    from helicoid_sim.ros.topics import CLOCK, TOPICS
+    prefix = namespace.rstrip('/') + '/'
+    out = {prefix + topic.name: (topic.type, topic.qos) for topic in TOPICS}
+    if clock:
+        out[CLOCK.name] = (CLOCK.type, CLOCK.qos)
+    return out
+
+
+def read_messages(bag_dir, topics: Optional[Iterable[str]] = None):
+    """
+    Yield (topic, type name, bag timestamp ns, message) of a rosbag2 bag, in bag time order.
+
+    Messages are deserialized with rosbags' own Jazzy types (no rclpy needed). ``topics``
+    selects topic names (absolute; a namespace prefix is matched too).
+
+    """
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import get_typestore, Stores
+    path = pathlib.Path(bag_dir)
+    if not (path / 'metadata.yaml').is_file():
+        raise BagError(f'{path}: not a rosbag2 bag (no metadata.yaml)')
+    with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        connections = [c for c in reader.connections
+                       if topics is None or _topic_base(c.topic) in set(topics)]
+        for connection, t_ns, raw in reader.messages(connections=connections):
+            yield (connection.topic, connection.msgtype, t_ns,
+                   reader.deserialize(raw, connection.msgtype))
+
+
+def _topic_base(topic: str) -> str:
+    """Return the last part of a topic name: /conveyor1/pose -> pose."""
+    return topic.rsplit('/', 1)[-1]
+
+
+STAMPED = ('pose', 'velocity', 'blade_coordinates')
+UNSTAMPED = ('normal_force', 'casing_force', 'lift_height', 'phase')
+
+
+def read_columns(bag_dir) -> Dict[str, np.ndarray]:
+    """
+    Return the run in a bag as columns named as the CSV's (core CSV_COLUMNS), plus vx, vy, vz.
+
+    One row per simulated time (header stamp, s) at which every state topic is in the bag:
+    ``pose`` (x, y, z; rho = hypot(x, y), which may differ from the core's sqrt(r^2 + u^2)
+    in the last bit), ``velocity`` (vx, vy, vz), ``blade_coordinates``
+    (u, alpha, u_dot, alpha_dot), and ``normal_force``, ``casing_force``, ``lift_height``,
+    ``phase``, which carry no stamp (see ``_align``). t is exact to the nanosecond of the
+    stamps. Topics in a namespace (/ns/pose) are read as well; a bag with more than one run
+    is refused.
+
+    """
+    stamped = {name: {} for name in STAMPED}  # name -> {stamp ns: message}
+    poses = []  # (bag time ns, stamp ns) of each pose, in order
+    unstamped = {name: [] for name in UNSTAMPED}  # name -> [(bag time ns, message)]
+    seen_topics = {}
+    for topic, _, t_bag, msg in read_messages(bag_dir, STAMPED + UNSTAMPED):
+        name = _topic_base(topic)
+        seen_topics.setdefault(name, set()).add(topic)
+        if name in STAMPED:
+            t_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            stamped[name][t_ns] = msg
+            if name == 'pose':
+                poses.append((t_bag, t_ns))
+        else:
+            unstamped[name].append((t_bag, msg))
+    several = [name for name, found in seen_topics.items() if len(found) > 1]
+    if several:
+        raise BagError(f'{bag_dir}: several runs in one bag ({", ".join(sorted(several))} on '
+                       f'{", ".join(sorted(seen_topics[several[0]]))}); read one namespace')
+    rows = {t_ns: {name: stamped[name].get(t_ns) for name in STAMPED} for _, t_ns in poses}
+    for name, messages in unstamped.items():
+        for t_ns, msg in _align(poses, messages):
+            rows[t_ns][name] = msg
+    complete = [(t_ns, row) for t_ns, row in sorted(rows.items())
+                if all(row.get(name) is not None for name in STAMPED + UNSTAMPED)]
+    if not complete:
+        raise BagError(f'{bag_dir}: no complete state (every one of {", ".join(STAMPED)}, '
+                       f'{", ".join(UNSTAMPED)}) at any stamp')
+    return _columns(complete)
+
+
+def _align(poses, messages):
+    """
+    Yield (pose stamp ns, message) for the messages of one unstamped topic.
+
+    The node publishes every topic once per tick, pose first, and no message is lost on a
+    reliable topic, so message j of the topic belongs to pose j + offset, with one offset
+    for the topic (its subscription matched at some tick). The offset is the most common
+    one between each message and the pose recorded last before it: a message received a tick
+    early or late (the recorder takes ready topics in its own order) does not move it. In a
+    bag of simulated time every message has its pose's time, so the offset is exact.
+
+    """
+    if not poses or not messages:
+        return
+    pose_times = np.array([t_bag for t_bag, _ in poses])
+    times = np.array([t_bag for t_bag, _ in messages])
+    before = np.searchsorted(pose_times, times, side='right') - 1
+    offsets = before - np.arange(len(times))
+    values, counts = np.unique(offsets, return_counts=True)
+    offset = int(values[np.argmax(counts)])
+    for j, (_, msg) in enumerate(messages):
+        if 0 <= j + offset < len(poses):
+            yield poses[j + offset][1], msg
+
+
+def _columns(rows) -> Dict[str, np.ndarray]:
+    def column(get):
+        return np.array([get(row) for _, row in rows], dtype=float)
+
+    out = {'t': np.array([t_ns for t_ns, _ in rows], dtype=float) / 1e9}
+    for axis in ('x', 'y', 'z'):
+        out[axis] = column(lambda row: getattr(row['pose'].pose.position, axis))
+        out['v' + axis] = column(lambda row: getattr(row['velocity'].twist.linear, axis))
+    out['u'] = column(lambda row: row['blade_coordinates'].position[0])
+    out['alpha'] = column(lambda row: row['blade_coordinates'].position[1])
+    out['u_dot'] = column(lambda row: row['blade_coordinates'].velocity[0])
+    out['alpha_dot'] = column(lambda row: row['blade_coordinates'].velocity[1])
+    out['rho'] = np.hypot(out['x'], out['y'])
+    out['lift_height'] = column(lambda row: row['lift_height'].data)
+    out['normal_force'] = column(lambda row: row['normal_force'].data)
+    out['casing_force'] = column(lambda row: row['casing_force'].data)
+    out['phase'] = np.array([row['phase'].data for _, row in rows], dtype=object)
+    return out
+
+
+def run_messages(params, trajectory, frame_id: str = 'world', namespace: str = '',
+                 views=None):
+    """
+    Yield (topic, t_ns, message) of an offline run as the node publishes them, in order.
+
+    Each output time of ``trajectory`` (a core Trajectory of ``params``, run from t = 0
+    without changes) is one tick stamped with its simulated time (ns): /clock, the state
+    topics, then ``path`` and ``markers`` when due (``views``: a markers.Views; default, the
+    node's defaults). The blade angle is -omega t.
+
+    """
+    from helicoid_sim.ros.markers import Views
+    from helicoid_sim.ros.messages import clock_message, state_messages
+    from helicoid_sim.ros.node_params import NODE_DEFAULTS
+    if views is None:
+        views = Views(NODE_DEFAULTS['blade_turns'], NODE_DEFAULTS['path_length'],
+                      NODE_DEFAULTS['markers_rate_hz'], NODE_DEFAULTS['path_rate_hz'])
+    prefix = namespace.rstrip('/') + '/'
+    for sample in trajectory.samples:
+        t_ns = round(sample.t * 1e9)
+        yield '/clock', t_ns, clock_message(t_ns)
+        messages = state_messages(sample, t_ns, frame_id)
+        messages.update(views.messages(t_ns, params, -params.omega * sample.t, sample,
+                                       messages['pose'], frame_id))
+        for topic, msg in messages.items():
+            yield prefix + topic, t_ns, msg
+
+
+def serialized_run_messages(params, trajectory, frame_id: str = 'world'):
+    """
+    Yield (topic, t_ns, CDR bytes) of an offline run (see ``run_messages``).
+
+    Bag timestamps are the simulated times too, so ``ros2 bag play`` keeps the spacing.
+
+    """
+    from rclpy.serialization import serialize_message
+    for topic, t_ns, msg in run_messages(params, trajectory, frame_id):
+        yield topic, t_ns, serialize_message(msg)

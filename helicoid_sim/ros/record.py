@@ -1,0 +1,163 @@
+"""
+``record``: a rosbag2 bag of the node's topics where ``ros2 bag record`` is not installed.
+
+Run it with ``ros2 run helicoid_sim record -o run1`` (or install/.../lib/helicoid_sim/record);
+its command line is helicoid_sim/cli/record.py.
+It subscribes to every topic of sim_node (helicoid_sim/ros/topics.py) and /clock once it is
+advertised, with the QoS its publishers offer (as ros2 bag record adapts its requests to
+them), and writes each message as received, serialized, with its receive time, into a new
+bag directory: MCAP storage, metadata version 9, as Jazzy's ros2 bag record does. Ctrl-C
+(SIGINT) or SIGTERM stops it with every received message on disk and metadata.yaml written,
+exit code 0. Bad input (an existing output directory, an unknown topic) is one line on stderr
+and exit code 2, before anything is written.
+
+"""
+
+import datetime
+import signal
+import sys
+from typing import Dict, Tuple
+
+PROG = 'record'
+
+
+class RecordError(ValueError):
+    """A namespace or topic the node does not have, or a bag that cannot be created."""
+
+
+def resolve_topics(namespace: str, names=None) -> Dict[str, Tuple[str, str]]:
+    """
+    Return {absolute topic name: (type name, QoS kind)} of the topics to record.
+
+    Raises RecordError for a namespace or a topic name the node does not have.
+
+    """
+    from helicoid_sim.ros.topics import CLOCK, TOPICS
+    if namespace not in ('', '/') and (namespace[0] != '/' or namespace[-1] == '/'):
+        raise RecordError(f'--namespace {namespace!r}: give an absolute namespace such as '
+                         '/conveyor1')
+    prefix = namespace.rstrip('/') + '/'
+    table = {topic.name: topic for topic in TOPICS + (CLOCK,)}
+    chosen = list(table) if names is None else []
+    for name in names or ():
+        relative = name[len(prefix):] if name.startswith(prefix) else name
+        if relative not in table:
+            raise RecordError(f'unknown topic {name!r}; the node has: {", ".join(table)}')
+        chosen.append(relative)
+    return {_absolute(prefix, name): (table[name].type, table[name].qos)
+            for name in dict.fromkeys(chosen)}
+
+
+def _absolute(prefix: str, name: str) -> str:
+    return name if name.startswith('/') else prefix + name
+
+
+def default_output() -> str:
+    """Return the bag name ros2 bag record uses: rosbag2_YYYY_MM_DD-HH_MM_SS, local time."""
+    return datetime.datetime.now().strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
+
+
+def subscription_qos(kind: str, offers=()):
+    """
+    Return the QoS the recorder requests for a topic of a QoS kind of topics.py.
+
+    As ros2 bag record does (rosbag2_transport's adapt_request_to_offers), from the QoS
+    profiles ``offers`` of the publishers found on the topic: reliable if every one is
+    reliable, else best effort (a reliable request matches no best-effort publisher: the
+    node's ``qos_overrides./pose.publisher.reliability:=best_effort``); transient local if
+    every one is transient local (latched markers: the last one is received at once), else
+    volatile. With no offer, what the node offers for that kind. The state topics get a
+    deeper queue than the publisher's 10 so that a busy recorder loses nothing.
+
+    """
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from helicoid_sim.ros.topics import LATCHED
+    latched = kind == LATCHED
+    offers = list(offers)
+    reliable = all(o.reliability == ReliabilityPolicy.RELIABLE for o in offers)
+    transient = (all(o.durability == DurabilityPolicy.TRANSIENT_LOCAL for o in offers)
+                 if offers else latched)
+    return QoSProfile(
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        history=HistoryPolicy.KEEP_LAST, depth=1 if latched else 1000,
+        durability=(DurabilityPolicy.TRANSIENT_LOCAL if transient
+                    else DurabilityPolicy.VOLATILE))
+
+
+DISCOVERY_PERIOD = 0.1  # s: how often topics not yet advertised are looked for (rosbag2's)
+
+
+def make_recorder(writer, topics: Dict[str, Tuple[str, str]], **node_kwargs):
+    """
+    Return an rclpy node that writes every message of topics, raw, at its receive time.
+
+    Like ros2 bag record, it subscribes to a topic once a publisher of it is discovered
+    (looked for every DISCOVERY_PERIOD s), with the QoS adapted to what is offered
+    (``subscription_qos``), so it can start before the node.
+
+    """
+    from rclpy.node import Node
+    from helicoid_sim.ros.topics import message_class
+    node = Node('helicoid_sim_record', **node_kwargs)
+    clock = node.get_clock()
+    waiting = dict(topics)
+
+    def writer_of(topic):
+        first = [True]
+
+        def write(data: bytes) -> None:
+            writer.write(topic, clock.now().nanoseconds, data)
+            if first[0]:  # discovery can take seconds: say when a topic's data arrives
+                first[0] = False
+                node.get_logger().info(f'receiving {topic}')
+        return write
+
+    def subscribe_advertised():
+        for topic, (type_name, kind) in list(waiting.items()):
+            offers = [info.qos_profile for info in node.get_publishers_info_by_topic(topic)]
+            if not offers:
+                continue
+            qos = subscription_qos(kind, offers)
+            node.create_subscription(message_class(type_name), topic, writer_of(topic), qos,
+                                     raw=True)
+            del waiting[topic]
+            node.get_logger().debug(f'subscribed to {topic}')
+        if not waiting:
+            timer.cancel()
+
+    timer = node.create_timer(DISCOVERY_PERIOD, subscribe_advertised)
+    subscribe_advertised()
+    return node
+
+
+def record(args, path, topics, quiet: bool) -> int:
+    """Record topics into the new bag directory path until SIGINT or SIGTERM; return 0."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from helicoid_sim.ros.bag import BagWriter
+    from helicoid_sim.ros.spinning import spin_until_shutdown
+    rclpy.init(args=args)
+    writer = BagWriter(path, topics)
+    node = None
+    try:
+        node = make_recorder(writer, topics)
+        if not quiet:
+            node.get_logger().info(f'recording {len(topics)} topics into {path}: '
+                                   f'{", ".join(topics)}')
+        spin_until_shutdown(node)
+    except (KeyboardInterrupt, ExternalShutdownException):  # during construction
+        pass
+    finally:
+        # A second Ctrl-C must not cut the bag short while it is finalized.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        if node is not None:
+            node.destroy_node()
+        writer.close()
+        rclpy.try_shutdown()
+    if not quiet:
+        counts = ', '.join(f'{topic} {count}' for topic, count in writer.counts.items())
+        print(f'{PROG}: {sum(writer.counts.values())} messages in {path} ({counts})',
+              file=sys.stderr)
+    return 0
+

@@ -1,0 +1,513 @@
+"""
+The ROS 2 node ``helicoid_sim``: the live simulation on topics, switched through parameters.
+
+Run it with ``ros2 run helicoid_sim sim_node --ros-args --params-file config/closed.yaml``.
+A fixed-rate loop on the steady clock advances the physics core (helicoid_sim.core) to the
+simulated time ``t = t0 + (steady - steady0) * real_time_factor`` and publishes, every tick,
+with one stamp (the simulated time) and one frame (``frame_id``):
+
+- ``pose`` (geometry_msgs/PoseStamped): absolute position, m; orientation: the blade's
+  surface frame at the particle (x along the generatrix, z along the upward normal);
+- ``velocity`` (geometry_msgs/TwistStamped): absolute linear velocity, m/s;
+- ``normal_force`` (std_msgs/Float64, N), ``lift_height`` (std_msgs/Float64, m, z - z0);
+- ``phase`` (std_msgs/String): sliding, stuck, flight, lifting, carried, on_casing while it
+  moves; discharged, in_hole, ..., error once a terminal event ended the run;
+- ``casing_force`` (std_msgs/Float64, N): the casing's normal reaction N2 (stage 2);
+- ``blade_coordinates`` (sensor_msgs/JointState): u (m), alpha (rad) and their rates;
+- ``path`` (nav_msgs/Path): the recent poses, every 1 / path_rate_hz simulated seconds;
+- ``markers`` (visualization_msgs/MarkerArray, transient local): the blade turned to its
+  angle, the casing, the shaft or hole, the particle, every 1 / markers_rate_hz s;
+- ``cloud`` (geometry_msgs/PoseArray): the positions of all ``particles`` grains, particle 0
+  (the one above) first, the others a stream fed at the inner edge (helicoid_sim/core/stream.py);
+- ``/clock`` (rosgraph_msgs/Clock) with the same simulated time, when ``publish_clock``.
+
+Services: ``reset`` (std_srvs/Trigger) and ``pause`` (std_srvs/SetBool). The node computes no
+physics itself.
+
+"""
+
+import difflib
+import sys
+import threading
+import time
+from typing import Dict, List, Optional, Tuple
+
+from helicoid_sim.core.stream import Cloud
+from helicoid_sim.core import (ParameterError, PARAMETERS, ParameterSpec, Params, Sample,
+                               Simulator)
+from helicoid_sim.core.params import checked
+from helicoid_sim.core.results import ERROR
+from helicoid_sim.ros.markers import Views
+from helicoid_sim.ros.messages import clock_message, pose_array_cdr, state_messages
+from helicoid_sim.ros.node_params import NODE_PARAMETERS, READ_ONLY
+from helicoid_sim.ros.realtime import RealTimeClock, Ticker
+from helicoid_sim.ros.spinning import spin_until_shutdown
+from helicoid_sim.ros.topics import LATCHED, message_class, TOPICS
+import numpy as np
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType, SetParametersResult)
+import rclpy
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos_overriding_options import QoSOverridingOptions
+from rosgraph_msgs.msg import Clock as ClockMsg
+from std_srvs.srv import SetBool, Trigger
+
+NODE_NAME = 'helicoid_sim'
+
+ERROR_PHASE = ERROR  # the core's phase name for a state that stopped being finite
+
+CORE_NAMES = frozenset(spec.name for spec in PARAMETERS)
+ALL_SPECS = {spec.name: spec for spec in PARAMETERS + NODE_PARAMETERS}
+DOUBLE_NAMES = frozenset(spec.name for spec in ALL_SPECS.values() if spec.type is float)
+
+
+def latched_qos() -> QoSProfile:
+    """Return the QoS of markers: reliable, transient local, keep last 1."""
+    return QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                      depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def state_qos() -> QoSProfile:
+    """
+    Return the QoS of every state topic and of /clock: reliable, keep last 10, volatile.
+
+    A new profile each time: QoS overrides (``qos_overrides./pose.publisher.*``) change the
+    profile they are given in place.
+
+    """
+    return QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                      depth=10, durability=DurabilityPolicy.VOLATILE)
+
+
+_ROS_TYPES = {float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING,
+              bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER}
+
+
+RCLError = _rclpy.RCLError
+
+
+class StartupError(Exception):
+    """A parameter given at start-up that the node cannot run with."""
+
+
+def describe(spec: ParameterSpec) -> ParameterDescriptor:
+    """
+    Return the ROS parameter descriptor of one parameter spec.
+
+    The description carries the unit and says whether a change restarts the particle; the
+    range becomes a FloatingPointRange, which rclpy enforces, and choices are named in
+    ``additional_constraints``.
+
+    """
+    text = spec.description
+    if spec.unit:
+        text += f' [{spec.unit}]'
+    if spec.name in CORE_NAMES:
+        text += ('; applies at once, the particle carries on' if spec.live
+                 else '; a change restarts the particle from its start')
+    descriptor = ParameterDescriptor(name=spec.name, type=_ROS_TYPES[spec.type],
+                                     description=text, read_only=spec.name in READ_ONLY)
+    if spec.type is float and spec.low is not None and spec.high is not None:
+        descriptor.floating_point_range = [
+            FloatingPointRange(from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
+    if spec.type is int and spec.low is not None and spec.high is not None:
+        descriptor.integer_range = [
+            IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)]
+    if spec.choices:
+        descriptor.additional_constraints = 'one of: ' + ', '.join(spec.choices)
+    return descriptor
+
+
+class SimNode(Node):
+    """
+    The live helicoid simulation: a fixed-rate tick advances the core and publishes.
+
+    Parameters are declared from the core's table (``helicoid_sim.core.PARAMETERS``) and
+    ``NODE_PARAMETERS``; changes are validated as a whole by the core (``Params.with_values``)
+    and refused, with the core's reason, when it raises ``ParameterError``.
+
+    """
+
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        values = self._declare_all()
+        try:
+            self._params = Params.from_flat({n: values[n] for n in CORE_NAMES})
+        except ParameterError as err:
+            raise StartupError(str(err)) from None
+        self._warn_unknown_overrides()
+
+        self._frame_id = values['frame_id']
+        self._on_end = values['on_end']
+        self._rate_hz = values['rate_hz']
+        self._sim = Simulator(self._params)
+        # Grains 1 .. particles - 1 of the cloud (particle 0 is self._sim): see cloud.py.
+        self._cloud = Cloud(self._params, values['particles'] - 1)
+        self._cloud_positions = None
+        self._n_events = 0
+        self._last_good: Optional[Sample] = None
+        self._error = False
+        self._last_ns = 0
+        self._published = False  # whether a state went out at _last_ns
+        self._changed = False  # whether a change made a new state since
+
+        # Late subscribers (RViz) get the last markers at once: transient local, depth 1.
+        self._pubs = {topic.name: self._publisher(
+            message_class(topic.type), topic.name,
+            latched_qos() if topic.qos == LATCHED else state_qos()) for topic in TOPICS}
+        self._views = Views(values['blade_turns'], values['path_length'],
+                            values['markers_rate_hz'], values['path_rate_hz'])
+        self._pub_clock = (self.create_publisher(ClockMsg, '/clock', state_qos())
+                           if values['publish_clock'] else None)
+
+        self.create_service(Trigger, 'reset', self._on_reset)
+        self.create_service(SetBool, 'pause', self._on_pause)
+
+        self.add_pre_set_parameters_callback(self._pre_set)
+        self.add_on_set_parameters_callback(self._validate)
+        self.add_post_set_parameters_callback(self._apply)
+
+        self._rt_clock = RealTimeClock(time.monotonic_ns(), values['real_time_factor'])
+        # The tick runs on a thread of its own against absolute deadlines (see Ticker): an
+        # rclpy timer costs an executor round per call and skips late calls, which loses
+        # rate at 1 kHz. The lock keeps the tick apart from service and parameter callbacks.
+        self._lock = threading.Lock()
+        period_ns = round(1e9 / self._rate_hz)
+        # Catch up after a stall of up to 0.1 s (or 10 ticks); skip what is older than that.
+        self._ticker = Ticker(period_ns, self._tick, max(10, round(0.1 * self._rate_hz)),
+                              name='helicoid_sim_tick')
+        self.get_logger().info(
+            f'{self._params.blade.helicoid_type} helicoid, omega {self._params.omega} rad/s, '
+            f'{self._rate_hz:g} Hz, real_time_factor {self._rt_clock.factor:g}, frame '
+            f'{self._frame_id!r}, stamps = simulated time'
+            + (' (also on /clock)' if self._pub_clock else ''))
+
+    def start_ticking(self) -> None:
+        """Start the simulation: simulated time 0 is now; a tick every 1 / rate_hz s."""
+        with self._lock:
+            self._rt_clock = RealTimeClock(time.monotonic_ns(), self._rt_clock.factor)
+        self._ticker.start()
+
+    def stop_ticking(self) -> str:
+        """Stop the ticks (before destroy_node); return a summary line to log."""
+        self._ticker.stop()
+        calls, skipped = self._ticker.calls, self._ticker.skipped
+        summary = f'stopped after {calls} ticks'
+        if skipped:
+            summary += (f'; {skipped} of {calls + skipped} ticks skipped: the machine could not '
+                        'keep up with rate_hz')
+        return summary
+
+    # Parameters ----------------------------------------------------------------------------
+
+    def _declare_all(self) -> Dict[str, object]:
+        """Declare every parameter and return the start-up values, ints made floats."""
+        values = {}
+        for spec in PARAMETERS + NODE_PARAMETERS:
+            values[spec.name] = self._declare(spec)
+        for spec in NODE_PARAMETERS:
+            if spec.choices and values[spec.name] not in spec.choices:
+                raise StartupError(f'{spec.name} must be one of {", ".join(spec.choices)}, '
+                                   f'got {values[spec.name]!r}')
+        return values
+
+    def _declare(self, spec: ParameterSpec):
+        """
+        Declare one parameter; accept an integer override (``-p omega:=20``) for a double.
+
+        rclpy raises InvalidParameterTypeException when an override's type differs from the
+        declared one, before any callback runs: then read the override through a dynamically
+        typed declaration, convert and check it, and declare the typed parameter with it.
+
+        """
+        try:
+            return self.declare_parameter(spec.name, spec.default, describe(spec)).value
+        except (InvalidParameterTypeException, InvalidParameterValueException):
+            pass
+        raw = self.declare_parameter(
+            spec.name, None, ParameterDescriptor(dynamic_typing=True)).value
+        self.undeclare_parameter(spec.name)
+        value = startup_value(spec, raw)
+        return self.declare_parameter(spec.name, value, describe(spec),
+                                      ignore_override=True).value
+
+    def _warn_unknown_overrides(self) -> None:
+        """Warn about overrides naming no parameter of this node (rclpy ignores them)."""
+        overrides = getattr(self, '_parameter_overrides', {}) or {}
+        for name in sorted(overrides):
+            if self.has_parameter(name) or name.startswith('qos_overrides.'):
+                continue
+            close = difflib.get_close_matches(name, list(ALL_SPECS), n=1)
+            hint = f' (did you mean {close[0]}?)' if close else ''
+            self.get_logger().warning(f'ignoring unknown parameter {name!r}{hint}')
+
+    def _pre_set(self, parameters: List[Parameter]) -> List[Parameter]:
+        """Turn an INTEGER given for a DOUBLE parameter into a DOUBLE (``param set omega 20``)."""
+        out = []
+        for p in parameters:
+            if p.name in DOUBLE_NAMES and p.type_ == Parameter.Type.INTEGER:
+                p = Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
+            out.append(p)
+        return out
+
+    def _changes(self, parameters: List[Parameter]) -> Tuple[Optional[Params], Dict]:
+        """
+        Check a set of changes as a whole; return the new core Params (or None) and node values.
+
+        Raises ParameterError, whose message names the problem, when a change is refused.
+
+        """
+        core, node = {}, {}
+        for p in parameters:
+            if p.name in CORE_NAMES:
+                core[p.name] = p.value
+            elif p.name in ALL_SPECS:
+                node[p.name] = p.value
+        for name, value in node.items():
+            checked(ALL_SPECS[name], value)
+        return (self._params.with_values(**core) if core else None), node
+
+    def _validate(self, parameters: List[Parameter]) -> SetParametersResult:
+        """Accept or refuse a set of changes, without side effects (on-set callback)."""
+        try:
+            self._changes(parameters)
+        except ParameterError as err:
+            self.get_logger().warning(f'refused: {err}')
+            return SetParametersResult(successful=False, reason=str(err))
+        return SetParametersResult(successful=True)
+
+    def _apply(self, parameters: List[Parameter]) -> None:
+        """Apply accepted changes to the clock and the simulator (post-set callback)."""
+        with self._lock:
+            self._apply_locked(*self._changes(parameters))
+
+    def _apply_locked(self, new_params: Optional[Params], node: Dict) -> None:
+        if 'real_time_factor' in node:
+            self._rt_clock.set_factor(node['real_time_factor'], time.monotonic_ns())
+        if 'on_end' in node:
+            self._on_end = node['on_end']
+        self._apply_views(node)
+        if new_params is None or new_params == self._params:
+            return
+        old = self._params.flat()
+        changed = ', '.join(f'{n} = {v!r}' for n, v in new_params.flat().items()
+                            if old[n] != v)
+        restarted = self._sim.set_params(new_params)
+        self._params = new_params
+        self._restart_cloud()
+        self._changed = True
+        if restarted:
+            self._clear_error()
+            self._views.restart()
+            self.get_logger().info(
+                f'{changed}: the blade or the start changed, the particle restarts from its '
+                f'start at t = {self._sim.t:.9f} s')
+        elif self._sim.finished:
+            self.get_logger().info(
+                f'{changed}: applied at t = {self._sim.t:.9f} s; the run has ended '
+                f'({self._sim.phase}): call reset to start again')
+        else:
+            self.get_logger().info(
+                f'{changed}: applied at t = {self._sim.t:.9f} s, the particle carries on')
+
+    def _apply_views(self, node: Dict) -> None:
+        """Apply changes of the path's and the markers' node parameters."""
+        views = self._views
+        if 'path_length' in node:
+            views.path.resize(node['path_length'])
+        if 'path_rate_hz' in node:
+            views.path_rate_hz = node['path_rate_hz']
+        if 'markers_rate_hz' in node:
+            views.markers_rate_hz = node['markers_rate_hz']
+        if 'blade_turns' in node:
+            views.turns = node['blade_turns']
+
+    # Services ------------------------------------------------------------------------------
+
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response):
+        """Put the particle back at its start state, at the current simulated time."""
+        with self._lock:
+            self._sim.reset()
+            self._restart_cloud()
+            self._clear_error()
+            self._views.restart()
+            self._changed = True
+        response.success = True
+        response.message = f'particle back at its start state at t = {self._sim.t:.9f} s'
+        self.get_logger().info(response.message)
+        return response
+
+    def _on_pause(self, request: SetBool.Request, response: SetBool.Response):
+        """Pause (data true) or resume (data false) simulated time."""
+        with self._lock:
+            return self._pause_locked(request, response)
+
+    def _pause_locked(self, request: SetBool.Request, response: SetBool.Response):
+        if request.data == self._rt_clock.paused:
+            response.message = 'already ' + ('paused' if request.data else 'running')
+        elif request.data:
+            self._rt_clock.pause(self._last_ns)
+            response.message = f'paused at t = {self._rt_clock.sim_ns(0) / 1e9:.9f} s'
+        else:
+            self._rt_clock.resume(time.monotonic_ns())
+            response.message = f'resumed at t = {self._rt_clock.sim_ns(0) / 1e9:.9f} s'
+        response.success = True
+        self.get_logger().info(response.message)
+        return response
+
+    # The timer -----------------------------------------------------------------------------
+
+    def _tick(self) -> bool:
+        """Run one tick under the lock; return False once ROS is shut down (ends the loop)."""
+        try:
+            with self._lock:
+                self._on_tick()
+        except Exception as err:  # noqa: B902 -- keep ticking; report what went wrong
+            if not self.context.ok():
+                return False
+            self.get_logger().error(f'tick failed: {type(err).__name__}: {err}',
+                                    throttle_duration_sec=5.0)
+        return True
+
+    def _on_tick(self) -> None:
+        """
+        Advance the core to the clock's simulated time and publish the state there.
+
+        When simulated time has not moved since the last tick (paused, or a real-time factor
+        of 0) only /clock is published again; a change (reset, a parameter) made meanwhile is
+        shown 1 ns later, so that no topic ever repeats a stamp.
+
+        """
+        now = time.monotonic_ns()
+        t_ns = self._rt_clock.sim_ns(now)
+        if t_ns == self._last_ns and self._published:
+            if not self._changed:
+                if self._pub_clock is not None:
+                    self._pub_clock.publish(clock_message(t_ns))
+                return
+            self._rt_clock.step_forward(1, now)
+            t_ns = self._rt_clock.sim_ns(now)
+        sample = self._advance(t_ns / 1e9)
+        self._cloud_positions = self._cloud.advance_to(t_ns / 1e9)
+        self._last_ns = t_ns
+        self._publish(t_ns, sample)
+        self._published, self._changed = True, False
+        if self._sim.finished and not self._error and self._on_end == 'restart':
+            ended = self._sim.events[-1] if self._sim.events else None
+            when = f' at t = {ended.t:.6f} s' if ended is not None else ''
+            self._sim.reset()
+            self.get_logger().info(
+                f'run ended ({sample.phase}{when}); on_end restart: the particle restarts from '
+                f'its start at t = {t_ns / 1e9:.9f} s')
+            self._n_events = len(self._sim.events)
+            self._views.restart()
+            self._changed = True
+
+    def _advance(self, t: float) -> Optional[Sample]:
+        """Advance the core to t (s); return the state to publish (last good one on error)."""
+        if self._error:
+            return self._last_good
+        try:
+            sample = self._sim.advance_to(t)
+            problem = None if sample.is_finite() else 'the state stopped being finite'
+        except Exception as err:  # noqa: B902 -- the core failed: report it, keep the node up
+            sample, problem = None, f'the simulator failed: {type(err).__name__}: {err}'
+        if problem is not None:
+            self._error = True
+            self.get_logger().error(
+                f'{problem} at t = {t:.6f} s; holding the last good state, phase '
+                f'{ERROR_PHASE!r} (call reset or change a blade parameter to restart)')
+            return self._last_good
+        self._log_events()
+        self._last_good = sample
+        return sample
+
+    def _log_events(self) -> None:
+        events = self._sim.events
+        if len(events) < self._n_events:  # the simulator started a new list (reset)
+            self._n_events = 0
+        for event in events[self._n_events:]:
+            detail = f': {event.detail}' if event.detail else ''
+            self.get_logger().info(f'{event.type} at t = {event.t:.6f} s{detail}')
+        self._n_events = len(events)
+
+    def _clear_error(self) -> None:
+        self._error = False
+        self._n_events = len(self._sim.events)  # we log restarts ourselves
+
+    def _publish(self, t_ns: int, sample: Optional[Sample]) -> None:
+        """Publish /clock, then every state topic and the views due, stamped t_ns."""
+        if self._pub_clock is not None:
+            self._pub_clock.publish(clock_message(t_ns))
+        phase = ERROR_PHASE if self._error else None
+        messages = state_messages(sample, t_ns, self._frame_id, phase)
+        messages.update(self._views.messages(t_ns, self._params, self._sim.blade_angle, sample,
+                                             messages.get('pose'), self._frame_id, phase))
+        if 'cloud' in messages and self._cloud.count:
+            messages['cloud'] = self._cloud_bytes(t_ns, sample)
+        for topic, msg in messages.items():
+            self._pubs[topic].publish(msg)
+
+    def _restart_cloud(self) -> None:
+        """Feed every grain of the cloud again now, with the parameters in force."""
+        t = self._sim.t
+        self._cloud.restart(self._params, t, self._cloud.phi(t))
+
+    def _cloud_bytes(self, t_ns: int, sample: Sample) -> bytes:
+        """Return the cloud, particle 0 (the single Simulator's) first, serialized."""
+        grains = self._cloud_positions
+        positions = np.empty((3, 1 + grains.shape[1]))
+        positions[:, 0] = (sample.x, sample.y, sample.z)
+        positions[:, 1:] = grains
+        # Serialized here (as rmw would): converting 1000 Pose objects costs ~5 ms a tick.
+        sec, nanosec = divmod(int(t_ns), 1_000_000_000)
+        return pose_array_cdr(sec, nanosec, self._frame_id, positions)
+
+    def _publisher(self, msg_type, topic: str, qos: QoSProfile):
+        return self.create_publisher(
+            msg_type, topic, qos,
+            qos_overriding_options=QoSOverridingOptions.with_default_policies())
+
+
+def startup_value(spec: ParameterSpec, raw):
+    """Return a start-up value converted to its type (int -> float), or raise StartupError."""
+    try:
+        return checked(spec, raw)
+    except ParameterError as err:
+        raise StartupError(str(err)) from None
+
+
+def main(args=None) -> int:
+    """Run the node until Ctrl-C or SIGTERM; exit 0 then, 2 for bad start-up parameters."""
+    try:
+        rclpy.init(args=args)
+    except RCLError as err:  # an unreadable --params-file, a malformed --ros-args
+        print(f'sim_node: cannot start: {str(err).splitlines()[0]}', file=sys.stderr)
+        return 2
+    node = None
+    status = 0
+    try:
+        node = SimNode()
+        node.start_ticking()
+        spin_until_shutdown(node)
+    except (KeyboardInterrupt, ExternalShutdownException):  # during construction
+        pass
+    except StartupError as err:
+        rclpy.logging.get_logger(NODE_NAME).fatal(f'cannot start: {err}')
+        status = 2
+    finally:
+        if node is not None:
+            summary = node.stop_ticking()
+            node.destroy_node()  # then log without /rosout, whose context may be gone
+            rclpy.logging.get_logger(NODE_NAME).info(summary)
+        rclpy.try_shutdown()
+    return status
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,190 @@
+"""
+``helicoid-sim plot`` and ``helicoid-sim figures`` as a user runs them, in a subprocess.
+
+The plotted data are read back from the figure (helicoid_sim.viz.plotting.plotted_lines) and
+compared with a Simulator run of the same parameters; bad input must give one line on
+stderr, exit code 2 and no file at all (not even a temporary one).
+
+"""
+
+from io import BytesIO
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+from helicoid_sim.viz import plotting, report
+from helicoid_sim.cli import main
+from helicoid_sim.cli.plot import read_csv
+from helicoid_sim.core import CSV_COLUMNS, Params, Simulator
+from helicoid_sim.ros.params_file import load_params_file
+from matplotlib.image import imread
+import node_harness as harness
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+OPEN = str(REPO / 'config' / 'open.yaml')
+
+
+cli = harness.run_cli
+
+
+def assert_png(path, min_shape=(300, 500)):
+    """Check a PNG file: its size in pixels, and that it is not blank."""
+    image = imread(BytesIO(Path(path).read_bytes()), format='png')
+    assert image.shape[0] >= min_shape[0] and image.shape[1] >= min_shape[1], image.shape
+    assert image[..., :3].mean(axis=2).std() > 0.03, f'{path} looks blank'
+
+
+def in_process(capsys, *args):
+    """Run the CLI's main in this process (bad input is refused before anything is drawn)."""
+    code = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return subprocess.CompletedProcess(args, code, out, err)
+
+
+def assert_usage_error(result, *words):
+    assert result.returncode == 2, result
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('helicoid-sim: error: '), result.stderr
+    for word in words:
+        assert word in lines[0], (word, lines[0])
+    assert 'Traceback' not in result.stderr
+
+
+@pytest.fixture(scope='module')
+def open_run(tmp_path_factory):
+    """Return (csv path, Simulator columns) of config/open.yaml for 0.3 s via simulate."""
+    where = tmp_path_factory.mktemp('open_run')
+    result = cli('simulate', '--params-file', OPEN, '--duration', 0.3, '--output', 'run.csv',
+                 cwd=where)
+    assert result.returncode == 0, result.stderr
+    params = Params.from_flat(load_params_file(OPEN))
+    t_eval = np.append(np.round(np.arange(300) * 1e-3, 3), 0.3)  # as simulate rounds them
+    return where / 'run.csv', Simulator(params).run(0.3, t_eval=t_eval).columns
+
+
+def test_read_csv_gives_the_simulation(open_run):
+    path, columns = open_run
+    read = read_csv(str(path))
+    # simulate writes every float at full precision (repr): the round trip is exact.
+    for name in CSV_COLUMNS:
+        if name == 'phase':
+            assert list(read[name]) == list(columns[name])
+        elif name in read:
+            np.testing.assert_array_equal(read[name], columns[name], err_msg=name)
+
+
+def test_plot_draws_the_run(open_run, tmp_path):
+    path, columns = open_run
+    result = cli('plot', path, '--params-file', OPEN, '--output', 'run.png', cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert 'run.png' in result.stdout
+    assert_png(tmp_path / 'run.png')
+    assert sorted(os.listdir(tmp_path)) == ['run.png']
+    # The figure plot draws from what it read: its lines are the simulation's columns.
+    blade = Params.from_flat(load_params_file(OPEN)).blade
+    lines = plotting.plotted_lines(plotting.overview(read_csv(str(path)), blade, 'run'))
+    np.testing.assert_array_equal(lines[('z', 'run')][1], columns['z'])
+    np.testing.assert_array_equal(lines[('normal_force', 'run')][1], columns['normal_force'])
+    x, y = lines[('path', 'run')]
+    a, u, r = columns['alpha'], columns['u'], blade.r
+    np.testing.assert_allclose(x, r * np.cos(a) - u * np.sin(a), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(y, r * np.sin(a) + u * np.cos(a), rtol=0, atol=1e-15)
+
+
+def _write(path, text):
+    path.write_text(text, encoding='utf-8')
+    return path
+
+
+@pytest.mark.parametrize('case', ['missing', 'png', 'no_column', 'short_row', 'not_number',
+                                  'empty', 'wrong_blade', 'beyond_casing', 'pdf',
+                                  'bad_param', 'directory'])
+def test_plot_bad_input(case, open_run, tmp_path, monkeypatch, capsys):
+    good, _ = open_run
+    lines = good.read_text(encoding='utf-8').splitlines()
+    header = lines[0]
+    inputs = {
+        'missing': (tmp_path / 'nothing.csv', ('no such file',)),
+        'png': (tmp_path / 'x.png', ('not a trajectory CSV',)),
+        'no_column': (_write(tmp_path / 'c.csv', 't,x\n0,1\n'), ('no column', 'alpha')),
+        'short_row': (_write(tmp_path / 's.csv', '\n'.join(lines[:3] + ['0.5,1']) + '\n'),
+                      ('line 4', 'fields')),
+        'not_number': (_write(tmp_path / 'n.csv', '\n'.join(
+            [header, lines[1].replace(lines[1].split(',')[3], 'abc', 1)]) + '\n'),
+            ('line 2', 'not a number')),
+        'empty': (_write(tmp_path / 'e.csv', header + '\n'), ('no rows',)),
+        'wrong_blade': (good, ('open blade', 'closed')),
+        'beyond_casing': (good, ('beyond R',)),
+        'pdf': (good, ('.png',)),
+        'bad_param': (good, ('omega',)),
+        'directory': (tmp_path / 'adir', ('adir',)),
+    }
+    source, words = inputs[case]
+    if case == 'png':
+        (tmp_path / 'x.png').write_bytes(b'\x89PNG\r\n\x1a\n' + bytes(range(256)))
+    if case == 'directory':
+        source.mkdir()
+    params = {'wrong_blade': [], 'beyond_casing': ['-p', 'outer_radius:=0.05', '-p',
+                                                   'helicoid_type:=open', '-p',
+                                                   'inner_radius:=0.03'],
+              'bad_param': ['--params-file', OPEN, '-p', 'omega:=fast']}.get(
+        case, ['--params-file', OPEN])
+    output = 'fig.pdf' if case == 'pdf' else 'fig.png'
+    before = set(os.listdir(tmp_path))
+    monkeypatch.chdir(tmp_path)
+    result = in_process(capsys, 'plot', source, *params, '--output', output)
+    assert_usage_error(result, *words)
+    assert set(os.listdir(tmp_path)) == before, 'plot left a file behind'
+
+
+def test_figures_writes_every_png(tmp_path):
+    result = cli('figures', '--output', 'figs', cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    print(result.stdout.strip())  # the wall time, for the record (not asserted)
+    assert sorted(os.listdir(tmp_path / 'figs')) == sorted(report.FIGURE_FILES)
+    for name in report.FIGURE_FILES:
+        assert_png(tmp_path / 'figs' / name)
+
+
+def test_figures_bad_output_writes_nothing(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    _write(tmp_path / 'afile', 'x')
+    assert_usage_error(in_process(capsys, 'figures', '--output', 'afile'), 'not a directory')
+    assert_usage_error(in_process(capsys, 'report', '--output', 'no/such/dir'),
+                       'cannot create')
+    # One target that cannot be written: nothing else may be written either.
+    (tmp_path / 'figs' / 'fig4.png').mkdir(parents=True)
+    assert_usage_error(in_process(capsys, 'figures', '--output', 'figs'), 'fig4.png',
+                       'directory')
+    assert os.listdir(tmp_path / 'figs') == ['fig4.png']
+    assert sorted(os.listdir(tmp_path)) == ['afile', 'figs']
+
+
+@pytest.mark.parametrize('signum, code', [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_figures_interrupted_leaves_nothing(tmp_path, signum, code):
+    """Stopped while drawing: exit 143 / 130, no figure, no temporary file, no new directory."""
+    env = dict(os.environ)
+    env['PYTHONPATH'] = os.pathsep.join(
+        [str(REPO)] + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
+    process = subprocess.Popen([sys.executable, '-m', 'helicoid_sim.cli', 'figures',
+                                '--output', 'figs'], cwd=tmp_path, env=env,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    figs = tmp_path / 'figs'
+    deadline = time.monotonic() + 60.0
+    # The temporary files exist from before the cases run until the renames at the end.
+    while not (figs.is_dir() and len(os.listdir(figs)) == len(report.FIGURE_FILES)):
+        assert process.poll() is None, 'figures ended before it could be interrupted'
+        assert time.monotonic() < deadline, 'no temporary files within 60 s'
+        time.sleep(0.005)
+    process.send_signal(signum)
+    _, err = process.communicate(timeout=60)
+    if process.returncode == 0:
+        pytest.skip('figures finished before the signal arrived')
+    assert process.returncode == code, err
+    assert 'Traceback' not in err
+    assert not figs.exists(), os.listdir(figs)

@@ -1,0 +1,156 @@
+"""``helicoid-sim sweep``: the grid, the rows against single runs, bad input, interrupts."""
+
+import csv
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+from helicoid_sim.cli import main
+from helicoid_sim.cli.sweep import grid, parse_axis, RESULT_COLUMNS
+from helicoid_sim.core import Params, Simulator
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def read_rows(path):
+    with open(path, newline='', encoding='utf-8') as stream:
+        return list(csv.DictReader(stream))
+
+
+def test_axes_are_linspace_or_lists_and_the_grid_is_every_combination():
+    assert parse_axis('omega=0:30:61')[1] == np.linspace(0, 30, 61).tolist()
+    assert parse_axis('helicoid_type=closed,open') == ('helicoid_type', ['closed', 'open'])
+    assert parse_axis('casing=true,false') == ('casing', [True, False])
+    values = grid([('omega', [1.0, 2.0]), ('friction', [0.1, 0.2, 0.3])])
+    assert values['omega'] == [1.0] * 3 + [2.0] * 3
+    assert values['friction'] == [0.1, 0.2, 0.3] * 2
+
+
+def test_rows_equal_single_simulator_runs(tmp_path, capsys):
+    out = tmp_path / 'sweep.csv'
+    code = main(['sweep', '-p', 'casing:=true', '-s', 'omega=0:30:4', '-s',
+                 'helix_angle_deg=10,25', '--duration', '0.5', '--output', str(out),
+                 '--chunk', '3'])
+    assert code == 0
+    rows = read_rows(out)
+    assert len(rows) == 8
+    assert list(rows[0]) == ['omega', 'helix_angle_deg'] + list(RESULT_COLUMNS)
+    for row in rows:
+        params = Params.from_flat({'omega': float(row['omega']),
+                                   'helix_angle_deg': float(row['helix_angle_deg'])})
+        run = Simulator(params).run(0.5, [0.0, 0.5])
+        assert row['end_phase'] == run.phase
+        assert abs(float(row['lift_height']) - run.column('lift_height')[-1]) < 1e-9
+        casing = [e for e in run.events if e.type == 'at_casing']
+        if casing:
+            assert abs(float(row['casing_time']) - casing[0].t) < 1e-9
+            assert abs(float(row['casing_height']) - casing[0].sample.lift_height) < 1e-9
+        else:
+            assert row['casing_time'] == '' and row['casing_height'] == ''
+        end = float(row['end_time'])
+        assert abs(float(row['mean_lift_speed']) * end - float(row['lift_height'])) < 1e-12
+    assert {row['end_phase'] for row in rows} >= {'lifting', 'sliding'}  # stage 2 too
+    assert '8 members to' in capsys.readouterr().out
+
+
+def test_heatmap_is_written_for_a_two_axis_grid(tmp_path):
+    fig = tmp_path / 'map.png'
+    assert main(['sweep', '-s', 'omega=0:20:5', '-s', 'helix_angle_deg=5:25:3', '--duration',
+                 '0.2', '--output', str(tmp_path / 's.csv'), '--heatmap', str(fig),
+                 '-q']) == 0
+    assert fig.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+
+
+@pytest.mark.parametrize('argv, message', [
+    (['-s', 'omega=0:30'], 'expected NAME=START:STOP:COUNT'),
+    (['-s', 'omegaa=1,2'], "unknown parameter 'omegaa'"),
+    (['-s', 'omega=0:3000:3'], '-s omega=0:3000:3: omega = 1500.0 is outside'),
+    (['-s', 'inner_radius=0.01,0.5'], 'inner_radius'),
+    (['-s', 'omega=1,2', '--heatmap', 'x.png'], '--heatmap needs exactly two'),
+    (['-s', 'omega=1:2:0'], 'COUNT must be at least 1'),
+])
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, argv, message):
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    result = subprocess.run(
+        [sys.executable, '-m', 'helicoid_sim.cli', 'sweep', '--duration', '1', '--output',
+         'out.csv'] + argv, cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert result.returncode == 2
+    assert len(result.stderr.strip().splitlines()) == 1 and message in result.stderr
+    assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize('sig, code', [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_an_interrupt_keeps_the_finished_chunks_in_a_complete_file(tmp_path, sig, code):
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    process = subprocess.Popen(
+        [sys.executable, '-m', 'helicoid_sim.cli', 'sweep', '-p', 'casing:=false', '-s',
+         'start_angle=0:1:100000', '--duration', '20', '--chunk', '50', '--output',
+         'out.csv'], cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        text=True)
+    try:
+        deadline = time.monotonic() + 120
+
+        def written():
+            temps = [p for p in tmp_path.iterdir() if p.name.endswith('.tmp')]
+            return temps and temps[0].read_text().count('\n') > 1
+
+        while not written() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert written(), 'no chunk finished'
+        process.send_signal(sig)
+        _, stderr = process.communicate(timeout=120)
+    finally:
+        process.kill()
+    assert process.returncode == code, stderr
+    assert 'finished member' in stderr
+    assert sorted(os.listdir(tmp_path)) == ['out.csv']
+    rows = read_rows(tmp_path / 'out.csv')
+    assert 0 < len(rows) < 100000 and len(rows) % 50 == 0
+    assert all(row['end_phase'] == 'sliding' and row['mean_lift_speed'] for row in rows)
+
+
+def test_progress_bar_on_a_terminal_only(tmp_path):
+    import pty
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    argv = [sys.executable, '-m', 'helicoid_sim.cli', 'sweep', '-p', 'casing:=false', '-s',
+            'omega=5:20:400', '--duration', '0.05', '--chunk', '100', '--output', 'out.csv']
+    leader, follower = pty.openpty()
+    try:
+        code = subprocess.run(argv, cwd=tmp_path, env=env, stderr=follower,
+                              stdout=subprocess.DEVNULL, timeout=120).returncode
+        os.close(follower)
+        shown = b''
+        while True:
+            try:
+                chunk = os.read(leader, 65536)
+            except OSError:
+                break
+            if not chunk:
+                break
+            shown += chunk
+    finally:
+        os.close(leader)
+    assert code == 0
+    assert b'] 400/400 members' in shown and b'\r[' in shown
+    piped = subprocess.run(argv, cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert piped.returncode == 0 and piped.stderr == ''
+
+
+def test_parquet_is_written_with_pyarrow_and_refused_without(tmp_path, capsys):
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        assert main(['sweep', '-s', 'omega=1,2', '--duration', '0.1', '--output',
+                     str(tmp_path / 'a.csv'), '--parquet', str(tmp_path / 'a.parquet')]) == 2
+        assert 'needs pyarrow' in capsys.readouterr().err
+        assert os.listdir(tmp_path) == []
+    else:
+        assert main(['sweep', '-s', 'omega=1,2', '--duration', '0.1', '--output',
+                     str(tmp_path / 'a.csv'), '--parquet', str(tmp_path / 'a.parquet')]) == 0
+        import pyarrow.parquet as pq
+        assert pq.read_table(tmp_path / 'a.parquet').num_rows == 2

@@ -1,0 +1,94 @@
+"""
+The package's layers, read from its sources: which module imports which.
+
+core (physics, numpy/scipy/numba) <- ros (the node, bags, the recorder) and viz (figures,
+the report) <- cli (on top). A module may import its own layer and those below, never one
+above or beside it; no chain of imports comes back to where it started.
+
+"""
+
+import ast
+import pathlib
+
+import pytest
+
+PACKAGE = pathlib.Path(__file__).resolve().parents[2] / 'helicoid_sim'
+ALLOWED = {'core': {'core'}, 'ros': {'core', 'ros'}, 'viz': {'core', 'viz'},
+           'cli': {'core', 'ros', 'viz', 'cli'}}
+
+
+def _module_name(path: pathlib.Path) -> str:
+    parts = path.relative_to(PACKAGE.parent).with_suffix('').parts
+    return '.'.join(parts[:-1] if parts[-1] == '__init__' else parts)
+
+
+def _imports(path: pathlib.Path, modules):
+    """Yield every helicoid_sim module that path imports, at any depth of its code."""
+    name = _module_name(path)
+    package = name if path.name == '__init__.py' else name.rsplit('.', 1)[0]
+    for node in ast.walk(ast.parse(path.read_text(encoding='utf-8'))):
+        if isinstance(node, ast.Import):
+            targets = [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ''
+            if node.level:
+                parent = package.split('.')[:len(package.split('.')) - node.level + 1]
+                base = '.'.join(parent + ([base] if base else []))
+            # from package import module: that module; from module import name: the module.
+            targets = [f'{base}.{alias.name}' if f'{base}.{alias.name}' in modules else base
+                       for alias in node.names]
+        else:
+            continue
+        yield from (t for t in targets if t.startswith('helicoid_sim'))
+
+
+def _graph():
+    modules = {_module_name(p): p for p in PACKAGE.rglob('*.py')}
+    return {name: {t for t in _imports(path, modules) if t in modules and t != name}
+            for name, path in modules.items()}
+
+
+def _layer(module: str) -> str:
+    parts = module.split('.')
+    return parts[1] if len(parts) > 2 or (len(parts) == 2 and parts[1] in ALLOWED) else ''
+
+
+def test_every_module_belongs_to_a_layer_folder():
+    loose = [m for m in _graph() if m != 'helicoid_sim' and not _layer(m)]
+    assert loose == []
+    assert {p.name for p in PACKAGE.iterdir() if p.is_dir() and p.name != '__pycache__'} == \
+        set(ALLOWED)
+
+
+def test_no_module_imports_a_layer_above_or_beside_its_own():
+    wrong = [(m, t) for m, targets in _graph().items() for t in targets
+             if _layer(m) and _layer(t) and _layer(t) not in ALLOWED[_layer(m)]]
+    assert wrong == []
+
+
+@pytest.mark.xfail(strict=True, reason='core.batch <-> core.batch_casing: the two-engine cycle '
+                   'that the one engine removes')
+def test_the_import_graph_has_no_cycle():
+    graph = _graph()
+    state = {}
+
+    def visit(module, chain):
+        state[module] = 'open'
+        for target in sorted(graph[module]):
+            if state.get(target) == 'open':
+                raise AssertionError('import cycle: ' + ' -> '.join(chain + [module, target]))
+            if target not in state:
+                visit(target, chain + [module])
+        state[module] = 'done'
+
+    for module in sorted(graph):
+        if module not in state:
+            visit(module, [])
+
+
+def test_the_graph_is_read_from_the_sources():
+    # The reader must see the imports it is meant to judge, or the tests above pass empty.
+    graph = _graph()
+    assert 'helicoid_sim.core.params' in graph['helicoid_sim.ros.node_params']
+    assert 'helicoid_sim.ros.bag' in graph['helicoid_sim.cli.simulate']
+    assert 'helicoid_sim.viz.plotting' in graph['helicoid_sim.viz.report']

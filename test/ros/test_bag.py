@@ -1,0 +1,130 @@
+"""``helicoid-sim simulate --bag``: the offline run as a rosbag2 bag, read back as the CSV."""
+
+import csv
+import subprocess
+import sys
+
+from helicoid_sim.ros.bag import node_topics, read_columns
+from helicoid_sim.cli import main
+from helicoid_sim.core import CSV_COLUMNS
+from helicoid_sim.ros.topics import TOPICS
+import node_harness as harness
+import numpy as np
+import pytest
+import yaml
+
+CONFIG = harness.REPO / 'config'
+
+
+def read_csv(path):
+    with open(path, newline='') as f:
+        rows = list(csv.DictReader(f))
+    return {name: np.array([row[name] for row in rows],
+                           dtype=object if name == 'phase' else float) for name in CSV_COLUMNS}
+
+
+def simulate(tmp_path, *args):
+    code = main(['simulate', '--output', str(tmp_path / 'run.csv'), '--bag',
+                 str(tmp_path / 'bag'), '-q', *args])
+    return code, tmp_path / 'run.csv', tmp_path / 'bag'
+
+
+@pytest.mark.parametrize('args', [
+    ['--params-file', str(CONFIG / 'closed.yaml'), '--duration', '1'],  # ends at the casing
+    ['--params-file', str(CONFIG / 'open.yaml'), '-p', 'omega:=20', '--duration', '0.3',
+     '--dt', '0.0007'],  # flies off the inner edge first
+], ids=['closed-casing', 'open-flight'])
+def test_the_bag_reads_back_as_the_csv_columns(tmp_path, args):
+    code, csv_path, bag = simulate(tmp_path, *args)
+    assert code == 0
+    expected, got = read_csv(csv_path), read_columns(bag)
+    assert len(got['t']) == len(expected['t']) > 100
+    for name in CSV_COLUMNS:
+        if name == 't':  # stamps are integer nanoseconds; an event's time is not
+            assert np.max(np.abs(got['t'] - expected['t'])) <= 0.5e-9
+            on_grid = np.round(expected['t'] * 1e9) == expected['t'] * 1e9
+            assert np.array_equal(got['t'][on_grid[:-1].nonzero()],
+                                  expected['t'][on_grid[:-1].nonzero()])
+        elif name == 'rho':  # hypot(x, y) of the pose; the core's sqrt(r^2 + u^2) on the blade
+            assert np.allclose(got['rho'], expected['rho'], rtol=4e-16, atol=0.0)
+        else:
+            assert np.array_equal(got[name], expected[name]), name
+    # Nothing but the bag was left beside it.
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['bag', 'run.csv']
+
+
+def test_the_bag_is_a_jazzy_rosbag2_bag_of_the_node_topics_in_simulated_time(tmp_path):
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import get_typestore, Stores
+    code, _, bag = simulate(tmp_path, '--params-file', str(CONFIG / 'unbounded.yaml'),
+                            '-p', 'end_time:=0.0', '--duration', '2.5', '--dt', '0.002')
+    assert code == 0
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['version'] == 9 and info['storage_identifier'] == 'mcap'
+    qos = {t['topic_metadata']['name']: t['topic_metadata']['offered_qos_profiles'][0]
+           for t in info['topics_with_message_count']}
+    assert qos['/markers']['durability'] == 'transient_local' and qos['/markers']['depth'] == 1
+    assert qos['/pose']['durability'] == 'volatile' and qos['/pose']['reliability'] == 'reliable'
+    counts, stamps = {}, {}
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+        assert types == {topic: msgtype for topic, (msgtype, _) in node_topics().items()}
+        for connection, t_ns, raw in reader.messages():
+            msg = reader.deserialize(raw, connection.msgtype)
+            counts[connection.topic] = counts.get(connection.topic, 0) + 1
+            header = getattr(msg, 'header', None)
+            stamp = msg.clock if connection.topic == '/clock' else header.stamp if header \
+                else None
+            if stamp is not None:
+                # The bag's timestamp is the simulated time of the header stamp.
+                assert t_ns == stamp.sec * 1_000_000_000 + stamp.nanosec
+                stamps.setdefault(connection.topic, []).append(t_ns)
+            if connection.topic == '/path':
+                assert 1 <= len(msg.poses) <= 500
+                assert msg.poses[-1].header.stamp == msg.header.stamp
+    rows = 1251
+    for topic in TOPICS:
+        expected = {'path': 26, 'markers': 3}.get(topic.name, rows)  # 10 Hz, 1 Hz: 0..2.5 s
+        assert counts['/' + topic.name] == expected, topic.name
+    assert counts['/clock'] == rows
+    for topic, times in stamps.items():
+        assert all(b > a for a, b in zip(times, times[1:])), topic
+
+
+def test_an_existing_bag_directory_is_refused_and_nothing_is_written(tmp_path, capfd):
+    (tmp_path / 'bag').mkdir()
+    (tmp_path / 'bag' / 'keep').write_text('mine')
+    code, csv_path, bag = simulate(tmp_path, '--duration', '0.1')
+    err = capfd.readouterr().err
+    assert code == 2
+    assert err.count('\n') == 1 and 'already exists' in err and 'Traceback' not in err
+    assert not csv_path.exists()
+    assert [p.name for p in bag.iterdir()] == ['keep']
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['bag']
+
+
+def test_the_bag_decodes_with_the_mcap_ros2_decoder_too(tmp_path):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    code, csv_path, bag = simulate(tmp_path, '--duration', '0.2')
+    assert code == 0
+    expected = read_csv(csv_path)
+    with open(next(bag.glob('*.mcap')), 'rb') as f:
+        decoded = list(make_reader(f, decoder_factories=[DecoderFactory()])
+                       .iter_decoded_messages(topics=['/pose', '/blade_coordinates']))
+    poses = [m for _, c, _, m in decoded if c.topic == '/pose']
+    coords = [m for _, c, _, m in decoded if c.topic == '/blade_coordinates']
+    assert [p.pose.position.x for p in poses] == expected['x'].tolist()
+    assert [c.position[0] for c in coords] == expected['u'].tolist()
+    assert list(coords[0].name) == ['u', 'alpha']
+
+
+def test_simulate_without_bag_never_imports_rclpy(tmp_path):
+    code = ('import sys\nfrom helicoid_sim.cli import main\n'
+            f'assert main(["simulate", "--duration", "0.01", "-q", "--output", '
+            f'"{tmp_path / "a.csv"}"]) == 0\n'
+            'assert "rclpy" not in sys.modules, "rclpy imported"\n'
+            'assert "rosbags" not in sys.modules, "rosbags imported"\n')
+    done = subprocess.run([sys.executable, '-c', code], cwd=harness.REPO, capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 0, done.stderr

@@ -1,0 +1,181 @@
+"""
+Starting the node the ways users do: params files, ``-p`` overrides, remapping, namespaces.
+
+Several nodes run at once, all but one in a namespace of its own, none publishing /clock;
+that shows that every name is relative. Each is stopped with SIGINT or SIGTERM and must exit 0.
+
+"""
+
+import math
+import signal
+import subprocess
+
+import node_harness as harness
+import pytest
+from rcl_interfaces.msg import ParameterType
+import yaml
+
+
+def config(name: str) -> dict:
+    with open(harness.REPO / 'config' / name) as f:
+        return yaml.safe_load(f)['helicoid_sim']['ros__parameters']
+
+
+INT_PARAMS = """\
+# Integers where doubles are expected: the node must start with them. ('/**' matches the
+# node in any namespace; the 'helicoid_sim' key of config/*.yaml only the un-namespaced one.)
+/**:
+  ros__parameters:
+    omega: 20
+    helix_angle_deg: 20
+"""
+
+
+@pytest.fixture(scope='module')
+def nodes(env, tmp_path_factory):
+    """Start every node of this module at once; kill what is left at the end."""
+    tmp = tmp_path_factory.mktemp('startup')
+    int_file = tmp / 'ints.yaml'
+    int_file.write_text(INT_PARAMS)
+    exe = harness.find_executable(env)
+    common = ['-p', 'publish_clock:=false']
+    specs = {
+        # A params file, then a second one with integers for doubles (later files win).
+        # No namespace: the 'helicoid_sim:' key of config/open.yaml names the node /helicoid_sim.
+        'open_file': ['--params-file', 'config/open.yaml', '--params-file', str(int_file)],
+        # -p with an integer for a double; a remapped topic; a misspelt parameter name; a
+        # QoS override for one topic.
+        'int_arg': ['-p', 'omega:=20', '-p', 'omgea:=3.0', '-r', 'pose:=particle_pose',
+                    '-p', 'qos_overrides./int_arg/lift_height.publisher.reliability:=best_effort',
+                    '-r', '__ns:=/int_arg'],
+        # -p with a double; on_end restart on the paper's closed blade, lifting at the casing
+        # to a discharge at 0.05 m.
+        'restart': ['--params-file', 'config/closed.yaml', '-p', 'omega:=20.0',
+                    '-p', 'conveyor_height:=0.05', '-p', 'on_end:=restart',
+                    '-r', '__ns:=/restart'],
+        # end_time with on_end restart: a run of 0.2 s, again and again.
+        'loop': ['--params-file', 'config/unbounded.yaml', '-p', 'end_time:=0.2',
+                 '-p', 'on_end:=restart', '-r', '__ns:=/loop'],
+        # A value the model cannot use: the node must not start.
+        'bad': ['-p', 'inner_radius:=0.2', '-r', '__ns:=/bad'],
+    }
+    started = {name: harness.NodeProcess(exe, env, args + common, tmp)
+               for name, args in specs.items()}
+    yield started
+    for process in started.values():
+        process.kill()
+
+
+@pytest.fixture(scope='module')
+def tester(nodes):
+    t = harness.Tester()
+    t.watch('/restart')
+    t.watch('/int_arg')
+    t.watch('/loop')
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    t.received['/int_arg/particle_pose'] = []
+    t.node.create_subscription(PoseStamped, '/int_arg/particle_pose',
+                               t.received['/int_arg/particle_pose'].append,
+                               QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    yield t
+    t.close()
+
+
+def test_a_bad_start_value_exits_2_naming_the_problem(nodes):
+    bad = nodes['bad']
+    assert bad.process.wait(timeout=20) == 2
+    out = bad.output()
+    assert 'cannot start: inner_radius (0.2 m) must be less than outer_radius (0.1 m)' in out
+    assert 'Traceback' not in out
+
+
+def test_params_files_with_integers_for_doubles_take_effect(nodes, tester):
+    got = tester.get_parameters('/helicoid_sim',
+                                ['helicoid_type', 'omega', 'helix_angle_deg', 'rate_hz'])
+    assert got == {'helicoid_type': (ParameterType.PARAMETER_STRING, 'open'),
+                   'omega': (ParameterType.PARAMETER_DOUBLE, 20.0),
+                   'helix_angle_deg': (ParameterType.PARAMETER_DOUBLE, 20.0),
+                   'rate_hz': (ParameterType.PARAMETER_DOUBLE, 100.0)}
+    poses = tester.wait_for_messages('/pose', 30, timeout=20.0)
+    values = dict(config('open.yaml'), omega=20.0, helix_angle_deg=20.0)
+    harness.assert_poses_match_offline(tester.received['/pose'], values)
+    first = poses[0].pose.position
+    assert math.hypot(first.x, first.y) >= 0.03 - 1e-12  # on the open blade, outside the hole
+    assert all(m.header.frame_id == 'world' for m in poses)
+
+
+def test_sigterm_ends_it_with_exit_0_within_2_s(nodes, tester):
+    node = nodes['open_file']
+    assert node.process.poll() is None, node.output()
+    code, seconds = node.stop(signal.SIGTERM)
+    assert code == 0, node.output()
+    assert seconds < 2.0
+    assert 'Traceback' not in node.output()
+
+
+def test_an_integer_on_the_command_line_and_remapping(nodes, tester):
+    got = tester.get_parameters('/int_arg/helicoid_sim', ['omega', 'helicoid_type'])
+    assert got == {'omega': (ParameterType.PARAMETER_DOUBLE, 20.0),
+                   'helicoid_type': (ParameterType.PARAMETER_STRING, 'closed')}
+    tester.wait_for_messages('/int_arg/particle_pose', 20, timeout=20.0)
+    tester.wait_for_messages('/int_arg/phase', 5)
+    assert tester.node.get_publishers_info_by_topic('/int_arg/particle_pose')
+    assert not tester.node.get_publishers_info_by_topic('/int_arg/pose')
+    qos = {topic: [i.qos_profile.reliability.name for i in
+                   tester.node.get_publishers_info_by_topic('/int_arg/' + topic)]
+           for topic in ('lift_height', 'phase', 'particle_pose')}
+    assert qos == {'lift_height': ['BEST_EFFORT'], 'phase': ['RELIABLE'],
+                   'particle_pose': ['RELIABLE']}
+    harness.assert_poses_match_offline(tester.received['/int_arg/particle_pose'],
+                                       {'omega': 20.0})
+    node = nodes['int_arg']
+    assert "ignoring unknown parameter 'omgea' (did you mean omega?)" in node.output()
+    code, seconds = node.stop(signal.SIGINT)
+    assert code == 0 and seconds < 2.0, node.output()
+
+
+def test_on_end_restart_starts_the_particle_again(nodes, tester):
+    node = nodes['restart']
+    got = tester.get_parameters('/restart/helicoid_sim', ['omega', 'on_end'])
+    assert got['omega'] == (ParameterType.PARAMETER_DOUBLE, 20.0)
+    assert got['on_end'] == (ParameterType.PARAMETER_STRING, 'restart')
+    pattern = (r'run ended \(discharged at t = [0-9.]+ s\); on_end restart: the particle '
+               r'restarts from its start at t = ([0-9.]+) s')
+    received = tester.received['/restart/phase']
+
+    def restarted():  # the end, then the particle moving again
+        phases = [m.data for m in received]
+        return 'discharged' in phases and 'sliding' in phases[phases.index('discharged'):]
+
+    assert tester.spin_until(restarted, 20.0), [m.data for m in received]
+    harness.logged_times_ns(node, pattern, 2, timeout=20.0, tester=tester)
+    poses = tester.received['/restart/pose']
+    assert tester.spin_until(lambda: len(poses) >= 30, 20.0)
+    code, seconds = node.stop(signal.SIGINT)
+    assert code == 0 and seconds < 2.0, node.output()
+    restarts = harness.logged_times_ns(node, pattern, 2)
+    harness.assert_poses_match_offline(poses, dict(config('closed.yaml'), omega=20.0,
+                                                   conveyor_height=0.05),
+                                       [(t, 'reset', None) for t in restarts])
+
+
+def test_end_time_with_on_end_restart_repeats_the_run(nodes, tester):
+    received = tester.received['/loop/phase']
+
+    def ended_twice():  # each run ends end_time after its own start, then starts again
+        phases = [m.data for m in received]
+        return sum(1 for a, b in zip(phases, phases[1:]) if a == 'ended' and b == 'sliding') >= 2
+
+    assert tester.spin_until(ended_twice, 20.0), [m.data for m in received][-20:]
+    assert 'error' not in {m.data for m in received}
+    assert 'integration failed' not in nodes['loop'].output()
+
+
+def test_an_unreadable_params_file_exits_2_in_one_line(env, tmp_path):
+    result = subprocess.run(
+        [harness.find_executable(env), '--ros-args', '--params-file', str(tmp_path / 'no.yaml')],
+        env=env, capture_output=True, text=True, timeout=30)
+    assert result.returncode == 2
+    assert 'Traceback' not in result.stderr
+    assert 'sim_node: cannot start: ' in result.stderr and 'no.yaml' in result.stderr

@@ -1,0 +1,293 @@
+"""
+The node's own logic in-process: time keeping, declared parameters, and a failing core.
+
+A stand-in simulator that turns non-finite (or raises) shows that the node never publishes
+NaN or Inf, holds the last good state and reports phase ``error`` until a reset.
+
+"""
+
+import math
+
+from helicoid_sim.core import PARAMETERS, Params, Sample
+from helicoid_sim.ros.realtime import RealTimeClock, Ticker
+import node_harness as harness
+import pytest
+from rcl_interfaces.msg import ParameterType
+
+# -- RealTimeClock ---------------------------------------------------------------------------
+
+
+def test_simulated_time_is_steady_time_times_the_factor_without_drift():
+    clock = RealTimeClock(steady_ns=5_000, factor=1.0)
+    assert [clock.sim_ns(5_000 + k * 10_000_123) for k in range(1000)] == \
+        [k * 10_000_123 for k in range(1000)]
+    fast = RealTimeClock(steady_ns=0, factor=2.5)
+    assert fast.sim_ns(3_600 * 10**9) == 9_000 * 10**9  # an hour: not a nanosecond off
+
+
+def test_a_late_tick_catches_up_and_time_never_goes_back():
+    clock = RealTimeClock(steady_ns=0)
+    assert clock.sim_ns(10_000_000) == 10_000_000
+    assert clock.sim_ns(61_000_000) == 61_000_000  # 51 ms late: it jumps to where it should be
+    assert clock.sim_ns(50_000_000) == 61_000_000  # an older reading does not run it back
+
+
+def test_a_new_factor_is_anchored_where_time_is():
+    clock = RealTimeClock(steady_ns=0, factor=1.0)
+    clock.set_factor(0.5, steady_ns=1_000_000_000)
+    assert clock.sim_ns(1_000_000_000) == 1_000_000_000
+    assert clock.sim_ns(3_000_000_000) == 2_000_000_000
+    clock.set_factor(0.0, steady_ns=3_000_000_000)
+    assert clock.sim_ns(9_000_000_000) == 2_000_000_000
+    with pytest.raises(ValueError, match='real_time_factor must be >= 0'):
+        clock.set_factor(-1.0, 0)
+
+
+def test_pause_stops_time_and_resume_carries_on_from_there():
+    clock = RealTimeClock(steady_ns=0)
+    assert clock.sim_ns(100) == 100
+    clock.pause()
+    assert clock.paused and clock.sim_ns(10_000) == 100
+    clock.resume(steady_ns=50_000)
+    assert not clock.paused and clock.sim_ns(50_007) == 107
+
+
+def test_the_ticker_keeps_its_rate_against_absolute_deadlines():
+    # On a clock of the test's own, calls that take up to 1.2 periods (seeded; 0.85 on
+    # average with the loop's cost) must neither drift nor come early: call k is at or after
+    # deadline k and never more than max_lag periods behind it (a loop that slept a period
+    # after each call would fall 0.85 periods further behind with every call). One call
+    # that stalls 20 periods skips the deadlines it missed.
+    import random
+    import threading
+    period = 1_000_000
+    clock = {'now': 0}
+    rng = random.Random(7)
+    times, skipped_before = [], []
+    done = threading.Event()
+
+    def read_clock():
+        clock['now'] += period // 8  # the loop's own cost, and what lets a wait end
+        return clock['now']
+
+    def tick():
+        times.append(clock['now'])
+        skipped_before.append(ticker.skipped)
+        clock['now'] += int(rng.uniform(0.0, 1.2) * period) if len(times) != 100 \
+            else 20 * period  # one stall beyond max_lag_periods
+        if len(times) == 300:
+            done.set()
+            return False
+        return True
+
+    ticker = Ticker(period, tick, max_lag_periods=10, clock=read_clock)
+    ticker.start()
+    assert done.wait(30.0)
+    ticker.stop()
+    assert ticker.skipped > 0 and skipped_before[-1] == ticker.skipped
+    # Call k is due at first + (k + deadlines skipped so far) periods: its lateness.
+    late = [t - (k + skips) * period for k, (t, skips) in enumerate(zip(times, skipped_before))]
+    first = times[0] - period // 8  # the first deadline: the clock read before the first call
+    assert min(late) >= first and max(late) < first + 12 * period, (min(late), max(late))
+
+
+def test_the_ticker_skips_deadlines_it_cannot_keep():
+    import time
+    calls = []
+
+    def slow_tick():
+        calls.append(1)
+        time.sleep(0.03)  # 30 periods of 1 ms
+        return len(calls) < 3
+
+    ticker = Ticker(1_000_000, slow_tick, max_lag_periods=10)
+    ticker.start()
+    ticker._thread.join(5.0)
+    assert len(calls) == 3 and ticker.skipped >= 40
+    with pytest.raises(ValueError):
+        Ticker(0, slow_tick)
+
+
+# -- The node in-process, with a stand-in core -----------------------------------------------
+
+
+class Recorder:
+    """Stands in for a publisher: keeps what is published."""
+
+    def __init__(self):
+        self.messages = []
+
+    def publish(self, msg):
+        self.messages.append(msg)
+
+
+class FailingSimulator:
+    """The Simulator API; its state turns NaN (or it raises) after ``good_steps`` advances."""
+
+    good_steps = 3
+    failure = 'nan'
+
+    def __init__(self, params: Params):
+        self.params = params
+        self.t = 0.0
+        self.steps = 0
+        self.events = ()
+        self.finished = False
+        self.phase = 'sliding'
+        self.blade_angle = 0.0
+
+    def sample(self) -> Sample:
+        bad = self.steps > self.good_steps
+        x = math.nan if bad else 0.03 + self.t
+        return Sample(self.t, 'sliding', x, 0.0, self.t, 1.0, 0.0, math.inf if bad else 1.0,
+                      0.0, 0.0, 0.0, 0.0, 0.03, self.t, 9.81, 1.0, 0.0, (0.0, 0.0, 0.0, 1.0))
+
+    def advance_to(self, t: float) -> Sample:
+        self.steps += 1
+        self.t = t
+        if self.steps > self.good_steps and self.failure == 'raise':
+            raise RuntimeError('step size underflow')
+        return self.sample()
+
+    def set_params(self, params: Params) -> bool:
+        restarted = self.params.needs_restart(params)
+        self.params = params
+        return restarted
+
+    def reset(self) -> None:
+        self.steps = 0
+
+
+@pytest.fixture(scope='module')
+def context():
+    import rclpy
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx, domain_id=1 + (harness.DOMAIN_ID + 50) % 100)
+    yield ctx
+    rclpy.try_shutdown(context=ctx)
+
+
+def make_node(context, monkeypatch, overrides=(), simulator=None):
+    from helicoid_sim.ros import sim_node
+    if simulator is not None:
+        monkeypatch.setattr(sim_node, 'Simulator', simulator)
+    node = sim_node.SimNode(context=context, parameter_overrides=list(overrides))
+    # The ticks are not started (start_ticking): the test calls the tick itself.
+    node.recorders = {name: Recorder() for name in node._pubs}
+    node._pubs = dict(node.recorders)
+    node.recorders['clock'] = node._pub_clock = Recorder()
+    return node
+
+
+def published_numbers(node):
+    for msg in node.recorders['pose'].messages:
+        p, q = msg.pose.position, msg.pose.orientation
+        yield from (p.x, p.y, p.z, q.x, q.y, q.z, q.w)
+    for msg in node.recorders['velocity'].messages:
+        v = msg.twist.linear
+        yield from (v.x, v.y, v.z)
+    for name in ('normal_force', 'lift_height'):
+        yield from (m.data for m in node.recorders[name].messages)
+    for name in ('blade_coordinates', 'path', 'markers'):
+        for msg in node.recorders[name].messages:
+            yield from harness.message_numbers(msg)
+
+
+@pytest.mark.parametrize('failure', ['nan', 'raise'])
+def test_a_failing_core_never_reaches_a_topic(context, monkeypatch, failure):
+    from std_srvs.srv import Trigger
+    monkeypatch.setattr(FailingSimulator, 'failure', failure)
+    node = make_node(context, monkeypatch, simulator=FailingSimulator)
+    try:
+        for _ in range(8):
+            node._on_tick()
+        phases = [m.data for m in node.recorders['phase'].messages]
+        assert phases == ['sliding'] * 3 + ['error'] * 5
+        assert all(math.isfinite(v) for v in published_numbers(node))
+        poses = node.recorders['pose'].messages
+        held = poses[2].pose.position.x
+        assert [p.pose.position.x for p in poses[3:]] == [held] * 5
+        stamps = [harness.stamp_ns(p.header.stamp) for p in poses]
+        assert stamps == sorted(stamps)  # time goes on while the state is held
+
+        node._on_reset(Trigger.Request(), Trigger.Response())
+        node._on_tick()
+        assert node.recorders['phase'].messages[-1].data == 'sliding'
+    finally:
+        node.destroy_node()
+
+
+def test_every_core_parameter_is_declared_from_the_table(context, monkeypatch):
+    node = make_node(context, monkeypatch)
+    try:
+        for spec in PARAMETERS:
+            d = node.describe_parameter(spec.name)
+            expected = {float: ParameterType.PARAMETER_DOUBLE, bool: ParameterType.PARAMETER_BOOL,
+                        str: ParameterType.PARAMETER_STRING}[spec.type]
+            assert d.type == expected, spec.name
+            assert node.get_parameter(spec.name).value == spec.default
+            assert d.description.startswith(spec.description)
+            assert not d.read_only
+            if spec.unit:
+                assert f'[{spec.unit}]' in d.description
+            if spec.type is float:
+                r = d.floating_point_range[0]
+                assert (r.from_value, r.to_value) == (spec.low, spec.high), spec.name
+            restart = 'restarts the particle' in d.description
+            assert restart == (not spec.live), spec.name
+        for name, read_only in (('rate_hz', True), ('frame_id', True), ('publish_clock', True),
+                                ('real_time_factor', False), ('on_end', False)):
+            assert node.describe_parameter(name).read_only == read_only
+        assert node.describe_parameter('on_end').additional_constraints == \
+            'one of: hold, restart'
+    finally:
+        node.destroy_node()
+
+
+def test_integer_overrides_for_doubles_become_doubles(context, monkeypatch):
+    from rclpy.parameter import Parameter
+    node = make_node(context, monkeypatch,
+                     [Parameter('omega', value=20), Parameter('rate_hz', value=250)])
+    try:
+        assert node.get_parameter('omega').type_ == Parameter.Type.DOUBLE
+        assert node.get_parameter('omega').value == 20.0
+        assert node.get_parameter('rate_hz').value == 250.0
+        assert node.describe_parameter('omega').floating_point_range[0].to_value == 1000.0
+        result = node.set_parameters([Parameter('friction', value=1)])[0]
+        assert result.successful and node.get_parameter('friction').value == 1.0
+    finally:
+        node.destroy_node()
+
+
+def test_standing_time_repeats_only_the_clock_until_something_changes(context, monkeypatch):
+    from rclpy.parameter import Parameter
+    from std_srvs.srv import SetBool, Trigger
+    monkeypatch.setattr(FailingSimulator, 'good_steps', 10**9)
+    node = make_node(context, monkeypatch, [Parameter('real_time_factor', value=0.0)],
+                     simulator=FailingSimulator)
+    try:
+        for _ in range(5):
+            node._on_tick()
+        assert len(node.recorders['pose'].messages) == 1  # t stands at 0: one state
+        assert len(node.recorders['clock'].messages) == 5
+        node._on_reset(Trigger.Request(), Trigger.Response())
+        node._on_tick()
+        node._on_tick()
+        assert len(node.recorders['pose'].messages) == 2  # the reset's new state, once,
+        stamps = [harness.stamp_ns(m.header.stamp) for m in node.recorders['pose'].messages]
+        assert stamps == [0, 1]  # 1 ns on: no stamp carries two states
+        clock = [harness.stamp_ns(m.clock) for m in node.recorders['clock'].messages]
+        assert clock[-1] == 1 and clock == sorted(clock)
+
+        node.set_parameters([Parameter('real_time_factor', value=1.0)])
+        node._on_tick()
+        paused = node._on_pause(SetBool.Request(data=True), SetBool.Response())
+        t_pause = harness.stamp_ns(node.recorders['pose'].messages[-1].header.stamp)
+        assert t_pause > 0 and paused.message == f'paused at t = {t_pause / 1e9:.9f} s'
+        n = len(node.recorders['pose'].messages)
+        for _ in range(3):
+            node._on_tick()
+        assert len(node.recorders['pose'].messages) == n
+        assert harness.stamp_ns(node.recorders['clock'].messages[-1].clock) == t_pause
+    finally:
+        node.destroy_node()
