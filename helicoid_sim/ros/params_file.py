@@ -26,8 +26,8 @@ from typing import Any, Dict, Iterable, List, Mapping, Optional, Tuple
 
 import yaml
 
-from ..core.params import coerce, ParameterError, SPECS
 from .node_params import NODE_PARAMETERS, STANDARD_ROS_PARAMETERS
+from ..core.params import coerce, ParameterError, SPECS
 
 NODE_NAME = 'helicoid_sim'
 """The node's default name, and the params-file section the CLI reads."""

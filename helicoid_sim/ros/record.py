@@ -35,7 +35,7 @@ def resolve_topics(namespace: str, names=None) -> Dict[str, Tuple[str, str]]:
     from helicoid_sim.ros.topics import CLOCK, TOPICS
     if namespace not in ('', '/') and (namespace[0] != '/' or namespace[-1] == '/'):
         raise RecordError(f'--namespace {namespace!r}: give an absolute namespace such as '
-                         '/conveyor1')
+                          '/conveyor1')
     prefix = namespace.rstrip('/') + '/'
     table = {topic.name: topic for topic in TOPICS + (CLOCK,)}
     chosen = list(table) if names is None else []
@@ -160,4 +160,3 @@ def record(args, path, topics, quiet: bool) -> int:
         print(f'{PROG}: {sum(writer.counts.values())} messages in {path} ({counts})',
               file=sys.stderr)
     return 0
-

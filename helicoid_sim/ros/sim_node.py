@@ -32,11 +32,11 @@ import threading
 import time
 from typing import Dict, List, Optional, Tuple
 
-from helicoid_sim.core.stream import Cloud
 from helicoid_sim.core import (ParameterError, PARAMETERS, ParameterSpec, Params, Sample,
                                Simulator)
 from helicoid_sim.core.params import checked
 from helicoid_sim.core.results import ERROR
+from helicoid_sim.core.stream import Cloud
 from helicoid_sim.ros.markers import Views
 from helicoid_sim.ros.messages import clock_message, pose_array_cdr, state_messages
 from helicoid_sim.ros.node_params import NODE_PARAMETERS, READ_ONLY

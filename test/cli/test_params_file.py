@@ -4,9 +4,9 @@ import math
 from pathlib import Path
 
 from helicoid_sim.core import ParameterError, PARAMETERS, Params
-from helicoid_sim.ros.params_file import (check_name, is_node_only, load_params_file, NODE_NAME,
-                                      NODE_ONLY_PARAMETERS, ParamsFileError, parse_override,
-                                      parse_value, split_node_only)
+from helicoid_sim.ros.params_file import (check_name, is_node_only, load_params_file,
+                                          NODE_NAME, NODE_ONLY_PARAMETERS, ParamsFileError,
+                                          parse_override, parse_value, split_node_only)
 import pytest
 
 CONFIG = Path(__file__).resolve().parents[2] / 'config'

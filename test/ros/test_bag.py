@@ -4,9 +4,9 @@ import csv
 import subprocess
 import sys
 
-from helicoid_sim.ros.bag import node_topics, read_columns
 from helicoid_sim.cli import main
 from helicoid_sim.core import CSV_COLUMNS
+from helicoid_sim.ros.bag import node_topics, read_columns
 from helicoid_sim.ros.topics import TOPICS
 import node_harness as harness
 import numpy as np

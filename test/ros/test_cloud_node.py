@@ -3,9 +3,9 @@
 import math
 
 from geometry_msgs.msg import PoseArray
+from helicoid_sim.core import Params
 from helicoid_sim.core.stream import Cloud
 from helicoid_sim.ros.messages import pose_array_cdr
-from helicoid_sim.core import Params
 import node_harness as harness
 import numpy as np
 import pytest

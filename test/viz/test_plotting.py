@@ -12,8 +12,8 @@ import math
 import subprocess
 import sys
 
-from helicoid_sim.viz import plotting
 from helicoid_sim.core import MOVING_PHASES, Params, Simulator, TERMINAL_PHASES
+from helicoid_sim.viz import plotting
 from matplotlib.image import imread
 import numpy as np
 import pytest

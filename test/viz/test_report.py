@@ -14,9 +14,9 @@ import re
 import subprocess
 import sys
 
-from helicoid_sim.viz import plotting, report
 from helicoid_sim.core import Params, Simulator, steady
 from helicoid_sim.ros.params_file import load_params_file
+from helicoid_sim.viz import plotting, report
 from matplotlib.image import imread
 import numpy as np
 import pytest
