@@ -4,13 +4,14 @@ Stage 2 live: the node carries the particle through the casing, publishing N2 an
 The colcon-built sim_node in its own process (config/closed.yaml at omega 20; time stands
 still until the subscriptions are matched, then runs at half real time) on its own
 ROS_DOMAIN_ID, over DDS; the poses are checked against the core run offline at the same
-stamps, and every casing_force value against the offline N2 at those stamps.
+stamps, and every casing_force value against the offline N2 at its pose's stamp.
 
 """
 
 import node_harness as harness
 import numpy as np
 import pytest
+from std_srvs.srv import SetBool
 import yaml
 
 START_ARGS = ['--params-file', 'config/closed.yaml', '-p', 'omega:=20.0',
@@ -62,13 +63,17 @@ def test_lift_height_keeps_growing_through_stage_2_with_casing_force(node, teste
     assert len(lifting) >= 50
     heights = np.array([s.lift_height for s in lifting])
     assert np.all(np.diff(heights) > 0.0) and heights[-1] > heights[0] + 0.01
-    # Every N2 received is the offline one at some stamp: 0 before the casing, > 0 on it.
+    # Every N2 is the offline one at its pose's stamp. casing_force is a Float64 (no stamp);
+    # the node publishes one of each topic per tick, and with time standing still until all
+    # subscriptions matched every subscriber saw the same ticks: so the k-th casing_force
+    # belongs to the k-th pose. Pause, let both streams finish the last tick, and pair them.
+    assert tester.call(SetBool, '/pause', SetBool.Request(data=True)).success
+    forces = tester.received['/casing_force']
+    assert tester.spin_until(lambda: len(forces) == len(poses) and len(poses) > 0, 10.0), \
+        f'{len(forces)} casing forces for {len(poses)} poses'
+    offline = harness.assert_poses_match_offline(poses, values())
     expected = np.array([s.casing_force for s in offline])
-    received = np.array([m.data for m in tester.received['/casing_force']])
-    assert received.size > 50
-    nearest = np.min(np.abs(received[:, None] - expected[None, :]), axis=1)
-    # Messages before the first pose kept may be unmatched: compare those at the casing.
-    on = received > 0.0
-    assert on.sum() >= 20 and np.all(received[on] > 5.0)
-    assert np.median(nearest[on]) < 1e-9
-    assert np.any(received == 0.0)
+    received = np.array([m.data for m in forces])
+    assert np.all(np.abs(received - expected) <= 1e-9 * np.maximum(1.0, np.abs(expected)))
+    on = expected > 0.0
+    assert on.sum() >= 50 and np.all(received[on] > 5.0) and np.any(received == 0.0)

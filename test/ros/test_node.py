@@ -89,6 +89,7 @@ def test_every_topic_with_its_type_increasing_stamps_and_frame(node, tester):
     # loaded machine drops: keep last 10 is allowed to lose samples to a slow reader.
     pose_stamps = {harness.stamp_ns(m.header.stamp) for m in poses(tester)}
     in_range = {t for t in pose_stamps if clock[0] <= t <= clock[-1]}
+    assert len(in_range) >= 40  # the 50 poses waited for, less those before the first /clock
     assert len(in_range & set(clock)) >= 0.9 * len(in_range)
     for topic in ('/normal_force', '/lift_height'):
         assert all(math.isfinite(m.data) for m in tester.received[topic])

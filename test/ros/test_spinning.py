@@ -44,8 +44,17 @@ def test_an_error_while_running_is_raised(node, monkeypatch):
         spin_until_shutdown(node)
 
 
-def test_shutdown_ends_the_spin(node):
+def test_the_spin_serves_callbacks_until_a_shutdown_and_none_after(node):
     from helicoid_sim.ros.spinning import spin_until_shutdown
-    node.create_timer(0.01, rclpy.shutdown)
+    ticks = []
+
+    def tick():
+        ticks.append(len(ticks))
+        if len(ticks) == 3:
+            rclpy.shutdown()  # as the SIGINT handler does, from inside a callback
+
+    node.create_timer(0.01, tick)
     spin_until_shutdown(node)
-    assert not rclpy.ok()
+    # It ran the node's callbacks (a spin that never served them would return on the
+    # shutdown all the same) and returned at the shutdown, before a fourth tick was due.
+    assert ticks == [0, 1, 2]
