@@ -30,7 +30,7 @@ help:
 	@echo 'make test   set up if needed, colcon build, run every test (pytest over test/)'
 	@echo 'make run    set up if needed, colcon build, run the node with $(PARAMS)'
 	@echo 'make bench  the benchmarks: core and batch against solve_ivp, the node (benchmarks/)'
-	@echo 'make docs   regenerate docs/report/ (report.md, its figures) and docs/steady_lift.png'
+	@echo 'make docs   regenerate docs/parameters.md, docs/report/ (report.md, figures), docs/steady_lift.png'
 	@echo 'make clean  remove build/, install/, log/ (keeps .venv)'
 
 setup: $(STAMP)
@@ -69,6 +69,8 @@ bench: build
 # The comparison report and its figures, from this checkout (test/test_report.py checks that
 # the committed numbers are the ones the core gives).
 docs: $(STAMP)
+	$(VENV)/bin/python -m helicoid_sim.cli params --markdown > docs/parameters.md.tmp
+	mv docs/parameters.md.tmp docs/parameters.md
 	$(VENV)/bin/python -m helicoid_sim.cli report --output docs/report
 	$(VENV)/bin/python -m helicoid_sim.cli steady --params-file config/closed.yaml \
 		--plot docs/steady_lift.png > /dev/null

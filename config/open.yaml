@@ -4,7 +4,7 @@
 # The particle starts at rest on that edge (u0 = 0, 0.03 m from the axis), as in the paper.
 # There the blade is vertical (its tangent plane holds the axis direction), so the normal
 # force needed is N = -m r omega^2 = -3 N: the particle leaves the blade at t = 0, flies,
-# lands and slides (see physics.md; the paper integrates through it as if the blade pulled).
+# lands and slides (see docs/model.md §5; the paper integrates through it as if the blade pulled).
 # Units: SI (m, s, rad, kg), except helix_angle_deg.
 helicoid_sim:
   ros__parameters:

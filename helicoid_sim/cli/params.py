@@ -1,30 +1,99 @@
-"""``helicoid-sim params``: list every parameter with type, default, range, unit and meaning."""
+"""
+``helicoid-sim params``: every parameter with type, default, range, unit and meaning.
+
+The one parameter table (core.params.PARAMETERS, and the node's own in
+ros.node_params.NODE_PARAMETERS) is the source; ``--markdown`` renders it as the page
+docs/parameters.md, which ``make docs`` writes and a test checks, so the reference cannot
+drift from what the code declares.
+
+"""
+
+PAGE_HEAD = """# Parameters
+
+<!-- Generated from the parameter table by `helicoid-sim params --markdown` (`make docs`);
+test/package/test_docs.py checks it. Do not edit by hand. -->
+
+The same names, units and defaults in a params file, on the node (`--ros-args -p`,
+`ros2 param set`) and on the command line (`-p NAME:=VALUE`). Angles in radians except
+`helix_angle_deg`; every other value SI. "While running" is what a change does to the
+node's particle: it carries on where it is, restarts from its start state, or cannot be
+changed after start-up (read only).
+"""
+
+
+TABLE_HEAD = ['| name | type | default | unit | range | meaning | while running |',
+              '|---|---|---|---|---|---|---|']
 
 
 def add_parser(commands, formatter):
     """Add the ``params`` subcommand to the subparsers ``commands``; return its parser."""
-    return commands.add_parser(
+    parser = commands.add_parser(
         'params', formatter_class=formatter,
         help='list the parameters: name, type, default, unit, meaning',
         description='List every parameter the core and the CLI take, with type, default, '
                     'range and unit, then the node-only ones.')
+    parser.add_argument('--markdown', action='store_true',
+                        help='print the reference page docs/parameters.md instead')
+    return parser
 
 
 def run(args) -> int:
-    """Print one line per parameter; return 0."""
+    """Print one line per parameter (or the Markdown page); return 0."""
+    print(parameters_page() if args.markdown else _lines(), end='')
+    return 0
+
+
+def _lines() -> str:
     from ..core import PARAMETERS
     from ..ros.params_file import NODE_ONLY_PARAMETERS
     from .common import yaml_scalar
+    out = []
     for spec in PARAMETERS:
-        if spec.choices:
-            domain = '|'.join(spec.choices)
-        elif spec.low is not None:
-            domain = f'[{spec.low:g}, {spec.high:g}]'
-        else:
-            domain = ''
         unit = f' {spec.unit}' if spec.unit else ''
-        print(f'{spec.name} ({spec.type.__name__}, default {yaml_scalar(spec.default)}'
-              f'{unit}{", " + domain if domain else ""}): {spec.description}')
-    for name, description in NODE_ONLY_PARAMETERS.items():
-        print(f'{name} (node only, ignored here): {description}')
-    return 0
+        domain = _domain(spec)
+        out.append(f'{spec.name} ({spec.type.__name__}, default {yaml_scalar(spec.default)}'
+                   f'{unit}{", " + domain if domain else ""}): {spec.description}\n')
+    out.extend(f'{name} (node only, ignored here): {description}\n'
+               for name, description in NODE_ONLY_PARAMETERS.items())
+    return ''.join(out)
+
+
+def _domain(spec) -> str:
+    if spec.choices:
+        return '|'.join(spec.choices)
+    if spec.low is not None:
+        return f'[{spec.low:g}, {spec.high:g}]'
+    return ''
+
+
+def parameters_page() -> str:
+    """Return docs/parameters.md: the model's, the node's and the standard parameters."""
+    from ..core import PARAMETERS
+    from ..ros.node_params import NODE_PARAMETERS, READ_ONLY, STANDARD_ROS_PARAMETERS
+    model = [_row(spec, 'applies at once' if spec.live else 'restarts the particle')
+             for spec in PARAMETERS]
+    node = [_row(spec, 'read only' if spec.name in READ_ONLY else 'applies at once')
+            for spec in NODE_PARAMETERS]
+    standard = [f'| `{name}` | {text} |' for name, text in STANDARD_ROS_PARAMETERS.items()]
+    sections = [
+        ('The model', 'The node, `simulate`, `steady`, `sweep` and the other commands.',
+         TABLE_HEAD + model),
+        ("The node's own", '`sim_node` only; the offline commands accept them in a params '
+         'file and ignore them, so one file configures both.', TABLE_HEAD + node),
+        ('Standard ROS parameters', 'Every rclpy node has these; a params file may set '
+         'them.', ['| name | meaning |', '|---|---|'] + standard)]
+    body = ''.join(f'\n## {title}\n\n{text}\n\n' + '\n'.join(rows) + '\n'
+                   for title, text, rows in sections)
+    return (PAGE_HEAD + body + '\nAnd read-only `qos_overrides./<topic>.publisher.*` for the '
+            'state topics (for example\n`-p qos_overrides./pose.publisher.reliability:='
+            'best_effort`).\n')
+
+
+def _row(spec, change: str) -> str:
+    """Return the Markdown table row of one ParameterSpec."""
+    type_name = {float: 'double', str: 'string', bool: 'bool', int: 'integer'}[spec.type]
+    default = ('true' if spec.default else 'false') if isinstance(spec.default, bool) else \
+        repr(spec.default) if isinstance(spec.default, float) else str(spec.default)
+    domain = _domain(spec).replace('|', ' \\| ')
+    return (f'| `{spec.name}` | {type_name} | `{default}` | {spec.unit or "-"} | {domain} | '
+            f'{spec.description} | {change} |')

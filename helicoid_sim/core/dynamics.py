@@ -7,7 +7,7 @@ arithmetic only, so that the integrator's hot loop runs on floats and the same f
 also work element by element on numpy arrays (except sliding_rhs and sticks, which branch;
 sliding_rhs_array and sticks_array are their array-safe twins, for the batch engine).
 
-The corrected eq. (14) of physics.md, with p = R tan(beta) and w = omega - alpha', reads
+The corrected eq. (14) of docs/model.md §3, with p = R tan(beta) and w = omega - alpha', reads
 after cancelling cos(beta) from B^2 = cos^2(beta) (p^2 + u^2) and
 C = cos^2(beta) (r^2 + u^2 + p^2):
 

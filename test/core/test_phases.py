@@ -125,7 +125,7 @@ def test_open_start_lifts_off_at_once_lands_and_slides():
     assert types[:2] == ['lift_off', 'landing'] and run.events[0].t == 0.0
     landing = run.events[1]
     assert landing.sample.phase == 'sliding' and landing.sample.normal_force > 0.0
-    # N at the start would have been -m r omega^2 (physics.md): the blade cannot pull.
+    # N at the start would have been -m r omega^2 (docs/model.md §5): the blade cannot pull.
     j = jacobi(run, 10.0)
     phase = run.column('phase')
     t = run.column('t')

@@ -10,12 +10,9 @@ there; ros2cli is not installed here, so the tests check that contract directly.
 import ast
 import os
 import pathlib
-import re
 import subprocess
 import sys
 
-from helicoid_sim.core import PARAMETERS
-from helicoid_sim.ros.topics import TOPICS
 import node_harness as harness
 import pytest
 
@@ -102,42 +99,6 @@ def test_requirements_are_pinned():
     names = {line.split('==')[0].split('[')[0].lower() for line in requirements}
     assert {'ros-jazzy-rclpy', 'ros-jazzy-common-interfaces', 'ros-jazzy-ament-package',
             'numpy', 'scipy', 'colcon-common-extensions', 'colcon-ros', 'rosbags'} <= names
-
-
-def readme_value(value) -> str:
-    """Spell a default as the README's parameter tables do (and as YAML reads it back)."""
-    if isinstance(value, bool):
-        return 'true' if value else 'false'
-    return repr(value) if isinstance(value, float) else str(value)
-
-
-def test_readme_documents_every_parameter_with_its_default_and_unit():
-    from helicoid_sim.ros.node_params import NODE_PARAMETERS, READ_ONLY
-    readme = (REPO / 'README.md').read_text()
-    rows = {}
-    for line in readme.splitlines():
-        if line.startswith('| `'):
-            cells = [c.strip() for c in re.split(r'(?<!\\)\|', line)[1:-1]]  # not at '\|'
-            rows[cells[0]] = cells
-    for spec in PARAMETERS + NODE_PARAMETERS:
-        row = rows.get(f'`{spec.name}`')
-        assert row, f'README has no table row for {spec.name}'
-        # | name | type | default | unit | range | meaning | while running |
-        assert row[1] == {float: 'double', str: 'string', bool: 'bool',
-                          int: 'integer'}[spec.type], row
-        assert row[2] == f'`{readme_value(spec.default)}`', row
-        assert row[3] == (spec.unit or '-'), row
-        change = ('read only' if spec.name in READ_ONLY else
-                  'applies at once' if spec.live or spec in NODE_PARAMETERS else
-                  'restarts the particle')
-        assert row[6] == change, row
-    for topic in TOPICS:  # every topic the node publishes has a README row with its type
-        assert f'| `{topic.name}` | {topic.type} |' in readme, topic.name
-    assert '| `/clock` | rosgraph_msgs/msg/Clock |' in readme
-    for command in ('make test', 'make run', 'colcon build', 'source install/setup.bash',
-                    'ros2 run helicoid_sim sim_node --ros-args --params-file',
-                    'ros2 bag record'):
-        assert command in readme, command
 
 
 def test_flake8():

@@ -2,9 +2,9 @@
 The sliding equations, checked independently of the core.
 
 A sympy derivation from first principles (reference_models.derive_sliding_equations) is
-compared with the corrected eq. (14) of physics.md, written out again below; with the paper's
-printed eq. (14), which it does not match; with the Cartesian 3x3 formulation; with eq. (16)
-in the disk limit; and with the core's right-hand side.
+compared with the corrected eq. (14) of docs/model.md §3, written out again below; with
+the paper's printed eq. (14), which it does not match; with the Cartesian 3x3 formulation;
+with eq. (16) in the disk limit; and with the core's right-hand side.
 
 """
 
@@ -24,7 +24,7 @@ RTOL = 1e-12
 
 def corrected_eq14(u, ud, ad, *, r, R, beta, omega, f, g):
     """
-    Return (u'', alpha'', N/m) of the corrected eq. (14), as printed in physics.md.
+    Return (u'', alpha'', N/m) of the corrected eq. (14), as printed in docs/model.md §3.
 
     w = omega - a', B = sqrt(R^2 sin^2 b + u^2 cos^2 b), C = (r^2 + u^2) cos^2 b + R^2 sin^2 b,
     A = u g cos b + R w (2u' - r w) sin b, V = sqrt((u' + r a')^2 + a'^2 (u^2 + R^2 tan^2 b)).

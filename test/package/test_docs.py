@@ -1,0 +1,72 @@
+"""
+The documentation as a newcomer reads it.
+
+A short README that links every page, pages that say what the code does (the generated
+parameter reference, the node's topics), and nothing that points outside the repository.
+
+"""
+
+import pathlib
+import re
+
+from helicoid_sim.cli.params import parameters_page
+from helicoid_sim.core import PARAMETERS
+from helicoid_sim.ros.node_params import NODE_PARAMETERS
+from helicoid_sim.ros.topics import CLOCK, TOPICS
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+README = REPO / 'README.md'
+DOCS = REPO / 'docs'
+TEXT_SUFFIXES = ('.py', '.md', '.yaml', '.cfg', '.xml', '.txt', '.rviz', '')
+
+
+def _tracked_text_files():
+    skip = {'.git', '.venv', 'build', 'install', 'log', '__pycache__', '.pytest_cache'}
+    for path in REPO.rglob('*'):
+        if path.is_file() and not skip & set(path.relative_to(REPO).parts) and \
+                path.suffix in TEXT_SUFFIXES:
+            yield path
+
+
+def test_the_parameter_reference_is_the_generated_page():
+    page = (DOCS / 'parameters.md').read_text(encoding='utf-8')
+    assert page == parameters_page(), 'docs/parameters.md is stale: run make docs'
+    for spec in PARAMETERS + NODE_PARAMETERS:  # the generator wrote each (not an empty page)
+        assert f'| `{spec.name}` |' in page, spec.name
+
+
+def test_the_readme_is_short_and_links_every_page():
+    readme = README.read_text(encoding='utf-8')
+    assert len(readme.splitlines()) <= 210
+    linked = set(re.findall(r'\]\((docs/[\w./-]+?\.md)(?:#[\w-]+)?\)', readme))
+    pages = {str(p.relative_to(REPO)) for p in DOCS.rglob('*.md')}
+    assert pages - linked == set(), 'pages the README does not link'
+    assert '(CHANGELOG.md)' in readme
+    for command in ('make test', 'make run', 'colcon build', 'source install/setup.bash',
+                    'ros2 run helicoid_sim sim_node --ros-args --params-file',
+                    'ros2 bag record', 'pytest -m "not ros"'):
+        assert command in readme, command
+
+
+def test_every_link_between_pages_leads_to_a_file():
+    broken = []
+    for page in [README, REPO / 'CHANGELOG.md', *DOCS.rglob('*.md')]:
+        for target in re.findall(r'\]\(([^)#\s]+)(?:#[^)]*)?\)', page.read_text('utf-8')):
+            if '://' not in target and not (page.parent / target).exists():
+                broken.append(f'{page.relative_to(REPO)}: {target}')
+    assert broken == []
+
+
+def test_the_node_page_has_a_row_for_every_topic():
+    node = (DOCS / 'node.md').read_text(encoding='utf-8')
+    for topic in TOPICS + (CLOCK,):
+        assert f'| `{topic.name}` | {topic.type} |' in node, topic.name
+
+
+def test_nothing_cites_a_file_outside_the_repository():
+    # The model's notes are docs/model.md; no code, test or page may send a reader elsewhere.
+    outside = re.compile(r'physics\.md|\.\./shared|/work/|ros_conventions\.md|style\.md')
+    found = [f'{p.relative_to(REPO)}:{n}' for p in _tracked_text_files()
+             for n, line in enumerate(p.read_text('utf-8', 'replace').splitlines(), 1)
+             if outside.search(line) and p.name != 'test_docs.py']
+    assert found == []
