@@ -7,13 +7,14 @@ imported here) loads its compiled kernel (_kernel.py, numba) on first use.
 """
 
 from . import casing, steady
-from .params import Blade, ParameterError, PARAMETERS, ParameterSpec, Params, Particle, Start
+from .params import (Blade, Bulk, ParameterError, PARAMETERS, ParameterSpec, Params, Particle,
+                     Start)
 from .results import (CSV_COLUMNS, Event, EVENT_TYPES, MOVING_PHASES, Sample,
                       TERMINAL_PHASES, Trajectory)
 from .simulator import Simulator
 
 __all__ = [
-    'Blade', 'CSV_COLUMNS', 'Event', 'EVENT_TYPES', 'MOVING_PHASES', 'PARAMETERS',
+    'Blade', 'Bulk', 'CSV_COLUMNS', 'Event', 'EVENT_TYPES', 'MOVING_PHASES', 'PARAMETERS',
     'ParameterError', 'ParameterSpec', 'Params', 'Particle', 'Sample', 'Simulator', 'Start',
     'TERMINAL_PHASES', 'Trajectory', 'casing', 'steady',
 ]

@@ -96,6 +96,16 @@ PARAMETERS = (
                   'the run ends this long after the start or the last restart (phase ended; '
                   'it then stays ended until a reset); 0 means no end',
                   's', 0.0, 1e9, live=True),
+    ParameterSpec('bulk_density', float, 750.0,
+                  'bulk density of the grain in the screw, for the throughput (not the '
+                  'motion); wheat is about 750', 'kg/m^3', 1e-3, 2e4, live=True),
+    ParameterSpec('fill_factor', float, 0.3,
+                  'share of the annulus between shaft and casing that the grain fills, for '
+                  'the throughput (not the motion)', '', 0.0, 1.0, live=True),
+    ParameterSpec('shaft_diameter', float, -1.0,
+                  'diameter of the shaft, the inner edge of the conveyed annulus, for the '
+                  'throughput (not the motion); -1 (any negative) means 2 inner_radius',
+                  'm', -1.0, 20.0, live=True),
     ParameterSpec('rtol', float, 1e-10,
                   'relative tolerance of the integrator', '', 1e-14, 1e-3, live=True),
     ParameterSpec('atol', float, 1e-12,
@@ -292,12 +302,30 @@ class Start:
 
 
 @dataclass(frozen=True)
+class Bulk:
+    """
+    The grain in bulk, for the throughput only: it does not change the particle's motion.
+
+    Attributes: bulk_density (kg/m^3), fill_factor (share of the annulus filled, 0 to 1),
+    shaft_diameter (m; negative: twice the blade's inner_radius).
+
+    """
+
+    bulk_density: float = 750.0
+    fill_factor: float = 0.3
+    shaft_diameter: float = -1.0
+
+    def __post_init__(self):
+        _validate(self)
+
+
+@dataclass(frozen=True)
 class Params:
     """
     Everything a simulation needs.
 
     The blade, the particle, the start, the blade's angular speed omega (rad/s), end_time
-    (s, 0 = none) and the integrator's rtol and atol.
+    (s, 0 = none), the integrator's rtol and atol, and the bulk grain (throughput only).
 
     Build one from flat names with ``Params.from_flat``; change it with ``with_values``.
 
@@ -310,10 +338,15 @@ class Params:
     end_time: float = 0.0
     rtol: float = 1e-10
     atol: float = 1e-12
+    bulk: Bulk = field(default_factory=Bulk)
 
     def __post_init__(self):
         _validate(self)
         rho0, blade = self.start.start_radius, self.blade
+        if self.shaft_radius >= blade.outer_radius:
+            raise ParameterError(
+                f'shaft_diameter ({2.0 * self.shaft_radius} m) must be less than the casing '
+                f'diameter, 2 outer_radius ({2.0 * blade.outer_radius} m)')
         if blade.helicoid_type == 'closed' and rho0 <= blade.inner_radius + AXIS_TOL \
                 and blade.inner_radius == 0.0:
             raise ParameterError(
@@ -343,11 +376,11 @@ class Params:
         for name, value in values.items():
             flat[name] = coerce(name, value)
         groups = {}
-        for group in (Blade, Particle, Start):
+        for group in (Blade, Particle, Start, Bulk):
             groups[group] = group(**{f.name: flat[f.name] for f in fields(group)})
         return replace(self, blade=groups[Blade], particle=groups[Particle],
                        start=groups[Start], omega=flat['omega'], end_time=flat['end_time'],
-                       rtol=flat['rtol'], atol=flat['atol'])
+                       rtol=flat['rtol'], atol=flat['atol'], bulk=groups[Bulk])
 
     def flat(self) -> dict:
         """Return the parameters as a dict of flat names to values."""
@@ -355,7 +388,14 @@ class Params:
         for part in (self.blade, self.particle, self.start):
             out.update({f.name: getattr(part, f.name) for f in fields(part)})
         out.update(omega=self.omega, end_time=self.end_time, rtol=self.rtol, atol=self.atol)
+        out.update({f.name: getattr(self.bulk, f.name) for f in fields(self.bulk)})
         return out
+
+    @property
+    def shaft_radius(self) -> float:
+        """Return the radius (m) of the shaft, the inner edge of the conveyed annulus."""
+        diameter = self.bulk.shaft_diameter
+        return self.blade.inner_radius if diameter < 0.0 else 0.5 * diameter
 
     def needs_restart(self, other: 'Params') -> bool:
         """Tell whether going from self to other changes the blade or the start."""

@@ -1,0 +1,209 @@
+"""
+Power per unit mass of grain: what the blade delivers and where it goes.
+
+Plain functions of the sample columns (results.Sample names, arrays over the output times)
+and the parameters, vectorised over the columns. Everything is per unit mass of grain:
+power in W/kg, torque in N m/kg, energy in J/kg; multiply by the mass for W, N m, J.
+
+The blade turns at -omega about z, so its material point at the particle moves with
+v_b = omega (y, -x, 0) (geometry.blade_velocity). The blade's contact force on the particle
+is N n + F, with n the upward unit normal (eq. 11) and F the friction, tangent to the blade.
+Its power is
+
+    P_blade = (N n + F) . v_b = omega tau,   tau = N p u / sqrt(p^2 + u^2) - (r F^u + rho^2 F^a)
+
+with F = F^u e_u + F^a P_a in blade coordinates, because n . v_b = omega p u / sqrt(p^2 + u^2)
+(for any theta), e_u . v_b = -omega r and P_a . v_b = -omega rho^2 (rho^2 = r^2 + u^2). tau is
+the torque (per unit mass) the shaft gives in its turning direction. Writing v = v_b + v_rel,
+n . v_rel = 0 and F . v_rel = -f1 N V while sliding (0 at rest), and the casing's force
+-N2 e_r - f2 N2 v / |v| does the work -f2 N2 |v| (the casing is still), so
+
+    P_blade = d(KE)/dt + g v_z + f1 N V / m + f2 N2 |v| / m                  (balance)
+
+in every phase: stage 1 sliding and stuck, lifting and carried at the casing; in flight and
+on the casing wall alone the blade does nothing (N = F = 0). ``work.energy_balance`` checks
+the time integral of this against the trajectory itself.
+
+"""
+
+import math
+
+import numpy as np
+
+from . import casing, dynamics
+from .params import Params
+from .results import CARRIED, LIFTING, SLIDING, STUCK
+
+RPM_PER_RAD_S = 30.0 / math.pi  # 1 rad/s = 60 / (2 pi) revolutions per minute
+
+# The columns add_power_columns adds, with their units.
+POWER_COLUMNS = {
+    'omega_rpm': 'rpm',
+    'froude': '-',
+    'shaft_torque': 'N m/kg',
+    'blade_power': 'W/kg',
+    'lift_power': 'W/kg',
+    'blade_friction_power': 'W/kg',
+    'casing_friction_power': 'W/kg',
+    'kinetic_power': 'W/kg',
+    'specific_energy': 'J/(kg m)',
+    'lift_efficiency': '-',
+    'volumetric_efficiency': '-',
+}
+
+
+def rpm(omega):
+    """Return a blade speed omega (rad/s) in revolutions per minute."""
+    return omega * RPM_PER_RAD_S
+
+
+def rad_per_s(speed_rpm):
+    """Return a blade speed given in revolutions per minute in rad/s."""
+    return speed_rpm / RPM_PER_RAD_S
+
+
+def froude_number(params: Params, omega=None):
+    """Return R omega^2 / g (-): centrifugal over gravitational acceleration at the casing."""
+    omega = params.omega if omega is None else omega
+    return params.blade.outer_radius * omega * omega / params.particle.gravity
+
+
+def _friction_coordinates(columns, params: Params):
+    """
+    Return (F^u, F^a): the blade's friction per mass in blade coordinates (m/s^2, 1/s^2).
+
+    Sliding (stage 1): f1 N / m against the relative velocity, (u', a') / V; from rest (V = 0)
+    against the frictionless acceleration, as dynamics.sliding_rhs. Stuck: minus the
+    frictionless acceleration at rest, which it holds (dynamics.holding_force_per_mass).
+    Lifting: f1 N1 / m against s1 P_a / L (s1 the sign of alpha', or of the slip from rest).
+    Carried: the holding force along +P_a / L (casing.holding_forces). Otherwise 0.
+
+    """
+    blade, part, omega = params.blade, params.particle, params.omega
+    phase = np.asarray(columns['phase'])
+    u, ud, ad = (np.asarray(columns[name], dtype=float) for name in ('u', 'u_dot', 'alpha_dot'))
+    zeros = np.zeros_like(u)
+    y = (u, zeros, ud, ad)
+    size = np.asarray(columns['friction_force'], dtype=float) / part.mass
+    speed = dynamics.relative_speed(blade, y)
+    free_ud, free_ad = dynamics.free_acceleration((u, zeros, zeros, zeros), blade, omega,
+                                                  part.gravity)
+    free = dynamics.metric_norm(blade, u, free_ud, free_ad)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        from_rest = np.where(free > 0.0, size / free, 0.0)
+        slide_u = np.where(speed > 0.0, -size * ud / speed, -from_rest * free_ud)
+        slide_a = np.where(speed > 0.0, -size * ad / speed, -from_rest * free_ad)
+    _, _, length, _ = casing.edge_terms(blade)
+    s1 = np.where(ad != 0.0, np.sign(ad),
+                  casing.slip_sign(blade, omega, part.f_casing, part.gravity))
+    hold = casing.holding_forces(blade, omega, part.f_casing, part.gravity)[2]
+    f_u = np.select([phase == SLIDING, phase == STUCK], [slide_u, -free_ud], 0.0)
+    f_a = np.select([phase == SLIDING, phase == STUCK, phase == LIFTING, phase == CARRIED],
+                    [slide_a, -free_ad, -s1 * size / length, hold / length + zeros], 0.0)
+    return f_u, f_a
+
+
+def shaft_torque(columns, params: Params):
+    """
+    Return the torque tau (N m/kg) the shaft gives the grain, in its turning direction.
+
+    tau = N p u / sqrt(p^2 + u^2) - (r F^u + rho^2 F^a) (module docstring); 0 off the blade
+    and in the terminal phases.
+
+    """
+    blade = params.blade
+    phase = np.asarray(columns['phase'])
+    u = np.asarray(columns['u'], dtype=float)
+    n = np.asarray(columns['normal_force'], dtype=float) / params.particle.mass
+    f_u, f_a = _friction_coordinates(columns, params)
+    on_blade = np.isin(phase, (SLIDING, STUCK, LIFTING, CARRIED))
+    p, r = blade.p, blade.r
+    with np.errstate(divide='ignore', invalid='ignore'):
+        normal = np.where(on_blade, n * p * u / np.sqrt(p * p + u * u), 0.0)
+    return normal - (r * f_u + (r * r + u * u) * f_a)
+
+
+def blade_power(columns, params: Params):
+    """Return the power (W/kg) the blade gives the grain: omega tau = (N n + F) . v_blade."""
+    return params.omega * shaft_torque(columns, params)
+
+
+def lift_power(columns, params: Params):
+    """Return the rate of potential energy g v_z (W/kg)."""
+    return params.particle.gravity * np.asarray(columns['vz'], dtype=float)
+
+
+def blade_friction_power(columns, params: Params):
+    """Return the power (W/kg) friction on the blade dissipates: f1 N V / m (0 at rest)."""
+    return (np.asarray(columns['friction_force'], dtype=float) *
+            np.asarray(columns['relative_speed'], dtype=float) / params.particle.mass)
+
+
+def absolute_speed(columns):
+    """Return |v| (m/s), the absolute speed: the sliding speed on the still casing."""
+    return np.sqrt(sum(np.asarray(columns[name], dtype=float) ** 2
+                       for name in ('vx', 'vy', 'vz')))
+
+
+def casing_friction_power(columns, params: Params):
+    """Return the power (W/kg) friction on the casing dissipates: f2 N2 |v| / m."""
+    return (params.particle.f_casing * np.asarray(columns['casing_force'], dtype=float) *
+            absolute_speed(columns) / params.particle.mass)
+
+
+def specific_energy(power, vz):
+    """
+    Return the blade's energy per unit mass and unit lift height, P / v_z (J/(kg m)).
+
+    nan where the grain does not rise (v_z <= 0).
+
+    """
+    power, vz = np.asarray(power, dtype=float), np.asarray(vz, dtype=float)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        return np.where(vz > 0.0, power / vz, np.nan)
+
+
+def lift_efficiency(power, vz, gravity):
+    """Return g v_z / P (-): the share of the blade's power that lifts; nan where P <= 0."""
+    power, vz = np.asarray(power, dtype=float), np.asarray(vz, dtype=float)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        return np.where(power > 0.0, gravity * vz / power, np.nan)
+
+
+def volumetric_efficiency(vz, params: Params, omega=None):
+    """
+    Return v_z / (p omega) (-): the lift speed over that of a grain turning not at all.
+
+    A grain that does not turn rises p omega (a nut on a screw); at the casing
+    v_z = p alpha' = p (omega - Omega), so this is 1 - Omega / omega. nan at p omega = 0.
+
+    """
+    omega = params.omega if omega is None else omega
+    screw = params.blade.p * np.asarray(omega, dtype=float)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        return np.where(screw != 0.0, np.asarray(vz, dtype=float) / screw, np.nan)
+
+
+def add_power_columns(columns, params: Params) -> dict:
+    """
+    Return a copy of columns with the POWER_COLUMNS added (units there), at params.omega.
+
+    kinetic_power, d(KE)/dt per mass, is the balance P_blade - g v_z - the frictions.
+
+    """
+    out = dict(columns)
+    n = len(np.asarray(columns['u']))
+    vz = np.asarray(columns['vz'], dtype=float)
+    out['omega_rpm'] = np.full(n, rpm(params.omega))
+    out['froude'] = np.full(n, froude_number(params))
+    out['shaft_torque'] = shaft_torque(columns, params)
+    out['blade_power'] = blade_power(columns, params)
+    out['lift_power'] = lift_power(columns, params)
+    out['blade_friction_power'] = blade_friction_power(columns, params)
+    out['casing_friction_power'] = casing_friction_power(columns, params)
+    out['kinetic_power'] = (out['blade_power'] - out['lift_power'] -
+                            out['blade_friction_power'] - out['casing_friction_power'])
+    out['specific_energy'] = specific_energy(out['blade_power'], vz)
+    out['lift_efficiency'] = lift_efficiency(out['blade_power'], vz, params.particle.gravity)
+    out['volumetric_efficiency'] = volumetric_efficiency(vz, params)
+    return out
