@@ -21,6 +21,7 @@ import sys
 import time
 
 from helicoid_sim.cli import main
+from helicoid_sim.cli.simulate import csv_header
 from helicoid_sim.core import CSV_COLUMNS, MOVING_PHASES, Sample, TERMINAL_PHASES
 from helicoid_sim.params_file import load_params_file, NODE_ONLY_PARAMETERS
 import node_harness as harness
@@ -29,6 +30,7 @@ import pytest
 REPO = Path(__file__).resolve().parent.parent
 CONFIG = REPO / 'config'
 SAMPLE_FIELDS = [f.name for f in fields(Sample)]
+UNDEFINED_WHERE_NO_LIFT = ('specific_energy', 'lift_efficiency', 'volumetric_efficiency')
 
 
 def _installed_script():
@@ -73,10 +75,13 @@ def read_csv(path):
 def check_trajectory(csv_path, summary_path):
     """Check the CSV and the summary against each other; return (header, rows, summary)."""
     header, rows = read_csv(csv_path)
-    assert tuple(header) == CSV_COLUMNS
+    assert tuple(header) == csv_header() and tuple(header[:len(CSV_COLUMNS)]) == CSV_COLUMNS
     assert rows, 'no data rows'
     phase_at = header.index('phase')
-    numbers = [[float(value) for i, value in enumerate(row) if i != phase_at] for row in rows]
+    # The ratios of the power columns are nan where they are undefined (no lift, no power).
+    ratios = [header.index(name) for name in UNDEFINED_WHERE_NO_LIFT]
+    numbers = [[float(value) for i, value in enumerate(row) if i != phase_at and i not in ratios]
+               for row in rows]
     assert all(math.isfinite(value) for row in numbers for value in row)
     times = [row[0] for row in numbers]
     assert times[0] == 0.0

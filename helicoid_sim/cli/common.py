@@ -62,6 +62,12 @@ def add_params_arguments(parser: argparse.ArgumentParser) -> None:
                              'true, open); may be repeated, applied after the files')
 
 
+def speed_in_rad_s(value: float, in_rpm: bool) -> float:
+    """Return a blade speed typed on the command line in rad/s (value in rpm when in_rpm)."""
+    from ..core.power import rad_per_s
+    return rad_per_s(value) if in_rpm else value
+
+
 def resolve_params(files, overrides):
     """
     Return validated Params (defaults, files, -p in order) and the node-only names seen.

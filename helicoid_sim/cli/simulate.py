@@ -4,7 +4,10 @@
     helicoid-sim simulate --params-file config/closed.yaml --duration 1 --output traj.csv
 
 Rows are every --dt of simulated time, interpolated on the integrator's dense output; a
-terminal event ends them early with the state at the event as the last row (exit 0).
+terminal event ends them early with the state at the event as the last row (exit 0). After
+the state columns come the power columns of core/power.py (per unit mass: W/kg, J/(kg m)),
+and the summary has a ``work`` block: the work of each kind over the run and the energy
+balance (core/work.py).
 
 """
 
@@ -150,9 +153,12 @@ def _run(params, duration, t_eval):
 
     """
     from ..core import Simulator
+    from ..core.power import add_power_columns
     from ..core.results import SAMPLE_FIELDS
     trajectory = Simulator(params).run(duration, t_eval=t_eval)
-    return trajectory, {name: trajectory.column(name) for name in SAMPLE_FIELDS}
+    # The one place the power columns join the engine's output (core/power.py).
+    return trajectory, add_power_columns(
+        {name: trajectory.column(name) for name in SAMPLE_FIELDS}, params)
 
 
 def _row(rows, i) -> dict:
@@ -160,12 +166,19 @@ def _row(rows, i) -> dict:
     return {name: column[i] for name, column in rows.items()}
 
 
-def _write_csv(stream, rows, block=10000):
-    """Write the CSV_COLUMNS of every row, floats at full precision (repr), block by block."""
+def csv_header() -> tuple:
+    """Return the trajectory CSV's columns: the core's CSV_COLUMNS, then the POWER_COLUMNS."""
     from ..core import CSV_COLUMNS
-    stream.write(','.join(CSV_COLUMNS) + '\n')
+    from ..core.power import POWER_COLUMNS
+    return CSV_COLUMNS + tuple(POWER_COLUMNS)
+
+
+def _write_csv(stream, rows, block=10000):
+    """Write the csv_header columns of every row, floats at full precision (repr), by block."""
+    header = csv_header()
+    stream.write(','.join(header) + '\n')
     for start in range(0, len(rows['t']), block):
-        columns = [_csv_strings(name, rows[name][start:start + block]) for name in CSV_COLUMNS]
+        columns = [_csv_strings(name, rows[name][start:start + block]) for name in header]
         stream.writelines(','.join(fields) + '\n' for fields in zip(*columns))
 
 
@@ -194,9 +207,21 @@ def _write_summary(stream, params, ignored, args, trajectory, rows):
         'events': [{'type': event.type, 't': event.t, 'detail': event.detail,
                     'state': asdict(event.sample)} for event in trajectory.events],
         'stage2': _stage2_summary(params, trajectory, last),
+        'work': _work_summary(params, args.duration),
     }
     json.dump(json_safe(summary), stream, indent=2, allow_nan=False)
     stream.write('\n')
+
+
+def _work_summary(params, duration) -> dict:
+    """
+    Return the work of each kind over the run and the energy balance, J/kg (core/work.py).
+
+    From runs of their own (the quadrature's output times), so it costs about two more runs.
+
+    """
+    from ..core.work import run_work
+    return run_work(params, duration).as_dict()
 
 
 def _stage2_summary(params, trajectory, last) -> dict:

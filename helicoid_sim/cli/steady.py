@@ -5,15 +5,21 @@
     helicoid-sim steady -p helicoid_type:=open --omega 10 --omega 20 --json
 
 The critical blade speed omega_cr, the co-rotation band, and for each blade speed the
-steady regime, the particle's angular velocity, its lift speed, N1 and N2 (core/steady.py).
+steady regime, the particle's angular velocity, its lift speed, N1 and N2 (core/steady.py),
+with the design figures there (core/design.py): speed in rpm, R omega^2 / g, torque and power
+per unit mass and their split, specific energy, efficiencies, and the throughput.
 
 """
 
-from .common import add_params_arguments, json_safe, resolve_params, UsageError
+from .common import (add_params_arguments, json_safe, resolve_params, speed_in_rad_s,
+                     UsageError)
 
-COLUMNS = (('omega', 'omega rad/s'), ('regime', 'regime'),
+COLUMNS = (('omega', 'omega rad/s'), ('omega_rpm', 'rpm'), ('regime', 'regime'),
            ('angular_velocity', 'Omega rad/s'), ('lift_speed', 'lift m/s'),
-           ('climb_angle', 'climb rad'), ('normal_force', 'N1 N'), ('casing_force', 'N2 N'))
+           ('climb_angle', 'climb rad'), ('normal_force', 'N1 N'), ('casing_force', 'N2 N'),
+           ('blade_power', 'P W/kg'), ('specific_energy', 'e J/(kg m)'),
+           ('lift_efficiency', 'eta_lift'), ('volumetric_efficiency', 'eta_vol'),
+           ('mass_flow', 'flow t/h'), ('drive_power_per_height', 'P/H W/m'))
 
 
 def add_parser(commands, formatter):
@@ -28,8 +34,10 @@ def add_parser(commands, formatter):
                     'Parameters as for simulate.')
     add_params_arguments(steady)
     steady.add_argument('--omega', metavar='W', type=float, action='append', default=[],
-                        help='blade speed to evaluate, rad/s; may be repeated (default: the '
-                             'omega parameter)')
+                        help='blade speed to evaluate, rad/s (rpm with --rpm); may be '
+                             'repeated (default: the omega parameter)')
+    steady.add_argument('--rpm', action='store_true',
+                        help='--omega and --omega-max are in revolutions per minute')
     steady.add_argument('--json', action='store_true',
                         help='print JSON instead of the table (NaN and inf as null)')
     steady.add_argument('--plot', metavar='FILE.png', default=None,
@@ -45,24 +53,30 @@ def run(args) -> int:
     import math
     from ..core import steady
     from ..core.params import SPECS
+    from ..core.design import figures
+    from ..core.power import rpm
     params, _ = resolve_params(args.params_file, args.overrides)
-    omegas = args.omega or [params.omega]
+    omegas = [speed_in_rad_s(w, args.rpm) for w in args.omega] or [params.omega]
+    omega_max = speed_in_rad_s(args.omega_max, args.rpm)
     top = SPECS['omega'].high  # the range of the omega parameter
     for omega in omegas:
         if not (math.isfinite(omega) and abs(omega) <= top):
             raise UsageError(f'--omega must be a finite number of rad/s in [-{top:g}, {top:g}], '
                              f'got {omega}')
-    if args.plot and not (math.isfinite(args.omega_max) and 0.0 < args.omega_max <= top):
+    if args.plot and not (math.isfinite(omega_max) and 0.0 < omega_max <= top):
         raise UsageError(f'--omega-max must be a positive number of rad/s up to {top:g}, got '
-                         f'{args.omega_max}')
+                         f'{omega_max}')
     low, high = steady.co_rotation_band(params)
+    critical = steady.critical_speed(params)
     result = {
-        'critical_speed': steady.critical_speed(params),
+        'critical_speed': critical,
+        'critical_speed_rpm': rpm(critical),
         'co_rotation_band': [low, high],
-        'states': [steady.steady_state(params, omega).as_dict() for omega in omegas],
+        'states': [dict(steady.steady_state(params, omega).as_dict(), **figures(params, omega))
+                   for omega in omegas],
     }
     if args.plot:
-        _write_plot(params, args.plot, args.omega_max)
+        _write_plot(params, args.plot, omega_max)
     if args.json:
         import json
         print(json.dumps(json_safe(dict(result, parameters=params.flat())), indent=2))
@@ -92,8 +106,8 @@ def _print_table(params, result) -> None:
           f'f2 = {part.f_casing:g}, f_s = {part.f_static:g}, m = {part.mass:g} kg')
     low, high = result['co_rotation_band']
     band = 'none' if math.isnan(low) else f'[{low:.9g}, {high:.9g}] rad/s'
-    print(f'critical speed omega_cr = {result["critical_speed"]:.9g} rad/s; co-rotation band '
-          f'{band}')
+    print(f'critical speed omega_cr = {result["critical_speed"]:.9g} rad/s '
+          f'({result["critical_speed_rpm"]:.6g} rpm); co-rotation band {band}')
     rows = [[name for _, name in COLUMNS]]
     for state in result['states']:
         rows.append([_cell(state[key]) for key, _ in COLUMNS])

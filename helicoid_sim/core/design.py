@@ -1,0 +1,192 @@
+"""
+Design figures at the casing's steady state, and the blade speed that meets a target.
+
+The steady state (steady.py) of one grain on the blade's edge and the casing, turned into
+what a conveyor is judged by: the power terms of power.py at that state, and the throughput
+under the single-grain assumption that every grain of the fill moves as the one at the
+casing, with the axial speed v_z of the steady lift:
+
+    volume flow Q = fill_factor pi (R^2 - r_shaft^2) v_z          (m^3/s; x 3600 for m^3/h)
+    mass flow     = bulk_density Q                                  (kg/s; x 3.6 for t/h)
+    drive power per metre of height = P_blade/m x bulk_density fill_factor pi (R^2 - r_shaft^2)
+
+(W/m: the power per unit mass times the grain's mass per metre of screw). It overestimates:
+grains nearer the shaft turn with the blade more and rise slower, which DEM studies of
+vertical screws show. v_z <= 0 (carried, or sliding down) gives no flow.
+
+"""
+
+from dataclasses import replace
+import math
+
+import numpy as np
+from scipy.optimize import brentq, minimize_scalar
+
+from . import casing, steady
+from .params import Params, SPECS
+from .power import add_power_columns, POWER_COLUMNS
+from .results import CARRIED, LIFTING
+
+SECONDS_PER_HOUR = 3600.0
+FLOW_COLUMNS = {
+    'lift_speed': 'm/s',
+    'volume_flow': 'm^3/h',
+    'mass_flow': 't/h',
+    'drive_power_per_height': 'W/m',
+}
+# What figures() returns beside omega and the regime, with units.
+FIGURE_UNITS = dict(POWER_COLUMNS, **FLOW_COLUMNS)
+SCAN_POINTS = 201  # blade speeds of the scan before the least-energy minimisation
+
+
+class DesignError(ValueError):
+    """No blade speed meets the target: the message says why, in one line."""
+
+
+def annulus_area(params: Params) -> float:
+    """Return pi (R^2 - r_shaft^2) (m^2): the cross-section between shaft and casing."""
+    return math.pi * (params.blade.outer_radius ** 2 - params.shaft_radius ** 2)
+
+
+def mass_per_height(params: Params) -> float:
+    """Return the grain's mass per metre of screw (kg/m): bulk density x fill x annulus."""
+    return params.bulk.bulk_density * params.bulk.fill_factor * annulus_area(params)
+
+
+def steady_columns(params: Params, state: steady.SteadyState) -> dict:
+    """
+    Return the steady state as sample columns of length 1 (results.Sample names).
+
+    At psi = 0 on the edge: x = 0, y = R, v = R Omega e_psi + v_z e_z with e_psi = (1, 0, 0)
+    (casing.py). A state with no steady motion (regime none) gives nan.
+
+    """
+    blade, part = params.blade, params.particle
+    u_c, _, length, _ = casing.edge_terms(blade)
+    if state.regime == steady.CARRIED:
+        hold = casing.holding_forces(blade, state.omega, part.f_casing, part.gravity)[2]
+        phase, friction = CARRIED, part.mass * abs(hold)
+    else:
+        phase, friction = LIFTING, part.friction * state.normal_force
+    values = {'t': 0.0, 'x': 0.0, 'y': blade.outer_radius, 'z': 0.0,
+              'vx': blade.outer_radius * state.angular_velocity, 'vy': 0.0,
+              'vz': state.lift_speed, 'u': u_c, 'alpha': 0.0, 'u_dot': 0.0,
+              'alpha_dot': state.alpha_dot, 'rho': blade.outer_radius, 'lift_height': 0.0,
+              'normal_force': state.normal_force, 'friction_force': friction,
+              'relative_speed': abs(state.alpha_dot) * length,
+              'casing_force': state.casing_force}
+    columns = {name: np.array([value], dtype=float) for name, value in values.items()}
+    columns['phase'] = np.array([phase], dtype=object)
+    return columns
+
+
+def figures(params: Params, omega: float = None) -> dict:
+    """
+    Return the design figures at the steady state at omega (rad/s; default params.omega).
+
+    omega, regime, the POWER_COLUMNS and FLOW_COLUMNS (units in FIGURE_UNITS): per unit mass
+    of grain for the power terms, for the whole fill for the flows. nan without a steady
+    state (regime none).
+
+    """
+    omega = params.omega if omega is None else float(omega)
+    state = steady.steady_state(params, omega)
+    at = replace(params, omega=omega)
+    columns = add_power_columns(steady_columns(at, state), at)
+    out = {'omega': omega, 'regime': state.regime}
+    out.update({name: float(columns[name][0]) for name in POWER_COLUMNS})
+    if state.regime == steady.NONE:
+        out.update({name: math.nan for name in POWER_COLUMNS if name not in
+                    ('omega_rpm', 'froude')})
+    lift = state.lift_speed
+    flow = annulus_area(params) * params.bulk.fill_factor * max(lift, 0.0) * SECONDS_PER_HOUR
+    out.update(lift_speed=lift, volume_flow=flow if math.isfinite(lift) else math.nan,
+               mass_flow=(flow * params.bulk.bulk_density / 1000.0 if math.isfinite(lift)
+                          else math.nan),
+               drive_power_per_height=out['blade_power'] * mass_per_height(params))
+    return out
+
+
+def lift_speed_for_throughput(params: Params, tonnes_per_hour: float) -> float:
+    """Return the steady lift speed (m/s) that carries tonnes_per_hour (t/h) of grain."""
+    per_second = tonnes_per_hour * 1000.0 / SECONDS_PER_HOUR  # kg/s
+    bulk = params.bulk
+    if bulk.fill_factor <= 0.0:
+        raise DesignError('fill_factor is 0: no speed carries any throughput')
+    return per_second / (bulk.bulk_density * bulk.fill_factor * annulus_area(params))
+
+
+def omega_range(params: Params, low: float = 0.0, high: float = None):
+    """Return (low, high) (rad/s), checked against the range of the omega parameter."""
+    top = SPECS['omega'].high
+    high = top if high is None else high
+    if not (math.isfinite(low) and math.isfinite(high) and 0.0 <= low < high <= top):
+        raise DesignError(f'the omega range must be 0 <= LO < HI <= {top:g} rad/s, got '
+                          f'{low:g} {high:g}')
+    return low, high
+
+
+def speed_for_lift_speed(params: Params, lift_speed: float, low: float = 0.0,
+                         high: float = None) -> float:
+    """
+    Return the blade speed (rad/s) in [low, high] whose steady lift speed is lift_speed (m/s).
+
+    The steady lift speed rises with omega above omega_cr (a test checks it on a fine scan),
+    so the root is bracketed by [max(low, omega_cr), high] and found with brentq.
+
+    """
+    low, high = omega_range(params, low, high)
+    if not (math.isfinite(lift_speed) and lift_speed > 0.0):
+        raise DesignError(f'the target lift speed must be a positive number of m/s, got '
+                          f'{lift_speed:g}')
+    critical = steady.critical_speed(params)
+    if not critical < high:
+        raise DesignError(f'it never lifts below {high:g} rad/s: omega_cr = {critical:.6g} '
+                          'rad/s')
+    start = max(low, critical)
+
+    def mismatch(omega):
+        return steady.steady_state(params, omega).lift_speed - lift_speed
+
+    top = mismatch(high)
+    if not top >= 0.0:
+        raise DesignError(f'{lift_speed:.6g} m/s needs more than {high:g} rad/s (it lifts '
+                          f'{top + lift_speed:.6g} m/s there)')
+    if start > critical and mismatch(start) > 0.0:
+        raise DesignError(f'{lift_speed:.6g} m/s is reached below {low:g} rad/s (it lifts '
+                          f'{mismatch(start) + lift_speed:.6g} m/s there)')
+    if start == critical:  # at omega_cr the lift is 0 (or the state is decided by rounding)
+        start = math.nextafter(critical, math.inf)
+    return brentq(mismatch, start, high, xtol=1e-12, rtol=1e-13)
+
+
+def least_energy_speed(params: Params, low: float, high: float,
+                       points: int = SCAN_POINTS) -> float:
+    """
+    Return the blade speed (rad/s) in [low, high] of the least steady specific energy.
+
+    A scan of ``points`` speeds over the part of the range above omega_cr finds the best,
+    then a bounded scalar minimisation between its neighbours refines it.
+
+    """
+    low, high = omega_range(params, low, high)
+    critical = steady.critical_speed(params)
+    if not critical < high:
+        raise DesignError(f'it never lifts in [{low:g}, {high:g}] rad/s: omega_cr = '
+                          f'{critical:.6g} rad/s')
+    start = max(low, math.nextafter(critical, math.inf))
+    omegas = np.linspace(start, high, points)
+    energy = np.array([_specific_energy(params, w) for w in omegas])
+    if not np.isfinite(energy).any():
+        raise DesignError(f'no steady lift in [{start:.6g}, {high:g}] rad/s')
+    best = int(np.nanargmin(np.where(np.isfinite(energy), energy, np.nan)))
+    lo, hi = omegas[max(best - 1, 0)], omegas[min(best + 1, points - 1)]
+    found = minimize_scalar(lambda w: _specific_energy(params, w), bounds=(lo, hi),
+                            method='bounded', options={'xatol': 1e-10})
+    return float(found.x) if found.fun <= energy[best] else float(omegas[best])
+
+
+def _specific_energy(params: Params, omega: float) -> float:
+    """Return the steady specific energy (J/(kg m)) at omega (rad/s); inf where none."""
+    value = figures(params, omega)['specific_energy']
+    return value if math.isfinite(value) else math.inf
