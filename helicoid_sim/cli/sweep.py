@@ -14,7 +14,10 @@ every combination (the first axis varies slowest). Base parameters come from --p
 - ``casing_time``, ``casing_height``: time (s) and lift height (m) at which it reached the
   casing (at_casing), empty when it did not;
 - ``end_phase``, ``end_time``: the phase at the end, and when the run ended (s);
-- ``mean_lift_speed``: lift_height / end_time (m/s).
+- ``mean_lift_speed``: lift_height / end_time (m/s);
+- ``omega_rpm``, ``froude`` (R omega^2 / g), and the closed-form steady state at the casing:
+  ``steady_lift_speed`` (m/s), ``steady_blade_power`` (W/kg), ``steady_specific_energy``
+  (J/(kg m)), ``steady_lift_efficiency``, ``steady_mass_flow`` (t/h) (core/design.py).
 
 Members run in chunks; the rows of each finished chunk are written at once, so an interrupt
 (Ctrl-C, SIGTERM) keeps the finished chunks in a complete file (exit 130 or 143).
@@ -155,7 +158,7 @@ def run(args) -> int:
             outputs = Outputs(targets)
             # The figure apart: an interrupted sweep keeps its rows, but draws no figure.
             figure = Outputs([('--heatmap', args.heatmap)]) if args.heatmap else None
-            rows = _run_chunks(outputs, figure, members, values, args)
+            rows = _run_chunks(outputs, figure, members, values, args, base)
         finally:
             for out in (outputs, figure):
                 if out is not None:
@@ -167,10 +170,11 @@ def run(args) -> int:
     return 0
 
 
-def _run_chunks(outputs, figure, members, values, args):
+def _run_chunks(outputs, figure, members, values, args, base):
     """Run and write chunk by chunk; on an interrupt, commit the finished rows and re-raise."""
+    from ..core.design import sweep_figures, SWEEP_COLUMNS
     names = list(values)
-    header = names + list(RESULT_COLUMNS)
+    header = names + list(RESULT_COLUMNS) + list(SWEEP_COLUMNS)
     total = len(members)
     rows = {name: [] for name in header}
     progress = _Progress(total, enabled=not args.quiet and sys.stderr.isatty())
@@ -183,6 +187,7 @@ def _run_chunks(outputs, figure, members, values, args):
                                    args.duration)
                 for name in names:
                     chunk[name] = values[name][start:start + len(chunk['end_phase'])]
+                chunk.update(sweep_figures(base, values, start, start + len(chunk['end_phase'])))
                 _write_rows(stream, header, chunk)
                 for name in header:
                     rows[name].extend(chunk[name])
@@ -291,9 +296,10 @@ def _plot(path, rows, args):
 
 def _label(name: str) -> str:
     """Return a column or parameter name with its unit, for a figure."""
+    from ..core.design import SWEEP_COLUMNS
     from ..core.params import SPECS
     units = {'lift_height': 'm', 'casing_time': 's', 'casing_height': 'm', 'end_time': 's',
-             'mean_lift_speed': 'm/s'}
+             'mean_lift_speed': 'm/s', **SWEEP_COLUMNS}
     unit = units.get(name) or (SPECS[name].unit if name in SPECS else '')
     return f'{name} ({unit})' if unit else name
 

@@ -190,3 +190,31 @@ def _specific_energy(params: Params, omega: float) -> float:
     """Return the steady specific energy (J/(kg m)) at omega (rad/s); inf where none."""
     value = figures(params, omega)['specific_energy']
     return value if math.isfinite(value) else math.inf
+
+
+# The steady-state figures a sweep adds per member (sweep_figures), with units.
+SWEEP_COLUMNS = {
+    'omega_rpm': 'rpm',
+    'froude': '-',
+    'steady_lift_speed': 'm/s',
+    'steady_blade_power': 'W/kg',
+    'steady_specific_energy': 'J/(kg m)',
+    'steady_lift_efficiency': '-',
+    'steady_mass_flow': 't/h',
+}
+
+
+def sweep_figures(base: Params, values, start: int, stop: int) -> dict:
+    """
+    Return the SWEEP_COLUMNS of members start..stop-1 of a sweep, as lists.
+
+    Member i has the parameters of base with values[name][i] for each swept name.
+
+    """
+    out = {name: [] for name in SWEEP_COLUMNS}
+    for i in range(start, stop):
+        params = base.with_values(**{name: column[i] for name, column in values.items()})
+        found = figures(params)
+        for name in SWEEP_COLUMNS:
+            out[name].append(found[name.replace('steady_', '', 1)])
+    return out
