@@ -303,6 +303,40 @@ def steady_lift(params: Params, omega_max: float = 40.0,
     return fig
 
 
+@matplotlib.rc_context(STYLE)
+def design_curves(params: Params, curves: Mapping[str, np.ndarray], target: float,
+                  target_label: str) -> Figure:
+    """
+    Return power, efficiency and throughput at the steady state against omega (rad/s).
+
+    ``curves`` maps 'omega' (rad/s) and names of core.design.figures to arrays over it;
+    three panels (labels 'power', 'efficiency', 'throughput'), lines with gids of those
+    names, and the target speed as a vertical line in each (gid 'target').
+
+    """
+    blade, part, bulk = params.blade, params.particle, params.bulk
+    fig = _figure(3, 1, f'Steady state at the casing: {blade.helicoid_type} blade, R = '
+                        f'{blade.outer_radius:g} m, $\\beta$ = {blade.helix_angle_deg:g}°, '
+                        f'$f_1$ = {part.friction:g}, $f_2$ = {part.f_casing:g}; fill '
+                        f'{bulk.fill_factor:g}, {bulk.bulk_density:g} kg/m³',
+                  width=1.6, height=2.4)
+    omega = curves['omega']
+    panels = (('power', 'power per unit mass, W/kg',
+               ('blade_power', 'lift_power', 'blade_friction_power', 'casing_friction_power')),
+              ('efficiency', 'efficiency', ('lift_efficiency', 'volumetric_efficiency')),
+              ('throughput', 'mass flow, t/h', ('mass_flow',)))
+    for row, (label, ylabel, names) in enumerate(panels, start=1):
+        ax = fig.add_subplot(3, 1, row, label=label)
+        for name in names:
+            ax.plot(omega, curves[name], label=name.replace('_', ' '), gid=name)
+        ax.axvline(target, color='k', linestyle='--', linewidth=0.8, gid='target',
+                   label=target_label)
+        ax.set_ylabel(ylabel)
+        ax.legend(loc='best')
+    ax.set_xlabel('blade speed $\\omega$, rad/s')
+    return fig
+
+
 # Panels.
 
 def draw_path_on_blade(ax, runs: Runs, blade: Blade, styles: Styles = None) -> None:

@@ -139,10 +139,7 @@ def speed_for_lift_speed(params: Params, lift_speed: float, low: float = 0.0,
     if not (math.isfinite(lift_speed) and lift_speed > 0.0):
         raise DesignError(f'the target lift speed must be a positive number of m/s, got '
                           f'{lift_speed:g}')
-    critical = steady.critical_speed(params)
-    if not critical < high:
-        raise DesignError(f'it never lifts below {high:g} rad/s: omega_cr = {critical:.6g} '
-                          'rad/s')
+    critical = _lifting_from(params, low, high)
     start = max(low, critical)
 
     def mismatch(omega):
@@ -170,11 +167,7 @@ def least_energy_speed(params: Params, low: float, high: float,
 
     """
     low, high = omega_range(params, low, high)
-    critical = steady.critical_speed(params)
-    if not critical < high:
-        raise DesignError(f'it never lifts in [{low:g}, {high:g}] rad/s: omega_cr = '
-                          f'{critical:.6g} rad/s')
-    start = max(low, math.nextafter(critical, math.inf))
+    start = max(low, math.nextafter(_lifting_from(params, low, high), math.inf))
     omegas = np.linspace(start, high, points)
     energy = np.array([_specific_energy(params, w) for w in omegas])
     if not np.isfinite(energy).any():
@@ -184,6 +177,18 @@ def least_energy_speed(params: Params, low: float, high: float,
     found = minimize_scalar(lambda w: _specific_energy(params, w), bounds=(lo, hi),
                             method='bounded', options={'xatol': 1e-10})
     return float(found.x) if found.fun <= energy[best] else float(omegas[best])
+
+
+def _lifting_from(params: Params, low: float, high: float) -> float:
+    """Return omega_cr (rad/s), or raise DesignError when it is not below high (rad/s)."""
+    critical = steady.critical_speed(params)
+    if math.isinf(critical):
+        raise DesignError('it never rises at any blade speed: omega_cr is infinite (no '
+                          'casing friction, or a blade too steep for friction f1)')
+    if not critical < high:
+        raise DesignError(f'it does not rise below {high:g} rad/s: omega_cr = '
+                          f'{critical:.6g} rad/s is above the range [{low:g}, {high:g}]')
+    return critical
 
 
 def _specific_energy(params: Params, omega: float) -> float:

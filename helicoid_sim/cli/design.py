@@ -1,0 +1,135 @@
+"""
+``helicoid-sim design``: the blade speed that meets a target, and the figures at that speed.
+
+    helicoid-sim design --params-file config/closed.yaml --throughput 5
+    helicoid-sim design -p friction:=0.4 --min-energy --omega-range 0 100 --plot design.png
+
+One target: a steady lift speed (m/s), a throughput (t/h), or the least specific energy
+over --omega-range, all from the closed-form steady state at the casing (core/design.py:
+every grain is taken to move as the one at the casing, which overestimates the flow).
+
+"""
+
+from .common import (add_params_arguments, json_safe, Outputs, resolve_params,
+                     speed_in_rad_s, UsageError)
+
+DEFAULT_RANGE = (0.0, 100.0)  # rad/s
+PLOT_POINTS = 401
+# What the text output lists, in order: (figure name, label, unit).
+REPORT = (
+    ('omega_rpm', 'speed', 'rpm'), ('froude', 'Froude number R omega^2/g', ''),
+    ('lift_speed', 'lift speed', 'm/s'), ('mass_flow', 'mass flow', 't/h'),
+    ('volume_flow', 'volume flow', 'm^3/h'), ('shaft_torque', 'shaft torque', 'N m/kg'),
+    ('blade_power', 'blade power', 'W/kg'), ('lift_power', '  lifting', 'W/kg'),
+    ('blade_friction_power', '  friction on the blade', 'W/kg'),
+    ('casing_friction_power', '  friction on the casing', 'W/kg'),
+    ('specific_energy', 'specific energy', 'J/(kg m)'),
+    ('lift_efficiency', 'lifting efficiency', ''),
+    ('volumetric_efficiency', 'volumetric efficiency', ''),
+    ('drive_power_per_height', 'drive power per metre of height', 'W/m'),
+)
+
+
+def add_parser(commands, formatter):
+    """Add the ``design`` subcommand to the subparsers ``commands``; return its parser."""
+    design = commands.add_parser(
+        'design', formatter_class=formatter,
+        help='find the blade speed for a lift speed, a throughput or the least energy',
+        description='Find the blade speed that meets one target, from the closed-form '
+                    'steady state at the casing, and print the design figures there: power '
+                    'per unit mass and its split, torque, specific energy, efficiencies, '
+                    'throughput. Parameters as for simulate (bulk_density, fill_factor and '
+                    'shaft_diameter set the throughput).')
+    add_params_arguments(design)
+    target = design.add_mutually_exclusive_group(required=True)
+    target.add_argument('--lift-speed', metavar='V', type=float,
+                        help='target steady lift speed, m/s')
+    target.add_argument('--throughput', metavar='T_PER_H', type=float,
+                        help='target mass flow, t/h')
+    target.add_argument('--min-energy', action='store_true',
+                        help='the least specific energy (J/(kg m)) over --omega-range')
+    design.add_argument('--omega-range', metavar=('LO', 'HI'), type=float, nargs=2,
+                        default=list(DEFAULT_RANGE),
+                        help='blade speeds to search, rad/s (rpm with --rpm)')
+    design.add_argument('--rpm', action='store_true',
+                        help='--omega-range is in revolutions per minute')
+    design.add_argument('--plot', metavar='FILE.png', default=None,
+                        help='also write a PNG of power, efficiency and throughput against '
+                             'omega over --omega-range, the speed found marked')
+    design.add_argument('--json', action='store_true',
+                        help='print JSON instead of the text (NaN and inf as null)')
+    return design
+
+
+def run(args) -> int:
+    """Find the speed, print the figures there, write the plot; return 0."""
+    from ..core import ParameterError
+    from ..core.design import DesignError, figures
+    params, _ = resolve_params(args.params_file, args.overrides)
+    low, high = (speed_in_rad_s(w, args.rpm) for w in args.omega_range)
+    try:
+        omega, target = _solve(params, args, low, high)
+        result = {'target': target, 'omega': omega, 'figures': figures(params, omega)}
+    except (DesignError, ParameterError) as error:
+        raise UsageError(str(error)) from None
+    if args.plot:
+        _write_plot(params, args.plot, low, high, omega, target)
+    if args.json:
+        import json
+        print(json.dumps(json_safe(dict(result, parameters=params.flat(),
+                                        omega_range=[low, high])), indent=2))
+        return 0
+    _print(params, result)
+    return 0
+
+
+def _solve(params, args, low: float, high: float):
+    """Return (omega (rad/s), the target in words) for the target of args."""
+    from ..core import design
+    if args.min_energy:
+        return design.least_energy_speed(params, low, high), 'least specific energy'
+    if args.throughput is not None:
+        lift = design.lift_speed_for_throughput(params, args.throughput)
+        try:
+            return (design.speed_for_lift_speed(params, lift, low, high),
+                    f'throughput {args.throughput:g} t/h')
+        except design.DesignError as error:
+            raise design.DesignError(f'throughput {args.throughput:g} t/h (lift speed '
+                                     f'{lift:.6g} m/s): {error}') from None
+    return (design.speed_for_lift_speed(params, args.lift_speed, low, high),
+            f'lift speed {args.lift_speed:g} m/s')
+
+
+def _print(params, result) -> None:
+    import math
+    blade, part, bulk = params.blade, params.particle, params.bulk
+    print(f'{blade.helicoid_type} blade, R = {blade.outer_radius:g} m, beta = '
+          f'{blade.helix_angle_deg:g} deg; f1 = {part.friction:g}, f2 = {part.f_casing:g}; '
+          f'bulk density {bulk.bulk_density:g} kg/m^3, fill {bulk.fill_factor:g}, shaft '
+          f'{2.0 * params.shaft_radius:g} m')
+    found = result['figures']
+    print(f'{result["target"]}: omega = {result["omega"]:.6g} rad/s ({found["regime"]})')
+    width = max(len(label) for _, label, _ in REPORT)
+    for name, label, unit in REPORT:
+        value = found[name]
+        text = 'n/a' if not math.isfinite(value) else f'{value:.6g}'
+        print(f'  {label.ljust(width)}  {text} {unit}'.rstrip())
+
+
+def _write_plot(params, path: str, low: float, high: float, omega: float, target: str):
+    """Write the plot all-or-nothing (a temporary file beside path, renamed at the end)."""
+    import numpy as np
+    from ..core.design import figures
+    from ..plotting import design_curves, figure_bytes
+    omegas = np.linspace(low, high, PLOT_POINTS)
+    rows = [figures(params, w) for w in omegas]
+    curves = {name: np.array([row[name] for row in rows], dtype=float)
+              for name in rows[0] if name != 'regime'}
+    label = f'{target}: {omega:.4g} rad/s'
+    png = figure_bytes(design_curves(params, curves, omega, label), 'png')
+    outputs = Outputs([('--plot', path)])
+    try:
+        outputs.write(0, lambda stream: stream.write(png), mode='wb')
+        outputs.commit()
+    finally:
+        outputs.discard()
