@@ -337,6 +337,27 @@ def design_curves(params: Params, curves: Mapping[str, np.ndarray], target: floa
     return fig
 
 
+@matplotlib.rc_context(STYLE)
+def fit_comparison(panels: Sequence[Mapping[str, object]], title: str = '') -> Figure:
+    """
+    Return data against the fitted model, one panel per entry of ``panels``.
+
+    Each entry: 'label' (the panel's axes label), 'xlabel', 'ylabel', 'x' and 'data' (the
+    measurements, drawn as dots, gid 'data'), 'model_x' and 'model' (the fitted model, a
+    line, gid 'model').
+
+    """
+    fig = _figure(len(panels), 1, title, width=1.6)
+    for row, panel in enumerate(panels, start=1):
+        ax = fig.add_subplot(len(panels), 1, row, label=panel['label'])
+        ax.plot(panel['x'], panel['data'], 'o', markersize=3, label='data', gid='data')
+        ax.plot(panel['model_x'], panel['model'], label='fitted model', gid='model')
+        ax.set_xlabel(panel['xlabel'])
+        ax.set_ylabel(panel['ylabel'])
+        ax.legend(loc='best')
+    return fig
+
+
 # Panels.
 
 def draw_path_on_blade(ax, runs: Runs, blade: Blade, styles: Styles = None) -> None:

@@ -29,7 +29,7 @@ import sys
 from .common import Formatter, Parser, PROG, RunError, Terminated, UsageError
 
 # The subcommands, in the order --help lists them: module names in this package.
-COMMANDS = ('simulate', 'sweep', 'steady', 'design', 'plot', 'figures', 'report',
+COMMANDS = ('simulate', 'sweep', 'steady', 'design', 'fit', 'plot', 'figures', 'report',
             'params')
 
 

@@ -80,14 +80,16 @@ class Work:
     @property
     def residual(self) -> float:
         """Return the blade's work less everything it went into, J/kg (0 when it closes)."""
-        return self.blade + self.blade_impulses - (self.kinetic_change + self.potential_change +
-                             self.blade_friction + self.casing_friction + self.impact_losses)
+        spent = (self.kinetic_change + self.potential_change + self.blade_friction +
+                 self.casing_friction + self.impact_losses)
+        return self.blade + self.blade_impulses - spent
 
     @property
     def scale(self) -> float:
         """Return the sum of the sizes of the terms, J/kg: what the residual is small against."""
-        return (abs(self.blade) + abs(self.blade_impulses) + abs(self.kinetic_change) + abs(self.potential_change) +
-                self.blade_friction + self.casing_friction + self.impact_losses)
+        return (abs(self.blade) + abs(self.blade_impulses) + abs(self.kinetic_change) +
+                abs(self.potential_change) + self.blade_friction + self.casing_friction +
+                self.impact_losses)
 
     def as_dict(self) -> dict:
         """Return the terms, the residual and the scale as a dict (for JSON)."""
@@ -155,6 +157,7 @@ def reversal_times(params: Params, run) -> list:
     a_dot = run.column('alpha_dot')
     sliding = np.isin(phase, (SLIDING, LIFTING))
     change = (np.sign(a_dot[:-1]) * np.sign(a_dot[1:]) < 0.0) & sliding[:-1] & sliding[1:]
+
     def a_dot_at(time):
         return _alpha_dot_at(params, time)
 

@@ -1,0 +1,199 @@
+"""
+Friction coefficients fitted to measurements by least squares, with their standard errors.
+
+f1 (``friction``) and/or f2 (``casing_friction``) are estimated, every other parameter fixed,
+from either
+
+- steady lift speeds v_z at several blade speeds omega, against the closed-form steady state
+  at the casing (steady.py); or
+- a recorded trajectory, positions x, y, z at times t, against Simulator runs.
+
+scipy.optimize.least_squares minimises the sum of squared residuals (model - data). The
+standard errors are those of the linearised model, sqrt(diag(sigma^2 (J^T J)^-1)) with J the
+Jacobian at the estimate and sigma^2 = sum(r^2) / (n - k) from the residuals (n data, k
+coefficients). Data that cannot determine a coefficient are refused (FitError) rather than
+given a number: too few data, every lift-speed point at or below omega_cr (v_z = 0 whatever
+f1 and f2), or a Jacobian whose columns are (nearly) zero or dependent.
+
+"""
+
+from dataclasses import dataclass
+import math
+from typing import Sequence, Tuple
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from . import steady
+from .params import ParameterError, Params, SPECS
+from .simulator import Simulator
+
+FITTABLE = ('friction', 'casing_friction')
+# J^T J with a reciprocal condition number below this is taken for singular: the data
+# cannot tell the coefficients apart (or one of them changes nothing).
+RCOND_MIN = 1e-10
+TOLERANCE = 1e-15  # ftol, xtol and gtol of least_squares
+
+
+class FitError(ValueError):
+    """The data cannot determine the coefficients asked for: the message says why."""
+
+
+@dataclass(frozen=True)
+class Fit:
+    """
+    A least-squares fit.
+
+    Attributes
+    ----------
+    names : the parameters fitted (of FITTABLE).
+    estimates, standard_errors : one per name (dimensionless coefficients).
+    residuals : model - data at each datum (m/s for lift speeds, m for positions).
+    sigma : the residuals' standard deviation sqrt(sum r^2 / (n - k)), in their unit.
+    params : the parameters with the estimates in place.
+
+    """
+
+    names: Tuple[str, ...]
+    estimates: Tuple[float, ...]
+    standard_errors: Tuple[float, ...]
+    residuals: np.ndarray
+    sigma: float
+    params: Params
+
+    def as_dict(self) -> dict:
+        """Return the fit as a dict for JSON (residuals as a list)."""
+        return {'names': list(self.names),
+                'estimates': dict(zip(self.names, self.estimates)),
+                'standard_errors': dict(zip(self.names, self.standard_errors)),
+                'sigma': self.sigma, 'count': int(self.residuals.size),
+                'residuals': self.residuals.tolist()}
+
+
+def _checked_names(names: Sequence[str]) -> Tuple[str, ...]:
+    names = tuple(dict.fromkeys(names))
+    unknown = [name for name in names if name not in FITTABLE]
+    if unknown or not names:
+        raise FitError(f'can fit {" and/or ".join(FITTABLE)}, got {", ".join(unknown) or "none"}')
+    return names
+
+
+def _start(params: Params, names) -> np.ndarray:
+    """Return the start values: the params' own coefficients in use (f2 = f1 if negative)."""
+    used = {'friction': params.particle.friction, 'casing_friction': params.particle.f_casing}
+    return np.array([used[name] for name in names])
+
+
+def _with(params: Params, names, values) -> Params:
+    return params.with_values(**{name: float(v) for name, v in zip(names, values)})
+
+
+def lift_speed_model(params: Params, omegas) -> np.ndarray:
+    """Return the steady lift speeds (m/s) at omegas (rad/s); 0 where it does not slide."""
+    speeds = [steady.steady_state(params, float(w)).lift_speed for w in omegas]
+    return np.nan_to_num(np.array(speeds, dtype=float), nan=0.0)
+
+
+def fit_lift_speeds(params: Params, omegas, lift_speeds,
+                    names: Sequence[str] = FITTABLE) -> Fit:
+    """
+    Fit names (of FITTABLE) to steady lift speeds (m/s) measured at blade speeds (rad/s).
+
+    Refused (FitError) when every point lies at or below the critical speed of the start
+    and of the fit (v_z = 0 there, whatever the coefficients).
+
+    """
+    names, params = _checked_names(names), fixed_coefficients(params)
+    omegas = np.asarray(omegas, dtype=float)
+    data = np.asarray(lift_speeds, dtype=float)
+    _check_data(omegas, data, names)
+    if not np.any(data > 0.0):
+        raise FitError('every lift speed is 0 or less: every point is at or below omega_cr, '
+                       f'where v_z = 0 whatever {" and ".join(names)}, so the data cannot '
+                       'determine them')
+
+    def residuals(x):
+        return lift_speed_model(_with(params, names, x), omegas) - data
+
+    return _least_squares(params, names, residuals, 'lift speeds')
+
+
+def trajectory_model(params: Params, t) -> np.ndarray:
+    """
+    Return the positions x, y, z (m) of a Simulator run at times t (s), stacked (3 n,).
+
+    After a terminal event the particle stays where it ended.
+
+    """
+    t = np.asarray(t, dtype=float)
+    run = Simulator(params).run(float(t[-1]), t)
+    out = np.empty((3, t.size))
+    for row, name in enumerate(('x', 'y', 'z')):
+        column = run.column(name)
+        out[row, :column.size] = column
+        out[row, column.size:] = column[-1]
+    return out.ravel()
+
+
+def fit_trajectory(params: Params, t, x, y, z, names: Sequence[str] = FITTABLE) -> Fit:
+    """Fit names (of FITTABLE) to positions x, y, z (m) recorded at times t (s, from 0)."""
+    names, params = _checked_names(names), fixed_coefficients(params)
+    t = np.asarray(t, dtype=float)
+    data = np.concatenate([np.asarray(c, dtype=float) for c in (x, y, z)])
+    _check_data(t, data, names, rows=3)
+    if t[0] < 0.0 or np.any(np.diff(t) <= 0.0):
+        raise FitError('the times must start at 0 or later and increase')
+
+    def residuals(values):
+        return trajectory_model(_with(params, names, values), t) - data
+
+    return _least_squares(params, names, residuals, 'positions')
+
+
+def _check_data(x, data, names, rows: int = 1) -> None:
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(data))):
+        raise FitError('the data must be finite numbers')
+    if data.size <= len(names) or x.size * rows != data.size:
+        raise FitError(f'{data.size} data cannot determine {len(names)} coefficient(s) and '
+                       'their errors: need more than that')
+
+
+def fixed_coefficients(params: Params) -> Params:
+    """Return params with f2 given as a number: a negative casing_friction would follow f1."""
+    return params.with_values(casing_friction=params.particle.f_casing)
+
+
+def _least_squares(params: Params, names, residuals, what: str) -> Fit:
+    """Run least_squares from the params' coefficients; return the Fit or raise FitError."""
+    bounds = ([SPECS[n].low if SPECS[n].low >= 0.0 else 0.0 for n in names],
+              [SPECS[n].high for n in names])
+    start = np.clip(_start(params, names), bounds[0], bounds[1])
+    try:
+        result = least_squares(residuals, start, bounds=bounds, method='trf',
+                               x_scale='jac', ftol=TOLERANCE, xtol=TOLERANCE,
+                               gtol=TOLERANCE)
+    except ParameterError as error:
+        raise FitError(f'the fit left the parameters the model takes: {error}') from None
+    jac = np.atleast_2d(result.jac)
+    _check_determined(jac, names, what)
+    r = result.fun
+    dof = r.size - len(names)
+    sigma2 = float(r @ r) / dof
+    cov = sigma2 * np.linalg.inv(jac.T @ jac)
+    errors = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    return Fit(names, tuple(float(v) for v in result.x), tuple(float(e) for e in errors),
+               r.copy(), math.sqrt(sigma2), _with(params, names, result.x))
+
+
+def _check_determined(jac: np.ndarray, names, what: str) -> None:
+    """Raise FitError when J^T J is (nearly) singular: a coefficient the data do not fix."""
+    norms = np.linalg.norm(jac, axis=0)
+    flat = [name for name, norm in zip(names, norms) if not norm > 0.0]
+    if flat:
+        raise FitError(f'the {what} do not change with {" or ".join(flat)} near the '
+                       f'estimate: the data cannot determine {"it" if len(flat) == 1 else "them"}')
+    scaled = jac / norms
+    singular = np.linalg.svd(scaled, compute_uv=False)
+    if singular[-1] ** 2 < RCOND_MIN * singular[0] ** 2:
+        raise FitError(f'the {what} cannot tell {" and ".join(names)} apart (J^T J is '
+                       'singular): fit one of them, the other fixed')
