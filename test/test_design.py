@@ -1,7 +1,4 @@
-"""
-Design answers (core/design.py, ``helicoid-sim design``) against fine scans of the steady state.
-
-"""
+"""Design answers (core/design.py, ``helicoid-sim design``) against fine scans."""
 
 import json
 import math
