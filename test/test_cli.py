@@ -208,7 +208,7 @@ def test_existing_output_is_replaced_whole(cli, tmp_path):
     result = cli('simulate', '--duration', 0.01, '--output', 'traj.csv', '-q')
     assert result.returncode == 0, result.stderr
     header, _ = read_csv(tmp_path / 'traj.csv')
-    assert tuple(header) == CSV_COLUMNS
+    assert tuple(header) == csv_header()
     assert os.listdir(tmp_path) == ['traj.csv']
 
 
@@ -338,7 +338,7 @@ def test_special_and_linked_targets(cli, tmp_path):
                  os.devnull, '-q')
     assert result.returncode == 0, result.stderr
     assert (tmp_path / 'link.csv').is_symlink()
-    assert tuple(read_csv(tmp_path / 'real.csv')[0]) == CSV_COLUMNS
+    assert tuple(read_csv(tmp_path / 'real.csv')[0]) == csv_header()
     assert os.path.exists(os.devnull) and not os.path.isfile(os.devnull)
     assert sorted(os.listdir(tmp_path)) == ['link.csv', 'real.csv']
 

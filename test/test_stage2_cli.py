@@ -14,7 +14,8 @@ import subprocess
 import sys
 
 from helicoid_sim.cli import main
-from helicoid_sim.core import Params, steady
+from helicoid_sim.core import CSV_COLUMNS, Params, steady
+from helicoid_sim.core.power import POWER_COLUMNS
 import numpy as np
 import pytest
 
@@ -85,7 +86,8 @@ def test_simulate_summary_reports_the_casing_the_steady_lift_and_the_discharge(t
         math.sqrt(state['vx'] ** 2 + state['vy'] ** 2 + state['vz'] ** 2), rel=1e-15)
     assert summary['end_phase'] == 'discharged' and state['z'] == pytest.approx(0.5)
     header = (tmp_path / 'traj.csv').read_text().splitlines()[0].split(',')
-    assert header[-1] == 'casing_force'
+    assert header[len(CSV_COLUMNS) - 1] == 'casing_force'
+    assert header[len(CSV_COLUMNS):] == list(POWER_COLUMNS)
 
 
 def test_simulate_summary_without_a_casing_has_no_stage2_values(tmp_path):

@@ -1,6 +1,7 @@
 """``helicoid-sim sweep``: the grid, the rows against single runs, bad input, interrupts."""
 
 import csv
+import math
 import os
 from pathlib import Path
 import signal
@@ -11,6 +12,7 @@ import time
 from helicoid_sim.cli import main
 from helicoid_sim.cli.sweep import grid, parse_axis, RESULT_COLUMNS
 from helicoid_sim.core import Params, Simulator
+from helicoid_sim.core.design import figures, SWEEP_COLUMNS
 import numpy as np
 import pytest
 
@@ -39,7 +41,8 @@ def test_rows_equal_single_simulator_runs(tmp_path, capsys):
     assert code == 0
     rows = read_rows(out)
     assert len(rows) == 8
-    assert list(rows[0]) == ['omega', 'helix_angle_deg'] + list(RESULT_COLUMNS)
+    assert list(rows[0]) == ['omega', 'helix_angle_deg'] + list(RESULT_COLUMNS) + list(
+        SWEEP_COLUMNS)
     for row in rows:
         params = Params.from_flat({'omega': float(row['omega']),
                                    'helix_angle_deg': float(row['helix_angle_deg'])})
@@ -54,6 +57,10 @@ def test_rows_equal_single_simulator_runs(tmp_path, capsys):
             assert row['casing_time'] == '' and row['casing_height'] == ''
         end = float(row['end_time'])
         assert abs(float(row['mean_lift_speed']) * end - float(row['lift_height'])) < 1e-12
+        expected = figures(params)  # the steady state at the member's parameters
+        for name in SWEEP_COLUMNS:
+            value = expected[name.replace('steady_', '', 1)]
+            assert row[name] == ('' if math.isnan(value) else repr(value)), name
     assert {row['end_phase'] for row in rows} >= {'lifting', 'sliding'}  # stage 2 too
     assert '8 members to' in capsys.readouterr().out
 

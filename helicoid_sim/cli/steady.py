@@ -14,7 +14,7 @@ per unit mass and their split, specific energy, efficiencies, and the throughput
 from .common import (add_params_arguments, json_safe, resolve_params, speed_in_rad_s,
                      UsageError)
 
-COLUMNS = (('omega', 'omega rad/s'), ('omega_rpm', 'rpm'), ('regime', 'regime'),
+COLUMNS = (('omega', 'omega rad/s'), ('regime', 'regime'), ('omega_rpm', 'rpm'),
            ('angular_velocity', 'Omega rad/s'), ('lift_speed', 'lift m/s'),
            ('climb_angle', 'climb rad'), ('normal_force', 'N1 N'), ('casing_force', 'N2 N'),
            ('blade_power', 'P W/kg'), ('specific_energy', 'e J/(kg m)'),
