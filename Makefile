@@ -30,7 +30,8 @@ help:
 	@echo 'make test   set up if needed, colcon build, run every test (pytest over test/)'
 	@echo 'make run    set up if needed, colcon build, run the node with $(PARAMS)'
 	@echo 'make bench  the benchmarks: core and batch against solve_ivp, the node (benchmarks/)'
-	@echo 'make docs   regenerate docs/report/ (report.md, its figures) and docs/steady_lift.png'
+	@echo 'make docs   regenerate docs/report/ (report.md, its figures), docs/steady_lift.png and'
+	@echo '            docs/design.png'
 	@echo 'make clean  remove build/, install/, log/ (keeps .venv)'
 
 setup: $(STAMP)
@@ -72,6 +73,8 @@ docs: $(STAMP)
 	$(VENV)/bin/python -m helicoid_sim.cli report --output docs/report
 	$(VENV)/bin/python -m helicoid_sim.cli steady --params-file config/closed.yaml \
 		--plot docs/steady_lift.png > /dev/null
+	$(VENV)/bin/python -m helicoid_sim.cli design --params-file config/closed.yaml \
+		--throughput 5 --plot docs/design.png > /dev/null
 
 clean:
 	rm -rf build install log

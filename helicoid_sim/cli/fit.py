@@ -120,9 +120,12 @@ def _read_table(path: str, names) -> dict:
 
 
 def _print(found, unit: str) -> None:
+    import math
     import numpy as np
     for name, value, error in zip(found.names, found.estimates, found.standard_errors):
         print(f'{name} = {value:.9g} +/- {error:.3g} (standard error)')
+    if not math.isnan(found.correlation):
+        print(f'correlation of the two estimates: {found.correlation:.3f}')
     worst = float(np.max(np.abs(found.residuals)))
     print(f'{found.residuals.size} residuals: rms {found.sigma:.3g} {unit} (n - k weighted), '
           f'largest {worst:.3g} {unit}')

@@ -51,6 +51,7 @@ class Fit:
     residuals : model - data at each datum (m/s for lift speeds, m for positions).
     sigma : the residuals' standard deviation sqrt(sum r^2 / (n - k)), in their unit.
     params : the parameters with the estimates in place.
+    correlation : the correlation of the two estimates (from the covariance), nan for one.
 
     """
 
@@ -60,13 +61,15 @@ class Fit:
     residuals: np.ndarray
     sigma: float
     params: Params
+    correlation: float = math.nan
 
     def as_dict(self) -> dict:
         """Return the fit as a dict for JSON (residuals as a list)."""
         return {'names': list(self.names),
                 'estimates': dict(zip(self.names, self.estimates)),
                 'standard_errors': dict(zip(self.names, self.standard_errors)),
-                'sigma': self.sigma, 'count': int(self.residuals.size),
+                'sigma': self.sigma, 'correlation': self.correlation,
+                'count': int(self.residuals.size),
                 'residuals': self.residuals.tolist()}
 
 
@@ -181,8 +184,11 @@ def _least_squares(params: Params, names, residuals, what: str) -> Fit:
     sigma2 = float(r @ r) / dof
     cov = sigma2 * np.linalg.inv(jac.T @ jac)
     errors = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    with np.errstate(divide='ignore', invalid='ignore'):
+        correlation = float(cov[0, 1] / (errors[0] * errors[1])) if len(names) == 2 \
+            else math.nan
     return Fit(names, tuple(float(v) for v in result.x), tuple(float(e) for e in errors),
-               r.copy(), math.sqrt(sigma2), _with(params, names, result.x))
+               r.copy(), math.sqrt(sigma2), _with(params, names, result.x), correlation)
 
 
 def _check_determined(jac: np.ndarray, names, what: str) -> None:
