@@ -295,7 +295,7 @@ def run_messages(params, trajectory, frame_id: str = 'world', namespace: str = '
     for sample in trajectory.samples:
         t_ns = round(sample.t * 1e9)
         yield '/clock', t_ns, clock_message(t_ns)
-        messages = state_messages(sample, t_ns, frame_id)
+        messages = state_messages(sample, t_ns, frame_id, params=params)
         messages.update(views.messages(t_ns, params, -params.omega * sample.t, sample,
                                        messages['pose'], frame_id))
         for topic, msg in messages.items():

@@ -10,7 +10,8 @@ from typing import Dict, Optional
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Pose, PoseArray, PoseStamped, TwistStamped
-from helicoid_sim.core import Sample
+from helicoid_sim.core import Params, Sample
+from helicoid_sim.core.power import sample_figures
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Header, String
@@ -49,13 +50,14 @@ def pose_message(sample: Sample, header: Header) -> PoseStamped:
 
 
 def state_messages(sample: Optional[Sample], t_ns: int, frame_id: str,
-                   phase: Optional[str] = None) -> Dict[str, object]:
+                   phase: Optional[str] = None, *, params: Params) -> Dict[str, object]:
     """
     Return the state topics' messages of one tick, by relative topic name, in publish order.
 
     Every message of the tick has the stamp t_ns (simulated time, ns) and ``frame_id``.
     ``phase`` replaces the sample's phase (the node's ``error``); with no sample (the core
-    failed before any good state) only ``phase`` is there.
+    failed before any good state) only ``phase`` is there. ``params``, those in force, give
+    ``power`` (W) and ``specific_energy`` (J/(kg m)) (core/power.py).
 
     """
     out = {}
@@ -76,6 +78,9 @@ def state_messages(sample: Optional[Sample], t_ns: int, frame_id: str,
         out['normal_force'] = Float64(data=float(sample.normal_force))
         out['lift_height'] = Float64(data=float(sample.lift_height))
         out['casing_force'] = Float64(data=float(sample.casing_force))
+        figures = sample_figures(sample, params)
+        out['power'] = Float64(data=params.particle.mass * figures['blade_power'])
+        out['specific_energy'] = Float64(data=figures['specific_energy'])
         # The particle alone (particles = 1); the node puts its other grains after it.
         out['cloud'] = PoseArray(header=header, poses=[Pose(position=Point(
             x=float(sample.x), y=float(sample.y), z=float(sample.z)))])

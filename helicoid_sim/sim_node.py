@@ -445,7 +445,7 @@ class SimNode(Node):
         if self._pub_clock is not None:
             self._pub_clock.publish(clock_message(t_ns))
         phase = ERROR_PHASE if self._error else None
-        messages = state_messages(sample, t_ns, self._frame_id, phase)
+        messages = state_messages(sample, t_ns, self._frame_id, phase, params=self._params)
         messages.update(self._views.messages(t_ns, self._params, self._sim.blade_angle, sample,
                                              messages.get('pose'), self._frame_id, phase))
         if 'cloud' in messages and self._cloud.count:

@@ -43,6 +43,12 @@ TOPICS = (
           'the phase: a contact phase while moving, or the terminal phase that ended the run'),
     Topic('casing_force', 'std_msgs/msg/Float64', STATE,
           'normal reaction N2 of the casing, N, radially inward (0 off the casing)'),
+    Topic('power', 'std_msgs/msg/Float64', STATE,
+          'power the blade gives the particle, W: its contact force dotted with the blade '
+          "point's velocity (core/power.py; 0 off the blade)"),
+    Topic('specific_energy', 'std_msgs/msg/Float64', STATE,
+          "the blade's power per unit mass and lift speed, J/(kg m); NaN while the particle "
+          'does not rise'),
     Topic('blade_coordinates', 'sensor_msgs/msg/JointState', STATE,
           'the blade coordinates of eq. (1): position u (m), alpha (rad); velocity du/dt, '
           'dalpha/dt relative to the blade (m/s, rad/s); effort 0'),

@@ -228,6 +228,8 @@ class Tester:
         'lift_height': 'std_msgs.msg.Float64',
         'phase': 'std_msgs.msg.String',
         'casing_force': 'std_msgs.msg.Float64',
+        'power': 'std_msgs.msg.Float64',
+        'specific_energy': 'std_msgs.msg.Float64',
     }
 
     def __init__(self, namespace: str = '', watch: bool = True):

@@ -78,7 +78,7 @@ def test_path_is_bounded_and_keeps_the_newest_poses():
     stamps = []
     for i in range(12):
         t_ns = i * 10_000_000
-        pose = state_messages(sim.advance_to(t_ns / 1e9), t_ns, 'world')['pose']
+        pose = state_messages(sim.advance_to(t_ns / 1e9), t_ns, 'world', params=params)['pose']
         history.add(pose)
         path = history.message()
         stamps.append(t_ns)
@@ -103,7 +103,7 @@ def test_views_schedule_in_simulated_time_and_at_a_restart():
     for i in range(101):  # 1 s at 100 Hz
         t_ns = i * 10_000_000
         sample = sim.advance_to(t_ns / 1e9)
-        pose = state_messages(sample, t_ns, 'world')['pose']
+        pose = state_messages(sample, t_ns, 'world', params=params)['pose']
         if i == 70:
             views.restart()
         for topic, msg in views.messages(t_ns, params, sim.blade_angle, sample, pose,

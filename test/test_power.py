@@ -145,3 +145,15 @@ def test_energy_balance_of_a_still_blade_has_no_blade_work():
     params, events, work = balance({'omega': 0.0, 'start_radius': 0.03}, 1.0)
     assert work.blade == 0.0 and work.blade_impulses == 0.0
     assert abs(work.residual) < 1e-10 * work.scale
+
+
+def test_the_node_messages_carry_the_power_in_watts_and_the_specific_energy():
+    from helicoid_sim.messages import state_messages
+    params = Params.from_flat(dict(PAPER, omega=20.0))        # mass 2 kg
+    sample = Simulator(params).advance_to(2.0)
+    assert sample.phase == 'lifting'
+    messages = state_messages(sample, 2_000_000_000, 'world', params=params)
+    expected = design.figures(params)
+    assert messages['power'].data == pytest.approx(2.0 * expected['blade_power'], rel=1e-6)
+    assert messages['specific_energy'].data == pytest.approx(expected['specific_energy'],
+                                                             rel=1e-6)

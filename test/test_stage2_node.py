@@ -8,6 +8,8 @@ stamps, and every casing_force value against the offline N2 at those stamps.
 
 """
 
+from helicoid_sim.core import Params
+from helicoid_sim.core.power import sample_figures
 import node_harness as harness
 import numpy as np
 import pytest
@@ -72,3 +74,23 @@ def test_lift_height_keeps_growing_through_stage_2_with_casing_force(node, teste
     assert on.sum() >= 20 and np.all(received[on] > 5.0)
     assert np.median(nearest[on]) < 1e-9
     assert np.any(received == 0.0)
+
+
+def test_power_and_specific_energy_are_the_core_figures_of_the_ticks(node, tester):
+    # After the test above: sliding up to the casing, then lifting on it.
+    poses = tester.received['/pose']
+    offline = harness.assert_poses_match_offline(poses, values())
+    params = Params.from_flat(values())
+    figures = [sample_figures(s, params) for s in offline]
+    expected = np.array([params.particle.mass * f['blade_power'] for f in figures])
+    received = np.array([m.data for m in tester.received['/power']])
+    assert received.size > 50 and np.all(np.isfinite(received))
+    nearest = np.min(np.abs(received[:, None] - expected[None, :]), axis=1)
+    assert np.median(nearest) < 1e-9 * np.max(np.abs(expected))
+    assert np.max(expected) > 1.0          # the blade drives it: W for 1 kg
+    energy = np.array([f['specific_energy'] for f in figures])
+    got = np.array([m.data for m in tester.received['/specific_energy']])
+    finite = np.isfinite(got)
+    assert finite.sum() > 20
+    close = np.min(np.abs(got[finite, None] - energy[None, np.isfinite(energy)]), axis=1)
+    assert np.median(close) < 1e-9 * np.nanmax(np.abs(energy))

@@ -32,7 +32,7 @@ import numpy as np
 
 from . import casing, dynamics
 from .params import Params
-from .results import CARRIED, LIFTING, SLIDING, STUCK
+from .results import CARRIED, LIFTING, Sample, sample_columns, SLIDING, STUCK
 
 RPM_PER_RAD_S = 30.0 / math.pi  # 1 rad/s = 60 / (2 pi) revolutions per minute
 
@@ -207,3 +207,9 @@ def add_power_columns(columns, params: Params) -> dict:
     out['lift_efficiency'] = lift_efficiency(out['blade_power'], vz, params.particle.gravity)
     out['volumetric_efficiency'] = volumetric_efficiency(vz, params)
     return out
+
+
+def sample_figures(sample: Sample, params: Params) -> dict:
+    """Return the POWER_COLUMNS of one Sample, as floats (units in POWER_COLUMNS)."""
+    columns = add_power_columns(sample_columns(sample), params)
+    return {name: float(columns[name][0]) for name in POWER_COLUMNS}
