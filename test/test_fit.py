@@ -149,3 +149,16 @@ def test_fit_cli_refuses_undetermined_data_in_one_line(tmp_path):
         assert result.returncode == 2 and result.stdout == ''
         assert len(result.stderr.splitlines()) == 1 and words in result.stderr
         assert not (tmp_path / 'no.png').exists()
+
+
+def test_fit_cli_from_a_bag_of_the_node_topics(tmp_path, capsys):
+    from helicoid_sim.cli import main
+    flat = ['-p', 'helicoid_type:=open', '-p', 'omega:=20']
+    assert main(['simulate', *flat, '-p', 'friction:=0.35', '-p', 'casing_friction:=0.25',
+                 '--duration', '0.3', '--dt', '0.005', '--output', str(tmp_path / 'run.csv'),
+                 '--bag', str(tmp_path / 'bag'), '-q']) == 0
+    assert main(['fit', *flat, '--bag', str(tmp_path / 'bag'), '--json']) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out['estimates']['friction'] == pytest.approx(0.35, abs=1e-6)
+    assert out['estimates']['casing_friction'] == pytest.approx(0.25, abs=1e-6)
+    assert out['count'] == 3 * 61

@@ -210,16 +210,3 @@ def lift_speed(blade, a_dot):
     """Return the lift speed dz/dt = p alpha' (m/s) on the edge."""
     return blade.p * a_dot
 
-
-def blade_power(a_dot, blade, omega, friction, casing_friction, gravity, s1):
-    """
-    Return the power per mass (W/kg) the blade gives the particle while sliding on the edge.
-
-    The blade's contact force (N1 n1 - f1 N1 s1 P_a / L) dotted with the velocity of the blade
-    point, R omega e_psi: omega N1 (p u_c / D + f1 s1 R^2 / L).
-
-    """
-    u_c, d, length, _ = edge_terms(blade)
-    big_r, p = blade.outer_radius, blade.p
-    n1 = contact_forces(a_dot, blade, omega, friction, casing_friction, gravity, s1)[1]
-    return omega * n1 * (p * u_c / d + friction * s1 * big_r * big_r / length)
