@@ -209,4 +209,3 @@ def entry_energy_lost(blade, u_dot):
 def lift_speed(blade, a_dot):
     """Return the lift speed dz/dt = p alpha' (m/s) on the edge."""
     return blade.p * a_dot
-
