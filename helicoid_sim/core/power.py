@@ -68,7 +68,13 @@ def froude_number(params: Params, omega=None):
     return params.blade.outer_radius * omega * omega / params.particle.gravity
 
 
-def _friction_coordinates(columns, params: Params):
+def _phase_masks(columns) -> dict:
+    """Return {phase: boolean array} of the phases on the blade."""
+    phase = np.asarray(columns['phase'])
+    return {name: phase == name for name in (SLIDING, STUCK, LIFTING, CARRIED)}
+
+
+def _friction_coordinates(columns, params: Params, masks):
     """
     Return (F^u, F^a): the blade's friction per mass in blade coordinates (m/s^2, 1/s^2).
 
@@ -80,12 +86,10 @@ def _friction_coordinates(columns, params: Params):
 
     """
     blade, part, omega = params.blade, params.particle, params.omega
-    phase = np.asarray(columns['phase'])
     u, ud, ad = (np.asarray(columns[name], dtype=float) for name in ('u', 'u_dot', 'alpha_dot'))
     zeros = np.zeros_like(u)
-    y = (u, zeros, ud, ad)
     size = np.asarray(columns['friction_force'], dtype=float) / part.mass
-    speed = dynamics.relative_speed(blade, y)
+    speed = dynamics.relative_speed(blade, (u, zeros, ud, ad))
     free_ud, free_ad = dynamics.free_acceleration((u, zeros, zeros, zeros), blade, omega,
                                                   part.gravity)
     free = dynamics.metric_norm(blade, u, free_ud, free_ad)
@@ -97,9 +101,10 @@ def _friction_coordinates(columns, params: Params):
     s1 = np.where(ad != 0.0, np.sign(ad),
                   casing.slip_sign(blade, omega, part.f_casing, part.gravity))
     hold = casing.holding_forces(blade, omega, part.f_casing, part.gravity)[2]
-    f_u = np.select([phase == SLIDING, phase == STUCK], [slide_u, -free_ud], 0.0)
-    f_a = np.select([phase == SLIDING, phase == STUCK, phase == LIFTING, phase == CARRIED],
-                    [slide_a, -free_ad, -s1 * size / length, hold / length + zeros], 0.0)
+    edge = np.where(masks[LIFTING], -s1 * size / length,
+                    np.where(masks[CARRIED], hold / length, 0.0))
+    f_u = np.where(masks[SLIDING], slide_u, np.where(masks[STUCK], -free_ud, 0.0))
+    f_a = np.where(masks[SLIDING], slide_a, np.where(masks[STUCK], -free_ad, edge))
     return f_u, f_a
 
 
@@ -112,20 +117,15 @@ def shaft_torque(columns, params: Params):
 
     """
     blade = params.blade
-    phase = np.asarray(columns['phase'])
+    masks = _phase_masks(columns)
     u = np.asarray(columns['u'], dtype=float)
     n = np.asarray(columns['normal_force'], dtype=float) / params.particle.mass
-    f_u, f_a = _friction_coordinates(columns, params)
-    on_blade = np.isin(phase, (SLIDING, STUCK, LIFTING, CARRIED))
+    f_u, f_a = _friction_coordinates(columns, params, masks)
+    on_blade = masks[SLIDING] | masks[STUCK] | masks[LIFTING] | masks[CARRIED]
     p, r = blade.p, blade.r
     with np.errstate(divide='ignore', invalid='ignore'):
         normal = np.where(on_blade, n * p * u / np.sqrt(p * p + u * u), 0.0)
     return normal - (r * f_u + (r * r + u * u) * f_a)
-
-
-def blade_power(columns, params: Params):
-    """Return the power (W/kg) the blade gives the grain: omega tau = (N n + F) . v_blade."""
-    return params.omega * shaft_torque(columns, params)
 
 
 def lift_power(columns, params: Params):
@@ -197,7 +197,8 @@ def add_power_columns(columns, params: Params) -> dict:
     out['omega_rpm'] = np.full(n, rpm(params.omega))
     out['froude'] = np.full(n, froude_number(params))
     out['shaft_torque'] = shaft_torque(columns, params)
-    out['blade_power'] = blade_power(columns, params)
+    # The blade's power omega tau = (N n + F) . v_blade (module docstring).
+    out['blade_power'] = params.omega * out['shaft_torque']
     out['lift_power'] = lift_power(columns, params)
     out['blade_friction_power'] = blade_friction_power(columns, params)
     out['casing_friction_power'] = casing_friction_power(columns, params)

@@ -40,7 +40,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .params import Params
-from .power import (blade_friction_power, blade_power, casing_friction_power, lift_power)
+from .power import add_power_columns
 from .results import CARRIED, LIFTING, ON_CASING, SLIDING
 from .simulator import Simulator
 
@@ -150,7 +150,9 @@ def reversal_times(params: Params, run) -> list:
     Where it slides through alpha' = 0 on the edge the blade's friction reverses, and the
     power jumps, with no event in the log (the engine starts a new segment of the same
     phase). Found by root finding on alpha'(t) over fresh runs. A sign change of alpha'
-    while the relative speed stays positive (stage 1) is a harmless extra break.
+    while the relative speed stays positive (stage 1) is a harmless extra break. Not found:
+    a stage-1 stop that slides on from rest without a stick (no event either); the kink of
+    the power there limits the quadrature's accuracy in that sub-interval.
 
     """
     t, phase = run.column('t'), run.column('phase')
@@ -172,7 +174,8 @@ def _alpha_dot_at(params: Params, t: float) -> float:
 
 def _work(params: Params, run, weights) -> Work:
     """Return the Work of run, whose rows are t0, the quadrature nodes (weights, s), t1."""
-    inner = {name: column[1:-1] for name, column in run.columns.items()}
+    inner = add_power_columns({name: column[1:-1] for name, column in run.columns.items()},
+                              params)
     cols = run.columns
     speed2 = cols['vx'] ** 2 + cols['vy'] ** 2 + cols['vz'] ** 2
     t0, t1 = float(cols['t'][0]), float(cols['t'][-1])
@@ -180,10 +183,10 @@ def _work(params: Params, run, weights) -> Work:
     mass = params.particle.mass
     return Work(
         t_start=t0, t_end=t1,
-        blade=float(weights @ blade_power(inner, params)),
-        lift=float(weights @ lift_power(inner, params)),
-        blade_friction=float(weights @ blade_friction_power(inner, params)),
-        casing_friction=float(weights @ casing_friction_power(inner, params)),
+        blade=float(weights @ inner['blade_power']),
+        lift=float(weights @ inner['lift_power']),
+        blade_friction=float(weights @ inner['blade_friction_power']),
+        casing_friction=float(weights @ inner['casing_friction_power']),
         kinetic_change=float(0.5 * (speed2[-1] - speed2[0])),
         potential_change=float(params.particle.gravity * (cols['z'][-1] - cols['z'][0])),
         impact_losses=sum(e.energy_lost for e in impacts) / mass,
