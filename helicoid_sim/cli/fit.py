@@ -34,8 +34,8 @@ def add_parser(commands, formatter):
     data.add_argument('--bag', metavar='DIR',
                       help="rosbag2 of the node's topics (pose with its stamps)")
     fit.add_argument('--fit', metavar='NAME', action='append', default=[],
-                     choices=('friction', 'casing_friction'),
-                     help='coefficient to fit; may be repeated (default: both)')
+                     help='coefficient to fit, friction or casing_friction; may be repeated '
+                          '(default: both)')
     fit.add_argument('--rpm', action='store_true',
                      help='the omega column of --lift-speeds is in revolutions per minute')
     fit.add_argument('--plot', metavar='FILE.png', default=None,
@@ -50,6 +50,10 @@ def run(args) -> int:
     from ..core import fit as core_fit
     params, _ = resolve_params(args.params_file, args.overrides)
     names = args.fit or list(core_fit.FITTABLE)
+    try:
+        core_fit.checked_names(names)
+    except core_fit.FitError as error:
+        raise UsageError(f'--fit: {error}') from None
     if args.lift_speeds:
         x, data = _lift_speeds(args.lift_speeds, args.rpm)
     else:

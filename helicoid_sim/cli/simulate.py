@@ -221,7 +221,10 @@ def _work_summary(params, duration) -> dict:
 
     """
     from ..core.work import run_work
-    return run_work(params, duration).as_dict()
+    try:
+        return run_work(params, duration).as_dict()
+    except RuntimeError as error:
+        raise RunError(f'--summary: the work of the run: {error}') from None
 
 
 def _stage2_summary(params, trajectory, last) -> dict:

@@ -73,7 +73,8 @@ class Fit:
                 'residuals': self.residuals.tolist()}
 
 
-def _checked_names(names: Sequence[str]) -> Tuple[str, ...]:
+def checked_names(names: Sequence[str]) -> Tuple[str, ...]:
+    """Return names without repeats, or raise FitError naming those not in FITTABLE."""
     names = tuple(dict.fromkeys(names))
     unknown = [name for name in names if name not in FITTABLE]
     if unknown or not names:
@@ -106,7 +107,7 @@ def fit_lift_speeds(params: Params, omegas, lift_speeds,
     and of the fit (v_z = 0 there, whatever the coefficients).
 
     """
-    names, params = _checked_names(names), fixed_coefficients(params)
+    names, params = checked_names(names), fixed_coefficients(params)
     omegas = np.asarray(omegas, dtype=float)
     data = np.asarray(lift_speeds, dtype=float)
     _check_data(omegas, data, names)
@@ -140,7 +141,7 @@ def trajectory_model(params: Params, t) -> np.ndarray:
 
 def fit_trajectory(params: Params, t, x, y, z, names: Sequence[str] = FITTABLE) -> Fit:
     """Fit names (of FITTABLE) to positions x, y, z (m) recorded at times t (s, from 0)."""
-    names, params = _checked_names(names), fixed_coefficients(params)
+    names, params = checked_names(names), fixed_coefficients(params)
     t = np.asarray(t, dtype=float)
     data = np.concatenate([np.asarray(c, dtype=float) for c in (x, y, z)])
     _check_data(t, data, names, rows=3)
