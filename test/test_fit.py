@@ -162,3 +162,14 @@ def test_fit_cli_from_a_bag_of_the_node_topics(tmp_path, capsys):
     assert out['estimates']['friction'] == pytest.approx(0.35, abs=1e-6)
     assert out['estimates']['casing_friction'] == pytest.approx(0.25, abs=1e-6)
     assert out['count'] == 3 * 61
+
+
+def test_lift_speeds_at_one_blade_speed_cannot_tell_f1_from_f2():
+    data = fit.lift_speed_model(Params.from_flat(TRUE), [30.0] * 5) + np.array(
+        [0.001, -0.002, 0.0, 0.002, -0.001])
+    with pytest.raises(fit.FitError, match='cannot tell friction and casing_friction apart'):
+        fit.fit_lift_speeds(Params.from_flat(GUESS), [30.0] * 5, data)
+    # With f1 known, the one speed gives f2.
+    found = fit.fit_lift_speeds(Params.from_flat(dict(GUESS, friction=0.35)), [30.0] * 5, data,
+                                ['casing_friction'])
+    assert abs(found.estimates[0] - 0.25) < 3.0 * found.standard_errors[0]
