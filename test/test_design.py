@@ -123,3 +123,16 @@ def test_design_cli_in_rpm_and_its_errors(tmp_path):
         lines = failed.stderr.splitlines()
         assert len(lines) == 1 and words in lines[0] and 'Traceback' not in failed.stderr
         assert not (tmp_path / 'never.png').exists()
+
+
+def test_speeds_in_rpm_on_the_command_line(capsys):
+    from helicoid_sim.cli import main
+    assert main(['steady', '--rpm', '--omega', '300', '--json']) == 0
+    state = json.loads(capsys.readouterr().out)['states'][0]
+    assert state['omega'] == pytest.approx(10.0 * math.pi, rel=1e-15)
+    assert state['omega_rpm'] == pytest.approx(300.0, rel=1e-15)
+    # --rpm without a range keeps the default range, in rad/s.
+    assert main(['design', '--throughput', '5', '--json']) == 0
+    plain = json.loads(capsys.readouterr().out)
+    assert main(['design', '--throughput', '5', '--rpm', '--json']) == 0
+    assert json.loads(capsys.readouterr().out)['omega_range'] == plain['omega_range']

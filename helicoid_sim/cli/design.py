@@ -49,8 +49,9 @@ def add_parser(commands, formatter):
     target.add_argument('--min-energy', action='store_true',
                         help='the least specific energy (J/(kg m)) over --omega-range')
     design.add_argument('--omega-range', metavar=('LO', 'HI'), type=float, nargs=2,
-                        default=list(DEFAULT_RANGE),
-                        help='blade speeds to search, rad/s (rpm with --rpm)')
+                        default=None,
+                        help='blade speeds to search, rad/s (rpm with --rpm); default '
+                             f'{DEFAULT_RANGE[0]:g} {DEFAULT_RANGE[1]:g} rad/s')
     design.add_argument('--rpm', action='store_true',
                         help='--omega-range is in revolutions per minute')
     design.add_argument('--plot', metavar='FILE.png', default=None,
@@ -66,7 +67,8 @@ def run(args) -> int:
     from ..core import ParameterError
     from ..core.design import DesignError, figures
     params, _ = resolve_params(args.params_file, args.overrides)
-    low, high = (speed_in_rad_s(w, args.rpm) for w in args.omega_range)
+    low, high = (DEFAULT_RANGE if args.omega_range is None else
+                 [speed_in_rad_s(w, args.rpm) for w in args.omega_range])
     try:
         omega, target = _solve(params, args, low, high)
         result = {'target': target, 'omega': omega, 'figures': figures(params, omega)}

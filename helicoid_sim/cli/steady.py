@@ -14,6 +14,7 @@ per unit mass and their split, specific energy, efficiencies, and the throughput
 from .common import (add_params_arguments, json_safe, resolve_params, speed_in_rad_s,
                      UsageError)
 
+OMEGA_MAX = 40.0  # rad/s, the plot's upper end by default
 COLUMNS = (('omega', 'omega rad/s'), ('regime', 'regime'), ('omega_rpm', 'rpm'),
            ('angular_velocity', 'Omega rad/s'), ('lift_speed', 'lift m/s'),
            ('climb_angle', 'climb rad'), ('normal_force', 'N1 N'), ('casing_force', 'N2 N'),
@@ -43,8 +44,9 @@ def add_parser(commands, formatter):
     steady.add_argument('--plot', metavar='FILE.png', default=None,
                         help='also write a PNG of the steady lift speed against omega, for '
                              'the closed and the open blade of this compartment')
-    steady.add_argument('--omega-max', metavar='W', type=float, default=40.0,
-                        help='upper end of the plot, rad/s')
+    steady.add_argument('--omega-max', metavar='W', type=float, default=None,
+                        help=f'upper end of the plot, rad/s (rpm with --rpm); default '
+                             f'{OMEGA_MAX:g} rad/s')
     return steady
 
 
@@ -57,7 +59,8 @@ def run(args) -> int:
     from ..core.power import rpm
     params, _ = resolve_params(args.params_file, args.overrides)
     omegas = [speed_in_rad_s(w, args.rpm) for w in args.omega] or [params.omega]
-    omega_max = speed_in_rad_s(args.omega_max, args.rpm)
+    omega_max = OMEGA_MAX if args.omega_max is None else speed_in_rad_s(args.omega_max,
+                                                                          args.rpm)
     top = SPECS['omega'].high  # the range of the omega parameter
     for omega in omegas:
         if not (math.isfinite(omega) and abs(omega) <= top):
