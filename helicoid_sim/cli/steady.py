@@ -59,8 +59,8 @@ def run(args) -> int:
     from ..core.power import rpm
     params, _ = resolve_params(args.params_file, args.overrides)
     omegas = [speed_in_rad_s(w, args.rpm) for w in args.omega] or [params.omega]
-    omega_max = OMEGA_MAX if args.omega_max is None else speed_in_rad_s(args.omega_max,
-                                                                          args.rpm)
+    omega_max = (OMEGA_MAX if args.omega_max is None
+                 else speed_in_rad_s(args.omega_max, args.rpm))
     top = SPECS['omega'].high  # the range of the omega parameter
     for omega in omegas:
         if not (math.isfinite(omega) and abs(omega) <= top):
