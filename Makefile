@@ -64,6 +64,7 @@ run: build
 
 bench: build
 	$(VENV)/bin/python benchmarks/bench_core.py
+	$(VENV)/bin/python benchmarks/bench_power.py
 	set +u && source install/setup.bash && set -u && $(VENV)/bin/python benchmarks/bench_node.py
 	set +u && source install/setup.bash && set -u && $(VENV)/bin/python benchmarks/bench_batch.py
 
