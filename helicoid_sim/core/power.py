@@ -21,7 +21,7 @@ n . v_rel = 0 and F . v_rel = -f1 N V while sliding (0 at rest), and the casing'
     P_blade = d(KE)/dt + g v_z + f1 N V / m + f2 N2 |v| / m                  (balance)
 
 in every phase: stage 1 sliding and stuck, lifting and carried at the casing; in flight and
-on the casing wall alone the blade does nothing (N = F = 0). ``work.energy_balance`` checks
+on the casing wall alone the blade does nothing (N = F = 0). ``work.run_work`` checks
 the time integral of this against the trajectory itself.
 
 """

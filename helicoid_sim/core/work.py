@@ -23,12 +23,14 @@ and before, v = v_b + w: 1/2 |v+|^2 - 1/2 |v-|^2 = v_b . dw - (1/2 |w-|^2 - 1/2 
   omega r p^2 / (L sqrt(L^2 - r^2)); 0 on a closed blade;
 - at_casing from a flight, onto the wall alone: 0 (the casing is still).
 
+Within a segment between consecutive events the integrand is smooth, so Gauss-Legendre
+quadrature on sub-intervals of each segment reaches the integrator's tolerance; across an
+event it would not (the power jumps). The reversals of alpha' on the edge are breaks too
+(reversal_times).
+
 A stick is no impact, but the engine stops a relative speed below phases.STOP_SPEED
 (1e-7 m/s) there, which changes the absolute kinetic energy by up to rho omega STOP_SPEED
-(J/kg) unreported: the residual of a run with a stick at a turning blade is of that size. Within a
-segment between consecutive events the integrand is smooth, so Gauss-Legendre quadrature on
-sub-intervals of each segment reaches the integrator's tolerance; across an event it would
-not (the power jumps).
+(J/kg) unreported: the residual of a run with a stick at a turning blade is of that size.
 
 """
 
