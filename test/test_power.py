@@ -157,3 +157,24 @@ def test_the_node_messages_carry_the_power_in_watts_and_the_specific_energy():
     assert messages['power'].data == pytest.approx(2.0 * expected['blade_power'], rel=1e-6)
     assert messages['specific_energy'].data == pytest.approx(expected['specific_energy'],
                                                              rel=1e-6)
+
+
+def test_simulate_writes_the_power_columns_and_the_work_block(tmp_path):
+    import csv
+    import json
+    from helicoid_sim.cli import main
+    from helicoid_sim.cli.simulate import csv_header
+    assert main(['simulate', '-p', 'helicoid_type:=open', '-p', 'omega:=20', '--duration',
+                 '0.3', '--output', str(tmp_path / 'run.csv'), '--summary',
+                 str(tmp_path / 'run.json'), '-q']) == 0
+    with open(tmp_path / 'run.csv', newline='') as stream:
+        rows = list(csv.DictReader(stream))
+    assert tuple(rows[0]) == csv_header()
+    params = Params.from_flat({'helicoid_type': 'open', 'omega': 20.0})
+    run = Simulator(params).run(0.3, [0.3])
+    expected = add_power_columns(run.columns, params)
+    for name in POWER_COLUMNS:
+        assert float(rows[-1][name]) == pytest.approx(expected[name][-1], rel=1e-9), name
+    work = json.loads((tmp_path / 'run.json').read_text())['work']
+    assert abs(work['residual']) < 1e-8 * work['scale']
+    assert work == pytest.approx(run_work(params, 0.3).as_dict(), rel=1e-12, abs=1e-15)
