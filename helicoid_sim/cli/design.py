@@ -15,18 +15,16 @@ from .common import (add_params_arguments, json_safe, Outputs, resolve_params,
 
 DEFAULT_RANGE = (0.0, 100.0)  # rad/s
 PLOT_POINTS = 401
-# What the text output lists, in order: (figure name, label, unit).
+# What the text output lists, in order: (figure name, label); units from core FIGURE_UNITS.
 REPORT = (
-    ('omega_rpm', 'speed', 'rpm'), ('froude', 'Froude number R omega^2/g', ''),
-    ('lift_speed', 'lift speed', 'm/s'), ('mass_flow', 'mass flow', 't/h'),
-    ('volume_flow', 'volume flow', 'm^3/h'), ('shaft_torque', 'shaft torque', 'N m/kg'),
-    ('blade_power', 'blade power', 'W/kg'), ('lift_power', '  lifting', 'W/kg'),
-    ('blade_friction_power', '  friction on the blade', 'W/kg'),
-    ('casing_friction_power', '  friction on the casing', 'W/kg'),
-    ('specific_energy', 'specific energy', 'J/(kg m)'),
-    ('lift_efficiency', 'lifting efficiency', ''),
-    ('volumetric_efficiency', 'volumetric efficiency', ''),
-    ('drive_power_per_height', 'drive power per metre of height', 'W/m'),
+    ('omega_rpm', 'speed'), ('froude', 'Froude number R omega^2/g'),
+    ('lift_speed', 'lift speed'), ('mass_flow', 'mass flow'), ('volume_flow', 'volume flow'),
+    ('shaft_torque', 'shaft torque'), ('blade_power', 'blade power'),
+    ('lift_power', '  lifting'), ('blade_friction_power', '  friction on the blade'),
+    ('casing_friction_power', '  friction on the casing'),
+    ('specific_energy', 'specific energy'), ('lift_efficiency', 'lifting efficiency'),
+    ('volumetric_efficiency', 'volumetric efficiency'),
+    ('drive_power_per_height', 'drive power per metre of height'),
 )
 
 
@@ -104,6 +102,7 @@ def _solve(params, args, low: float, high: float):
 
 def _print(params, result) -> None:
     import math
+    from ..core.design import FIGURE_UNITS
     blade, part, bulk = params.blade, params.particle, params.bulk
     print(f'{blade.helicoid_type} blade, R = {blade.outer_radius:g} m, beta = '
           f'{blade.helix_angle_deg:g} deg; f1 = {part.friction:g}, f2 = {part.f_casing:g}; '
@@ -111,11 +110,11 @@ def _print(params, result) -> None:
           f'{2.0 * params.shaft_radius:g} m')
     found = result['figures']
     print(f'{result["target"]}: omega = {result["omega"]:.6g} rad/s ({found["regime"]})')
-    width = max(len(label) for _, label, _ in REPORT)
-    for name, label, unit in REPORT:
-        value = found[name]
+    width = max(len(label) for _, label in REPORT)
+    for name, label in REPORT:
+        value, unit = found[name], FIGURE_UNITS[name]
         text = 'n/a' if not math.isfinite(value) else f'{value:.6g}'
-        print(f'  {label.ljust(width)}  {text} {unit}'.rstrip())
+        print(f'  {label.ljust(width)}  {text} {"" if unit == "-" else unit}'.rstrip())
 
 
 def _write_plot(params, path: str, low: float, high: float, omega: float, target: str):
