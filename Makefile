@@ -30,7 +30,8 @@ help:
 	@echo 'make test   set up if needed, colcon build, run every test (pytest over test/)'
 	@echo 'make run    set up if needed, colcon build, run the node with $(PARAMS)'
 	@echo 'make bench  the benchmarks: core and batch against solve_ivp, the node (benchmarks/)'
-	@echo 'make docs   regenerate docs/parameters.md, docs/report/ (report.md, figures), docs/steady_lift.png'
+	@echo 'make docs   regenerate docs/parameters.md, docs/report/ (report.md, figures),'
+	@echo '            docs/steady_lift.png and docs/design.png'
 	@echo 'make clean  remove build/, install/, log/ (keeps .venv)'
 
 setup: $(STAMP)
@@ -63,6 +64,7 @@ run: build
 
 bench: build
 	$(VENV)/bin/python benchmarks/bench_core.py
+	$(VENV)/bin/python benchmarks/bench_power.py
 	set +u && source install/setup.bash && set -u && $(VENV)/bin/python benchmarks/bench_node.py
 	set +u && source install/setup.bash && set -u && $(VENV)/bin/python benchmarks/bench_batch.py
 
@@ -74,6 +76,8 @@ docs: $(STAMP)
 	$(VENV)/bin/python -m helicoid_sim.cli report --output docs/report
 	$(VENV)/bin/python -m helicoid_sim.cli steady --params-file config/closed.yaml \
 		--plot docs/steady_lift.png > /dev/null
+	$(VENV)/bin/python -m helicoid_sim.cli design --params-file config/closed.yaml \
+		--throughput 5 --plot docs/design.png > /dev/null
 
 clean:
 	rm -rf build install log

@@ -21,6 +21,7 @@ import sys
 import time
 
 from helicoid_sim.cli import main
+from helicoid_sim.cli.simulate import csv_header
 from helicoid_sim.core import CSV_COLUMNS, MOVING_PHASES, Sample, TERMINAL_PHASES
 from helicoid_sim.ros.params_file import load_params_file, NODE_ONLY_PARAMETERS
 import node_harness as harness
@@ -29,6 +30,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 CONFIG = REPO / 'config'
 SAMPLE_FIELDS = [f.name for f in fields(Sample)]
+UNDEFINED_WHERE_NO_LIFT = ('specific_energy', 'lift_efficiency', 'volumetric_efficiency')
 
 
 def _installed_script():
@@ -73,10 +75,13 @@ def read_csv(path):
 def check_trajectory(csv_path, summary_path):
     """Check the CSV and the summary against each other; return (header, rows, summary)."""
     header, rows = read_csv(csv_path)
-    assert tuple(header) == CSV_COLUMNS
+    assert tuple(header) == csv_header() and tuple(header[:len(CSV_COLUMNS)]) == CSV_COLUMNS
     assert rows, 'no data rows'
     phase_at = header.index('phase')
-    numbers = [[float(value) for i, value in enumerate(row) if i != phase_at] for row in rows]
+    # The ratios of the power columns are nan where they are undefined (no lift, no power).
+    ratios = [header.index(name) for name in UNDEFINED_WHERE_NO_LIFT]
+    numbers = [[float(value) for i, value in enumerate(row) if i != phase_at and i not in ratios]
+               for row in rows]
     assert all(math.isfinite(value) for row in numbers for value in row)
     times = [row[0] for row in numbers]
     assert times[0] == 0.0
@@ -203,7 +208,7 @@ def test_existing_output_is_replaced_whole(cli, tmp_path):
     result = cli('simulate', '--duration', 0.01, '--output', 'traj.csv', '-q')
     assert result.returncode == 0, result.stderr
     header, _ = read_csv(tmp_path / 'traj.csv')
-    assert tuple(header) == CSV_COLUMNS
+    assert tuple(header) == csv_header()
     assert os.listdir(tmp_path) == ['traj.csv']
 
 
@@ -333,7 +338,7 @@ def test_special_and_linked_targets(cli, tmp_path):
                  os.devnull, '-q')
     assert result.returncode == 0, result.stderr
     assert (tmp_path / 'link.csv').is_symlink()
-    assert tuple(read_csv(tmp_path / 'real.csv')[0]) == CSV_COLUMNS
+    assert tuple(read_csv(tmp_path / 'real.csv')[0]) == csv_header()
     assert os.path.exists(os.devnull) and not os.path.isfile(os.devnull)
     assert sorted(os.listdir(tmp_path)) == ['link.csv', 'real.csv']
 

@@ -8,6 +8,8 @@ stamps, and every casing_force value against the offline N2 at its pose's stamp.
 
 """
 
+from helicoid_sim.core import Params
+from helicoid_sim.core.power import sample_figures
 import node_harness as harness
 import numpy as np
 import pytest
@@ -77,3 +79,25 @@ def test_lift_height_keeps_growing_through_stage_2_with_casing_force(node, teste
     assert np.all(np.abs(received - expected) <= 1e-9 * np.maximum(1.0, np.abs(expected)))
     on = expected > 0.0
     assert on.sum() >= 50 and np.all(received[on] > 5.0) and np.any(received == 0.0)
+
+
+def test_power_and_specific_energy_are_the_core_figures_of_the_ticks(node, tester):
+    # After the test above (paused): sliding up to the casing, then on its edge. As for
+    # casing_force, the k-th message of each Float64 topic belongs to the k-th pose.
+    poses = tester.received['/pose']
+    power, energy = tester.received['/power'], tester.received['/specific_energy']
+    assert tester.spin_until(lambda: len(power) == len(energy) == len(poses), 10.0), \
+        f'{len(power)} power and {len(energy)} specific energy for {len(poses)} poses'
+    offline = harness.assert_poses_match_offline(poses, values())
+    params = Params.from_flat(values())
+    figures = [sample_figures(s, params) for s in offline]
+    expected = np.array([params.particle.mass * f['blade_power'] for f in figures])
+    received = np.array([m.data for m in power])
+    assert received.size > 50
+    assert np.all(np.abs(received - expected) <= 1e-9 * np.max(np.abs(expected)))
+    assert np.max(expected) > 1.0          # the blade drives it: W for 1 kg
+    want = np.array([f['specific_energy'] for f in figures])
+    got = np.array([m.data for m in energy])
+    finite = np.isfinite(want)
+    assert finite.sum() > 20 and np.array_equal(np.isfinite(got), finite)
+    assert np.all(np.abs(got[finite] - want[finite]) <= 1e-9 * np.max(np.abs(want[finite])))

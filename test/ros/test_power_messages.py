@@ -1,0 +1,21 @@
+"""The node's power and specific_energy messages: the core's steady figures, in W and J/(kg m)."""
+
+from helicoid_sim.core import design, Params, Simulator
+from helicoid_sim.core.results import LIFTING
+from helicoid_sim.ros.messages import state_messages
+import pytest
+
+G = 9.81
+PAPER = {'outer_radius': 0.1, 'helix_angle_deg': 15.0, 'friction': 0.3,
+         'casing_friction': 0.3, 'gravity': G, 'mass': 2.0}
+
+
+def test_the_node_messages_carry_the_power_in_watts_and_the_specific_energy():
+    params = Params.from_flat(dict(PAPER, omega=20.0))        # mass 2 kg
+    sample = Simulator(params).advance_to(2.0)
+    assert sample.phase == LIFTING
+    messages = state_messages(sample, 2_000_000_000, 'world', params=params)
+    expected = design.figures(params)
+    assert messages['power'].data == pytest.approx(2.0 * expected['blade_power'], rel=1e-6)
+    assert messages['specific_energy'].data == pytest.approx(expected['specific_energy'],
+                                                             rel=1e-6)
