@@ -22,19 +22,21 @@ import numpy as np
 
 def _qos(kind: str):
     """
-    Return the rosbags Qos offered by the node's publishers of a topics.py QoS kind.
+    Return the rosbags Qos offered by the node's publishers of a QoS kind (topics.QOS).
 
     ros2 bag play offers the recorded profile again, so a replayed markers is transient local.
 
     """
-    from helicoid_sim.ros.topics import LATCHED
+    from helicoid_sim.ros.topics import QOS
     from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
                                     QosReliability, QosTime)
     never = QosTime(sec=0, nsec=0)
-    latched = kind == LATCHED
-    return Qos(history=QosHistory.KEEP_LAST, depth=1 if latched else 10,
-               reliability=QosReliability.RELIABLE,
-               durability=QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE,
+    qos = QOS[kind]
+    return Qos(history=QosHistory.KEEP_LAST, depth=qos.depth,
+               reliability=(QosReliability.RELIABLE if qos.reliable
+                            else QosReliability.BEST_EFFORT),
+               durability=(QosDurability.TRANSIENT_LOCAL if qos.transient_local
+                           else QosDurability.VOLATILE),
                deadline=never, lifespan=never, liveliness=QosLiveliness.AUTOMATIC,
                liveliness_lease_duration=never, avoid_ros_namespace_conventions=False)
 
@@ -280,13 +282,13 @@ def run_messages(params, trajectory, frame_id: str = 'world', namespace: str = '
     Yield (topic, t_ns, message) of an offline run as the node publishes them, in order.
 
     Each output time of ``trajectory`` (a core Trajectory of ``params``, run from t = 0
-    without changes) is one tick stamped with its simulated time (ns): /clock, the state
-    topics, then ``path`` and ``markers`` when due (``views``: a markers.Views; default, the
-    node's defaults). The blade angle is -omega t.
+    without changes) is one tick stamped with its simulated time (ns), built by
+    messages.tick_messages as the node's are (``views``: a markers.Views; default, the node's
+    defaults). The blade angle is -omega t.
 
     """
     from helicoid_sim.ros.markers import Views
-    from helicoid_sim.ros.messages import clock_message, state_messages
+    from helicoid_sim.ros.messages import tick_messages
     from helicoid_sim.ros.node_params import NODE_DEFAULTS
     if views is None:
         views = Views(NODE_DEFAULTS['blade_turns'], NODE_DEFAULTS['path_length'],
@@ -294,12 +296,9 @@ def run_messages(params, trajectory, frame_id: str = 'world', namespace: str = '
     prefix = namespace.rstrip('/') + '/'
     for sample in trajectory.samples:
         t_ns = round(sample.t * 1e9)
-        yield '/clock', t_ns, clock_message(t_ns)
-        messages = state_messages(sample, t_ns, frame_id)
-        messages.update(views.messages(t_ns, params, -params.omega * sample.t, sample,
-                                       messages['pose'], frame_id))
-        for topic, msg in messages.items():
-            yield prefix + topic, t_ns, msg
+        for topic, msg in tick_messages(t_ns, sample, -params.omega * sample.t, params.omega,
+                                        views, params, frame_id):
+            yield (topic if topic.startswith('/') else prefix + topic), t_ns, msg
 
 
 def serialized_run_messages(params, trajectory, frame_id: str = 'world'):

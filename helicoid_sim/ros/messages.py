@@ -1,17 +1,20 @@
 """
-The one conversion of a core Sample to the node's state messages, shared by every writer.
+The one conversion of a core Sample to the node's messages, shared by every writer.
 
-The live node publishes these, ``record``'s offline twin and ``helicoid-sim simulate --bag``
-write them to a bag: the same messages for the same Sample, stamped with the simulated time.
+``tick_messages`` turns one tick (stamp, Sample, blade angle and speed, the views) into the
+list of (topic, message) in publish order: the live node publishes it, and
+``helicoid-sim simulate --bag`` (bag.run_messages) writes it to a bag: the same messages for
+the same state, stamped with the simulated time.
 
 """
 
 import struct
-from typing import Dict, Optional
+from typing import Dict, List, Optional, Tuple
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Pose, PoseArray, PoseStamped, TwistStamped
 from helicoid_sim.core import Sample
+from helicoid_sim.ros.topics import CLOCK
 import numpy as np
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -22,6 +25,10 @@ BLADE_COORDINATES = ('u', 'alpha')
 """The names in ``blade_coordinates``: position u (m), alpha (rad); velocity relative to the
 blade, u' (m/s), alpha' (rad/s) (eq. 1; in flight, of the blade point below the particle);
 effort 0 (none is computed)."""
+
+BLADE_JOINT = 'blade_joint'
+"""The joint name in ``blade_state``: the blade turning about +z (a continuous joint of a URDF
+of the screw), position the blade angle phi (rad), velocity dphi/dt (rad/s)."""
 
 
 def to_stamp(t_ns: int) -> Time:
@@ -82,6 +89,45 @@ def state_messages(sample: Optional[Sample], t_ns: int, frame_id: str,
         out['cloud'] = PoseArray(header=header, poses=[Pose(position=Point(
             x=float(sample.x), y=float(sample.y), z=float(sample.z)))])
     out['phase'] = String(data=phase if phase is not None else sample.phase)
+    return out
+
+
+def blade_state_message(header: Header, phi: float, omega: float) -> JointState:
+    """
+    Return the blade's joint state: angle phi (rad) and its rate dphi/dt = -omega (rad/s).
+
+    The blade turns clockwise seen from above (phi = -omega t for a constant omega), so a
+    positive omega is a negative joint velocity about +z: position and velocity are the
+    joint's own, as robot_state_publisher integrates nothing and a URDF turns by position.
+
+    """
+    # effort: zeros rather than an empty sequence (see state_messages' blade_coordinates).
+    return JointState(header=header, name=[BLADE_JOINT], position=[float(phi)],
+                      velocity=[-float(omega)], effort=[0.0])
+
+
+def tick_messages(t_ns: int, sample: Optional[Sample], phi: float, omega: float, views,
+                  params, frame_id: str, phase: Optional[str] = None, clock: bool = True,
+                  cloud: Optional[bytes] = None) -> List[Tuple[str, object]]:
+    """
+    Return the (topic, message) pairs of one tick, in publish order, every one stamped t_ns.
+
+    ``/clock`` first (when ``clock``), then the state topics (``state_messages``), the blade
+    (angle phi, rad, and speed omega, rad/s, at t_ns), then ``path`` and ``markers`` when
+    ``views`` (a markers.Views of ``params``) says they are due. ``cloud``, when given, is the
+    cloud already serialized (the node's many grains), sent in place of the one-pose message.
+    Topic names are relative, except /clock.
+
+    """
+    out = [(CLOCK.name, clock_message(t_ns))] if clock else []
+    messages = state_messages(sample, t_ns, frame_id, phase)
+    if cloud is not None and 'cloud' in messages:
+        messages['cloud'] = cloud
+    messages['blade_state'] = blade_state_message(
+        Header(stamp=to_stamp(t_ns), frame_id=frame_id), phi, omega)
+    messages.update(views.messages(t_ns, params, phi, sample, messages.get('pose'),
+                                   frame_id, phase))
+    out.extend(messages.items())
     return out
 
 

@@ -57,6 +57,11 @@ def default_output() -> str:
     return datetime.datetime.now().strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
 
 
+RECORD_DEPTH = 1000
+"""The recorder's queue on every topic: deeper than any publisher's, so a busy recorder loses
+nothing (a latched phase comes every tick too)."""
+
+
 def subscription_qos(kind: str, offers=()):
     """
     Return the QoS the recorder requests for a topic of a QoS kind of topics.py.
@@ -66,22 +71,22 @@ def subscription_qos(kind: str, offers=()):
     reliable, else best effort (a reliable request matches no best-effort publisher: the
     node's ``qos_overrides./pose.publisher.reliability:=best_effort``); transient local if
     every one is transient local (latched markers: the last one is received at once), else
-    volatile. With no offer, what the node offers for that kind. The state topics get a
-    deeper queue than the publisher's 10 so that a busy recorder loses nothing.
+    volatile. With no offer, what the node offers for that kind (topics.QOS), with a queue of
+    RECORD_DEPTH.
 
     """
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-    from helicoid_sim.ros.topics import LATCHED
-    latched = kind == LATCHED
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+    from helicoid_sim.ros.topics import qos_profile
+    qos = qos_profile(kind, depth=RECORD_DEPTH)
     offers = list(offers)
-    reliable = all(o.reliability == ReliabilityPolicy.RELIABLE for o in offers)
-    transient = (all(o.durability == DurabilityPolicy.TRANSIENT_LOCAL for o in offers)
-                 if offers else latched)
-    return QoSProfile(
-        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-        history=HistoryPolicy.KEEP_LAST, depth=1 if latched else 1000,
-        durability=(DurabilityPolicy.TRANSIENT_LOCAL if transient
-                    else DurabilityPolicy.VOLATILE))
+    if offers:
+        if not all(o.reliability == ReliabilityPolicy.RELIABLE for o in offers):
+            qos.reliability = ReliabilityPolicy.BEST_EFFORT
+        if not all(o.durability == DurabilityPolicy.TRANSIENT_LOCAL for o in offers):
+            qos.durability = DurabilityPolicy.VOLATILE
+        else:
+            qos.durability = DurabilityPolicy.TRANSIENT_LOCAL
+    return qos
 
 
 DISCOVERY_PERIOD = 0.1  # s: how often topics not yet advertised are looked for (rosbag2's)

@@ -19,6 +19,8 @@ with one stamp (the simulated time) and one frame (``frame_id``):
   angle, the casing, the shaft or hole, the particle, every 1 / markers_rate_hz s;
 - ``cloud`` (geometry_msgs/PoseArray): the positions of all ``particles`` grains, particle 0
   (the one above) first, the others a stream fed at the inner edge (helicoid_sim/core/stream.py);
+- ``blade_state`` (sensor_msgs/JointState): the blade as joint ``blade_joint``, its angle phi
+  (rad) and dphi/dt = -omega (rad/s), with the stamp of ``pose``;
 - ``/clock`` (rosgraph_msgs/Clock) with the same simulated time, when ``publish_clock``.
 
 Services: ``reset`` (std_srvs/Trigger) and ``pause`` (std_srvs/SetBool). The node computes no
@@ -38,11 +40,11 @@ from helicoid_sim.core.params import checked
 from helicoid_sim.core.results import ERROR
 from helicoid_sim.core.stream import Cloud
 from helicoid_sim.ros.markers import Views
-from helicoid_sim.ros.messages import clock_message, pose_array_cdr, state_messages
+from helicoid_sim.ros.messages import clock_message, pose_array_cdr, tick_messages
 from helicoid_sim.ros.node_params import NODE_PARAMETERS, READ_ONLY
 from helicoid_sim.ros.realtime import RealTimeClock, Ticker
 from helicoid_sim.ros.spinning import spin_until_shutdown
-from helicoid_sim.ros.topics import LATCHED, message_class, TOPICS
+from helicoid_sim.ros.topics import CLOCK, message_class, qos_profile, TOPICS
 import numpy as np
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
@@ -52,7 +54,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import SetBool, Trigger
@@ -64,24 +66,6 @@ ERROR_PHASE = ERROR  # the core's phase name for a state that stopped being fini
 CORE_NAMES = frozenset(spec.name for spec in PARAMETERS)
 ALL_SPECS = {spec.name: spec for spec in PARAMETERS + NODE_PARAMETERS}
 DOUBLE_NAMES = frozenset(spec.name for spec in ALL_SPECS.values() if spec.type is float)
-
-
-def latched_qos() -> QoSProfile:
-    """Return the QoS of markers: reliable, transient local, keep last 1."""
-    return QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                      depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
-def state_qos() -> QoSProfile:
-    """
-    Return the QoS of every state topic and of /clock: reliable, keep last 10, volatile.
-
-    A new profile each time: QoS overrides (``qos_overrides./pose.publisher.*``) change the
-    profile they are given in place.
-
-    """
-    return QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                      depth=10, durability=DurabilityPolicy.VOLATILE)
 
 
 _ROS_TYPES = {float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING,
@@ -156,13 +140,13 @@ class SimNode(Node):
         self._published = False  # whether a state went out at _last_ns
         self._changed = False  # whether a change made a new state since
 
-        # Late subscribers (RViz) get the last markers at once: transient local, depth 1.
+        # QoS by the topic's kind (topics.QOS): late subscribers (RViz, a monitor joining a
+        # paused node) get the last markers and phase at once.
         self._pubs = {topic.name: self._publisher(
-            message_class(topic.type), topic.name,
-            latched_qos() if topic.qos == LATCHED else state_qos()) for topic in TOPICS}
+            message_class(topic.type), topic.name, qos_profile(topic.qos)) for topic in TOPICS}
         self._views = Views(values['blade_turns'], values['path_length'],
                             values['markers_rate_hz'], values['path_rate_hz'])
-        self._pub_clock = (self.create_publisher(ClockMsg, '/clock', state_qos())
+        self._pub_clock = (self.create_publisher(ClockMsg, CLOCK.name, qos_profile(CLOCK.qos))
                            if values['publish_clock'] else None)
 
         self.create_service(Trigger, 'reset', self._on_reset)
@@ -441,17 +425,14 @@ class SimNode(Node):
         self._n_events = len(self._sim.events)  # we log restarts ourselves
 
     def _publish(self, t_ns: int, sample: Optional[Sample]) -> None:
-        """Publish /clock, then every state topic and the views due, stamped t_ns."""
-        if self._pub_clock is not None:
-            self._pub_clock.publish(clock_message(t_ns))
-        phase = ERROR_PHASE if self._error else None
-        messages = state_messages(sample, t_ns, self._frame_id, phase)
-        messages.update(self._views.messages(t_ns, self._params, self._sim.blade_angle, sample,
-                                             messages.get('pose'), self._frame_id, phase))
-        if 'cloud' in messages and self._cloud.count:
-            messages['cloud'] = self._cloud_bytes(t_ns, sample)
-        for topic, msg in messages.items():
-            self._pubs[topic].publish(msg)
+        """Publish one tick's messages (messages.tick_messages), every one stamped t_ns."""
+        cloud = (self._cloud_bytes(t_ns, sample)
+                 if sample is not None and self._cloud.count else None)
+        for topic, msg in tick_messages(
+                t_ns, sample, self._sim.blade_angle, self._params.omega, self._views,
+                self._params, self._frame_id, ERROR_PHASE if self._error else None,
+                clock=self._pub_clock is not None, cloud=cloud):
+            (self._pub_clock if topic == CLOCK.name else self._pubs[topic]).publish(msg)
 
     def _restart_cloud(self) -> None:
         """Feed every grain of the cloud again now, with the parameters in force."""

@@ -111,9 +111,15 @@ def readme_value(value) -> str:
     return repr(value) if isinstance(value, float) else str(value)
 
 
+def documentation() -> str:
+    """Return the README and every page under docs/, one text."""
+    pages = [REPO / 'README.md'] + sorted((REPO / 'docs').rglob('*.md'))
+    return '\n'.join(page.read_text() for page in pages)
+
+
 def test_readme_documents_every_parameter_with_its_default_and_unit():
     from helicoid_sim.ros.node_params import NODE_PARAMETERS, READ_ONLY
-    readme = (REPO / 'README.md').read_text()
+    readme = documentation()
     rows = {}
     for line in readme.splitlines():
         if line.startswith('| `'):

@@ -119,6 +119,22 @@ def test_the_bag_decodes_with_the_mcap_ros2_decoder_too(tmp_path):
     assert list(coords[0].name) == ['u', 'alpha']
 
 
+def test_the_blade_state_is_the_blade_angle_and_its_rate_at_the_pose_stamp(tmp_path):
+    code, csv_path, bag = simulate(tmp_path, '-p', 'omega:=7.5', '--duration', '0.2')
+    assert code == 0
+    from helicoid_sim.ros.bag import read_messages
+    by_topic = {}
+    for topic, _, _, msg in read_messages(bag, ['pose', 'blade_state']):
+        by_topic.setdefault(topic, []).append(msg)
+    poses, blades = by_topic['/pose'], by_topic['/blade_state']
+    assert [b.header.stamp for b in blades] == [p.header.stamp for p in poses]
+    t = np.array([harness.stamp_ns(b.header.stamp) for b in blades]) / 1e9
+    assert all(list(b.name) == ['blade_joint'] for b in blades)
+    # phi = -omega t (the blade turns clockwise seen from above) and dphi/dt = -omega.
+    assert np.array([b.position[0] for b in blades]) == pytest.approx(-7.5 * t, abs=1e-12)
+    assert {b.velocity[0] for b in blades} == {-7.5}
+
+
 def test_simulate_without_bag_never_imports_rclpy(tmp_path):
     code = ('import sys\nfrom helicoid_sim.cli import main\n'
             f'assert main(["simulate", "--duration", "0.01", "-q", "--output", '

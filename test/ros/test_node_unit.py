@@ -217,6 +217,31 @@ def test_a_failing_core_never_reaches_a_topic(context, monkeypatch, failure):
         node.destroy_node()
 
 
+def test_one_tick_publishes_every_topic_once_with_one_stamp_and_the_blade(context,
+                                                                         monkeypatch):
+    monkeypatch.setattr(FailingSimulator, 'good_steps', 10**9)
+    node = make_node(context, monkeypatch, simulator=FailingSimulator)
+    try:
+        node._sim.blade_angle = -0.25
+        node._on_tick()
+        stamps = {name: harness.stamp_ns(rec.messages[0].header.stamp)
+                  for name, rec in node.recorders.items()
+                  if rec.messages and hasattr(rec.messages[0], 'header')}
+        assert set(stamps) >= {'pose', 'velocity', 'blade_coordinates', 'blade_state', 'path'}
+        stamps.update((m.ns, harness.stamp_ns(m.header.stamp))
+                      for m in node.recorders['markers'].messages[0].markers)
+        stamps['clock'] = harness.stamp_ns(node.recorders['clock'].messages[0].clock)
+        assert len(set(stamps.values())) == 1, stamps
+        published = {name for name, rec in node.recorders.items() if rec.messages}
+        assert published == set(node.recorders)  # each topic and /clock, once
+        assert all(len(rec.messages) == 1 for rec in node.recorders.values())
+        blade = node.recorders['blade_state'].messages[0]
+        assert list(blade.name) == ['blade_joint']
+        assert list(blade.position) == [-0.25] and list(blade.velocity) == [-10.0]
+    finally:
+        node.destroy_node()
+
+
 def test_every_core_parameter_is_declared_from_the_table(context, monkeypatch):
     node = make_node(context, monkeypatch)
     try:

@@ -273,7 +273,8 @@ def test_the_requested_qos_adapts_to_the_offers_as_rosbag2_does():
     # Some, but not all, publishers reliable or transient local: what matches them all.
     assert asked(LATCHED, offer(R.RELIABLE, D.TRANSIENT_LOCAL),
                  offer(R.BEST_EFFORT, D.VOLATILE)) == (R.BEST_EFFORT, D.VOLATILE)
-    assert subscription_qos(STATE).depth == 1000 and subscription_qos(LATCHED).depth == 1
+    # A deep queue for both kinds: the latched phase comes every tick, like a state.
+    assert subscription_qos(STATE).depth == 1000 and subscription_qos(LATCHED).depth == 1000
 
 
 def test_a_recorder_started_first_waits_for_the_node_and_adapts_to_a_best_effort_pose(
