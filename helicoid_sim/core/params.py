@@ -61,6 +61,10 @@ PARAMETERS = (
     ParameterSpec('omega', float, 10.0,
                   'angular speed of the blade (turning clockwise seen from above, which lifts)',
                   'rad/s', -1000.0, 1000.0, live=True),
+    ParameterSpec('omega_accel_limit', float, 0.0,
+                  'largest angular acceleration of the blade when omega changes (the motor '
+                  'ramps the actual speed to the target omega); 0 means at once',
+                  'rad/s^2', 0.0, 1e6, live=True),
     ParameterSpec('friction', float, 0.3,
                   'coefficient of sliding friction f between particle and blade', '',
                   0.0, 10.0, live=True),
@@ -296,8 +300,9 @@ class Params:
     """
     Everything a simulation needs.
 
-    The blade, the particle, the start, the blade's angular speed omega (rad/s), end_time
-    (s, 0 = none) and the integrator's rtol and atol.
+    The blade, the particle, the start, the blade's angular speed omega (rad/s), the largest
+    angular acceleration omega_accel_limit (rad/s^2, 0 = a change of omega at once; see
+    core/ramp.py), end_time (s, 0 = none) and the integrator's rtol and atol.
 
     Build one from flat names with ``Params.from_flat``; change it with ``with_values``.
 
@@ -307,6 +312,7 @@ class Params:
     particle: Particle = field(default_factory=Particle)
     start: Start = field(default_factory=Start)
     omega: float = 10.0
+    omega_accel_limit: float = 0.0
     end_time: float = 0.0
     rtol: float = 1e-10
     atol: float = 1e-12
@@ -346,7 +352,8 @@ class Params:
         for group in (Blade, Particle, Start):
             groups[group] = group(**{f.name: flat[f.name] for f in fields(group)})
         return replace(self, blade=groups[Blade], particle=groups[Particle],
-                       start=groups[Start], omega=flat['omega'], end_time=flat['end_time'],
+                       start=groups[Start], omega=flat['omega'],
+                       omega_accel_limit=flat['omega_accel_limit'], end_time=flat['end_time'],
                        rtol=flat['rtol'], atol=flat['atol'])
 
     def flat(self) -> dict:
@@ -354,7 +361,8 @@ class Params:
         out = {}
         for part in (self.blade, self.particle, self.start):
             out.update({f.name: getattr(part, f.name) for f in fields(part)})
-        out.update(omega=self.omega, end_time=self.end_time, rtol=self.rtol, atol=self.atol)
+        out.update(omega=self.omega, omega_accel_limit=self.omega_accel_limit,
+                   end_time=self.end_time, rtol=self.rtol, atol=self.atol)
         return out
 
     def needs_restart(self, other: 'Params') -> bool:

@@ -23,6 +23,10 @@ with one stamp (the simulated time) and one frame (``frame_id``):
   (rad) and dphi/dt = -omega (rad/s), with the stamp of ``pose``;
 - ``/clock`` (rosgraph_msgs/Clock) with the same simulated time, when ``publish_clock``.
 
+Also ``/diagnostics`` (diagnostic_msgs/DiagnosticArray) once a second: whether the ticks keep
+``rate_hz`` (ros/diagnostics.py). It subscribes to ``omega_cmd`` (std_msgs/Float64, rad/s):
+the target blade speed, set as the ``omega`` parameter is.
+
 Services: ``reset`` (std_srvs/Trigger) and ``pause`` (std_srvs/SetBool). The node computes no
 physics itself.
 
@@ -34,21 +38,26 @@ import threading
 import time
 from typing import Dict, List, Optional, Tuple
 
+from diagnostic_msgs.msg import DiagnosticArray
 from helicoid_sim.core import (ParameterError, PARAMETERS, ParameterSpec, Params, Sample,
                                Simulator)
 from helicoid_sim.core.params import checked
 from helicoid_sim.core.results import ERROR
 from helicoid_sim.core.stream import Cloud
+from helicoid_sim.ros.diagnostics import (diagnostic_array, PERIOD_S as DIAGNOSTICS_PERIOD_S,
+                                          simulation_status, TickCount, Window)
 from helicoid_sim.ros.markers import Views
 from helicoid_sim.ros.messages import clock_message, pose_array_cdr, tick_messages
 from helicoid_sim.ros.node_params import NODE_PARAMETERS, READ_ONLY
 from helicoid_sim.ros.realtime import RealTimeClock, Ticker
 from helicoid_sim.ros.spinning import spin_until_shutdown
-from helicoid_sim.ros.topics import CLOCK, message_class, qos_profile, TOPICS
+from helicoid_sim.ros.topics import (CLOCK, DIAGNOSTICS, message_class, OMEGA_CMD, qos_profile,
+                                     TOPICS)
 import numpy as np
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -57,6 +66,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
+from std_msgs.msg import Float64
 from std_srvs.srv import SetBool, Trigger
 
 NODE_NAME = 'helicoid_sim'
@@ -122,6 +132,7 @@ class SimNode(Node):
         values = self._declare_all()
         try:
             self._params = Params.from_flat({n: values[n] for n in CORE_NAMES})
+            check_ramp_supported(self._params)
         except ParameterError as err:
             raise StartupError(str(err)) from None
         self._warn_unknown_overrides()
@@ -136,6 +147,8 @@ class SimNode(Node):
         self._n_events = 0
         self._last_good: Optional[Sample] = None
         self._error = False
+        self._problem = ''  # what failed, while _error (diagnostics: ERROR)
+        self._phase = ''  # the phase published last
         self._last_ns = 0
         self._published = False  # whether a state went out at _last_ns
         self._changed = False  # whether a change made a new state since
@@ -151,6 +164,14 @@ class SimNode(Node):
 
         self.create_service(Trigger, 'reset', self._on_reset)
         self.create_service(SetBool, 'pause', self._on_pause)
+        self.create_subscription(Float64, OMEGA_CMD.name, self._on_omega_cmd,
+                                 qos_profile(OMEGA_CMD.qos))
+        self._pub_diagnostics = self.create_publisher(
+            DiagnosticArray, DIAGNOSTICS.name, qos_profile(DIAGNOSTICS.qos))
+        self._diagnostics_from: Optional[TickCount] = None  # the window's start
+        # On the steady clock, as the ticks: with use_sim_time a ROS timer would wait on /clock.
+        self.create_timer(DIAGNOSTICS_PERIOD_S, self._on_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
 
         self.add_pre_set_parameters_callback(self._pre_set)
         self.add_on_set_parameters_callback(self._validate)
@@ -175,6 +196,7 @@ class SimNode(Node):
         """Start the simulation: simulated time 0 is now; a tick every 1 / rate_hz s."""
         with self._lock:
             self._rt_clock = RealTimeClock(time.monotonic_ns(), self._rt_clock.factor)
+            self._diagnostics_from = self._tick_count()
         self._ticker.start()
 
     def stop_ticking(self) -> str:
@@ -254,7 +276,10 @@ class SimNode(Node):
                 node[p.name] = p.value
         for name, value in node.items():
             checked(ALL_SPECS[name], value)
-        return (self._params.with_values(**core) if core else None), node
+        new = self._params.with_values(**core) if core else None
+        if new is not None:
+            check_ramp_supported(new)
+        return new, node
 
     def _validate(self, parameters: List[Parameter]) -> SetParametersResult:
         """Accept or refuse a set of changes, without side effects (on-set callback)."""
@@ -344,6 +369,41 @@ class SimNode(Node):
         self.get_logger().info(response.message)
         return response
 
+    # The speed command and the diagnostics -------------------------------------------------
+
+    def _on_omega_cmd(self, msg: Float64) -> None:
+        """
+        Set the target blade speed omega (rad/s) from omega_cmd, as ``param set omega`` does.
+
+        The command goes through the node's parameter callbacks, so the ``omega`` parameter
+        is the target and ``ros2 param get omega`` tells it; NaN, Inf or a value out of the
+        parameter's range is refused with a logged reason and changes nothing.
+
+        """
+        try:
+            value = checked(ALL_SPECS['omega'], msg.data)
+        except ParameterError as err:
+            self.get_logger().warning(f'omega_cmd refused: {err}; omega stays '
+                                      f'{self._params.omega} rad/s')
+            return
+        result = self.set_parameters([Parameter('omega', Parameter.Type.DOUBLE, value)])[0]
+        if not result.successful:
+            self.get_logger().warning(f'omega_cmd {value} refused: {result.reason}')
+
+    def _tick_count(self) -> TickCount:
+        return TickCount(time.monotonic_ns(), self._ticker.calls, self._ticker.skipped,
+                         self._last_ns)
+
+    def _on_diagnostics(self) -> None:
+        """Publish /diagnostics: the window since the last report (see ros/diagnostics.py)."""
+        now = self._tick_count()
+        before, self._diagnostics_from = self._diagnostics_from or now, now
+        status = simulation_status(
+            self.get_name(), self.get_fully_qualified_name(),
+            Window.between(before, now, self._rate_hz), self._rate_hz, self._rt_clock.factor,
+            self._rt_clock.paused, self._phase, now.skipped, self._problem)
+        self._pub_diagnostics.publish(diagnostic_array(status, now.sim_ns))
+
     # The timer -----------------------------------------------------------------------------
 
     def _tick(self) -> bool:
@@ -381,6 +441,7 @@ class SimNode(Node):
         self._last_ns = t_ns
         self._publish(t_ns, sample)
         self._published, self._changed = True, False
+        self._phase = ERROR_PHASE if self._error or sample is None else sample.phase
         if self._sim.finished and not self._error and self._on_end == 'restart':
             ended = self._sim.events[-1] if self._sim.events else None
             when = f' at t = {ended.t:.6f} s' if ended is not None else ''
@@ -402,7 +463,7 @@ class SimNode(Node):
         except Exception as err:  # noqa: B902 -- the core failed: report it, keep the node up
             sample, problem = None, f'the simulator failed: {type(err).__name__}: {err}'
         if problem is not None:
-            self._error = True
+            self._error, self._problem = True, problem
             self.get_logger().error(
                 f'{problem} at t = {t:.6f} s; holding the last good state, phase '
                 f'{ERROR_PHASE!r} (call reset or change a blade parameter to restart)')
@@ -421,7 +482,7 @@ class SimNode(Node):
         self._n_events = len(events)
 
     def _clear_error(self) -> None:
-        self._error = False
+        self._error, self._problem = False, ''
         self._n_events = len(self._sim.events)  # we log restarts ourselves
 
     def _publish(self, t_ns: int, sample: Optional[Sample]) -> None:
@@ -453,6 +514,21 @@ class SimNode(Node):
         return self.create_publisher(
             msg_type, topic, qos,
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
+
+
+def check_ramp_supported(params: Params) -> None:
+    """
+    Raise ParameterError for omega_accel_limit > 0: the ramp is not in the engine yet.
+
+    core/ramp.py has the ramp and its equations of motion; until the engine integrates them
+    the node offers only a change of omega at once (0), rather than a ramp it would not
+    compute.
+
+    """
+    if params.omega_accel_limit > 0.0:
+        raise ParameterError(
+            f'omega_accel_limit = {params.omega_accel_limit} rad/s^2: a ramped blade speed is '
+            'not in the physics engine yet; only 0 (omega changes at once) is supported')
 
 
 def startup_value(spec: ParameterSpec, raw):

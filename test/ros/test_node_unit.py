@@ -242,6 +242,90 @@ def test_one_tick_publishes_every_topic_once_with_one_stamp_and_the_blade(contex
         node.destroy_node()
 
 
+def diagnostics_of(node):
+    """Publish the node's diagnostics once; return the status it published."""
+    node._pub_diagnostics = recorder = Recorder()
+    node._on_diagnostics()
+    (status,) = recorder.messages[-1].status
+    return status
+
+
+def test_diagnostics_go_to_error_after_a_physics_failure_until_a_reset(context, monkeypatch):
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from std_srvs.srv import Trigger
+    monkeypatch.setattr(FailingSimulator, 'failure', 'raise')
+    node = make_node(context, monkeypatch, simulator=FailingSimulator)
+    try:
+        for _ in range(5):
+            node._on_tick()
+        status = diagnostics_of(node)
+        assert status.level == DiagnosticStatus.ERROR
+        assert status.message.startswith(
+            'physics failed: the simulator failed: RuntimeError: step size underflow')
+        assert {kv.key: kv.value for kv in status.values}['phase'] == 'error'
+        node._on_reset(Trigger.Request(), Trigger.Response())
+        node._on_tick()
+        status = diagnostics_of(node)
+        assert status.level != DiagnosticStatus.ERROR
+        assert {kv.key: kv.value for kv in status.values}['phase'] == 'sliding'
+    finally:
+        node.destroy_node()
+
+
+class SlowSimulator(FailingSimulator):
+    """A core whose every advance takes 30 ms: 3 periods of a 100 Hz node."""
+
+    good_steps = 10**9
+
+    def advance_to(self, t: float) -> Sample:
+        import time
+        time.sleep(0.03)
+        return super().advance_to(t)
+
+
+def test_diagnostics_warn_when_a_held_up_tick_loses_the_rate(context, monkeypatch):
+    from diagnostic_msgs.msg import DiagnosticStatus
+    node = make_node(context, monkeypatch, simulator=SlowSimulator)
+    try:
+        node.start_ticking()
+        assert harness.wait_until(lambda: node._ticker.calls >= 10, timeout=10.0)
+        status = diagnostics_of(node)
+    finally:
+        node.stop_ticking()
+        node.destroy_node()
+    values = {kv.key: kv.value for kv in status.values}
+    assert status.level == DiagnosticStatus.WARN, status.message
+    assert status.message.startswith('not keeping rate_hz: ')
+    assert float(values['tick_rate_hz']) < 40.0 and values['rate_hz'] == '100'
+
+
+def test_omega_cmd_sets_the_omega_parameter_and_refuses_nan_or_out_of_range(context,
+                                                                             monkeypatch):
+    from std_msgs.msg import Float64
+    monkeypatch.setattr(FailingSimulator, 'good_steps', 10**9)
+    node = make_node(context, monkeypatch, simulator=FailingSimulator)
+    try:
+        node._on_omega_cmd(Float64(data=15.5))
+        assert node.get_parameter('omega').value == 15.5 and node._params.omega == 15.5
+        assert node._sim.params.omega == 15.5
+        for bad in (math.nan, math.inf, 1000.5, -2000.0):
+            node._on_omega_cmd(Float64(data=bad))
+            assert node.get_parameter('omega').value == 15.5 and node._sim.params.omega == 15.5
+    finally:
+        node.destroy_node()
+
+
+def test_a_ramped_speed_is_refused_until_the_engine_integrates_it(context, monkeypatch):
+    from rclpy.parameter import Parameter
+    node = make_node(context, monkeypatch)
+    try:
+        result = node.set_parameters([Parameter('omega_accel_limit', value=5.0)])[0]
+        assert not result.successful and 'not in the physics engine yet' in result.reason
+        assert node.get_parameter('omega_accel_limit').value == 0.0
+    finally:
+        node.destroy_node()
+
+
 def test_every_core_parameter_is_declared_from_the_table(context, monkeypatch):
     node = make_node(context, monkeypatch)
     try:
