@@ -217,8 +217,8 @@ def test_a_failing_core_never_reaches_a_topic(context, monkeypatch, failure):
         node.destroy_node()
 
 
-def test_one_tick_publishes_every_topic_once_with_one_stamp_and_the_blade(context,
-                                                                         monkeypatch):
+def test_one_tick_publishes_every_topic_once_with_one_stamp_and_the_blade(
+        context, monkeypatch):
     monkeypatch.setattr(FailingSimulator, 'good_steps', 10**9)
     node = make_node(context, monkeypatch, simulator=FailingSimulator)
     try:
@@ -299,8 +299,8 @@ def test_diagnostics_warn_when_a_held_up_tick_loses_the_rate(context, monkeypatc
     assert float(values['tick_rate_hz']) < 40.0 and values['rate_hz'] == '100'
 
 
-def test_omega_cmd_sets_the_omega_parameter_and_refuses_nan_or_out_of_range(context,
-                                                                             monkeypatch):
+def test_omega_cmd_sets_the_omega_parameter_and_refuses_nan_or_out_of_range(
+        context, monkeypatch):
     from std_msgs.msg import Float64
     monkeypatch.setattr(FailingSimulator, 'good_steps', 10**9)
     node = make_node(context, monkeypatch, simulator=FailingSimulator)
