@@ -25,9 +25,26 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 PACKAGE = 'helicoid_sim'
 EXECUTABLE = 'sim_node'
 
-# One domain per test run, so parallel runs and other ROS users on the machine don't mix;
+
+
+def domain_id(environ=os.environ, pid: int = None) -> int:
+    """
+    Return the ROS_DOMAIN_ID of this test run: the environment's when set, else 1 + pid % 100.
+
+    One domain per test run, so parallel runs and other ROS users on the machine don't mix;
+    two suites run at once are kept apart for sure by giving each its own ROS_DOMAIN_ID.
+
+    """
+    given = environ.get('ROS_DOMAIN_ID', '').strip()
+    if not given:
+        return 1 + (os.getpid() if pid is None else pid) % 100
+    if not given.isdigit() or not 0 <= int(given) <= 232:
+        raise ValueError(f'ROS_DOMAIN_ID={given!r}: give an integer in [0, 232]')
+    return int(given)
+
+
 # DDS discovery stays on this machine.
-DOMAIN_ID = 1 + os.getpid() % 100
+DOMAIN_ID = domain_id()
 ROS_ENV = {
     'ROS_DOMAIN_ID': str(DOMAIN_ID),
     'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',

@@ -1,0 +1,144 @@
+"""
+The node as a digital twin, over DDS: blade joint, speed command, diagnostics, latched phase.
+
+The blade's joint on blade_state, omega_cmd, /diagnostics, and the phase a late subscriber
+gets while the node is paused.
+
+One node for the module (config/closed.yaml without the casing at 50 Hz); the tests run in
+order and every pose is checked against the core run offline with the same speed commands
+applied at the same simulated times, to 1e-9 m.
+
+"""
+
+import math
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+import node_harness as harness
+import pytest
+from rcl_interfaces.msg import ParameterType
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64, String
+from std_srvs.srv import SetBool
+
+NODE = '/helicoid_sim'
+RATE_HZ = 50.0
+START_ARGS = ['--params-file', 'config/closed.yaml', '-p', 'casing:=false',
+              '-p', f'rate_hz:={RATE_HZ}']
+
+
+@pytest.fixture(scope='module')
+def tester():
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    t = harness.Tester()
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    for topic, msg_type in (('/blade_state', JointState), ('/diagnostics', DiagnosticArray)):
+        t.received[topic] = []
+        t.subscriptions.append(t.node.create_subscription(
+            msg_type, topic, t.received[topic].append, qos))
+    t.omega_cmd = t.node.create_publisher(Float64, '/omega_cmd', qos)
+    yield t
+    t.close()
+
+
+@pytest.fixture(scope='module')
+def node(env, tester, tmp_path_factory):
+    process = harness.NodeProcess(harness.find_executable(env), env, START_ARGS,
+                                  tmp_path_factory.mktemp('twin'))
+    process.changes = []  # (t_ns, 'params', values) as the node applied them
+    yield process
+    process.kill()
+
+
+def omega():
+    return harness.closed_unbounded()['omega']
+
+
+def by_stamp(messages):
+    return {harness.stamp_ns(m.header.stamp): m for m in messages}
+
+
+def test_blade_state_is_the_blade_angle_and_speed_at_the_pose_stamps(node, tester):
+    tester.wait_for_messages('/pose', 30, timeout=20.0)
+    tester.wait_for_messages('/blade_state', 30)
+    poses = by_stamp(tester.received['/pose'])
+    blades = by_stamp(tester.received['/blade_state'])
+    common = sorted(set(poses) & set(blades))
+    assert len(common) >= 20
+    for t_ns in common:
+        blade = blades[t_ns]
+        assert list(blade.name) == ['blade_joint']
+        assert blade.header.frame_id == 'world'
+        assert abs(blade.position[0] + omega() * t_ns / 1e9) < 1e-9  # phi = -omega t
+        assert list(blade.velocity) == [-omega()]
+
+
+def test_omega_cmd_sets_the_target_the_parameter_tells_it_and_the_particle_follows(
+        node, tester):
+    tester.omega_cmd.publish(Float64(data=14.5))
+    t_ns = harness.logged_times_ns(
+        node, r'omega = 14\.5: applied at t = ([0-9.]+) s, the particle carries on', 1,
+        tester=tester)[0]
+    node.changes.append((t_ns, 'params', {'omega': 14.5}))
+    assert tester.get_parameters(NODE, ['omega'])['omega'] == (
+        ParameterType.PARAMETER_DOUBLE, 14.5)
+    after = tester.wait_for_messages('/blade_state', 20)
+    later = [b for b in after if harness.stamp_ns(b.header.stamp) > t_ns]
+    assert later and all(list(b.velocity) == [-14.5] for b in later)
+    tester.wait_for_messages('/pose', 20)
+    harness.assert_poses_match_offline(tester.received['/pose'], harness.closed_unbounded(),
+                                       node.changes)
+
+
+@pytest.mark.parametrize('bad, reason', [
+    (math.nan, 'omega must be finite, got nan'),
+    (1500.0, 'omega = 1500.0 is outside [-1000.0, 1000.0] rad/s'),
+])
+def test_a_bad_omega_cmd_is_refused_with_its_reason_and_changes_nothing(node, tester, bad,
+                                                                        reason):
+    tester.omega_cmd.publish(Float64(data=bad))
+    assert node.wait_for_output(f'omega_cmd refused: {reason}; omega stays 14.5 rad/s')
+    assert tester.get_parameters(NODE, ['omega'])['omega'][1] == 14.5
+    after = tester.wait_for_messages('/blade_state', 10)
+    assert all(list(b.velocity) == [-14.5] for b in after)
+
+
+def test_diagnostics_report_the_rate_the_phase_and_ok_once_a_second(node, tester):
+    got = tester.received['/diagnostics']
+    assert tester.spin_until(lambda: any(
+        m.status[0].level == DiagnosticStatus.OK for m in got), timeout=15.0), \
+        [(m.status[0].level, m.status[0].message) for m in got]
+    ok = next(m.status[0] for m in got if m.status[0].level == DiagnosticStatus.OK)
+    assert ok.name == 'helicoid_sim: simulation' and ok.hardware_id == NODE
+    assert ok.message == 'running'
+    values = {kv.key: kv.value for kv in ok.values}
+    assert set(values) == {'rate_hz', 'tick_rate_hz', 'skipped_ticks', 'skipped_ticks_total',
+                           'real_time_factor', 'real_time_factor_achieved', 'paused', 'phase'}
+    assert values['rate_hz'] == '50' and values['real_time_factor'] == '1'
+    assert 0.9 * RATE_HZ - 1.5 <= float(values['tick_rate_hz']) <= 1.1 * RATE_HZ + 1.5
+    assert values['phase'] in ('sliding', 'stuck', 'flight')
+    # Once a second on the steady clock: consecutive stamps (simulated time) about 1 s apart.
+    stamps = [harness.stamp_ns(m.header.stamp) for m in got]
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))
+
+
+def test_a_subscriber_joining_while_paused_gets_the_current_phase(node, tester):
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    response = tester.call(SetBool, '/pause', SetBool.Request(data=True))
+    assert response.success
+    t_pause = round(float(response.message.split('=')[1].split()[0]) * 1e9)
+    assert tester.spin_until(lambda: any(harness.stamp_ns(p.header.stamp) == t_pause
+                                         for p in tester.received['/pose']))
+    current = tester.received['/phase'][-1].data
+    late = []
+    qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    subscription = tester.node.create_subscription(String, '/phase', late.append, qos)
+    try:
+        assert tester.spin_until(lambda: late, timeout=10.0), 'no phase for a late subscriber'
+        assert [m.data for m in late] == [current]
+        for info in tester.node.get_publishers_info_by_topic('/phase'):
+            # (discovery tells durability and reliability, not the history depth)
+            assert info.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    finally:
+        tester.node.destroy_subscription(subscription)
+        tester.call(SetBool, '/pause', SetBool.Request(data=False))
