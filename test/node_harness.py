@@ -26,7 +26,6 @@ PACKAGE = 'helicoid_sim'
 EXECUTABLE = 'sim_node'
 
 
-
 def domain_id(environ=os.environ, pid: int = None) -> int:
     """
     Return the ROS_DOMAIN_ID of this test run: the environment's when set, else 1 + pid % 100.

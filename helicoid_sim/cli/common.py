@@ -58,11 +58,12 @@ def add_params_arguments(parser: argparse.ArgumentParser) -> None:
                              'true, open); may be repeated, applied after the files')
 
 
-def resolve_params(files, overrides):
+def resolve_params(files, overrides, check_start: bool = True):
     """
     Return validated Params (defaults, files, -p in order) and the node-only names seen.
 
-    A value the model refuses raises UsageError with the core's one-line reason.
+    A value the model refuses raises UsageError with the core's one-line reason;
+    ``check_start`` False, for commands that do not use the start state, leaves it unchecked.
 
     """
     from ..core import ParameterError, Params
@@ -75,7 +76,7 @@ def resolve_params(files, overrides):
             name, value = parse_override(text)
             values[name] = value
         core, node_only = split_node_only(values)  # node-only names configure sim_node only
-        return Params.from_flat(core), sorted(node_only)
+        return Params.from_flat(core, check_start), sorted(node_only)
     except ParameterError as error:
         raise UsageError(str(error)) from None
 

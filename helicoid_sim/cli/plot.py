@@ -46,7 +46,8 @@ def add_parser(commands, formatter):
 
 def run(args) -> int:
     """Read INPUT, draw it, write the PNG all-or-nothing; return the exit code."""
-    params, _ = resolve_params(args.params_file, args.overrides)
+    # Only the blade is drawn from the parameters: the start is not checked.
+    params, _ = resolve_params(args.params_file, args.overrides, check_start=False)
     if not args.output.lower().endswith('.png'):
         raise UsageError(f'--output {args.output}: must be a .png file')
     columns = read_input(args.input)

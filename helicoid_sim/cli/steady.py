@@ -45,7 +45,8 @@ def run(args) -> int:
     import math
     from ..core import steady
     from ..core.params import SPECS
-    params, _ = resolve_params(args.params_file, args.overrides)
+    # The steady state does not use the start: a start off this blade is no error here.
+    params, _ = resolve_params(args.params_file, args.overrides, check_start=False)
     omegas = args.omega or [params.omega]
     top = SPECS['omega'].high  # the range of the omega parameter
     for omega in omegas:

@@ -35,7 +35,7 @@ class Lifting(Sliding):
 
     """
 
-    phase = 'lifting'
+    phase = 'on_edge'
 
     def __init__(self, params: Params, frame: Frame, t0: float, y0: Sequence[float],
                  t_bound: float, s1: float):

@@ -305,6 +305,8 @@ class Params:
     core/ramp.py), end_time (s, 0 = none) and the integrator's rtol and atol.
 
     Build one from flat names with ``Params.from_flat``; change it with ``with_values``.
+    ``check_start`` False leaves the start state unchecked (a start off the blade is kept as
+    given), for what does not use it: the steady state at the casing, a plot of a run.
 
     """
 
@@ -316,9 +318,15 @@ class Params:
     end_time: float = 0.0
     rtol: float = 1e-10
     atol: float = 1e-12
+    check_start: bool = field(default=True, compare=False, repr=False)
 
     def __post_init__(self):
         _validate(self)
+        if self.check_start:
+            self._check_start()
+
+    def _check_start(self) -> None:
+        """Raise ParameterError unless the start is on the blade and below the top."""
         rho0, blade = self.start.start_radius, self.blade
         if blade.helicoid_type == 'closed' and rho0 <= blade.inner_radius + AXIS_TOL \
                 and blade.inner_radius == 0.0:
@@ -339,9 +347,9 @@ class Params:
                 f'z0 = p start_angle ({z0:.6g} m), or 0 for no top')
 
     @classmethod
-    def from_flat(cls, values: Mapping[str, Any] = None) -> 'Params':
+    def from_flat(cls, values: Mapping[str, Any] = None, check_start: bool = True) -> 'Params':
         """Build Params from flat names (see PARAMETERS); missing names take their defaults."""
-        return cls().with_values(**dict(values or {}))
+        return cls(check_start=check_start).with_values(**dict(values or {}))
 
     def with_values(self, **values: Any) -> 'Params':
         """Return a copy with the flat-named values changed, validated as a whole."""

@@ -10,7 +10,7 @@ with one stamp (the simulated time) and one frame (``frame_id``):
   surface frame at the particle (x along the generatrix, z along the upward normal);
 - ``velocity`` (geometry_msgs/TwistStamped): absolute linear velocity, m/s;
 - ``normal_force`` (std_msgs/Float64, N), ``lift_height`` (std_msgs/Float64, m, z - z0);
-- ``phase`` (std_msgs/String): sliding, stuck, flight, lifting, carried, on_casing while it
+- ``phase`` (std_msgs/String): sliding, stuck, flight, on_edge, carried, on_casing while it
   moves; discharged, in_hole, ..., error once a terminal event ended the run;
 - ``casing_force`` (std_msgs/Float64, N): the casing's normal reaction N2 (stage 2);
 - ``blade_coordinates`` (sensor_msgs/JointState): u (m), alpha (rad) and their rates;

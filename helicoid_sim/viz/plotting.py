@@ -55,7 +55,7 @@ PANEL_SIZE = (4.6, 3.8)  # inches per panel
 # gets the next unused colour of FALLBACK_COLOURS, so no phase ever lacks one.
 PREFERRED_COLOURS = {
     'sliding': 'tab:blue', 'stuck': 'tab:green', 'flight': 'tab:orange',
-    'lifting': 'tab:purple', 'carried': 'tab:brown', 'on_casing': 'tab:pink',
+    'on_edge': 'tab:purple', 'carried': 'tab:brown', 'on_casing': 'tab:pink',
     'at_casing': 'dimgray', 'in_hole': 'black', 'at_shaft': 'darkgray',
     'under_blade': 'tab:olive', 'ended': 'silver', 'error': 'tab:red',
 }

@@ -65,6 +65,22 @@ def test_steady_bad_input_exits_2_in_one_line(args, words):
     assert len(result.stderr.splitlines()) == 1 and words in result.stderr
 
 
+def test_steady_takes_a_compartment_whose_default_start_is_off_the_blade():
+    # inner_radius 0.05 puts the default start_radius 0.03 inside the shaft: the steady
+    # state does not use the start, simulate does.
+    result = cli('steady', '-p', 'inner_radius:=0.05', '--omega', 20, '--json')
+    assert result.returncode == 0, result.stderr
+    out = json.loads(result.stdout)
+    expected = Params.from_flat({'inner_radius': 0.05, 'start_radius': 0.05})
+    assert out['critical_speed'] == steady.critical_speed(expected)
+    assert out['states'][0]['lift_speed'] == steady.steady_state(expected, 20.0).lift_speed
+    assert out['parameters']['start_radius'] == 0.03
+    refused = cli('simulate', '-p', 'inner_radius:=0.05', '--duration', 0.01, '--output',
+                  REPO / 'never.csv')
+    assert refused.returncode == 2 and 'start_radius (0.03 m) must be on the blade' in \
+        refused.stderr
+
+
 def test_simulate_summary_reports_the_casing_the_steady_lift_and_the_discharge(tmp_path):
     result = cli('simulate', '--params-file', CONFIG / 'closed.yaml', '-p', 'omega:=20',
                  '-p', 'conveyor_height:=0.5', '--duration', 10, '--dt', 0.01,

@@ -54,7 +54,7 @@ def test_rows_equal_single_simulator_runs(tmp_path, capsys):
             assert row['casing_time'] == '' and row['casing_height'] == ''
         end = float(row['end_time'])
         assert abs(float(row['mean_lift_speed']) * end - float(row['lift_height'])) < 1e-12
-    assert {row['end_phase'] for row in rows} >= {'lifting', 'sliding'}  # stage 2 too
+    assert {row['end_phase'] for row in rows} >= {'on_edge', 'sliding'}  # stage 2 too
     assert '8 members to' in capsys.readouterr().out
 
 

@@ -1,7 +1,7 @@
 """
 The batch engine against the single-particle Simulator, member by member.
 
-Through both stages: on the blade (stage 1) and at the casing (stage 2: lifting, carried,
+Through both stages: on the blade (stage 1) and at the casing (stage 2: on_edge, carried,
 on_casing, discharge at the top), every position, event, event time and end phase.
 
 """
@@ -61,10 +61,10 @@ SPECIAL = [
      'start_alpha_dot': 12.00002786857636, 'conveyor_height': 0.009928435418433232},
 ]
 STAGE_2_KINDS = {  # (phase before, event, phase after) met in stage 2
-    ('sliding', 'at_casing', 'lifting'), ('flight', 'at_casing', 'on_casing'),
-    ('on_casing', 'landing', 'lifting'), ('lifting', 'stick', 'carried'),
-    ('lifting', 'discharge', 'discharged'), ('on_casing', 'discharge', 'discharged'),
-    ('on_casing', 'under_blade', 'under_blade'), ('lifting', 'end_time', 'ended'),
+    ('sliding', 'at_casing', 'on_edge'), ('flight', 'at_casing', 'on_casing'),
+    ('on_casing', 'landing', 'on_edge'), ('on_edge', 'stick', 'carried'),
+    ('on_edge', 'discharge', 'discharged'), ('on_casing', 'discharge', 'discharged'),
+    ('on_casing', 'under_blade', 'under_blade'), ('on_edge', 'end_time', 'ended'),
     ('carried', 'end_time', 'ended'), (None, 'lift_off', 'on_casing'),
 }
 
@@ -118,7 +118,7 @@ def test_the_members_meet_every_kind_of_phase_and_event(runs):
     kinds = set(batch.events['type'].tolist()) | set(batch.phase.tolist())
     needed = {'lift_off', 'landing', 'stick', 'stuck', 'sliding', 'at_casing', 'in_hole',
               'at_shaft', 'under_blade', 'end_time', 'ended', 'discharge', 'discharged',
-              'lifting', 'carried'}
+              'on_edge', 'carried'}
     assert needed <= kinds, needed - kinds
 
 

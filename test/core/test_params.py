@@ -61,6 +61,17 @@ def test_no_casing_lets_the_start_lie_beyond_r():
     assert p.blade.u_max == math.inf
 
 
+def test_an_unchecked_start_is_kept_as_given_through_changes():
+    p = Params.from_flat({'inner_radius': 0.05}, check_start=False)
+    assert p.start.start_radius == 0.03 and not p.check_start
+    q = p.with_values(omega=20.0)
+    assert q.omega == 20.0 and not q.check_start
+    with pytest.raises(ParameterError, match='outer_radius'):
+        p.with_values(outer_radius=0.04)  # the blade itself is checked all the same
+    with pytest.raises(ParameterError, match='start_radius'):
+        Params.from_flat({'inner_radius': 0.05})
+
+
 def test_dataclasses_validate_on_their_own():
     with pytest.raises(ParameterError, match='outer_radius'):
         Blade(outer_radius=0.01)

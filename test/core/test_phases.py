@@ -274,7 +274,7 @@ def test_a_contact_starting_at_n_zero_and_rising_slides():
     # particle on as soon as it moves out, so it slides: no flight through the blade.
     run = Simulator(Params.from_flat({'gravity': 0.0})).run(0.4)
     assert [e.type for e in run.events] == ['at_casing']
-    assert set(run.column('phase')) == {'sliding', 'lifting'}
+    assert set(run.column('phase')) == {'sliding', 'on_edge'}
     assert np.all(run.column('normal_force') >= 0.0)
 
 

@@ -84,7 +84,7 @@ def test_stage2_matches_the_cartesian_two_contact_model(kind, omega, f2):
     times = entry.t + np.linspace(0.0, 1.0, 201)
     core = Simulator(params).run(times[-1], np.append(0.0, times))
     phase = core.column('phase')[2:]      # at entry.t itself: the sliding state's end
-    assert set(phase) == {'lifting'}, set(phase)
+    assert set(phase) == {'on_edge'}, set(phase)
     s = entry.sample
     blade = params.blade
     model = TwoContactModel(blade.r, blade.p, blade.outer_radius, omega, 0.3, f2)

@@ -64,7 +64,7 @@ def test_integrals_hold_through_both_stages_without_friction(kind, omega):
     run = Simulator(params).run(1.0, np.linspace(0.0, 1.0, 4001))
     entry = [e for e in run.events if e.type == 'at_casing']
     assert len(entry) == 1 and entry[0].t < 0.6
-    assert_constant_between_events(run, omega, {'sliding', 'lifting'})
+    assert_constant_between_events(run, omega, {'sliding', 'on_edge'})
     # Frictionless on the edge: alpha'' = -g p / L^2, whatever omega.
     after = run.column('t') > entry[0].t
     a_dot = run.column('alpha_dot')[after]
@@ -82,7 +82,7 @@ def test_integrals_hold_through_a_flight_onto_the_casing_wall_and_back():
     times = np.union1d(np.linspace(0.0, 0.3, 3001), np.linspace(hit, land, 201)[1:-1])
     run = Simulator(params).run(0.3, times)
     assert [e.type for e in run.events] == ['lift_off', 'at_casing', 'landing']
-    assert_constant_between_events(run, 30.0, {'flight', 'on_casing', 'lifting'})
+    assert_constant_between_events(run, 30.0, {'flight', 'on_casing', 'on_edge'})
     wall = run.column('phase') == 'on_casing'
     assert np.all(np.abs(run.column('rho')[wall] - 0.1) < 1e-12)
     assert np.all(run.column('casing_force')[wall] > 0.0)
@@ -126,7 +126,7 @@ def test_integration_reaches_the_closed_form_steady_state(kind, omega):
     assert omega > steady.critical_speed(params)
     expected = steady.steady_state(params)
     s = run.samples[-1]
-    assert s.phase == 'lifting' and expected.regime == 'lifting'
+    assert s.phase == 'on_edge' and expected.regime == 'lifting'
     turned = -np.unwrap(np.arctan2(run.column('y')[1:], run.column('x')[1:]))
     measured = {
         'angular_velocity': omega - s.alpha_dot,
@@ -210,7 +210,7 @@ def test_below_the_band_the_particle_slides_down_at_the_steady_descent():
     expected = steady.steady_state(params)
     assert expected.regime == 'descending'
     s = run.samples[-1]
-    assert s.phase == 'lifting' and s.vz < 0.0
+    assert s.phase == 'on_edge' and s.vz < 0.0
     assert s.vz == pytest.approx(expected.lift_speed, rel=1e-9)
     assert s.casing_force == pytest.approx(expected.casing_force, rel=1e-9)
 
@@ -241,11 +241,11 @@ def test_a_backward_blade_throws_the_particle_onto_the_wall_and_it_lands_again()
     assert np.all(run.column('normal_force') >= 0.0)
 
 
-def test_slowing_the_blade_while_lifting_brings_the_particle_to_co_rotation():
+def test_slowing_the_blade_on_the_edge_brings_the_particle_to_co_rotation():
     params = Params.from_flat(dict(PAPER, omega=20.0))
     sim = Simulator(params)
     sim.advance_to(2.0)
-    assert sim.phase == 'lifting' and not sim.params.needs_restart(
+    assert sim.phase == 'on_edge' and not sim.params.needs_restart(
         params.with_values(omega=10.0, casing_friction=0.5))
     assert sim.set_params(params.with_values(omega=10.0, casing_friction=0.5)) is False
     run = sim.run(4.0)
@@ -257,7 +257,7 @@ def test_slowing_the_blade_while_lifting_brings_the_particle_to_co_rotation():
     # Speeding it up again: it slips and lifts.
     sim.set_params(sim.params.with_values(omega=20.0))
     run = sim.run(5.0)
-    assert [e.type for e in run.events] == ['slip'] and run.phase == 'lifting'
+    assert [e.type for e in run.events] == ['slip'] and run.phase == 'on_edge'
     assert run.column('vz')[-1] > 0.1
 
 

@@ -112,7 +112,7 @@ def test_painleve_at_the_start_on_the_edge_ends_in_error_not_a_hang():
     assert 'Painleve' in trajectory.events[-1].detail
 
 
-def test_painleve_reached_while_lifting_is_reported_as_such():
+def test_painleve_reached_on_the_edge_is_reported_as_such():
     # Sliding up the edge, alpha' drives q = R p omega/|v| up until the denominator of N1
     # vanishes (N1 without bound): the run ends there with the Painleve error, not with the
     # integrator's failure.
@@ -214,7 +214,7 @@ def test_casing_friction_that_drives_the_particle_up_at_any_speed():
     assert state.regime == 'lifting'
     sim = Simulator(params)
     end = sim.advance_to(20.0)
-    assert end.phase == 'lifting'
+    assert end.phase == 'on_edge'
     assert end.vz == pytest.approx(state.lift_speed, rel=1e-9)
     assert params.omega - end.alpha_dot == pytest.approx(state.angular_velocity, rel=1e-9)
     assert end.normal_force == pytest.approx(state.normal_force, rel=1e-9)
@@ -299,9 +299,9 @@ def test_random_runs_keep_the_stage2_invariants():
         assert trajectory.phase != 'error' or 'Painleve' in trajectory.message
         for name, column in columns.items():
             assert name == 'phase' or np.all(np.isfinite(np.asarray(column, dtype=float)))
-        edge = np.isin(phase, ['lifting', 'carried', 'on_casing'])
+        edge = np.isin(phase, ['on_edge', 'carried', 'on_casing'])
         assert np.all(np.abs(columns['rho'][edge] - 0.1) <= 1e-12)
-        contact = np.isin(phase, ['lifting', 'carried', 'sliding', 'stuck'])
+        contact = np.isin(phase, ['on_edge', 'carried', 'sliding', 'stuck'])
         assert np.all(columns['normal_force'][contact] >= -1e-9)
         assert np.all(columns['casing_force'][edge] >= -1e-9)
         wall = phase == 'on_casing'

@@ -49,18 +49,18 @@ def test_lift_height_keeps_growing_through_stage_2_with_casing_force(node, teste
 
     assert tester.spin_until(matched, 20.0)
     tester.set_parameters('/helicoid_sim', {'real_time_factor': 0.5})
-    # The casing is reached at 0.128 s of simulated time; wait for 0.25 s of lifting.
-    assert tester.spin_until(lambda: any(m.data == 'lifting' for m in phases), 20.0)
+    # The casing is reached at 0.128 s of simulated time; wait for 0.25 s on the edge.
+    assert tester.spin_until(lambda: any(m.data == 'on_edge' for m in phases), 20.0)
     tester.wait_for_messages('/pose', 100, timeout=20.0)
     seen = [m.data for m in phases]
-    assert 'sliding' in seen and seen[-1] == 'lifting'
-    assert set(seen) <= {'sliding', 'lifting'}
-    assert seen.index('lifting') > max(i for i, p in enumerate(seen) if p == 'sliding')
+    assert 'sliding' in seen and seen[-1] == 'on_edge'
+    assert set(seen) <= {'sliding', 'on_edge'}
+    assert seen.index('on_edge') > max(i for i, p in enumerate(seen) if p == 'sliding')
     poses = tester.received['/pose']
     offline = harness.assert_poses_match_offline(poses, values())
-    lifting = [s for s in offline if s.phase == 'lifting']
-    assert len(lifting) >= 50
-    heights = np.array([s.lift_height for s in lifting])
+    on_edge = [s for s in offline if s.phase == 'on_edge']
+    assert len(on_edge) >= 50
+    heights = np.array([s.lift_height for s in on_edge])
     assert np.all(np.diff(heights) > 0.0) and heights[-1] > heights[0] + 0.01
     # Every N2 received is the offline one at some stamp: 0 before the casing, > 0 on it.
     expected = np.array([s.casing_force for s in offline])

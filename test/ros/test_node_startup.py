@@ -48,7 +48,7 @@ def nodes(env, tmp_path_factory):
         'int_arg': ['-p', 'omega:=20', '-p', 'omgea:=3.0', '-r', 'pose:=particle_pose',
                     '-p', 'qos_overrides./int_arg/lift_height.publisher.reliability:=best_effort',
                     '-r', '__ns:=/int_arg'],
-        # -p with a double; on_end restart on the paper's closed blade, lifting at the casing
+        # -p with a double; on_end restart on the paper's closed blade, on the edge at the casing
         # to a discharge at 0.05 m.
         'restart': ['--params-file', 'config/closed.yaml', '-p', 'omega:=20.0',
                     '-p', 'conveyor_height:=0.05', '-p', 'on_end:=restart',

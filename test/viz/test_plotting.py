@@ -84,7 +84,7 @@ def test_phase_spans_reference():
 
 
 def test_every_phase_has_its_own_colour():
-    extra = ('lifting', 'carried', 'on_casing', 'a_phase_nobody_knows_yet')
+    extra = ('on_edge', 'carried', 'on_casing', 'a_phase_nobody_knows_yet')
     colours = plotting.phase_colours(extra)
     names = set(MOVING_PHASES) | set(TERMINAL_PHASES) | set(extra)
     assert set(colours) == names
@@ -96,7 +96,7 @@ def test_every_phase_has_its_own_colour():
 def test_phase_bands_cover_time_with_the_phases(runs):
     # A phase the core does not know yet must not break the figure.
     t = np.linspace(0.0, 1.0, 11)
-    made_up = {'t': t, 'phase': np.array(['sliding'] * 4 + ['lifting'] * 6 + ['at_casing'])}
+    made_up = {'t': t, 'phase': np.array(['sliding'] * 4 + ['on_edge'] * 6 + ['at_casing'])}
     all_runs = dict(runs, made_up=made_up)
     fig = plotting.phase_bands(all_runs)
     rects = [p for p in fig.axes[0].patches if isinstance(p, plotting.Rectangle)]
