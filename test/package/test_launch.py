@@ -1,0 +1,123 @@
+"""
+launch/helicoid_sim.launch.py as installed, run against stand-ins for launch and launch_ros.
+
+launch is not installable here (no wheel), so the test checks what can be checked without
+it: the installed file compiles, imports nothing else, declares its three arguments, and the
+package, executable, params file and RViz config it hands to its nodes exist in the install.
+The stand-ins record what the file builds; ``perform`` reads the given launch arguments.
+
+"""
+
+import ast
+import importlib.util
+import os
+import sys
+import types
+
+from helicoid_sim.ros.params_file import load_params_file
+import node_harness as harness
+import pytest
+
+LAUNCH = 'helicoid_sim.launch.py'
+
+
+class Recorded:
+    """A stand-in for a launch class: keeps its arguments."""
+
+    def __init__(self, *args, **kwargs):
+        self.args, self.kwargs = args, kwargs
+
+
+class LaunchConfiguration(Recorded):
+    """Stands in for launch.substitutions.LaunchConfiguration: performs from a dict."""
+
+    def perform(self, context):
+        return context[self.args[0]]
+
+
+def stand_ins(share):
+    modules = {
+        'launch': {'LaunchDescription': Recorded},
+        'launch.actions': {'DeclareLaunchArgument': Recorded, 'OpaqueFunction': Recorded},
+        'launch.substitutions': {'LaunchConfiguration': LaunchConfiguration},
+        'launch_ros': {},
+        'launch_ros.actions': {'Node': Recorded},
+        'ament_index_python': {},
+        'ament_index_python.packages': {
+            'get_package_share_directory': lambda name: str(share)
+            if name == harness.PACKAGE else pytest.fail(f'share of {name}')},
+    }
+    return {name: types.SimpleNamespace(**attrs) for name, attrs in modules.items()}
+
+
+@pytest.fixture
+def installed():
+    base = harness.install_base() / harness.PACKAGE
+    return base, base / 'share' / harness.PACKAGE
+
+
+@pytest.fixture
+def launch_file(installed, monkeypatch):
+    _, share = installed
+    for name, module in stand_ins(share).items():
+        monkeypatch.setitem(sys.modules, name, module)
+    spec = importlib.util.spec_from_file_location('helicoid_sim_launch', share / 'launch' / LAUNCH)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_installed_launch_file_is_the_source_and_imports_only_launch_packages(installed):
+    _, share = installed
+    path = share / 'launch' / LAUNCH
+    assert path.read_text() == (harness.REPO / 'launch' / LAUNCH).read_text()
+    tree = ast.parse(path.read_text())
+    compile(tree, str(path), 'exec')
+    imported = {alias.name.split('.')[0] for node in ast.walk(tree)
+                if isinstance(node, ast.Import) for alias in node.names}
+    imported |= {node.module.split('.')[0] for node in ast.walk(tree)
+                 if isinstance(node, ast.ImportFrom)}
+    assert imported == {'os', 'ament_index_python', 'launch', 'launch_ros', 'helicoid_sim'}
+
+
+def test_it_declares_params_file_rviz_and_namespace_with_defaults_that_exist(
+        launch_file, installed):
+    _, share = installed
+    description = launch_file.generate_launch_description()
+    entities = description.args[0]
+    arguments = {e.args[0]: e.kwargs for e in entities if 'default_value' in e.kwargs}
+    assert set(arguments) == {'params_file', 'rviz', 'namespace'}
+    assert arguments['params_file']['default_value'] == str(share / 'config' / 'closed.yaml')
+    assert os.path.isfile(arguments['params_file']['default_value'])
+    assert arguments['rviz']['choices'] == ['true', 'false']
+    assert arguments['namespace']['default_value'] == ''
+    assert all(kwargs['description'] for kwargs in arguments.values())
+
+
+def nodes(launch_file, **arguments):
+    description = launch_file.generate_launch_description()
+    (opaque,) = [e for e in description.args[0] if 'function' in e.kwargs]
+    return opaque.kwargs['function'](arguments)
+
+
+def test_the_nodes_are_the_installed_executables_with_the_params_and_the_rviz_config(
+        launch_file, installed):
+    base, share = installed
+    params = str(harness.REPO / 'config' / 'open.yaml')
+    sim, rviz = (n.kwargs for n in nodes(launch_file, params_file=params, rviz='true',
+                                         namespace='/conveyor1'))
+    assert (sim['package'], sim['name'], sim['namespace']) == (
+        harness.PACKAGE, 'helicoid_sim', 'conveyor1')
+    executable = base / 'lib' / sim['package'] / sim['executable']
+    assert os.access(executable, os.X_OK), executable
+    assert sim['parameters'] == [load_params_file(params)]
+    assert sim['parameters'][0]['helicoid_type'] == 'open'
+    assert rviz['package'] == 'rviz2' and rviz['arguments'][0] == '-d'
+    assert os.path.isfile(rviz['arguments'][1])
+    assert rviz['arguments'][1] == str(share / 'rviz' / 'helicoid_sim.rviz')
+    shown = {line.split('Value:')[1].strip() for line in
+             open(rviz['arguments'][1]).read().splitlines() if 'Value: /' in line}
+    assert dict(rviz['remappings']) == {t: '/conveyor1' + t for t in shown}
+
+    (alone,) = nodes(launch_file, params_file=params, rviz='false', namespace='')
+    assert alone.kwargs['namespace'] == '' and alone.kwargs['executable'] == 'sim_node'
