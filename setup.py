@@ -1,10 +1,35 @@
-"""Build the ament_python package helicoid_sim (run by ``colcon build``)."""
+"""
+Build the ament_python package helicoid_sim (``colcon build``), or its CLI (``pip install .``).
+
+``pip install .`` installs the physics core and ``helicoid-sim`` with what they need to run
+(numpy, scipy, PyYAML, numba, llvmlite); the extras ``[plot]`` (matplotlib, for ``plot``,
+``figures``, ``report``, ``steady --plot``) and ``[bag]`` (rosbags, for ``simulate --bag``).
+The versions are requirements.txt's pins, read from there. colcon's ament_python build
+installs with --single-version-externally-managed, which installs no dependency: under ROS
+they come from requirements.txt (``make setup``).
+
+"""
 
 from glob import glob
+import pathlib
+import re
 
 from setuptools import setup
 
 package_name = 'helicoid_sim'
+RUNTIME = ('numpy', 'scipy', 'PyYAML', 'numba', 'llvmlite')
+EXTRAS = {'plot': ('matplotlib',), 'bag': ('rosbags',)}
+
+
+def pinned(names):
+    """Return requirements.txt's 'name==version' lines for names (the one list of versions)."""
+    text = (pathlib.Path(__file__).resolve().parent / 'requirements.txt').read_text()
+    pins = dict(re.findall(r'^([A-Za-z0-9_.\-]+)==(\S+)', text, re.MULTILINE))
+    missing = [name for name in names if name not in pins]
+    if missing:
+        raise SystemExit(f'requirements.txt pins no {", ".join(missing)}')
+    return [f'{name}=={pins[name]}' for name in names]
+
 
 setup(
     name=package_name,
@@ -19,7 +44,9 @@ setup(
         ('share/' + package_name + '/rviz', sorted(glob('rviz/*.rviz'))),
         ('share/' + package_name + '/launch', sorted(glob('launch/*.launch.py'))),
     ],
-    install_requires=['setuptools'],
+    install_requires=['setuptools'] + pinned(RUNTIME),
+    extras_require={extra: pinned(names) for extra, names in EXTRAS.items()},
+    python_requires='>=3.10',
     zip_safe=True,
     maintainer='helicoid_sim maintainers',
     maintainer_email='helicoid-sim@example.org',
