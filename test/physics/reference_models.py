@@ -8,8 +8,9 @@ Nothing here imports the core's right-hand side: the tests compare the core agai
   force entered as a generalised force and the normal reaction taken from the normal component
   of Newton's law. Lambdified for numpy.
 - ``CartesianModel``: Newton's law m p'' = F in the absolute (inertial) frame, with the blade
-  moving, p(t) = Rz(-omega t) S(u, alpha); the unknowns (u'', alpha'', N/m) come from a 3x3
-  linear system at each step, integrated with scipy's DOP853.
+  moving, p(t) = Rz(-omega t) S(u, alpha), or Rz(phi(t)) S for a blade turning at any given
+  phi(t) (a ramp); the unknowns (u'', alpha'', N/m) come from a 3x3 linear system at each
+  step, integrated with scipy's DOP853.
 - ``disk_rhs``: eq. (16) of the paper, the flat rotating disk in polar coordinates, derived by
   hand in its docstring.
 
@@ -43,13 +44,17 @@ def blade_constants(flat):
 
 
 @functools.lru_cache(maxsize=None)
-def derive_sliding_equations():
+def derive_sliding_equations(ramped: bool = False):
     """
     Derive the sliding equations with sympy; return them as sympy expressions.
 
+    With ``ramped`` the blade turns by phi(t), any function of time, instead of -omega t; the
+    result is written with omega = -phi'(t) and omega_dot = -phi''(t) at the instant.
+
     Returns
     -------
-    symbols : tuple of sympy symbols (u, ud, ad, r, R, beta, omega, f, g)
+    symbols : tuple of sympy symbols (u, ud, ad, r, R, beta, omega, f, g), and omega_dot
+        last when ramped
     udd, add, n_per_m : sympy expressions of u'', alpha'' and N/m in those symbols.
 
     Notes
@@ -71,19 +76,22 @@ def derive_sliding_equations():
     u_t = sp.Function('u', real=True)(t)
     a_t = sp.Function('alpha', real=True)(t)
     u, ud, ad, udd, add, a = sp.symbols('u ud ad udd add a', real=True)
+    omega_dot = sp.symbols('omega_dot', real=True)
 
     p = R * sp.tan(beta)
     surface = sp.Matrix([r * sp.cos(a_t) - u_t * sp.sin(a_t),
                          r * sp.sin(a_t) + u_t * sp.cos(a_t),
                          p * a_t])
-    phi = -omega * t
+    phi = sp.Function('phi', real=True)(t) if ramped else -omega * t
     rot = sp.Matrix([[sp.cos(phi), -sp.sin(phi), 0],
                      [sp.sin(phi), sp.cos(phi), 0],
                      [0, 0, 1]])
     position = rot * surface
 
     def plain(expr):
-        """Replace u(t), alpha(t) and their derivatives by plain symbols."""
+        """Replace u(t), alpha(t), phi(t) and their derivatives by plain symbols."""
+        if ramped:
+            expr = expr.subs({phi.diff(t, 2): -omega_dot}).subs({phi.diff(t): -omega})
         expr = expr.subs({u_t.diff(t, 2): udd, a_t.diff(t, 2): add})
         expr = expr.subs({u_t.diff(t): ud, a_t.diff(t): ad})
         return expr.subs({u_t: u, a_t: a})
@@ -114,7 +122,7 @@ def derive_sliding_equations():
     mass_matrix = sp.simplify(equations.jacobian([udd, add]))
     forcing = -equations.subs({udd: 0, add: 0})
     solution = mass_matrix.LUsolve(forcing)
-    symbols = (u, ud, ad, r, R, beta, omega, f, g)
+    symbols = (u, ud, ad, r, R, beta, omega, f, g) + ((omega_dot,) if ramped else ())
     leftover = set().union(*(e.free_symbols for e in (*solution, n_per_m))) - set(symbols)
     if leftover:
         raise AssertionError(f'the sliding equations depend on {leftover}: derivation error')
@@ -144,6 +152,27 @@ def sympy_sliding(u, u_dot, alpha_dot, *, r, R, beta, omega, f, g):
     return np.asarray(udd, float), np.asarray(add, float), np.asarray(n_per_m, float)
 
 
+@functools.lru_cache(maxsize=None)
+def _lambdified_ramped():
+    import sympy as sp
+
+    symbols, udd, add, n_per_m = derive_sliding_equations(ramped=True)
+    return sp.lambdify(symbols, [udd, add, n_per_m], modules='numpy')
+
+
+def sympy_sliding_ramped(u, u_dot, alpha_dot, *, r, R, beta, omega, omega_dot, f, g):
+    """
+    Return (u'', alpha'', N/m) of the sympy derivation for a blade turning at any phi(t).
+
+    omega = -phi' (rad/s) and omega_dot = -phi'' (rad/s^2) at the instant; otherwise as
+    ``sympy_sliding`` (the relative speed must not be 0).
+
+    """
+    udd, add, n_per_m = _lambdified_ramped()(u, u_dot, alpha_dot, r, R, beta, omega, f, g,
+                                             omega_dot)
+    return np.asarray(udd, float), np.asarray(add, float), np.asarray(n_per_m, float)
+
+
 def _rot(phi):
     c, s = math.cos(phi), math.sin(phi)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -160,14 +189,17 @@ class CartesianModel:
     and v_rel = Rz (S_u u' + S_a a'). The three components give a linear 3x3 system for
     (u'', a'', N/m), solved numerically at each step.
 
-    Parameters: r, R (m), beta (rad), omega (rad/s), f, g (m/s^2).
+    Parameters: r, R (m), beta (rad), omega (rad/s), f, g (m/s^2); ``turning``, if given,
+    a function of t (s) returning the blade angle and its first two derivatives (phi, phi',
+    phi'') (rad, rad/s, rad/s^2) for a blade that does not turn uniformly (omega unused).
 
     """
 
-    def __init__(self, *, r, R, beta, omega, f, g):
+    def __init__(self, *, r, R, beta, omega, f, g, turning=None):
         self.r, self.R, self.beta = float(r), float(R), float(beta)
         self.p = self.R * math.tan(self.beta)
         self.omega, self.f, self.g = float(omega), float(f), float(g)
+        self.turning = turning or (lambda t: (-self.omega * t, -self.omega, 0.0))
 
     @classmethod
     def from_flat(cls, flat):
@@ -187,11 +219,13 @@ class CartesianModel:
         return S, S_u, S_a, S_ua, S_aa
 
     def _rotations(self, t):
-        phi, dphi = -self.omega * t, -self.omega
+        phi, dphi, ddphi = self.turning(t)
         c, s = math.cos(phi), math.sin(phi)
         rot = _rot(phi)
-        rot_d = dphi * np.array([[-s, -c, 0.0], [c, -s, 0.0], [0.0, 0.0, 0.0]])
-        rot_dd = dphi ** 2 * np.array([[-c, s, 0.0], [-s, -c, 0.0], [0.0, 0.0, 0.0]])
+        d_rot = np.array([[-s, -c, 0.0], [c, -s, 0.0], [0.0, 0.0, 0.0]])  # dRz/dphi
+        rot_d = dphi * d_rot
+        rot_dd = dphi ** 2 * np.array([[-c, s, 0.0], [-s, -c, 0.0], [0.0, 0.0, 0.0]]) \
+            + ddphi * d_rot
         return rot, rot_d, rot_dd
 
     def position(self, t, y):

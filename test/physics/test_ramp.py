@@ -1,0 +1,191 @@
+"""
+The blade speed ramp (core/ramp.py): its kinematics, and the Euler term of the equations.
+
+- ``Ramp``: omega(t), omega'(t) and the blade angle phi(t) in closed form against their
+  definitions (phi' = -omega by quadrature, omega' by differences).
+- The extra terms of a non-uniformly turning blade added to the corrected eq. (14) (written
+  out in test_equations.corrected_eq14) against the sympy derivation with phi(t) any
+  function (reference_models.derive_sliding_equations(ramped=True)) and the Cartesian 3x3
+  system with the blade turning at phi(t), at random states.
+- A sliding run through a ramp, integrated in blade coordinates with those terms, against
+  Newton's law in the absolute frame (reference_models.CartesianModel turning at phi(t)):
+  positions to 1e-8 m.
+
+"""
+
+import math
+
+from helicoid_sim.core.params import ParameterError
+from helicoid_sim.core.ramp import euler_acceleration, euler_normal_force_per_mass, Ramp
+import numpy as np
+import pytest
+from reference_models import CartesianModel, sympy_sliding, sympy_sliding_ramped
+from scipy.integrate import quad, solve_ivp
+from test_equations import assert_close, constants, corrected_eq14, random_states
+
+POSITION_TOL = 1e-8  # m
+
+
+# -- The ramp's kinematics -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize('ramp', [
+    Ramp(target=25.0, accel_limit=50.0, t_start=0.1, omega_start=10.0, phi_start=0.3),
+    Ramp(target=-5.0, accel_limit=20.0, t_start=0.2, omega_start=10.0, phi_start=-1.0),
+], ids=['up', 'down-through-zero'])
+def test_the_ramp_is_linear_at_the_limit_and_phi_is_minus_the_integral_of_omega(ramp):
+    assert ramp.t_end == pytest.approx(ramp.t_start + abs(ramp.target - ramp.omega_start)
+                                       / ramp.accel_limit, abs=1e-15)
+    sign = math.copysign(1.0, ramp.target - ramp.omega_start)
+    mid = 0.5 * (ramp.t_start + ramp.t_end)
+    assert ramp.omega(0.0) == ramp.omega_start and ramp.omega(ramp.t_end + 1.0) == ramp.target
+    assert ramp.omega(mid) == pytest.approx(0.5 * (ramp.omega_start + ramp.target), abs=1e-12)
+    assert ramp.omega_dot(mid) == sign * ramp.accel_limit
+    assert ramp.omega_dot(ramp.t_start - 1e-9) == 0.0 == ramp.omega_dot(ramp.t_end + 1e-9)
+    for t in np.linspace(ramp.t_start, ramp.t_end, 7)[1:-1]:
+        h = 1e-6  # omega is linear on the ramp: the central difference is exact to rounding
+        assert (ramp.omega(t + h) - ramp.omega(t - h)) / (2 * h) == pytest.approx(
+            ramp.omega_dot(t), rel=1e-6)
+    for t in (0.0, ramp.t_start, mid, ramp.t_end, ramp.t_end + 0.37):
+        integral = quad(ramp.omega, ramp.t_start, t, points=[ramp.t_end], limit=200)[0] \
+            if t > ramp.t_start else -ramp.omega_start * (ramp.t_start - t)
+        assert ramp.phi(t) == pytest.approx(ramp.phi_start - integral, abs=1e-12), t
+
+
+def test_a_ramp_with_no_limit_is_the_target_at_once_and_a_new_command_starts_where_it_is():
+    at_once = Ramp(target=20.0, accel_limit=0.0, t_start=1.0, omega_start=10.0, phi_start=2.0)
+    assert at_once.t_end == 1.0 and at_once.omega(0.999) == 10.0 and at_once.omega(1.0) == 20.0
+    assert at_once.omega_dot(1.0) == 0.0
+    assert at_once.phi(3.0) == pytest.approx(2.0 - 20.0 * 2.0, abs=1e-12)
+    assert at_once.phi(0.5) == pytest.approx(2.0 + 10.0 * 0.5, abs=1e-12)
+
+    ramp = Ramp(target=30.0, accel_limit=10.0, t_start=0.0, omega_start=10.0)
+    again = ramp.towards(0.0, 0.5)  # commanded back down half way up
+    assert (again.t_start, again.omega_start, again.phi_start) == (
+        0.5, ramp.omega(0.5), ramp.phi(0.5))
+    assert again.omega(0.5 + 1e-9) < ramp.omega(0.5) and again.t_end == pytest.approx(2.0)
+
+
+@pytest.mark.parametrize('kwargs, words', [
+    ({'target': math.nan}, 'ramp target must be a finite number'),
+    ({'target': 1.0, 'accel_limit': -1.0}, 'ramp accel_limit must be >= 0'),
+    ({'target': 1.0, 't_start': math.inf}, 'ramp t_start must be a finite number'),
+    ({'target': True}, 'ramp target must be a finite number'),
+])
+def test_a_ramp_is_validated_on_construction(kwargs, words):
+    with pytest.raises(ParameterError, match=words):
+        Ramp(**kwargs)
+
+
+# -- The Euler term --------------------------------------------------------------------------
+
+
+def ramped_eq14(u, ud, ad, *, r, R, beta, omega, omega_dot, f, g):
+    """Return (u'', alpha'', N/m): eq. (14) at omega plus core/ramp.py's terms at omega_dot."""
+    udd, add, n_per_m = corrected_eq14(u, ud, ad, r=r, R=R, beta=beta, omega=omega, f=f, g=g)
+    p = R * np.tan(beta)
+    du, da = euler_acceleration(u, r, p, omega_dot)
+    dn = euler_normal_force_per_mass(u, p, omega_dot)
+    speed = np.sqrt((ud + r * ad) ** 2 + ad ** 2 * (u ** 2 + p ** 2))
+    drag = f * dn / speed if f else 0.0  # friction grows with N
+    return udd + du - drag * ud, add + da - drag * ad, n_per_m + dn
+
+
+CASES = [(kind, omega, omega_dot, f) for kind in ('closed', 'open')
+         for omega, omega_dot in ((0.0, 40.0), (10.0, -25.0), (20.0, 200.0))
+         for f in (0.0, 0.3)]
+
+
+@pytest.mark.parametrize('kind, omega, omega_dot, f', CASES)
+def test_the_euler_terms_equal_the_sympy_derivation_with_any_phi_of_t(
+        kind, omega, omega_dot, f):
+    u, ud, ad = random_states(kind, n=300, seed=4)
+    c = constants(kind, omega, f)
+    for name, derived, ours in zip(('u_dd', 'alpha_dd', 'N/m'),
+                                   sympy_sliding_ramped(u, ud, ad, omega_dot=omega_dot, **c),
+                                   ramped_eq14(u, ud, ad, omega_dot=omega_dot, **c)):
+        assert_close(ours, derived, f'{name} ({kind}, omega {omega}, omega_dot {omega_dot})')
+    # A steady blade is the uniform derivation again.
+    for steady, uniform in zip(sympy_sliding_ramped(u, ud, ad, omega_dot=0.0, **c),
+                               sympy_sliding(u, ud, ad, **c)):
+        assert_close(steady, uniform, 'omega_dot = 0')
+
+
+@pytest.mark.parametrize('kind, omega, omega_dot, f', CASES[::2])
+def test_the_euler_terms_equal_the_cartesian_system_turning_at_phi_of_t(
+        kind, omega, omega_dot, f):
+    u, ud, ad = random_states(kind, n=80, seed=5)
+    c = constants(kind, omega, f)
+    rng = np.random.default_rng(6)
+    times, alphas, phis = (rng.uniform(0.0, 1.0, u.size), rng.uniform(-10.0, 10.0, u.size),
+                           rng.uniform(-7.0, 7.0, u.size))
+    got = []
+    for t, phi0, ui, ai, udi, adi in zip(times, phis, u, alphas, ud, ad):
+        # At t the blade is at phi0, turning at -omega and speeding up at omega_dot.
+        model = CartesianModel(**c, turning=lambda s, t=t, phi0=phi0: (
+            phi0 - omega * (s - t) - 0.5 * omega_dot * (s - t) ** 2,
+            -omega - omega_dot * (s - t), -omega_dot))
+        got.append(model.accelerations(t, [ui, ai, udi, adi]))
+    for name, a, b in zip(('u_dd', 'alpha_dd', 'N/m'), np.array(got).T,
+                          ramped_eq14(u, ud, ad, omega_dot=omega_dot, **c)):
+        assert_close(a, b, f'Cartesian {name} ({kind}, omega {omega}, omega_dot {omega_dot})')
+
+
+# -- A run through a ramp --------------------------------------------------------------------
+
+RUNS = {
+    'closed-up': ('closed', Ramp(target=25.0, accel_limit=60.0, t_start=0.1, omega_start=10.0),
+                  [0.05, 0.0, 0.05, 2.0]),
+    'open-down': ('open', Ramp(target=2.0, accel_limit=40.0, t_start=0.05, omega_start=12.0),
+                  [math.sqrt(0.06 ** 2 - 0.03 ** 2), 0.0, 0.05, 2.0]),
+}
+
+
+@pytest.mark.parametrize('name', sorted(RUNS))
+def test_a_run_through_a_ramp_matches_newton_in_the_absolute_frame(name):
+    kind, ramp, y0 = RUNS[name]
+    c = constants(kind, 0.0, 0.3)
+    del c['omega']
+    t_end = 0.5
+    breaks = [0.0, ramp.t_start, ramp.t_end, t_end]
+
+    def blade_rhs(t, y):
+        udd, add, _ = ramped_eq14(y[0], y[2], y[3], omega=ramp.omega(t),
+                                  omega_dot=ramp.omega_dot(t), **c)
+        return [y[2], y[3], udd, add]
+
+    # Piece by piece between the ramp's corners, where omega' jumps.
+    times = np.linspace(0.0, t_end, 101)
+    blade, y = [], np.array(y0, float)
+    for a, b in zip(breaks, breaks[1:]):
+        inside = times[(times >= a) & (times < b)] if b < t_end else times[times >= a]
+        piece = solve_ivp(blade_rhs, (a, b), y, method='DOP853', rtol=1e-12, atol=1e-14,
+                          dense_output=True)
+        assert piece.success, piece.message
+        blade.extend(piece.sol(t) for t in inside)
+        y = piece.y[:, -1]
+    blade = np.array(blade)
+
+    model = CartesianModel(**c, omega=0.0, turning=lambda t: (
+        ramp.phi(t), -ramp.omega(t), -ramp.omega_dot(t)))
+    reference, y = [], np.array(y0, float)
+    for a, b in zip(breaks, breaks[1:]):
+        inside = times[(times >= a) & (times < b)] if b < t_end else times[times >= a]
+        piece = model.solve(y, b, t0=a, u_min=0.03 if kind == 'closed' else 0.0)
+        assert piece.status == 0, 'the reference left sliding: pick another start'
+        reference.extend(piece.sol(t) for t in inside)
+        y = piece.y[:, -1]
+    reference = np.array(reference)
+
+    positions = np.array([model.position(t, s) for t, s in zip(times, blade)])
+    expected = np.array([model.position(t, s) for t, s in zip(times, reference)])
+    assert np.max(np.abs(positions - expected)) < POSITION_TOL
+    normal = np.array([ramped_eq14(s[0], s[2], s[3], omega=ramp.omega(t),
+                                   omega_dot=ramp.omega_dot(t), **c)[2]
+                       for t, s in zip(times, blade)])
+    assert normal.min() > 0.0  # sliding on the blade all along
+    # The ramp matters: the same start at a constant speed ends elsewhere.
+    steady = solve_ivp(lambda t, y: [y[2], y[3], *corrected_eq14(
+        y[0], y[2], y[3], omega=ramp.omega_start, **c)[:2]], (0.0, t_end), y0,
+        method='DOP853', rtol=1e-12, atol=1e-14)
+    assert abs(steady.y[1, -1] - blade[-1, 1]) > 1e-3
