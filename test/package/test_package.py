@@ -15,7 +15,7 @@ import subprocess
 import sys
 
 from helicoid_sim.core import PARAMETERS
-from helicoid_sim.ros.topics import TOPICS
+from helicoid_sim.ros.topics import DIAGNOSTICS, OMEGA_CMD, TOPICS
 import node_harness as harness
 import pytest
 
@@ -140,6 +140,9 @@ def test_readme_documents_every_parameter_with_its_default_and_unit():
     for topic in TOPICS:  # every topic the node publishes has a README row with its type
         assert f'| `{topic.name}` | {topic.type} |' in readme, topic.name
     assert '| `/clock` | rosgraph_msgs/msg/Clock |' in readme
+    for topic in (DIAGNOSTICS, OMEGA_CMD):  # the other topic published, the one subscribed
+        assert f'| `{topic.name}` | {topic.type} |' in readme, topic.name
+    assert 'ros2 launch helicoid_sim helicoid_sim.launch.py' in readme
     for command in ('make test', 'make run', 'colcon build', 'source install/setup.bash',
                     'ros2 run helicoid_sim sim_node --ros-args --params-file',
                     'ros2 bag record'):
