@@ -64,7 +64,8 @@ def run(args) -> int:
     """Find the speed, print the figures there, write the plot; return 0."""
     from ..core import ParameterError
     from ..core.design import DesignError, figures
-    params, _ = resolve_params(args.params_file, args.overrides)
+    # The design answers come from the steady state, which does not use the start.
+    params, _ = resolve_params(args.params_file, args.overrides, check_start=False)
     low, high = (DEFAULT_RANGE if args.omega_range is None else
                  [speed_in_rad_s(w, args.rpm) for w in args.omega_range])
     try:

@@ -57,7 +57,8 @@ def run(args) -> int:
     from ..core.params import SPECS
     from ..core.design import figures
     from ..core.power import rpm
-    params, _ = resolve_params(args.params_file, args.overrides)
+    # The steady state does not use the start: a start off this blade is no error here.
+    params, _ = resolve_params(args.params_file, args.overrides, check_start=False)
     omegas = [speed_in_rad_s(w, args.rpm) for w in args.omega] or [params.omega]
     omega_max = (OMEGA_MAX if args.omega_max is None
                  else speed_in_rad_s(args.omega_max, args.rpm))

@@ -61,6 +61,10 @@ PARAMETERS = (
     ParameterSpec('omega', float, 10.0,
                   'angular speed of the blade (turning clockwise seen from above, which lifts)',
                   'rad/s', -1000.0, 1000.0, live=True),
+    ParameterSpec('omega_accel_limit', float, 0.0,
+                  'largest angular acceleration of the blade when omega changes (the motor '
+                  'ramps the actual speed to the target omega); 0 means at once',
+                  'rad/s^2', 0.0, 1e6, live=True),
     ParameterSpec('friction', float, 0.3,
                   'coefficient of sliding friction f between particle and blade', '',
                   0.0, 10.0, live=True),
@@ -324,10 +328,14 @@ class Params:
     """
     Everything a simulation needs.
 
-    The blade, the particle, the start, the blade's angular speed omega (rad/s), end_time
-    (s, 0 = none), the integrator's rtol and atol, and the bulk grain (throughput only).
+    The blade, the particle, the start, the blade's angular speed omega (rad/s), the largest
+    angular acceleration omega_accel_limit (rad/s^2, 0 = a change of omega at once; see
+    core/ramp.py), end_time (s, 0 = none), the integrator's rtol and atol, and the bulk grain
+    (throughput only).
 
     Build one from flat names with ``Params.from_flat``; change it with ``with_values``.
+    ``check_start`` False leaves the start state unchecked (a start off the blade is kept as
+    given), for what does not use it: the steady state at the casing, a plot of a run.
 
     """
 
@@ -335,18 +343,25 @@ class Params:
     particle: Particle = field(default_factory=Particle)
     start: Start = field(default_factory=Start)
     omega: float = 10.0
+    omega_accel_limit: float = 0.0
     end_time: float = 0.0
     rtol: float = 1e-10
     atol: float = 1e-12
     bulk: Bulk = field(default_factory=Bulk)
+    check_start: bool = field(default=True, compare=False, repr=False)
 
     def __post_init__(self):
         _validate(self)
-        rho0, blade = self.start.start_radius, self.blade
-        if self.shaft_radius >= blade.outer_radius:
+        if self.shaft_radius >= self.blade.outer_radius:
             raise ParameterError(
                 f'shaft_diameter ({2.0 * self.shaft_radius} m) must be less than the casing '
-                f'diameter, 2 outer_radius ({2.0 * blade.outer_radius} m)')
+                f'diameter, 2 outer_radius ({2.0 * self.blade.outer_radius} m)')
+        if self.check_start:
+            self._check_start()
+
+    def _check_start(self) -> None:
+        """Raise ParameterError unless the start is on the blade and below the top."""
+        rho0, blade = self.start.start_radius, self.blade
         if blade.helicoid_type == 'closed' and rho0 <= blade.inner_radius + AXIS_TOL \
                 and blade.inner_radius == 0.0:
             raise ParameterError(
@@ -366,9 +381,9 @@ class Params:
                 f'z0 = p start_angle ({z0:.6g} m), or 0 for no top')
 
     @classmethod
-    def from_flat(cls, values: Mapping[str, Any] = None) -> 'Params':
+    def from_flat(cls, values: Mapping[str, Any] = None, check_start: bool = True) -> 'Params':
         """Build Params from flat names (see PARAMETERS); missing names take their defaults."""
-        return cls().with_values(**dict(values or {}))
+        return cls(check_start=check_start).with_values(**dict(values or {}))
 
     def with_values(self, **values: Any) -> 'Params':
         """Return a copy with the flat-named values changed, validated as a whole."""
@@ -379,7 +394,8 @@ class Params:
         for group in (Blade, Particle, Start, Bulk):
             groups[group] = group(**{f.name: flat[f.name] for f in fields(group)})
         return replace(self, blade=groups[Blade], particle=groups[Particle],
-                       start=groups[Start], omega=flat['omega'], end_time=flat['end_time'],
+                       start=groups[Start], omega=flat['omega'],
+                       omega_accel_limit=flat['omega_accel_limit'], end_time=flat['end_time'],
                        rtol=flat['rtol'], atol=flat['atol'], bulk=groups[Bulk])
 
     def flat(self) -> dict:
@@ -387,7 +403,8 @@ class Params:
         out = {}
         for part in (self.blade, self.particle, self.start):
             out.update({f.name: getattr(part, f.name) for f in fields(part)})
-        out.update(omega=self.omega, end_time=self.end_time, rtol=self.rtol, atol=self.atol)
+        out.update(omega=self.omega, omega_accel_limit=self.omega_accel_limit,
+                   end_time=self.end_time, rtol=self.rtol, atol=self.atol)
         out.update({f.name: getattr(self.bulk, f.name) for f in fields(self.bulk)})
         return out
 

@@ -61,7 +61,7 @@ def test_rows_equal_single_simulator_runs(tmp_path, capsys):
         for name in SWEEP_COLUMNS:
             value = expected[name.replace('steady_', '', 1)]
             assert row[name] == ('' if math.isnan(value) else repr(value)), name
-    assert {row['end_phase'] for row in rows} >= {'lifting', 'sliding'}  # stage 2 too
+    assert {row['end_phase'] for row in rows} >= {'on_edge', 'sliding'}  # stage 2 too
     assert '8 members to' in capsys.readouterr().out
 
 

@@ -12,7 +12,7 @@ import re
 from helicoid_sim.cli.params import parameters_page
 from helicoid_sim.core import PARAMETERS
 from helicoid_sim.ros.node_params import NODE_PARAMETERS
-from helicoid_sim.ros.topics import CLOCK, TOPICS
+from helicoid_sim.ros.topics import CLOCK, DIAGNOSTICS, OMEGA_CMD, TOPICS
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 README = REPO / 'README.md'
@@ -59,8 +59,9 @@ def test_every_link_between_pages_leads_to_a_file():
 
 def test_the_node_page_has_a_row_for_every_topic():
     node = (DOCS / 'node.md').read_text(encoding='utf-8')
-    for topic in TOPICS + (CLOCK,):
+    for topic in TOPICS + (CLOCK, DIAGNOSTICS, OMEGA_CMD):  # published, and the command
         assert f'| `{topic.name}` | {topic.type} |' in node, topic.name
+    assert 'ros2 launch helicoid_sim helicoid_sim.launch.py' in node
 
 
 def test_nothing_cites_a_file_outside_the_repository():

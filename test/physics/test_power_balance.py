@@ -54,7 +54,7 @@ def test_the_simulated_steady_state_has_the_closed_form_power():
     run = Simulator(params).run(10.0, [0.0, 10.0])
     columns = add_power_columns(run.columns, params)
     expected = design.figures(params)
-    assert columns['phase'][-1] == 'lifting'
+    assert columns['phase'][-1] == 'on_edge'
     for name in POWER_COLUMNS:
         assert columns[name][-1] == pytest.approx(expected[name], rel=1e-8,
                                                   abs=1e-10), name
@@ -112,7 +112,7 @@ def test_energy_balance_closes_through_stage_1_flight_landing_and_stage_2():
     params, events, work = balance({'helicoid_type': 'open', 'inner_radius': 0.03,
                                     'start_radius': 0.03, 'omega': 20.0}, 0.5)
     assert [e.type for e in events] == ['lift_off', 'landing', 'at_casing']
-    assert [e.sample.phase for e in events] == ['flight', 'sliding', 'lifting']
+    assert [e.sample.phase for e in events] == ['flight', 'sliding', 'on_edge']
     assert work.impact_losses > 0.0 and work.blade_impulses > 0.0
     assert work.casing_friction > 0.0 and work.blade_friction > 0.0
     assert abs(work.residual) < 1e-8 * work.scale
@@ -127,7 +127,7 @@ def test_energy_balance_closes_through_the_casing_wall_and_a_reversal_on_the_edg
                                     'omega': 30.0, 'start_radius': 0.095,
                                     'start_u_dot': 0.5, 'start_alpha_dot': -80.0}, 0.3)
     assert [(e.type, e.sample.phase) for e in events] == [
-        ('lift_off', 'flight'), ('at_casing', 'on_casing'), ('landing', 'lifting')]
+        ('lift_off', 'flight'), ('at_casing', 'on_casing'), ('landing', 'on_edge')]
     assert abs(work.residual) < 1e-8 * work.scale
 
 
