@@ -30,8 +30,17 @@ from .common import (add_params_arguments, Outputs, plural, PROG, resolve_params
 
 RESULT_COLUMNS = ('lift_height', 'casing_time', 'casing_height', 'end_phase', 'end_time',
                   'mean_lift_speed')
-MAX_MEMBERS = 10_000_000
-CHUNK_RANGE = (200, 5000)  # members per chunk by default: about a twentieth of the grid
+# Refused above this many members unless --max-members says otherwise: a sweep holds its
+# rows in memory, about MEMORY_PER_MEMBER bytes a member (measured: 750 bytes, peak RSS of
+# 400,000 members, one axis or two), and writes RESULT_ROW_BYTES of results a row besides
+# VALUE_BYTES per swept value (measured: 63 on the blade alone; 92 on average, 103 at most
+# with the casing columns, on the 61 x 26 grid of config/closed.yaml; a value's repr and
+# comma are up to 20 or so).
+MAX_MEMBERS = 1_000_000
+MEMORY_PER_MEMBER = 800
+RESULT_ROW_BYTES = 100
+VALUE_BYTES = 20
+CHUNK_MAX = 5000  # members per chunk by default at most
 
 
 def add_parser(commands, formatter):
@@ -63,17 +72,29 @@ def add_parser(commands, formatter):
     sweep.add_argument('--value', default='lift_height', choices=('lift_height',
                        'casing_time', 'casing_height', 'end_time', 'mean_lift_speed'),
                        help='the column the heat map shows')
-    sweep.add_argument('--chunk', metavar='N', type=int, default=None,
-                       help='members per chunk, written as each chunk finishes (default: a '
-                            f'twentieth of the grid, within {CHUNK_RANGE[0]} to '
-                            f'{CHUNK_RANGE[1]})')
+    sweep.add_argument('--chunk-size', metavar='N', type=int, default=None, dest='chunk',
+                       help='members per chunk, written as each chunk finishes (default: '
+                            f'two chunks per slot of the back end, at most {CHUNK_MAX})')
+    sweep.add_argument('--scheduler', metavar='ADDRESS', default=None,
+                       help='run the chunks on the Dask cluster of this scheduler '
+                            '(tcp://HOST:8786; needs dask.distributed), not in this process')
+    sweep.add_argument('--connect-timeout', metavar='S', type=float, default=10.0,
+                       help='give up on reaching --scheduler after this many seconds')
+    sweep.add_argument('--max-members', metavar='N', type=int, default=MAX_MEMBERS,
+                       help='refuse a grid of more members than this (it would take about '
+                            f'{MEMORY_PER_MEMBER} bytes of memory each)')
     sweep.add_argument('-q', '--quiet', action='store_true',
                        help='print nothing on success, and no progress bar')
     return sweep
 
 
-def parse_axis(text: str):
-    """Return (name, values) of one ``NAME=START:STOP:COUNT`` or ``NAME=A,B,C`` axis."""
+def parse_axis(text: str, max_members=MAX_MEMBERS):
+    """
+    Return (name, values) of one ``NAME=START:STOP:COUNT`` or ``NAME=A,B,C`` axis.
+
+    A COUNT above max_members is refused before the values are made (UsageError).
+
+    """
     import numpy as np
     from ..core import ParameterError
     from ..core.params import checked, SPECS
@@ -95,6 +116,7 @@ def parse_axis(text: str):
             raise UsageError(f'-s {text}: {name} is not a number; give a list A,B')
         if count < 1 or not (math.isfinite(start) and math.isfinite(stop)):
             raise UsageError(f'-s {text}: COUNT must be at least 1, START and STOP finite')
+        _check_size(f'-s {text}', count, 1, max_members)
         values = np.linspace(start, stop, count).tolist()
     elif len(parts) == 1:
         values = []
@@ -111,42 +133,61 @@ def parse_axis(text: str):
         raise UsageError(f'-s {text}: {error}') from None
 
 
-def grid(axes):
-    """Return {name: values per member} for every combination of the axes (first slowest)."""
+def grid(axes, max_members=MAX_MEMBERS):
+    """
+    Return {name: values per member} for every combination of the axes (first slowest).
+
+    A grid of more than max_members is refused before it is built, with its size, what it
+    would take, and the flag that allows it (UsageError).
+
+    """
     import itertools
     names = [name for name, _ in axes]
     if len(set(names)) != len(names):
         raise UsageError('-s names a parameter twice')
-    total = math.prod(len(values) for _, values in axes)
-    if total > MAX_MEMBERS:
-        raise UsageError(f'the grid has {total} members, more than {MAX_MEMBERS}')
+    _check_size('the grid', math.prod(len(values) for _, values in axes), len(axes),
+                max_members)
     combos = list(itertools.product(*[values for _, values in axes]))
     return {name: [c[i] for c in combos] for i, name in enumerate(names)}
+
+
+def _check_size(what, members, axes, max_members):
+    """Refuse (UsageError) more than max_members, saying what they would take and the flag."""
+    if members > max_members:
+        csv_bytes = members * (RESULT_ROW_BYTES + VALUE_BYTES * axes)
+        raise UsageError(f'{what} has {members} members (about {_size(csv_bytes)} of CSV and '
+                         f'{_size(members * MEMORY_PER_MEMBER)} of memory), more than '
+                         f'--max-members {max_members}; give --max-members {members} to '
+                         'run it')
+
+
+def _size(nbytes: int) -> str:
+    """Return a byte count as '1.2 GB' (decimal units)."""
+    for unit, scale in (('GB', 1e9), ('MB', 1e6), ('kB', 1e3)):
+        if nbytes >= scale:
+            return f'{nbytes / scale:.1f} {unit}'
+    return f'{nbytes} bytes'
 
 
 def run(args) -> int:
     """Run the sweep chunk by chunk, writing rows as chunks finish; return the exit code."""
     from ..core import ParameterError
     from ..core.batch import members_from_values
+    from .chunks import Dask, Local
     base, _ = resolve_params(args.params_file, args.overrides)
-    if not (math.isfinite(args.duration) and args.duration > 0.0):
-        raise UsageError(f'--duration must be a positive number of seconds, got '
-                         f'{args.duration}')
-    if args.chunk is not None and args.chunk < 1:
-        raise UsageError(f'--chunk must be at least 1, got {args.chunk}')
-    axes = [parse_axis(text) for text in args.axes]
+    _check_numbers(args)
+    axes = [parse_axis(text, args.max_members) for text in args.axes]
     if args.heatmap and (len(axes) != 2 or min(len(v) for _, v in axes) < 2):
         raise UsageError('--heatmap needs exactly two -s axes of at least 2 values each')
     if args.parquet:
         _require_pyarrow()
-    values = grid(axes)
-    if args.chunk is None:
-        total = len(next(iter(values.values())))
-        args.chunk = min(max(CHUNK_RANGE[0], math.ceil(total / 20)), CHUNK_RANGE[1])
+    values = grid(axes, args.max_members)
     try:
         members = members_from_values(base, values)
     except ParameterError as error:
         raise UsageError(str(error)) from None
+    # Connected before any output exists: an unreachable cluster writes nothing.
+    backend = Dask(args.scheduler, args.connect_timeout) if args.scheduler else Local()
     targets = [('--output', args.output)]
     targets += [('--parquet', args.parquet)] if args.parquet else []
     with sigterm_unwinds():
@@ -155,8 +196,9 @@ def run(args) -> int:
             outputs = Outputs(targets)
             # The figure apart: an interrupted sweep keeps its rows, but draws no figure.
             figure = Outputs([('--heatmap', args.heatmap)]) if args.heatmap else None
-            rows = _run_chunks(outputs, figure, members, values, args)
+            rows = _run_chunks(outputs, figure, backend, members, values, args)
         finally:
+            backend.close()
             for out in (outputs, figure):
                 if out is not None:
                     out.discard()
@@ -167,22 +209,47 @@ def run(args) -> int:
     return 0
 
 
-def _run_chunks(outputs, figure, members, values, args):
+def _check_numbers(args):
+    """Refuse a --duration, --chunk-size, --connect-timeout or --max-members out of range."""
+    if not (math.isfinite(args.duration) and args.duration > 0.0):
+        raise UsageError(f'--duration must be a positive number of seconds, got '
+                         f'{args.duration}')
+    if args.chunk is not None and args.chunk < 1:
+        raise UsageError(f'--chunk-size must be at least 1, got {args.chunk}')
+    if not (math.isfinite(args.connect_timeout) and args.connect_timeout > 0.0):
+        raise UsageError(f'--connect-timeout must be a positive number of seconds, got '
+                         f'{args.connect_timeout}')
+    if args.max_members < 1:
+        raise UsageError(f'--max-members must be at least 1, got {args.max_members}')
+
+
+def _bounds(total, chunk, slots):
+    """Return (start, stop) of each chunk: chunk members each (None: the default size)."""
+    # Two chunks per slot keep every slot busy while the output streams; the engine runs
+    # a large chunk faster per member (numpy over the chunk), up to about CHUNK_MAX.
+    size = chunk or min(CHUNK_MAX, max(1, math.ceil(total / (2 * slots))))
+    return [(start, min(start + size, total)) for start in range(0, total, size)]
+
+
+def _run_chunks(outputs, figure, backend, members, values, args):
     """Run and write chunk by chunk; on an interrupt, commit the finished rows and re-raise."""
+    from .chunks import ChunkLost, in_order
     names = list(values)
     header = names + list(RESULT_COLUMNS)
     total = len(members)
+    bounds = _bounds(total, args.chunk, backend.slots())
+    # Each chunk carries its own members only (views here, pickled alone for a cluster).
+    calls = ((_run_chunk, (_part(members, start, stop), 0, stop - start, args.duration))
+             for start, stop in bounds)
     rows = {name: [] for name in header}
     progress = _Progress(total, enabled=not args.quiet and sys.stderr.isatty())
     try:
         with open(outputs.path(0), 'w', encoding='utf-8', newline='') as stream:
             stream.write(','.join(header) + '\n')
             stream.flush()
-            for start in range(0, total, args.chunk):
-                chunk = _run_chunk(members, start, min(start + args.chunk, total),
-                                   args.duration)
+            for (start, stop), chunk in zip(bounds, in_order(backend, calls)):
                 for name in names:
-                    chunk[name] = values[name][start:start + len(chunk['end_phase'])]
+                    chunk[name] = values[name][start:stop]
                 _write_rows(stream, header, chunk)
                 for name in header:
                     rows[name].extend(chunk[name])
@@ -190,7 +257,7 @@ def _run_chunks(outputs, figure, members, values, args):
     except OSError as error:
         raise RunError(f'--output {args.output}: cannot write: '
                        f'{error.strerror or error}') from None
-    except (KeyboardInterrupt, Terminated):
+    except (KeyboardInterrupt, Terminated, ChunkLost):
         progress.close()
         _finish(outputs, None, rows, header, args)
         print(f'{PROG}: kept {plural(len(rows["end_phase"]), "finished member")} of {total} '
@@ -211,17 +278,24 @@ def _finish(outputs, figure, rows, header, args):
         figure.commit()
 
 
+def _part(members, start, stop):
+    """Return members[start:stop] as Members (views of the arrays)."""
+    from dataclasses import fields
+    from ..core.batch import Members
+    return Members(**{f.name: getattr(members, f.name)[start:stop] for f in fields(Members)})
+
+
 def _run_chunk(members, start, stop, duration):
     """
     Run members[start:stop] to duration (s); return their result columns as lists.
 
-    The batch engine runs them through both stages, as the Simulator would one by one.
+    The batch engine runs them through both stages, as the Simulator would one by one. A
+    pure function of its arguments, so that a Dask worker can run it (and run it again).
 
     """
-    from dataclasses import fields
     import numpy as np
-    from ..core.batch import Batch, Members
-    part = Members(**{f.name: getattr(members, f.name)[start:stop] for f in fields(Members)})
+    from ..core.batch import Batch
+    part = _part(members, start, stop)
     result = Batch(part).run(duration)
     lift, phase, end_time = result.lift_height[-1], result.phase, result.t_final
     casing_time = result.first_event_time('at_casing')
