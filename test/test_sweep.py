@@ -1,4 +1,10 @@
-"""``helicoid-sim sweep``: the grid, the rows against single runs, bad input, interrupts."""
+"""
+``helicoid-sim sweep``: the grid, the rows against single runs, bad input, interrupts.
+
+Also the chunks' order (``chunks.in_order``) and the size guard; a Dask cluster in
+test_sweep_dask.py.
+
+"""
 
 import csv
 import os
@@ -9,6 +15,7 @@ import sys
 import time
 
 from helicoid_sim.cli import main
+from helicoid_sim.cli.chunks import in_order, Local
 from helicoid_sim.cli.sweep import grid, parse_axis, RESULT_COLUMNS
 from helicoid_sim.core import Params, Simulator
 import numpy as np
@@ -35,7 +42,7 @@ def test_rows_equal_single_simulator_runs(tmp_path, capsys):
     out = tmp_path / 'sweep.csv'
     code = main(['sweep', '-p', 'casing:=true', '-s', 'omega=0:30:4', '-s',
                  'helix_angle_deg=10,25', '--duration', '0.5', '--output', str(out),
-                 '--chunk', '3'])
+                 '--chunk-size', '3'])
     assert code == 0
     rows = read_rows(out)
     assert len(rows) == 8
@@ -73,6 +80,12 @@ def test_heatmap_is_written_for_a_two_axis_grid(tmp_path):
     (['-s', 'inner_radius=0.01,0.5'], 'inner_radius'),
     (['-s', 'omega=1,2', '--heatmap', 'x.png'], '--heatmap needs exactly two'),
     (['-s', 'omega=1:2:0'], 'COUNT must be at least 1'),
+    (['-s', 'omega=0:1:2000', '-s', 'friction=0.1:0.5:600'],
+     'the grid has 1200000 members (about 168.0 MB of CSV and 960.0 MB of memory), more '
+     'than --max-members 1000000; give --max-members 1200000 to run it'),
+    (['-s', 'omega=0:1:1000000000'], '-s omega=0:1:1000000000 has 1000000000 members'),
+    (['-s', 'omega=1,2,3', '--max-members', '2'], 'give --max-members 3 to run it'),
+    (['-s', 'omega=1,2', '--chunk-size', '0'], '--chunk-size must be at least 1'),
 ])
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, argv, message):
     env = dict(os.environ, PYTHONPATH=str(REPO))
@@ -89,7 +102,7 @@ def test_an_interrupt_keeps_the_finished_chunks_in_a_complete_file(tmp_path, sig
     env = dict(os.environ, PYTHONPATH=str(REPO))
     process = subprocess.Popen(
         [sys.executable, '-m', 'helicoid_sim.cli', 'sweep', '-p', 'casing:=false', '-s',
-         'start_angle=0:1:100000', '--duration', '20', '--chunk', '50', '--output',
+         'start_angle=0:1:100000', '--duration', '20', '--chunk-size', '50', '--output',
          'out.csv'], cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
         text=True)
     try:
@@ -118,7 +131,7 @@ def test_progress_bar_on_a_terminal_only(tmp_path):
     import pty
     env = dict(os.environ, PYTHONPATH=str(REPO))
     argv = [sys.executable, '-m', 'helicoid_sim.cli', 'sweep', '-p', 'casing:=false', '-s',
-            'omega=5:20:400', '--duration', '0.05', '--chunk', '100', '--output', 'out.csv']
+            'omega=5:20:400', '--duration', '0.05', '--chunk-size', '100', '--output', 'out.csv']
     leader, follower = pty.openpty()
     try:
         code = subprocess.run(argv, cwd=tmp_path, env=env, stderr=follower,
@@ -154,3 +167,48 @@ def test_parquet_is_written_with_pyarrow_and_refused_without(tmp_path, capsys):
                      str(tmp_path / 'a.csv'), '--parquet', str(tmp_path / 'a.parquet')]) == 0
         import pyarrow.parquet as pq
         assert pq.read_table(tmp_path / 'a.parquet').num_rows == 2
+
+
+class Scrambled:
+    """A back end that finishes its submitted chunks in a seeded random order."""
+
+    def __init__(self, seed):
+        self.random = np.random.default_rng(seed)
+        self.pending, self.submitted, self.most_ahead, self.yielded = [], 0, 0, 0
+
+    def slots(self):
+        return 3
+
+    def submit(self, index, fn, args):
+        assert index == self.submitted
+        self.submitted += 1
+        self.most_ahead = max(self.most_ahead, self.submitted - self.yielded)
+        self.pending.append((index, fn, args))
+
+    def next_done(self):
+        index, fn, args = self.pending.pop(self.random.integers(len(self.pending)))
+        return index, fn(*args)
+
+
+@pytest.mark.parametrize('seed', range(5))
+def test_chunks_finishing_in_any_order_are_given_back_in_order_as_soon_as_they_can(seed):
+    backend = Scrambled(seed)
+    chunks = [(lambda i: i * i, (i,)) for i in range(40)]
+    results = []
+    for result in in_order(backend, chunks):
+        results.append(result)
+        backend.yielded += 1
+        # Streamed: given back while chunks are still to be sent, never more than the
+        # window (two per slot) sent ahead of what was given back.
+        assert backend.submitted <= len(results) + 6
+    assert results == [i * i for i in range(40)]
+    assert backend.most_ahead == 6
+    assert list(in_order(Local(), chunks)) == results
+    assert list(in_order(backend, [])) == []
+
+
+def test_a_grid_within_max_members_runs(tmp_path):
+    out = tmp_path / 'a.csv'
+    assert main(['sweep', '-s', 'omega=1,2,3', '--duration', '0.05', '--output', str(out),
+                 '--max-members', '3', '-q']) == 0
+    assert len(read_rows(out)) == 3

@@ -1,0 +1,147 @@
+"""
+``helicoid-sim sweep --scheduler``: the same CSV on a Dask cluster, interrupts, lost workers.
+
+The cluster is a ``distributed.LocalCluster`` of two worker processes on 127.0.0.1, started
+by the tests; the sweeps run as a user runs them, ``helicoid-sim`` in a process of its own.
+
+"""
+
+import os
+from pathlib import Path
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+import pytest
+
+distributed = pytest.importorskip('distributed')
+
+REPO = Path(__file__).resolve().parent.parent
+ENV = dict(os.environ, PYTHONPATH=os.pathsep.join(
+    [str(REPO)] + [p for p in os.environ.get('PYTHONPATH', '').split(os.pathsep) if p]))
+# Many short chunks: whenever the sweep runs, each worker has one in hand.
+LONG = ['-p', 'casing:=false', '-s', 'start_angle=0:1:1000', '--duration', '20',
+        '--chunk-size', '10']
+
+
+@pytest.fixture(scope='module')
+def cluster():
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host='127.0.0.1', dashboard_address=None,
+                                  env={'PYTHONPATH': ENV['PYTHONPATH']}) as local:
+        with distributed.Client(local) as client:
+            yield local, client
+
+
+def sweep(tmp_path, name, argv, **popen):
+    """Start ``helicoid-sim sweep ... --output name`` in tmp_path; return the Popen."""
+    return subprocess.Popen(
+        [sys.executable, '-m', 'helicoid_sim.cli', 'sweep', '--output', name, '-q'] + argv,
+        cwd=tmp_path, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        **popen)
+
+
+def finish(process, timeout=180):
+    try:
+        out, err = process.communicate(timeout=timeout)
+    finally:
+        process.kill()
+    return process.returncode, out, err
+
+
+def wait_for(condition, timeout, what):
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < deadline, f'timed out waiting for {what}'
+        time.sleep(0.05)
+
+
+def rerun(scheduler):
+    """Return the keys of the tasks that went to a worker more than once."""
+    starts = {}
+    for key, start, finish, *_ in scheduler.transition_log:
+        if finish == 'processing' and start != 'processing':
+            starts[key] = starts.get(key, 0) + 1
+    return [key for key, count in starts.items() if count > 1]
+
+
+def test_the_csv_on_the_cluster_is_byte_identical_to_the_local_one(tmp_path, cluster):
+    grid = ['--params-file', str(REPO / 'config/closed.yaml'), '-s', 'omega=0:30:16', '-s',
+            'helix_angle_deg=5:30:8', '--duration', '1', '--chunk-size', '7']
+    local = sweep(tmp_path, 'local.csv', grid)
+    remote = sweep(tmp_path, 'dask.csv', grid + ['--scheduler', cluster[0].scheduler_address])
+    for process in (local, remote):
+        code, _, err = finish(process)
+        assert code == 0 and err == '', err
+    data = (tmp_path / 'dask.csv').read_bytes()
+    assert data == (tmp_path / 'local.csv').read_bytes()
+    assert data.count(b'\n') == 1 + 128 and b',lifting,' in data
+
+
+def test_a_worker_killed_mid_sweep_loses_nothing(tmp_path, cluster):
+    local, client = cluster
+    process = sweep(tmp_path, 'dask.csv', LONG + ['--scheduler', local.scheduler_address])
+    busy = {}
+
+    def a_worker_is_busy():
+        busy.update({w: keys for w, keys in client.processing().items() if keys})
+        return busy
+
+    wait_for(a_worker_is_busy, 120, 'a chunk on a worker')
+    address = next(iter(busy))
+    before = rerun(local.scheduler)
+    os.kill(client.run(os.getpid, workers=[address])[address], signal.SIGKILL)
+    code, _, err = finish(process)
+    assert code == 0, err
+    # The scheduler sent the dead worker's chunks to the other worker, and they ran there.
+    assert set(rerun(local.scheduler)) - set(before), 'no chunk went to a worker twice'
+    reference = sweep(tmp_path, 'local.csv', LONG)
+    assert finish(reference)[0] == 0
+    assert (tmp_path / 'dask.csv').read_bytes() == (tmp_path / 'local.csv').read_bytes()
+    wait_for(lambda: len(client.nthreads()) == 2, 120, 'the nanny to restart the worker')
+
+
+def test_an_interrupt_keeps_the_finished_chunks_and_cancels_the_rest(tmp_path, cluster):
+    local, client = cluster
+    process = sweep(tmp_path, 'out.csv', LONG + ['--scheduler', local.scheduler_address])
+
+    def written():
+        temps = [p for p in tmp_path.iterdir() if p.name.endswith('.tmp')]
+        return temps and temps[0].read_text().count('\n') > 1
+
+    wait_for(written, 120, 'a finished chunk')
+    process.send_signal(signal.SIGINT)
+    code, _, err = finish(process)
+    assert code == 130, err
+    rows = (tmp_path / 'out.csv').read_text().splitlines()[1:]
+    assert err == (f'helicoid-sim: kept {len(rows)} finished members of 1000 in out.csv\n'
+                   'helicoid-sim: interrupted\n')
+    assert 0 < len(rows) < 1000 and len(rows) % 10 == 0
+    assert sorted(os.listdir(tmp_path)) == ['out.csv']
+    # Nothing of the sweep is left on the cluster.
+    wait_for(lambda: not local.scheduler.tasks, 60, 'the cancelled chunks to go')
+
+
+def test_an_unreachable_scheduler_or_no_dask_is_one_line_and_writes_nothing(tmp_path):
+    with socket.socket() as probe:  # a port nothing listens on
+        probe.bind(('127.0.0.1', 0))
+        port = probe.getsockname()[1]
+    argv = ['-s', 'omega=1,2', '--duration', '0.1']
+    process = sweep(tmp_path, 'out.csv', argv + ['--scheduler', f'tcp://127.0.0.1:{port}',
+                                                 '--connect-timeout', '1'])
+    code, _, err = finish(process)
+    assert code == 2 and len(err.strip().splitlines()) == 1, err
+    assert f'--scheduler tcp://127.0.0.1:{port}: cannot connect within 1 s' in err
+    # Without dask.distributed importable: refused before anything runs.
+    hide = ('import sys; sys.modules["distributed"] = None; '
+            'from helicoid_sim.cli import main; sys.exit(main(sys.argv[1:]))')
+    result = subprocess.run(
+        [sys.executable, '-c', hide, 'sweep', '--output', 'out.csv', '--scheduler',
+         f'tcp://127.0.0.1:{port}'] + argv, cwd=tmp_path, env=ENV, capture_output=True,
+        text=True, timeout=120)
+    assert result.returncode == 2
+    assert result.stderr == ('helicoid-sim: error: --scheduler needs dask.distributed '
+                             '(pip install "dask[distributed]")\n')
+    assert os.listdir(tmp_path) == []
