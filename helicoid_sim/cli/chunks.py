@@ -20,8 +20,8 @@ import uuid
 from .common import RunError, UsageError
 
 
-class ChunkLost(RunError):
-    """A chunk the back end could not run (workers kept dying under it): exit code 1."""
+class ChunkFailed(RunError):
+    """A chunk the cluster could not run (workers kept dying under it, or it raised)."""
 
 
 def in_order(backend, chunks, window=None):
@@ -84,7 +84,7 @@ class Dask:
 
     Each chunk's data travels in its task, held by the scheduler until the chunk is done:
     when a worker dies, the scheduler runs its chunks again elsewhere (up to its
-    ``distributed.scheduler.allowed-failures``, 3 by default, then ChunkLost). Data
+    ``distributed.scheduler.allowed-failures``, 3 by default, then ChunkFailed). Data
     scattered to a worker instead would die with it.
 
     """
@@ -119,8 +119,14 @@ class Dask:
         try:
             return index, future.result()
         except self._lost as error:
-            raise ChunkLost(f'the Dask cluster lost chunk {index}: '
-                            f'{_one_line(error)}') from None
+            raise ChunkFailed(f'the Dask cluster lost chunk {index}: '
+                              f'{_one_line(error)}') from None
+        except Exception as error:
+            # Most often a scheduler or worker without helicoid_sim, which unpickles the
+            # task: dask's RuntimeError then has the ModuleNotFoundError as its cause.
+            cause = error.__cause__ or error
+            raise ChunkFailed(f'chunk {index} failed on the Dask cluster: '
+                              f'{type(cause).__name__}: {_one_line(cause)}') from None
 
     def close(self):
         """Cancel the chunks not finished yet and disconnect."""

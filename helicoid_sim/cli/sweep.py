@@ -233,7 +233,7 @@ def _bounds(total, chunk, slots):
 
 def _run_chunks(outputs, figure, backend, members, values, args):
     """Run and write chunk by chunk; on an interrupt, commit the finished rows and re-raise."""
-    from .chunks import ChunkLost, in_order
+    from .chunks import ChunkFailed, in_order
     names = list(values)
     header = names + list(RESULT_COLUMNS)
     total = len(members)
@@ -257,7 +257,7 @@ def _run_chunks(outputs, figure, backend, members, values, args):
     except OSError as error:
         raise RunError(f'--output {args.output}: cannot write: '
                        f'{error.strerror or error}') from None
-    except (KeyboardInterrupt, Terminated, ChunkLost):
+    except (KeyboardInterrupt, Terminated, ChunkFailed):
         progress.close()
         _finish(outputs, None, rows, header, args)
         print(f'{PROG}: kept {plural(len(rows["end_phase"]), "finished member")} of {total} '
