@@ -65,6 +65,7 @@ bench: build
 	$(VENV)/bin/python benchmarks/bench_core.py
 	set +u && source install/setup.bash && set -u && $(VENV)/bin/python benchmarks/bench_node.py
 	set +u && source install/setup.bash && set -u && $(VENV)/bin/python benchmarks/bench_batch.py
+	$(VENV)/bin/python benchmarks/bench_sweep.py
 
 # The comparison report and its figures, from this checkout (test/test_report.py checks that
 # the committed numbers are the ones the core gives).

@@ -16,8 +16,12 @@ every combination (the first axis varies slowest). Base parameters come from --p
 - ``end_phase``, ``end_time``: the phase at the end, and when the run ended (s);
 - ``mean_lift_speed``: lift_height / end_time (m/s).
 
-Members run in chunks; the rows of each finished chunk are written at once, so an interrupt
-(Ctrl-C, SIGTERM) keeps the finished chunks in a complete file (exit 130 or 143).
+Members run in chunks (``--chunk-size``), here one after the other, or on a Dask cluster with
+``--scheduler tcp://HOST:8786`` (``chunks.Dask``; dask.distributed is imported only then).
+Rows are written in member order as soon as the chunks before them are done, so the CSV is
+the same byte for byte wherever and in whatever order the chunks ran, and an interrupt
+(Ctrl-C, SIGTERM) keeps the finished chunks in a complete file (exit 130 or 143). A grid of
+more than ``--max-members`` is refused before it is built.
 
 """
 
@@ -54,7 +58,9 @@ def add_parser(commands, formatter):
                     'mean_lift_speed (SI units), through both stages (on the blade, then at '
                     'the casing up to conveyor_height). Base parameters as for simulate.',
         epilog='Interrupting (Ctrl-C, SIGTERM) keeps the rows of the finished chunks: the '
-               'output is then a complete CSV of fewer rows, and the exit code 130 or 143.')
+               'output is then a complete CSV of fewer rows, and the exit code 130 or 143. '
+               'With --scheduler the chunks run on a Dask cluster (dask scheduler; dask '
+               'worker ADDRESS, where helicoid_sim is installed); the CSV is the same.')
     add_params_arguments(sweep)
     sweep.add_argument('-s', '--sweep', metavar='NAME=START:STOP:COUNT', action='append',
                        default=[], dest='axes', required=True,
@@ -74,7 +80,8 @@ def add_parser(commands, formatter):
                        help='the column the heat map shows')
     sweep.add_argument('--chunk-size', metavar='N', type=int, default=None, dest='chunk',
                        help='members per chunk, written as each chunk finishes (default: '
-                            f'two chunks per slot of the back end, at most {CHUNK_MAX})')
+                            'two chunks per worker thread, one thread without --scheduler; '
+                            f'at most {CHUNK_MAX} members)')
     sweep.add_argument('--scheduler', metavar='ADDRESS', default=None,
                        help='run the chunks on the Dask cluster of this scheduler '
                             '(tcp://HOST:8786; needs dask.distributed), not in this process')
