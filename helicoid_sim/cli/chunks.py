@@ -15,6 +15,7 @@ scheduler, which is imported only then.
 """
 
 from concurrent.futures import CancelledError
+import logging
 import uuid
 
 from .common import RunError, UsageError
@@ -91,6 +92,12 @@ class Dask:
 
     def __init__(self, address: str, timeout: float):
         distributed = _import_distributed()
+        # What goes wrong is said in one line (ChunkFailed, UsageError); dask's own log of
+        # it (a lost scheduler, say) is a traceback on stderr. Its two loggers with a level
+        # of their own (distributed.config):
+        for name in ('distributed', 'distributed.client'):
+            logging.getLogger(name).setLevel(logging.CRITICAL)
+        self._timeout = timeout
         try:
             self._client = distributed.Client(address, timeout=timeout,
                                               set_as_default=False)
@@ -133,7 +140,7 @@ class Dask:
         futures = list(self._completed.futures)
         if futures:
             self._client.cancel(futures)
-        self._client.close()
+        self._client.close(timeout=self._timeout)
 
 
 def _import_distributed():
