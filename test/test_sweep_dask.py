@@ -6,6 +6,7 @@ by the tests; the sweeps run as a user runs them, ``helicoid-sim`` in a process 
 
 """
 
+import json
 import os
 from pathlib import Path
 import signal
@@ -145,3 +146,39 @@ def test_an_unreachable_scheduler_or_no_dask_is_one_line_and_writes_nothing(tmp_
     assert result.stderr == ('helicoid-sim: error: --scheduler needs dask.distributed '
                              '(pip install "dask[distributed]")\n')
     assert os.listdir(tmp_path) == []
+
+
+def test_a_cluster_of_dask_scheduler_and_dask_worker_and_its_scheduler_lost(tmp_path):
+    """The README's cluster: then its scheduler killed mid-sweep is one line, rows kept."""
+    file = str(tmp_path / 'scheduler.json')
+    dask = [sys.executable, '-m']
+    quiet = {'env': ENV, 'stdout': subprocess.DEVNULL, 'stderr': subprocess.DEVNULL}
+    scheduler = subprocess.Popen(dask + ['distributed.cli.dask_scheduler', '--host',
+                                         '127.0.0.1', '--port', '0', '--no-dashboard',
+                                         '--scheduler-file', file], **quiet)
+    worker = subprocess.Popen(dask + ['distributed.cli.dask_worker', '--scheduler-file', file,
+                                      '--nthreads', '1', '--no-dashboard'], **quiet)
+    try:
+        wait_for(lambda: os.path.exists(file) and os.path.getsize(file), 60, 'the scheduler')
+        with open(file, encoding='utf-8') as stream:
+            address = json.load(stream)['address']
+        process = sweep(tmp_path, 'out.csv', LONG + ['--scheduler', address])
+
+        def written():
+            temps = [p for p in tmp_path.iterdir() if p.name.endswith('.tmp')]
+            return temps and temps[0].read_text().count('\n') > 1
+
+        wait_for(written, 120, 'a finished chunk')
+        scheduler.kill()
+        code, _, err = finish(process)
+    finally:
+        for daemon in (worker, scheduler):
+            daemon.kill()
+            daemon.wait(timeout=60)
+    rows = (tmp_path / 'out.csv').read_text().splitlines()[1:]
+    assert code == 1, err
+    kept, error = err.splitlines()
+    assert kept == f'helicoid-sim: kept {len(rows)} finished members of 1000 in out.csv'
+    assert error.startswith('helicoid-sim: error: the Dask cluster lost chunk ')
+    assert 0 < len(rows) < 1000 and len(rows) % 10 == 0
+    assert sorted(os.listdir(tmp_path)) == ['out.csv', 'scheduler.json']

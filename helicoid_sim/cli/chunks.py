@@ -104,7 +104,8 @@ class Dask:
         except (OSError, TimeoutError, ValueError) as error:
             raise UsageError(f'--scheduler {address}: cannot connect within {timeout:g} s: '
                              f'{_one_line(error)}') from None
-        self._lost = (distributed.KilledWorker, CancelledError)
+        # The workers died under it, or the connection to the scheduler went (OSError).
+        self._lost = (distributed.KilledWorker, CancelledError, OSError)
         self._completed = distributed.as_completed(loop=self._client.loop)
         self._futures = {}
         self._prefix = f'helicoid-sweep-{uuid.uuid4().hex}'
