@@ -18,6 +18,7 @@ import time
 import pytest
 
 distributed = pytest.importorskip('distributed')
+import dask  # noqa: E402, I100 (there if distributed is)
 
 REPO = Path(__file__).resolve().parent.parent
 ENV = dict(os.environ, PYTHONPATH=os.pathsep.join(
@@ -29,11 +30,13 @@ LONG = ['-p', 'casing:=false', '-s', 'start_angle=0:1:1000', '--duration', '20',
 
 @pytest.fixture(scope='module')
 def cluster():
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  host='127.0.0.1', dashboard_address=None,
-                                  env={'PYTHONPATH': ENV['PYTHONPATH']}) as local:
-        with distributed.Client(local) as client:
-            yield local, client
+    # The scheduler's transition log (which rerun reads) long enough for every test's sweeps.
+    with dask.config.set({'distributed.admin.low-level-log-length': 100_000}):
+        with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                      host='127.0.0.1', dashboard_address=None,
+                                      env={'PYTHONPATH': ENV['PYTHONPATH']}) as local:
+            with distributed.Client(local) as client:
+                yield local, client
 
 
 def sweep(tmp_path, name, argv, **popen):
@@ -179,6 +182,6 @@ def test_a_cluster_of_dask_scheduler_and_dask_worker_and_its_scheduler_lost(tmp_
     assert code == 1, err
     kept, error = err.splitlines()
     assert kept == f'helicoid-sim: kept {len(rows)} finished members of 1000 in out.csv'
-    assert error.startswith('helicoid-sim: error: the Dask cluster lost chunk ')
+    assert error.startswith('helicoid-sim: error: the Dask cluster lost ')  # a chunk or all
     assert 0 < len(rows) < 1000 and len(rows) % 10 == 0
     assert sorted(os.listdir(tmp_path)) == ['out.csv', 'scheduler.json']

@@ -15,6 +15,7 @@ scheduler, which is imported only then.
 """
 
 from concurrent.futures import CancelledError
+from contextlib import contextmanager
 import logging
 import uuid
 
@@ -112,23 +113,33 @@ class Dask:
 
     def slots(self) -> int:
         """Return the threads of the cluster's workers now (at least 1: workers may join)."""
-        return max(1, sum(self._client.nthreads().values()))
+        with self._reaching('the connection to its scheduler'):
+            return max(1, sum(self._client.nthreads().values()))
 
     def submit(self, index, fn, args):
         """Send chunk number index, the call ``fn(*args)``, to the cluster."""
-        future = self._client.submit(fn, *args, key=f'{self._prefix}-{index}')
+        with self._reaching(f'chunk {index}'):
+            future = self._client.submit(fn, *args, key=f'{self._prefix}-{index}')
         self._futures[future.key] = index
         self._completed.add(future)
+
+    @contextmanager
+    def _reaching(self, what):
+        """Within the block, a lost cluster raises ChunkFailed (not an output's OSError)."""
+        try:
+            yield
+        except self._lost as error:
+            raise ChunkFailed(f'the Dask cluster lost {what}: {_one_line(error)}') from None
 
     def next_done(self):
         """Wait for any chunk to finish; return (index, result)."""
         future = next(self._completed)
         index = self._futures.pop(future.key)
         try:
-            return index, future.result()
-        except self._lost as error:
-            raise ChunkFailed(f'the Dask cluster lost chunk {index}: '
-                              f'{_one_line(error)}') from None
+            with self._reaching(f'chunk {index}'):
+                return index, future.result()
+        except ChunkFailed:
+            raise
         except Exception as error:
             # Most often a scheduler or worker without helicoid_sim, which unpickles the
             # task: dask's RuntimeError then has the ModuleNotFoundError as its cause.
