@@ -86,6 +86,8 @@ def test_heatmap_is_written_for_a_two_axis_grid(tmp_path):
     (['-s', 'omega=0:1:1000000000'], '-s omega=0:1:1000000000 has 1000000000 members'),
     (['-s', 'omega=1,2,3', '--max-members', '2'], 'give --max-members 3 to run it'),
     (['-s', 'omega=1,2', '--chunk-size', '0'], '--chunk-size must be at least 1'),
+    (['-s', 'omega=1,2', '--scheduler', 'tcp://127.0.0.1:1', '--connect-timeout', '0'],
+     '--connect-timeout must be a positive number of seconds, got 0.0'),
 ])
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, argv, message):
     env = dict(os.environ, PYTHONPATH=str(REPO))
