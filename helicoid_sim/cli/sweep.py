@@ -32,8 +32,10 @@ import time
 from .common import (add_params_arguments, Outputs, plural, PROG, resolve_params, RunError,
                      sigterm_unwinds, Terminated, UsageError)
 
-RESULT_COLUMNS = ('lift_height', 'casing_time', 'casing_height', 'end_phase', 'end_time',
-                  'mean_lift_speed')
+# The columns _run_chunk returns, in the CSV's order after the swept values, with their
+# units ('' for text): the header, --value's choices and the figure's labels come from here.
+RESULT_COLUMNS = {'lift_height': 'm', 'casing_time': 's', 'casing_height': 'm',
+                  'end_phase': '', 'end_time': 's', 'mean_lift_speed': 'm/s'}
 # Refused above this many members unless --max-members says otherwise: a sweep holds its
 # rows in memory, about MEMORY_PER_MEMBER bytes a member (measured: 750 bytes, peak RSS of
 # 400,000 members, one axis or two), and writes RESULT_ROW_BYTES of results a row besides
@@ -52,10 +54,10 @@ def add_parser(commands, formatter):
     sweep = commands.add_parser(
         'sweep', formatter_class=formatter,
         help='run a grid of parameter sets together and write one CSV row per member',
-        description='Run every combination of the -s axes (the batch engine, all members '
-                    'together) for --duration and write one CSV row per member: the swept '
-                    'values, lift_height, casing_time, casing_height, end_phase, end_time, '
-                    'mean_lift_speed (SI units), through both stages (on the blade, then at '
+        description='Run every combination of the -s axes (the batch engine, in chunks '
+                    'of members) for --duration and write one CSV row per member: the swept '
+                    f'values, {", ".join(RESULT_COLUMNS)} '
+                    '(SI units), through both stages (on the blade, then at '
                     'the casing up to conveyor_height). Base parameters as for simulate.',
         epilog='Interrupting (Ctrl-C, SIGTERM) keeps the rows of the finished chunks: the '
                'output is then a complete CSV of fewer rows, and the exit code 130 or 143. '
@@ -75,8 +77,8 @@ def add_parser(commands, formatter):
                        help='also write the rows as Parquet (needs pyarrow installed)')
     sweep.add_argument('--heatmap', metavar='fig.png', default=None,
                        help='plot a heat map of --value over a 2-axis grid (PNG, SVG, PDF)')
-    sweep.add_argument('--value', default='lift_height', choices=('lift_height',
-                       'casing_time', 'casing_height', 'end_time', 'mean_lift_speed'),
+    sweep.add_argument('--value', default='lift_height',
+                       choices=[name for name, unit in RESULT_COLUMNS.items() if unit],
                        help='the column the heat map shows')
     sweep.add_argument('--chunk-size', metavar='N', type=int, default=None, dest='chunk',
                        help='members per chunk, written as each chunk finishes (default: '
@@ -373,9 +375,7 @@ def _plot(path, rows, args):
 def _label(name: str) -> str:
     """Return a column or parameter name with its unit, for a figure."""
     from ..core.params import SPECS
-    units = {'lift_height': 'm', 'casing_time': 's', 'casing_height': 'm', 'end_time': 's',
-             'mean_lift_speed': 'm/s'}
-    unit = units.get(name) or (SPECS[name].unit if name in SPECS else '')
+    unit = RESULT_COLUMNS.get(name) or (SPECS[name].unit if name in SPECS else '')
     return f'{name} ({unit})' if unit else name
 
 
