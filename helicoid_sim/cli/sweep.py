@@ -33,9 +33,10 @@ from .common import (add_params_arguments, Outputs, plural, PROG, resolve_params
                      sigterm_unwinds, Terminated, UsageError)
 
 # The columns _run_chunk returns, in the CSV's order after the swept values, with their
-# units ('' for text): the header, --value's choices and the figure's labels come from here.
+# units ('' a pure number, None text): the header, --value's choices (the numbers) and the
+# figure's labels come from here.
 RESULT_COLUMNS = {'lift_height': 'm', 'casing_time': 's', 'casing_height': 'm',
-                  'end_phase': '', 'end_time': 's', 'mean_lift_speed': 'm/s'}
+                  'end_phase': None, 'end_time': 's', 'mean_lift_speed': 'm/s'}
 # Refused above this many members unless --max-members says otherwise: a sweep holds its
 # rows in memory, about MEMORY_PER_MEMBER bytes a member (measured: 750 bytes, peak RSS of
 # 400,000 members, one axis or two), and writes RESULT_ROW_BYTES of results a row besides
@@ -78,7 +79,7 @@ def add_parser(commands, formatter):
     sweep.add_argument('--heatmap', metavar='fig.png', default=None,
                        help='plot a heat map of --value over a 2-axis grid (PNG, SVG, PDF)')
     sweep.add_argument('--value', default='lift_height',
-                       choices=[name for name, unit in RESULT_COLUMNS.items() if unit],
+                       choices=[name for name, unit in RESULT_COLUMNS.items() if unit is not None],
                        help='the column the heat map shows')
     sweep.add_argument('--chunk-size', metavar='N', type=int, default=None, dest='chunk',
                        help='members per chunk, written as each chunk finishes (default: '
