@@ -62,6 +62,12 @@ def wait_for(condition, timeout, what):
         time.sleep(0.05)
 
 
+def rows_written(directory):
+    """Return whether a sweep's temporary output in directory has a row after its header."""
+    temps = [p for p in directory.iterdir() if p.name.endswith('.tmp')]
+    return bool(temps) and temps[0].read_text().count('\n') > 1
+
+
 def rerun(scheduler):
     """Return the keys of the tasks that went to a worker more than once."""
     starts = {}
@@ -110,12 +116,7 @@ def test_a_worker_killed_mid_sweep_loses_nothing(tmp_path, cluster):
 def test_an_interrupt_keeps_the_finished_chunks_and_cancels_the_rest(tmp_path, cluster):
     local, client = cluster
     process = sweep(tmp_path, 'out.csv', LONG + ['--scheduler', local.scheduler_address])
-
-    def written():
-        temps = [p for p in tmp_path.iterdir() if p.name.endswith('.tmp')]
-        return temps and temps[0].read_text().count('\n') > 1
-
-    wait_for(written, 120, 'a finished chunk')
+    wait_for(lambda: rows_written(tmp_path), 120, 'a finished chunk')
     process.send_signal(signal.SIGINT)
     code, _, err = finish(process)
     assert code == 130, err
@@ -166,12 +167,7 @@ def test_a_cluster_of_dask_scheduler_and_dask_worker_and_its_scheduler_lost(tmp_
         with open(file, encoding='utf-8') as stream:
             address = json.load(stream)['address']
         process = sweep(tmp_path, 'out.csv', LONG + ['--scheduler', address])
-
-        def written():
-            temps = [p for p in tmp_path.iterdir() if p.name.endswith('.tmp')]
-            return temps and temps[0].read_text().count('\n') > 1
-
-        wait_for(written, 120, 'a finished chunk')
+        wait_for(lambda: rows_written(tmp_path), 120, 'a finished chunk')
         scheduler.kill()
         code, _, err = finish(process)
     finally:
