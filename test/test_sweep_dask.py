@@ -113,16 +113,19 @@ def test_a_worker_killed_mid_sweep_loses_nothing(tmp_path, cluster):
     wait_for(lambda: len(client.nthreads()) == 2, 120, 'the nanny to restart the worker')
 
 
-def test_an_interrupt_keeps_the_finished_chunks_and_cancels_the_rest(tmp_path, cluster):
+@pytest.mark.parametrize('sig, code, last', [(signal.SIGINT, 130, 'interrupted'),
+                                             (signal.SIGTERM, 143, 'terminated')])
+def test_an_interrupt_keeps_the_finished_chunks_and_cancels_the_rest(tmp_path, cluster, sig,
+                                                                     code, last):
     local, client = cluster
     process = sweep(tmp_path, 'out.csv', LONG + ['--scheduler', local.scheduler_address])
     wait_for(lambda: rows_written(tmp_path), 120, 'a finished chunk')
-    process.send_signal(signal.SIGINT)
-    code, _, err = finish(process)
-    assert code == 130, err
+    process.send_signal(sig)
+    returncode, _, err = finish(process)
+    assert returncode == code, err
     rows = (tmp_path / 'out.csv').read_text().splitlines()[1:]
     assert err == (f'helicoid-sim: kept {len(rows)} finished members of 1000 in out.csv\n'
-                   'helicoid-sim: interrupted\n')
+                   f'helicoid-sim: {last}\n')
     assert 0 < len(rows) < 1000 and len(rows) % 10 == 0
     assert sorted(os.listdir(tmp_path)) == ['out.csv']
     # Nothing of the sweep is left on the cluster.
