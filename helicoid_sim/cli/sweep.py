@@ -38,8 +38,9 @@ from .common import (add_params_arguments, Outputs, plural, PROG, resolve_params
 RESULT_COLUMNS = {'lift_height': 'm', 'casing_time': 's', 'casing_height': 'm',
                   'end_phase': None, 'end_time': 's', 'mean_lift_speed': 'm/s'}
 # Refused above this many members unless --max-members says otherwise: a sweep holds its
-# rows in memory, about MEMORY_PER_MEMBER bytes a member (measured: 750 bytes, peak RSS of
-# 400,000 members, one axis or two), and writes RESULT_ROW_BYTES of results a row besides
+# members and grid in memory (and its rows for --parquet), about MEMORY_PER_MEMBER bytes a
+# member (measured, peak RSS over 400,000 members: 610 bytes, 750 with every row kept as
+# --parquet keeps them), and writes RESULT_ROW_BYTES of results a row besides
 # VALUE_BYTES per swept value (measured: 63 on the blade alone; 92 on average, 103 at most
 # with the casing columns, on the 61 x 26 grid of config/closed.yaml; a value's repr and
 # comma are up to 20 or so).
@@ -206,16 +207,15 @@ def run(args) -> int:
             outputs = Outputs(targets)
             # The figure apart: an interrupted sweep keeps its rows, but draws no figure.
             figure = Outputs([('--heatmap', args.heatmap)]) if args.heatmap else None
-            rows = _run_chunks(outputs, figure, backend, members, values, args)
+            phases = _run_chunks(outputs, figure, backend, members, values, args)
         finally:
             backend.close()
             for out in (outputs, figure):
                 if out is not None:
                     out.discard()
     if not args.quiet:
-        phases = _count(rows['end_phase'])
-        print(f'{plural(len(rows["end_phase"]), "member")} to {args.output}: end phases '
-              + ', '.join(f'{name} {count}' for name, count in phases))
+        print(f'{plural(phases.total(), "member")} to {args.output}: end phases '
+              + ', '.join(f'{name} {count}' for name, count in phases.most_common()))
     return 0
 
 
@@ -242,7 +242,14 @@ def _bounds(total, chunk, slots):
 
 
 def _run_chunks(outputs, figure, backend, members, values, args):
-    """Run and write chunk by chunk; on an interrupt, commit the finished rows and re-raise."""
+    """
+    Run and write chunk by chunk; return the count of each end phase (a Counter).
+
+    On an interrupt, commit the finished rows and re-raise. Only the columns that Parquet
+    or the heat map need are kept in memory besides the CSV.
+
+    """
+    from collections import Counter
     from .chunks import ChunkFailed, in_order
     names = list(values)
     header = names + list(RESULT_COLUMNS)
@@ -251,7 +258,8 @@ def _run_chunks(outputs, figure, backend, members, values, args):
     # Each chunk carries its own members only (views here, pickled alone for a cluster).
     calls = ((_run_chunk, (_part(members, start, stop), 0, stop - start, args.duration))
              for start, stop in bounds)
-    rows = {name: [] for name in header}
+    kept = header if args.parquet else [args.value] if args.heatmap else []
+    rows, phases = {name: [] for name in kept}, Counter()
     progress = _Progress(total, enabled=not args.quiet and sys.stderr.isatty())
     try:
         with open(outputs.path(0), 'w', encoding='utf-8', newline='') as stream:
@@ -261,21 +269,22 @@ def _run_chunks(outputs, figure, backend, members, values, args):
                 for name in names:
                     chunk[name] = values[name][start:stop]
                 _write_rows(stream, header, chunk)
-                for name in header:
+                for name in kept:
                     rows[name].extend(chunk[name])
-                progress.update(len(rows['end_phase']))
+                phases.update(chunk['end_phase'])
+                progress.update(phases.total())
     except OSError as error:
         raise RunError(f'--output {args.output}: cannot write: '
                        f'{error.strerror or error}') from None
     except (KeyboardInterrupt, Terminated, ChunkFailed):
         progress.close()
         _finish(outputs, None, rows, header, args)
-        print(f'{PROG}: kept {plural(len(rows["end_phase"]), "finished member")} of {total} '
+        print(f'{PROG}: kept {plural(phases.total(), "finished member")} of {total} '
               f'in {args.output}', file=sys.stderr)
         raise
     progress.close()
     _finish(outputs, figure, rows, header, args)
-    return rows
+    return phases
 
 
 def _finish(outputs, figure, rows, header, args):
@@ -378,13 +387,6 @@ def _label(name: str) -> str:
     from ..core.params import SPECS
     unit = RESULT_COLUMNS.get(name) or (SPECS[name].unit if name in SPECS else '')
     return f'{name} ({unit})' if unit else name
-
-
-def _count(phases):
-    counts = {}
-    for phase in phases:
-        counts[phase] = counts.get(phase, 0) + 1
-    return sorted(counts.items(), key=lambda item: -item[1])
 
 
 class _Progress:
