@@ -19,7 +19,7 @@ from contextlib import contextmanager
 import logging
 import uuid
 
-from .common import RunError, UsageError
+from .common import RunError, Terminated, UsageError
 
 
 class ChunkFailed(RunError):
@@ -138,7 +138,7 @@ class Dask:
         try:
             with self._reaching(f'chunk {index}'):
                 return index, future.result()
-        except ChunkFailed:
+        except (ChunkFailed, Terminated):  # SIGTERM may come while the result is fetched
             raise
         except Exception as error:
             # Most often a scheduler or worker without helicoid_sim, which unpickles the
