@@ -94,9 +94,9 @@ class Dask:
     def __init__(self, address: str, timeout: float):
         distributed = _import_distributed()
         # What goes wrong is said in one line (ChunkFailed, UsageError); dask's own log of
-        # it (a lost scheduler, say) is a traceback on stderr. Its two loggers with a level
-        # of their own (distributed.config):
-        for name in ('distributed', 'distributed.client'):
+        # it (a lost scheduler; an interrupt within one of its calls, through tornado) is a
+        # traceback on stderr. The loggers distributed.config gives a level of their own:
+        for name in ('distributed', 'distributed.client', 'tornado', 'tornado.application'):
             logging.getLogger(name).setLevel(logging.CRITICAL)
         self._timeout = timeout
         try:
