@@ -15,6 +15,15 @@ core's PARAMETERS table and the node-only names in ``NODE_ONLY_PARAMETERS``; a m
 ``ParamsFileError`` (a core ``ParameterError``) with a one-line message naming the file, the line
 and the problem. Ranges and consistency are the core's business (``Params.from_flat``).
 
+The file is read as rcl reads it, bounded: anchors and aliases are refused (rcl: "Will not
+support aliasing"; here also because nine aliases nested nine deep expand a 600-byte file to
+gigabytes), and so is a file over MAX_FILE_BYTES. A section applies to a node as in rclcpp:
+a key without a leading slash is taken as absolute (``helicoid_sim`` is ``/helicoid_sim``),
+``*`` stands for one name token and ``**`` for any number, matched against the node's fully
+qualified name; a file with no section for the node is refused, naming the sections found.
+Every ``qos_overrides.*`` value is checked here too (``check_qos_override``), as rclpy would
+check it when the node creates the publisher.
+
 This module imports PyYAML and the core's parameter table only, never rclpy.
 
 """
@@ -40,8 +49,13 @@ params file or a ``-p`` and ignores them, so the same file configures both.
 
 """
 
-NODE_ONLY_PREFIXES = ('qos_overrides.',)
+QOS_PREFIX = 'qos_overrides.'
+NODE_ONLY_PREFIXES = (QOS_PREFIX,)
 """Prefixes of standard ROS parameter names that only a node understands (QoS overrides)."""
+
+MAX_FILE_BYTES = 1 << 20
+"""The largest params file read, bytes: this package's files are under 2 KB."""
+
 
 _SECTION = 'ros__parameters'
 
@@ -56,6 +70,19 @@ _YAML_SPECIAL_FLOATS = {'.nan': math.nan, '.NaN': math.nan, '.NAN': math.nan}
 _YAML_SPECIAL_FLOATS.update({sign + inf: (-math.inf if sign == '-' else math.inf)
                              for sign in ('', '+', '-') for inf in ('.inf', '.Inf', '.INF')})
 _INT64 = 2 ** 63
+
+# rclpy's QoS overrides (qos_overriding_options): enum policies as their lower-case names,
+# the rest as integers (depth: a count, which DDS keeps in 32 bits; durations: ns).
+_QOS_ENUMS = {
+    'history': ('system_default', 'keep_last', 'keep_all'),
+    'reliability': ('system_default', 'reliable', 'best_effort', 'best_available'),
+    'durability': ('system_default', 'transient_local', 'volatile', 'best_available'),
+    'liveliness': ('system_default', 'automatic', 'manual_by_topic', 'best_available'),
+}
+_QOS_INTEGERS = {'depth': 2 ** 31 - 1, 'deadline': _INT64 - 1,
+                 'lifespan': _INT64 - 1, 'liveliness_lease_duration': _INT64 - 1}
+_QOS_NAME = re.compile(r'qos_overrides\.(/[^.]*)\.(publisher|subscription)(_[A-Za-z0-9_]+)?'
+                       r'\.([a-z_]+)')
 
 
 class ParamsFileError(ParameterError):
@@ -126,18 +153,93 @@ def load_params_file(path: str, node_name: str = NODE_NAME) -> Dict[str, Any]:
     """
     Read a params file and return the node's parameters as a dict of flat names to values.
 
-    Sections for ``/**``, ``/**/<node_name>``, ``<node_name>`` and ``/<node_name>`` are merged
-    in that order (the node's own section wins over a wildcard, as in rclcpp); sections for
-    other nodes are skipped. Nested mappings under ``ros__parameters`` give dotted names, as
-    in ROS. Core parameter values are converted to their types; node-only ones are returned
-    as read. Raises ParamsFileError (one line: file, line, problem) when the file is missing,
-    unreadable, malformed, of the wrong shape, has no section for the node, or names an
-    unknown parameter or gives a value of the wrong type.
+    The sections for the node ``/<node_name>`` are merged (see ``node_section_values``);
+    core parameter values are converted to their types, node-only ones returned as read
+    (``qos_overrides.*`` checked). Raises ParamsFileError (one line: file, line, problem)
+    when the file is missing, unreadable, too large, malformed, uses anchors or aliases, is
+    of the wrong shape, has no section for the node, or names an unknown parameter or gives
+    a value of the wrong type.
 
     """
+    return {name: _checked(name, value, f'{path}: line {line}')
+            for name, (value, line) in node_section_values(path, '/' + node_name).items()}
+
+
+def node_section_values(path: str, node_fqn: str) -> Dict[str, Tuple[Any, int]]:
+    """
+    Return {flat name: (value as typed by rcl, line)} of a params file's sections for a node.
+
+    ``node_fqn`` is the node's fully qualified name (``/helicoid_sim``, ``/ns/helicoid_sim``).
+    Every section whose key matches it applies, wildcard keys first and the node's own last
+    (the node's own section wins over a wildcard, as in rclcpp), each in file order. Names
+    are not checked against any table. Raises ParamsFileError as ``load_params_file`` does.
+
+    """
+    sections = read_sections(path)
+    shape = f'expected {node_fqn.rsplit("/", 1)[-1]}: {_SECTION}: name: value'
+    matching = [key for key in sections if section_matches(key, node_fqn)]
+    if not matching:
+        names = ', '.join(repr(key) for key in sections) or 'none'
+        raise ParamsFileError(f'{path}: no section for {node_fqn} (found {names}); '
+                              f'{shape}, or /**: {_SECTION}: ...')
+    values = {}
+    for key in sorted(matching, key=lambda key: '*' not in key):
+        for name, value, line in sections[key]:
+            values[name] = (value, line)
+    return values
+
+
+def read_sections(path: str) -> Dict[str, List[Tuple[str, Any, int]]]:
+    """
+    Return {section key: [(flat name, value, line)]} of every node section of a params file.
+
+    Raises ParamsFileError when the file is missing, unreadable, over MAX_FILE_BYTES,
+    malformed, uses an anchor or an alias, or is not of the params-file shape.
+
+    """
+    root = _compose(_read_text(path), path)
+    shape = f'expected {NODE_NAME}: {_SECTION}: name: value'
+    if root is None:
+        raise ParamsFileError(f'{path}: the file is empty; {shape}')
+    if not isinstance(root, yaml.MappingNode):
+        raise ParamsFileError(f'{path}: line {_line(root)}: the top level must be a mapping of '
+                              f'node names; {shape}')
+    sections = {}
+    for key, value in _pairs(root, path):
+        if not isinstance(value, yaml.MappingNode):
+            raise ParamsFileError(
+                f'{path}: line {_line(value)}: {key!r} is not a node section; {shape}')
+        for section, parameters in _sections(value, key, path, shape):
+            if section in sections:
+                raise ParamsFileError(f'{path}: line {_line(value)}: section {section!r} '
+                                      'given twice')
+            sections[section] = parameters
+    return sections
+
+
+def section_matches(key: str, node_fqn: str) -> bool:
+    """
+    Tell whether a params-file section key applies to the node of fully qualified name.
+
+    As rclcpp matches them: a key without a leading slash is absolute; ``*`` matches one
+    token of the name, ``**`` any number of tokens (``/**`` every node).
+
+    """
+    absolute = key if key.startswith('/') else '/' + key
+    pattern = ''.join('(/[^/]+)*' if token == '**' else '/[^/]+' if token == '*'
+                      else '/' + re.escape(token) for token in absolute.split('/')[1:])
+    return re.fullmatch(pattern, node_fqn) is not None
+
+
+def _read_text(path: str) -> str:
+    """Return the text of a params file of at most MAX_FILE_BYTES, or raise ParamsFileError."""
     try:
-        with open(path, encoding='utf-8') as stream:
-            text = stream.read()
+        with open(path, 'rb') as stream:
+            data = stream.read(MAX_FILE_BYTES + 1)
+        if len(data) > MAX_FILE_BYTES:
+            raise ParamsFileError(f'{path}: larger than {MAX_FILE_BYTES} bytes, the most a '
+                                  'params file may have')
+        return data.decode('utf-8')
     except FileNotFoundError:
         raise ParamsFileError(f'{path}: no such params file') from None
     except IsADirectoryError:
@@ -145,30 +247,38 @@ def load_params_file(path: str, node_name: str = NODE_NAME) -> Dict[str, Any]:
     except (OSError, UnicodeDecodeError) as error:
         reason = getattr(error, 'strerror', None) or str(error)
         raise ParamsFileError(f'{path}: cannot read params file: {reason}') from None
-    root = _compose(text, path)
-    shape = f'expected {node_name}: {_SECTION}: name: value'
-    if root is None:
-        raise ParamsFileError(f'{path}: the file is empty; {shape}')
-    if not isinstance(root, yaml.MappingNode):
-        raise ParamsFileError(f'{path}: line {_line(root)}: the top level must be a mapping of '
-                              f'node names; {shape}')
-    wanted = ('/**', f'/**/{node_name}', node_name, f'/{node_name}')
-    sections = {}
-    for key, value in _pairs(root, path):
-        if key in wanted:
-            sections[key] = value
-        elif not isinstance(value, yaml.MappingNode):
-            raise ParamsFileError(
-                f'{path}: line {_line(value)}: {key!r} is not a node section; {shape}')
-    if not sections:
-        names = ', '.join(repr(key) for key, _ in _pairs(root, path))
-        raise ParamsFileError(f'{path}: no section for {node_name} (found {names}); '
-                              f'{shape}, or /**: {_SECTION}: ...')
-    values = {}
-    for key in sorted(sections, key=wanted.index):
-        for name, value, line in _section(sections[key], key, path, shape):
-            values[name] = _checked(name, value, f'{path}: line {line}')
-    return values
+
+
+def check_qos_override(name: str, value: Any) -> None:
+    """
+    Raise ParamsFileError unless name and value are a QoS override rclpy can apply.
+
+    ``qos_overrides.<topic>.publisher.<policy>`` (or ``subscription``, optionally with an
+    ``_<id>``): history, reliability, durability, liveliness as their names (``keep_last``,
+    ``best_effort``, ...); depth a count; deadline, lifespan, liveliness_lease_duration a
+    duration in ns (integers >= 0); avoid_ros_namespace_conventions a bool.
+
+    """
+    match = _QOS_NAME.fullmatch(name)
+    if match is None:
+        raise ParamsFileError(f'{name}: not a QoS override; expected '
+                              'qos_overrides./TOPIC.publisher.POLICY')
+    policy = match.group(4)
+    if policy in _QOS_ENUMS:
+        if not isinstance(value, str) or value.lower() not in _QOS_ENUMS[policy]:
+            raise ParamsFileError(f'{name} must be one of {", ".join(_QOS_ENUMS[policy])}, '
+                                  f'got {value!r}')
+    elif policy in _QOS_INTEGERS:
+        if type(value) is not int or not 0 <= value <= _QOS_INTEGERS[policy]:
+            raise ParamsFileError(f'{name} must be an integer from 0 to '
+                                  f'{_QOS_INTEGERS[policy]}, got {value!r}')
+    elif policy == 'avoid_ros_namespace_conventions':
+        if type(value) is not bool:
+            raise ParamsFileError(f'{name} must be a bool (true or false), got {value!r}')
+    else:
+        known = list(_QOS_ENUMS) + list(_QOS_INTEGERS) + ['avoid_ros_namespace_conventions']
+        raise ParamsFileError(f'{name}: unknown QoS policy {policy!r}; known: '
+                              f'{", ".join(known)}')
 
 
 def split_node_only(values: Mapping[str, Any]) -> Tuple[Dict[str, Any], Dict[str, Any]]:
@@ -197,30 +307,44 @@ def check_name(name: str, where: str = '') -> None:
 
 def _checked(name: str, value: Any, where: str) -> Any:
     check_name(name, where)
-    if is_node_only(name):
-        return value
     try:
-        return coerce(name, value)
+        if name.startswith(QOS_PREFIX):
+            check_qos_override(name, value)
+        return value if is_node_only(name) else coerce(name, value)
     except ParameterError as error:
         raise ParamsFileError(f'{where}: {error}') from None
 
 
-def _section(node: yaml.Node, key: str, path: str,
-             shape: str) -> Iterable[Tuple[str, Any, int]]:
-    """Yield (name, value, line) of one node section's ros__parameters."""
+def _sections(node: yaml.Node, key: str, path: str,
+              shape: str) -> Iterable[Tuple[str, List[Tuple[str, Any, int]]]]:
+    """
+    Yield (section key, [(name, value, line)]) of a node section and the sections inside it.
+
+    As in rcl, a section may hold sections of nodes in its namespace (``ns: node:
+    ros__parameters: ...`` is the section ``ns/node``) beside or instead of its own
+    ros__parameters.
+
+    """
     if not isinstance(node, yaml.MappingNode):
         raise ParamsFileError(f'{path}: line {_line(node)}: section {key!r} must be a mapping '
                               f'with {_SECTION}; {shape}')
-    params = None
-    for inner_key, inner in _pairs(node, path):
-        if inner_key != _SECTION:
+    pairs = _pairs(node, path)
+    if not pairs:
+        raise ParamsFileError(f'{path}: line {_line(node)}: section {key!r} has no '
+                              f'{_SECTION}; {shape}')
+    for inner_key, inner in pairs:
+        if inner_key == _SECTION:
+            yield key, list(_parameters(inner, key, path))
+        elif isinstance(inner, yaml.MappingNode):
+            yield from _sections(inner, f'{key}/{inner_key}', path, shape)
+        else:
             raise ParamsFileError(
                 f'{path}: line {_line(inner)}: {inner_key!r} under {key!r}, where only '
                 f'{_SECTION} belongs; {shape}')
-        params = inner
-    if params is None:
-        raise ParamsFileError(f'{path}: line {_line(node)}: section {key!r} has no '
-                              f'{_SECTION}; {shape}')
+
+
+def _parameters(params: yaml.Node, key: str, path: str) -> Iterable[Tuple[str, Any, int]]:
+    """Yield (name, value, line) of one section's ros__parameters."""
     if _is_null(params):
         return
     if not isinstance(params, yaml.MappingNode):
@@ -268,10 +392,25 @@ def _is_null(node: yaml.Node) -> bool:
     return isinstance(node, yaml.ScalarNode) and node.style is None and node.value == ''
 
 
+class _NoAliasLoader(yaml.SafeLoader):
+    """A YAML loader that refuses anchors and aliases before expanding anything (as rcl)."""
+
+    def compose_node(self, parent, index):
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent) or getattr(event, 'anchor', None) is not None:
+            kind = 'an alias' if isinstance(event, yaml.AliasEvent) else 'an anchor'
+            raise ParamsFileError(f'line {event.start_mark.line + 1}: {kind} '
+                                  f'({"*" if kind == "an alias" else "&"}{event.anchor}); '
+                                  'params files may not use anchors or aliases, as in rcl')
+        return super().compose_node(parent, index)
+
+
 def _compose(text: str, where: str) -> Optional[yaml.Node]:
     """Parse YAML text into its node tree (scalars untyped), or raise a one-line error."""
     try:
-        return yaml.compose(text, Loader=yaml.SafeLoader)
+        return yaml.compose(text, Loader=_NoAliasLoader)
+    except ParamsFileError as error:
+        raise ParamsFileError(f'{where}: {error}') from None
     except yaml.MarkedYAMLError as error:
         mark = error.problem_mark or error.context_mark
         at = f'line {mark.line + 1}, column {mark.column + 1}: ' if mark else ''

@@ -198,9 +198,11 @@ def test_empty_ros_parameters_is_no_parameters(tmp_path):
     ('a: 1\n---\nb: 2\n', ['malformed YAML']),
     ('- 1\n- 2\n', ['top level must be a mapping']),
     ('omega: 10\n', ["'omega' is not a node section"]),
-    ('other:\n  ros__parameters:\n    omega: 1\n', ['no section for helicoid_sim', "'other'"]),
+    ('other:\n  ros__parameters:\n    omega: 1\n', ['no section for /helicoid_sim', "'other'"]),
+    ('helicoid-sim:\n  ros__parameters:\n    omega: 1\n',
+     ['no section for /helicoid_sim', "found 'helicoid-sim'"]),
     ('helicoid_sim:\n  omega: 10\n', ["'omega' under 'helicoid_sim'", 'only ros__parameters']),
-    ('helicoid_sim: 3\n', ["section 'helicoid_sim' must be a mapping"]),
+    ('helicoid_sim: 3\n', ["'helicoid_sim' is not a node section"]),
     ('helicoid_sim:\n  ros__parameters: 3\n', ['must be a mapping of parameter names']),
     ('helicoid_sim:\n  ros__parameters:\n    omga: 1\n',
      ["unknown parameter 'omga'", 'line 3', 'known: helicoid_type']),
@@ -250,3 +252,106 @@ def test_node_only_names_are_the_nodes_table_and_the_standard_ones():
     from helicoid_sim.ros.node_params import NODE_PARAMETERS, STANDARD_ROS_PARAMETERS
     declared = {spec.name for spec in NODE_PARAMETERS} | set(STANDARD_ROS_PARAMETERS)
     assert declared == set(NODE_ONLY_PARAMETERS)
+
+
+# --- Bounded reading: anchors, aliases, size; sections by the node's full name; QoS ---------
+
+def alias_bomb(levels=9, width=9) -> str:
+    """Return a params file whose aliases expand to width ** levels strings (the issue's)."""
+    lines = ['helicoid_sim:', '  ros__parameters:', '    qos_overrides.x: &a0 [lol]']
+    for level in range(1, levels):
+        items = ', '.join([f'*a{level - 1}'] * width)
+        lines.append(f'    qos_overrides.x{level}: &a{level} [{items}]')
+    return '\n'.join(lines) + '\n'
+
+
+def test_an_alias_bomb_is_refused_at_once_in_little_memory(tmp_path):
+    import time
+    import tracemalloc
+    path = write(tmp_path, alias_bomb())
+    assert len(alias_bomb()) < 700
+    tracemalloc.start()
+    start = time.perf_counter()
+    try:
+        with pytest.raises(ParamsFileError) as excinfo:
+            load_params_file(path)
+        elapsed = time.perf_counter() - start
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert_one_line_error(excinfo, path, 'line 3', 'anchor', 'may not use anchors or aliases')
+    assert elapsed < 1.0 and peak < 100e6, (elapsed, peak)
+
+
+def test_an_alias_alone_is_refused_naming_its_line(tmp_path):
+    text = 'base: &b\n  ros__parameters:\n    omega: 1.0\nhelicoid_sim: *b\n'
+    with pytest.raises(ParamsFileError) as excinfo:
+        load_params_file(write(tmp_path, text))
+    assert_one_line_error(excinfo, 'line 1', 'anchor')
+    text = 'helicoid_sim:\n  ros__parameters:\n    omega: *b\n'
+    with pytest.raises(ParamsFileError) as excinfo:
+        load_params_file(write(tmp_path, text))
+    assert_one_line_error(excinfo, 'line 3', 'alias')
+
+
+def test_a_file_over_the_size_limit_is_refused_unparsed(tmp_path):
+    import time
+    from helicoid_sim.ros.params_file import MAX_FILE_BYTES
+    path = tmp_path / 'big.yaml'
+    line = '    qos_overrides./p.publisher.depth: 5\n'
+    path.write_text('helicoid_sim:\n  ros__parameters:\n' + line * (MAX_FILE_BYTES // len(line)))
+    start = time.perf_counter()
+    with pytest.raises(ParamsFileError) as excinfo:
+        load_params_file(str(path))
+    assert time.perf_counter() - start < 1.0
+    assert_one_line_error(excinfo, str(path), f'larger than {MAX_FILE_BYTES} bytes')
+
+
+@pytest.mark.parametrize('key, fqn, applies', [
+    ('helicoid_sim', '/helicoid_sim', True), ('/helicoid_sim', '/helicoid_sim', True),
+    ('/**', '/a/b/helicoid_sim', True), ('/**/helicoid_sim', '/a/helicoid_sim', True),
+    ('/*/helicoid_sim', '/a/helicoid_sim', True), ('/*/helicoid_sim', '/helicoid_sim', False),
+    ('helicoid_sim', '/a/helicoid_sim', False), ('/a/helicoid_sim', '/a/helicoid_sim', True),
+    ('helicoid-sim', '/helicoid_sim', False), ('/a/*', '/a/helicoid_sim', True),
+])
+def test_sections_match_the_full_node_name_as_in_rclcpp(key, fqn, applies):
+    from helicoid_sim.ros.params_file import section_matches
+    assert section_matches(key, fqn) is applies
+
+
+def test_a_namespace_section_holds_its_nodes_sections(tmp_path):
+    from helicoid_sim.ros.params_file import node_section_values
+    text = ('conveyor1:\n  helicoid_sim:\n    ros__parameters:\n      omega: 3.0\n'
+            '/**:\n  ros__parameters:\n    omega: 1.0\n    friction: 0.1\n')
+    path = write(tmp_path, text)
+    assert node_section_values(path, '/conveyor1/helicoid_sim') == {
+        'omega': (3.0, 4), 'friction': (0.1, 8)}
+    with pytest.raises(ParamsFileError) as excinfo:
+        node_section_values(write(tmp_path, text.split('/**')[0]), '/helicoid_sim')
+    assert_one_line_error(excinfo, "found 'conveyor1/helicoid_sim'")
+
+
+@pytest.mark.parametrize('name, value', [
+    ('qos_overrides./pose.publisher.reliability', 'best_effort'),
+    ('qos_overrides./pose.publisher.reliability', 'RELIABLE'),
+    ('qos_overrides./pose.publisher.history', 'keep_all'),
+    ('qos_overrides./pose.publisher.depth', 0),
+    ('qos_overrides./a/markers.publisher.durability', 'transient_local'),
+    ('qos_overrides./pose.subscription_7.deadline', 1000),
+])
+def test_good_qos_overrides(name, value):
+    assert parse_override(f'{name}:={value}') == (name, value)
+
+
+@pytest.mark.parametrize('text, words', [
+    ('qos_overrides./pose.publisher.reliability:=bogus', ['must be one of', 'best_effort']),
+    ('qos_overrides./pose.publisher.depth:=-1', ['depth must be an integer from 0']),
+    ('qos_overrides./pose.publisher.depth:=2.5', ['depth must be an integer']),
+    ('qos_overrides./pose.publisher.depth:=9999999999', ['depth must be an integer']),
+    ('qos_overrides./pose.publisher.speed:=1', ["unknown QoS policy 'speed'"]),
+    ('qos_overrides.x:=1', ['not a QoS override']),
+])
+def test_bad_qos_overrides_are_refused_where_read(text, words):
+    with pytest.raises(ParamsFileError) as excinfo:
+        parse_override(text)
+    assert_one_line_error(excinfo, *words)
