@@ -6,7 +6,9 @@ configures both.
 
 """
 
-from ..core.params import ParameterSpec
+import re
+
+from ..core.params import ParameterError, ParameterSpec
 
 ON_END_CHOICES = ('hold', 'restart')
 
@@ -57,3 +59,19 @@ STANDARD_ROS_PARAMETERS = {
 
 NODE_DEFAULTS = {spec.name: spec.default for spec in NODE_PARAMETERS}
 """The node parameters' defaults, by name."""
+
+_FRAME_ID = re.compile(r'[A-Za-z0-9_]+(/[A-Za-z0-9_]+)*')
+
+
+def check_frame_id(frame_id: str) -> None:
+    """
+    Raise ParameterError unless frame_id is a frame name tf2 and RViz take.
+
+    Name tokens of letters, digits and ``_`` joined by single ``/``, without the leading
+    ``/`` that tf2 strips (and warns about): an empty frame_id would send every message with
+    no frame, which RViz drops.
+
+    """
+    if not isinstance(frame_id, str) or _FRAME_ID.fullmatch(frame_id) is None:
+        raise ParameterError(f'frame_id must be a frame name (letters, digits and _, joined by '
+                             f"single '/', no leading '/'), got {frame_id!r}")

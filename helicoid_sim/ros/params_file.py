@@ -137,6 +137,12 @@ def parse_override(text: str) -> Tuple[str, Any]:
     ParamsFileError for a missing ``:=``, an unknown name or a malformed value.
 
     """
+    name, value = read_override(text)
+    return name, _checked(name, value, f'-p {text}')
+
+
+def read_override(text: str) -> Tuple[str, Any]:
+    """Return (name, value as rcl types it) of a ``name:=value``; the name is not checked."""
     name, sep, value_text = text.partition(':=')
     name = name.strip()
     where = f'-p {text}'
@@ -146,7 +152,7 @@ def parse_override(text: str) -> Tuple[str, Any]:
     if node is None or (isinstance(node, yaml.ScalarNode) and node.value == ''
                         and node.style is None):
         raise ParamsFileError(f'{where}: no value for {name}')
-    return name, _checked(name, _to_python(node, where), where)
+    return name, _to_python(node, where)
 
 
 def load_params_file(path: str, node_name: str = NODE_NAME) -> Dict[str, Any]:

@@ -26,30 +26,25 @@ physics itself.
 
 """
 
-import difflib
 import sys
 import threading
 import time
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Optional
 
-from helicoid_sim.core import (ParameterError, PARAMETERS, ParameterSpec, Params, Sample,
-                               Simulator)
-from helicoid_sim.core.params import checked
+from helicoid_sim.core import Params, Sample, Simulator
 from helicoid_sim.core.results import ERROR
 from helicoid_sim.core.stream import Cloud
 from helicoid_sim.ros.markers import Views
 from helicoid_sim.ros.messages import clock_message, pose_array_cdr, state_messages
-from helicoid_sim.ros.node_params import NODE_PARAMETERS, READ_ONLY
+from helicoid_sim.ros.node_parameters import (as_doubles, declare_parameters,
+                                              parameter_changes, StartupArgs, StartupError,
+                                              validation)
 from helicoid_sim.ros.realtime import RealTimeClock, Ticker
 from helicoid_sim.ros.spinning import spin_until_shutdown
 from helicoid_sim.ros.topics import LATCHED, message_class, TOPICS
 import numpy as np
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                ParameterType, SetParametersResult)
 import rclpy
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -60,10 +55,6 @@ from std_srvs.srv import SetBool, Trigger
 NODE_NAME = 'helicoid_sim'
 
 ERROR_PHASE = ERROR  # the core's phase name for a state that stopped being finite
-
-CORE_NAMES = frozenset(spec.name for spec in PARAMETERS)
-ALL_SPECS = {spec.name: spec for spec in PARAMETERS + NODE_PARAMETERS}
-DOUBLE_NAMES = frozenset(spec.name for spec in ALL_SPECS.values() if spec.type is float)
 
 
 def latched_qos() -> QoSProfile:
@@ -84,63 +75,20 @@ def state_qos() -> QoSProfile:
                       depth=10, durability=DurabilityPolicy.VOLATILE)
 
 
-_ROS_TYPES = {float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING,
-              bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER}
-
-
-RCLError = _rclpy.RCLError
-
-
-class StartupError(Exception):
-    """A parameter given at start-up that the node cannot run with."""
-
-
-def describe(spec: ParameterSpec) -> ParameterDescriptor:
-    """
-    Return the ROS parameter descriptor of one parameter spec.
-
-    The description carries the unit and says whether a change restarts the particle; the
-    range becomes a FloatingPointRange, which rclpy enforces, and choices are named in
-    ``additional_constraints``.
-
-    """
-    text = spec.description
-    if spec.unit:
-        text += f' [{spec.unit}]'
-    if spec.name in CORE_NAMES:
-        text += ('; applies at once, the particle carries on' if spec.live
-                 else '; a change restarts the particle from its start')
-    descriptor = ParameterDescriptor(name=spec.name, type=_ROS_TYPES[spec.type],
-                                     description=text, read_only=spec.name in READ_ONLY)
-    if spec.type is float and spec.low is not None and spec.high is not None:
-        descriptor.floating_point_range = [
-            FloatingPointRange(from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
-    if spec.type is int and spec.low is not None and spec.high is not None:
-        descriptor.integer_range = [
-            IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)]
-    if spec.choices:
-        descriptor.additional_constraints = 'one of: ' + ', '.join(spec.choices)
-    return descriptor
-
-
 class SimNode(Node):
     """
     The live helicoid simulation: a fixed-rate tick advances the core and publishes.
 
     Parameters are declared from the core's table (``helicoid_sim.core.PARAMETERS``) and
-    ``NODE_PARAMETERS``; changes are validated as a whole by the core (``Params.with_values``)
-    and refused, with the core's reason, when it raises ``ParameterError``.
+    ``NODE_PARAMETERS``, and changes checked as a whole, by node_parameters.py; a refused
+    change names the reason (the core's ``ParameterError``).
 
     """
 
-    def __init__(self, **kwargs):
+    def __init__(self, startup: Optional[StartupArgs] = None, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
-        values = self._declare_all()
-        try:
-            self._params = Params.from_flat({n: values[n] for n in CORE_NAMES})
-        except ParameterError as err:
-            raise StartupError(str(err)) from None
-        self._warn_unknown_overrides()
+        self._params, values = declare_parameters(self)
+        (startup or StartupArgs()).check(self)
 
         self._frame_id = values['frame_id']
         self._on_end = values['on_end']
@@ -168,7 +116,7 @@ class SimNode(Node):
         self.create_service(Trigger, 'reset', self._on_reset)
         self.create_service(SetBool, 'pause', self._on_pause)
 
-        self.add_pre_set_parameters_callback(self._pre_set)
+        self.add_pre_set_parameters_callback(as_doubles)
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
 
@@ -205,86 +153,17 @@ class SimNode(Node):
 
     # Parameters ----------------------------------------------------------------------------
 
-    def _declare_all(self) -> Dict[str, object]:
-        """Declare every parameter and return the start-up values, ints made floats."""
-        values = {}
-        for spec in PARAMETERS + NODE_PARAMETERS:
-            values[spec.name] = self._declare(spec)
-        for spec in NODE_PARAMETERS:
-            if spec.choices and values[spec.name] not in spec.choices:
-                raise StartupError(f'{spec.name} must be one of {", ".join(spec.choices)}, '
-                                   f'got {values[spec.name]!r}')
-        return values
-
-    def _declare(self, spec: ParameterSpec):
-        """
-        Declare one parameter; accept an integer override (``-p omega:=20``) for a double.
-
-        rclpy raises InvalidParameterTypeException when an override's type differs from the
-        declared one, before any callback runs: then read the override through a dynamically
-        typed declaration, convert and check it, and declare the typed parameter with it.
-
-        """
-        try:
-            return self.declare_parameter(spec.name, spec.default, describe(spec)).value
-        except (InvalidParameterTypeException, InvalidParameterValueException):
-            pass
-        raw = self.declare_parameter(
-            spec.name, None, ParameterDescriptor(dynamic_typing=True)).value
-        self.undeclare_parameter(spec.name)
-        value = startup_value(spec, raw)
-        return self.declare_parameter(spec.name, value, describe(spec),
-                                      ignore_override=True).value
-
-    def _warn_unknown_overrides(self) -> None:
-        """Warn about overrides naming no parameter of this node (rclpy ignores them)."""
-        overrides = getattr(self, '_parameter_overrides', {}) or {}
-        for name in sorted(overrides):
-            if self.has_parameter(name) or name.startswith('qos_overrides.'):
-                continue
-            close = difflib.get_close_matches(name, list(ALL_SPECS), n=1)
-            hint = f' (did you mean {close[0]}?)' if close else ''
-            self.get_logger().warning(f'ignoring unknown parameter {name!r}{hint}')
-
-    def _pre_set(self, parameters: List[Parameter]) -> List[Parameter]:
-        """Turn an INTEGER given for a DOUBLE parameter into a DOUBLE (``param set omega 20``)."""
-        out = []
-        for p in parameters:
-            if p.name in DOUBLE_NAMES and p.type_ == Parameter.Type.INTEGER:
-                p = Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
-            out.append(p)
-        return out
-
-    def _changes(self, parameters: List[Parameter]) -> Tuple[Optional[Params], Dict]:
-        """
-        Check a set of changes as a whole; return the new core Params (or None) and node values.
-
-        Raises ParameterError, whose message names the problem, when a change is refused.
-
-        """
-        core, node = {}, {}
-        for p in parameters:
-            if p.name in CORE_NAMES:
-                core[p.name] = p.value
-            elif p.name in ALL_SPECS:
-                node[p.name] = p.value
-        for name, value in node.items():
-            checked(ALL_SPECS[name], value)
-        return (self._params.with_values(**core) if core else None), node
-
-    def _validate(self, parameters: List[Parameter]) -> SetParametersResult:
+    def _validate(self, parameters: List[Parameter]):
         """Accept or refuse a set of changes, without side effects (on-set callback)."""
-        try:
-            self._changes(parameters)
-        except ParameterError as err:
-            self.get_logger().warning(f'refused: {err}')
-            return SetParametersResult(successful=False, reason=str(err))
-        return SetParametersResult(successful=True)
+        result = validation(self._params, parameters)
+        if not result.successful:
+            self.get_logger().warning(f'refused: {result.reason}')
+        return result
 
     def _apply(self, parameters: List[Parameter]) -> None:
         """Apply accepted changes to the clock and the simulator (post-set callback)."""
         with self._lock:
-            self._apply_locked(*self._changes(parameters))
+            self._apply_locked(*parameter_changes(self._params, parameters))
 
     def _apply_locked(self, new_params: Optional[Params], node: Dict) -> None:
         if 'real_time_factor' in node:
@@ -474,25 +353,21 @@ class SimNode(Node):
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
 
 
-def startup_value(spec: ParameterSpec, raw):
-    """Return a start-up value converted to its type (int -> float), or raise StartupError."""
-    try:
-        return checked(spec, raw)
-    except ParameterError as err:
-        raise StartupError(str(err)) from None
-
-
 def main(args=None) -> int:
     """Run the node until Ctrl-C or SIGTERM; exit 0 then, 2 for bad start-up parameters."""
     try:
+        startup = StartupArgs(sys.argv if args is None else args)
         rclpy.init(args=args)
-    except RCLError as err:  # an unreadable --params-file, a malformed --ros-args
+    except StartupError as err:  # a params file or -p the CLI refuses too
+        print(f'sim_node: cannot start: {err}', file=sys.stderr)
+        return 2
+    except RuntimeError as err:  # rclpy's RCLError: an unreadable file, bad --ros-args
         print(f'sim_node: cannot start: {str(err).splitlines()[0]}', file=sys.stderr)
         return 2
     node = None
     status = 0
     try:
-        node = SimNode()
+        node = SimNode(startup)
         node.start_ticking()
         spin_until_shutdown(node)
     except (KeyboardInterrupt, ExternalShutdownException):  # during construction

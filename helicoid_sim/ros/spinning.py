@@ -10,7 +10,6 @@ which is a shutdown too, not an error.
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.impl.implementation_singleton import rclpy_implementation
 
 SLICE = 0.1  # seconds per spin_once: the longest a shutdown can go unnoticed
 
@@ -24,7 +23,7 @@ def spin_until_shutdown(node) -> None:
             executor.spin_once(timeout_sec=SLICE)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except rclpy_implementation.RCLError:
+    except RuntimeError:  # rclpy's RCLError, not public API, is a RuntimeError
         if rclpy.ok():  # not the shutdown race: a real failure
             raise
     finally:

@@ -37,6 +37,11 @@ def nodes(env, tmp_path_factory):
     tmp = tmp_path_factory.mktemp('startup')
     int_file = tmp / 'ints.yaml'
     int_file.write_text(INT_PARAMS)
+
+    def for_any_namespace(name):  # config/NAME with /** for its helicoid_sim key
+        path = tmp / name
+        path.write_text(yaml.safe_dump({'/**': {'ros__parameters': config(name)}}))
+        return str(path)
     exe = harness.find_executable(env)
     common = ['-p', 'publish_clock:=false']
     specs = {
@@ -50,11 +55,11 @@ def nodes(env, tmp_path_factory):
                     '-r', '__ns:=/int_arg'],
         # -p with a double; on_end restart on the paper's closed blade, lifting at the casing
         # to a discharge at 0.05 m.
-        'restart': ['--params-file', 'config/closed.yaml', '-p', 'omega:=20.0',
+        'restart': ['--params-file', for_any_namespace('closed.yaml'), '-p', 'omega:=20.0',
                     '-p', 'conveyor_height:=0.05', '-p', 'on_end:=restart',
                     '-r', '__ns:=/restart'],
         # end_time with on_end restart: a run of 0.2 s, again and again.
-        'loop': ['--params-file', 'config/unbounded.yaml', '-p', 'end_time:=0.2',
+        'loop': ['--params-file', for_any_namespace('unbounded.yaml'), '-p', 'end_time:=0.2',
                  '-p', 'on_end:=restart', '-r', '__ns:=/loop'],
         # A value the model cannot use: the node must not start.
         'bad': ['-p', 'inner_radius:=0.2', '-r', '__ns:=/bad'],
