@@ -70,6 +70,10 @@ class Simulator:
         """Every event so far, in order."""
         return tuple(self._events)
 
+    def drop_events(self) -> None:
+        """Forget the events so far (a caller that has handled them: the node, run after run)."""
+        self._events.clear()
+
     def sample(self) -> Sample:
         """Return the state at the current time."""
         return self.advance_to(self._t)

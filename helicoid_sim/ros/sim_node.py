@@ -97,9 +97,9 @@ class SimNode(Node):
         # Grains 1 .. particles - 1 of the cloud (particle 0 is self._sim): see cloud.py.
         self._cloud = Cloud(self._params, values['particles'] - 1)
         self._cloud_positions = None
-        self._n_events = 0
-        self._last_good: Optional[Sample] = None
-        self._error = False
+        # Why the run stopped for good until a reset: the core raised, or a restart failed.
+        self._failure: Optional[str] = None
+        self._last_event = None  # the last event logged (the one that ended a run)
         self._last_ns = 0
         self._published = False  # whether a state went out at _last_ns
         self._changed = False  # whether a change made a new state since
@@ -181,7 +181,7 @@ class SimNode(Node):
         self._restart_cloud()
         self._changed = True
         if restarted:
-            self._clear_error()
+            self._clear_failure()
             self._views.restart()
             self.get_logger().info(
                 f'{changed}: the blade or the start changed, the particle restarts from its '
@@ -213,7 +213,7 @@ class SimNode(Node):
         with self._lock:
             self._sim.reset()
             self._restart_cloud()
-            self._clear_error()
+            self._clear_failure()
             self._views.restart()
             self._changed = True
         response.success = True
@@ -276,54 +276,82 @@ class SimNode(Node):
         self._last_ns = t_ns
         self._publish(t_ns, sample)
         self._published, self._changed = True, False
-        if self._sim.finished and not self._error and self._on_end == 'restart':
-            ended = self._sim.events[-1] if self._sim.events else None
-            when = f' at t = {ended.t:.6f} s' if ended is not None else ''
-            self._sim.reset()
-            self.get_logger().info(
-                f'run ended ({sample.phase}{when}); on_end restart: the particle restarts from '
-                f'its start at t = {t_ns / 1e9:.9f} s')
-            self._n_events = len(self._sim.events)
-            self._views.restart()
-            self._changed = True
+        if self._sim.finished and self._failure is None and self._on_end == 'restart':
+            self._restart_at_end(sample, t_ns)
+
+    def _restart_at_end(self, sample: Sample, t_ns: int) -> None:
+        """
+        Start the particle again after a terminal event (on_end restart), unless that fails.
+
+        A run that failed (phase error: the core's integration or its state broke down) is
+        not restarted; nor, once, a restart whose new run ends where it starts: either would
+        fail again on every tick. The run then stays ended, logged once at ERROR.
+
+        """
+        ended = self._last_event
+        when = f' at t = {ended.t:.6f} s' if ended is not None else ''
+        if sample.phase == ERROR_PHASE:
+            reason = ended.detail if ended is not None and ended.detail else 'the run failed'
+            self._fail(f'run ended in {ERROR_PHASE}{when} ({reason}); on_end restart is not '
+                       'tried after a failure')
+            return
+        self._sim.reset()
+        self._sim.drop_events()  # the restart is logged here
+        self._views.restart()
+        self._changed = True
+        if self._sim.finished:
+            self._fail(f'on_end restart failed: the new run ended at its start '
+                       f'({self._sim.phase}); not restarting again')
+            return
+        self.get_logger().info(
+            f'run ended ({sample.phase}{when}); on_end restart: the particle restarts from '
+            f'its start at t = {t_ns / 1e9:.9f} s')
+
+    def _fail(self, reason: str) -> None:
+        """End the run for good until a reset or a parameter change: logged once, at ERROR."""
+        self._failure = reason
+        self.get_logger().error(f'{reason}; call reset or change a parameter to restart')
 
     def _advance(self, t: float) -> Optional[Sample]:
-        """Advance the core to t (s); return the state to publish (last good one on error)."""
-        if self._error:
-            return self._last_good
+        """
+        Advance the core to t (s); return the state to publish, or None after a failure.
+
+        The core holds its last good state itself (phase error) when its integration fails
+        or its state stops being finite; should it raise instead, the run ends here, and only
+        the phase (error) is published until a reset.
+
+        """
+        if self._failure is not None:  # a held end (the core's), or nothing if it raised
+            return self._sim.advance_to(t) if self._sim.finished else None
         try:
             sample = self._sim.advance_to(t)
-            problem = None if sample.is_finite() else 'the state stopped being finite'
         except Exception as err:  # noqa: B902 -- the core failed: report it, keep the node up
-            sample, problem = None, f'the simulator failed: {type(err).__name__}: {err}'
-        if problem is not None:
-            self._error = True
-            self.get_logger().error(
-                f'{problem} at t = {t:.6f} s; holding the last good state, phase '
-                f'{ERROR_PHASE!r} (call reset or change a blade parameter to restart)')
-            return self._last_good
+            self._fail(f'the simulator failed at t = {t:.6f} s: {type(err).__name__}: {err}')
+            return None
         self._log_events()
-        self._last_good = sample
         return sample
 
     def _log_events(self) -> None:
-        events = self._sim.events
-        if len(events) < self._n_events:  # the simulator started a new list (reset)
-            self._n_events = 0
-        for event in events[self._n_events:]:
+        """Log the core's new events (a failure at ERROR) and let the core forget them."""
+        for event in self._sim.events:
             detail = f': {event.detail}' if event.detail else ''
-            self.get_logger().info(f'{event.type} at t = {event.t:.6f} s{detail}')
-        self._n_events = len(events)
+            log = self.get_logger().error if event.type == ERROR_PHASE else \
+                self.get_logger().info
+            log(f'{event.type} at t = {event.t:.6f} s{detail}')
+            self._last_event = event
+        # Nothing grows with restarts: the events, once logged, are not kept.
+        self._sim.drop_events()
 
-    def _clear_error(self) -> None:
-        self._error = False
-        self._n_events = len(self._sim.events)  # we log restarts ourselves
+    def _clear_failure(self) -> None:
+        """Forget a failure and the events of a restart (a reset or a new start logs itself)."""
+        self._failure = None
+        self._sim.drop_events()
 
     def _publish(self, t_ns: int, sample: Optional[Sample]) -> None:
         """Publish /clock, then every state topic and the views due, stamped t_ns."""
         if self._pub_clock is not None:
             self._pub_clock.publish(clock_message(t_ns))
-        phase = ERROR_PHASE if self._error else None
+        phase = ERROR_PHASE if sample is None else None
         messages = state_messages(sample, t_ns, self._frame_id, phase)
         messages.update(self._views.messages(t_ns, self._params, self._sim.blade_angle, sample,
                                              messages.get('pose'), self._frame_id, phase))

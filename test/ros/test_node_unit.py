@@ -6,9 +6,11 @@ NaN or Inf, holds the last good state and reports phase ``error`` until a reset.
 
 """
 
+from dataclasses import replace
 import math
 
 from helicoid_sim.core import PARAMETERS, Params, Sample
+from helicoid_sim.core.results import Event
 from helicoid_sim.ros.realtime import RealTimeClock, Ticker
 import node_harness as harness
 import pytest
@@ -122,32 +124,51 @@ class Recorder:
 
 
 class FailingSimulator:
-    """The Simulator API; its state turns NaN (or it raises) after ``good_steps`` advances."""
+    """
+    The Simulator API; after ``good_steps`` advances it fails as ``failure`` says.
+
+    ``error``: as the core does, it holds its last good state with phase error, finished,
+    and an error event; ``raise``: it raises (which the core should not). ``ends``, per run
+    (the first, then every restart), the advances after which the run ends discharged.
+
+    """
 
     good_steps = 3
-    failure = 'nan'
+    failure = 'error'
+    ends = ()
 
     def __init__(self, params: Params):
         self.params = params
         self.t = 0.0
         self.steps = 0
-        self.events = ()
+        self.runs = 0
+        self.events = []
         self.finished = False
         self.phase = 'sliding'
         self.blade_angle = 0.0
 
-    def sample(self) -> Sample:
-        bad = self.steps > self.good_steps
-        x = math.nan if bad else 0.03 + self.t
-        return Sample(self.t, 'sliding', x, 0.0, self.t, 1.0, 0.0, math.inf if bad else 1.0,
+    def sample(self, phase='sliding') -> Sample:
+        return Sample(self.t, phase, 0.03 + self.t, 0.0, self.t, 1.0, 0.0, 1.0,
                       0.0, 0.0, 0.0, 0.0, 0.03, self.t, 9.81, 1.0, 0.0, (0.0, 0.0, 0.0, 1.0))
 
     def advance_to(self, t: float) -> Sample:
+        if self.finished:
+            self.t = t
+            return replace(self.held, t=t)
         self.steps += 1
-        self.t = t
         if self.steps > self.good_steps and self.failure == 'raise':
             raise RuntimeError('step size underflow')
-        return self.sample()
+        self.t = t
+        end = self.ends[self.runs] if self.runs < len(self.ends) else None
+        if self.steps > self.good_steps or (end is not None and self.steps > end):
+            phase = 'discharged' if end is not None and self.steps > end else 'error'
+            self.held = replace(self.last, phase=phase)
+            self.finished, self.phase = True, phase
+            self.events.append(Event(phase, t, self.held, 'step size underflow'
+                                     if phase == 'error' else ''))
+            return self.held
+        self.last = self.sample()
+        return self.last
 
     def set_params(self, params: Params) -> bool:
         restarted = self.params.needs_restart(params)
@@ -155,7 +176,39 @@ class FailingSimulator:
         return restarted
 
     def reset(self) -> None:
-        self.steps = 0
+        self.steps, self.finished, self.phase = 0, False, 'sliding'
+        self.runs += 1
+        self.events.append(Event('restart', self.t, self.sample(), 'reset'))
+        if self.runs < len(self.ends) and self.ends[self.runs] == 0:  # ends where it starts
+            self.held = self.last = self.sample('in_hole')
+            self.finished, self.phase = True, 'in_hole'
+            self.events.append(Event('in_hole', self.t, self.held, ''))
+
+    def drop_events(self) -> None:
+        self.events.clear()
+
+
+class Discard:
+    """Stands in for a publisher: counts what is published and keeps nothing."""
+
+    count = 0
+
+    def publish(self, msg):
+        self.count += 1
+
+
+class Logger:
+    """Stands in for the node's logger: keeps (level, message), or only counts the messages."""
+
+    def __init__(self, keep=True):
+        self.lines, self.keep, self.count = [], keep, 0
+
+    def __getattr__(self, level):
+        def log(message, **kwargs):
+            self.count += 1
+            if self.keep:
+                self.lines.append((level, message))
+        return log
 
 
 @pytest.fixture(scope='module')
@@ -193,11 +246,13 @@ def published_numbers(node):
             yield from harness.message_numbers(msg)
 
 
-@pytest.mark.parametrize('failure', ['nan', 'raise'])
+@pytest.mark.parametrize('failure', ['error', 'raise'])
 def test_a_failing_core_never_reaches_a_topic(context, monkeypatch, failure):
     from std_srvs.srv import Trigger
     monkeypatch.setattr(FailingSimulator, 'failure', failure)
     node = make_node(context, monkeypatch, simulator=FailingSimulator)
+    logger = Logger()
+    node.get_logger = lambda: logger
     try:
         for _ in range(8):
             node._on_tick()
@@ -205,14 +260,91 @@ def test_a_failing_core_never_reaches_a_topic(context, monkeypatch, failure):
         assert phases == ['sliding'] * 3 + ['error'] * 5
         assert all(math.isfinite(v) for v in published_numbers(node))
         poses = node.recorders['pose'].messages
-        held = poses[2].pose.position.x
-        assert [p.pose.position.x for p in poses[3:]] == [held] * 5
+        if failure == 'error':  # the core holds its last good state: it is published
+            held = poses[2].pose.position.x
+            assert [p.pose.position.x for p in poses[3:]] == [held] * 5
+        else:  # the core raised: no state to publish, only the phase
+            assert len(poses) == 3
         stamps = [harness.stamp_ns(p.header.stamp) for p in poses]
         assert stamps == sorted(stamps)  # time goes on while the state is held
+        errors = [message for level, message in logger.lines if level == 'error']
+        assert len(errors) == 1 and 'step size underflow' in errors[0], logger.lines
 
         node._on_reset(Trigger.Request(), Trigger.Response())
         node._on_tick()
         assert node.recorders['phase'].messages[-1].data == 'sliding'
+    finally:
+        node.destroy_node()
+
+
+@pytest.mark.parametrize('ends', [(2,), (2, 0)])
+def test_a_failed_restart_ends_the_run_once_in_error(context, monkeypatch, ends):
+    # on_end restart: the first run ends (discharged) after 2 advances; the restarted one
+    # fails (phase error, the core's integration) after 3, or ends at once where it starts.
+    # Either would fail again on every tick: the run ends once, logged at ERROR, no loop.
+    from rclpy.parameter import Parameter
+    monkeypatch.setattr(FailingSimulator, 'ends', ends)
+    node = make_node(context, monkeypatch, [Parameter('on_end', value='restart')],
+                     simulator=FailingSimulator)
+    logger = Logger()
+    node.get_logger = lambda: logger
+    try:
+        for _ in range(100):
+            node._on_tick()
+        assert node._sim.runs == 1  # one restart, never another
+        phases = [m.data for m in node.recorders['phase'].messages]
+        assert phases[:3] == ['sliding', 'sliding', 'discharged']
+        assert phases[-1] == ('error' if ends == (2,) else 'in_hole')
+        assert len(set(phases[-90:])) == 1
+        errors = [message for level, message in logger.lines if level == 'error']
+        assert 1 <= len(errors) <= 2 and len(logger.lines) <= 6, logger.lines
+        assert 'call reset' in errors[-1]
+    finally:
+        node.destroy_node()
+
+
+def test_memory_stays_flat_over_1000_restarts(context, monkeypatch):
+    # The real core, ending every 10 us (end_time) and restarted (on_end restart) at every
+    # tick, on a clock of the test's own: what 1,000 more restarts leave allocated (the
+    # event list kept across restarts grew by about 4 KB a restart).
+    import gc
+    import tracemalloc
+    from rclpy.parameter import Parameter
+    from helicoid_sim.ros import sim_node
+
+    class Clock:
+        now = 0
+
+        @classmethod
+        def monotonic_ns(cls):
+            cls.now += 20_000  # 20 us of simulated time a tick: a run and a restart
+            return cls.now
+
+    monkeypatch.setattr(sim_node, 'time', Clock)
+    node = make_node(context, monkeypatch, [Parameter('on_end', value='restart'),
+                                            Parameter('end_time', value=1e-5),
+                                            Parameter('casing', value=False)])
+    logger = Logger(keep=False)
+    node.get_logger = lambda: logger
+    for name in node._pubs:  # publish to nothing: the test's recorders would keep it all
+        node._pubs[name] = node._pub_clock = Discard()
+    resets = []
+    reset = node._sim.reset
+    monkeypatch.setattr(node._sim, 'reset', lambda: resets.append(1) or reset())
+    try:
+        for _ in range(200):  # warm up: caches, the path filling to path_length
+            node._on_tick()
+        tracemalloc.start()
+        gc.collect()
+        before = tracemalloc.take_snapshot()
+        for _ in range(1000):
+            node._on_tick()
+        gc.collect()
+        after = tracemalloc.take_snapshot()
+        tracemalloc.stop()
+        assert len(resets) >= 1199  # a restart at every tick but the first
+        grown = sum(stat.size_diff for stat in after.compare_to(before, 'filename'))
+        assert grown < 20_000, [str(s) for s in after.compare_to(before, 'lineno')[:5]]
     finally:
         node.destroy_node()
 
