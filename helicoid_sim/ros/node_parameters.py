@@ -14,7 +14,8 @@ them into ROS parameters of a node and back:
 - ``StartupArgs`` reads what the command line gives the node (``--params-file``, ``-p``)
   with the one params-file reader (params_file.py) before rcl parses it, so that a file the
   CLI refuses (too large, anchors or aliases, a bad ``qos_overrides.*`` value, no section for
-  the node) is refused by the node too, and names no parameter of the node are warned about.
+  the node) is refused by the node too, and names that are no parameter of the node are
+  warned about.
 
 """
 
@@ -25,8 +26,7 @@ from helicoid_sim.core import ParameterError, PARAMETERS, ParameterSpec, Params
 from helicoid_sim.core.params import checked
 from helicoid_sim.ros.node_params import check_frame_id, NODE_PARAMETERS, READ_ONLY
 from helicoid_sim.ros.params_file import (check_qos_override, node_section_values,
-                                          ParamsFileError, QOS_PREFIX, read_override,
-                                          read_sections)
+                                          ParamsFileError, QOS_PREFIX, read_override)
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
@@ -164,46 +164,60 @@ class StartupArgs:
     """
     The parameters the command line gives the node: its ``--params-file``s and ``-p``s.
 
-    ``StartupArgs(argv)`` reads them from the ROS arguments of argv with params_file.py's
-    reader, before ``rclpy.init`` hands them to rcl (which would take minutes over a 100 MB
-    file), and raises StartupError for a file or value the CLI refuses too. ``check(node)``
-    then, once the node's name is known, refuses a file with no section for it and warns
-    about names that are no parameter of the node.
+    ``StartupArgs(argv, node_name)`` reads them from the ROS arguments of argv with
+    params_file.py's reader, before ``rclpy.init`` hands them to rcl (which would take
+    minutes over a 100 MB file, and starts a node silently on defaults when no section of a
+    file is for it), and raises StartupError for what the CLI refuses too: a file too large,
+    with anchors or aliases, with no section for the node's full name (``-r __ns:=``,
+    ``-r __node:=`` applied), or a bad ``qos_overrides.*`` value. ``warn_unknown(node)``
+    then warns about names that are no parameter of the node.
 
     """
 
-    def __init__(self, argv: Sequence[str] = ()):
-        self.files, self.overrides = [], []
+    def __init__(self, argv: Sequence[str] = (), node_name: str = ''):
+        self.names = []
+        arguments = list(_ros_arguments(argv))
+        fqn = _node_fqn(node_name, [value for flag, value in arguments if flag == '-r'])
         try:
-            for flag, value in _ros_arguments(argv):
+            for flag, value in arguments:
                 if flag == '--params-file':
-                    read_sections(value)  # the size, anchors, aliases and shape
-                    self.files.append(value)
+                    self._read_file(value, fqn)
                 elif flag == '-p':
                     name, raw = read_override(value)
                     if name.startswith(QOS_PREFIX):
                         _check_qos(name, raw, f'-p {value}')
-                    self.overrides.append(name)
+                    self.names.append(name)
         except ParamsFileError as err:
             raise StartupError(str(err)) from None
 
-    def check(self, node) -> None:
-        """Refuse a file with no section for node; warn about unknown parameter names."""
-        fqn = node.get_fully_qualified_name()
-        names = list(self.overrides)
-        try:
-            for path in self.files:
-                for name, (value, line) in node_section_values(path, fqn).items():
-                    names.append(name)
-                    if name.startswith(QOS_PREFIX):
-                        _check_qos(name, value, f'{path}: line {line}')
-        except ParamsFileError as err:
-            raise StartupError(str(err)) from None
-        for name in dict.fromkeys(names):
+    def _read_file(self, path: str, fqn: str) -> None:
+        for name, (value, line) in node_section_values(path, fqn).items():
+            if name.startswith(QOS_PREFIX):
+                _check_qos(name, value, f'{path}: line {line}')
+            self.names.append(name)
+
+    def warn_unknown(self, node) -> None:
+        """Warn about the names given that are no parameter of node (rclpy ignores them)."""
+        for name in dict.fromkeys(self.names):
             if not node.has_parameter(name) and not name.startswith(QOS_PREFIX):
                 close = difflib.get_close_matches(name, list(ALL_SPECS), n=1)
                 hint = f' (did you mean {close[0]}?)' if close else ''
                 node.get_logger().warning(f'ignoring unknown parameter {name!r}{hint}')
+
+
+def _node_fqn(node_name: str, remaps: Sequence[str]) -> str:
+    """Return the node's fully qualified name after the ``__node`` and ``__ns`` remaps."""
+    namespace = ''
+    for rule in remaps:
+        head, _, replacement = rule.partition(':=')
+        target, _, source = head.rpartition(':')
+        if target and target != node_name:
+            continue  # a rule for another node (``other:__node:=x``)
+        if source == '__node':
+            node_name = replacement
+        elif source == '__ns':
+            namespace = replacement.rstrip('/')
+    return f'{namespace}/{node_name}'
 
 
 def _check_qos(name: str, value: Any, where: str) -> None:
@@ -215,11 +229,11 @@ def _check_qos(name: str, value: Any, where: str) -> None:
 
 def _ros_arguments(argv: Sequence[str]) -> Iterable[Tuple[str, str]]:
     """
-    Yield (flag, value) of the ``--params-file`` and ``-p`` arguments in argv's ROS arguments.
+    Yield (flag, value) of the ``--params-file``, ``-p``, ``-r`` of argv's ROS arguments.
 
     rclpy has no public reader of its own arguments, and rcl reads them only inside
     ``rclpy.init``: the one place that reads them itself, as rcl's arguments.c does (after
-    ``--ros-args``, up to ``--`` or the next ``--ros-args``; ``-p`` or ``--param``).
+    ``--ros-args``, up to ``--``; ``-p`` or ``--param``, ``-r`` or ``--remap``).
 
     """
     in_ros = False
@@ -234,3 +248,5 @@ def _ros_arguments(argv: Sequence[str]) -> Iterable[Tuple[str, str]]:
                 yield '--params-file', args[i + 1]
             elif arg in ('-p', '--param'):
                 yield '-p', args[i + 1]
+            elif arg in ('-r', '--remap'):
+                yield '-r', args[i + 1]

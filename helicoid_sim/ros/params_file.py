@@ -35,7 +35,7 @@ from typing import Any, Dict, Iterable, List, Mapping, Optional, Tuple
 
 import yaml
 
-from .node_params import NODE_PARAMETERS, STANDARD_ROS_PARAMETERS
+from .node_params import check_frame_id, NODE_PARAMETERS, STANDARD_ROS_PARAMETERS
 from ..core.params import coerce, ParameterError, SPECS
 
 NODE_NAME = 'helicoid_sim'
@@ -316,6 +316,8 @@ def _checked(name: str, value: Any, where: str) -> Any:
     try:
         if name.startswith(QOS_PREFIX):
             check_qos_override(name, value)
+        elif name == 'frame_id':
+            check_frame_id(value)
         return value if is_node_only(name) else coerce(name, value)
     except ParameterError as error:
         raise ParamsFileError(f'{where}: {error}') from None

@@ -88,7 +88,7 @@ class SimNode(Node):
     def __init__(self, startup: Optional[StartupArgs] = None, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         self._params, values = declare_parameters(self)
-        (startup or StartupArgs()).check(self)
+        (startup or StartupArgs()).warn_unknown(self)
 
         self._frame_id = values['frame_id']
         self._on_end = values['on_end']
@@ -384,7 +384,7 @@ class SimNode(Node):
 def main(args=None) -> int:
     """Run the node until Ctrl-C or SIGTERM; exit 0 then, 2 for bad start-up parameters."""
     try:
-        startup = StartupArgs(sys.argv if args is None else args)
+        startup = StartupArgs(sys.argv if args is None else args, NODE_NAME)
         rclpy.init(args=args)
     except StartupError as err:  # a params file or -p the CLI refuses too
         print(f'sim_node: cannot start: {err}', file=sys.stderr)

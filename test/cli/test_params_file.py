@@ -350,6 +350,8 @@ def test_good_qos_overrides(name, value):
     ('qos_overrides./pose.publisher.depth:=9999999999', ['depth must be an integer']),
     ('qos_overrides./pose.publisher.speed:=1', ["unknown QoS policy 'speed'"]),
     ('qos_overrides.x:=1', ['not a QoS override']),
+    ("frame_id:=''", ['frame_id must be a frame name']),
+    ('frame_id:=a//b', ['frame_id must be a frame name']),
 ])
 def test_bad_qos_overrides_are_refused_where_read(text, words):
     with pytest.raises(ParamsFileError) as excinfo:

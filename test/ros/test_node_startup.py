@@ -184,3 +184,42 @@ def test_an_unreadable_params_file_exits_2_in_one_line(env, tmp_path):
     assert result.returncode == 2
     assert 'Traceback' not in result.stderr
     assert 'sim_node: cannot start: ' in result.stderr and 'no.yaml' in result.stderr
+
+
+def test_start_up_input_the_cli_refuses_is_refused_by_the_node_in_one_line(env, tmp_path):
+    # Each exits 2 with one line naming the problem, before any topic: a file with no
+    # section for the node (a typo), the alias bomb, a bad QoS override, an empty frame.
+    import sys
+    sys.path.insert(0, str(harness.REPO / 'test' / 'cli'))
+    from test_params_file import alias_bomb
+    typo = tmp_path / 'typo.yaml'
+    typo.write_text('helicoid_simm:\n  ros__parameters:\n    omega: 2.0\n')
+    bomb = tmp_path / 'bomb.yaml'
+    bomb.write_text(alias_bomb())
+    qos = tmp_path / 'qos.yaml'
+    qos.write_text('/**:\n  ros__parameters:\n    qos_overrides:\n      /pose:\n'
+                   '        publisher:\n          depth: -1\n')
+    cases = {
+        'typo': (['--params-file', str(typo)],
+                 ["no section for /helicoid_sim (found 'helicoid_simm')"]),
+        'namespaced': (['--params-file', 'config/closed.yaml', '-r', '__ns:=/a'],
+                       ["no section for /a/helicoid_sim (found 'helicoid_sim')"]),
+        'bomb': (['--params-file', str(bomb)], ['may not use anchors or aliases']),
+        'qos_file': (['--params-file', str(qos)],
+                     ['qos.yaml: line 6', 'depth must be an integer from 0']),
+        'qos_arg': (['-p', 'qos_overrides./pose.publisher.reliability:=bogus'],
+                    ['reliability must be one of']),
+        'frame': (['-p', 'frame_id:=""'], ['frame_id must be a frame name']),
+        'frame_slash': (['-p', 'frame_id:=/world'], ['frame_id must be a frame name']),
+    }
+    exe = harness.find_executable(env)
+    started = {name: subprocess.Popen([exe, '--ros-args', *args], env=env, text=True,
+                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+               for name, (args, _) in cases.items()}
+    for name, process in started.items():
+        out, err = process.communicate(timeout=60)
+        assert process.returncode == 2, (name, err)
+        lines = [line for line in err.splitlines() if line.strip()]
+        assert len(lines) == 1 and 'cannot start' in lines[0], (name, err)
+        for words in cases[name][1]:
+            assert words in lines[0], (name, lines[0])
