@@ -29,7 +29,8 @@ import sys
 from .common import Formatter, Parser, PROG, RunError, Terminated, UsageError
 
 # The subcommands, in the order --help lists them: module names in this package.
-COMMANDS = ('simulate', 'sweep', 'steady', 'plot', 'figures', 'report', 'params')
+COMMANDS = ('simulate', 'sweep', 'steady', 'plot', 'figures', 'report', 'params',
+            'bag_repair')
 
 
 def _modules():

@@ -71,7 +71,10 @@ class BagWriter:
     ``{'/pose': ('geometry_msgs/msg/PoseStamped', 'state')}``. ``write`` takes CDR bytes (from
     ``rclpy.serialization.serialize_message`` or a raw subscription) and a timestamp in ns;
     ``close`` finalizes metadata.yaml. A message is on disk when ``write`` returns... once
-    the MCAP chunk holding it is flushed, at the latest at ``close``.
+    the MCAP chunk holding it is flushed, at the latest at ``close``. When the disk is full
+    (``write`` or the close raised OSError), ``close`` keeps what reached the disk instead:
+    the MCAP cut after its last whole record, and metadata.yaml for it (bag_repair.py);
+    ``salvage`` then says what was kept, and ``write_error`` why.
 
     """
 
@@ -80,6 +83,7 @@ class BagWriter:
         from rosbags.typesys import get_typestore, Stores
         self.path = pathlib.Path(path)
         self.counts = dict.fromkeys(topics, 0)
+        self.salvage = self.write_error = None
         typestore = get_typestore(Stores.ROS2_JAZZY)
         self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         self._writer.open()
@@ -98,10 +102,31 @@ class BagWriter:
         self.counts[topic] += 1
 
     def close(self) -> None:
-        """Finish the MCAP file and write metadata.yaml."""
-        if self._writer is not None:
-            writer, self._writer = self._writer, None
+        """
+        Finish the MCAP file and write metadata.yaml, or keep what is on disk (see above).
+
+        Raises BagError when not even that could be written (the disk still full).
+
+        """
+        if self._writer is None:
+            return
+        writer, self._writer = self._writer, None
+        try:
             writer.close()
+            return
+        except OSError as error:
+            self.write_error = error.strerror or str(error)
+            try:
+                writer.abort()
+            except OSError:
+                pass  # the buffer it could not write either: cut off below
+        from helicoid_sim.ros.bag_repair import repair_bag
+        try:
+            self.salvage = repair_bag(self.path)
+        except OSError as error:
+            raise BagError(f'{self.path}: metadata.yaml not written: '
+                           f'{error.strerror or error}; run helicoid-sim bag-repair '
+                           f'{self.path} once there is space') from None
 
     def __enter__(self) -> 'BagWriter':
         return self

@@ -33,9 +33,8 @@ def resolve_topics(namespace: str, names=None) -> Dict[str, Tuple[str, str]]:
 
     """
     from helicoid_sim.ros.topics import CLOCK, TOPICS
-    if namespace not in ('', '/') and (namespace[0] != '/' or namespace[-1] == '/'):
-        raise RecordError(f'--namespace {namespace!r}: give an absolute namespace such as '
-                          '/conveyor1')
+    if namespace not in ('', '/'):
+        _check_namespace(namespace)
     prefix = namespace.rstrip('/') + '/'
     table = {topic.name: topic for topic in TOPICS + (CLOCK,)}
     chosen = list(table) if names is None else []
@@ -46,6 +45,19 @@ def resolve_topics(namespace: str, names=None) -> Dict[str, Tuple[str, str]]:
         chosen.append(relative)
     return {_absolute(prefix, name): (table[name].type, table[name].qos)
             for name in dict.fromkeys(chosen)}
+
+
+def _check_namespace(namespace: str) -> None:
+    """Raise RecordError unless namespace is valid as rcl validates it (rclpy's own check)."""
+    from rclpy.exceptions import InvalidNamespaceException
+    from rclpy.validate_namespace import validate_namespace
+    try:
+        validate_namespace(namespace)
+    except InvalidNamespaceException as error:
+        reason = str(error).splitlines()[0].rstrip(':')
+        reason = reason.partition('Invalid namespace: ')[2] or reason
+        raise RecordError(f'--namespace {namespace!r}: {reason}; give an absolute namespace '
+                          'such as /conveyor1') from None
 
 
 def _absolute(prefix: str, name: str) -> str:
@@ -131,15 +143,23 @@ def make_recorder(writer, topics: Dict[str, Tuple[str, str]], **node_kwargs):
 
 
 def record(args, path, topics, quiet: bool) -> int:
-    """Record topics into the new bag directory path until SIGINT or SIGTERM; return 0."""
+    """
+    Record topics into the new bag directory path until SIGINT or SIGTERM; return 0.
+
+    A bag that cannot be written on (a full disk) ends the recording: what reached the disk
+    is kept, with its metadata.yaml (BagWriter.close), one line says so, and the exit code
+    is 1.
+
+    """
     import rclpy
     from rclpy.executors import ExternalShutdownException
-    from helicoid_sim.ros.bag import BagWriter
+    from helicoid_sim.ros.bag import BagError, BagWriter
     from helicoid_sim.ros.spinning import spin_until_shutdown
     rclpy.init(args=args)
-    writer = BagWriter(path, topics)
-    node = None
+    writer = node = None
+    failure = None
     try:
+        writer = BagWriter(path, topics)
         node = make_recorder(writer, topics)
         if not quiet:
             node.get_logger().info(f'recording {len(topics)} topics into {path}: '
@@ -147,14 +167,33 @@ def record(args, path, topics, quiet: bool) -> int:
         spin_until_shutdown(node)
     except (KeyboardInterrupt, ExternalShutdownException):  # during construction
         pass
+    except OSError as error:  # the disk is full (ENOSPC), or the bag's directory is gone
+        failure = f'cannot write {path}: {error.strerror or error}'
     finally:
         # A second Ctrl-C must not cut the bag short while it is finalized.
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
         if node is not None:
             node.destroy_node()
-        writer.close()
+        try:
+            if writer is not None:
+                writer.close()
+        except BagError as error:
+            failure = f'{failure}; {error}' if failure else str(error)
         rclpy.try_shutdown()
+    return _report(path, writer, failure, quiet)
+
+
+def _report(path, writer, failure, quiet: bool) -> int:
+    """Print what the bag holds (or why it stopped, in one line); return the exit code."""
+    salvage = writer.salvage if writer is not None else None
+    if failure is None and salvage is not None:  # the disk filled up as the bag was closed
+        failure = f'cannot write {path}: {writer.write_error}'
+    if failure is not None:
+        kept = (f'; kept {salvage.message_count} messages with metadata.yaml'
+                if salvage is not None else '')
+        print(f'{PROG}: error: {failure}{kept}', file=sys.stderr)
+        return 1
     if not quiet:
         counts = ', '.join(f'{topic} {count}' for topic, count in writer.counts.items())
         print(f'{PROG}: {sum(writer.counts.values())} messages in {path} ({counts})',

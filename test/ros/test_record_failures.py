@@ -1,0 +1,163 @@
+"""
+``record`` when things go wrong: bad namespaces, kill -9 then bag-repair, a full disk.
+
+One node publishes fast (the path 50 times a simulated second: about 2 MB/s of bag) in its
+own namespace; recorders are killed with SIGKILL or write onto a 3 MB tmpfs (when the test
+can mount one: root), and what they leave is repaired and read with rosbags' AnyReader and
+``bag.read_columns``. A full disk is also simulated in-process (ENOSPC from the file).
+
+"""
+
+import errno
+import os
+import signal
+import subprocess
+
+from helicoid_sim.ros.bag import BagWriter, read_columns, read_messages
+import node_harness as harness
+import pytest
+from test_record import output_of, start_recorder, wait_for_line
+
+NAMESPACE = '/failures'
+
+
+@pytest.fixture(scope='module')
+def fast_node(env, tmp_path_factory):
+    """Start a node in NAMESPACE whose bag grows by about 2 MB/s."""
+    work = tmp_path_factory.mktemp('failures')
+    node = harness.NodeProcess(harness.find_executable(env), env,
+                               ['-r', f'__ns:={NAMESPACE}', '-p', 'path_rate_hz:=50.0',
+                                '-p', 'casing:=false', '-p', 'publish_clock:=false'], work)
+    tester = harness.Tester(namespace=NAMESPACE)
+    try:
+        tester.wait_for_messages(f'{NAMESPACE}/pose', 10, timeout=30.0)
+        yield node
+    finally:
+        tester.close()
+        node.kill()
+
+
+def recording(env, bag, work):
+    """Start a recorder of the fast node into bag; return it once its data arrives."""
+    recorder = start_recorder(env, bag, work, '--namespace', NAMESPACE)
+    assert wait_for_line(recorder, f'receiving {NAMESPACE}/path', timeout=40.0), \
+        output_of(recorder)
+    return recorder
+
+
+def test_invalid_namespaces_are_refused_in_one_line_before_anything_is_created(env, tmp_path):
+    exe = harness.find_executable(env, executable='record')
+    cases = {'/a b': "not contain characters other than alphanumerics, '_', or '/'",
+             '/../x': "not contain characters other than alphanumerics, '_', or '/'",
+             '//x': "must not contain repeated '/'",
+             '/1abc': 'must not have a token that starts with a number',
+             'conveyor1': 'must be absolute'}
+    started = {ns: subprocess.Popen([exe, '-o', str(tmp_path / f'bag{i}'), '--namespace', ns],
+                                    env=env, text=True, cwd=tmp_path, stdout=subprocess.PIPE,
+                                    stderr=subprocess.PIPE)
+               for i, ns in enumerate(cases)}
+    for ns, process in started.items():
+        _, err = process.communicate(timeout=60)
+        assert process.returncode == 2, (ns, err)
+        assert err.count('\n') == 1 and err.startswith(f'record: error: --namespace {ns!r}')
+        assert cases[ns] in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_kill_9_then_bag_repair_then_rosbags_and_read_columns_open_it(env, fast_node,
+                                                                       tmp_path):
+    bag = tmp_path / 'killed'
+    recorder = recording(env, bag, tmp_path)
+    mcap = bag / 'killed.mcap'
+    try:  # a first chunk (1 MiB) on disk, and some of the next one
+        assert harness.wait_until(lambda: mcap.stat().st_size > 1_200_000, timeout=30.0)
+    finally:
+        recorder.send_signal(signal.SIGKILL)
+        recorder.wait(timeout=10)
+    assert not (bag / 'metadata.yaml').exists()
+    done = harness.run_cli('bag-repair', str(bag), cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert 'metadata.yaml written' in done.stdout and 'cut after byte' in done.stdout
+    topics = {topic for topic, *_ in read_messages(bag)}  # rosbags' AnyReader
+    assert f'{NAMESPACE}/pose' in topics and f'{NAMESPACE}/path' in topics
+    columns = read_columns(bag)
+    assert len(columns['t']) >= 10 and all(columns['t'][1:] > columns['t'][:-1])
+    again = harness.run_cli('bag-repair', str(bag), cwd=tmp_path)  # now complete: no harm
+    assert again.returncode == 0 and '(complete)' in again.stdout, again.stdout
+    assert len(read_columns(bag)['t']) == len(columns['t'])
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """Mount a 3 MB tmpfs at tmp_path/disk, or skip where the test cannot."""
+    disk = tmp_path / 'disk'
+    disk.mkdir()
+    mounted = subprocess.run(['mount', '-t', 'tmpfs', '-o', 'size=3m', 'tmpfs', str(disk)],
+                             capture_output=True)
+    if mounted.returncode != 0:
+        pytest.skip('cannot mount a tmpfs here; see the simulated ENOSPC test')
+    try:
+        yield disk
+    finally:
+        subprocess.run(['umount', '-l', str(disk)], capture_output=True)
+
+
+def test_a_full_disk_stops_record_in_one_line_exit_1_keeping_a_readable_bag(env, fast_node,
+                                                                            small_disk):
+    bag = small_disk / 'full'
+    recorder = recording(env, bag, small_disk.parent)
+    try:
+        code = recorder.wait(timeout=60)
+    finally:
+        if recorder.poll() is None:
+            recorder.kill()
+    output = output_of(recorder)
+    errors = [line for line in output.splitlines() if 'error' in line.lower()]
+    assert code == 1 and 'Traceback' not in output, output
+    assert len(errors) == 1 and errors[0].startswith('record: error: cannot write'), output
+    assert 'No space left on device' in errors[0]
+    assert 'with metadata.yaml' in errors[0]
+    kept = int(errors[0].split('kept ')[1].split()[0])
+    assert kept > 0
+    assert sum(1 for _ in read_messages(bag)) == kept
+    assert len(read_columns(bag)['t']) >= 10
+
+
+class FullDisk:
+    """A file wrapper whose writes fail with ENOSPC once budget bytes are written."""
+
+    def __init__(self, stream, budget: int):
+        self._stream, self._left = stream, budget
+
+    def write(self, data) -> int:
+        if len(data) > self._left:
+            self._stream.write(bytes(data[:self._left]))
+            self._left = 0
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        self._left -= len(data)
+        return self._stream.write(data)
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+def test_a_simulated_enospc_keeps_what_reached_the_disk_with_metadata(tmp_path):
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+    writer = BagWriter(tmp_path / 'bag', {'/phase': ('std_msgs/msg/String', 'state')})
+    storage = writer._writer.storage  # rosbags' MCAP storage: its file runs out of space
+    storage.bio = FullDisk(storage.bio, 2_500_000)
+    data = serialize_message(String(data='x' * 100))
+    written = 0
+    with pytest.raises(OSError) as excinfo:
+        for t_ns in range(10 ** 6):
+            writer.write('/phase', t_ns, data)
+            written += 1
+    assert excinfo.value.errno == errno.ENOSPC
+    writer.close()
+    assert writer.write_error == os.strerror(errno.ENOSPC)
+    kept = writer.salvage.message_count
+    assert 0 < kept < written
+    messages = list(read_messages(tmp_path / 'bag'))
+    assert len(messages) == kept and messages[-1][3].data == 'x' * 100
+    assert [t for _, _, t, _ in messages] == list(range(kept))
