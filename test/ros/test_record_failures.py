@@ -64,8 +64,8 @@ def test_invalid_namespaces_are_refused_in_one_line_before_anything_is_created(e
     assert list(tmp_path.iterdir()) == []
 
 
-def test_kill_9_then_bag_repair_then_rosbags_and_read_columns_open_it(env, fast_node,
-                                                                       tmp_path):
+def test_kill_9_then_bag_repair_then_rosbags_and_read_columns_open_it(
+        env, fast_node, tmp_path):
     bag = tmp_path / 'killed'
     recorder = recording(env, bag, tmp_path)
     mcap = bag / 'killed.mcap'
@@ -102,8 +102,8 @@ def small_disk(tmp_path):
         subprocess.run(['umount', '-l', str(disk)], capture_output=True)
 
 
-def test_a_full_disk_stops_record_in_one_line_exit_1_keeping_a_readable_bag(env, fast_node,
-                                                                            small_disk):
+def test_a_full_disk_stops_record_in_one_line_exit_1_keeping_a_readable_bag(
+        env, fast_node, small_disk):
     bag = small_disk / 'full'
     recorder = recording(env, bag, small_disk.parent)
     try:
