@@ -17,7 +17,7 @@ PARAMS ?= config/closed.yaml
 PYTEST_ARGS ?=
 # No test may hang the run (a lost DDS peer, say): pytest-timeout ends it, in seconds.
 PYTEST_TIMEOUT ?= 600
-SOURCES := package.xml setup.py setup.cfg resource/helicoid_sim \
+SOURCES := package.xml setup.py setup.cfg resource/helicoid_sim $(wildcard scripts/*) \
 	$(shell find helicoid_sim -name '*.py' 2>/dev/null) $(wildcard config/*.yaml) $(wildcard rviz/*.rviz)
 # The venv's tools first.
 export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)

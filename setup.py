@@ -18,6 +18,8 @@ setup(
         ('share/' + package_name + '/config', sorted(glob('config/*.yaml'))),
         ('share/' + package_name + '/rviz', sorted(glob('rviz/*.rviz'))),
     ],
+    # sim_node and record: scripts that set their signal handlers first (startup_signals.py).
+    scripts=['scripts/sim_node', 'scripts/record'],
     install_requires=['setuptools'],
     zip_safe=True,
     maintainer='helicoid_sim maintainers',
@@ -26,9 +28,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'sim_node = helicoid_sim.ros.sim_node:main',
             'helicoid-sim = helicoid_sim.cli:main',
-            'record = helicoid_sim.cli.record:main',
         ],
     },
 )

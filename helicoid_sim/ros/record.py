@@ -155,7 +155,13 @@ def record(args, path, topics, quiet: bool) -> int:
     from rclpy.executors import ExternalShutdownException
     from helicoid_sim.ros.bag import BagError, BagWriter
     from helicoid_sim.ros.spinning import spin_until_shutdown
-    rclpy.init(args=args)
+    from helicoid_sim.ros.startup_signals import disarm, StartupSignal
+    try:
+        rclpy.init(args=args)
+    except RuntimeError as error:  # rclpy's RCLError: malformed --ros-args
+        print(f'{PROG}: error: cannot start: {str(error).splitlines()[0]}', file=sys.stderr)
+        return 2
+    disarm()  # rclpy's handlers from now on: a signal shuts the context down
     writer = node = None
     failure = None
     try:
@@ -165,10 +171,13 @@ def record(args, path, topics, quiet: bool) -> int:
             node.get_logger().info(f'recording {len(topics)} topics into {path}: '
                                    f'{", ".join(topics)}')
         spin_until_shutdown(node)
-    except (KeyboardInterrupt, ExternalShutdownException):  # during construction
+    except (KeyboardInterrupt, ExternalShutdownException, StartupSignal):
         pass
     except OSError as error:  # the disk is full (ENOSPC), or the bag's directory is gone
         failure = f'cannot write {path}: {error.strerror or error}'
+    except Exception:  # noqa: B902 -- rclpy on a context shut down by a signal: a stop
+        if rclpy.ok():
+            raise
     finally:
         # A second Ctrl-C must not cut the bag short while it is finalized.
         signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -41,6 +41,7 @@ from helicoid_sim.ros.node_parameters import (as_doubles, declare_parameters,
                                               validation)
 from helicoid_sim.ros.realtime import RealTimeClock, Ticker
 from helicoid_sim.ros.spinning import spin_until_shutdown
+from helicoid_sim.ros.startup_signals import disarm, StartupSignal
 from helicoid_sim.ros.topics import LATCHED, message_class, TOPICS
 import numpy as np
 import rclpy
@@ -382,10 +383,18 @@ class SimNode(Node):
 
 
 def main(args=None) -> int:
-    """Run the node until Ctrl-C or SIGTERM; exit 0 then, 2 for bad start-up parameters."""
+    """
+    Run the node until Ctrl-C or SIGTERM; exit 0 then, 2 for bad start-up parameters.
+
+    A signal at any moment of start-up is a stop too (see startup_signals.py): before
+    rclpy.init it raises StartupSignal, after it shuts the context down, and whatever rclpy
+    raises on the shut-down context while the node is being built is that stop.
+
+    """
     try:
         startup = StartupArgs(sys.argv if args is None else args, NODE_NAME)
         rclpy.init(args=args)
+        disarm()
     except StartupError as err:  # a params file or -p the CLI refuses too
         print(f'sim_node: cannot start: {err}', file=sys.stderr)
         return 2
@@ -398,11 +407,14 @@ def main(args=None) -> int:
         node = SimNode(startup)
         node.start_ticking()
         spin_until_shutdown(node)
-    except (KeyboardInterrupt, ExternalShutdownException):  # during construction
+    except (KeyboardInterrupt, ExternalShutdownException, StartupSignal):
         pass
     except StartupError as err:
         rclpy.logging.get_logger(NODE_NAME).fatal(f'cannot start: {err}')
         status = 2
+    except Exception:  # noqa: B902 -- rclpy on a context shut down by a signal: a stop
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             summary = node.stop_ticking()
