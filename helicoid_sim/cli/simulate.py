@@ -15,7 +15,12 @@ from .common import (add_params_arguments, json_safe, Outputs, plural, PROG, res
                      RunError, sigterm_unwinds, UsageError)
 
 DEFAULT_DT = 0.001  # seconds between output rows
-MAX_ROWS = 10_000_000  # more output rows than this is taken for a mistake in --dt
+MAX_ROWS = 2_000_000  # default --max-rows: more is taken for a mistake in --dt or --duration
+# Measured peak memory per output row and CSV bytes per row (100k and 400k rows of the
+# closed blade, 2026-12-15, this machine: 440 B and 204 B), for the estimate shown.
+MEMORY_PER_ROW = 450  # bytes
+CSV_PER_ROW = 205  # bytes
+CHUNK_ROWS = 50_000  # output rows per call of the core: a step of the progress bar
 
 
 def add_parser(commands, formatter):
@@ -47,8 +52,12 @@ def add_parser(commands, formatter):
                           help='also write the run as a rosbag2 bag (MCAP) in the new '
                                "directory DIR: the node's topics, one tick per row, stamped "
                                'and timed with simulated time (needs rclpy)')
+    simulate.add_argument('--max-rows', metavar='N', type=int, default=MAX_ROWS,
+                          help='refuse a run of more output rows than this (each costs about '
+                               f'{MEMORY_PER_ROW} B of memory and {CSV_PER_ROW} B of CSV): '
+                               'the guard against a mistyped --dt or --duration')
     simulate.add_argument('-q', '--quiet', action='store_true',
-                          help='print nothing on success')
+                          help='print nothing on success, and no progress bar')
     return simulate
 
 
@@ -56,7 +65,7 @@ def run(args) -> int:
     """Run the simulation, write its outputs all-or-nothing; return the exit code."""
     from ..core import ParameterError
     params, ignored = resolve_params(args.params_file, args.overrides)
-    t_eval = _output_times(args.duration, args.dt)
+    t_eval = _output_times(args.duration, args.dt, args.max_rows)
     outputs = bag = None
     # On SIGTERM, unwind through the finally below, which removes the temporary files.
     with sigterm_unwinds():
@@ -65,10 +74,10 @@ def run(args) -> int:
                               ([('--summary', args.summary)] if args.summary else []))
             bag = _new_bag(args.bag) if args.bag else None
             try:
-                trajectory, rows = _run(params, args.duration, t_eval)
+                trajectory, rows = _run(params, t_eval, args.quiet)
             except ParameterError as error:
                 raise UsageError(str(error)) from None
-            outputs.write(0, lambda stream: _write_csv(stream, rows))
+            outputs.write(0, lambda stream: _write_csv(stream, rows, args.quiet))
             if args.summary:
                 outputs.write(1, lambda stream: _write_summary(
                     stream, params, ignored, args, trajectory, rows))
@@ -113,17 +122,23 @@ def _write_bag(bag, params, trajectory) -> None:
         raise RunError(f'--bag {bag.target}: cannot write: {error.strerror or error}') from None
 
 
-def _output_times(duration: float, dt: float):
-    """Return the output times 0, dt, 2 dt, ... and duration itself, s."""
+def _output_times(duration: float, dt: float, max_rows: int = MAX_ROWS):
+    """Return the output times 0, dt, 2 dt, ... and duration itself, s (at most max_rows)."""
     import numpy as np
     if not (math.isfinite(duration) and duration > 0.0):
         raise UsageError(f'--duration must be a positive number of seconds, got {duration}')
     if not (math.isfinite(dt) and dt > 0.0):
         raise UsageError(f'--dt must be a positive number of seconds, got {dt}')
+    if max_rows < 1:
+        raise UsageError(f'--max-rows must be a positive number of rows, got {max_rows}')
     steps = math.floor(duration / dt * (1.0 + 1e-12))
-    if steps + 2 > MAX_ROWS:
-        raise UsageError(f'--dt {dt} s over --duration {duration} s gives {steps + 1} rows, '
-                         f'more than {MAX_ROWS}; use a larger --dt')
+    rows = steps + 2  # at most: 0, dt, ..., steps dt and duration itself
+    if rows > max_rows:
+        raise UsageError(
+            f'--dt {dt} s over --duration {duration} s gives up to {rows} rows, about '
+            f'{_size(rows * MEMORY_PER_ROW)} of memory and {_size(rows * CSV_PER_ROW)} of '
+            f'CSV, more than --max-rows {max_rows}; use a larger --dt, or --max-rows {rows} '
+            'to run it anyway')
     times = np.arange(steps + 1) * dt
     # Round i*dt to the decimals dt is written with, so 0.001 * 7 reads 0.007, not
     # 0.007000000000000001 (a sub-ulp change of an output time, not of the physics).
@@ -134,6 +149,15 @@ def _output_times(duration: float, dt: float):
     return np.append(times, duration)
 
 
+def _size(count: float) -> str:
+    """Return a byte count as people read it: 4.9 GB, 312 MB."""
+    for unit, scale in (('GB', 1e9), ('MB', 1e6), ('KB', 1e3)):
+        if count >= scale:
+            return f'{count / scale:.2g} {unit}' if count < 10 * scale else \
+                f'{count / scale:.0f} {unit}'
+    return f'{count:.0f} B'
+
+
 def _decimals(value: float):
     """Return the number of decimals of value as repr writes it, or None beyond 15."""
     mantissa, _, exponent = repr(value).partition('e')
@@ -141,17 +165,35 @@ def _decimals(value: float):
     return max(decimals, 0) if decimals <= 15 else None
 
 
-def _run(params, duration, t_eval):
+def _run(params, t_eval, quiet: bool = True):
     """
     Run the simulation; return the trajectory and its rows (Sample field -> array).
 
     The core ends the rows at a terminal event, with the state there as the last row, and
-    after a failure holds the last good state.
+    after a failure holds the last good state. It runs CHUNK_ROWS output times at a time, for
+    the progress bar on a terminal; the core takes the same steps however its calls are
+    spaced, so the rows are those of one call (checked by a test).
 
     """
     from ..core import Simulator
-    from ..core.results import SAMPLE_FIELDS
-    trajectory = Simulator(params).run(duration, t_eval=t_eval)
+    from ..core.results import SAMPLE_FIELDS, stack_columns, Trajectory
+    from .progress import Progress
+    simulator = Simulator(params)
+    progress = Progress.on_terminal(len(t_eval), 'rows computed',
+                                    quiet or len(t_eval) <= CHUNK_ROWS)
+    parts = []
+    try:
+        for start in range(0, len(t_eval), CHUNK_ROWS):
+            times = t_eval[start:start + CHUNK_ROWS]
+            parts.append(simulator.run(times[-1], t_eval=times))
+            progress.update(start + len(times))
+            if simulator.finished:
+                break
+    finally:
+        progress.close()
+    last = parts[-1]
+    trajectory = Trajectory(stack_columns([part.columns for part in parts]), simulator.events,
+                            last.phase, last.status, last.message)
     return trajectory, {name: trajectory.column(name) for name in SAMPLE_FIELDS}
 
 
@@ -160,13 +202,21 @@ def _row(rows, i) -> dict:
     return {name: column[i] for name, column in rows.items()}
 
 
-def _write_csv(stream, rows, block=10000):
+def _write_csv(stream, rows, quiet: bool = True, block=10000):
     """Write the CSV_COLUMNS of every row, floats at full precision (repr), block by block."""
     from ..core import CSV_COLUMNS
+    from .progress import Progress
+    count = len(rows['t'])
+    progress = Progress.on_terminal(count, 'rows written', quiet or count <= CHUNK_ROWS)
     stream.write(','.join(CSV_COLUMNS) + '\n')
-    for start in range(0, len(rows['t']), block):
-        columns = [_csv_strings(name, rows[name][start:start + block]) for name in CSV_COLUMNS]
-        stream.writelines(','.join(fields) + '\n' for fields in zip(*columns))
+    try:
+        for start in range(0, count, block):
+            columns = [_csv_strings(name, rows[name][start:start + block])
+                       for name in CSV_COLUMNS]
+            stream.writelines(','.join(fields) + '\n' for fields in zip(*columns))
+            progress.update(min(start + block, count))
+    finally:
+        progress.close()
 
 
 def _csv_strings(name, column):

@@ -239,6 +239,12 @@ BAD_INPUTS = [
     ('duration not a number', [], {'--duration': 'long'}, ['--duration', 'long']),
     ('no duration', [], {'--duration': None}, ['--duration']),
     ('negative dt', ['--dt', '-0.1'], {}, ['--dt']),
+    ('rows beyond the guard', ['--dt', '1e-7'], {},
+     ['up to 10000002 rows', 'about 4.5 GB of memory', '2.1 GB of CSV',
+      'more than --max-rows 2000000', '--max-rows 10000002 to run it anyway']),
+    ('rows beyond a given guard', ['--max-rows', '100'], {},
+     ['up to 1002 rows', 'more than --max-rows 100']),
+    ('no rows allowed', ['--max-rows', '0'], {}, ['--max-rows must be a positive']),
     ('output in a missing directory', [], {'--output': 'nowhere/traj.csv'},
      ['--output', 'nowhere/traj.csv']),
     ('output is a directory', [], {'--output': 'adir'}, ['--output', 'adir', 'directory']),
@@ -368,3 +374,50 @@ def test_a_reader_going_away_is_a_quiet_exit():
     proc.stdout.close()  # the reader is gone before the output is all written
     assert proc.wait(timeout=120) == 141
     assert proc.stderr.read() == b''
+
+
+# --- Size guard and progress: the rows are the core's, however they are cut -----------------
+
+def test_the_size_guard_is_refused_at_once_and_its_flag_lets_a_run_through(cli, tmp_path):
+    start = time.monotonic()
+    refused = cli('simulate', '--duration', 10, '--dt', '1e-6', '--output', 'traj.csv')
+    assert refused.returncode == 2 and time.monotonic() - start < 30.0
+    assert '--max-rows 10000002 to run it anyway' in refused.stderr
+    assert os.listdir(tmp_path) == []
+    allowed = cli('simulate', '--duration', 0.01, '--dt', '1e-5', '--max-rows', 1002,
+                  '--output', 'traj.csv', '-q')
+    assert allowed.returncode == 0, allowed.stderr
+    assert len(read_csv(tmp_path / 'traj.csv')[1]) == 1001
+
+
+@pytest.mark.parametrize('name, duration', [('closed', 1.0), ('open', 0.5)])
+def test_rows_run_in_chunks_are_those_of_one_core_call(monkeypatch, name, duration):
+    # The closed blade reaches the casing and the open one its hole within the run: events
+    # inside chunks and a terminal one; chunks of 37 rows put boundaries everywhere.
+    import numpy as np
+    from helicoid_sim.cli import simulate
+    from helicoid_sim.core import Params, Simulator
+    params = Params.from_flat(load_params_file(str(CONFIG / f'{name}.yaml')))
+    t_eval = simulate._output_times(duration, 1e-3)
+    reference = Simulator(params).run(duration, t_eval=t_eval)
+    monkeypatch.setattr(simulate, 'CHUNK_ROWS', 37)
+    chunked, rows = simulate._run(params, t_eval)
+    assert len(chunked) == len(reference) and chunked.phase == reference.phase
+    assert (chunked.status, chunked.message) == (reference.status, reference.message)
+    assert chunked.events == reference.events
+    for field_name in SAMPLE_FIELDS:
+        assert np.array_equal(rows[field_name], reference.column(field_name)), field_name
+
+
+def test_the_progress_bar_draws_on_a_terminal_only(capsys):
+    from helicoid_sim.cli.progress import Progress
+    bar = Progress(200, 'rows', enabled=True)
+    assert bar.line(50, 2.0) == '[#######.......................] 50/200 rows, 25/s, 6 s left   '
+    bar.update(200)
+    bar.close()
+    err = capsys.readouterr().err
+    assert err.startswith('\r[' + '#' * 30 + '] 200/200 rows, ') and err.endswith('\n')
+    quiet = Progress(200, 'rows', enabled=False)
+    quiet.update(100)
+    quiet.close()
+    assert capsys.readouterr().err == ''
