@@ -214,6 +214,12 @@ BAD_FILES = {
     'type.yaml': 'helicoid_sim:\n  ros__parameters:\n    casing: "yes"\n',
     'range.yaml': 'helicoid_sim:\n  ros__parameters:\n    helix_angle_deg: 95.0\n',
     'radii.yaml': 'helicoid_sim:\n  ros__parameters:\n    inner_radius: 0.1\n',
+    # Nine levels of nine aliases (test_params_file.alias_bomb): 9 ** 9 strings if expanded.
+    'bomb.yaml': 'helicoid_sim:\n  ros__parameters:\n    qos_overrides.x: &a0 [lol]\n' + ''.join(
+        f'    qos_overrides.x{k}: &a{k} [{", ".join([f"*a{k - 1}"] * 9)}]\n'
+        for k in range(1, 9)),
+    'typo.yaml': 'helicoid_simm:\n  ros__parameters:\n    omega: 2.0\n',
+    'qos.yaml': '/**:\n  ros__parameters:\n    qos_overrides./pose.publisher.depth: bogus\n',
 }
 
 BAD_INPUTS = [
@@ -232,6 +238,10 @@ BAD_INPUTS = [
     ('start off the blade', ['-p', 'start_radius:=0.5'], {}, ['start_radius']),
     ('malformed YAML', ['--params-file', 'malformed.yaml'], {}, ['malformed.yaml', 'malformed']),
     ('wrong shape', ['--params-file', 'shape.yaml'], {}, ['shape.yaml', 'ros__parameters']),
+    ('an alias bomb', ['--params-file', 'bomb.yaml'], {}, ['bomb.yaml', 'anchors or aliases']),
+    ('no section for the node', ['--params-file', 'typo.yaml'], {},
+     ["no section for /helicoid_sim (found 'helicoid_simm')"]),
+    ('a bad QoS override', ['--params-file', 'qos.yaml'], {}, ['depth must be an integer']),
     ('missing file', ['--params-file', 'missing.yaml'], {}, ['missing.yaml', 'no such']),
     ('negative duration', [], {'--duration': '-1'}, ['--duration']),
     ('NaN duration', [], {'--duration': 'nan'}, ['--duration']),
