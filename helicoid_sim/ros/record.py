@@ -7,9 +7,11 @@ It subscribes to every topic of sim_node (helicoid_sim/ros/topics.py) and /clock
 advertised, with the QoS its publishers offer (as ros2 bag record adapts its requests to
 them), and writes each message as received, serialized, with its receive time, into a new
 bag directory: MCAP storage, metadata version 9, as Jazzy's ros2 bag record does. Ctrl-C
-(SIGINT) or SIGTERM stops it with every received message on disk and metadata.yaml written,
-exit code 0. Bad input (an existing output directory, an unknown topic) is one line on stderr
-and exit code 2, before anything is written.
+(SIGINT) or SIGTERM, at any moment, stops it with every received message on disk and
+metadata.yaml written, exit code 0. A full disk stops it with what reached the disk kept,
+metadata.yaml written, one line and exit code 1 (after kill -9: ``helicoid-sim bag-repair``).
+Bad input (an existing output directory, an unknown topic, an invalid namespace) is one line
+on stderr and exit code 2, before anything is written.
 
 """
 
