@@ -16,6 +16,7 @@ No rclpy here: rosbags and PyYAML only.
 """
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 import io
 import os
 import pathlib
@@ -185,6 +186,7 @@ def _topic_metadata(salvage: Salvage, key: int) -> dict:
             'type_description_hash': _type_hash(msgtype)}
 
 
+@lru_cache(maxsize=None)
 def _type_hash(msgtype: str) -> str:
     """Return the RIHS01 hash of a Jazzy message type, or '' for a type rosbags lacks."""
     from rosbags.typesys import get_typestore, Stores
