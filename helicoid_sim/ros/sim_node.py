@@ -336,9 +336,12 @@ class SimNode(Node):
         """Log the core's new events (a failure at ERROR) and let the core forget them."""
         for event in self._sim.events:
             detail = f': {event.detail}' if event.detail else ''
-            log = self.get_logger().error if event.type == ERROR_PHASE else \
-                self.get_logger().info
-            log(f'{event.type} at t = {event.t:.6f} s{detail}')
+            text = f'{event.type} at t = {event.t:.6f} s{detail}'
+            # One severity per call site: rclpy refuses a second one from the same line.
+            if event.type == ERROR_PHASE:
+                self.get_logger().error(text)
+            else:
+                self.get_logger().info(text)
             self._last_event = event
         # Nothing grows with restarts: the events, once logged, are not kept.
         self._sim.drop_events()

@@ -8,6 +8,7 @@ NaN or Inf, holds the last good state and reports phase ``error`` until a reset.
 
 from dataclasses import replace
 import math
+import sys
 
 from helicoid_sim.core import PARAMETERS, Params, Sample
 from helicoid_sim.core.results import Event
@@ -198,13 +199,23 @@ class Discard:
 
 
 class Logger:
-    """Stands in for the node's logger: keeps (level, message), or only counts the messages."""
+    """
+    Stands in for the node's logger: keeps (level, message), or only counts the messages.
+
+    As rclpy's does, it refuses a call site (a line of code) that logs at two severities.
+
+    """
 
     def __init__(self, keep=True):
         self.lines, self.keep, self.count = [], keep, 0
+        self.sites = {}
 
     def __getattr__(self, level):
         def log(message, **kwargs):
+            caller = sys._getframe(1)
+            site = (caller.f_code.co_filename, caller.f_lineno)
+            if self.sites.setdefault(site, level) != level:
+                raise ValueError('Logger severity cannot be changed between calls.')
             self.count += 1
             if self.keep:
                 self.lines.append((level, message))
