@@ -85,6 +85,15 @@ def closed_unbounded() -> dict:
     return values
 
 
+def alias_bomb(levels: int = 9, width: int = 9) -> str:
+    """Return a params file whose aliases expand to width ** levels strings (issue 14's)."""
+    lines = ['helicoid_sim:', '  ros__parameters:', '    qos_overrides.x: &a0 [lol]']
+    for level in range(1, levels):
+        items = ', '.join([f'*a{level - 1}'] * width)
+        lines.append(f'    qos_overrides.x{level}: &a{level} [{items}]')
+    return '\n'.join(lines) + '\n'
+
+
 def wait_until(condition, timeout: float = 10.0, poll: float = 0.02) -> bool:
     """Poll ``condition()`` until it is true; tell whether it became true within timeout."""
     deadline = time.monotonic() + timeout

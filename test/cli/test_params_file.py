@@ -7,6 +7,7 @@ from helicoid_sim.core import ParameterError, PARAMETERS, Params
 from helicoid_sim.ros.params_file import (check_name, is_node_only, load_params_file,
                                           NODE_NAME, NODE_ONLY_PARAMETERS, ParamsFileError,
                                           parse_override, parse_value, split_node_only)
+import node_harness as harness
 import pytest
 
 CONFIG = Path(__file__).resolve().parents[2] / 'config'
@@ -256,20 +257,11 @@ def test_node_only_names_are_the_nodes_table_and_the_standard_ones():
 
 # --- Bounded reading: anchors, aliases, size; sections by the node's full name; QoS ---------
 
-def alias_bomb(levels=9, width=9) -> str:
-    """Return a params file whose aliases expand to width ** levels strings (the issue's)."""
-    lines = ['helicoid_sim:', '  ros__parameters:', '    qos_overrides.x: &a0 [lol]']
-    for level in range(1, levels):
-        items = ', '.join([f'*a{level - 1}'] * width)
-        lines.append(f'    qos_overrides.x{level}: &a{level} [{items}]')
-    return '\n'.join(lines) + '\n'
-
-
 def test_an_alias_bomb_is_refused_at_once_in_little_memory(tmp_path):
     import time
     import tracemalloc
-    path = write(tmp_path, alias_bomb())
-    assert len(alias_bomb()) < 700
+    path = write(tmp_path, harness.alias_bomb())
+    assert len(harness.alias_bomb()) < 700
     tracemalloc.start()
     start = time.perf_counter()
     try:

@@ -214,10 +214,7 @@ BAD_FILES = {
     'type.yaml': 'helicoid_sim:\n  ros__parameters:\n    casing: "yes"\n',
     'range.yaml': 'helicoid_sim:\n  ros__parameters:\n    helix_angle_deg: 95.0\n',
     'radii.yaml': 'helicoid_sim:\n  ros__parameters:\n    inner_radius: 0.1\n',
-    # Nine levels of nine aliases (test_params_file.alias_bomb): 9 ** 9 strings if expanded.
-    'bomb.yaml': 'helicoid_sim:\n  ros__parameters:\n    qos_overrides.x: &a0 [lol]\n' + ''.join(
-        f'    qos_overrides.x{k}: &a{k} [{", ".join([f"*a{k - 1}"] * 9)}]\n'
-        for k in range(1, 9)),
+    'bomb.yaml': harness.alias_bomb(),  # nine levels of nine aliases: 9 ** 9 strings
     'typo.yaml': 'helicoid_simm:\n  ros__parameters:\n    omega: 2.0\n',
     'qos.yaml': '/**:\n  ros__parameters:\n    qos_overrides./pose.publisher.depth: bogus\n',
 }

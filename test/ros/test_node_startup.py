@@ -189,13 +189,10 @@ def test_an_unreadable_params_file_exits_2_in_one_line(env, tmp_path):
 def test_start_up_input_the_cli_refuses_is_refused_by_the_node_in_one_line(env, tmp_path):
     # Each exits 2 with one line naming the problem, before any topic: a file with no
     # section for the node (a typo), the alias bomb, a bad QoS override, an empty frame.
-    import sys
-    sys.path.insert(0, str(harness.REPO / 'test' / 'cli'))
-    from test_params_file import alias_bomb
     typo = tmp_path / 'typo.yaml'
     typo.write_text('helicoid_simm:\n  ros__parameters:\n    omega: 2.0\n')
     bomb = tmp_path / 'bomb.yaml'
-    bomb.write_text(alias_bomb())
+    bomb.write_text(harness.alias_bomb())
     qos = tmp_path / 'qos.yaml'
     qos.write_text('/**:\n  ros__parameters:\n    qos_overrides:\n      /pose:\n'
                    '        publisher:\n          depth: -1\n')
