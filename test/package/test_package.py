@@ -20,7 +20,7 @@ import node_harness as harness
 import pytest
 
 REPO = harness.REPO
-LINTED = ['setup.py', 'helicoid_sim', 'test', 'benchmarks']
+LINTED = ['setup.py', 'scripts/sim_node', 'scripts/record', 'helicoid_sim', 'test', 'benchmarks']
 """What the ament linters check: all the Python of the package, its tests and benchmarks."""
 
 
