@@ -157,7 +157,7 @@ def record(args, path, topics, quiet: bool) -> int:
     from rclpy.executors import ExternalShutdownException
     from helicoid_sim.ros.bag import BagError, BagWriter
     from helicoid_sim.ros.spinning import spin_until_shutdown
-    from helicoid_sim.ros.startup_signals import disarm, StartupSignal
+    from helicoid_sim.ros.startup_signals import disarm
     try:
         rclpy.init(args=args)
     except RuntimeError as error:  # rclpy's RCLError: malformed --ros-args
@@ -173,7 +173,7 @@ def record(args, path, topics, quiet: bool) -> int:
             node.get_logger().info(f'recording {len(topics)} topics into {path}: '
                                    f'{", ".join(topics)}')
         spin_until_shutdown(node)
-    except (KeyboardInterrupt, ExternalShutdownException, StartupSignal):
+    except (KeyboardInterrupt, ExternalShutdownException):  # during construction
         pass
     except OSError as error:  # the disk is full (ENOSPC), or the bag's directory is gone
         failure = f'cannot write {path}: {error.strerror or error}'

@@ -41,7 +41,7 @@ from helicoid_sim.ros.node_parameters import (as_doubles, declare_parameters,
                                               validation)
 from helicoid_sim.ros.realtime import RealTimeClock, Ticker
 from helicoid_sim.ros.spinning import spin_until_shutdown
-from helicoid_sim.ros.startup_signals import disarm, StartupSignal
+from helicoid_sim.ros.startup_signals import disarm
 from helicoid_sim.ros.topics import LATCHED, message_class, TOPICS
 import numpy as np
 import rclpy
@@ -390,8 +390,8 @@ def main(args=None) -> int:
     Run the node until Ctrl-C or SIGTERM; exit 0 then, 2 for bad start-up parameters.
 
     A signal at any moment of start-up is a stop too (see startup_signals.py): before
-    rclpy.init it raises StartupSignal, after it shuts the context down, and whatever rclpy
-    raises on the shut-down context while the node is being built is that stop.
+    rclpy.init it ends the process (exit 0), after it shuts the context down, and whatever
+    rclpy raises on the shut-down context while the node is being built is that stop.
 
     """
     try:
@@ -410,7 +410,7 @@ def main(args=None) -> int:
         node = SimNode(startup)
         node.start_ticking()
         spin_until_shutdown(node)
-    except (KeyboardInterrupt, ExternalShutdownException, StartupSignal):
+    except (KeyboardInterrupt, ExternalShutdownException):  # during construction
         pass
     except StartupError as err:
         rclpy.logging.get_logger(NODE_NAME).fatal(f'cannot start: {err}')

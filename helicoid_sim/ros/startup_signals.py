@@ -7,18 +7,21 @@ a KeyboardInterrupt traceback and leave SIGTERM to kill the process (exit -15), 
 while the node is built makes rclpy raise on its shut-down context.
 
 ``guarded(main)`` (in scripts/sim_node and scripts/record) installs handlers before anything
-heavy is imported, which end the program (exit 0) by raising StartupSignal. The program calls
+heavy is imported, which end the process at once with exit code 0. The program calls
 ``disarm()`` once rclpy.init has installed rclpy's handlers (which shut the context down and
-still call these, then doing nothing), and treats StartupSignal and a shut-down context as a
-normal stop. Only the interpreter's own start-up, before the script's first lines, is left to
-Python's defaults: the scripts run ``python -S`` and add the site directories (``site.main``,
-the venv's .pth files: 0.1 to 0.4 s on a loaded machine) once the handlers are set.
+still call these, then doing nothing), before it creates anything that must be closed (the
+node, the bag), and treats a context shut down while it builds them as a normal stop.
+
+Only the interpreter's own start-up, before the script's first lines, is left to Python's
+defaults: the scripts run ``python -S`` and add the site directories (``site.main``, the
+venv's .pth files: 0.1 to 0.4 s on a loaded machine) once the handlers are set.
 
 This module imports nothing but the standard library, so that it costs nothing to import.
 
 """
 
 from importlib import import_module
+import os
 import signal
 from typing import Callable
 
@@ -27,17 +30,17 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM)
 _armed = False
 
 
-class StartupSignal(BaseException):
-    """SIGINT or SIGTERM arrived during start-up: stop quietly (a BaseException, like ^C)."""
-
-
 def _on_signal(signum, frame) -> None:
+    # Exit at once rather than raise: an exception raised here lands wherever the main
+    # thread is, and C code importing a module (numpy's: "PyCapsule_Import could not import
+    # module datetime") turns it into an ImportError with a traceback. Before disarm nothing
+    # has been created that needs closing: no node, no bag.
     if _armed:
-        raise StartupSignal(signum)
+        os._exit(0)
 
 
 def arm() -> None:
-    """Make SIGINT and SIGTERM raise StartupSignal, until ``disarm``."""
+    """Make SIGINT and SIGTERM end the process at once with exit code 0, until ``disarm``."""
     global _armed
     _armed = True
     for sig in SIGNALS:
@@ -45,19 +48,11 @@ def arm() -> None:
 
 
 def guarded(main: Callable[[], int], before: Callable[[], None] = None) -> int:
-    """
-    Run before (if any) and main with the start-up handlers in place; return main's code.
-
-    A signal that arrives before ``disarm`` makes the code 0 (a quiet stop).
-
-    """
+    """Run before (if any) and main with the start-up handlers in place; return main's code."""
     arm()
-    try:
-        if before is not None:
-            before()
-        return main()
-    except StartupSignal:
-        return 0
+    if before is not None:
+        before()
+    return main()
 
 
 def disarm() -> None:
