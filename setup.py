@@ -44,6 +44,8 @@ setup(
         ('share/' + package_name + '/rviz', sorted(glob('rviz/*.rviz'))),
         ('share/' + package_name + '/launch', sorted(glob('launch/*.launch.py'))),
     ],
+    # sim_node and record: scripts that set their signal handlers first (startup_signals.py).
+    scripts=['scripts/sim_node', 'scripts/record'],
     install_requires=['setuptools'] + pinned(RUNTIME),
     extras_require={extra: pinned(names) for extra, names in EXTRAS.items()},
     python_requires='>=3.10',
@@ -54,9 +56,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'sim_node = helicoid_sim.ros.sim_node:main',
             'helicoid-sim = helicoid_sim.cli:main',
-            'record = helicoid_sim.cli.record:main',
         ],
     },
 )

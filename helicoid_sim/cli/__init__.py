@@ -30,7 +30,7 @@ from .common import Formatter, Parser, PROG, RunError, Terminated, UsageError
 
 # The subcommands, in the order --help lists them: module names in this package.
 COMMANDS = ('simulate', 'sweep', 'steady', 'design', 'fit', 'plot', 'figures', 'report',
-            'params')
+            'params', 'bag_repair')
 
 
 def _modules():

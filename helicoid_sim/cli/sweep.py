@@ -30,7 +30,6 @@ more than ``--max-members`` is refused before it is built.
 
 import math
 import sys
-import time
 
 from .common import (add_params_arguments, Outputs, plural, PROG, resolve_params, RunError,
                      sigterm_unwinds, Terminated, UsageError)
@@ -261,6 +260,7 @@ def _run_chunks(outputs, figure, backend, members, values, args, base):
     from collections import Counter
     from ..core.design import sweep_figures
     from .chunks import ChunkFailed, in_order
+    from .progress import Progress
     names = list(values)
     header = names + list(RESULT_COLUMNS)
     total = len(members)
@@ -270,7 +270,7 @@ def _run_chunks(outputs, figure, backend, members, values, args, base):
              for start, stop in bounds)
     kept = header if args.parquet else [args.value] if args.heatmap else []
     rows, phases = {name: [] for name in kept}, Counter()
-    progress = _Progress(total, enabled=not args.quiet and sys.stderr.isatty())
+    progress = Progress.on_terminal(total, 'members', args.quiet)
     try:
         with open(outputs.path(0), 'w', encoding='utf-8', newline='') as stream:
             stream.write(','.join(header) + '\n')
@@ -398,31 +398,3 @@ def _label(name: str) -> str:
     from ..core.params import SPECS
     unit = RESULT_COLUMNS.get(name) or (SPECS[name].unit if name in SPECS else '')
     return f'{name} ({unit})' if unit else name
-
-
-class _Progress:
-    """A one-line progress bar on stderr (a terminal only): members done, rate, time left."""
-
-    def __init__(self, total: int, enabled: bool):
-        self.total, self.enabled = total, enabled
-        self.start = time.monotonic()
-        self.update(0)
-
-    def update(self, done: int) -> None:
-        """Redraw the bar with done members finished."""
-        if not self.enabled:
-            return
-        elapsed = time.monotonic() - self.start
-        width = 30
-        filled = int(width * done / max(self.total, 1))
-        rate = done / elapsed if elapsed > 0 and done else 0.0
-        left = f', {(self.total - done) / rate:.0f} s left' if rate else ''
-        sys.stderr.write(f'\r[{"#" * filled}{"." * (width - filled)}] {done}/{self.total} '
-                         f'members, {rate:.0f}/s{left}   ')
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        """End the bar's line."""
-        if self.enabled:
-            sys.stderr.write('\n')
-            sys.stderr.flush()

@@ -32,35 +32,32 @@ physics itself.
 
 """
 
-import difflib
 import sys
 import threading
 import time
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Optional
 
 from diagnostic_msgs.msg import DiagnosticArray
-from helicoid_sim.core import (ParameterError, PARAMETERS, ParameterSpec, Params, Sample,
-                               Simulator)
-from helicoid_sim.core.params import checked
+from helicoid_sim.core import ParameterError, Params, Sample, Simulator
+from helicoid_sim.core.params import checked, SPECS
 from helicoid_sim.core.results import ERROR
 from helicoid_sim.core.stream import Cloud
 from helicoid_sim.ros.diagnostics import (diagnostic_array, PERIOD_S as DIAGNOSTICS_PERIOD_S,
                                           simulation_status, TickCount, Window)
 from helicoid_sim.ros.markers import Views
 from helicoid_sim.ros.messages import clock_message, pose_array_cdr, tick_messages
-from helicoid_sim.ros.node_params import NODE_PARAMETERS, READ_ONLY
+from helicoid_sim.ros.node_parameters import (as_doubles, declare_parameters,
+                                              parameter_changes, StartupArgs, StartupError,
+                                              validation)
 from helicoid_sim.ros.realtime import RealTimeClock, Ticker
 from helicoid_sim.ros.spinning import spin_until_shutdown
+from helicoid_sim.ros.startup_signals import disarm
 from helicoid_sim.ros.topics import (CLOCK, DIAGNOSTICS, message_class, OMEGA_CMD, qos_profile,
                                      TOPICS)
 import numpy as np
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                ParameterType, SetParametersResult)
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
@@ -73,69 +70,21 @@ NODE_NAME = 'helicoid_sim'
 
 ERROR_PHASE = ERROR  # the core's phase name for a state that stopped being finite
 
-CORE_NAMES = frozenset(spec.name for spec in PARAMETERS)
-ALL_SPECS = {spec.name: spec for spec in PARAMETERS + NODE_PARAMETERS}
-DOUBLE_NAMES = frozenset(spec.name for spec in ALL_SPECS.values() if spec.type is float)
-
-
-_ROS_TYPES = {float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING,
-              bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER}
-
-
-RCLError = _rclpy.RCLError
-
-
-class StartupError(Exception):
-    """A parameter given at start-up that the node cannot run with."""
-
-
-def describe(spec: ParameterSpec) -> ParameterDescriptor:
-    """
-    Return the ROS parameter descriptor of one parameter spec.
-
-    The description carries the unit and says whether a change restarts the particle; the
-    range becomes a FloatingPointRange, which rclpy enforces, and choices are named in
-    ``additional_constraints``.
-
-    """
-    text = spec.description
-    if spec.unit:
-        text += f' [{spec.unit}]'
-    if spec.name in CORE_NAMES:
-        text += ('; applies at once, the particle carries on' if spec.live
-                 else '; a change restarts the particle from its start')
-    descriptor = ParameterDescriptor(name=spec.name, type=_ROS_TYPES[spec.type],
-                                     description=text, read_only=spec.name in READ_ONLY)
-    if spec.type is float and spec.low is not None and spec.high is not None:
-        descriptor.floating_point_range = [
-            FloatingPointRange(from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
-    if spec.type is int and spec.low is not None and spec.high is not None:
-        descriptor.integer_range = [
-            IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)]
-    if spec.choices:
-        descriptor.additional_constraints = 'one of: ' + ', '.join(spec.choices)
-    return descriptor
-
 
 class SimNode(Node):
     """
     The live helicoid simulation: a fixed-rate tick advances the core and publishes.
 
     Parameters are declared from the core's table (``helicoid_sim.core.PARAMETERS``) and
-    ``NODE_PARAMETERS``; changes are validated as a whole by the core (``Params.with_values``)
-    and refused, with the core's reason, when it raises ``ParameterError``.
+    ``NODE_PARAMETERS``, and changes checked as a whole, by node_parameters.py; a refused
+    change names the reason (the core's ``ParameterError``).
 
     """
 
-    def __init__(self, **kwargs):
+    def __init__(self, startup: Optional[StartupArgs] = None, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
-        values = self._declare_all()
-        try:
-            self._params = Params.from_flat({n: values[n] for n in CORE_NAMES})
-            check_ramp_supported(self._params)
-        except ParameterError as err:
-            raise StartupError(str(err)) from None
-        self._warn_unknown_overrides()
+        self._params, values = declare_parameters(self)
+        (startup or StartupArgs()).warn_unknown(self)
 
         self._frame_id = values['frame_id']
         self._on_end = values['on_end']
@@ -144,11 +93,10 @@ class SimNode(Node):
         # Grains 1 .. particles - 1 of the cloud (particle 0 is self._sim): see cloud.py.
         self._cloud = Cloud(self._params, values['particles'] - 1)
         self._cloud_positions = None
-        self._n_events = 0
-        self._last_good: Optional[Sample] = None
-        self._error = False
-        self._problem = ''  # what failed, while _error (diagnostics: ERROR)
-        self._phase = ''  # the phase published last
+        # Why the run stopped for good until a reset: the core raised, or a restart failed.
+        self._failure: Optional[str] = None
+        self._last_event = None  # the last event logged (the one that ended a run)
+        self._phase = ''  # the phase published last (diagnostics)
         self._last_ns = 0
         self._published = False  # whether a state went out at _last_ns
         self._changed = False  # whether a change made a new state since
@@ -173,7 +121,7 @@ class SimNode(Node):
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._on_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
 
-        self.add_pre_set_parameters_callback(self._pre_set)
+        self.add_pre_set_parameters_callback(as_doubles)
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
 
@@ -211,89 +159,17 @@ class SimNode(Node):
 
     # Parameters ----------------------------------------------------------------------------
 
-    def _declare_all(self) -> Dict[str, object]:
-        """Declare every parameter and return the start-up values, ints made floats."""
-        values = {}
-        for spec in PARAMETERS + NODE_PARAMETERS:
-            values[spec.name] = self._declare(spec)
-        for spec in NODE_PARAMETERS:
-            if spec.choices and values[spec.name] not in spec.choices:
-                raise StartupError(f'{spec.name} must be one of {", ".join(spec.choices)}, '
-                                   f'got {values[spec.name]!r}')
-        return values
-
-    def _declare(self, spec: ParameterSpec):
-        """
-        Declare one parameter; accept an integer override (``-p omega:=20``) for a double.
-
-        rclpy raises InvalidParameterTypeException when an override's type differs from the
-        declared one, before any callback runs: then read the override through a dynamically
-        typed declaration, convert and check it, and declare the typed parameter with it.
-
-        """
-        try:
-            return self.declare_parameter(spec.name, spec.default, describe(spec)).value
-        except (InvalidParameterTypeException, InvalidParameterValueException):
-            pass
-        raw = self.declare_parameter(
-            spec.name, None, ParameterDescriptor(dynamic_typing=True)).value
-        self.undeclare_parameter(spec.name)
-        value = startup_value(spec, raw)
-        return self.declare_parameter(spec.name, value, describe(spec),
-                                      ignore_override=True).value
-
-    def _warn_unknown_overrides(self) -> None:
-        """Warn about overrides naming no parameter of this node (rclpy ignores them)."""
-        overrides = getattr(self, '_parameter_overrides', {}) or {}
-        for name in sorted(overrides):
-            if self.has_parameter(name) or name.startswith('qos_overrides.'):
-                continue
-            close = difflib.get_close_matches(name, list(ALL_SPECS), n=1)
-            hint = f' (did you mean {close[0]}?)' if close else ''
-            self.get_logger().warning(f'ignoring unknown parameter {name!r}{hint}')
-
-    def _pre_set(self, parameters: List[Parameter]) -> List[Parameter]:
-        """Turn an INTEGER given for a DOUBLE parameter into a DOUBLE (``param set omega 20``)."""
-        out = []
-        for p in parameters:
-            if p.name in DOUBLE_NAMES and p.type_ == Parameter.Type.INTEGER:
-                p = Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
-            out.append(p)
-        return out
-
-    def _changes(self, parameters: List[Parameter]) -> Tuple[Optional[Params], Dict]:
-        """
-        Check a set of changes as a whole; return the new core Params (or None) and node values.
-
-        Raises ParameterError, whose message names the problem, when a change is refused.
-
-        """
-        core, node = {}, {}
-        for p in parameters:
-            if p.name in CORE_NAMES:
-                core[p.name] = p.value
-            elif p.name in ALL_SPECS:
-                node[p.name] = p.value
-        for name, value in node.items():
-            checked(ALL_SPECS[name], value)
-        new = self._params.with_values(**core) if core else None
-        if new is not None:
-            check_ramp_supported(new)
-        return new, node
-
-    def _validate(self, parameters: List[Parameter]) -> SetParametersResult:
+    def _validate(self, parameters: List[Parameter]):
         """Accept or refuse a set of changes, without side effects (on-set callback)."""
-        try:
-            self._changes(parameters)
-        except ParameterError as err:
-            self.get_logger().warning(f'refused: {err}')
-            return SetParametersResult(successful=False, reason=str(err))
-        return SetParametersResult(successful=True)
+        result = validation(self._params, parameters)
+        if not result.successful:
+            self.get_logger().warning(f'refused: {result.reason}')
+        return result
 
     def _apply(self, parameters: List[Parameter]) -> None:
         """Apply accepted changes to the clock and the simulator (post-set callback)."""
         with self._lock:
-            self._apply_locked(*self._changes(parameters))
+            self._apply_locked(*parameter_changes(self._params, parameters))
 
     def _apply_locked(self, new_params: Optional[Params], node: Dict) -> None:
         if 'real_time_factor' in node:
@@ -311,7 +187,7 @@ class SimNode(Node):
         self._restart_cloud()
         self._changed = True
         if restarted:
-            self._clear_error()
+            self._clear_failure()
             self._views.restart()
             self.get_logger().info(
                 f'{changed}: the blade or the start changed, the particle restarts from its '
@@ -343,7 +219,7 @@ class SimNode(Node):
         with self._lock:
             self._sim.reset()
             self._restart_cloud()
-            self._clear_error()
+            self._clear_failure()
             self._views.restart()
             self._changed = True
         response.success = True
@@ -381,7 +257,7 @@ class SimNode(Node):
 
         """
         try:
-            value = checked(ALL_SPECS['omega'], msg.data)
+            value = checked(SPECS['omega'], msg.data)
         except ParameterError as err:
             self.get_logger().warning(f'omega_cmd refused: {err}; omega stays '
                                       f'{self._params.omega} rad/s')
@@ -389,6 +265,15 @@ class SimNode(Node):
         result = self.set_parameters([Parameter('omega', Parameter.Type.DOUBLE, value)])[0]
         if not result.successful:
             self.get_logger().warning(f'omega_cmd {value} refused: {result.reason}')
+
+    def _problem(self) -> str:
+        """Return what failed while the run is held in phase error ('' otherwise)."""
+        if self._failure is not None:
+            return self._failure
+        if self._phase == ERROR_PHASE:
+            event = self._last_event
+            return event.detail if event is not None and event.detail else 'the run failed'
+        return ''
 
     def _tick_count(self) -> TickCount:
         return TickCount(time.monotonic_ns(), self._ticker.calls, self._ticker.skipped,
@@ -401,7 +286,7 @@ class SimNode(Node):
         status = simulation_status(
             self.get_name(), self.get_fully_qualified_name(),
             Window.between(before, now, self._rate_hz), self._rate_hz, self._rt_clock.factor,
-            self._rt_clock.paused, self._phase, now.skipped, self._problem)
+            self._rt_clock.paused, self._phase, now.skipped, self._problem())
         self._pub_diagnostics.publish(diagnostic_array(status, now.sim_ns))
 
     # The timer -----------------------------------------------------------------------------
@@ -441,49 +326,80 @@ class SimNode(Node):
         self._last_ns = t_ns
         self._publish(t_ns, sample)
         self._published, self._changed = True, False
-        self._phase = ERROR_PHASE if self._error or sample is None else sample.phase
-        if self._sim.finished and not self._error and self._on_end == 'restart':
-            ended = self._sim.events[-1] if self._sim.events else None
-            when = f' at t = {ended.t:.6f} s' if ended is not None else ''
-            self._sim.reset()
-            self.get_logger().info(
-                f'run ended ({sample.phase}{when}); on_end restart: the particle restarts from '
-                f'its start at t = {t_ns / 1e9:.9f} s')
-            self._n_events = len(self._sim.events)
-            self._views.restart()
-            self._changed = True
+        self._phase = ERROR_PHASE if sample is None else sample.phase
+        if self._sim.finished and self._failure is None and self._on_end == 'restart':
+            self._restart_at_end(sample, t_ns)
+
+    def _restart_at_end(self, sample: Sample, t_ns: int) -> None:
+        """
+        Start the particle again after a terminal event (on_end restart), unless that fails.
+
+        A run that failed (phase error: the core's integration or its state broke down) is
+        not restarted; nor, once, a restart whose new run ends where it starts: either would
+        fail again on every tick. The run then stays ended, logged once at ERROR.
+
+        """
+        ended = self._last_event
+        when = f' at t = {ended.t:.6f} s' if ended is not None else ''
+        if sample.phase == ERROR_PHASE:
+            reason = ended.detail if ended is not None and ended.detail else 'the run failed'
+            self._fail(f'run ended in {ERROR_PHASE}{when} ({reason}); on_end restart is not '
+                       'tried after a failure')
+            return
+        self._sim.reset()
+        self._sim.drop_events()  # the restart is logged here
+        self._views.restart()
+        self._changed = True
+        if self._sim.finished:
+            self._fail(f'on_end restart failed: the new run ended at its start '
+                       f'({self._sim.phase}); not restarting again')
+            return
+        self.get_logger().info(
+            f'run ended ({sample.phase}{when}); on_end restart: the particle restarts from '
+            f'its start at t = {t_ns / 1e9:.9f} s')
+
+    def _fail(self, reason: str) -> None:
+        """End the run for good until a reset or a parameter change: logged once, at ERROR."""
+        self._failure = reason
+        self.get_logger().error(f'{reason}; call reset or change a parameter to restart')
 
     def _advance(self, t: float) -> Optional[Sample]:
-        """Advance the core to t (s); return the state to publish (last good one on error)."""
-        if self._error:
-            return self._last_good
+        """
+        Advance the core to t (s); return the state to publish, or None after a failure.
+
+        The core holds its last good state itself (phase error) when its integration fails
+        or its state stops being finite; should it raise instead, the run ends here, and only
+        the phase (error) is published until a reset.
+
+        """
+        if self._failure is not None:  # a held end (the core's), or nothing if it raised
+            return self._sim.advance_to(t) if self._sim.finished else None
         try:
             sample = self._sim.advance_to(t)
-            problem = None if sample.is_finite() else 'the state stopped being finite'
         except Exception as err:  # noqa: B902 -- the core failed: report it, keep the node up
-            sample, problem = None, f'the simulator failed: {type(err).__name__}: {err}'
-        if problem is not None:
-            self._error, self._problem = True, problem
-            self.get_logger().error(
-                f'{problem} at t = {t:.6f} s; holding the last good state, phase '
-                f'{ERROR_PHASE!r} (call reset or change a blade parameter to restart)')
-            return self._last_good
+            self._fail(f'the simulator failed at t = {t:.6f} s: {type(err).__name__}: {err}')
+            return None
         self._log_events()
-        self._last_good = sample
         return sample
 
     def _log_events(self) -> None:
-        events = self._sim.events
-        if len(events) < self._n_events:  # the simulator started a new list (reset)
-            self._n_events = 0
-        for event in events[self._n_events:]:
+        """Log the core's new events (a failure at ERROR) and let the core forget them."""
+        for event in self._sim.events:
             detail = f': {event.detail}' if event.detail else ''
-            self.get_logger().info(f'{event.type} at t = {event.t:.6f} s{detail}')
-        self._n_events = len(events)
+            text = f'{event.type} at t = {event.t:.6f} s{detail}'
+            # One severity per call site: rclpy refuses a second one from the same line.
+            if event.type == ERROR_PHASE:
+                self.get_logger().error(text)
+            else:
+                self.get_logger().info(text)
+            self._last_event = event
+        # Nothing grows with restarts: the events, once logged, are not kept.
+        self._sim.drop_events()
 
-    def _clear_error(self) -> None:
-        self._error, self._problem = False, ''
-        self._n_events = len(self._sim.events)  # we log restarts ourselves
+    def _clear_failure(self) -> None:
+        """Forget a failure and the events of a restart (a reset or a new start logs itself)."""
+        self._failure = None
+        self._sim.drop_events()
 
     def _publish(self, t_ns: int, sample: Optional[Sample]) -> None:
         """Publish one tick's messages (messages.tick_messages), every one stamped t_ns."""
@@ -491,7 +407,7 @@ class SimNode(Node):
                  if sample is not None and self._cloud.count else None)
         for topic, msg in tick_messages(
                 t_ns, sample, self._sim.blade_angle, self._params.omega, self._views,
-                self._params, self._frame_id, ERROR_PHASE if self._error else None,
+                self._params, self._frame_id, ERROR_PHASE if sample is None else None,
                 clock=self._pub_clock is not None, cloud=cloud):
             (self._pub_clock if topic == CLOCK.name else self._pubs[topic]).publish(msg)
 
@@ -516,40 +432,29 @@ class SimNode(Node):
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
 
 
-def check_ramp_supported(params: Params) -> None:
-    """
-    Raise ParameterError for omega_accel_limit > 0: the ramp is not in the engine yet.
-
-    core/ramp.py has the ramp and its equations of motion; until the engine integrates them
-    the node offers only a change of omega at once (0), rather than a ramp it would not
-    compute.
-
-    """
-    if params.omega_accel_limit > 0.0:
-        raise ParameterError(
-            f'omega_accel_limit = {params.omega_accel_limit} rad/s^2: a ramped blade speed is '
-            'not in the physics engine yet; only 0 (omega changes at once) is supported')
-
-
-def startup_value(spec: ParameterSpec, raw):
-    """Return a start-up value converted to its type (int -> float), or raise StartupError."""
-    try:
-        return checked(spec, raw)
-    except ParameterError as err:
-        raise StartupError(str(err)) from None
-
-
 def main(args=None) -> int:
-    """Run the node until Ctrl-C or SIGTERM; exit 0 then, 2 for bad start-up parameters."""
+    """
+    Run the node until Ctrl-C or SIGTERM; exit 0 then, 2 for bad start-up parameters.
+
+    A signal at any moment of start-up is a stop too (see startup_signals.py): before
+    rclpy.init it ends the process (exit 0), after it shuts the context down, and whatever
+    rclpy raises on the shut-down context while the node is being built is that stop.
+
+    """
     try:
+        startup = StartupArgs(sys.argv if args is None else args, NODE_NAME)
         rclpy.init(args=args)
-    except RCLError as err:  # an unreadable --params-file, a malformed --ros-args
+        disarm()
+    except StartupError as err:  # a params file or -p the CLI refuses too
+        print(f'sim_node: cannot start: {err}', file=sys.stderr)
+        return 2
+    except RuntimeError as err:  # rclpy's RCLError: an unreadable file, bad --ros-args
         print(f'sim_node: cannot start: {str(err).splitlines()[0]}', file=sys.stderr)
         return 2
     node = None
     status = 0
     try:
-        node = SimNode()
+        node = SimNode(startup)
         node.start_ticking()
         spin_until_shutdown(node)
     except (KeyboardInterrupt, ExternalShutdownException):  # during construction
@@ -557,6 +462,9 @@ def main(args=None) -> int:
     except StartupError as err:
         rclpy.logging.get_logger(NODE_NAME).fatal(f'cannot start: {err}')
         status = 2
+    except Exception:  # noqa: B902 -- rclpy on a context shut down by a signal: a stop
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             summary = node.stop_ticking()

@@ -17,7 +17,8 @@ import node_harness as harness
 import pytest
 
 REPO = harness.REPO
-LINTED = ['setup.py', 'helicoid_sim', 'test', 'benchmarks', 'launch']
+LINTED = ['setup.py', 'scripts/sim_node', 'scripts/record', 'helicoid_sim', 'test',
+          'benchmarks', 'launch']
 """What the ament linters check: all the Python of the package, its tests and benchmarks."""
 
 

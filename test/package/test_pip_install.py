@@ -17,7 +17,7 @@ import node_harness as harness
 import pytest
 
 PACKAGE_FILES = ('setup.py', 'setup.cfg', 'package.xml', 'requirements.txt', 'MANIFEST.in',
-                 'resource', 'config', 'rviz', 'launch', 'helicoid_sim')
+                 'resource', 'config', 'rviz', 'launch', 'scripts', 'helicoid_sim')
 
 
 def run(*args, timeout=300, **kwargs):
