@@ -67,6 +67,7 @@ def add_parser(commands, formatter):
 def run(args) -> int:
     """Run the simulation, write its outputs all-or-nothing; return the exit code."""
     from ..core import ParameterError
+    from ..core.results import ERROR
     params, ignored = resolve_params(args.params_file, args.overrides)
     t_eval = _output_times(args.duration, args.dt, args.max_rows)
     outputs = bag = None
@@ -94,7 +95,7 @@ def run(args) -> int:
                 if pending is not None:
                     pending.discard()
     count, last = len(rows['t']), _row(rows, -1)
-    failed = trajectory.phase == 'error'
+    failed = trajectory.phase == ERROR
     if failed:
         print(f'{PROG}: the run failed at t = {last["t"]:.6g} s: {trajectory.message}',
               file=sys.stderr)

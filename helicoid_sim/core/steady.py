@@ -32,7 +32,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from . import casing
-from .params import checked, Params, SPECS
+from .params import checked, HELICOID_TYPES, Params, SPECS
 
 # Regimes of the steady state.
 LIFTING = 'lifting'
@@ -239,9 +239,6 @@ def _none(omega: float, message: str) -> SteadyState:
     return SteadyState(omega, NONE, nan, nan, nan, nan, nan, nan, message)
 
 
-BLADE_TYPES = ('closed', 'open')
-
-
 def lift_speed_curves(params: Params, omegas) -> dict:
     """
     Return {blade type: (steady lift speeds (m/s) at omegas (rad/s), omega_cr (rad/s))}.
@@ -250,7 +247,7 @@ def lift_speed_curves(params: Params, omegas) -> dict:
 
     """
     out = {}
-    for kind in BLADE_TYPES:
+    for kind in HELICOID_TYPES:
         blade = params.with_values(helicoid_type=kind)
         speeds = [steady_state(blade, float(w)).lift_speed for w in omegas]
         out[kind] = (np.array(speeds, dtype=float), critical_speed(blade))

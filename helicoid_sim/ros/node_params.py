@@ -10,6 +10,9 @@ import re
 
 from ..core.params import ParameterError, ParameterSpec
 
+NODE_NAME = 'helicoid_sim'
+"""The node's name: its parameter services and its params-file section."""
+
 ON_END_CHOICES = ('hold', 'restart')
 
 NODE_PARAMETERS = (

@@ -35,10 +35,10 @@ from typing import Any, Dict, Iterable, List, Mapping, Optional, Tuple
 
 import yaml
 
-from .node_params import check_frame_id, NODE_PARAMETERS, STANDARD_ROS_PARAMETERS
+from .node_params import (check_frame_id, NODE_NAME, NODE_PARAMETERS,
+                          STANDARD_ROS_PARAMETERS)
 from ..core.params import coerce, ParameterError, SPECS
 
-NODE_NAME = 'helicoid_sim'
 """The node's default name, and the params-file section the CLI reads."""
 
 NODE_ONLY_PARAMETERS = {spec.name: spec.description for spec in NODE_PARAMETERS}

@@ -117,7 +117,10 @@ def make_recorder(writer, topics: Dict[str, Tuple[str, str]], **node_kwargs):
     """
     from rclpy.node import Node
     from helicoid_sim.ros.topics import message_class
-    node = Node('helicoid_sim_record', **node_kwargs)
+    # No /rosout: its log goes to the console, where a user reads it; a line logged while a
+    # signal shuts the context down would otherwise print rcl's 'Failed to publish log
+    # message to rosout: publisher's context is invalid' after it.
+    node = Node('helicoid_sim_record', **{'enable_rosout': False, **node_kwargs})
     clock = node.get_clock()
     waiting = dict(topics)
 
@@ -174,7 +177,7 @@ def record(args, path, topics, quiet: bool) -> int:
     try:
         writer = BagWriter(path, topics)
         node = make_recorder(writer, topics)
-        if not quiet:
+        if not quiet and rclpy.ok():  # not on a context a signal shut down (rosout)
             node.get_logger().info(f'recording {len(topics)} topics into {path}: '
                                    f'{", ".join(topics)}')
         spin_until_shutdown(node)

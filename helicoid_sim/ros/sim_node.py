@@ -49,6 +49,7 @@ from helicoid_sim.ros.messages import clock_message, pose_array_cdr, tick_messag
 from helicoid_sim.ros.node_parameters import (as_doubles, declare_parameters,
                                               parameter_changes, StartupArgs, StartupError,
                                               validation)
+from helicoid_sim.ros.node_params import NODE_NAME
 from helicoid_sim.ros.realtime import RealTimeClock, Ticker
 from helicoid_sim.ros.spinning import spin_until_shutdown
 from helicoid_sim.ros.startup_signals import disarm
@@ -66,7 +67,6 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64
 from std_srvs.srv import SetBool, Trigger
 
-NODE_NAME = 'helicoid_sim'
 
 ERROR_PHASE = ERROR  # the core's phase name for a state that stopped being finite
 

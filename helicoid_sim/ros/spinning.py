@@ -16,6 +16,10 @@ SLICE = 0.1  # seconds per spin_once: the longest a shutdown can go unnoticed
 
 def spin_until_shutdown(node) -> None:
     """Spin ``node`` until the default context shuts down (Ctrl-C, SIGTERM); then return."""
+    if not rclpy.ok():
+        # A signal while the node was built: an executor made on the shut-down context fails
+        # half-way through its constructor, and its __del__ then prints a traceback.
+        return
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:

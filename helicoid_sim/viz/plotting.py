@@ -27,7 +27,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Rectangle
 import numpy as np
 
-from ..core import geometry, steady
+from ..core import geometry, results, steady
 from ..core.params import Blade, Params
 from ..core.results import MOVING_PHASES, TERMINAL_PHASES
 
@@ -54,10 +54,10 @@ PANEL_SIZE = (4.6, 3.8)  # inches per panel
 # Preferred phase colours; any other phase (a new one in the core, or one only in the data)
 # gets the next unused colour of FALLBACK_COLOURS, so no phase ever lacks one.
 PREFERRED_COLOURS = {
-    'sliding': 'tab:blue', 'stuck': 'tab:green', 'flight': 'tab:orange',
-    'on_edge': 'tab:purple', 'carried': 'tab:brown', 'on_casing': 'tab:pink',
-    'at_casing': 'dimgray', 'in_hole': 'black', 'at_shaft': 'darkgray',
-    'under_blade': 'tab:olive', 'ended': 'silver', 'error': 'tab:red',
+    results.SLIDING: 'tab:blue', results.STUCK: 'tab:green', results.FLIGHT: 'tab:orange',
+    results.LIFTING: 'tab:purple', results.CARRIED: 'tab:brown', results.ON_CASING: 'tab:pink',
+    results.AT_CASING: 'dimgray', results.IN_HOLE: 'black', results.AT_SHAFT: 'darkgray',
+    results.UNDER_BLADE: 'tab:olive', results.ENDED: 'silver', results.ERROR: 'tab:red',
 }
 FALLBACK_COLOURS = tuple(matplotlib.colormaps['tab20'].colors) + tuple(
     matplotlib.colormaps['Set3'].colors)

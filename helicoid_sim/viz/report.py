@@ -15,6 +15,7 @@ import math
 from typing import Dict, List, Tuple
 
 from ..core import dynamics, Params, Simulator, steady, Trajectory
+from ..core.params import HELICOID_TYPES
 
 PAPER = ('Volina, Pylypaka et al. (2026), "Construction of a generalized mathematical model '
          'for particle sliding on the surface of a rotating vertical straight helicoid", '
@@ -32,7 +33,6 @@ COMPARTMENT = {
     'start_u_dot': 0.0,
     'start_alpha_dot': 0.0,
 }
-HELICOID_TYPES = ('closed', 'open')
 OMEGAS = (0.0, 10.0, 20.0)      # rad/s
 FIGURE_DURATION = 0.4           # s: Figs. 3 and 4 (the bounded blade; stage 1 ends by 0.33 s)
 FIG5_OMEGA = 20.0               # rad/s
