@@ -54,3 +54,12 @@ def env():
     """Return the environment of a shell that sourced the colcon install (setup.bash)."""
     import node_harness as harness
     return harness.sourced_environment(harness.install_base())
+
+
+@pytest.fixture(scope='module')
+def tester():
+    """Return a DDS test node (node_harness.Tester) subscribed to the node's topics."""
+    import node_harness as harness
+    t = harness.Tester()
+    yield t
+    t.close()

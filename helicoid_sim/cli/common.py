@@ -217,3 +217,48 @@ def yaml_scalar(value) -> str:
 def plural(count: int, word: str) -> str:
     """Return '1 row', '2 rows'."""
     return f'{count} {word}' if count == 1 else f'{count} {word}s'
+
+
+def read_csv_columns(path: str, wanted, required=(), text=(), what: str = 'a CSV') -> dict:
+    """
+    Return the columns of the CSV at path that are in wanted (name -> numpy array).
+
+    Numbers as float arrays, the ``text`` columns as strings. UsageError, in one line, for a
+    file that cannot be read or is not ``what`` (a CSV), a row of the wrong length or a value
+    that is not a number (naming the line), or a ``required`` column that is missing.
+
+    """
+    import csv
+    try:
+        with open(path, newline='', encoding='utf-8') as stream:
+            table = list(csv.reader(stream))
+    except OSError as error:
+        raise UsageError(f'{path}: cannot read: {error.strerror or error}') from None
+    except (UnicodeDecodeError, csv.Error) as error:
+        raise UsageError(f'{path}: not {what} ({error})') from None
+    if not table:
+        raise UsageError(f'{path}: empty, not {what}')
+    header, rows = [name.strip() for name in table[0]], table[1:]
+    missing = [name for name in required if name not in header]
+    if missing:
+        raise UsageError(f'{path}: no column {", ".join(missing)} (need '
+                         f'{", ".join(required)})')
+    for number, row in enumerate(rows, start=2):
+        if len(row) != len(header):
+            raise UsageError(f'{path}, line {number}: {len(row)} fields, the header has '
+                             f'{len(header)}')
+    return {name: _csv_column(path, name, [row[i] for row in rows], name in text)
+            for i, name in enumerate(header) if name in wanted}
+
+
+def _csv_column(path: str, name: str, texts, is_text: bool):
+    import numpy as np
+    if is_text:
+        return np.array(texts, dtype=object)
+    for line, value in enumerate(texts, start=2):
+        try:
+            float(value)
+        except ValueError:
+            raise UsageError(f'{path}, line {line}: column {name} is not a number: '
+                             f'{value!r}') from None
+    return np.array([float(value) for value in texts])

@@ -10,7 +10,8 @@ as ``simulate`` writes it, or a bag of the node's topics) against Simulator runs
 
 """
 
-from .common import (add_params_arguments, json_safe, Outputs, resolve_params, UsageError)
+from .common import (add_params_arguments, json_safe, Outputs, read_csv_columns,
+                     resolve_params, UsageError)
 
 MODEL_POINTS = 401  # blade speeds of the fitted curve on the plot
 
@@ -79,14 +80,16 @@ def _lift_speeds(path: str, in_rpm: bool):
     """Return (omega (rad/s), v_z (m/s)) arrays from a CSV with those columns."""
     import numpy as np
     from .common import speed_in_rad_s
-    table = _read_table(path, ('omega', 'v_z'))
+    table = read_csv_columns(path, ('omega', 'v_z'), required=('omega', 'v_z'))
     return speed_in_rad_s(np.asarray(table['omega']), in_rpm), np.asarray(table['v_z'])
 
 
 def _trajectory(args):
     """Return (t (s), (x, y, z) (m)) from --trajectory or --bag."""
     if args.trajectory:
-        table = _read_table(args.trajectory, ('t', 'x', 'y', 'z'))
+        names = ('t', 'x', 'y', 'z')
+        table = read_csv_columns(args.trajectory, names, required=names,
+                                 what='a trajectory CSV')
     else:
         from ..ros.bag import BagError, read_columns
         try:
@@ -94,33 +97,6 @@ def _trajectory(args):
         except BagError as error:
             raise UsageError(f'--bag {error}') from None
     return table['t'], (table['x'], table['y'], table['z'])
-
-
-def _read_table(path: str, names) -> dict:
-    """Return the columns names (float arrays) of the CSV at path; UsageError if malformed."""
-    import csv
-    import numpy as np
-    try:
-        with open(path, newline='', encoding='utf-8') as stream:
-            rows = list(csv.reader(stream))
-    except OSError as error:
-        raise UsageError(f'{path}: cannot read: {error.strerror or error}') from None
-    except (UnicodeDecodeError, csv.Error) as error:
-        raise UsageError(f'{path}: not a CSV ({error})') from None
-    if not rows:
-        raise UsageError(f'{path}: empty')
-    header = [name.strip() for name in rows[0]]
-    missing = [name for name in names if name not in header]
-    if missing:
-        raise UsageError(f'{path}: no column {", ".join(missing)} (need {", ".join(names)})')
-    out = {}
-    for name in names:
-        i = header.index(name)
-        try:
-            out[name] = np.array([float(row[i]) for row in rows[1:]])
-        except (ValueError, IndexError):
-            raise UsageError(f'{path}: column {name} must hold a number on every row') from None
-    return out
 
 
 def _print(found, unit: str) -> None:

@@ -15,7 +15,8 @@ generatrix (rho^2 = r^2 + u^2) and how far from the axis the particle went.
 import math
 import os
 
-from .common import add_params_arguments, Outputs, resolve_params, sigterm_unwinds, UsageError
+from .common import (add_params_arguments, Outputs, read_csv_columns, resolve_params,
+                     sigterm_unwinds, UsageError)
 
 NAME = 'plot'
 # The columns the figure needs (of CSV_COLUMNS); text columns, the others are numbers.
@@ -92,43 +93,7 @@ def read_csv(path: str) -> dict:
     names the line of a malformed row.
 
     """
-    import csv
-    try:
-        with open(path, newline='', encoding='utf-8') as stream:
-            table = list(csv.reader(stream))
-    except OSError as error:
-        raise UsageError(f'{path}: cannot read: {error.strerror or error}') from None
-    except (UnicodeDecodeError, csv.Error) as error:
-        raise UsageError(f'{path}: not a trajectory CSV ({error})') from None
-    if not table:
-        raise UsageError(f'{path}: empty, not a trajectory CSV')
-    header, rows = table[0], table[1:]
-    for number, row in enumerate(rows, start=2):
-        if len(row) != len(header):
-            raise UsageError(f'{path}, line {number}: {len(row)} fields, the header has '
-                             f'{len(header)}')
-    return {name: _column(path, name, [row[i] for row in rows])
-            for i, name in enumerate(header) if name in NEEDED}
-
-
-def _column(path, name, texts):
-    import numpy as np
-    if name in TEXT_COLUMNS:
-        return np.array(texts, dtype=object)
-    try:
-        return np.array([float(text) for text in texts])
-    except ValueError:
-        line = next(i for i, text in enumerate(texts, start=2) if not _is_number(text))
-        raise UsageError(f'{path}, line {line}: column {name} is not a number: '
-                         f'{texts[line - 2]!r}') from None
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
+    return read_csv_columns(path, NEEDED, text=TEXT_COLUMNS, what='a trajectory CSV')
 
 
 def _read_bag(path: str) -> dict:

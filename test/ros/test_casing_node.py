@@ -28,13 +28,6 @@ def values() -> dict:
 
 
 @pytest.fixture(scope='module')
-def tester():
-    t = harness.Tester()
-    yield t
-    t.close()
-
-
-@pytest.fixture(scope='module')
 def node(tester, tmp_path_factory):
     env = harness.sourced_environment(harness.install_base())
     process = harness.NodeProcess(harness.find_executable(env), env, START_ARGS,

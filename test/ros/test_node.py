@@ -29,13 +29,6 @@ closed_unbounded = harness.closed_unbounded
 
 
 @pytest.fixture(scope='module')
-def tester():
-    t = harness.Tester()
-    yield t
-    t.close()
-
-
-@pytest.fixture(scope='module')
 def node(env, tester, tmp_path_factory):
     process = harness.NodeProcess(harness.find_executable(env), env, START_ARGS,
                                   tmp_path_factory.mktemp('node'))
