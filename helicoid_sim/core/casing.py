@@ -131,7 +131,7 @@ def edge_rhs(t, y, blade, omega, friction, casing_friction, gravity, s1):
 
     """
     a_dd = contact_forces(y[3], blade, omega, friction, casing_friction, gravity, s1)[0]
-    return [0.0, y[3], 0.0, a_dd]
+    return (0.0, y[3], 0.0, a_dd)
 
 
 def holding_forces(blade, omega, casing_friction, gravity):
@@ -153,15 +153,18 @@ def holding_forces(blade, omega, casing_friction, gravity):
     q = c * p
     n1 = big_r * (gravity + f2 * omega * omega * q) / _denominator(blade, f2, q)
     n2 = big_r * omega * omega + k * n1
-    hold = np.where(c == 0.0, np.maximum(gravity * p / length - f2 * n2, 0.0),
-                    (gravity * p - f2 * n2 * big_r * c) / length)
+    # Either branch by arithmetic (exact: the other term is finite, times 0), so that the
+    # same code runs on floats in the compiled engine and on arrays.
+    still = 1.0 * (c == 0.0)
+    hold = still * np.maximum(gravity * p / length - f2 * n2, 0.0) + (1.0 - still) * (
+        gravity * p - f2 * n2 * big_r * c) / length
     return n1, n2, hold
 
 
 def carried(blade, omega, casing_friction, gravity, static_friction):
     """Tell whether a particle at rest on the edge stays there: N1 > 0, |F| <= f_s N1."""
     n1, _, hold = holding_forces(blade, omega, casing_friction, gravity)
-    return bool(n1 > 0.0 and abs(hold) <= static_friction * n1)
+    return n1 > 0.0 and abs(hold) <= static_friction * n1
 
 
 def slip_sign(blade, omega, casing_friction, gravity):
@@ -180,7 +183,7 @@ def wall_rhs(t, y, radius, casing_friction, gravity):
     psi_d, z_d = y[2], y[3]
     speed = (radius * radius * psi_d * psi_d + z_d * z_d) ** 0.5
     drag = casing_friction * radius * psi_d * psi_d / (speed + (speed == 0.0))
-    return [psi_d, z_d, -drag * psi_d, -gravity - drag * z_d]
+    return (psi_d, z_d, -drag * psi_d, -gravity - drag * z_d)
 
 
 def entry_alpha_dot(blade, u_dot, a_dot):

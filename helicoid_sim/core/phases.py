@@ -1,351 +1,397 @@
 """
-The stage-1 phases as segments of a trajectory: sliding, stuck and flight.
+The phase rules: which phase a member enters, and what each event does (compiled).
 
-A segment starts at a time and state, extends itself one natural step at a time
-(``step``), can be sampled anywhere in its last step (``state_at``), and ends at an event
-(``pending``: the event's name, time and state). The simulator joins segments. The stage-2
-phases, at the casing, are in casing_phases.py.
-
-Blade angle: phi(t) = phi0 - omega (t - t0) within a segment (the blade turns clockwise
-seen from above for omega > 0, as in the paper).
+Stage 1 on the blade: sliding (the corrected eq. 14), stuck (at rest, co-rotating), flight
+(gravity only, off the blade). Stage 2 at the casing (rho = R, casing.py): lifting (on the
+blade's edge and the casing, sliding on both), carried (at rest on the edge, sliding on the
+casing only) and on_casing (on the casing wall alone). A segment ends at an event (events.py)
+and ``handle`` starts what follows at that time: a new segment, whose time tau counts from
+its start (``begin``), or the end of the run (a terminal event; the state there is held).
+Events go to the member's event buffer (``record``) with the snapshot just after them.
 
 """
 
-from dataclasses import dataclass
 import math
-import sys
-from typing import Callable, List, Optional, Sequence, Tuple
 
 import numpy as np
-from scipy.optimize import brentq
 
-from . import dynamics, geometry
-from .integrator import Dop853
-from .params import Params
+from . import casing, dynamics, geometry
+from .dop853 import evaluate, initial_step
+from .events import EDGE_TOL, STOP_SPEED, TABLE, values
+from .jit import jitable
+from .layout import AT_SHAFT, AUX_NONE, AUX_ON_EDGE, AUX_ONTO_WALL, AUX_PAINLEVE, AUX_UNDERFLOW, CARRIED, \
+    CASING, DISCHARGE, DISCHARGED, E_AUX, E_CODE, E_LOST, E_SNAP, E_VALUE, END, ENDED, \
+    ERROR, EV_AT_CASING, EV_AT_SHAFT, EV_DISCHARGE, EV_END_TIME, EV_ERROR, EV_IN_HOLE, \
+    EV_LANDING, EV_LEAVE_CASING, EV_LIFT_OFF, EV_SLIP, EV_STICK, EV_UNDER_BLADE, FLIGHT, \
+    IN_HOLE, INNER, LANDING, LEAVE, LIFT_OFF, LIFTING, NONE, NOT_FINISHED, ON_CASING, \
+    P_A0, P_AD0, P_CLOSED, P_END, P_F1, P_F2, P_FS, P_G, P_MASS, P_OMEGA, P_RIN, P_U0, \
+    P_U_MAX, P_UD0, PAINLEVE, Q_T, Q_TERM, S_A_END, S_A_PREV, S_EVENTS, S_F, S_G, S_H_FLIGHT, S_HAS_STEP, \
+    S_HELD, S_OMEGA, S_PEND, S_PEND_TAU, S_PEND_Y, S_PHASE, S_PHI0, S_POS0, S_S1, S_T0, \
+    S_T_BOUND, S_T_RUN, S_TAU, S_TAU_BOUND, S_TERM, S_TURNS, S_VEL0, S_Y, SLIDING, \
+    SNAP_WIDTH, STOP, STUCK, UNDER, UNDER_BLADE
+from .motion import below_flight, edge_angle, edge_below, flight_position, flight_velocity, \
+    phi_at, snapshot, state_at, wall_kinematics, wall_state_of
+from .rhs import blade_of, rhs
 
-# A particle whose relative speed falls to this (m/s) has stopped: friction brings V to zero
-# in finite time, and what is cut off is below 1e-14 m of travel. Not a regularisation: the
-# particle then sticks, or restarts from rest along the force if static friction cannot hold.
-STOP_SPEED = 1e-7
-# Starts are often exactly on an inner edge: rounding must not count as crossing it, m.
-EDGE_TOL = 1e-12
-# Where events are also looked for inside each sliding step, as fractions of the step.
-INTERIOR = (0.0, 0.2, 0.4, 0.6, 0.8)
-# Root finding of events, s.
-TIME_TOL = 1e-14
-
-
-@dataclass(frozen=True)
-class Pending:
-    """An event that ends a segment: its type, time t (s) and the blade state there."""
-
-    type: str  # noqa: A003 (the event type)
-    t: float
-    y: Tuple[float, ...]
-
-
-@dataclass(frozen=True)
-class Frame:
-    """The blade's angle phi0 (rad) at time t0 (s); it turns at -omega (rad/s)."""
-
-    t0: float
-    phi0: float
-    omega: float
-
-    def phi(self, t: float) -> float:
-        """Return the blade angle (rad) at time t (s)."""
-        return self.phi0 - self.omega * (t - self.t0)
+# Look-ahead (s) of the first-order test for leaving the blade where N = 0.
+LOOK_AHEAD = 1e-6
+# A flight starts with the gap to the sheet below just positive (opening): a gap closing at
+# once (grazing) is a landing too, at the first look.
+JUST_POSITIVE = 5e-324
 
 
-class EdgeEvent:
+# Events and segments.
+
+@jitable
+def record(prm, st, ev, code, lost, aux, value):
+    """Log an event with the snapshot of the segment just begun (or the held one)."""
+    n = int(st[S_EVENTS])
+    st[S_EVENTS] = n + 1
+    if n >= ev.shape[0]:
+        return
+    row = ev[n]
+    row[E_CODE], row[E_LOST], row[E_AUX], row[E_VALUE] = code, lost, aux, value
+    if st[S_TERM] != NOT_FINISHED:
+        row[E_SNAP:] = st[S_HELD:S_HELD + SNAP_WIDTH]
+    else:
+        snapshot(prm, st, 0.0, row[E_SNAP:])  # at the start of the segment just begun
+
+
+@jitable
+def insert(prm, st, ev, first, code, lost, aux):
+    """Log an event before those logged since ``first`` (it caused them), state now."""
+    n = int(st[S_EVENTS])
+    record(prm, st, ev, code, lost, aux, 0.0)
+    if n < ev.shape[0]:
+        row = ev[n].copy()
+        for i in range(n, first, -1):
+            ev[i] = ev[i - 1]
+        ev[first] = row
+
+
+@jitable
+def begin(prm, st, tau, phase):
+    """Start a new segment at tau (s) of the current one: its time counts from there."""
+    phi = phi_at(st, tau)
+    st[S_PHI0] = phi - 2.0 * math.pi * math.floor(phi / (2.0 * math.pi) + 0.5)
+    st[S_T0] += tau
+    st[S_OMEGA] = prm[P_OMEGA]
+    st[S_TAU] = 0.0
+    st[S_TAU_BOUND] = st[S_T_BOUND] - st[S_T0]
+    st[S_PHASE] = phase
+    st[S_PEND] = NONE
+    st[S_HAS_STEP] = 0.0
+
+
+@jitable
+def _integrated(prm, st, y, phase, K):
+    """Start an integrated phase (sliding, lifting, the wall) from state y."""
+    st[S_PHASE] = phase
+    st[S_Y:S_Y + 4] = y
+    rhs(prm, st, st[S_Y:S_Y + 4], st[S_F:S_F + 4])
+    initial_step(prm, st, K)
+    values(prm, st, 0.0, 0.0, st[S_G:S_G + 5])
+
+
+@jitable
+def _rest(prm, st, y, phase):
+    """Start a phase at rest (stuck, carried): it lasts until the run's end time."""
+    st[S_PHASE] = phase
+    st[S_Y:S_Y + 4] = y
+    st[S_TAU] = st[S_TAU_BOUND]
+    if np.isfinite(st[S_TAU_BOUND]):
+        _pend(st, END, st[S_TAU_BOUND], y)
+
+
+@jitable
+def _pend(st, code, tau, y):
+    st[S_PEND], st[S_PEND_TAU] = code, tau
+    st[S_PEND_Y:S_PEND_Y + 4] = y
+
+
+@jitable
+def start_flight(prm, st, pos, vel, a0):
+    """Start a flight from an absolute position (m) and velocity (m/s), over alpha a0."""
+    st[S_PHASE] = FLIGHT
+    st[S_POS0:S_POS0 + 3] = pos
+    st[S_VEL0:S_VEL0 + 3] = vel
+    st[S_A_PREV] = st[S_A_END] = a0
+    # Sub-steps short enough that the blade turns little under the particle: the sheet below
+    # (a continuous alpha) is tracked and no short hop is stepped over.
+    turn_rate = abs(st[S_OMEGA]) + math.hypot(vel[0], vel[1]) / max(prm[P_RIN], 1e-3)
+    st[S_H_FLIGHT] = min(1e-3, 0.05 / (turn_rate + 1e-12))
+    g = st[S_G:S_G + 5]
+    values(prm, st, 0.0, a0, g)
+    g[0] = max(g[0], JUST_POSITIVE)
+
+
+@jitable
+def start_wall(prm, st, pos, vel, a_near, K):
+    """Start on the casing wall alone from a position and velocity; edge below near a_near."""
+    w = wall_state_of(pos, vel)
+    st[S_TURNS] = round((a_near - edge_angle(prm, st, 0.0, w[0], 0.0)) / (2.0 * math.pi))
+    _integrated(prm, st, w, ON_CASING, K)
+    st[S_G] = max(st[S_G], JUST_POSITIVE)  # leaving the blade with zero gap, opening
+
+
+# Entry rules.
+
+@jitable
+def leaves_blade(prm, st, y):
     """
-    An event that ends a segment where ``func(y)`` crosses zero.
+    Tell whether a particle on the blade in state y leaves it.
 
-    ``direction`` +1 counts rising crossings, -1 falling ones; ``strict`` leaves out a start
-    exactly at zero.
-
-    """
-
-    def __init__(self, type_: str, func: Callable[[Sequence[float]], float], direction: int,
-                 strict: bool = False):
-        self.type, self.func, self.direction, self.strict = type_, func, direction, strict
-
-    def crossed(self, g_old: float, g_new: float) -> bool:
-        """Tell whether going from g_old to g_new crosses zero in this event's direction."""
-        a, b = -self.direction * g_old, -self.direction * g_new
-        # Positive before, negative after, in the event's direction.
-        if self.strict:
-            return a > 0.0 and b <= 0.0
-        return a >= 0.0 and b < 0.0
-
-
-def discharge_events(blade, z_of: Callable[[Sequence[float]], float]) -> List[EdgeEvent]:
-    """Return [the discharge event] when the conveyor has a top, else []; z_of gives z (m)."""
-    top = blade.conveyor_height
-    if top <= 0.0:
-        return []
-    return [EdgeEvent('discharge', lambda y: z_of(y) - top, +1)]
-
-
-def _root(func: Callable[[float], float], t_old: float, t_new: float) -> float:
-    """Return the zero of func in [t_old, t_new] (s); an end where no sign change is seen."""
-    fa, fb = func(t_old), func(t_new)
-    if fa == 0.0:
-        return t_old
-    if fa * fb > 0.0:
-        # Rounding at a grazing start: the crossing is not resolved within the step.
-        return t_new
-    return brentq(func, t_old, t_new, xtol=TIME_TOL, rtol=4 * sys.float_info.epsilon)
-
-
-def earliest_root(events, value_at, times: Sequence[float], g_old: List[float], values=None):
-    """
-    Return the first event crossing over consecutive times (s), and the events' values.
-
-    ``times`` starts where ``g_old`` was taken; the result is ((t, event) or None, the
-    values at the last time looked at). Checking inside a step, not only at its end,
-    catches an event function that dips through zero and back within the step.
-    ``values``, if given, are the states at times[1:] (default: ``value_at`` of each).
+    It does when N < 0 (eq. 14), or when N = 0 and falling along the sliding motion (a
+    first-order look ahead): at the vertical inner edge of an open blade at rest, N = 0, yet
+    the blade curves under the particle and it slides.
 
     """
-    if values is None:
-        values = [value_at(t) for t in times[1:]]
-    for t_old, t_new, state in zip(times[:-1], times[1:], values):
-        g_new = [e.func(state) for e in events]
-        best = None
-        for e, a, b in zip(events, g_old, g_new):
-            if e.crossed(a, b):
-                t = _root(lambda s: e.func(value_at(s)), t_old, t_new)
-                if best is None or t < best[0]:
-                    best = (t, e)
-        if best is not None:
-            return _no_earlier_crossing(events, value_at, t_old, g_old, best), g_new
-        g_old = g_new
-    return None, g_old
+    blade, omega, g = blade_of(prm), st[S_OMEGA], prm[P_G]
+    n = dynamics.normal_force_per_mass(y, blade, omega, g)
+    if n != 0.0:
+        return n < 0.0
+    d = dynamics.sliding_rhs(0.0, y, blade, omega, prm[P_F1], g)
+    ahead = (y[0] + LOOK_AHEAD * d[0], y[1] + LOOK_AHEAD * d[1], y[2] + LOOK_AHEAD * d[2],
+             y[3] + LOOK_AHEAD * d[3])
+    return dynamics.normal_force_per_mass(ahead, blade, omega, g) < 0.0
 
 
-def _no_earlier_crossing(events, value_at, t_old: float, g_old: List[float], best):
+@jitable
+def enter_contact(prm, st, ev, K, y, prev):
+    """Start the phase that a particle on the blade in state y is in; prev: the last one."""
+    blade, omega = blade_of(prm), st[S_OMEGA]
+    if prev == LIFTING or prev == CARRIED or y[0] >= prm[P_U_MAX] - EDGE_TOL:
+        enter_edge(prm, st, ev, K, y[1], y[3], prev)
+    elif leaves_blade(prm, st, y):
+        fly(prm, st, ev, y)
+    elif dynamics.relative_speed(blade, y) > STOP_SPEED:
+        _integrated(prm, st, y, SLIDING, K)
+    elif dynamics.sticks(y, blade, omega, prm[P_G], prm[P_FS]):
+        _rest(prm, st, (y[0], y[1], 0.0, 0.0), STUCK)
+        if prev != STUCK:
+            record(prm, st, ev, EV_STICK, 0.0, AUX_NONE, 0.0)
+    else:
+        _integrated(prm, st, (y[0], y[1], 0.0, 0.0), SLIDING, K)
+        if prev == STUCK:
+            record(prm, st, ev, EV_SLIP, 0.0, AUX_NONE, 0.0)
+
+
+@jitable
+def enter_edge(prm, st, ev, K, a, a_dot, prev):
+    """Start the stage-2 phase of a particle on the edge at alpha a, rate a_dot (rad/s)."""
+    blade, omega, f2, g = blade_of(prm), st[S_OMEGA], prm[P_F2], prm[P_G]
+    y = (casing.edge_terms(blade)[0], a, 0.0, a_dot)
+    if casing.painleve_margin(a_dot, blade, omega, f2) <= 0.0:
+        painleve(prm, st, ev)
+        return
+    if a_dot == 0.0 and casing.carried(blade, omega, f2, g, prm[P_FS]):
+        _carried(prm, st, ev, y, prev)
+        return
+    s1 = math.copysign(1.0, a_dot) if a_dot != 0.0 else casing.slip_sign(blade, omega, f2, g)
+    a_dd, n1, _ = casing.contact_forces(a_dot, blade, omega, prm[P_F1], f2, g, s1)
+    if n1 < 0.0:
+        to_wall(prm, st, ev, K, y)
+    elif a_dot == 0.0 and s1 * a_dd <= 0.0:
+        # It cannot start to slide the way the holding force says: at the band's edge
+        # (omega = omega_cr) the holding test is decided by rounding. Held; otherwise it
+        # would creep the wrong way with friction pushing it, the stop event unseen.
+        _carried(prm, st, ev, y, prev)
+    else:
+        st[S_S1] = s1
+        _integrated(prm, st, y, LIFTING, K)
+        if prev == CARRIED:
+            record(prm, st, ev, EV_SLIP, 0.0, AUX_NONE, 0.0)
+
+
+@jitable
+def _carried(prm, st, ev, y, prev):
+    _rest(prm, st, y, CARRIED)
+    if prev != CARRIED:
+        record(prm, st, ev, EV_STICK, 0.0, AUX_NONE, 0.0)
+
+
+@jitable
+def painleve(prm, st, ev):
     """
-    Return best (t, event), or an earlier root of another event that is crossed by then.
+    End the run (phase error) where the edge has no consistent contact forces.
 
-    An event can cross and cross back between two looks (z over the top of the conveyor
-    and down again while the particle stops at its highest point): at the root found, every
-    other event is looked at again, so none is passed unnoticed.
+    The denominator of N1 (casing.normal_denominator) is 0 (casing.painleve_margin):
+    Coulomb friction at the casing is too large for this open blade (Painleve's paradox).
+    Without this stop the particle would leave the edge and land on it again in zero
+    time, for ever, or the integrator would fail at N1 growing without bound. The state
+    held is that of the segment that led here (the start state at a start on the edge),
+    which ``handle`` has put in the held snapshot.
 
     """
-    while True:
-        t_best, chosen = best
-        state = value_at(t_best)
-        earlier = None
-        for e, a in zip(events, g_old):
-            if e is not chosen and e.crossed(a, e.func(state)):
-                t = _root(lambda s: e.func(value_at(s)), t_old, t_best)
-                if t < t_best and (earlier is None or t < earlier[0]):
-                    earlier = (t, e)
-        if earlier is None:
-            return best
-        best = earlier
+    hold(prm, st, ev, ERROR, EV_ERROR, AUX_PAINLEVE)
 
 
-class Sliding:
-    """Sliding on the blade: the corrected eq. (14), integrated by DOP853."""
+@jitable
+def hold(prm, st, ev, term, code, aux, value=0.0):
+    """End the run in terminal phase term with the held snapshot; log event code."""
+    st[S_TERM] = term
+    st[S_HELD + Q_TERM] = term
+    record(prm, st, ev, code, 0.0, aux, value)
 
-    phase = 'sliding'
 
-    def __init__(self, params: Params, frame: Frame, t0: float, y0: Sequence[float],
-                 t_bound: float):
-        self.params, self.frame, self.t_bound = params, frame, t_bound
-        self.solver = Dop853(self._rhs(), t0, y0, t_bound, params.rtol, params.atol)
-        self.events = self._events()
-        self.g = [e.func(y0) for e in self.events]
-        self.last = None  # the last accepted step (DenseStep)
-        self.steps = 0
-        self.t_start = self.t_end = t0
-        self.y0 = tuple(y0)
-        self.pending: Optional[Pending] = None
+@jitable
+def fly(prm, st, ev, y):
+    """Leave the blade in state y for a free flight."""
+    pos, vel = _on_blade(prm, st, y)
+    start_flight(prm, st, pos, vel, y[1])
+    record(prm, st, ev, EV_LIFT_OFF, 0.0, AUX_NONE, 0.0)
 
-    def _rhs(self) -> Callable[[float, Sequence[float]], list]:
-        """Return the right-hand side y' = rhs(t, y) of this phase."""
-        blade, part, om = self.params.blade, self.params.particle, self.frame.omega
-        f, g, rhs = part.friction, part.gravity, dynamics.sliding_rhs
-        return lambda t, y: rhs(t, y, blade, om, f, g)
 
-    def _events(self) -> List[EdgeEvent]:
-        blade, om, g = self.params.blade, self.frame.omega, self.params.particle.gravity
-        events = discharge_events(blade, lambda y: blade.p * y[1]) + [
-            EdgeEvent('lift_off', lambda y: dynamics.normal_force_per_mass(y, blade, om, g), -1),
-            EdgeEvent('stop', lambda y: dynamics.relative_speed(blade, y) - STOP_SPEED, -1,
-                      strict=True),
-            EdgeEvent('at_shaft' if blade.helicoid_type == 'closed' else 'in_hole',
-                      lambda y: y[0] - (blade.u_inner_edge - EDGE_TOL), -1),
-        ]
-        if blade.casing:
-            events.append(EdgeEvent('at_casing', lambda y: y[0] - blade.u_max, +1))
-        return events
+@jitable
+def to_wall(prm, st, ev, K, y):
+    """Leave the blade's edge (N1 < 0) for the casing wall alone."""
+    pos, vel = _on_blade(prm, st, y)
+    start_wall(prm, st, pos, vel, y[1], K)
+    record(prm, st, ev, EV_LIFT_OFF, 0.0, AUX_ONTO_WALL, 0.0)
 
-    def step(self) -> None:
-        """Take one natural step; set ``pending`` if an event or t_bound ends the segment."""
-        step = self.solver.step()
-        self.last = step
-        self.steps += 1
-        h = step.t_new - step.t_old
-        times = [step.t_old + f * h for f in INTERIOR] + [step.t_new]
-        hit, self.g = earliest_root(self.events, step, times, self.g,
-                                    step.many(times[1:]).tolist())
-        if hit is not None:
-            t, event = hit
-            self.t_end = t
-            self.pending = Pending(event.type, t, tuple(step(t)))
+
+@jitable
+def _on_blade(prm, st, y):
+    """Return the absolute position and velocity of blade state y now."""
+    blade, phi = blade_of(prm), phi_at(st, st[S_TAU])
+    return (geometry.absolute_position(blade, phi, y[0], y[1]),
+            geometry.absolute_velocity(blade, st[S_OMEGA], phi, y[0], y[1], y[2], y[3]))
+
+
+# Starts and events.
+
+@jitable
+def start(prm, st, ev, K, t, phi):
+    """Start the member from its start state at time t (s), the blade at angle phi (rad)."""
+    y0 = (prm[P_U0], prm[P_A0], prm[P_UD0], prm[P_AD0])
+    st[S_T0], st[S_PHI0], st[S_TAU] = t, phi, 0.0
+    st[S_T_RUN] = t
+    st[S_T_BOUND] = t + prm[P_END] if prm[P_END] > 0.0 else np.inf
+    st[S_TERM] = NOT_FINISHED
+    begin(prm, st, 0.0, STUCK)
+    st[S_Y:S_Y + 4] = y0  # held, at rest, if the start has no consistent contact forces
+    snapshot(prm, st, 0.0, st[S_HELD:S_HELD + SNAP_WIDTH])
+    enter_contact(prm, st, ev, K, y0, NONE)
+
+
+@jitable
+def carry_on(prm, st, ev, K, t):
+    """Apply new parameters prm at time t (s): the member carries on from where it is."""
+    if st[S_TERM] != NOT_FINISHED:  # only the blade's turning changes
+        begin(prm, st, t - st[S_T0], st[S_PHASE])
+        return
+    st[S_T_BOUND] = st[S_T_RUN] + prm[P_END] if prm[P_END] > 0.0 else np.inf
+    tau = t - st[S_T0]
+    y = state_at(prm, st, tau)
+    prev = st[S_PHASE]
+    if t >= st[S_T_BOUND]:
+        _pend(st, END, tau, y)
+        handle(prm, st, ev, K)
+    elif prev == FLIGHT:
+        pos, vel = flight_position(prm, st, tau), flight_velocity(prm, st, tau)
+        begin(prm, st, tau, FLIGHT)
+        start_flight(prm, st, pos, vel, y[1])
+    elif prev == ON_CASING:
+        pos, vel = wall_kinematics(prm, evaluate(st, tau))
+        begin(prm, st, tau, ON_CASING)
+        start_wall(prm, st, pos, vel, y[1], K)
+    else:
+        begin(prm, st, tau, prev)
+        enter_contact(prm, st, ev, K, y, prev)
+
+
+@jitable
+def handle(prm, st, ev, K):
+    """End the current segment at its pending event and start what follows."""
+    code, tau = int(st[S_PEND]), st[S_PEND_TAU]
+    p = st[S_PEND_Y:S_PEND_Y + 4]
+    y = (p[0], p[1], p[2], p[3])
+    prev = st[S_PHASE]
+    st[S_TAU] = tau
+    snapshot(prm, st, tau, st[S_HELD:S_HELD + SNAP_WIDTH])  # held if the run ends here
+    first = int(st[S_EVENTS])
+    if code == DISCHARGE:
+        hold(prm, st, ev, DISCHARGED, EV_DISCHARGE, AUX_NONE)
+    elif code == INNER:
+        closed = prm[P_CLOSED] != 0.0
+        hold(prm, st, ev, AT_SHAFT if closed else IN_HOLE,
+             EV_AT_SHAFT if closed else EV_IN_HOLE, AUX_NONE)
+    elif code == UNDER:
+        hold(prm, st, ev, UNDER_BLADE, EV_UNDER_BLADE, AUX_NONE)
+    elif code == END:
+        hold(prm, st, ev, ENDED, EV_END_TIME, AUX_NONE)
+    elif code == PAINLEVE:
+        painleve(prm, st, ev)
+    elif code == CASING:
+        _reach_casing(prm, st, ev, K, tau, y, prev, first)
+    elif code == LANDING:
+        _land(prm, st, ev, K, tau, prev, first)
+    elif code == LIFT_OFF:
+        begin(prm, st, tau, prev)
+        if prev == LIFTING:
+            to_wall(prm, st, ev, K, y)
         else:
-            self.t_end = step.t_new
-            if step.t_new >= self.t_bound:
-                self.pending = Pending('end_time', step.t_new, tuple(step.y_new))
-
-    def state_at(self, t: float) -> Tuple[float, ...]:
-        """Return the blade state y at time t (s) within the last step."""
-        if self.last is None:
-            return self.y0
-        return tuple(self.last(t))
-
-    def states_at(self, ts) -> np.ndarray:
-        """Return the blade states at the times ts (s) within the last step, shape (n, 4)."""
-        if self.last is None:
-            return np.tile(self.y0, (len(ts), 1))
-        return self.last.many(ts)
+            fly(prm, st, ev, y)
+    elif code == STOP:
+        begin(prm, st, tau, prev)
+        enter_contact(prm, st, ev, K, (y[0], y[1], 0.0, 0.0), prev)
+    elif code == LEAVE:  # the guard: N2 < 0 cannot come first (casing.py)
+        begin(prm, st, tau, prev)
+        _integrated(prm, st, y, SLIDING, K)
+        record(prm, st, ev, EV_LEAVE_CASING, 0.0, AUX_NONE, 0.0)
 
 
-class Stuck:
-    """At rest on the blade, co-rotating: forces are constant, so it lasts until changed."""
-
-    phase = 'stuck'
-
-    def __init__(self, params: Params, frame: Frame, t0: float, y0: Sequence[float],
-                 t_bound: float):
-        self.params, self.frame = params, frame
-        self.y0 = (y0[0], y0[1], 0.0, 0.0)
-        self.t_start = t0
-        self.t_end = t_bound
-        self.pending = Pending('end_time', t_bound, self.y0) if math.isfinite(t_bound) \
-            else None
-        self.steps = 0
-
-    def step(self) -> None:
-        """Nothing to integrate: the segment already reaches its bound."""
-
-    def state_at(self, t: float) -> Tuple[float, ...]:
-        """Return the blade state (constant) at time t (s)."""
-        return self.y0
-
-    def states_at(self, ts) -> np.ndarray:
-        """Return the blade states at the times ts (s), shape (n, 4)."""
-        return np.tile(self.y0, (len(ts), 1))
-
-
-class Flight:
+@jitable
+def _reach_casing(prm, st, ev, K, tau, y, prev, first):
     """
-    Free flight after lift-off: gravity only, in the absolute frame, solved in closed form.
+    Enter stage 2: an inelastic impact with the casing, no friction impulse.
 
-    The blade is watched in sub-steps short enough that it turns little under the particle,
-    so the sheet below (a continuous alpha) is tracked and no short hop is stepped over.
+    From the blade: frictionless impulses along n1 and -e_r keep the relative velocity's
+    part along the edge (casing.entry_alpha_dot). From a flight: the radial velocity is
+    lost and the particle goes on along the wall.
 
     """
-
-    phase = 'flight'
-
-    def __init__(self, params: Params, frame: Frame, t0: float, pos: Sequence[float],
-                 vel: Sequence[float], a0: float, t_bound: float):
-        self.params, self.frame, self.t_bound = params, frame, t_bound
-        self.t_start = self.t_end = t0
-        self.pos0, self.vel0 = tuple(pos), tuple(vel)
-        self.a_prev = self.a_end = a0
-        self.steps = 0
-        self.pending: Optional[Pending] = None
-        blade = params.blade
-        speed = math.hypot(vel[0], vel[1])
-        turn_rate = abs(frame.omega) + speed / max(blade.rho_min, 1e-3)
-        self.h = min(1e-3, 0.05 / (turn_rate + 1e-12))
-        self.events = self._events()
-        self.g = [e.func(self._probe(t0, a0)) for e in self.events]
-        # The particle leaves the blade with zero gap, opening: counted as just positive, so
-        # that a gap closing at once (grazing) is a landing too, at the first look.
-        self.g[0] = max(self.g[0], math.ulp(0.0))
-
-    def position(self, t: float) -> Tuple[float, float, float]:
-        """Return the absolute x, y, z (m) of the particle at time t (s)."""
-        tau = t - self.t_start
-        g = self.params.particle.gravity
-        (x, y, z), (vx, vy, vz) = self.pos0, self.vel0
-        return (x + vx * tau, y + vy * tau, z + vz * tau - 0.5 * g * tau * tau)
-
-    def velocity(self, t: float) -> Tuple[float, float, float]:
-        """Return the absolute vx, vy, vz (m/s) of the particle at time t (s)."""
-        vx, vy, vz = self.vel0
-        return (vx, vy, vz - self.params.particle.gravity * (t - self.t_start))
-
-    def _probe(self, t: float, a_near: float) -> Tuple[float, ...]:
-        """Return (gap to the sheet below (m), rho (m), u, a, z (m)) at time t (s)."""
-        x, y, z = self.position(t)
-        u, a = geometry.blade_coordinates(self.params.blade, self.frame.phi(t), x, y, a_near)
-        return (z - self.params.blade.p * a, math.hypot(x, y), u, a, z)
-
-    def _events(self) -> List[EdgeEvent]:
-        blade = self.params.blade
-        events = [EdgeEvent('landing', lambda q: q[0], -1, strict=True)]
-        events += discharge_events(blade, lambda q: q[4])
-        if blade.p > 0.0:
-            events.append(EdgeEvent('under_blade', lambda q: q[0] - 2.0 * math.pi * blade.p, +1))
-        if blade.inner_radius > 0.0:
-            inner = 'in_hole' if blade.helicoid_type == 'open' else 'at_shaft'
-            events.append(EdgeEvent(inner, lambda q: q[1] - blade.inner_radius, -1))
-        if blade.casing:
-            events.append(EdgeEvent('at_casing', lambda q: q[1] - blade.outer_radius, +1))
-        return events
-
-    def step(self) -> None:
-        """Advance one sub-step; set ``pending`` at an event or at t_bound."""
-        t_old, t_new = self.t_end, min(self.t_end + self.h, self.t_bound)
-        a_near = self.a_end
-        hit, g_new = earliest_root(self.events, lambda t: self._probe(t, a_near),
-                                   (t_old, t_new), self.g)
-        self.a_prev = a_near
-        self.steps += 1
-        if hit is not None:
-            t, event = hit
-            if event.type == 'landing' and t == self.t_start:
-                t = t_new  # a flight of no length would start again where it ends
-            self.t_end = t
-            self.pending = Pending(event.type, t, self.blade_state(t))
-            return
-        self.g, self.t_end = g_new, t_new
-        self.a_end = self._probe(t_new, a_near)[3]
-        if t_new >= self.t_bound:
-            self.pending = Pending('end_time', t_new, self.blade_state(t_new))
-
-    def blade_state(self, t: float) -> Tuple[float, ...]:
-        """
-        Return (u, a, u', a') of the blade point below the particle at time t (s).
-
-        The rates are those of the tangential part of the velocity relative to the blade.
-
-        """
-        blade = self.params.blade
-        x, y, _ = self.position(t)
-        phi = self.frame.phi(t)
-        u, a = geometry.blade_coordinates(blade, phi, x, y, self.a_prev)
-        v_rel = relative_velocity(self.frame.omega, (x, y), self.velocity(t))
-        u_dot, a_dot = geometry.blade_rates(blade, u, a, v_rel, phi)
-        return (u, a, u_dot, a_dot)
-
-    def state_at(self, t: float) -> Tuple[float, ...]:
-        """Return the blade state below the particle at time t (s) within the last sub-step."""
-        return self.blade_state(t)
-
-    def states_at(self, ts) -> np.ndarray:
-        """Return the blade states below the particle at the times ts (s), shape (n, 4)."""
-        return np.array([self.blade_state(t) for t in ts], dtype=float).reshape(-1, 4)
+    blade, mass = blade_of(prm), prm[P_MASS]
+    if prev == FLIGHT:
+        pos, vel = flight_position(prm, st, tau), flight_velocity(prm, st, tau)
+        radial = (pos[0] * vel[0] + pos[1] * vel[1]) / math.hypot(pos[0], pos[1])
+        lost = 0.5 * mass * radial * radial
+        begin(prm, st, tau, prev)
+        start_wall(prm, st, pos, vel, y[1], K)
+    else:
+        lost = mass * casing.entry_energy_lost(blade, y[2])
+        begin(prm, st, tau, prev)
+        enter_edge(prm, st, ev, K, y[1], casing.entry_alpha_dot(blade, y[2], y[3]), prev)
+    insert(prm, st, ev, first, EV_AT_CASING, lost, AUX_NONE)
 
 
-def relative_velocity(omega: float, xy: Sequence[float], vel: Sequence[float]) -> tuple:
-    """Return the velocity (m/s) relative to the blade's material point at the same place."""
-    bx, by, _ = geometry.blade_velocity(omega, xy[0], xy[1])
-    return (vel[0] - bx, vel[1] - by, vel[2])
+@jitable
+def _land(prm, st, ev, K, tau, prev, first):
+    """Inelastic landing (from a flight or the wall): the normal part of w is lost."""
+    blade, mass, omega = blade_of(prm), prm[P_MASS], st[S_OMEGA]
+    if prev == ON_CASING:  # on the edge: all but the part along it is lost, |w|^2 - w_a^2
+        w = evaluate(st, tau)
+        edge = edge_below(prm, st, tau, w)
+        w_psi = blade.outer_radius * (w[2] - omega)
+        along = edge[3] * casing.edge_terms(blade)[2]
+        lost = mass * 0.5 * (w_psi * w_psi + w[3] * w[3] - along * along)
+        begin(prm, st, tau, prev)
+        enter_edge(prm, st, ev, K, edge[1], edge[3], prev)
+        insert(prm, st, ev, first, EV_LANDING, lost, AUX_ON_EDGE)
+        return
+    x, y_, _ = flight_position(prm, st, tau)
+    vel = flight_velocity(prm, st, tau)
+    state = below_flight(prm, st, tau, st[S_A_PREV])
+    bx, by, _ = geometry.blade_velocity(omega, x, y_)
+    n = geometry.unit_normal(blade, phi_at(st, tau), state[0], state[1])
+    v_n = (vel[0] - bx) * n[0] + (vel[1] - by) * n[1] + vel[2] * n[2]
+    begin(prm, st, tau, prev)
+    enter_contact(prm, st, ev, K, state, prev)
+    insert(prm, st, ev, first, EV_LANDING, 0.5 * mass * v_n * v_n, AUX_NONE)
+
+
+@jitable
+def fail(prm, st, ev, floor):
+    """End the run in error: the step size fell below its floor (s) at the time reached."""
+    snapshot(prm, st, st[S_TAU], st[S_HELD:S_HELD + SNAP_WIDTH])
+    hold(prm, st, ev, ERROR, EV_ERROR, AUX_UNDERFLOW, floor)

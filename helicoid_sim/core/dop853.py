@@ -1,0 +1,196 @@
+"""
+One DOP853 step with dense output, for one member of the compiled engine.
+
+The explicit Runge-Kutta method of order 8(5,3) of Dormand and Prince with scipy's
+coefficient tables, step-size control and 7th-order interpolant (scipy.integrate.DOP853;
+Hairer, Norsett, Wanner, "Solving Ordinary Differential Equations I", Sec. II.10): the
+same initial step, error norm and step factors, and the stages summed in the same order,
+so that the steps are scipy's to rounding. The state is the member's row (layout.S_*):
+time tau from the segment's start, y, f = y', the next step size and the last step's
+interpolant. ``K`` is a scratch array (WORK_ROWS, 4): the stages and three states.
+
+"""
+
+import math
+
+import numpy as np
+from scipy.integrate._ivp import dop853_coefficients as _c
+
+from .jit import jitable
+from .layout import P_ATOL, P_RTOL, S_COEFFS, S_F, S_H, S_HAS_STEP, S_TAU, S_TAU_BOUND, \
+    S_TAU_NEW, S_TAU_OLD, S_Y, S_Y_OLD
+from .rhs import rhs
+
+N_STAGES = _c.N_STAGES                 # 12; stage 12 is f(y_new)
+N_ALL = _c.N_STAGES_EXTENDED           # 16, with the interpolant's 3 extra stages
+A = np.array(_c.A, dtype=float)
+B = np.array(_c.B, dtype=float)
+E3 = np.array(_c.E3, dtype=float)
+E5 = np.array(_c.E5, dtype=float)
+D = np.array(_c.D, dtype=float)
+ARG, NEW, TMP = N_ALL, N_ALL + 1, N_ALL + 2   # rows of K holding states
+WORK_ROWS = N_ALL + 3
+SAFETY = 0.9
+MIN_FACTOR = 0.2
+MAX_FACTOR = 10.0
+ERROR_EXPONENT = -1.0 / 8.0  # -1 / (error estimator order 7 + 1)
+
+
+@jitable
+def _combine(y, h, row, n, K, out):
+    """Set out = y + h sum_j row[j] K[j] over the non-zero row[j], j < n, in order."""
+    for i in range(4):
+        acc = 0.0
+        for j in range(n):
+            if row[j] != 0.0:
+                acc += row[j] * K[j, i]
+        out[i] = y[i] + h * acc
+
+
+@jitable
+def _rms_scaled(v, scale):
+    acc = 0.0
+    for i in range(4):
+        acc += (v[i] / scale[i]) ** 2
+    return math.sqrt(acc / 4.0)
+
+
+@jitable
+def initial_step(prm, st, K):
+    """Set the first step size (s): Hairer's rule, as scipy's select_initial_step."""
+    y, f = st[S_Y:S_Y + 4], st[S_F:S_F + 4]
+    interval = st[S_TAU_BOUND] - st[S_TAU]
+    if interval <= 0.0:
+        st[S_H] = 0.0
+        return
+    scale = K[TMP]
+    for i in range(4):
+        scale[i] = prm[P_ATOL] + abs(y[i]) * prm[P_RTOL]
+    d0, d1 = _rms_scaled(y, scale), _rms_scaled(f, scale)
+    h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
+    h0 = min(h0, interval)
+    for i in range(4):
+        K[ARG, i] = y[i] + h0 * f[i]
+    rhs(prm, st, K[ARG], K[NEW])
+    acc = 0.0
+    for i in range(4):
+        acc += ((K[NEW, i] - f[i]) / scale[i]) ** 2
+    d2 = math.sqrt(acc / 4.0) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+    st[S_H] = min(min(100.0 * h0, h1), interval)
+
+
+@jitable
+def _attempt(prm, st, h, K):
+    """Try a step h (s): fill K[:13] and K[NEW] = y_new; return the error norm."""
+    y = st[S_Y:S_Y + 4]
+    K[0, :] = st[S_F:S_F + 4]
+    for s in range(1, N_STAGES):
+        _combine(y, h, A[s], s, K, K[ARG])
+        rhs(prm, st, K[ARG], K[s])
+    _combine(y, h, B, N_STAGES, K, K[NEW])
+    rhs(prm, st, K[NEW], K[N_STAGES])
+    e5 = 0.0
+    e3 = 0.0
+    for i in range(4):
+        scale = prm[P_ATOL] + max(abs(y[i]), abs(K[NEW, i])) * prm[P_RTOL]
+        s5 = 0.0
+        s3 = 0.0
+        for j in range(N_STAGES + 1):
+            if E5[j] != 0.0:
+                s5 += E5[j] * K[j, i]
+            if E3[j] != 0.0:
+                s3 += E3[j] * K[j, i]
+        e5 += (s5 / scale) ** 2
+        e3 += (s3 / scale) ** 2
+    if e5 == 0.0 and e3 == 0.0:
+        return 0.0
+    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * 4.0)
+
+
+@jitable
+def step(prm, st, K):
+    """
+    Take one accepted step from TAU, never past TAU_BOUND; keep it as the last step.
+
+    Return 0.0, or the step-size floor (s, 10 ulp of tau) when the step fell below it (the
+    state is then unchanged).
+
+    """
+    tau = st[S_TAU]
+    min_step = 10.0 * abs(np.nextafter(tau, np.inf) - tau)
+    h_abs = st[S_H]
+    if min_step > h_abs:
+        h_abs = min_step
+    rejected = False
+    while True:
+        if h_abs < min_step:
+            return min_step
+        t_new = min(tau + h_abs, st[S_TAU_BOUND])
+        h = t_new - tau
+        err = _attempt(prm, st, h, K)
+        grow = SAFETY * err ** ERROR_EXPONENT
+        if err < 1.0:
+            factor = MAX_FACTOR
+            if err != 0.0 and grow < MAX_FACTOR:
+                factor = grow
+            if rejected and factor > 1.0:
+                factor = 1.0
+            st[S_H] = h * factor
+            break
+        # A NaN error (a state no longer finite) shrinks the step to the floor.
+        h_abs = h * (grow if grow > MIN_FACTOR else MIN_FACTOR)
+        rejected = True
+    _keep(prm, st, K, tau, t_new)
+    return 0.0
+
+
+@jitable
+def _keep(prm, st, K, tau, t_new):
+    """Store the accepted step (in K) as the last step, with its interpolant."""
+    h = t_new - tau
+    y_old = st[S_Y_OLD:S_Y_OLD + 4]
+    y_old[:] = st[S_Y:S_Y + 4]
+    for s in range(N_STAGES + 1, N_ALL):  # the extra stages, at 3 evaluations
+        _combine(y_old, h, A[s], s, K, K[ARG])
+        rhs(prm, st, K[ARG], K[s])
+    c = st[S_COEFFS:S_COEFFS + 28]
+    for i in range(4):
+        f_old, f_new = K[0, i], K[N_STAGES, i]
+        dy = K[NEW, i] - y_old[i]
+        c[i] = dy
+        c[4 + i] = h * f_old - dy
+        c[8 + i] = 2.0 * dy - h * (f_new + f_old)
+        for k in range(4):
+            acc = 0.0
+            for s in range(N_ALL):
+                acc += D[k, s] * K[s, i]
+            c[12 + 4 * k + i] = h * acc
+    st[S_Y:S_Y + 4] = K[NEW]
+    st[S_F:S_F + 4] = K[N_STAGES]
+    st[S_TAU_OLD], st[S_TAU_NEW], st[S_HAS_STEP] = tau, t_new, 1.0
+
+
+@jitable
+def evaluate(st, tau):
+    """Return the state (4-tuple) at tau (s from T0) on the last step's interpolant."""
+    if st[S_HAS_STEP] == 0.0 or tau == st[S_TAU_NEW]:
+        return (st[S_Y], st[S_Y + 1], st[S_Y + 2], st[S_Y + 3])
+    if tau == st[S_TAU_OLD]:
+        return (st[S_Y_OLD], st[S_Y_OLD + 1], st[S_Y_OLD + 2], st[S_Y_OLD + 3])
+    x = (tau - st[S_TAU_OLD]) / (st[S_TAU_NEW] - st[S_TAU_OLD])
+    return (_interpolate(st, x, 0), _interpolate(st, x, 1), _interpolate(st, x, 2),
+            _interpolate(st, x, 3))
+
+
+@jitable
+def _interpolate(st, x, i):
+    """Return component i at x in [0, 1] of the last step: y_old + sum_k F_k b_k(x)."""
+    acc = 0.0
+    for k in range(6, -1, -1):  # b_k = x (1-x) x (1-x) ... (k + 1 factors, the last x)
+        factor = x if (6 - k) % 2 == 0 else 1.0 - x
+        acc = (acc + st[S_COEFFS + 4 * k + i]) * factor
+    return acc + st[S_Y_OLD + i]

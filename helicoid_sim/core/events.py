@@ -1,0 +1,215 @@
+"""
+Events: the zero crossings that end a segment, one table per phase, found by one root finder.
+
+Each phase has its list of events (``TABLE``, in the order in which ties are broken); an
+event has a function of the state whose zero it is, a direction (+1 rising, -1 falling)
+and whether a start exactly at zero is left out (strict). An event absent in a member (no
+top, no casing, no hole) has the value -inf (rising) or +inf (falling): it never crosses.
+The integrated phases are looked at, at the interior points ``INTERIOR`` of each step and
+its end, so that a function dipping through zero and back within a step is seen; a root is
+located by Brent's method (scipy's brentq, with its tolerances). At the root found every
+other event is looked at again, so none that crossed earlier is passed over.
+
+"""
+
+import math
+
+import numpy as np
+
+from . import casing, dynamics, geometry
+from .dop853 import evaluate
+from .jit import jitable
+from .layout import CASING, DISCHARGE, FLIGHT, INNER, LANDING, LEAVE, LIFT_OFF, LIFTING, \
+    NONE, ON_CASING, P_F1, P_F2, P_G, P_P, P_RHO_MAX, P_RIN, P_TOP, P_U_INNER, P_U_MAX, \
+    PAINLEVE, S_OMEGA, S_PHASE, S_S1, S_TURNS, SLIDING, STOP, UNDER
+from .motion import edge_angle, flight_position, phi_at
+from .rhs import blade_of
+
+# A particle whose relative speed falls to this (m/s) has stopped: friction brings V to zero
+# in finite time, and what is cut off is below 1e-14 m of travel. Not a regularisation: the
+# particle then sticks, or restarts from rest along the force if static friction cannot hold.
+STOP_SPEED = 1e-7
+# Starts are often exactly on an inner edge: rounding must not count as crossing it, m.
+EDGE_TOL = 1e-12
+# Where events are also looked for inside each step, as fractions of the step.
+INTERIOR = np.array((0.0, 0.2, 0.4, 0.6, 0.8))
+# Root finding of events, s (absolute, and relative to the time).
+TIME_TOL = 1e-14
+TIME_RTOL = 4.0 * np.finfo(float).eps
+MAX_ITERATIONS = 100
+
+# The events of each phase (rows: layout's phase codes; NONE pads).
+TABLE = np.array((
+    (DISCHARGE, LIFT_OFF, STOP, INNER, CASING),   # sliding
+    (NONE, NONE, NONE, NONE, NONE),               # stuck
+    (LANDING, DISCHARGE, UNDER, INNER, CASING),   # flight
+    (DISCHARGE, STOP, LIFT_OFF, LEAVE, PAINLEVE),  # lifting
+    (NONE, NONE, NONE, NONE, NONE),               # carried
+    (LANDING, DISCHARGE, UNDER, NONE, NONE),      # on_casing
+))
+# Per event code (layout): rising (+1) or falling; strict.
+RISING = np.array((False, False, False, True, False, False, True, False, False, True))
+STRICT = np.array((False, True, False, False, False, True, False, False, False, False))
+
+
+@jitable
+def crossed(code, g_old, g_new):
+    """Tell whether going from g_old to g_new crosses zero in the event's direction."""
+    a, b = (-g_old, -g_new) if RISING[code] else (g_old, g_new)
+    if STRICT[code]:
+        return a > 0.0 and b <= 0.0
+    return a >= 0.0 and b < 0.0
+
+
+@jitable
+def _top(prm, z):
+    """Return z - conveyor_height (m) of the discharge event; -inf without a top."""
+    return z - prm[P_TOP] if prm[P_TOP] > 0.0 else -np.inf
+
+
+@jitable
+def _under(prm, gap):
+    """Return gap - 2 pi p (m) of the under_blade event; -inf on a flat blade."""
+    return gap - 2.0 * math.pi * prm[P_P] if prm[P_P] > 0.0 else -np.inf
+
+
+@jitable
+def values(prm, st, tau, a_near, g):
+    """
+    Fill g with the values of the phase's events at tau (s); return alpha below a flight.
+
+    a_near (rad) picks the sheet below a flight (the one at its last sub-step's start).
+
+    """
+    phase = st[S_PHASE]
+    blade, omega = blade_of(prm), st[S_OMEGA]
+    if phase == FLIGHT:
+        x, y, z = flight_position(prm, st, tau)
+        u, a = geometry.blade_coordinates(blade, phi_at(st, tau), x, y, a_near)
+        gap, rho = z - prm[P_P] * a, math.hypot(x, y)
+        g[0], g[1], g[2] = gap, _top(prm, z), _under(prm, gap)
+        g[3] = rho - prm[P_RIN] if prm[P_RIN] > 0.0 else np.inf
+        g[4] = rho - prm[P_RHO_MAX]
+        return a
+    y = evaluate(st, tau)
+    if phase == SLIDING:
+        g[0] = _top(prm, prm[P_P] * y[1])
+        g[1] = dynamics.normal_force_per_mass(y, blade, omega, prm[P_G])
+        g[2] = dynamics.relative_speed(blade, y) - STOP_SPEED
+        g[3] = y[0] - (prm[P_U_INNER] - EDGE_TOL)
+        g[4] = y[0] - prm[P_U_MAX]
+    elif phase == LIFTING:
+        _, n1, n2 = casing.contact_forces(y[3], blade, omega, prm[P_F1], prm[P_F2], prm[P_G],
+                                          st[S_S1])
+        g[0], g[1], g[2], g[3] = _top(prm, prm[P_P] * y[1]), st[S_S1] * y[3], n1, n2
+        g[4] = casing.painleve_margin(y[3], blade, omega, prm[P_F2])
+    elif phase == ON_CASING:
+        gap = y[1] - prm[P_P] * edge_angle(prm, st, tau, y[0], st[S_TURNS])
+        g[0], g[1], g[2] = gap, _top(prm, y[1]), _under(prm, gap)
+    return a_near
+
+
+@jitable
+def _value(prm, st, e, tau, a_near, g):
+    values(prm, st, tau, a_near, g)
+    return g[e]
+
+
+@jitable
+def root(prm, st, e, a_near, lo, hi, g):
+    """Return the zero (s) of event e in [lo, hi]; an end where no sign change is seen."""
+    f_lo, f_hi = _value(prm, st, e, lo, a_near, g), _value(prm, st, e, hi, a_near, g)
+    if f_lo == 0.0:
+        return lo
+    if f_lo * f_hi > 0.0:
+        # Rounding at a grazing start: the crossing is not resolved within the step.
+        return hi
+    return _brent(prm, st, e, a_near, lo, hi, f_lo, f_hi, g)
+
+
+@jitable
+def _brent(prm, st, e, a_near, x_pre, x_cur, f_pre, f_cur, g):
+    """Brent's method as scipy's brentq (zeros.c), from a bracket with its values."""
+    x_blk = f_blk = s_pre = s_cur = 0.0
+    if f_cur == 0.0:
+        return x_cur
+    for _ in range(MAX_ITERATIONS):
+        if f_pre != 0.0 and f_cur != 0.0 and (f_pre < 0.0) != (f_cur < 0.0):
+            x_blk, f_blk = x_pre, f_pre
+            s_pre = s_cur = x_cur - x_pre
+        if abs(f_blk) < abs(f_cur):
+            x_pre, x_cur, x_blk = x_cur, x_blk, x_cur
+            f_pre, f_cur, f_blk = f_cur, f_blk, f_cur
+        delta = 0.5 * (TIME_TOL + TIME_RTOL * abs(x_cur))
+        s_bis = 0.5 * (x_blk - x_cur)
+        if f_cur == 0.0 or abs(s_bis) < delta:
+            return x_cur
+        bisect = True
+        if abs(s_pre) > delta and abs(f_cur) < abs(f_pre):
+            if x_pre == x_blk:  # interpolate
+                s_try = -f_cur * (x_cur - x_pre) / (f_cur - f_pre)
+            else:  # extrapolate
+                d_pre = (f_pre - f_cur) / (x_pre - x_cur)
+                d_blk = (f_blk - f_cur) / (x_blk - x_cur)
+                s_try = -f_cur * (f_blk * d_blk - f_pre * d_pre) / (
+                    d_blk * d_pre * (f_blk - f_pre))
+            if 2.0 * abs(s_try) < min(abs(s_pre), 3.0 * abs(s_bis) - delta):
+                s_pre, s_cur = s_cur, s_try
+                bisect = False
+        if bisect:
+            s_pre = s_cur = s_bis
+        x_pre, f_pre = x_cur, f_cur
+        if abs(s_cur) > delta:
+            x_cur += s_cur
+        else:
+            x_cur += delta if s_bis > 0.0 else -delta
+        f_cur = _value(prm, st, e, x_cur, a_near, g)
+    return x_cur
+
+
+@jitable
+def first_crossing(prm, st, times, a_near, G):
+    """
+    Return (event index or -1, its time) of the first crossing over consecutive times (s).
+
+    G[0] holds the values at times[0] and, on return, those at the last time looked at;
+    G[1:4] are scratch. Checking inside a step, not only at its end, catches an event
+    function that dips through zero and back within the step.
+
+    """
+    table = TABLE[int(st[S_PHASE])]
+    for k in range(1, times.size):
+        values(prm, st, times[k], a_near, G[1])
+        best, t_best = -1, 0.0
+        for e in range(table.size):
+            if table[e] != NONE and crossed(table[e], G[0, e], G[1, e]):
+                t = root(prm, st, e, a_near, times[k - 1], times[k], G[2])
+                if best < 0 or t < t_best:
+                    best, t_best = e, t
+        if best >= 0:
+            return _no_earlier(prm, st, table, a_near, times[k - 1], best, t_best, G)
+        G[0, :] = G[1]
+    return -1, 0.0
+
+
+@jitable
+def _no_earlier(prm, st, table, a_near, t_old, best, t_best, G):
+    """
+    Return (best, t_best), or an earlier root of another event crossed by then.
+
+    An event can cross and cross back between two looks (z over the top of the conveyor
+    and down again while the particle stops at its highest point): at the root found, every
+    other event is looked at again, so none is passed unnoticed. G[0]: values at t_old.
+
+    """
+    while True:
+        values(prm, st, t_best, a_near, G[3])
+        earlier, t_earlier = -1, 0.0
+        for e in range(table.size):
+            if e != best and table[e] != NONE and crossed(table[e], G[0, e], G[3, e]):
+                t = root(prm, st, e, a_near, t_old, t_best, G[2])
+                if t < t_best and (earlier < 0 or t < t_earlier):
+                    earlier, t_earlier = e, t
+        if earlier < 0:
+            return best, t_best
+        best, t_best = earlier, t_earlier

@@ -1,0 +1,86 @@
+"""
+The engine's data layout: one member's parameters and state as rows of float64.
+
+A member's parameters are a row indexed by the names of ``PARAMS`` (SI units, those of
+members.Members); its state is a row indexed by the ``S_*`` offsets below. Codes for phases
+and events are small integers stored as floats. Everything here is a constant: the compiled
+engine (engine.py and the modules it calls) reads them as compile-time values.
+
+"""
+
+# Parameters of one member, in row order (members.Members has a field of each name).
+PARAMS = ('r', 'p', 'inner_radius', 'outer_radius', 'u_inner_edge', 'u_max', 'rho_max',
+          'closed', 'conveyor_height', 'friction', 'f_static', 'f_casing', 'gravity', 'mass',
+          'omega', 'end_time', 'rtol', 'atol', 'u0', 'a0', 'ud0', 'ad0', 'z0')
+(P_R, P_P, P_RIN, P_ROUT, P_U_INNER, P_U_MAX, P_RHO_MAX, P_CLOSED, P_TOP, P_F1, P_FS, P_F2,
+ P_G, P_MASS, P_OMEGA, P_END, P_RTOL, P_ATOL, P_U0, P_A0, P_UD0, P_AD0, P_Z0) = range(23)
+PARAM_WIDTH = len(PARAMS)
+
+# Phases. The moving ones first; a finished member keeps its last moving phase (whose rules
+# give the forces of its held sample) and a terminal code.
+SLIDING, STUCK, FLIGHT, LIFTING, CARRIED, ON_CASING = range(6)
+DISCHARGED, IN_HOLE, AT_SHAFT, UNDER_BLADE, ENDED, ERROR = range(6, 12)
+PHASE_NAMES = ('sliding', 'stuck', 'flight', 'lifting', 'carried', 'on_casing',
+               'discharged', 'in_hole', 'at_shaft', 'under_blade', 'ended', 'error')
+NOT_FINISHED = -1.0
+
+# Events that end a segment (pending); NONE: no event pending.
+NONE = -1
+LIFT_OFF, STOP, INNER, CASING, END, LANDING, UNDER, LEAVE, PAINLEVE, DISCHARGE = range(10)
+
+# Events of the log (results.EVENT_TYPES), as codes: EVENT_NAMES[code].
+EVENT_NAMES = ('lift_off', 'landing', 'stick', 'slip', 'at_casing', 'discharge', 'in_hole',
+               'at_shaft', 'under_blade', 'end_time', 'leave_casing', 'error')
+(EV_LIFT_OFF, EV_LANDING, EV_STICK, EV_SLIP, EV_AT_CASING, EV_DISCHARGE, EV_IN_HOLE,
+ EV_AT_SHAFT, EV_UNDER_BLADE, EV_END_TIME, EV_LEAVE_CASING, EV_ERROR) = range(12)
+# What an event's variant (E_AUX) says: which of the texts of output.event_detail.
+AUX_NONE, AUX_ONTO_WALL, AUX_ON_EDGE, AUX_UNDERFLOW, AUX_PAINLEVE = range(5)
+
+# A snapshot: the state of a member at one time, what output.py turns into samples.
+# Q_PHASE is the moving phase (its force rules), Q_TERM the terminal phase or NOT_FINISHED;
+# u, a, u', a' the blade state (below the particle off the blade); the absolute position
+# and velocity; the blade angle phi (rad) and speed omega (rad/s); s1 (lifting).
+(Q_T, Q_PHASE, Q_TERM, Q_U, Q_A, Q_UD, Q_AD, Q_X, Q_Y, Q_Z, Q_VX, Q_VY, Q_VZ, Q_PHI,
+ Q_OMEGA, Q_S1) = range(16)
+SNAP_WIDTH = 16
+
+# An event record: its code, the energy it took (J), its variant and a number the text
+# quotes, then the snapshot just after it (its time is the event's).
+E_CODE, E_LOST, E_AUX, E_VALUE = range(4)
+E_SNAP = 4
+EVENT_WIDTH = E_SNAP + SNAP_WIDTH
+
+# The state of a member. Time inside the engine is tau = t - T0, from the segment's start
+# (absolute time t = T0 + tau); the blade angle is phi = PHI0 - OMEGA tau in a segment.
+S_PHASE = 0
+S_TERM = 1
+S_T0 = 2            # the segment's start, absolute s
+S_TAU = 3           # how far the segment has got (its end at an event), s from T0
+S_TAU_BOUND = 4     # the run's end time, s from T0 (inf: none)
+S_T_RUN = 5         # the last (re)start, absolute s
+S_T_BOUND = 6       # the run's end time, absolute s
+S_PHI0 = 7          # blade angle at T0, rad (within [-pi, pi])
+S_OMEGA = 8         # blade speed in the segment, rad/s
+S_S1 = 9            # lifting: the sign of alpha' that the blade friction opposes
+S_Y = 10            # the solver's state (4) at the end of its last step
+S_F = 14            # its derivative (4)
+S_H = 18            # the next step size, s
+S_HAS_STEP = 19     # 1 when a step was taken in the segment
+S_TAU_OLD = 20      # the last step: from TAU_OLD to TAU_NEW (s from T0)
+S_TAU_NEW = 21
+S_Y_OLD = 22        # the state (4) at TAU_OLD
+S_COEFFS = 26       # its interpolant, 7 x 4
+S_G = 54            # the values of the segment's events at the last look (5)
+S_PEND = 59         # the pending event (code, NONE), its time (s from T0) and state (4)
+S_PEND_TAU = 60
+S_PEND_Y = 61
+S_POS0 = 65         # flight: position (3, m) and velocity (3, m/s) at T0
+S_VEL0 = 68
+S_A_PREV = 71       # flight: alpha of the sheet below at the last sub-step's start
+S_A_END = 72        # ... and at its end
+S_H_FLIGHT = 73     # flight: the sub-step, s
+S_TURNS = 74        # on the wall: the turn count of the edge below
+S_EVENTS = 75       # events written to the event buffer since it was emptied
+S_HELD = 76         # the held snapshot of a finished member
+STATE_WIDTH = S_HELD + SNAP_WIDTH
+N_EVENTS = 5        # events looked for per phase, at most

@@ -1,0 +1,161 @@
+"""
+Members: many particles' parameters as arrays, each value checked as Params checks it.
+
+A member is one particle with its own parameters (a Params: blade, friction, speed, start).
+``Members.rows()`` gives them to the engine (layout.PARAMS); the Simulator's one member is
+built here too, from its Params, so a member means the same in both front ends.
+
+"""
+
+from dataclasses import dataclass, fields
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from .layout import PARAMS
+from .params import ParameterError, Params, SPECS
+
+# Parameters whose validity depends on others (checked by building a Params per distinct
+# combination); the rest are checked by range alone, vectorized.
+_COUPLED = ('helicoid_type', 'inner_radius', 'outer_radius', 'helix_angle_deg', 'casing',
+            'friction', 'static_friction', 'start_radius', 'casing_friction')
+
+
+@dataclass(frozen=True)
+class Members:
+    """
+    The members' parameters as arrays of length n (SI units, as in Params).
+
+    Blade: r (m), p = R tan(beta) (m/rad), inner_radius, outer_radius (m), u_inner_edge (m),
+    u_max (m, inf without a casing), rho_max (m, inf without a casing), closed (bool);
+    conveyor_height (m, 0 = none); particle: friction, f_static, f_casing, gravity (m/s^2),
+    mass (kg); omega (rad/s), end_time (s),
+    rtol, atol; start: u0 (m), a0 (rad), ud0 (m/s), ad0 (rad/s), z0 = p a0 (m).
+
+    """
+
+    r: np.ndarray
+    p: np.ndarray
+    inner_radius: np.ndarray
+    outer_radius: np.ndarray
+    u_inner_edge: np.ndarray
+    u_max: np.ndarray
+    rho_max: np.ndarray
+    closed: np.ndarray
+    conveyor_height: np.ndarray
+    friction: np.ndarray
+    f_static: np.ndarray
+    f_casing: np.ndarray
+    gravity: np.ndarray
+    mass: np.ndarray
+    omega: np.ndarray
+    end_time: np.ndarray
+    rtol: np.ndarray
+    atol: np.ndarray
+    u0: np.ndarray
+    a0: np.ndarray
+    ud0: np.ndarray
+    ad0: np.ndarray
+    z0: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.r)
+
+    def rows(self) -> np.ndarray:
+        """Return the members' parameter rows (n, layout.PARAM_WIDTH), the engine's input."""
+        return np.ascontiguousarray(
+            np.column_stack([getattr(self, name) for name in PARAMS]), dtype=float)
+
+    def part(self, start: int, stop: int) -> 'Members':
+        """Return the members start .. stop - 1."""
+        return Members(**{f.name: getattr(self, f.name)[start:stop] for f in fields(self)})
+
+
+def members_from_values(base: Params, values: Mapping[str, Sequence] = None) -> Members:
+    """
+    Return Members: ``base`` with the flat-named ``values`` (each a scalar or length n).
+
+    Every value is checked as Params checks it: the range of each (vectorized), and the
+    combinations of the coupled ones (blade, friction pair, start radius) by building one
+    Params per distinct combination. Raises ParameterError naming the problem.
+
+    """
+    values = dict(values or {})
+    flat = base.flat()
+    for name in values:
+        if name not in flat:
+            raise ParameterError(f'unknown parameter {name!r}; known: {", ".join(flat)}')
+    n = max([np.size(v) for v in values.values()] + [1])
+    cols = {}
+    for name in flat:
+        raw = values.get(name, flat[name])
+        cols[name] = _column(name, raw, n)
+    blades = _coupled(base, cols, n)
+    return _members(cols, blades, n)
+
+
+def members_from_params(params: Sequence[Params]) -> Members:
+    """Return Members for a sequence of Params, one member each."""
+    if not params:
+        raise ParameterError('a batch needs at least one member')
+    names = params[0].flat().keys()
+    flats = [p.flat() for p in params]
+    return members_from_values(params[0], {k: [f[k] for f in flats] for k in names})
+
+
+def _column(name: str, raw, n: int) -> np.ndarray:
+    spec = SPECS.get(name)
+    if spec is None:
+        raise ParameterError(f'unknown parameter {name!r}; known: {", ".join(SPECS)}')
+    arr = np.asarray(raw)
+    if arr.ndim > 1 or (arr.ndim == 1 and arr.size not in (1, n)):
+        raise ParameterError(f'{name} must be a scalar or have one value per member ({n})')
+    if spec.type is float:
+        if arr.dtype.kind not in 'iuf' or arr.dtype == bool:
+            raise ParameterError(f'{name} must be numbers, got {arr.dtype} values')
+        arr = arr.astype(float)
+        bad = ~np.isfinite(arr) | (arr < spec.low) | (arr > spec.high)
+        if bad.any():
+            i = int(np.flatnonzero(np.atleast_1d(bad))[0])
+            value = float(np.atleast_1d(arr)[i])
+            raise ParameterError(f'member {i}: {name} = {value} is outside '
+                                 f'[{spec.low}, {spec.high}] {spec.unit}'.strip())
+    return np.broadcast_to(arr, (n,)).copy()
+
+
+def _coupled(base: Params, cols: dict, n: int):
+    """Validate each distinct combination of the coupled values; return (Params, index)."""
+    keys = list(zip(*[cols[name].tolist() for name in _COUPLED]))
+    distinct, inverse = {}, np.empty(n, dtype=int)
+    for i, key in enumerate(keys):
+        if key not in distinct:
+            try:
+                distinct[key] = (len(distinct), base.with_values(**dict(zip(_COUPLED, key))))
+            except ParameterError as err:
+                raise ParameterError(f'member {i}: {err}') from None
+        inverse[i] = distinct[key][0]
+    return [p for _, p in distinct.values()], inverse
+
+
+def _members(cols: dict, blades, n: int) -> Members:
+    params, index = blades
+
+    def per_blade(get):
+        return np.array([get(p) for p in params], dtype=float)[index]
+
+    r = per_blade(lambda q: q.blade.r)
+    p = per_blade(lambda q: q.blade.p)
+    rho0 = cols['start_radius']
+    return Members(
+        r=r, p=p, inner_radius=cols['inner_radius'], outer_radius=cols['outer_radius'],
+        u_inner_edge=per_blade(lambda q: q.blade.u_inner_edge),
+        u_max=per_blade(lambda q: q.blade.u_max),
+        rho_max=np.where(cols['casing'], cols['outer_radius'], np.inf),
+        closed=cols['helicoid_type'] == 'closed', conveyor_height=cols['conveyor_height'],
+        friction=cols['friction'], f_static=per_blade(lambda q: q.particle.f_static),
+        f_casing=per_blade(lambda q: q.particle.f_casing),
+        gravity=cols['gravity'], mass=cols['mass'], omega=cols['omega'], end_time=cols['end_time'],
+        rtol=cols['rtol'], atol=cols['atol'],
+        u0=np.sqrt(np.maximum(rho0 * rho0 - r * r, 0.0)),  # Blade.u_of_rho
+        a0=cols['start_angle'], ud0=cols['start_u_dot'], ad0=cols['start_alpha_dot'],
+        z0=p * cols['start_angle'])

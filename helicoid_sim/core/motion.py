@@ -1,0 +1,146 @@
+"""
+Where a member is at a time in its segment: the state of each phase, for the compiled engine.
+
+On the blade (sliding, lifting) the state comes from the last step's interpolant; at rest
+(stuck, carried) it is constant; in flight the absolute motion is in closed form (gravity
+only) from the position and velocity at the segment's start; on the casing wall alone it is
+the interpolated wall state [psi, z, psi', z'] (x = R sin psi, y = R cos psi). Off the blade
+the blade state reported is that of the point below: the sheet a flight is over, or the
+blade's edge below the particle on the wall. ``snapshot`` writes all of it for output.
+
+"""
+
+import math
+
+from . import casing, geometry
+from .dop853 import evaluate
+from .jit import jitable
+from .layout import CARRIED, FLIGHT, LIFTING, NOT_FINISHED, ON_CASING, P_G, P_P, P_R, P_ROUT, \
+    Q_A, Q_AD, Q_OMEGA, Q_PHASE, Q_PHI, Q_S1, Q_T, Q_TERM, Q_U, Q_UD, Q_VX, Q_VY, Q_VZ, Q_X, \
+    Q_Y, Q_Z, S_A_PREV, S_OMEGA, S_PHASE, S_PHI0, S_POS0, S_S1, S_T0, S_TURNS, S_VEL0, S_Y, \
+    STUCK
+from .rhs import blade_of
+
+
+@jitable
+def phi_at(st, tau):
+    """Return the blade angle (rad) at tau (s from the segment's start): phi0 - omega tau."""
+    return st[S_PHI0] - st[S_OMEGA] * tau
+
+
+@jitable
+def flight_position(prm, st, tau):
+    """Return the absolute (x, y, z), m, of a flight at tau (s)."""
+    g = prm[P_G]
+    return (st[S_POS0] + st[S_VEL0] * tau, st[S_POS0 + 1] + st[S_VEL0 + 1] * tau,
+            st[S_POS0 + 2] + st[S_VEL0 + 2] * tau - 0.5 * g * tau * tau)
+
+
+@jitable
+def flight_velocity(prm, st, tau):
+    """Return the absolute (vx, vy, vz), m/s, of a flight at tau (s)."""
+    return (st[S_VEL0], st[S_VEL0 + 1], st[S_VEL0 + 2] - prm[P_G] * tau)
+
+
+@jitable
+def wall_kinematics(prm, w):
+    """Return the absolute position (m) and velocity (m/s) of wall state w."""
+    radius = prm[P_ROUT]
+    s, c = math.sin(w[0]), math.cos(w[0])
+    return ((radius * s, radius * c, w[1]),
+            (radius * w[2] * c, -radius * w[2] * s, w[3]))
+
+
+@jitable
+def wall_state_of(pos, vel):
+    """Return [psi, z, psi', z'] on the wall from an absolute position and velocity."""
+    psi = math.atan2(pos[0], pos[1])  # x = R sin psi, y = R cos psi
+    radius = math.hypot(pos[0], pos[1])
+    psi_dot = (vel[0] * math.cos(psi) - vel[1] * math.sin(psi)) / radius
+    return (psi, pos[2], psi_dot, vel[2])
+
+
+@jitable
+def edge_angle(prm, st, tau, psi, turns):
+    """
+    Return alpha (rad) of the blade's edge point at polar angle psi (rad) at tau (s).
+
+    alpha_e = eps - phi - psi + 2 pi turns, eps = atan2(r, u_c) (r = R sin eps, eq. 5).
+
+    """
+    u_c = casing.edge_terms(blade_of(prm))[0]
+    return math.atan2(prm[P_R], u_c) - phi_at(st, tau) - psi + 2.0 * math.pi * turns
+
+
+@jitable
+def edge_below(prm, st, tau, w):
+    """
+    Return the edge state (u_c, alpha_e, 0, (w_rel . P_a) / L^2) below wall state w at tau.
+
+    The rate is that of the relative velocity's part along the edge, which a landing keeps:
+    w_rel = R (psi' - omega) e_psi + z' e_z, P_a = -R e_psi + p e_z.
+
+    """
+    u_c, _, length, _ = casing.edge_terms(blade_of(prm))
+    along = -prm[P_ROUT] ** 2 * (w[2] - st[S_OMEGA]) + prm[P_P] * w[3]
+    return (u_c, edge_angle(prm, st, tau, w[0], st[S_TURNS]), 0.0, along / length ** 2)
+
+
+@jitable
+def below_flight(prm, st, tau, a_near):
+    """
+    Return (u, a, u', a') of the sheet below a flight at tau (s), the one nearest a_near.
+
+    The rates are those of the tangential part of the velocity relative to the blade.
+
+    """
+    blade = blade_of(prm)
+    x, y, z = flight_position(prm, st, tau)
+    vx, vy, vz = flight_velocity(prm, st, tau)
+    phi = phi_at(st, tau)
+    u, a = geometry.blade_coordinates(blade, phi, x, y, a_near)
+    bx, by, _ = geometry.blade_velocity(st[S_OMEGA], x, y)
+    u_dot, a_dot = geometry.blade_rates(blade, u, a, (vx - bx, vy - by, vz), phi)
+    return (u, a, u_dot, a_dot)
+
+
+@jitable
+def state_at(prm, st, tau):
+    """Return the blade state (u, alpha, u', alpha') at tau (s) in any phase."""
+    phase = st[S_PHASE]
+    if phase == STUCK or phase == CARRIED:
+        return (st[S_Y], st[S_Y + 1], st[S_Y + 2], st[S_Y + 3])
+    if phase == FLIGHT:
+        return below_flight(prm, st, tau, st[S_A_PREV])
+    if phase == ON_CASING:
+        return edge_below(prm, st, tau, evaluate(st, tau))
+    return evaluate(st, tau)
+
+
+@jitable
+def kinematics(prm, st, tau, y):
+    """Return the absolute position (m) and velocity (m/s) at tau, blade state y there."""
+    phase = st[S_PHASE]
+    if phase == FLIGHT:
+        return flight_position(prm, st, tau), flight_velocity(prm, st, tau)
+    if phase == ON_CASING:
+        return wall_kinematics(prm, evaluate(st, tau))
+    blade, phi = blade_of(prm), phi_at(st, tau)
+    return (geometry.absolute_position(blade, phi, y[0], y[1]),
+            geometry.absolute_velocity(blade, st[S_OMEGA], phi, y[0], y[1], y[2], y[3]))
+
+
+@jitable
+def snapshot(prm, st, tau, out):
+    """Write the snapshot (layout.Q_*) of the member at tau (s from T0) into out."""
+    y = state_at(prm, st, tau)
+    pos, vel = kinematics(prm, st, tau, y)
+    out[Q_T] = st[S_T0] + tau
+    out[Q_PHASE] = st[S_PHASE]
+    out[Q_TERM] = NOT_FINISHED
+    out[Q_U], out[Q_A], out[Q_UD], out[Q_AD] = y
+    out[Q_X], out[Q_Y], out[Q_Z] = pos
+    out[Q_VX], out[Q_VY], out[Q_VZ] = vel
+    out[Q_PHI] = phi_at(st, tau)
+    out[Q_OMEGA] = st[S_OMEGA]
+    out[Q_S1] = st[S_S1] if st[S_PHASE] == LIFTING else 0.0

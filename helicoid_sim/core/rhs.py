@@ -1,0 +1,35 @@
+"""
+The right-hand side y' = f(y) of each integrated phase, for the compiled engine.
+
+Sliding: the corrected eq. (14) (dynamics.sliding_rhs), y = [u, alpha, u', alpha'];
+lifting: eq. (C1) on the blade's edge (casing.edge_rhs), the same layout; on the casing wall
+alone: casing.wall_rhs, y = [psi, z, psi', z']. None depends on time: the blade frame turns
+uniformly within a segment.
+
+"""
+
+from . import casing, dynamics
+from .jit import BladeRow, jitable
+from .layout import LIFTING, P_F1, P_F2, P_G, P_P, P_R, P_ROUT, S_OMEGA, S_PHASE, S_S1, \
+    SLIDING
+
+
+@jitable
+def blade_of(prm):
+    """Return the BladeRow (r, p, outer_radius in m) of a parameter row."""
+    return BladeRow(prm[P_R], prm[P_P], prm[P_ROUT])
+
+
+@jitable
+def rhs(prm, st, y, out):
+    """Fill out (4) with y' at state y (4) in the member's phase (sliding, lifting, wall)."""
+    ys = (y[0], y[1], y[2], y[3])
+    phase = st[S_PHASE]
+    if phase == SLIDING:
+        d = dynamics.sliding_rhs(0.0, ys, blade_of(prm), st[S_OMEGA], prm[P_F1], prm[P_G])
+    elif phase == LIFTING:
+        d = casing.edge_rhs(0.0, ys, blade_of(prm), st[S_OMEGA], prm[P_F1], prm[P_F2],
+                            prm[P_G], st[S_S1])
+    else:
+        d = casing.wall_rhs(0.0, ys, prm[P_ROUT], prm[P_F2], prm[P_G])
+    out[0], out[1], out[2], out[3] = d
