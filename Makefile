@@ -48,6 +48,10 @@ build: $(NODE)
 $(NODE): $(STAMP) $(SOURCES)
 	colcon build --paths . --event-handlers console_direct- 2>&1 | tail -n 3
 	@test -x $@
+	@# The first run after an install compiles the engine (numba) and caches it in the
+	@# install's __pycache__: done here, so that no node start waits for it.
+	set +u && source install/setup.bash && set -u && cd install && $(CURDIR)/$(VENV)/bin/python -c \
+		'import helicoid_sim.core.batch as b; b.compile_engine()'
 	@touch $@
 
 # The tests see the build as a user does after `source install/setup.bash`, with the

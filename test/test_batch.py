@@ -1,8 +1,11 @@
 """
-The batch engine against the single-particle Simulator, member by member.
+The many-member front end (Batch) against the single-particle Simulator, member by member.
 
-Through both stages: on the blade (stage 1) and at the casing (stage 2: lifting, carried,
-on_casing, discharge at the top), every position, event, event time and end phase.
+Both run the one engine; what is checked is what the Batch adds: members run in a parallel
+loop, events taken from small per-member buffers, states held after a terminal event, a
+common time. Through both stages: on the blade (stage 1) and at the casing (stage 2:
+lifting, carried, on_casing, discharge at the top), every position, event, event time and
+end phase.
 
 """
 
@@ -199,13 +202,23 @@ def test_values_are_checked_like_params():
         members_from_values(base, {'omegaa': [1.0]})
 
 
-def test_stepping_in_blocks_changes_nothing(runs, monkeypatch):
+def test_threads_and_event_buffers_change_nothing(runs, monkeypatch):
+    # One core instead of all, and event buffers that fill at every other event (the
+    # engine stops a member, the front end empties its buffer and calls again).
+    import numba
     from helicoid_sim.core import batch as batch_module
     params, whole, _ = runs
-    monkeypatch.setattr(batch_module, 'BLOCK', 7)
-    blocks = Batch(members_from_params(params)).run(T_END, T_EVAL)
-    assert np.array_equal(blocks.z, whole.z) and np.array_equal(blocks.x, whole.x)
-    assert blocks.phase.tolist() == whole.phase.tolist()
+    monkeypatch.setattr(batch_module, 'EVENT_BUFFER', 4)
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        alone = Batch(members_from_params(params)).run(T_END, T_EVAL)
+    finally:
+        numba.set_num_threads(threads)
+    assert np.array_equal(alone.z, whole.z) and np.array_equal(alone.x, whole.x)
+    assert alone.phase.tolist() == whole.phase.tolist()
+    assert alone.events['type'].tolist() == whole.events['type'].tolist()
+    assert np.array_equal(alone.events['t'], whole.events['t'])
 
 
 def test_the_top_is_not_passed_while_a_member_stops_at_its_highest_point():

@@ -1,51 +1,71 @@
-"""The float DOP853 integrator against scipy's DOP853: same steps, states and dense output."""
+"""The engine's DOP853 step against scipy's DOP853: same steps, states and dense output."""
 
-import math
-
-from helicoid_sim.core.integrator import Dop853
+from helicoid_sim.core import dop853, dynamics, layout, Params
+from helicoid_sim.core.members import members_from_params
+from helicoid_sim.core.rhs import rhs
 import numpy as np
+import pytest
 from scipy.integrate import DOP853
 
-Y0 = [1.0, 0.0, 0.5, -0.2]
+Y0 = (0.04, 0.2, 0.3, -2.0)  # m, rad, m/s, rad/s: sliding on a blade without a casing
+T_BOUND = 0.5
 
 
-def forced_pendulum(t, y):
-    return [y[1], -math.sin(y[0]) - 0.1 * y[1], y[3], -y[2] + math.cos(t)]
-
-
-def both(t_bound=20.0):
-    ours = Dop853(forced_pendulum, 0.0, Y0, t_bound, rtol=1e-10, atol=1e-12)
-    ref = DOP853(lambda t, y: np.array(forced_pendulum(t, y)), 0.0, np.array(Y0), t_bound,
-                 rtol=1e-10, atol=1e-12)
-    return ours, ref
+def both():
+    """Return (the engine's state row, its parameter row, scipy's solver) at the start."""
+    params = Params().with_values(casing=False, rtol=1e-10, atol=1e-12)
+    prm = members_from_params([params]).rows()[0]
+    st = np.zeros(layout.STATE_WIDTH)
+    st[layout.S_PHASE], st[layout.S_OMEGA] = layout.SLIDING, params.omega
+    st[layout.S_TAU_BOUND] = T_BOUND
+    st[layout.S_Y:layout.S_Y + 4] = Y0
+    st[layout.S_F:layout.S_F + 4] = rhs(prm, st, Y0)
+    dop853.initial_step(prm, st)  # the compiled code's source, run by Python here
+    blade, part = params.blade, params.particle
+    ref = DOP853(lambda t, y: np.array(dynamics.sliding_rhs(
+        t, y, blade, params.omega, part.friction, part.gravity)), 0.0, np.array(Y0),
+        T_BOUND, rtol=1e-10, atol=1e-12)
+    return st, prm, ref
 
 
 def test_first_step_and_its_interpolant_equal_scipys():
-    ours, ref = both()
-    assert ours.h_abs == ref.h_abs
-    step = ours.step()
+    # To rounding: scipy's norms are numpy's (np.linalg.norm), summed in another order.
+    st, prm, ref = both()
+    assert st[layout.S_H] == pytest.approx(ref.h_abs, rel=1e-15)
+    # That step is rejected, and the next size depends on the rounding of the error norm:
+    # start both from a step that is accepted.
+    st[layout.S_H] = ref.h_abs = 1e-3
+    assert dop853.step(prm, st, np.zeros((dop853.WORK_ROWS, 4))) == 0.0
     ref.step()
-    assert step.t_new == ref.t
-    assert np.allclose(step.y_new, ref.y, rtol=1e-14, atol=1e-16)
+    assert st[layout.S_TAU_NEW] == ref.t
+    assert np.allclose(st[layout.S_Y:layout.S_Y + 4], ref.y, rtol=1e-12, atol=1e-16)
     dense = ref.dense_output()
-    times = np.linspace(step.t_old, step.t_new, 7)
-    for t in times:
-        assert np.allclose(step(t), dense(t), rtol=1e-13, atol=1e-16)
-    assert np.allclose(step.many(times), dense(times).T, rtol=1e-13, atol=1e-16)
+    for t in np.linspace(st[layout.S_TAU_OLD], st[layout.S_TAU_NEW], 7):
+        assert np.allclose(dop853.evaluate(st, t), dense(t), rtol=1e-11, atol=1e-16)
 
 
 def test_whole_run_takes_the_same_steps_to_rounding():
     # The error estimate cancels heavily, so summation order moves step sizes by ~1e-9
     # relative; the step count and the solution must not move beyond that.
-    ours, ref = both()
+    st, prm, ref = both()
+    work = np.zeros((dop853.WORK_ROWS, 4))
     count = 0
-    while ours.t < 20.0:
-        ours.step()
+    while st[layout.S_TAU] < T_BOUND:
+        assert dop853.step(prm, st, work) == 0.0
+        st[layout.S_TAU] = st[layout.S_TAU_NEW]
         count += 1
     ref_count = 0
     while ref.status == 'running':
         ref.step()
         ref_count += 1
     assert abs(count - ref_count) <= 1
-    assert np.allclose(ours.y, ref.y, rtol=0.0, atol=1e-9)
-    assert count > 50
+    assert np.allclose(st[layout.S_Y:layout.S_Y + 4], ref.y, rtol=0.0, atol=1e-9)
+    assert count > 15
+
+
+def test_the_step_floor_is_relative_to_the_segments_start():
+    # Time inside the engine counts from the segment's start: the floor (10 ulp of tau) is
+    # that of t = 0 however long the run has been, not 10 ulp of the absolute time.
+    st, prm, _ = both()
+    st[layout.S_H] = 1e-15  # below 10 ulp of 32 s (7.1e-14 s), far above 10 ulp of 0
+    assert dop853.step(prm, st, np.zeros((dop853.WORK_ROWS, 4))) == 0.0

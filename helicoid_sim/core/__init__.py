@@ -1,8 +1,10 @@
 """
 The ROS-free physics core of helicoid_sim: a particle on a rotating vertical helicoid.
 
-Imports numpy and scipy only (never rclpy or matplotlib). The batch engine (batch.py, not
-imported here) loads its compiled kernel (_kernel.py, numba) on first use.
+Imports numpy, scipy and numba (never rclpy or matplotlib). One compiled engine
+(engine.py; a member's rows in layout.py) has two front ends: the Simulator (one particle)
+and batch.Batch (many; not imported here). The first run after an install compiles the
+engine and caches it next to the modules; later starts load the cache.
 
 """
 

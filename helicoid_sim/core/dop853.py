@@ -7,7 +7,7 @@ Hairer, Norsett, Wanner, "Solving Ordinary Differential Equations I", Sec. II.10
 same initial step, error norm and step factors, and the stages summed in the same order,
 so that the steps are scipy's to rounding. The state is the member's row (layout.S_*):
 time tau from the segment's start, y, f = y', the next step size and the last step's
-interpolant. ``K`` is a scratch array (WORK_ROWS, 4): the stages and three states.
+interpolant. ``K`` is a scratch array (WORK_ROWS, 4): the stages.
 
 """
 
@@ -28,8 +28,7 @@ B = np.array(_c.B, dtype=float)
 E3 = np.array(_c.E3, dtype=float)
 E5 = np.array(_c.E5, dtype=float)
 D = np.array(_c.D, dtype=float)
-ARG, NEW, TMP = N_ALL, N_ALL + 1, N_ALL + 2   # rows of K holding states
-WORK_ROWS = N_ALL + 3
+WORK_ROWS = N_ALL
 SAFETY = 0.9
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
@@ -37,18 +36,31 @@ ERROR_EXPONENT = -1.0 / 8.0  # -1 / (error estimator order 7 + 1)
 
 
 @jitable
-def _combine(y, h, row, n, K, out):
-    """Set out = y + h sum_j row[j] K[j] over the non-zero row[j], j < n, in order."""
-    for i in range(4):
-        acc = 0.0
-        for j in range(n):
-            if row[j] != 0.0:
-                acc += row[j] * K[j, i]
-        out[i] = y[i] + h * acc
+def _combine(y, h, row, n, K):
+    """Return y + h sum_j row[j] K[j] over the non-zero row[j], j < n, in order (4-tuple)."""
+    a0 = a1 = a2 = a3 = 0.0
+    for j in range(n):
+        c = row[j]
+        if c != 0.0:
+            a0 += c * K[j, 0]
+            a1 += c * K[j, 1]
+            a2 += c * K[j, 2]
+            a3 += c * K[j, 3]
+    return (y[0] + h * a0, y[1] + h * a1, y[2] + h * a2, y[3] + h * a3)
 
 
 @jitable
-def _rms_scaled(v, scale):
+def _put(K, s, d):
+    K[s, 0], K[s, 1], K[s, 2], K[s, 3] = d
+
+
+@jitable
+def _row(st, at):
+    return (st[at], st[at + 1], st[at + 2], st[at + 3])
+
+
+@jitable
+def _rms(v, scale):
     acc = 0.0
     for i in range(4):
         acc += (v[i] / scale[i]) ** 2
@@ -56,26 +68,22 @@ def _rms_scaled(v, scale):
 
 
 @jitable
-def initial_step(prm, st, K):
+def initial_step(prm, st):
     """Set the first step size (s): Hairer's rule, as scipy's select_initial_step."""
-    y, f = st[S_Y:S_Y + 4], st[S_F:S_F + 4]
+    y, f = _row(st, S_Y), _row(st, S_F)
     interval = st[S_TAU_BOUND] - st[S_TAU]
     if interval <= 0.0:
         st[S_H] = 0.0
         return
-    scale = K[TMP]
-    for i in range(4):
-        scale[i] = prm[P_ATOL] + abs(y[i]) * prm[P_RTOL]
-    d0, d1 = _rms_scaled(y, scale), _rms_scaled(f, scale)
+    rtol, atol = prm[P_RTOL], prm[P_ATOL]
+    scale = (atol + abs(y[0]) * rtol, atol + abs(y[1]) * rtol, atol + abs(y[2]) * rtol,
+             atol + abs(y[3]) * rtol)
+    d0, d1 = _rms(y, scale), _rms(f, scale)
     h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
     h0 = min(h0, interval)
-    for i in range(4):
-        K[ARG, i] = y[i] + h0 * f[i]
-    rhs(prm, st, K[ARG], K[NEW])
-    acc = 0.0
-    for i in range(4):
-        acc += ((K[NEW, i] - f[i]) / scale[i]) ** 2
-    d2 = math.sqrt(acc / 4.0) / h0
+    f1 = rhs(prm, st, (y[0] + h0 * f[0], y[1] + h0 * f[1], y[2] + h0 * f[2],
+                       y[3] + h0 * f[3]))
+    d2 = _rms((f1[0] - f[0], f1[1] - f[1], f1[2] - f[2], f1[3] - f[3]), scale) / h0
     if d1 <= 1e-15 and d2 <= 1e-15:
         h1 = max(1e-6, h0 * 1e-3)
     else:
@@ -85,18 +93,17 @@ def initial_step(prm, st, K):
 
 @jitable
 def _attempt(prm, st, h, K):
-    """Try a step h (s): fill K[:13] and K[NEW] = y_new; return the error norm."""
-    y = st[S_Y:S_Y + 4]
-    K[0, :] = st[S_F:S_F + 4]
+    """Try a step h (s): fill K[:13]; return (the error norm, y_new)."""
+    y = _row(st, S_Y)
+    _put(K, 0, _row(st, S_F))
     for s in range(1, N_STAGES):
-        _combine(y, h, A[s], s, K, K[ARG])
-        rhs(prm, st, K[ARG], K[s])
-    _combine(y, h, B, N_STAGES, K, K[NEW])
-    rhs(prm, st, K[NEW], K[N_STAGES])
+        _put(K, s, rhs(prm, st, _combine(y, h, A[s], s, K)))
+    y_new = _combine(y, h, B, N_STAGES, K)
+    _put(K, N_STAGES, rhs(prm, st, y_new))
     e5 = 0.0
     e3 = 0.0
     for i in range(4):
-        scale = prm[P_ATOL] + max(abs(y[i]), abs(K[NEW, i])) * prm[P_RTOL]
+        scale = prm[P_ATOL] + max(abs(y[i]), abs(y_new[i])) * prm[P_RTOL]
         s5 = 0.0
         s3 = 0.0
         for j in range(N_STAGES + 1):
@@ -107,8 +114,8 @@ def _attempt(prm, st, h, K):
         e5 += (s5 / scale) ** 2
         e3 += (s3 / scale) ** 2
     if e5 == 0.0 and e3 == 0.0:
-        return 0.0
-    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * 4.0)
+        return 0.0, y_new
+    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * 4.0), y_new
 
 
 @jitable
@@ -131,7 +138,7 @@ def step(prm, st, K):
             return min_step
         t_new = min(tau + h_abs, st[S_TAU_BOUND])
         h = t_new - tau
-        err = _attempt(prm, st, h, K)
+        err, y_new = _attempt(prm, st, h, K)
         grow = SAFETY * err ** ERROR_EXPONENT
         if err < 1.0:
             factor = MAX_FACTOR
@@ -144,33 +151,31 @@ def step(prm, st, K):
         # A NaN error (a state no longer finite) shrinks the step to the floor.
         h_abs = h * (grow if grow > MIN_FACTOR else MIN_FACTOR)
         rejected = True
-    _keep(prm, st, K, tau, t_new)
+    _keep(prm, st, K, tau, t_new, y_new)
     return 0.0
 
 
 @jitable
-def _keep(prm, st, K, tau, t_new):
-    """Store the accepted step (in K) as the last step, with its interpolant."""
+def _keep(prm, st, K, tau, t_new, y_new):
+    """Store the accepted step (stages in K) as the last step, with its interpolant."""
     h = t_new - tau
-    y_old = st[S_Y_OLD:S_Y_OLD + 4]
-    y_old[:] = st[S_Y:S_Y + 4]
+    y_old = _row(st, S_Y)
     for s in range(N_STAGES + 1, N_ALL):  # the extra stages, at 3 evaluations
-        _combine(y_old, h, A[s], s, K, K[ARG])
-        rhs(prm, st, K[ARG], K[s])
-    c = st[S_COEFFS:S_COEFFS + 28]
+        _put(K, s, rhs(prm, st, _combine(y_old, h, A[s], s, K)))
     for i in range(4):
         f_old, f_new = K[0, i], K[N_STAGES, i]
-        dy = K[NEW, i] - y_old[i]
-        c[i] = dy
-        c[4 + i] = h * f_old - dy
-        c[8 + i] = 2.0 * dy - h * (f_new + f_old)
+        dy = y_new[i] - y_old[i]
+        st[S_COEFFS + i] = dy
+        st[S_COEFFS + 4 + i] = h * f_old - dy
+        st[S_COEFFS + 8 + i] = 2.0 * dy - h * (f_new + f_old)
         for k in range(4):
             acc = 0.0
             for s in range(N_ALL):
                 acc += D[k, s] * K[s, i]
-            c[12 + 4 * k + i] = h * acc
-    st[S_Y:S_Y + 4] = K[NEW]
-    st[S_F:S_F + 4] = K[N_STAGES]
+            st[S_COEFFS + 12 + 4 * k + i] = h * acc
+        st[S_Y_OLD + i] = y_old[i]
+        st[S_Y + i] = y_new[i]
+        st[S_F + i] = f_new
     st[S_TAU_OLD], st[S_TAU_NEW], st[S_HAS_STEP] = tau, t_new, 1.0
 
 

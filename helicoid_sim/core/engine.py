@@ -19,7 +19,7 @@ import numba
 import numpy as np
 
 from . import dop853
-from .events import first_crossing, INTERIOR, TABLE, values
+from .events import first_crossing, INTERIOR, keep_values, TABLE, values
 from .jit import entry, jitable, parallel_entry
 from .layout import END, FLIGHT, LANDING, N_EVENTS, NONE, NOT_FINISHED, S_A_END, S_A_PREV, \
     S_EVENTS, S_G, S_H_FLIGHT, S_HELD, S_PEND, S_PEND_TAU, S_PHASE, S_T0, S_TAU, \
@@ -34,16 +34,20 @@ EVENTS_PER_HANDLE = 3
 
 @jitable
 def _scratch():
-    """Return the work arrays of one member: stages and states, event values, look times."""
-    return (np.empty((dop853.WORK_ROWS, 4)), np.empty((4, N_EVENTS)),
-            np.empty(INTERIOR.size + 1))
+    """Return the work arrays of one member: the stages, the times an event is looked at."""
+    return np.empty((dop853.WORK_ROWS, 4)), np.empty(INTERIOR.size + 1)
 
 
 @jitable
-def _step(prm, st, ev, K, G, T):
+def _last_values(st):
+    return (st[S_G], st[S_G + 1], st[S_G + 2], st[S_G + 3], st[S_G + 4])
+
+
+@jitable
+def _step(prm, st, ev, K, T):
     """Take one natural step of the current segment; set its pending event if one ends it."""
     if st[S_PHASE] == FLIGHT:
-        _flight_step(prm, st, G, T)
+        _flight_step(prm, st, T)
         return
     floor = dop853.step(prm, st, K)
     if floor > 0.0:
@@ -53,27 +57,25 @@ def _step(prm, st, ev, K, G, T):
     for k in range(INTERIOR.size):
         T[k] = t_old + INTERIOR[k] * (t_new - t_old)
     T[INTERIOR.size] = t_new
-    G[0, :] = st[S_G:S_G + N_EVENTS]
-    e, t_hit = first_crossing(prm, st, T, 0.0, G)
+    e, t_hit, g = first_crossing(prm, st, T, 0.0, _last_values(st))
     if e >= 0:
         st[S_TAU] = t_hit
         _pend(st, TABLE[int(st[S_PHASE])][e], t_hit, state_at(prm, st, t_hit))
         return
-    st[S_G:S_G + N_EVENTS] = G[0]
+    keep_values(st, g)
     st[S_TAU] = t_new
     if t_new >= st[S_TAU_BOUND]:
         _pend(st, END, t_new, state_at(prm, st, t_new))
 
 
 @jitable
-def _flight_step(prm, st, G, T):
+def _flight_step(prm, st, T):
     """Advance a flight one sub-step; set its pending event at an event or the end time."""
     t_old = st[S_TAU]
     t_new = min(t_old + st[S_H_FLIGHT], st[S_TAU_BOUND])
     a_near = st[S_A_END]
     T[0], T[1] = t_old, t_new
-    G[0, :] = st[S_G:S_G + N_EVENTS]
-    e, t_hit = first_crossing(prm, st, T[:2], a_near, G)
+    e, t_hit, g = first_crossing(prm, st, T[:2], a_near, _last_values(st))
     st[S_A_PREV] = a_near
     if e >= 0:
         code = TABLE[FLIGHT][e]
@@ -82,9 +84,9 @@ def _flight_step(prm, st, G, T):
         st[S_TAU] = t_hit
         _pend(st, code, t_hit, below_flight(prm, st, t_hit, a_near))
         return
-    st[S_G:S_G + N_EVENTS] = G[0]
+    keep_values(st, g)
     st[S_TAU] = t_new
-    st[S_A_END] = values(prm, st, t_new, a_near, G[1])
+    st[S_A_END] = values(prm, st, t_new, a_near)[1]
     if t_new >= st[S_TAU_BOUND]:
         _pend(st, END, t_new, below_flight(prm, st, t_new, a_near))
 
@@ -96,7 +98,7 @@ def _room(st, ev):
 
 
 @jitable
-def advance(prm, st, t_target, out_t, k, out, ev, K, G, T):
+def advance(prm, st, t_target, out_t, k, out, ev, K, T):
     """
     Advance the member to t_target (s, absolute); snapshot out_t[k:] on the way.
 
@@ -117,7 +119,7 @@ def advance(prm, st, t_target, out_t, k, out, ev, K, G, T):
         if st[S_PEND] != NONE:
             handle(prm, st, ev, K)
         else:
-            _step(prm, st, ev, K, G, T)
+            _step(prm, st, ev, K, T)
     return k, FINISHED
 
 
@@ -141,74 +143,50 @@ def current(prm, st, t, out):
         snapshot(prm, st, t - st[S_T0], out)
 
 
-# One member (the Simulator).
-
-@entry
-def start_one(prm, st, ev, t, phi):
-    """Start the member at t (s), the blade at phi (rad)."""
-    K, G, T = _scratch()
-    start(prm, st, ev, K, t, phi)
+# The operations of the entry points: one compiled function serves all (each entry point
+# compiles the whole engine into itself: fewer entry points, a shorter first start).
+START, CARRY_ON, ADVANCE, FINISH, CURRENT = range(5)
 
 
-@entry
-def carry_on_one(prm, st, ev, t):
-    """Apply the parameter row prm at t (s): the member carries on where it is."""
-    K, G, T = _scratch()
-    carry_on(prm, st, ev, K, t)
-
-
-@entry
-def advance_one(prm, st, t_target, out_t, k, out, ev):
-    """Advance one member (see advance)."""
-    K, G, T = _scratch()
-    return advance(prm, st, t_target, out_t, k, out, ev, K, G, T)
-
-
-@entry
-def finish_one(prm, st, t_end, ev):
-    """Handle one member's events due by t_end (see finish)."""
-    K, G, T = _scratch()
-    return finish(prm, st, t_end, ev, K)
+@jitable
+def _apply(op, prm, st, t, phi, out_t, k, out, ev):
+    """Do operation op on one member; return (output times written, status)."""
+    K, T = _scratch()
+    if op == START:
+        start(prm, st, ev, K, t, phi)
+    elif op == CARRY_ON:
+        carry_on(prm, st, ev, K, t)
+    elif op == ADVANCE:
+        return advance(prm, st, t, out_t, k, out, ev, K, T)
+    elif op == FINISH:
+        return k, finish(prm, st, t, ev, K)
+    else:
+        current(prm, st, t, out[k])
+    return k, REACHED
 
 
 @entry
-def current_one(prm, st, t, out):
-    """Write one member's snapshot at t (s)."""
-    current(prm, st, t, out)
+def one(op, prm, st, t, phi, out_t, k, out, ev):
+    """
+    Do operation op on one member (the Simulator); return (output times written, status).
 
+    START it at t (s), the blade at phi (rad); CARRY_ON at t with the parameter row prm;
+    ADVANCE to t, snapshots of out_t[k:] into out (see advance); FINISH the events due by
+    t (see finish); write the CURRENT snapshot at t into out[k].
 
-# Many members (the Batch): the same functions in a parallel loop.
-
-@parallel_entry
-def start_many(prm, st, ev, which, t, phi):
-    """Start members which (indices) at t (s), the blade at phi (rad)."""
-    for j in numba.prange(which.size):
-        i = which[j]
-        K, G, T = _scratch()
-        start(prm[i], st[i], ev[i], K, t, phi)
+    """
+    return _apply(op, prm, st, t, phi, out_t, k, out, ev)
 
 
 @parallel_entry
-def advance_many(prm, st, t_target, out_t, k, out, ev, status):
-    """Advance the members whose status is FULL (to do; see advance) to t_target (s)."""
+def many(op, prm, st, t, phi, out_t, k, out, ev, status):
+    """
+    Do operation op (see ``one``) on every member whose status is FULL, on every core.
+
+    Member i: rows prm[i], st[i], blade angle phi[i], outputs out[i] from k[i], events
+    ev[i]; k[i] and status[i] are updated.
+
+    """
     for i in numba.prange(prm.shape[0]):
         if status[i] == FULL:
-            K, G, T = _scratch()
-            k[i], status[i] = advance(prm[i], st[i], t_target, out_t, k[i], out[i], ev[i],
-                                      K, G, T)
-
-
-@parallel_entry
-def finish_many(prm, st, t_end, ev, status):
-    """Handle the events due by t_end (s) of the members whose status is FULL (to do)."""
-    for i in numba.prange(prm.shape[0]):
-        if status[i] == FULL:
-            K, G, T = _scratch()
-            status[i] = finish(prm[i], st[i], t_end, ev[i], K)
-
-
-@parallel_entry
-def current_many(prm, st, t, out):
-    """Write every member's snapshot at t (s)."""
-    for i in numba.prange(prm.shape[0]):
-        current(prm[i], st[i], t, out[i])
+            k[i], status[i] = _apply(op, prm[i], st[i], t, phi[i], out_t, k[i], out[i], ev[i])

@@ -20,8 +20,8 @@ from . import casing, dynamics, geometry
 from .dop853 import evaluate
 from .jit import jitable
 from .layout import CASING, DISCHARGE, FLIGHT, INNER, LANDING, LEAVE, LIFT_OFF, LIFTING, \
-    NONE, ON_CASING, P_F1, P_F2, P_G, P_P, P_RHO_MAX, P_RIN, P_TOP, P_U_INNER, P_U_MAX, \
-    PAINLEVE, S_OMEGA, S_PHASE, S_S1, S_TURNS, SLIDING, STOP, UNDER
+    N_EVENTS, NONE, ON_CASING, P_F1, P_F2, P_G, P_P, P_RHO_MAX, P_RIN, P_TOP, P_U_INNER, P_U_MAX, \
+    PAINLEVE, S_G, S_OMEGA, S_PHASE, S_S1, S_TURNS, SLIDING, STOP, UNDER
 from .motion import edge_angle, flight_position, phi_at
 from .rhs import blade_of
 
@@ -74,9 +74,9 @@ def _under(prm, gap):
 
 
 @jitable
-def values(prm, st, tau, a_near, g):
+def values(prm, st, tau, a_near):
     """
-    Fill g with the values of the phase's events at tau (s); return alpha below a flight.
+    Return (the values of the phase's events at tau (s), alpha below a flight there).
 
     a_near (rad) picks the sheet below a flight (the one at its last sub-step's start).
 
@@ -87,48 +87,48 @@ def values(prm, st, tau, a_near, g):
         x, y, z = flight_position(prm, st, tau)
         u, a = geometry.blade_coordinates(blade, phi_at(st, tau), x, y, a_near)
         gap, rho = z - prm[P_P] * a, math.hypot(x, y)
-        g[0], g[1], g[2] = gap, _top(prm, z), _under(prm, gap)
-        g[3] = rho - prm[P_RIN] if prm[P_RIN] > 0.0 else np.inf
-        g[4] = rho - prm[P_RHO_MAX]
-        return a
+        inner = rho - prm[P_RIN] if prm[P_RIN] > 0.0 else np.inf
+        return (gap, _top(prm, z), _under(prm, gap), inner, rho - prm[P_RHO_MAX]), a
     y = evaluate(st, tau)
     if phase == SLIDING:
-        g[0] = _top(prm, prm[P_P] * y[1])
-        g[1] = dynamics.normal_force_per_mass(y, blade, omega, prm[P_G])
-        g[2] = dynamics.relative_speed(blade, y) - STOP_SPEED
-        g[3] = y[0] - (prm[P_U_INNER] - EDGE_TOL)
-        g[4] = y[0] - prm[P_U_MAX]
-    elif phase == LIFTING:
+        return (_top(prm, prm[P_P] * y[1]),
+                dynamics.normal_force_per_mass(y, blade, omega, prm[P_G]),
+                dynamics.relative_speed(blade, y) - STOP_SPEED,
+                y[0] - (prm[P_U_INNER] - EDGE_TOL), y[0] - prm[P_U_MAX]), a_near
+    if phase == LIFTING:
         _, n1, n2 = casing.contact_forces(y[3], blade, omega, prm[P_F1], prm[P_F2], prm[P_G],
                                           st[S_S1])
-        g[0], g[1], g[2], g[3] = _top(prm, prm[P_P] * y[1]), st[S_S1] * y[3], n1, n2
-        g[4] = casing.painleve_margin(y[3], blade, omega, prm[P_F2])
-    elif phase == ON_CASING:
-        gap = y[1] - prm[P_P] * edge_angle(prm, st, tau, y[0], st[S_TURNS])
-        g[0], g[1], g[2] = gap, _top(prm, y[1]), _under(prm, gap)
-    return a_near
+        return (_top(prm, prm[P_P] * y[1]), st[S_S1] * y[3], n1, n2,
+                casing.painleve_margin(y[3], blade, omega, prm[P_F2])), a_near
+    gap = y[1] - prm[P_P] * edge_angle(prm, st, tau, y[0], st[S_TURNS])  # on the wall
+    return (gap, _top(prm, y[1]), _under(prm, gap), np.inf, np.inf), a_near
 
 
 @jitable
-def _value(prm, st, e, tau, a_near, g):
-    values(prm, st, tau, a_near, g)
-    return g[e]
+def keep_values(st, g):
+    """Store the event values g (5-tuple) as those of the last look."""
+    st[S_G], st[S_G + 1], st[S_G + 2], st[S_G + 3], st[S_G + 4] = g
 
 
 @jitable
-def root(prm, st, e, a_near, lo, hi, g):
+def _value(prm, st, e, tau, a_near):
+    return values(prm, st, tau, a_near)[0][e]
+
+
+@jitable
+def root(prm, st, e, a_near, lo, hi):
     """Return the zero (s) of event e in [lo, hi]; an end where no sign change is seen."""
-    f_lo, f_hi = _value(prm, st, e, lo, a_near, g), _value(prm, st, e, hi, a_near, g)
+    f_lo, f_hi = _value(prm, st, e, lo, a_near), _value(prm, st, e, hi, a_near)
     if f_lo == 0.0:
         return lo
     if f_lo * f_hi > 0.0:
         # Rounding at a grazing start: the crossing is not resolved within the step.
         return hi
-    return _brent(prm, st, e, a_near, lo, hi, f_lo, f_hi, g)
+    return _brent(prm, st, e, a_near, lo, hi, f_lo, f_hi)
 
 
 @jitable
-def _brent(prm, st, e, a_near, x_pre, x_cur, f_pre, f_cur, g):
+def _brent(prm, st, e, a_near, x_pre, x_cur, f_pre, f_cur):
     """Brent's method as scipy's brentq (zeros.c), from a bracket with its values."""
     x_blk = f_blk = s_pre = s_cur = 0.0
     if f_cur == 0.0:
@@ -163,51 +163,53 @@ def _brent(prm, st, e, a_near, x_pre, x_cur, f_pre, f_cur, g):
             x_cur += s_cur
         else:
             x_cur += delta if s_bis > 0.0 else -delta
-        f_cur = _value(prm, st, e, x_cur, a_near, g)
+        f_cur = _value(prm, st, e, x_cur, a_near)
     return x_cur
 
 
 @jitable
-def first_crossing(prm, st, times, a_near, G):
+def first_crossing(prm, st, times, a_near, g_old):
     """
-    Return (event index or -1, its time) of the first crossing over consecutive times (s).
+    Return (event index or -1, its time, the values at the last time looked at).
 
-    G[0] holds the values at times[0] and, on return, those at the last time looked at;
-    G[1:4] are scratch. Checking inside a step, not only at its end, catches an event
-    function that dips through zero and back within the step.
+    Over consecutive times (s), from the values g_old (5-tuple) at times[0]. Checking inside
+    a step, not only at its end, catches an event function that dips through zero and back
+    within the step.
 
     """
     table = TABLE[int(st[S_PHASE])]
     for k in range(1, times.size):
-        values(prm, st, times[k], a_near, G[1])
+        g_new = values(prm, st, times[k], a_near)[0]
         best, t_best = -1, 0.0
-        for e in range(table.size):
-            if table[e] != NONE and crossed(table[e], G[0, e], G[1, e]):
-                t = root(prm, st, e, a_near, times[k - 1], times[k], G[2])
+        for e in range(N_EVENTS):
+            if table[e] != NONE and crossed(table[e], g_old[e], g_new[e]):
+                t = root(prm, st, e, a_near, times[k - 1], times[k])
                 if best < 0 or t < t_best:
                     best, t_best = e, t
         if best >= 0:
-            return _no_earlier(prm, st, table, a_near, times[k - 1], best, t_best, G)
-        G[0, :] = G[1]
-    return -1, 0.0
+            best, t_best = _no_earlier(prm, st, table, a_near, times[k - 1], g_old, best,
+                                       t_best)
+            return best, t_best, g_new
+        g_old = g_new
+    return -1, 0.0, g_old
 
 
 @jitable
-def _no_earlier(prm, st, table, a_near, t_old, best, t_best, G):
+def _no_earlier(prm, st, table, a_near, t_old, g_old, best, t_best):
     """
     Return (best, t_best), or an earlier root of another event crossed by then.
 
     An event can cross and cross back between two looks (z over the top of the conveyor
     and down again while the particle stops at its highest point): at the root found, every
-    other event is looked at again, so none is passed unnoticed. G[0]: values at t_old.
+    other event is looked at again, so none is passed unnoticed. g_old: values at t_old.
 
     """
     while True:
-        values(prm, st, t_best, a_near, G[3])
+        g = values(prm, st, t_best, a_near)[0]
         earlier, t_earlier = -1, 0.0
-        for e in range(table.size):
-            if e != best and table[e] != NONE and crossed(table[e], G[0, e], G[3, e]):
-                t = root(prm, st, e, a_near, t_old, t_best, G[2])
+        for e in range(N_EVENTS):
+            if e != best and table[e] != NONE and crossed(table[e], g_old[e], g[e]):
+                t = root(prm, st, e, a_near, t_old, t_best)
                 if t < t_best and (earlier < 0 or t < t_earlier):
                     earlier, t_earlier = e, t
         if earlier < 0:

@@ -39,14 +39,8 @@ BladeRow = namedtuple('BladeRow', 'r p outer_radius')
 
 
 def jitable(func):
-    """
-    Return func compiled (and cached) on its own, for compiled callers.
-
-    Compiled once and linked into every entry point that calls it, not compiled again
-    inside each (which multiplies the first start's compile time).
-
-    """
-    return numba.njit(cache=True, **OPTIONS)(func)
+    """Return func compiled into the entry points that call it (and inlined there)."""
+    return register_jitable(**OPTIONS)(func)
 
 
 def entry(func):

@@ -22,11 +22,9 @@ from .results import Event, Trajectory
 _NAMES = np.array(PHASE_NAMES, dtype=object)
 
 
-def phase_names(snaps: np.ndarray) -> np.ndarray:
-    """Return the phase name of each snapshot: its terminal phase if the run has ended."""
-    term = snaps[:, Q_TERM]
-    code = np.where(term != NOT_FINISHED, term, snaps[:, Q_PHASE]).astype(int)
-    return _NAMES[code]
+def phase_names(phase: np.ndarray, term: np.ndarray) -> np.ndarray:
+    """Return the names of phase codes: the terminal phase where the run has ended."""
+    return _NAMES[np.where(term != NOT_FINISHED, term, phase).astype(int)]
 
 
 def columns(snaps: np.ndarray, params: Params, z0: float) -> dict:
@@ -49,7 +47,7 @@ def columns(snaps: np.ndarray, params: Params, z0: float) -> dict:
            'lift_height': z - z0, 'normal_force': normal, 'friction_force': friction,
            'relative_speed': speed, 'casing_force': on_casing}
     out['quaternion'] = np.column_stack(geometry.surface_quaternion(blade, phi, u, a))
-    out['phase'] = phase_names(snaps)
+    out['phase'] = phase_names(phase, snaps[:, Q_TERM])
     return out
 
 

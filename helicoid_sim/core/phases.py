@@ -17,7 +17,7 @@ import numpy as np
 
 from . import casing, dynamics, geometry
 from .dop853 import evaluate, initial_step
-from .events import EDGE_TOL, STOP_SPEED, TABLE, values
+from .events import EDGE_TOL, keep_values, STOP_SPEED, values
 from .jit import jitable
 from .layout import AT_SHAFT, AUX_NONE, AUX_ON_EDGE, AUX_ONTO_WALL, AUX_PAINLEVE, AUX_UNDERFLOW, CARRIED, \
     CASING, DISCHARGE, DISCHARGED, E_AUX, E_CODE, E_LOST, E_SNAP, E_VALUE, END, ENDED, \
@@ -88,9 +88,9 @@ def _integrated(prm, st, y, phase, K):
     """Start an integrated phase (sliding, lifting, the wall) from state y."""
     st[S_PHASE] = phase
     st[S_Y:S_Y + 4] = y
-    rhs(prm, st, st[S_Y:S_Y + 4], st[S_F:S_F + 4])
-    initial_step(prm, st, K)
-    values(prm, st, 0.0, 0.0, st[S_G:S_G + 5])
+    st[S_F], st[S_F + 1], st[S_F + 2], st[S_F + 3] = rhs(prm, st, y)
+    initial_step(prm, st)
+    keep_values(st, values(prm, st, 0.0, 0.0)[0])
 
 
 @jitable
@@ -120,9 +120,8 @@ def start_flight(prm, st, pos, vel, a0):
     # (a continuous alpha) is tracked and no short hop is stepped over.
     turn_rate = abs(st[S_OMEGA]) + math.hypot(vel[0], vel[1]) / max(prm[P_RIN], 1e-3)
     st[S_H_FLIGHT] = min(1e-3, 0.05 / (turn_rate + 1e-12))
-    g = st[S_G:S_G + 5]
-    values(prm, st, 0.0, a0, g)
-    g[0] = max(g[0], JUST_POSITIVE)
+    keep_values(st, values(prm, st, 0.0, a0)[0])
+    st[S_G] = max(st[S_G], JUST_POSITIVE)
 
 
 @jitable

@@ -21,15 +21,12 @@ def blade_of(prm):
 
 
 @jitable
-def rhs(prm, st, y, out):
-    """Fill out (4) with y' at state y (4) in the member's phase (sliding, lifting, wall)."""
-    ys = (y[0], y[1], y[2], y[3])
+def rhs(prm, st, y):
+    """Return y' (a 4-tuple) at state y (4-tuple) in the member's phase."""
     phase = st[S_PHASE]
     if phase == SLIDING:
-        d = dynamics.sliding_rhs(0.0, ys, blade_of(prm), st[S_OMEGA], prm[P_F1], prm[P_G])
-    elif phase == LIFTING:
-        d = casing.edge_rhs(0.0, ys, blade_of(prm), st[S_OMEGA], prm[P_F1], prm[P_F2],
-                            prm[P_G], st[S_S1])
-    else:
-        d = casing.wall_rhs(0.0, ys, prm[P_ROUT], prm[P_F2], prm[P_G])
-    out[0], out[1], out[2], out[3] = d
+        return dynamics.sliding_rhs(0.0, y, blade_of(prm), st[S_OMEGA], prm[P_F1], prm[P_G])
+    if phase == LIFTING:
+        return casing.edge_rhs(0.0, y, blade_of(prm), st[S_OMEGA], prm[P_F1], prm[P_F2],
+                               prm[P_G], st[S_S1])
+    return casing.wall_rhs(0.0, y, prm[P_ROUT], prm[P_F2], prm[P_G])

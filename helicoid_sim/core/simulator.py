@@ -14,6 +14,7 @@ from .params import Params
 from .results import Event, Sample, Trajectory
 
 EVENT_BUFFER = 64  # events taken from the engine at a time
+_NO_TIMES = np.zeros(0)
 
 
 class Simulator:
@@ -38,7 +39,7 @@ class Simulator:
         self._buffer = np.zeros((EVENT_BUFFER, EVENT_WIDTH))
         self._one = np.zeros((1, SNAP_WIDTH))
         self._use(params)
-        engine.start_one(self._row, self._state, self._buffer, 0.0, 0.0)
+        self._call(engine.START, 0.0, 0.0)
         self._drain()
 
     def _use(self, params: Params) -> None:
@@ -106,10 +107,15 @@ class Simulator:
         """Advance the engine to t (s), snapshots at times into out; return how many."""
         k, status = 0, engine.FULL
         while status == engine.FULL:
-            k, status = engine.advance_one(self._row, self._state, t, times, k, out,
-                                           self._buffer)
+            k, status = self._call(engine.ADVANCE, t, 0.0, times, k, out)
             self._drain()
         return k
+
+    def _call(self, op: int, t: float, phi: float = 0.0, times: np.ndarray = _NO_TIMES,
+              k: int = 0, out: np.ndarray = None):
+        """Do an engine operation on the particle (engine.one)."""
+        return engine.one(op, self._row, self._state, t, phi, times, k,
+                          self._one if out is None else out, self._buffer)
 
     def _drain(self) -> None:
         """Turn the engine's new events into Event objects; note a run that has ended."""
@@ -135,7 +141,7 @@ class Simulator:
 
     def _snapshot(self, t: float) -> np.ndarray:
         out = np.zeros((1, SNAP_WIDTH))
-        engine.current_one(self._row, self._state, t, out[0])
+        self._call(engine.CURRENT, t, 0.0, out=out)
         return out
 
     def run(self, t_end: float, t_eval: Sequence[float] = None) -> Trajectory:
@@ -171,7 +177,7 @@ class Simulator:
         """Handle an event exactly at t_end (s): it belongs to this run."""
         status = engine.FULL
         while status == engine.FULL and self._held is None:
-            status = engine.finish_one(self._row, self._state, t_end, self._buffer)
+            status = self._call(engine.FINISH, t_end)[1]
             self._drain()
 
     def _output_times(self, t_end: float, t_eval) -> np.ndarray:
@@ -200,7 +206,7 @@ class Simulator:
         if restart:
             self._restart('parameters changed the blade or the start')
         else:
-            engine.carry_on_one(self._row, self._state, self._buffer, self._t)
+            self._call(engine.CARRY_ON, self._t)
             self._drain()
         return restart
 
@@ -212,7 +218,7 @@ class Simulator:
         t, phi = self._t, self.blade_angle
         self._held = None
         first = len(self._events)
-        engine.start_one(self._row, self._state, self._buffer, t, phi)
+        self._call(engine.START, t, phi)
         self._drain()
         now = output.samples(self._snapshot(t), self._params, self._z0)[0]
         self._events.insert(first, Event('restart', t, now, why))
