@@ -16,9 +16,8 @@ import numba
 import numpy as np
 
 from . import engine
-from .layout import E_LOST, E_SNAP, EVENT_NAMES, EVENT_WIDTH, NOT_FINISHED, P_A0, P_P, \
-    P_Z0, Q_T, Q_X, Q_Z, S_EVENTS, S_HELD, S_OMEGA, S_PHASE, S_PHI0, S_T0, S_TERM, SNAP_WIDTH, \
-    STATE_WIDTH
+from .layout import E_LOST, E_SNAP, EVENT_NAMES, EVENT_WIDTH, NOT_FINISHED, P_A0, P_P, P_Z0, Q_T, \
+    Q_X, Q_Z, S_EVENTS, S_HELD, S_OMEGA, S_PHASE, S_PHI0, S_T0, S_TERM, SNAP_WIDTH, STATE_WIDTH
 from .members import Members, members_from_params, members_from_values  # noqa: F401
 from .output import phase_names
 

@@ -100,19 +100,14 @@ def _attempt(prm, st, h, K):
         _put(K, s, rhs(prm, st, _combine(y, h, A[s], s, K)))
     y_new = _combine(y, h, B, N_STAGES, K)
     _put(K, N_STAGES, rhs(prm, st, y_new))
+    err5 = _combine((0.0, 0.0, 0.0, 0.0), 1.0, E5, N_STAGES + 1, K)
+    err3 = _combine((0.0, 0.0, 0.0, 0.0), 1.0, E3, N_STAGES + 1, K)
     e5 = 0.0
     e3 = 0.0
     for i in range(4):
         scale = prm[P_ATOL] + max(abs(y[i]), abs(y_new[i])) * prm[P_RTOL]
-        s5 = 0.0
-        s3 = 0.0
-        for j in range(N_STAGES + 1):
-            if E5[j] != 0.0:
-                s5 += E5[j] * K[j, i]
-            if E3[j] != 0.0:
-                s3 += E3[j] * K[j, i]
-        e5 += (s5 / scale) ** 2
-        e3 += (s3 / scale) ** 2
+        e5 += (err5[i] / scale) ** 2
+        e3 += (err3[i] / scale) ** 2
     if e5 == 0.0 and e3 == 0.0:
         return 0.0, y_new
     return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * 4.0), y_new
@@ -162,17 +157,22 @@ def _keep(prm, st, K, tau, t_new, y_new):
     y_old = _row(st, S_Y)
     for s in range(N_STAGES + 1, N_ALL):  # the extra stages, at 3 evaluations
         _put(K, s, rhs(prm, st, _combine(y_old, h, A[s], s, K)))
+    c = S_COEFFS + 12  # the rows 3..6: h D K, summed over the stages in order
+    for j in range(16):
+        st[c + j] = 0.0
+    for s in range(N_ALL):  # the stage outermost: 16 independent sums in flight at once
+        for k in range(4):
+            d = D[k, s]
+            for i in range(4):
+                st[c + 4 * k + i] += d * K[s, i]
+    for j in range(16):
+        st[c + j] *= h
     for i in range(4):
         f_old, f_new = K[0, i], K[N_STAGES, i]
         dy = y_new[i] - y_old[i]
         st[S_COEFFS + i] = dy
         st[S_COEFFS + 4 + i] = h * f_old - dy
         st[S_COEFFS + 8 + i] = 2.0 * dy - h * (f_new + f_old)
-        for k in range(4):
-            acc = 0.0
-            for s in range(N_ALL):
-                acc += D[k, s] * K[s, i]
-            st[S_COEFFS + 12 + 4 * k + i] = h * acc
         st[S_Y_OLD + i] = y_old[i]
         st[S_Y + i] = y_new[i]
         st[S_F + i] = f_new

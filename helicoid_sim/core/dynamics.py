@@ -3,9 +3,9 @@ Equations of motion of a particle on the rotating helicoid, one function per con
 
 State on the blade: y = [u, alpha, u_dot, alpha_dot] (m, rad, m/s, rad/s), relative to the
 blade. Per unit mass throughout; multiply by the mass for forces in newtons. Plain
-arithmetic only, so that the integrator's hot loop runs on floats and the same functions
-also work element by element on numpy arrays (except sliding_rhs and sticks, which branch;
-sliding_rhs_array and sticks_array are their array-safe twins, for the batch engine).
+arithmetic only, so that the compiled engine runs them on floats (core/jit.py) and the
+same functions also work element by element on numpy arrays, for output (except
+sliding_rhs and sticks, which branch).
 
 The corrected eq. (14) of physics.md, with p = R tan(beta) and w = omega - alpha', reads
 after cancelling cos(beta) from B^2 = cos^2(beta) (p^2 + u^2) and
@@ -19,8 +19,6 @@ C = cos^2(beta) (r^2 + u^2 + p^2):
 """
 
 from typing import Sequence, Tuple
-
-import numpy as np
 
 from .params import Blade
 
@@ -100,34 +98,3 @@ def sticks(y: Sequence[float], blade: Blade, omega: float, gravity: float,
     n = normal_force_per_mass(at_rest, blade, omega, gravity)
     return n > 0.0 and holding_force_per_mass(at_rest, blade, omega, gravity) <= \
         static_friction * n
-
-
-def sliding_rhs_array(y: np.ndarray, blade, omega, friction, gravity) -> np.ndarray:
-    """
-    Return sliding_rhs for many members at once: y of shape (4, n), the rest (n,) or scalars.
-
-    ``blade`` needs only the attributes r and p (arrays or floats). The branch of
-    sliding_rhs at V = 0 is taken member by member.
-
-    """
-    u, _, ud, ad = y
-    u_dd, a_dd = free_acceleration(y, blade, omega, gravity)
-    k = friction * normal_force_per_mass(y, blade, omega, gravity)
-    speed = relative_speed(blade, y)
-    moving = speed > 0.0
-    with np.errstate(divide='ignore', invalid='ignore'):
-        du, da = ud / speed, ad / speed
-        if not moving.all():
-            size = metric_norm(blade, u, u_dd, a_dd)
-            grip = size > 0.0
-            du = np.where(moving, du, np.where(grip, u_dd / size, 0.0))
-            da = np.where(moving, da, np.where(grip, a_dd / size, 0.0))
-    return np.array((ud, ad, u_dd - k * du, a_dd - k * da))
-
-
-def sticks_array(y: np.ndarray, blade, omega, gravity, static_friction) -> np.ndarray:
-    """Return sticks for many members at once (y of shape (4, n)): a boolean array."""
-    at_rest = (y[0], y[1], 0.0 * y[0], 0.0 * y[0])
-    n = normal_force_per_mass(at_rest, blade, omega, gravity)
-    return (n > 0.0) & (holding_force_per_mass(at_rest, blade, omega, gravity)
-                        <= static_friction * n)

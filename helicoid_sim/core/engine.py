@@ -21,9 +21,9 @@ import numpy as np
 from . import dop853
 from .events import first_crossing, INTERIOR, keep_values, TABLE, values
 from .jit import entry, jitable, parallel_entry
-from .layout import END, FLIGHT, LANDING, N_EVENTS, NONE, NOT_FINISHED, S_A_END, S_A_PREV, \
-    S_EVENTS, S_G, S_H_FLIGHT, S_HELD, S_PEND, S_PEND_TAU, S_PHASE, S_T0, S_TAU, \
-    S_TAU_BOUND, S_TAU_NEW, S_TAU_OLD, S_TERM, SNAP_WIDTH
+from .layout import END, FLIGHT, LANDING, NONE, NOT_FINISHED, S_A_END, S_A_PREV, S_EVENTS, S_G, \
+    S_H_FLIGHT, S_HELD, S_PEND, S_PEND_TAU, S_PHASE, S_T0, S_TAU, S_TAU_BOUND, S_TAU_NEW, \
+    S_TAU_OLD, S_TERM, SNAP_WIDTH
 from .motion import below_flight, snapshot, state_at
 from .phases import _pend, carry_on, fail, handle, start
 
@@ -117,20 +117,20 @@ def advance(prm, st, t_target, out_t, k, out, ev, K, T):
         if not _room(st, ev):
             return k, FULL
         if st[S_PEND] != NONE:
-            handle(prm, st, ev, K)
+            handle(prm, st, ev)
         else:
             _step(prm, st, ev, K, T)
     return k, FINISHED
 
 
 @jitable
-def finish(prm, st, t_end, ev, K):
+def finish(prm, st, t_end, ev):
     """Handle the events due by t_end (s): they belong to a run that ends there."""
     while st[S_TERM] == NOT_FINISHED and st[S_PEND] != NONE and \
             st[S_PEND_TAU] <= t_end - st[S_T0]:
         if not _room(st, ev):
             return FULL
-        handle(prm, st, ev, K)
+        handle(prm, st, ev)
     return REACHED
 
 
@@ -153,13 +153,13 @@ def _apply(op, prm, st, t, phi, out_t, k, out, ev):
     """Do operation op on one member; return (output times written, status)."""
     K, T = _scratch()
     if op == START:
-        start(prm, st, ev, K, t, phi)
+        start(prm, st, ev, t, phi)
     elif op == CARRY_ON:
-        carry_on(prm, st, ev, K, t)
+        carry_on(prm, st, ev, t)
     elif op == ADVANCE:
         return advance(prm, st, t, out_t, k, out, ev, K, T)
     elif op == FINISH:
-        return k, finish(prm, st, t, ev, K)
+        return k, finish(prm, st, t, ev)
     else:
         current(prm, st, t, out[k])
     return k, REACHED

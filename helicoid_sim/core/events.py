@@ -20,8 +20,8 @@ from . import casing, dynamics, geometry
 from .dop853 import evaluate
 from .jit import jitable
 from .layout import CASING, DISCHARGE, FLIGHT, INNER, LANDING, LEAVE, LIFT_OFF, LIFTING, \
-    N_EVENTS, NONE, ON_CASING, P_F1, P_F2, P_G, P_P, P_RHO_MAX, P_RIN, P_TOP, P_U_INNER, P_U_MAX, \
-    PAINLEVE, S_G, S_OMEGA, S_PHASE, S_S1, S_TURNS, SLIDING, STOP, UNDER
+    N_EVENTS, NONE, P_F1, P_F2, P_G, P_P, P_RHO_MAX, P_RIN, P_TOP, P_U_INNER, P_U_MAX, PAINLEVE, \
+    S_G, S_OMEGA, S_PHASE, S_S1, S_TURNS, SLIDING, STOP, UNDER
 from .motion import edge_angle, flight_position, phi_at
 from .rhs import blade_of
 

@@ -62,7 +62,7 @@ class Members:
         return len(self.r)
 
     def rows(self) -> np.ndarray:
-        """Return the members' parameter rows (n, layout.PARAM_WIDTH), the engine's input."""
+        """Return the parameter rows of the members, shape (n, layout.PARAM_WIDTH)."""
         return np.ascontiguousarray(
             np.column_stack([getattr(self, name) for name in PARAMS]), dtype=float)
 

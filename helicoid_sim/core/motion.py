@@ -16,9 +16,8 @@ from . import casing, geometry
 from .dop853 import evaluate
 from .jit import jitable
 from .layout import CARRIED, FLIGHT, LIFTING, NOT_FINISHED, ON_CASING, P_G, P_P, P_R, P_ROUT, \
-    Q_A, Q_AD, Q_OMEGA, Q_PHASE, Q_PHI, Q_S1, Q_T, Q_TERM, Q_U, Q_UD, Q_VX, Q_VY, Q_VZ, Q_X, \
-    Q_Y, Q_Z, S_A_PREV, S_OMEGA, S_PHASE, S_PHI0, S_POS0, S_S1, S_T0, S_TURNS, S_VEL0, S_Y, \
-    STUCK
+    Q_A, Q_AD, Q_OMEGA, Q_PHASE, Q_PHI, Q_S1, Q_T, Q_TERM, Q_U, Q_UD, Q_VX, Q_VY, Q_VZ, Q_X, Q_Y, \
+    Q_Z, S_A_PREV, S_OMEGA, S_PHASE, S_PHI0, S_POS0, S_S1, S_T0, S_TURNS, S_VEL0, S_Y, STUCK
 from .rhs import blade_of
 
 
@@ -132,7 +131,7 @@ def kinematics(prm, st, tau, y):
 
 @jitable
 def snapshot(prm, st, tau, out):
-    """Write the snapshot (layout.Q_*) of the member at tau (s from T0) into out."""
+    """Write into out the state of the member at tau (s from T0), laid out as layout.Q_*."""
     y = state_at(prm, st, tau)
     pos, vel = kinematics(prm, st, tau, y)
     out[Q_T] = st[S_T0] + tau

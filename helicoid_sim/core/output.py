@@ -12,10 +12,10 @@ import math
 import numpy as np
 
 from . import casing, dynamics, geometry
-from .layout import AUX_ON_EDGE, AUX_ONTO_WALL, AUX_PAINLEVE, AUX_UNDERFLOW, CARRIED, \
-    E_AUX, E_CODE, E_LOST, E_SNAP, E_VALUE, EVENT_NAMES, FLIGHT, LIFTING, NOT_FINISHED, \
-    ON_CASING, PHASE_NAMES, Q_A, Q_AD, Q_OMEGA, Q_PHASE, Q_PHI, Q_S1, Q_T, Q_TERM, Q_U, \
-    Q_UD, Q_VX, Q_VY, Q_VZ, Q_X, Q_Y, Q_Z, STUCK
+from .layout import AUX_ON_EDGE, AUX_ONTO_WALL, AUX_PAINLEVE, AUX_UNDERFLOW, CARRIED, E_AUX, \
+    E_CODE, E_LOST, E_SNAP, E_VALUE, EVENT_NAMES, FLIGHT, LIFTING, NOT_FINISHED, ON_CASING, \
+    PHASE_NAMES, Q_A, Q_AD, Q_OMEGA, Q_PHASE, Q_PHI, Q_S1, Q_T, Q_TERM, Q_U, Q_UD, Q_VX, Q_VY, \
+    Q_VZ, Q_X, Q_Y, Q_Z, STUCK
 from .params import Params
 from .results import Event, Trajectory
 
@@ -28,7 +28,7 @@ def phase_names(phase: np.ndarray, term: np.ndarray) -> np.ndarray:
 
 
 def columns(snaps: np.ndarray, params: Params, z0: float) -> dict:
-    """Return the Sample columns (results.SAMPLE_FIELDS) of snapshots (n, SNAP_WIDTH)."""
+    """Return each Sample field (results.SAMPLE_FIELDS) over snapshots of shape (n, 16)."""
     blade = params.blade
     t, phase, omega = snaps[:, Q_T], snaps[:, Q_PHASE], snaps[:, Q_OMEGA]
     u, a, phi = snaps[:, Q_U], snaps[:, Q_A], snaps[:, Q_PHI]

@@ -19,16 +19,16 @@ from . import casing, dynamics, geometry
 from .dop853 import evaluate, initial_step
 from .events import EDGE_TOL, keep_values, STOP_SPEED, values
 from .jit import jitable
-from .layout import AT_SHAFT, AUX_NONE, AUX_ON_EDGE, AUX_ONTO_WALL, AUX_PAINLEVE, AUX_UNDERFLOW, CARRIED, \
-    CASING, DISCHARGE, DISCHARGED, E_AUX, E_CODE, E_LOST, E_SNAP, E_VALUE, END, ENDED, \
+from .layout import AT_SHAFT, AUX_NONE, AUX_ON_EDGE, AUX_ONTO_WALL, AUX_PAINLEVE, AUX_UNDERFLOW, \
+    CARRIED, CASING, DISCHARGE, DISCHARGED, E_AUX, E_CODE, E_LOST, E_SNAP, E_VALUE, END, ENDED, \
     ERROR, EV_AT_CASING, EV_AT_SHAFT, EV_DISCHARGE, EV_END_TIME, EV_ERROR, EV_IN_HOLE, \
-    EV_LANDING, EV_LEAVE_CASING, EV_LIFT_OFF, EV_SLIP, EV_STICK, EV_UNDER_BLADE, FLIGHT, \
-    IN_HOLE, INNER, LANDING, LEAVE, LIFT_OFF, LIFTING, NONE, NOT_FINISHED, ON_CASING, \
-    P_A0, P_AD0, P_CLOSED, P_END, P_F1, P_F2, P_FS, P_G, P_MASS, P_OMEGA, P_RIN, P_U0, \
-    P_U_MAX, P_UD0, PAINLEVE, Q_T, Q_TERM, S_A_END, S_A_PREV, S_EVENTS, S_F, S_G, S_H_FLIGHT, S_HAS_STEP, \
-    S_HELD, S_OMEGA, S_PEND, S_PEND_TAU, S_PEND_Y, S_PHASE, S_PHI0, S_POS0, S_S1, S_T0, \
-    S_T_BOUND, S_T_RUN, S_TAU, S_TAU_BOUND, S_TERM, S_TURNS, S_VEL0, S_Y, SLIDING, \
-    SNAP_WIDTH, STOP, STUCK, UNDER, UNDER_BLADE
+    EV_LANDING, EV_LEAVE_CASING, EV_LIFT_OFF, EV_SLIP, EV_STICK, EV_UNDER_BLADE, FLIGHT, IN_HOLE, \
+    INNER, LANDING, LEAVE, LIFT_OFF, LIFTING, NONE, NOT_FINISHED, ON_CASING, P_A0, P_AD0, \
+    P_CLOSED, P_END, P_F1, P_F2, P_FS, P_G, P_MASS, P_OMEGA, P_RIN, P_U0, P_U_MAX, P_UD0, \
+    PAINLEVE, Q_TERM, S_A_END, S_A_PREV, S_EVENTS, S_F, S_G, S_H_FLIGHT, S_HAS_STEP, S_HELD, \
+    S_OMEGA, S_PEND, S_PEND_TAU, S_PEND_Y, S_PHASE, S_PHI0, S_POS0, S_S1, S_T0, S_T_BOUND, \
+    S_T_RUN, S_TAU, S_TAU_BOUND, S_TERM, S_TURNS, S_VEL0, S_Y, SLIDING, SNAP_WIDTH, STOP, STUCK, \
+    UNDER, UNDER_BLADE
 from .motion import below_flight, edge_angle, edge_below, flight_position, flight_velocity, \
     phi_at, snapshot, state_at, wall_kinematics, wall_state_of
 from .rhs import blade_of, rhs
@@ -84,7 +84,7 @@ def begin(prm, st, tau, phase):
 
 
 @jitable
-def _integrated(prm, st, y, phase, K):
+def _integrated(prm, st, y, phase):
     """Start an integrated phase (sliding, lifting, the wall) from state y."""
     st[S_PHASE] = phase
     st[S_Y:S_Y + 4] = y
@@ -125,11 +125,11 @@ def start_flight(prm, st, pos, vel, a0):
 
 
 @jitable
-def start_wall(prm, st, pos, vel, a_near, K):
+def start_wall(prm, st, pos, vel, a_near):
     """Start on the casing wall alone from a position and velocity; edge below near a_near."""
     w = wall_state_of(pos, vel)
     st[S_TURNS] = round((a_near - edge_angle(prm, st, 0.0, w[0], 0.0)) / (2.0 * math.pi))
-    _integrated(prm, st, w, ON_CASING, K)
+    _integrated(prm, st, w, ON_CASING)
     st[S_G] = max(st[S_G], JUST_POSITIVE)  # leaving the blade with zero gap, opening
 
 
@@ -156,27 +156,27 @@ def leaves_blade(prm, st, y):
 
 
 @jitable
-def enter_contact(prm, st, ev, K, y, prev):
+def enter_contact(prm, st, ev, y, prev):
     """Start the phase that a particle on the blade in state y is in; prev: the last one."""
     blade, omega = blade_of(prm), st[S_OMEGA]
     if prev == LIFTING or prev == CARRIED or y[0] >= prm[P_U_MAX] - EDGE_TOL:
-        enter_edge(prm, st, ev, K, y[1], y[3], prev)
+        enter_edge(prm, st, ev, y[1], y[3], prev)
     elif leaves_blade(prm, st, y):
         fly(prm, st, ev, y)
     elif dynamics.relative_speed(blade, y) > STOP_SPEED:
-        _integrated(prm, st, y, SLIDING, K)
+        _integrated(prm, st, y, SLIDING)
     elif dynamics.sticks(y, blade, omega, prm[P_G], prm[P_FS]):
         _rest(prm, st, (y[0], y[1], 0.0, 0.0), STUCK)
         if prev != STUCK:
             record(prm, st, ev, EV_STICK, 0.0, AUX_NONE, 0.0)
     else:
-        _integrated(prm, st, (y[0], y[1], 0.0, 0.0), SLIDING, K)
+        _integrated(prm, st, (y[0], y[1], 0.0, 0.0), SLIDING)
         if prev == STUCK:
             record(prm, st, ev, EV_SLIP, 0.0, AUX_NONE, 0.0)
 
 
 @jitable
-def enter_edge(prm, st, ev, K, a, a_dot, prev):
+def enter_edge(prm, st, ev, a, a_dot, prev):
     """Start the stage-2 phase of a particle on the edge at alpha a, rate a_dot (rad/s)."""
     blade, omega, f2, g = blade_of(prm), st[S_OMEGA], prm[P_F2], prm[P_G]
     y = (casing.edge_terms(blade)[0], a, 0.0, a_dot)
@@ -189,7 +189,7 @@ def enter_edge(prm, st, ev, K, a, a_dot, prev):
     s1 = math.copysign(1.0, a_dot) if a_dot != 0.0 else casing.slip_sign(blade, omega, f2, g)
     a_dd, n1, _ = casing.contact_forces(a_dot, blade, omega, prm[P_F1], f2, g, s1)
     if n1 < 0.0:
-        to_wall(prm, st, ev, K, y)
+        to_wall(prm, st, ev, y)
     elif a_dot == 0.0 and s1 * a_dd <= 0.0:
         # It cannot start to slide the way the holding force says: at the band's edge
         # (omega = omega_cr) the holding test is decided by rounding. Held; otherwise it
@@ -197,7 +197,7 @@ def enter_edge(prm, st, ev, K, a, a_dot, prev):
         _carried(prm, st, ev, y, prev)
     else:
         st[S_S1] = s1
-        _integrated(prm, st, y, LIFTING, K)
+        _integrated(prm, st, y, LIFTING)
         if prev == CARRIED:
             record(prm, st, ev, EV_SLIP, 0.0, AUX_NONE, 0.0)
 
@@ -242,10 +242,10 @@ def fly(prm, st, ev, y):
 
 
 @jitable
-def to_wall(prm, st, ev, K, y):
+def to_wall(prm, st, ev, y):
     """Leave the blade's edge (N1 < 0) for the casing wall alone."""
     pos, vel = _on_blade(prm, st, y)
-    start_wall(prm, st, pos, vel, y[1], K)
+    start_wall(prm, st, pos, vel, y[1])
     record(prm, st, ev, EV_LIFT_OFF, 0.0, AUX_ONTO_WALL, 0.0)
 
 
@@ -260,7 +260,7 @@ def _on_blade(prm, st, y):
 # Starts and events.
 
 @jitable
-def start(prm, st, ev, K, t, phi):
+def start(prm, st, ev, t, phi):
     """Start the member from its start state at time t (s), the blade at angle phi (rad)."""
     y0 = (prm[P_U0], prm[P_A0], prm[P_UD0], prm[P_AD0])
     st[S_T0], st[S_PHI0], st[S_TAU] = t, phi, 0.0
@@ -270,11 +270,11 @@ def start(prm, st, ev, K, t, phi):
     begin(prm, st, 0.0, STUCK)
     st[S_Y:S_Y + 4] = y0  # held, at rest, if the start has no consistent contact forces
     snapshot(prm, st, 0.0, st[S_HELD:S_HELD + SNAP_WIDTH])
-    enter_contact(prm, st, ev, K, y0, NONE)
+    enter_contact(prm, st, ev, y0, NONE)
 
 
 @jitable
-def carry_on(prm, st, ev, K, t):
+def carry_on(prm, st, ev, t):
     """Apply new parameters prm at time t (s): the member carries on from where it is."""
     if st[S_TERM] != NOT_FINISHED:  # only the blade's turning changes
         begin(prm, st, t - st[S_T0], st[S_PHASE])
@@ -285,7 +285,7 @@ def carry_on(prm, st, ev, K, t):
     prev = st[S_PHASE]
     if t >= st[S_T_BOUND]:
         _pend(st, END, tau, y)
-        handle(prm, st, ev, K)
+        handle(prm, st, ev)
     elif prev == FLIGHT:
         pos, vel = flight_position(prm, st, tau), flight_velocity(prm, st, tau)
         begin(prm, st, tau, FLIGHT)
@@ -293,14 +293,14 @@ def carry_on(prm, st, ev, K, t):
     elif prev == ON_CASING:
         pos, vel = wall_kinematics(prm, evaluate(st, tau))
         begin(prm, st, tau, ON_CASING)
-        start_wall(prm, st, pos, vel, y[1], K)
+        start_wall(prm, st, pos, vel, y[1])
     else:
         begin(prm, st, tau, prev)
-        enter_contact(prm, st, ev, K, y, prev)
+        enter_contact(prm, st, ev, y, prev)
 
 
 @jitable
-def handle(prm, st, ev, K):
+def handle(prm, st, ev):
     """End the current segment at its pending event and start what follows."""
     code, tau = int(st[S_PEND]), st[S_PEND_TAU]
     p = st[S_PEND_Y:S_PEND_Y + 4]
@@ -322,26 +322,26 @@ def handle(prm, st, ev, K):
     elif code == PAINLEVE:
         painleve(prm, st, ev)
     elif code == CASING:
-        _reach_casing(prm, st, ev, K, tau, y, prev, first)
+        _reach_casing(prm, st, ev, tau, y, prev, first)
     elif code == LANDING:
-        _land(prm, st, ev, K, tau, prev, first)
+        _land(prm, st, ev, tau, prev, first)
     elif code == LIFT_OFF:
         begin(prm, st, tau, prev)
         if prev == LIFTING:
-            to_wall(prm, st, ev, K, y)
+            to_wall(prm, st, ev, y)
         else:
             fly(prm, st, ev, y)
     elif code == STOP:
         begin(prm, st, tau, prev)
-        enter_contact(prm, st, ev, K, (y[0], y[1], 0.0, 0.0), prev)
+        enter_contact(prm, st, ev, (y[0], y[1], 0.0, 0.0), prev)
     elif code == LEAVE:  # the guard: N2 < 0 cannot come first (casing.py)
         begin(prm, st, tau, prev)
-        _integrated(prm, st, y, SLIDING, K)
+        _integrated(prm, st, y, SLIDING)
         record(prm, st, ev, EV_LEAVE_CASING, 0.0, AUX_NONE, 0.0)
 
 
 @jitable
-def _reach_casing(prm, st, ev, K, tau, y, prev, first):
+def _reach_casing(prm, st, ev, tau, y, prev, first):
     """
     Enter stage 2: an inelastic impact with the casing, no friction impulse.
 
@@ -356,16 +356,16 @@ def _reach_casing(prm, st, ev, K, tau, y, prev, first):
         radial = (pos[0] * vel[0] + pos[1] * vel[1]) / math.hypot(pos[0], pos[1])
         lost = 0.5 * mass * radial * radial
         begin(prm, st, tau, prev)
-        start_wall(prm, st, pos, vel, y[1], K)
+        start_wall(prm, st, pos, vel, y[1])
     else:
         lost = mass * casing.entry_energy_lost(blade, y[2])
         begin(prm, st, tau, prev)
-        enter_edge(prm, st, ev, K, y[1], casing.entry_alpha_dot(blade, y[2], y[3]), prev)
+        enter_edge(prm, st, ev, y[1], casing.entry_alpha_dot(blade, y[2], y[3]), prev)
     insert(prm, st, ev, first, EV_AT_CASING, lost, AUX_NONE)
 
 
 @jitable
-def _land(prm, st, ev, K, tau, prev, first):
+def _land(prm, st, ev, tau, prev, first):
     """Inelastic landing (from a flight or the wall): the normal part of w is lost."""
     blade, mass, omega = blade_of(prm), prm[P_MASS], st[S_OMEGA]
     if prev == ON_CASING:  # on the edge: all but the part along it is lost, |w|^2 - w_a^2
@@ -375,7 +375,7 @@ def _land(prm, st, ev, K, tau, prev, first):
         along = edge[3] * casing.edge_terms(blade)[2]
         lost = mass * 0.5 * (w_psi * w_psi + w[3] * w[3] - along * along)
         begin(prm, st, tau, prev)
-        enter_edge(prm, st, ev, K, edge[1], edge[3], prev)
+        enter_edge(prm, st, ev, edge[1], edge[3], prev)
         insert(prm, st, ev, first, EV_LANDING, lost, AUX_ON_EDGE)
         return
     x, y_, _ = flight_position(prm, st, tau)
@@ -385,7 +385,7 @@ def _land(prm, st, ev, K, tau, prev, first):
     n = geometry.unit_normal(blade, phi_at(st, tau), state[0], state[1])
     v_n = (vel[0] - bx) * n[0] + (vel[1] - by) * n[1] + vel[2] * n[2]
     begin(prm, st, tau, prev)
-    enter_contact(prm, st, ev, K, state, prev)
+    enter_contact(prm, st, ev, state, prev)
     insert(prm, st, ev, first, EV_LANDING, 0.5 * mass * v_n * v_n, AUX_NONE)
 
 

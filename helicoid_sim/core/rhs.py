@@ -10,8 +10,7 @@ uniformly within a segment.
 
 from . import casing, dynamics
 from .jit import BladeRow, jitable
-from .layout import LIFTING, P_F1, P_F2, P_G, P_P, P_R, P_ROUT, S_OMEGA, S_PHASE, S_S1, \
-    SLIDING
+from .layout import LIFTING, P_F1, P_F2, P_G, P_P, P_R, P_ROUT, S_OMEGA, S_PHASE, S_S1, SLIDING
 
 
 @jitable

@@ -7,8 +7,8 @@ from typing import Optional, Sequence
 import numpy as np
 
 from . import engine, output, results
-from .layout import ERROR, EVENT_WIDTH, NOT_FINISHED, P_Z0, PHASE_NAMES, S_EVENTS, S_HELD, \
-    S_OMEGA, S_PHASE, S_PHI0, S_T0, S_TERM, SNAP_WIDTH, STATE_WIDTH
+from .layout import ERROR, EVENT_WIDTH, NOT_FINISHED, P_Z0, PHASE_NAMES, S_EVENTS, S_OMEGA, \
+    S_PHASE, S_PHI0, S_T0, S_TERM, SNAP_WIDTH, STATE_WIDTH
 from .members import members_from_params
 from .params import Params
 from .results import Event, Sample, Trajectory
