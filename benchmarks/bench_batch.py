@@ -1,160 +1,190 @@
 """
-Benchmark the batch engine against a loop of solve_ivp, and the node with many particles.
+Benchmark the engine on many members against a loop of solve_ivp, on one core and on all.
 
-Part 1, in one process and on the same cases: N members (closed blade without a casing,
-omega uniform in [5, 25] rad/s, start angle uniform in [-pi, pi], seeded; each slides for the
-whole 1 s) run by ``Batch.run(1.0)`` (members built, validated and run, after a warm-up run
-that loads the compiled kernel), and by a loop of
-``scipy.integrate.solve_ivp`` (DOP853, the same rtol 1e-10 and atol 1e-12, the Python
-right-hand side ``dynamics.sliding_rhs``, no events) per member. For 10 000 and 100 000
-members the baseline is timed on a sample of members (``--sample``, default 200) and its
-members per second taken from that. Every baseline member is checked against its batch
-member: final positions within 1e-8 m. Peak memory of the batch run: tracemalloc (numpy's
-arrays included) in a second, untimed run, and the process's peak RSS.
+In one process and on the same members (seeded), for each case:
 
-Part 2 (``--node``, default on): the colcon-built node at rate_hz 100 with particles 1, 100,
-1000 (config/unbounded.yaml, end_time 0): poses received per second and the node's CPU share,
-with benchmarks/bench_node.py's machinery.
+- stage 1: a closed blade without a casing, omega uniform in [5, 30] rad/s, start angle
+  uniform in [-pi, pi], 0.1 s of sliding (no event), rtol 1e-9, atol 1e-12;
+- stage 2: on the blade's edge at the casing (start_radius = R, start_alpha_dot 20 rad/s,
+  casing_friction 0.2), omega uniform in [20, 40] rad/s, 0.1 s of lifting (no event).
+
+The engine (``Batch(members).run(0.1)``, members built and validated, timed best of
+``--repeats``) runs on one core and on all (numba.set_num_threads); a loop of
+``scipy.integrate.solve_ivp`` (DOP853, the same tolerances, the core's own right-hand side
+in Python, no events) runs a sample of the members, each checked against its engine member:
+final positions within 1e-8 m (a larger difference is the one failure: exit 1). Printed:
+members/s of both, their ratio, the speed-up from 1 core to all, and the figure as a share
+of the right-hand-side bound: right-hand-side evaluations per member (solve_ivp's count on
+the same steps, plus the 3 of each step's interpolant, which the engine builds to look for
+events inside the step) times the measured cost of one evaluation (a compiled loop of
+independent evaluations). A missed target is printed, never an error: this machine may be
+shared.
 
 Run after ``make build`` (``make bench`` does)::
 
-    .venv/bin/python benchmarks/bench_batch.py [--counts 1 100 10000 100000] [--no-node]
-
-BLAS runs on one thread (OPENBLAS_NUM_THREADS=1, set here before numpy loads): the batch
-engine's stage sums are small matrix products, and a second BLAS thread on a shared 2-core
-machine made them up to five times slower.
+    .venv/bin/python benchmarks/bench_batch.py [--members 40000] [--sample 200]
 
 """
 
 import argparse
 import os
 import pathlib
-import resource
 import sys
 import time
-import tracemalloc
 
-os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))  # run from a checkout
-from helicoid_sim.core import dynamics, geometry, Params  # noqa: E402, I100
+from helicoid_sim.core import casing, dynamics, geometry, jit, Params  # noqa: E402, I100
 from helicoid_sim.core.batch import Batch, members_from_values  # noqa: E402, I100
+import numba  # noqa: E402, I100
 import numpy as np  # noqa: E402, I100
 from scipy.integrate import solve_ivp  # noqa: E402, I100
 
-T_END = 1.0
+T_END = 0.1
 AGREEMENT = 1e-8  # m
-BASE = {'helicoid_type': 'closed', 'casing': False}
+TARGET_RATE = 150_000  # members/s on the stage-1 case with every core
+TARGET_SPEEDUP = 1.8
+CASES = {
+    'stage 1': ({'helicoid_type': 'closed', 'casing': False, 'rtol': 1e-9}, (5.0, 30.0)),
+    'stage 2': ({'helicoid_type': 'closed', 'casing': True, 'rtol': 1e-9, 'start_radius': 0.1,
+                 'start_alpha_dot': 20.0, 'casing_friction': 0.2}, (20.0, 40.0)),
+}
 
 
-def cases(n: int, seed: int = 0):
-    """Return the omega (rad/s) and start_angle (rad) arrays of n members."""
-    rng = np.random.default_rng(seed)
-    return rng.uniform(5.0, 25.0, n), rng.uniform(-np.pi, np.pi, n)
+def members(case: str, n: int):
+    """Return the Members of a case and their omega (rad/s) and start angles (rad)."""
+    flat, (low, high) = CASES[case]
+    rng = np.random.default_rng(0)
+    omega, angle = rng.uniform(low, high, n), rng.uniform(-np.pi, np.pi, n)
+    base = Params.from_flat(flat)
+    return base, omega, angle
 
 
-def run_batch(n: int):
-    """Build and run n members; return (seconds, result)."""
-    omega, angle = cases(n)
-    base = Params.from_flat(BASE)
+def run_engine(case: str, n: int, repeats: int):
+    """
+    Return (best seconds of building and running n members, the last result, CPU split).
+
+    The split: CPU seconds (all threads) of validating the members, starting them, and
+    running them, in the best repeat.
+
+    """
+    base, omega, angle = members(case, n)
+    best, result, split = np.inf, None, None
+    for _ in range(repeats):
+        start, cpu = time.perf_counter(), time.process_time()
+        built = members_from_values(base, {'omega': omega, 'start_angle': angle})
+        cpu_built = time.process_time()
+        batch = Batch(built)
+        cpu_started = time.process_time()
+        result = batch.run(T_END)
+        seconds = time.perf_counter() - start
+        if seconds < best:
+            best = seconds
+            split = (cpu_built - cpu, cpu_started - cpu_built, time.process_time() - cpu_started)
+    events = len(result.events['t'])
+    if events or len(set(result.phase.tolist())) != 1:
+        raise SystemExit(f'{case}: {events} events, phases {set(result.phase.tolist())}: '
+                         'the baseline (no events) would differ')
+    return best, result, split
+
+
+def baseline(case: str, n: int, picked):
+    """Run solve_ivp on members ``picked``; return (seconds, positions (3, k), evaluations)."""
+    base, omega, angle = members(case, n)
+    out, evaluations = np.empty((3, len(picked))), []
     start = time.perf_counter()
-    members = members_from_values(base, {'omega': omega, 'start_angle': angle})
-    result = Batch(members).run(T_END)
-    return time.perf_counter() - start, result
-
-
-def peak_memory(n: int) -> float:
-    """Return the tracemalloc peak (MB) of building and running n members."""
-    omega, angle = cases(n)
-    tracemalloc.start()
-    members = members_from_values(Params.from_flat(BASE), {'omega': omega,
-                                                           'start_angle': angle})
-    Batch(members).run(T_END)
-    _, peak = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
-    return peak / 1e6
-
-
-def baseline(indices, n: int):
-    """Run solve_ivp for the members ``indices`` of n; return (seconds, final positions)."""
-    omega, angle = cases(n)
-    base = Params.from_flat(BASE)
-    out = np.empty((3, len(indices)))
-    start = time.perf_counter()
-    for k, i in enumerate(indices):
+    for k, i in enumerate(picked):
         params = base.with_values(omega=float(omega[i]), start_angle=float(angle[i]))
-        blade, part = params.blade, params.particle
-        y0 = [blade.u_of_rho(params.start.start_radius), params.start.start_angle, 0.0, 0.0]
-        sol = solve_ivp(dynamics.sliding_rhs, (0.0, T_END), y0, method='DOP853',
-                        rtol=params.rtol, atol=params.atol,
-                        args=(blade, params.omega, part.friction, part.gravity))
+        blade, part, start_ = params.blade, params.particle, params.start
+        if blade.casing:  # lifting on the edge, alpha' > 0 throughout (s1 = +1)
+            y0 = [casing.edge_terms(blade)[0], start_.start_angle, 0.0, start_.start_alpha_dot]
+            rhs, args = casing.edge_rhs, (blade, params.omega, part.friction, part.f_casing,
+                                          part.gravity, 1.0)
+        else:
+            y0 = [blade.u_of_rho(start_.start_radius), start_.start_angle, 0.0, 0.0]
+            rhs, args = dynamics.sliding_rhs, (blade, params.omega, part.friction,
+                                               part.gravity)
+        sol = solve_ivp(rhs, (0.0, T_END), y0, method='DOP853', rtol=params.rtol,
+                        atol=params.atol, args=args)
+        evaluations.append(sol.nfev + 3 * (len(sol.t) - 1))
         u, a = sol.y[0, -1], sol.y[1, -1]
         out[:, k] = geometry.absolute_position(blade, -params.omega * T_END, u, a)
-    return time.perf_counter() - start, out
+    return time.perf_counter() - start, out, float(np.mean(evaluations))
 
 
-def bench_members(counts, sample: int) -> list:
-    """Print and return a row per member count: members/s of each, ratio, memory."""
-    rows = []
-    run_batch(10)  # loads (or, in a fresh install, compiles) the kernel: not timed
-    print(f'{"members":>8} {"batch s":>9} {"batch /s":>10} {"baseline /s":>12} '
-          f'{"ratio":>7} {"agree m":>9} {"peak MB":>8}  baseline timed on', flush=True)
-    for n in counts:
-        seconds, result = run_batch(n)
-        if set(result.phase.tolist()) != {'sliding'} or len(result.events['t']):
-            raise SystemExit('a case met an event: the baseline (no events) would differ')
-        picked = np.arange(n) if n <= sample else \
-            np.random.default_rng(1).choice(n, sample, replace=False)
-        base_s, positions = baseline(picked, n)
-        got = np.array([result.x[-1, picked], result.y[-1, picked], result.z[-1, picked]])
-        worst = float(np.abs(got - positions).max())
-        if worst > AGREEMENT:
-            raise SystemExit(f'batch and solve_ivp differ by {worst} m at n = {n}')
-        batch_rate, base_rate = n / seconds, len(picked) / base_s
-        peak = peak_memory(n)
-        rows.append((n, seconds, batch_rate, base_rate, batch_rate / base_rate, worst, peak))
-        which = 'all members' if len(picked) == n else f'a sample of {len(picked)}'
-        print(f'{n:>8} {seconds:>9.3f} {batch_rate:>10.0f} {base_rate:>12.1f} '
-              f'{batch_rate / base_rate:>6.0f}x {worst:>9.1e} {peak:>8.1f}  {which}',
-              flush=True)
-    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
-    print(f'peak RSS of this process: {rss:.0f} MB', flush=True)
-    return rows
+@numba.njit(**jit.OPTIONS)
+def _rhs_loop(count, blade, omega, friction, gravity):
+    """Evaluate the sliding right-hand side count times at nearby independent states."""
+    acc = 0.0
+    for i in range(count):
+        d = dynamics.sliding_rhs(0.0, (0.05 + 1e-9 * i, 0.1, 0.2, -1.0), blade, omega,
+                                 friction, gravity)
+        acc += d[2]
+    return acc
 
 
-def bench_node(particles, seconds: float) -> None:
-    """Print the node's publish rate and CPU share at rate_hz 100 per particle count."""
-    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-    import bench_node
-    for count in particles:
-        r = bench_node.measure(100.0, seconds, 1.0, 'config/unbounded.yaml',
-                               ['end_time:=0.0', f'particles:={count}'])
-        ok = abs(r['rate_error_pct']) <= 5.0
-        print(f"particles {count}: {r['received_rate_hz']:.2f} poses/s at rate_hz 100 "
-              f"({r['rate_error_pct']:+.2f} %), {r['late']} late, {r['skipped']} skipped "
-              f"ticks, node CPU {r['cpu_pct']:.1f} % of one core"
-              f"{'' if ok else '  <-- outside 5 %'}", flush=True)
+def rhs_cost() -> float:
+    """Return the measured cost (s) of one compiled right-hand side evaluation."""
+    blade = jit.BladeRow(0.0, 0.1 * np.tan(np.radians(15.0)), 0.1)
+    _rhs_loop(10, blade, 10.0, 0.3, 9.81)
+    count = 5_000_000
+    start = time.perf_counter()
+    _rhs_loop(count, blade, 10.0, 0.3, 9.81)
+    return (time.perf_counter() - start) / count
+
+
+def bench(case: str, n: int, sample: int, repeats: int, cost: float) -> bool:
+    """Print one case's figures; return whether the engine and solve_ivp agree."""
+    cores = numba.config.NUMBA_NUM_THREADS
+    rates, splits = {}, {}
+    for threads in (1, cores):
+        numba.set_num_threads(threads)
+        seconds, result, splits[threads] = run_engine(case, n, repeats)
+        rates[threads] = n / seconds
+    picked = np.random.default_rng(1).choice(n, min(sample, n), replace=False)
+    base_s, positions, evaluations = baseline(case, n, picked)
+    got = np.array([result.x[-1, picked], result.y[-1, picked], result.z[-1, picked]])
+    worst = float(np.abs(got - positions).max())
+    base_rate = len(picked) / base_s
+    bound = 1.0 / (evaluations * cost)
+    print(f'{case}: {n} members, engine {rates[1]:,.0f}/s on 1 core, {rates[cores]:,.0f}/s '
+          f'on {cores} (x{rates[cores] / rates[1]:.2f}); solve_ivp {base_rate:,.1f}/s '
+          f'(ratio {rates[cores] / base_rate:,.0f}); agreement {worst:.1e} m; '
+          f'{evaluations:.0f} RHS per member: 1-core bound {bound:,.0f}/s, the engine at '
+          f'{100 * rates[1] / bound:.0f} % of it', flush=True)
+    built, started, ran = splits[1]
+    print(f'  1 core, CPU time per member: validating {1e6 * built / n:.2f} us, starting '
+          f'{1e6 * started / n:.2f} us, running {1e6 * ran / n:.2f} us (of which the RHS '
+          f'bound {1e6 * evaluations * cost:.2f} us); {n / sum(splits[1]):,.0f} members per '
+          f'CPU second', flush=True)
+    if case == 'stage 1':
+        for what, value, target in (('members/s', rates[cores], TARGET_RATE),
+                                    ('speed-up', rates[cores] / rates[1], TARGET_SPEEDUP)):
+            if value < target:
+                print(f'  target missed: {what} {value:,.2f} < {target:,}', flush=True)
+    if worst > AGREEMENT:
+        print(f'{case}: engine and solve_ivp differ by {worst} m', file=sys.stderr)
+    return worst <= AGREEMENT
 
 
 def main(argv=None) -> int:
-    """Run both parts and print their tables."""
+    """Run both cases; exit 1 only if a result is wrong."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument('--counts', type=int, nargs='+', default=[1, 100, 10000, 100000])
-    parser.add_argument('--sample', type=int, default=200,
-                        help='baseline members timed at larger counts')
-    parser.add_argument('--particles', type=int, nargs='+', default=[1, 100, 1000])
-    parser.add_argument('--seconds', type=float, default=10.0, help='node window, s')
-    parser.add_argument('--no-node', action='store_true', help='skip the node part')
+    parser.add_argument('--members', type=int, default=40_000)
+    parser.add_argument('--sample', type=int, default=200, help='members run by solve_ivp')
+    parser.add_argument('--repeats', type=int, default=3, help='engine runs, best taken')
     args = parser.parse_args(argv)
     cpu = next((line.split(':', 1)[1].strip() for line in
                 pathlib.Path('/proc/cpuinfo').read_text().splitlines()
                 if line.startswith('model name')), 'unknown CPU')
-    print(f'machine: {os.cpu_count()} CPUs ({cpu}); numpy {np.__version__}; '
-          f'OPENBLAS_NUM_THREADS={os.environ["OPENBLAS_NUM_THREADS"]}', flush=True)
-    bench_members(args.counts, args.sample)
-    if not args.no_node:
-        bench_node(args.particles, args.seconds)
-    return 0
+    print(f'machine: {os.cpu_count()} CPUs ({cpu}); load average '
+          f'{os.getloadavg()[0]:.1f} (a shared machine slows every figure)', flush=True)
+    Batch(members_from_values(Params(), {'omega': [10.0]})).run(1e-3)  # load the cache
+    cost = rhs_cost()
+    print(f'one right-hand side: {cost * 1e9:.1f} ns (compiled, independent evaluations)',
+          flush=True)
+    ok = [bench(case, args.members, args.sample, args.repeats, cost) for case in CASES]
+    return 0 if all(ok) else 1
 
 
 if __name__ == '__main__':
