@@ -52,6 +52,11 @@ def build_install_base() -> pathlib.Path:
     done = subprocess.run(command, cwd=work, capture_output=True, text=True, timeout=300)
     if done.returncode != 0:
         raise RuntimeError(f'colcon build failed:\n{done.stdout}\n{done.stderr}')
+    # The first run after an install compiles the engine into the install's cache (as
+    # ``make build`` does): done here, so that no node start waits for it.
+    subprocess.run([sys.executable, '-c', 'import helicoid_sim.core.batch as b; '
+                    'b.compile_engine()'], env=sourced_environment(work / 'install'),
+                   cwd=work / 'install', check=True, timeout=900)
     return work / 'install'
 
 

@@ -12,7 +12,6 @@ member is phi = phi0 - omega t (phi0 = 0 by default, as for the Simulator).
 from dataclasses import dataclass
 from typing import Sequence
 
-import numba
 import numpy as np
 
 from . import engine
@@ -24,9 +23,9 @@ from .output import phase_names
 __all__ = ['Batch', 'BatchResult', 'Members', 'members_from_params', 'members_from_values']
 
 EVENT_BUFFER = 8  # events per member taken from the engine at a time
-# Members handed to a core at a time: small, as members differ much in cost (a stuck one
-# costs nothing, a flight many sub-steps).
-CHUNK = 8
+# Members handed to a core at a time: few, as members differ much in cost (a stuck one
+# costs nothing, a flight many sub-steps), but enough to share the work arrays.
+CHUNK = 16
 
 
 @dataclass(frozen=True)
@@ -116,7 +115,7 @@ class Batch:
         """Advance every member to simulated time t (s), not earlier than ``self.t``."""
         if not t >= self.t:
             raise ValueError(f'cannot advance to t = {t} s: the batch is at {self.t} s')
-        self._advance(t, np.zeros(0), np.zeros((self.n, 0, SNAP_WIDTH)))
+        self._advance(t, np.zeros(0), None)
         self.t = t
 
     def _advance(self, t, times, out):
@@ -129,11 +128,10 @@ class Batch:
         status[slice(None) if which is None else which] = engine.FULL
         k = np.zeros(self.n, dtype=np.int64)
         phi = np.zeros(self.n) if phi is None else phi
-        out = np.zeros((self.n, 1, SNAP_WIDTH)) if out is None else out
-        with numba.parallel_chunksize(CHUNK):
-            while (status == engine.FULL).any():
-                engine.many(op, self._prm, self._st, t, phi, times, k, out, self._ev, status)
-                self._drain()
+        out = np.empty((self.n, 0, SNAP_WIDTH)) if out is None else out
+        while (status == engine.FULL).any():
+            engine.many(op, self._prm, self._st, t, phi, times, k, out, self._ev, status, CHUNK)
+            self._drain()
         return k
 
     def finish(self, t: float) -> None:

@@ -149,9 +149,8 @@ START, CARRY_ON, ADVANCE, FINISH, CURRENT = range(5)
 
 
 @jitable
-def _apply(op, prm, st, t, phi, out_t, k, out, ev):
-    """Do operation op on one member; return (output times written, status)."""
-    K, T = _scratch()
+def _apply(op, prm, st, t, phi, out_t, k, out, ev, K, T):
+    """Do operation op on one member, work arrays K, T; return (outputs written, status)."""
     if op == START:
         start(prm, st, ev, t, phi)
     elif op == CARRY_ON:
@@ -175,18 +174,24 @@ def one(op, prm, st, t, phi, out_t, k, out, ev):
     t (see finish); write the CURRENT snapshot at t into out[k].
 
     """
-    return _apply(op, prm, st, t, phi, out_t, k, out, ev)
+    K, T = _scratch()
+    return _apply(op, prm, st, t, phi, out_t, k, out, ev, K, T)
 
 
 @parallel_entry
-def many(op, prm, st, t, phi, out_t, k, out, ev, status):
+def many(op, prm, st, t, phi, out_t, k, out, ev, status, chunk):
     """
     Do operation op (see ``one``) on every member whose status is FULL, on every core.
 
     Member i: rows prm[i], st[i], blade angle phi[i], outputs out[i] from k[i], events
-    ev[i]; k[i] and status[i] are updated.
+    ev[i]; k[i] and status[i] are updated. The members go to the cores in chunks of
+    ``chunk``, each with work arrays of its own.
 
     """
-    for i in numba.prange(prm.shape[0]):
-        if status[i] == FULL:
-            k[i], status[i] = _apply(op, prm[i], st[i], t, phi[i], out_t, k[i], out[i], ev[i])
+    n = prm.shape[0]
+    for c in numba.prange((n + chunk - 1) // chunk):
+        K, T = _scratch()
+        for i in range(c * chunk, min(n, (c + 1) * chunk)):
+            if status[i] == FULL:
+                k[i], status[i] = _apply(op, prm[i], st[i], t, phi[i], out_t, k[i], out[i],
+                                         ev[i], K, T)

@@ -12,11 +12,18 @@ the ``*.nbi``/``*.nbc`` files (a fresh install has none).
 """
 
 from collections import namedtuple
+import os
 
-import numba
-from numba.extending import register_jitable
+# OpenMP (numba's threading layer here) spins its idle threads at each loop's end by
+# default: on a shared machine they took the cores from the working ones (2 threads were
+# twice the CPU time of 1, and slower). Read when the threading layer loads, at the first
+# parallel call.
+os.environ.setdefault('OMP_WAIT_POLICY', 'PASSIVE')
 
-from . import casing, dynamics, geometry
+import numba  # noqa: E402, I100
+from numba.extending import register_jitable  # noqa: E402
+
+from . import casing, dynamics, geometry  # noqa: E402
 
 # No checks for division by zero (IEEE results, as numpy gives); no fast-math: the sums keep
 # the order of scipy's DOP853, whose step sizes the tests compare to.
