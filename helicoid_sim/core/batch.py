@@ -1,11 +1,9 @@
 """
 Many particles at once: a front end of the engine (engine.py) for an array of members.
 
-A member is one particle with its own parameters (members.py). Members do not interact:
-each goes through the same phases and events as the single ``Simulator``, by the same
-compiled code, in a parallel loop over the members on every core. Time is common to all
-members: ``advance_to(t)`` (a timer, the node) or ``run(t_end)``. The blade angle of every
-member is phi = phi0 - omega t (phi0 = 0 by default, as for the Simulator).
+A member is one particle with its own parameters (members.py); members do not interact. Each
+runs the Simulator's compiled code, in a parallel loop on every core. Time is common to all:
+``advance_to(t)`` (the node) or ``run(t_end)``; each blade angle is phi0 - omega t.
 
 """
 
@@ -23,8 +21,7 @@ from .output import phase_names
 __all__ = ['Batch', 'BatchResult', 'Members', 'members_from_params', 'members_from_values']
 
 EVENT_BUFFER = 8  # events per member taken from the engine at a time
-# Members handed to a core at a time: few, as members differ much in cost (a stuck one
-# costs nothing, a flight many sub-steps), but enough to share the work arrays.
+# Members per core at a time: few (their costs differ much), enough to share work arrays.
 CHUNK = 16
 
 

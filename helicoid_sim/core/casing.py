@@ -153,8 +153,7 @@ def holding_forces(blade, omega, casing_friction, gravity):
     q = c * p
     n1 = big_r * (gravity + f2 * omega * omega * q) / _denominator(blade, f2, q)
     n2 = big_r * omega * omega + k * n1
-    # Either branch by arithmetic (exact: the other term is finite, times 0), so that the
-    # same code runs on floats in the compiled engine and on arrays.
+    # Both branches by arithmetic (exact: the other is finite, times 0), floats and arrays.
     still = 1.0 * (c == 0.0)
     hold = still * np.maximum(gravity * p / length - f2 * n2, 0.0) + (1.0 - still) * (
         gravity * p - f2 * n2 * big_r * c) / length

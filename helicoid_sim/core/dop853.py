@@ -1,13 +1,11 @@
 """
 One DOP853 step with dense output, for one member of the compiled engine.
 
-The explicit Runge-Kutta method of order 8(5,3) of Dormand and Prince with scipy's
-coefficient tables, step-size control and 7th-order interpolant (scipy.integrate.DOP853;
-Hairer, Norsett, Wanner, "Solving Ordinary Differential Equations I", Sec. II.10): the
-same initial step, error norm and step factors, and the stages summed in the same order,
-so that the steps are scipy's to rounding. The state is the member's row (layout.S_*):
-time tau from the segment's start, y, f = y', the next step size and the last step's
-interpolant. ``K`` is a scratch array (WORK_ROWS, 4): the stages.
+Dormand and Prince's order 8(5,3) with scipy's tables, step-size control and 7th-order
+interpolant (scipy.integrate.DOP853; Hairer, Norsett, Wanner, Solving ODEs I, Sec. II.10),
+the stages summed in scipy's order: its steps to rounding. On the member's row (layout.S_*):
+tau from the segment's start, y, f = y', the next step size, the last step's interpolant.
+``K`` is a scratch array (WORK_ROWS, 4): the stages.
 
 """
 

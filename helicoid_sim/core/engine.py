@@ -1,17 +1,13 @@
 """
 The hybrid integrator: one member advanced through its phases and events (compiled).
 
-``advance`` takes a member's natural steps (DOP853 on the blade, on its edge and on the
-casing wall; closed-form sub-steps in flight) and handles its events (phases.py) until it
-reaches a target time or its run ends, writing snapshots at the output times on the way.
-Every output time lies in the last step when it is written, on that step's interpolant, so
-the same parameters give the same trajectory however the calls are spaced. The entry points
-below are that one function called for one member (the Simulator) or, in a parallel loop,
-for every member of an array (the Batch), on every core.
-
-Arguments: ``prm`` and ``st`` a member's parameter and state rows (layout.py), or 2-D arrays
-of them; ``ev`` its event buffer (rows of layout.EVENT_WIDTH; none kept if it has no rows);
-``out_t`` absolute output times (s, increasing) and ``out`` their snapshots.
+``advance`` takes a member's natural steps (DOP853 on the blade, its edge and the casing
+wall; closed-form sub-steps in flight) and handles its events (phases.py) until it reaches a
+target time or its run ends, writing snapshots at output times on the way, each on the
+interpolant of the step it lies in. ``one`` calls it for one member (the Simulator), ``many``
+in a parallel loop over members (the Batch). Arguments: ``prm``, ``st`` parameter and state
+rows (layout.py); ``ev`` the event buffer (no rows: none kept); ``out_t`` absolute output
+times (s, increasing) and ``out`` their snapshots.
 
 """
 
@@ -24,7 +20,7 @@ from .jit import entry, jitable, parallel_entry
 from .layout import END, FLIGHT, LANDING, NONE, NOT_FINISHED, S_A_END, S_A_PREV, S_EVENTS, S_G, \
     S_H_FLIGHT, S_HELD, S_PEND, S_PEND_TAU, S_PHASE, S_T0, S_TAU, S_TAU_BOUND, S_TAU_NEW, \
     S_TAU_OLD, S_TERM, SNAP_WIDTH
-from .motion import below_flight, snapshot, state_at
+from .motion import snapshot, state_at
 from .phases import _pend, carry_on, fail, handle, start
 
 REACHED, FULL, FINISHED = range(3)  # how advance returns
@@ -39,56 +35,46 @@ def _scratch():
 
 
 @jitable
-def _last_values(st):
-    return (st[S_G], st[S_G + 1], st[S_G + 2], st[S_G + 3], st[S_G + 4])
-
-
-@jitable
 def _step(prm, st, ev, K, T):
-    """Take one natural step of the current segment; set its pending event if one ends it."""
-    if st[S_PHASE] == FLIGHT:
-        _flight_step(prm, st, T)
-        return
-    floor = dop853.step(prm, st, K)
-    if floor > 0.0:
-        fail(prm, st, ev, floor)
-        return
-    t_old, t_new = st[S_TAU_OLD], st[S_TAU_NEW]
-    for k in range(INTERIOR.size):
-        T[k] = t_old + INTERIOR[k] * (t_new - t_old)
-    T[INTERIOR.size] = t_new
-    e, t_hit, g = first_crossing(prm, st, T, 0.0, _last_values(st))
-    if e >= 0:
-        st[S_TAU] = t_hit
-        _pend(st, TABLE[int(st[S_PHASE])][e], t_hit, state_at(prm, st, t_hit))
-        return
-    keep_values(st, g)
-    st[S_TAU] = t_new
-    if t_new >= st[S_TAU_BOUND]:
-        _pend(st, END, t_new, state_at(prm, st, t_new))
+    """
+    Take one natural step of the segment; set its pending event if one ends it.
 
+    A DOP853 step on the blade, on its edge or on the wall (its events looked for at the
+    interior points and the end), or a flight's sub-step (looked at its end, over the sheet
+    below at its start: a_near).
 
-@jitable
-def _flight_step(prm, st, T):
-    """Advance a flight one sub-step; set its pending event at an event or the end time."""
-    t_old = st[S_TAU]
-    t_new = min(t_old + st[S_H_FLIGHT], st[S_TAU_BOUND])
-    a_near = st[S_A_END]
-    T[0], T[1] = t_old, t_new
-    e, t_hit, g = first_crossing(prm, st, T[:2], a_near, _last_values(st))
-    st[S_A_PREV] = a_near
+    """
+    flight = st[S_PHASE] == FLIGHT
+    if flight:
+        t_old, a_near = st[S_TAU], st[S_A_END]
+        t_new = min(t_old + st[S_H_FLIGHT], st[S_TAU_BOUND])
+        T[0], T[1] = t_old, t_new
+        looks = T[:2]
+        st[S_A_PREV] = a_near
+    else:
+        floor = dop853.step(prm, st, K)
+        if floor > 0.0:
+            fail(prm, st, ev, floor)
+            return
+        t_old, t_new, a_near, looks = st[S_TAU_OLD], st[S_TAU_NEW], 0.0, T
+        for k in range(INTERIOR.size):
+            T[k] = t_old + INTERIOR[k] * (t_new - t_old)
+        T[INTERIOR.size] = t_new
+    last = (st[S_G], st[S_G + 1], st[S_G + 2], st[S_G + 3], st[S_G + 4])
+    e, t_hit, g = first_crossing(prm, st, looks, a_near, last)
     if e >= 0:
-        code = TABLE[FLIGHT][e]
-        if code == LANDING and t_hit == 0.0:
+        code = TABLE[int(st[S_PHASE])][e]
+        if flight and code == LANDING and t_hit == 0.0:
             t_hit = t_new  # a flight of no length would start again where it ends
         st[S_TAU] = t_hit
-        _pend(st, code, t_hit, below_flight(prm, st, t_hit, a_near))
+        _pend(st, code, t_hit, state_at(prm, st, t_hit))
         return
     keep_values(st, g)
     st[S_TAU] = t_new
-    st[S_A_END] = values(prm, st, t_new, a_near)[1]
+    if flight:
+        st[S_A_END] = values(prm, st, t_new, a_near)[1]
     if t_new >= st[S_TAU_BOUND]:
-        _pend(st, END, t_new, below_flight(prm, st, t_new, a_near))
+        _pend(st, END, t_new, state_at(prm, st, t_new))
 
 
 @jitable
@@ -143,8 +129,7 @@ def current(prm, st, t, out):
         snapshot(prm, st, t - st[S_T0], out)
 
 
-# The operations of the entry points: one compiled function serves all (each entry point
-# compiles the whole engine into itself: fewer entry points, a shorter first start).
+# The operations of the two entry points (each compiles the whole engine into itself).
 START, CARRY_ON, ADVANCE, FINISH, CURRENT = range(5)
 
 
@@ -167,11 +152,10 @@ def _apply(op, prm, st, t, phi, out_t, k, out, ev, K, T):
 @entry
 def one(op, prm, st, t, phi, out_t, k, out, ev):
     """
-    Do operation op on one member (the Simulator); return (output times written, status).
+    Do op on one member (the Simulator); return (output times written, status).
 
-    START it at t (s), the blade at phi (rad); CARRY_ON at t with the parameter row prm;
-    ADVANCE to t, snapshots of out_t[k:] into out (see advance); FINISH the events due by
-    t (see finish); write the CURRENT snapshot at t into out[k].
+    START at t (s), the blade at phi (rad); CARRY_ON at t with parameters prm; ADVANCE to t
+    (see advance); FINISH the events due by t; write the CURRENT snapshot at t to out[k].
 
     """
     K, T = _scratch()
@@ -181,11 +165,10 @@ def one(op, prm, st, t, phi, out_t, k, out, ev):
 @parallel_entry
 def many(op, prm, st, t, phi, out_t, k, out, ev, status, chunk):
     """
-    Do operation op (see ``one``) on every member whose status is FULL, on every core.
+    Do op (see ``one``) on every member whose status is FULL, on every core.
 
-    Member i: rows prm[i], st[i], blade angle phi[i], outputs out[i] from k[i], events
-    ev[i]; k[i] and status[i] are updated. The members go to the cores in chunks of
-    ``chunk``, each with work arrays of its own.
+    Member i: rows prm[i], st[i], angle phi[i], outputs out[i] from k[i], events ev[i]; k[i],
+    status[i] updated. In chunks of ``chunk`` members, each with its work arrays.
 
     """
     n = prm.shape[0]

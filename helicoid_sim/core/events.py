@@ -1,14 +1,11 @@
 """
 Events: the zero crossings that end a segment, one table per phase, found by one root finder.
 
-Each phase has its list of events (``TABLE``, in the order in which ties are broken); an
-event has a function of the state whose zero it is, a direction (+1 rising, -1 falling)
-and whether a start exactly at zero is left out (strict). An event absent in a member (no
-top, no casing, no hole) has the value -inf (rising) or +inf (falling): it never crosses.
-The integrated phases are looked at, at the interior points ``INTERIOR`` of each step and
-its end, so that a function dipping through zero and back within a step is seen; a root is
-located by Brent's method (scipy's brentq, with its tolerances). At the root found every
-other event is looked at again, so none that crossed earlier is passed over.
+Each phase has its events (``TABLE``, in the order ties are broken): a function of the state
+whose zero it is, a direction (+1 rising, -1 falling), strict or not (a start exactly at zero
+left out). An event absent in a member (no top, casing, hole) is -inf (rising) or +inf
+(falling): it never crosses. A root is located by Brent's method (scipy's brentq, with its
+tolerances).
 
 """
 
@@ -172,9 +169,8 @@ def first_crossing(prm, st, times, a_near, g_old):
     """
     Return (event index or -1, its time, the values at the last time looked at).
 
-    Over consecutive times (s), from the values g_old (5-tuple) at times[0]. Checking inside
-    a step, not only at its end, catches an event function that dips through zero and back
-    within the step.
+    Over consecutive times (s; inside a step too: a function may dip through zero and back),
+    from the values g_old (5-tuple) at times[0].
 
     """
     table = TABLE[int(st[S_PHASE])]
@@ -197,11 +193,10 @@ def first_crossing(prm, st, times, a_near, g_old):
 @jitable
 def _no_earlier(prm, st, table, a_near, t_old, g_old, best, t_best):
     """
-    Return (best, t_best), or an earlier root of another event crossed by then.
+    Return (best, t_best), or an earlier root of another event crossed by then (g_old at t_old).
 
-    An event can cross and cross back between two looks (z over the top of the conveyor
-    and down again while the particle stops at its highest point): at the root found, every
-    other event is looked at again, so none is passed unnoticed. g_old: values at t_old.
+    An event can cross and back between two looks (z over the top and down again): at the
+    root found, every other event is looked at again.
 
     """
     while True:

@@ -1,17 +1,14 @@
 """
 The compiler's settings, and the core's equations made callable from compiled code.
 
-The engine is numba code. It calls the equations of dynamics.py, casing.py and geometry.py
-themselves (registered here as jitable, not copied), on a ``BladeRow``: what those functions
-read of a blade (r, p, outer_radius), built from a member's parameter row.
-
-numba's cache (``cache=True``, in __pycache__ next to the modules) is keyed on the file of
-each compiled entry point, not on the files it calls: after editing a module below, remove
-the ``*.nbi``/``*.nbc`` files (a fresh install has none).
+The engine (numba) calls the functions of dynamics.py, casing.py and geometry.py themselves,
+on a ``BladeRow`` (r, p, outer_radius). numba's cache (in __pycache__) is keyed on the file of
+each entry point, not of what it calls: after editing the core, remove the ``*.nbi``/``*.nbc``.
 
 """
 
 from collections import namedtuple
+import inspect
 import os
 
 # OpenMP (numba's threading layer here) spins its idle threads at each loop's end by
@@ -29,18 +26,10 @@ from . import casing, dynamics, geometry  # noqa: E402
 # the order of scipy's DOP853, whose step sizes the tests compare to.
 OPTIONS = {'error_model': 'numpy'}
 
-_EQUATIONS = (
-    (dynamics, ('relative_speed', 'normal_force_per_mass', 'free_acceleration', 'metric_norm',
-                'sliding_rhs', 'holding_force_per_mass', 'sticks')),
-    (casing, ('edge_terms', 'normal_denominator', 'painleve_margin', '_denominator',
-              '_casing_terms', 'contact_forces', 'edge_rhs', 'holding_forces', 'carried',
-              'slip_sign', 'wall_rhs', 'entry_alpha_dot', 'entry_energy_lost')),
-    (geometry, ('absolute_position', 'absolute_velocity', 'unit_normal',
-                'generatrix_direction', 'blade_coordinates', 'blade_rates', 'blade_velocity')),
-)
-for _module, _names in _EQUATIONS:
-    for _name in _names:
-        register_jitable(**OPTIONS)(getattr(_module, _name))
+for _module in (casing, dynamics, geometry):  # every function of theirs (compiled when called)
+    for _func in list(vars(_module).values()):
+        if inspect.isfunction(_func) and _func.__module__ == _module.__name__:
+            register_jitable(**OPTIONS)(_func)
 
 BladeRow = namedtuple('BladeRow', 'r p outer_radius')
 

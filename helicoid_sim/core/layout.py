@@ -1,10 +1,9 @@
 """
 The engine's data layout: one member's parameters and state as rows of float64.
 
-A member's parameters are a row indexed by the names of ``PARAMS`` (SI units, those of
-members.Members); its state is a row indexed by the ``S_*`` offsets below. Codes for phases
-and events are small integers stored as floats. Everything here is a constant: the compiled
-engine (engine.py and the modules it calls) reads them as compile-time values.
+Parameters: a row in the order of ``PARAMS`` (SI, as members.Members); the state: a row at
+the ``S_*`` offsets. Phase and event codes are small integers stored as floats; all of it is
+read by the compiled engine as compile-time constants.
 
 """
 
@@ -52,13 +51,10 @@ EVENT_WIDTH = E_SNAP + SNAP_WIDTH
 
 # The state of a member. Time inside the engine is tau = t - T0, from the segment's start
 # (absolute time t = T0 + tau); the blade angle is phi = PHI0 - OMEGA tau in a segment.
-S_PHASE = 0
-S_TERM = 1
+S_PHASE, S_TERM = 0, 1  # the moving phase and the terminal one (or NOT_FINISHED)
 S_T0 = 2            # the segment's start, absolute s
 S_TAU = 3           # how far the segment has got (its end at an event), s from T0
-S_TAU_BOUND = 4     # the run's end time, s from T0 (inf: none)
-S_T_RUN = 5         # the last (re)start, absolute s
-S_T_BOUND = 6       # the run's end time, absolute s
+S_TAU_BOUND, S_T_RUN, S_T_BOUND = 4, 5, 6  # end time (s from T0), last (re)start, end (abs)
 S_PHI0 = 7          # blade angle at T0, rad (within [-pi, pi])
 S_OMEGA = 8         # blade speed in the segment, rad/s
 S_S1 = 9            # lifting: the sign of alpha' that the blade friction opposes
@@ -66,16 +62,12 @@ S_Y = 10            # the solver's state (4) at the end of its last step
 S_F = 14            # its derivative (4)
 S_H = 18            # the next step size, s
 S_HAS_STEP = 19     # 1 when a step was taken in the segment
-S_TAU_OLD = 20      # the last step: from TAU_OLD to TAU_NEW (s from T0)
-S_TAU_NEW = 21
+S_TAU_OLD, S_TAU_NEW = 20, 21  # the last step: from TAU_OLD to TAU_NEW (s from T0)
 S_Y_OLD = 22        # the state (4) at TAU_OLD
 S_COEFFS = 26       # its interpolant, 7 x 4
 S_G = 54            # the values of the segment's events at the last look (5)
-S_PEND = 59         # the pending event (code, NONE), its time (s from T0) and state (4)
-S_PEND_TAU = 60
-S_PEND_Y = 61
-S_POS0 = 65         # flight: position (3, m) and velocity (3, m/s) at T0
-S_VEL0 = 68
+S_PEND, S_PEND_TAU, S_PEND_Y = 59, 60, 61  # the pending event (code, NONE), tau, state (4)
+S_POS0, S_VEL0 = 65, 68  # flight: position (3, m) and velocity (3, m/s) at T0
 S_A_PREV = 71       # flight: alpha of the sheet below at the last sub-step's start
 S_A_END = 72        # ... and at its end
 S_H_FLIGHT = 73     # flight: the sub-step, s

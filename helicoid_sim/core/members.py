@@ -7,7 +7,7 @@ built here too, from its Params, so a member means the same in both front ends.
 
 """
 
-from dataclasses import dataclass, fields
+from dataclasses import fields, make_dataclass
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -21,44 +21,11 @@ _COUPLED = ('helicoid_type', 'inner_radius', 'outer_radius', 'helix_angle_deg', 
             'friction', 'static_friction', 'start_radius', 'casing_friction')
 
 
-@dataclass(frozen=True)
-class Members:
-    """
-    The members' parameters as arrays of length n (SI units, as in Params).
-
-    Blade: r (m), p = R tan(beta) (m/rad), inner_radius, outer_radius (m), u_inner_edge (m),
-    u_max (m, inf without a casing), rho_max (m, inf without a casing), closed (bool);
-    conveyor_height (m, 0 = none); particle: friction, f_static, f_casing, gravity (m/s^2),
-    mass (kg); omega (rad/s), end_time (s),
-    rtol, atol; start: u0 (m), a0 (rad), ud0 (m/s), ad0 (rad/s), z0 = p a0 (m).
-
-    """
-
-    r: np.ndarray
-    p: np.ndarray
-    inner_radius: np.ndarray
-    outer_radius: np.ndarray
-    u_inner_edge: np.ndarray
-    u_max: np.ndarray
-    rho_max: np.ndarray
-    closed: np.ndarray
-    conveyor_height: np.ndarray
-    friction: np.ndarray
-    f_static: np.ndarray
-    f_casing: np.ndarray
-    gravity: np.ndarray
-    mass: np.ndarray
-    omega: np.ndarray
-    end_time: np.ndarray
-    rtol: np.ndarray
-    atol: np.ndarray
-    u0: np.ndarray
-    a0: np.ndarray
-    ud0: np.ndarray
-    ad0: np.ndarray
-    z0: np.ndarray
+class _Rows:
+    """What Members adds to its arrays: their length, the engine's rows, a part."""
 
     def __len__(self) -> int:
+        """Return the number of members."""
         return len(self.r)
 
     def rows(self) -> np.ndarray:
@@ -69,6 +36,17 @@ class Members:
     def part(self, start: int, stop: int) -> 'Members':
         """Return the members start .. stop - 1."""
         return Members(**{f.name: getattr(self, f.name)[start:stop] for f in fields(self)})
+
+
+# One array of length n per name of layout.PARAMS (SI units, as in Params). Blade: r (m),
+# p = R tan(beta) (m/rad), inner_radius, outer_radius (m), u_inner_edge (m), u_max (m, inf
+# without a casing), rho_max (m, inf without a casing), closed (bool); conveyor_height (m,
+# 0 = none); particle: friction, f_static, f_casing, gravity (m/s^2), mass (kg); omega
+# (rad/s), end_time (s), rtol, atol; start: u0 (m), a0 (rad), ud0 (m/s), ad0 (rad/s),
+# z0 = p a0 (m).
+Members = make_dataclass('Members', [(name, np.ndarray) for name in PARAMS], bases=(_Rows,),
+                         frozen=True)
+Members.__doc__ = 'The parameters of n members as arrays of length n (see layout.PARAMS).'
 
 
 def members_from_values(base: Params, values: Mapping[str, Sequence] = None) -> Members:

@@ -1,12 +1,10 @@
 """
 Where a member is at a time in its segment: the state of each phase, for the compiled engine.
 
-On the blade (sliding, lifting) the state comes from the last step's interpolant; at rest
-(stuck, carried) it is constant; in flight the absolute motion is in closed form (gravity
-only) from the position and velocity at the segment's start; on the casing wall alone it is
-the interpolated wall state [psi, z, psi', z'] (x = R sin psi, y = R cos psi). Off the blade
-the blade state reported is that of the point below: the sheet a flight is over, or the
-blade's edge below the particle on the wall. ``snapshot`` writes all of it for output.
+On the blade (sliding, lifting): the last step's interpolant; at rest (stuck, carried):
+constant; in flight: closed form (gravity only) from the start's position and velocity; on
+the casing wall alone: the interpolated wall state [psi, z, psi', z'] (x = R sin psi,
+y = R cos psi). Off the blade the blade state is that of the point below.
 
 """
 
@@ -61,12 +59,7 @@ def wall_state_of(pos, vel):
 
 @jitable
 def edge_angle(prm, st, tau, psi, turns):
-    """
-    Return alpha (rad) of the blade's edge point at polar angle psi (rad) at tau (s).
-
-    alpha_e = eps - phi - psi + 2 pi turns, eps = atan2(r, u_c) (r = R sin eps, eq. 5).
-
-    """
+    """Return alpha_e = eps - phi - psi + 2 pi turns (rad) of the edge at psi (eq. 5)."""
     u_c = casing.edge_terms(blade_of(prm))[0]
     return math.atan2(prm[P_R], u_c) - phi_at(st, tau) - psi + 2.0 * math.pi * turns
 
@@ -76,8 +69,8 @@ def edge_below(prm, st, tau, w):
     """
     Return the edge state (u_c, alpha_e, 0, (w_rel . P_a) / L^2) below wall state w at tau.
 
-    The rate is that of the relative velocity's part along the edge, which a landing keeps:
-    w_rel = R (psi' - omega) e_psi + z' e_z, P_a = -R e_psi + p e_z.
+    The rate: of the relative velocity's part along the edge, w_rel = R (psi' - omega) e_psi
+    + z' e_z, P_a = -R e_psi + p e_z.
 
     """
     u_c, _, length, _ = casing.edge_terms(blade_of(prm))
@@ -87,12 +80,7 @@ def edge_below(prm, st, tau, w):
 
 @jitable
 def below_flight(prm, st, tau, a_near):
-    """
-    Return (u, a, u', a') of the sheet below a flight at tau (s), the one nearest a_near.
-
-    The rates are those of the tangential part of the velocity relative to the blade.
-
-    """
+    """Return (u, a, u', a') below a flight at tau (s): the sheet nearest a_near (rad)."""
     blade = blade_of(prm)
     x, y, z = flight_position(prm, st, tau)
     vx, vy, vz = flight_velocity(prm, st, tau)

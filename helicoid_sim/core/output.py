@@ -1,9 +1,8 @@
 """
 What the engine's snapshots and event records mean: Sample columns, forces, event texts.
 
-Only output is computed here, from the engine's state, outside its hot loop and with numpy
-(one place for both front ends): the contact forces of each phase, the relative speed, the
-surface frame's quaternion, the lift height, and the text of each event.
+Only output, from the engine's state, outside its hot loop, for both front ends: the contact
+forces of each phase, the relative speed, the quaternion, the lift height, the event texts.
 
 """
 
@@ -30,11 +29,9 @@ def phase_names(phase: np.ndarray, term: np.ndarray) -> np.ndarray:
 def columns(snaps: np.ndarray, params: Params, z0: float) -> dict:
     """Return each Sample field (results.SAMPLE_FIELDS) over snapshots of shape (n, 16)."""
     blade = params.blade
-    t, phase, omega = snaps[:, Q_T], snaps[:, Q_PHASE], snaps[:, Q_OMEGA]
-    u, a, phi = snaps[:, Q_U], snaps[:, Q_A], snaps[:, Q_PHI]
+    t, phase, omega, u, a, phi = (snaps[:, q] for q in (Q_T, Q_PHASE, Q_OMEGA, Q_U, Q_A, Q_PHI))
+    x, yy, z, vx, vy, vz = (snaps[:, q] for q in (Q_X, Q_Y, Q_Z, Q_VX, Q_VY, Q_VZ))
     y = snaps[:, Q_U:Q_U + 4].T
-    x, yy, z = snaps[:, Q_X], snaps[:, Q_Y], snaps[:, Q_Z]
-    vx, vy, vz = snaps[:, Q_VX], snaps[:, Q_VY], snaps[:, Q_VZ]
     off = (phase == FLIGHT) | (phase == ON_CASING)
     # Relative to the blade's material point at the same place (off the blade), eq. (3) on it.
     bx, by, _ = geometry.blade_velocity(omega, x, yy)

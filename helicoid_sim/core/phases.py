@@ -1,13 +1,11 @@
 """
 The phase rules: which phase a member enters, and what each event does (compiled).
 
-Stage 1 on the blade: sliding (the corrected eq. 14), stuck (at rest, co-rotating), flight
-(gravity only, off the blade). Stage 2 at the casing (rho = R, casing.py): lifting (on the
-blade's edge and the casing, sliding on both), carried (at rest on the edge, sliding on the
-casing only) and on_casing (on the casing wall alone). A segment ends at an event (events.py)
-and ``handle`` starts what follows at that time: a new segment, whose time tau counts from
-its start (``begin``), or the end of the run (a terminal event; the state there is held).
-Events go to the member's event buffer (``record``) with the snapshot just after them.
+Stage 1: sliding (eq. 14 corrected), stuck, flight; stage 2 at the casing (casing.py):
+lifting (sliding on edge and casing), carried (at rest on the edge), on_casing (the wall
+alone). ``handle`` ends a segment at its event (events.py) and starts a new one, whose time
+counts from its start (``begin``), or ends the run (the state held). Events are logged
+(``record``) with the snapshot just after them.
 
 """
 
@@ -38,9 +36,13 @@ LOOK_AHEAD = 1e-6
 # A flight starts with the gap to the sheet below just positive (opening): a gap closing at
 # once (grazing) is a landing too, at the first look.
 JUST_POSITIVE = 5e-324
+# The events that end the run (by pending code): the phase then, and the event logged.
+TERMINAL = np.full(PAINLEVE + 2, -1)
+TERMINAL_EVENT = np.full(PAINLEVE + 2, -1)
+for _code, _phase, _event in ((DISCHARGE, DISCHARGED, EV_DISCHARGE), (INNER, IN_HOLE, EV_IN_HOLE),
+                              (UNDER, UNDER_BLADE, EV_UNDER_BLADE), (END, ENDED, EV_END_TIME)):
+    TERMINAL[_code], TERMINAL_EVENT[_code] = _phase, _event
 
-
-# Events and segments.
 
 @jitable
 def record(prm, st, ev, code, lost, aux, value):
@@ -133,16 +135,13 @@ def start_wall(prm, st, pos, vel, a_near):
     st[S_G] = max(st[S_G], JUST_POSITIVE)  # leaving the blade with zero gap, opening
 
 
-# Entry rules.
-
 @jitable
 def leaves_blade(prm, st, y):
     """
-    Tell whether a particle on the blade in state y leaves it.
+    Tell whether a particle on the blade in state y leaves it: N < 0 (eq. 14).
 
-    It does when N < 0 (eq. 14), or when N = 0 and falling along the sliding motion (a
-    first-order look ahead): at the vertical inner edge of an open blade at rest, N = 0, yet
-    the blade curves under the particle and it slides.
+    Or N = 0 and falling along the sliding motion (a first-order look ahead): at the vertical
+    inner edge of an open blade at rest N = 0, yet the blade curves away under it.
 
     """
     blade, omega, g = blade_of(prm), st[S_OMEGA], prm[P_G]
@@ -214,12 +213,9 @@ def painleve(prm, st, ev):
     """
     End the run (phase error) where the edge has no consistent contact forces.
 
-    The denominator of N1 (casing.normal_denominator) is 0 (casing.painleve_margin):
-    Coulomb friction at the casing is too large for this open blade (Painleve's paradox).
-    Without this stop the particle would leave the edge and land on it again in zero
-    time, for ever, or the integrator would fail at N1 growing without bound. The state
-    held is that of the segment that led here (the start state at a start on the edge),
-    which ``handle`` has put in the held snapshot.
+    The denominator of N1 is 0 (casing.painleve_margin): casing friction too large for this
+    open blade (Painleve's paradox); otherwise it would leave the edge and land again in zero
+    time, for ever. Held: the segment that led here (``handle`` put it in the held snapshot).
 
     """
     hold(prm, st, ev, ERROR, EV_ERROR, AUX_PAINLEVE)
@@ -256,8 +252,6 @@ def _on_blade(prm, st, y):
     return (geometry.absolute_position(blade, phi, y[0], y[1]),
             geometry.absolute_velocity(blade, st[S_OMEGA], phi, y[0], y[1], y[2], y[3]))
 
-
-# Starts and events.
 
 @jitable
 def start(prm, st, ev, t, phi):
@@ -309,16 +303,10 @@ def handle(prm, st, ev):
     st[S_TAU] = tau
     snapshot(prm, st, tau, st[S_HELD:S_HELD + SNAP_WIDTH])  # held if the run ends here
     first = int(st[S_EVENTS])
-    if code == DISCHARGE:
-        hold(prm, st, ev, DISCHARGED, EV_DISCHARGE, AUX_NONE)
-    elif code == INNER:
-        closed = prm[P_CLOSED] != 0.0
-        hold(prm, st, ev, AT_SHAFT if closed else IN_HOLE,
-             EV_AT_SHAFT if closed else EV_IN_HOLE, AUX_NONE)
-    elif code == UNDER:
-        hold(prm, st, ev, UNDER_BLADE, EV_UNDER_BLADE, AUX_NONE)
-    elif code == END:
-        hold(prm, st, ev, ENDED, EV_END_TIME, AUX_NONE)
+    if TERMINAL[code] >= 0:
+        inner = code == INNER and prm[P_CLOSED] != 0.0  # the shaft, not the hole
+        hold(prm, st, ev, AT_SHAFT if inner else TERMINAL[code],
+             EV_AT_SHAFT if inner else TERMINAL_EVENT[code], AUX_NONE)
     elif code == PAINLEVE:
         painleve(prm, st, ev)
     elif code == CASING:
@@ -345,9 +333,8 @@ def _reach_casing(prm, st, ev, tau, y, prev, first):
     """
     Enter stage 2: an inelastic impact with the casing, no friction impulse.
 
-    From the blade: frictionless impulses along n1 and -e_r keep the relative velocity's
-    part along the edge (casing.entry_alpha_dot). From a flight: the radial velocity is
-    lost and the particle goes on along the wall.
+    From the blade: onto the edge, keeping the relative velocity's part along it
+    (casing.entry_alpha_dot); from a flight: onto the wall, the radial velocity lost.
 
     """
     blade, mass = blade_of(prm), prm[P_MASS]

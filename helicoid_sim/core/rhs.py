@@ -1,10 +1,8 @@
 """
 The right-hand side y' = f(y) of each integrated phase, for the compiled engine.
 
-Sliding: the corrected eq. (14) (dynamics.sliding_rhs), y = [u, alpha, u', alpha'];
-lifting: eq. (C1) on the blade's edge (casing.edge_rhs), the same layout; on the casing wall
-alone: casing.wall_rhs, y = [psi, z, psi', z']. None depends on time: the blade frame turns
-uniformly within a segment.
+Sliding: eq. (14) corrected, y = [u, alpha, u', alpha']; lifting: eq. (C1) on the edge, the
+same layout; on the casing wall alone: y = [psi, z, psi', z']. None depends on time.
 
 """
 

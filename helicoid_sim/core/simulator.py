@@ -86,7 +86,8 @@ class Simulator:
 
     def advance_to(self, t: float) -> Sample:
         """Advance to simulated time t (s), not earlier than ``self.t``; return the state."""
-        self._check_time(t)
+        if not t >= self._t:
+            raise ValueError(f'cannot advance to t = {t} s: the simulation is at {self._t} s')
         times = np.array([t])
         self._advance(t, times, self._one)
         self._t = t
@@ -98,10 +99,6 @@ class Simulator:
             return self._frozen(t)
         self._last_good = sample
         return sample
-
-    def _check_time(self, t: float) -> None:
-        if not t >= self._t:
-            raise ValueError(f'cannot advance to t = {t} s: the simulation is at {self._t} s')
 
     def _advance(self, t: float, times: np.ndarray, out: np.ndarray) -> int:
         """Advance the engine to t (s), snapshots at times into out; return how many."""
