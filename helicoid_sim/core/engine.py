@@ -17,8 +17,8 @@ import numpy as np
 from . import dop853
 from .events import first_crossing, INTERIOR, keep_values, TABLE, values
 from .jit import entry, jitable, parallel_entry
-from .layout import END, FLIGHT, LANDING, NONE, NOT_FINISHED, S_A_END, S_A_PREV, S_EVENTS, S_G, \
-    S_H_FLIGHT, S_HELD, S_PEND, S_PEND_TAU, S_PHASE, S_T0, S_TAU, S_TAU_BOUND, S_TAU_NEW, \
+from .layout import END, FLIGHT, LANDING, NONE, NOT_FINISHED, Q_T, S_A_END, S_A_PREV, S_EVENTS, \
+    S_G, S_H_FLIGHT, S_HELD, S_PEND, S_PEND_TAU, S_PHASE, S_T0, S_TAU, S_TAU_BOUND, S_TAU_NEW, \
     S_TAU_OLD, S_TERM, SNAP_WIDTH
 from .motion import snapshot, state_at
 from .phases import _pend, carry_on, fail, handle, start
@@ -97,6 +97,7 @@ def advance(prm, st, t_target, out_t, k, out, ev, K, T):
         t0 = st[S_T0]
         while k < out_t.size and out_t[k] - t0 <= st[S_TAU]:
             snapshot(prm, st, out_t[k] - t0, out[k])
+            out[k, Q_T] = out_t[k]  # the time asked for, not t0 + (t - t0)
             k += 1
         if t_target - t0 <= st[S_TAU]:
             return k, REACHED
@@ -127,6 +128,7 @@ def current(prm, st, t, out):
         out[:] = st[S_HELD:S_HELD + SNAP_WIDTH]
     else:
         snapshot(prm, st, t - st[S_T0], out)
+        out[Q_T] = t
 
 
 # The operations of the two entry points (each compiles the whole engine into itself).
