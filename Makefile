@@ -29,7 +29,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 help:
 	@echo 'make test   set up if needed, colcon build, run every test (pytest over test/)'
 	@echo 'make run    set up if needed, colcon build, run the node with $(PARAMS)'
-	@echo 'make bench  the benchmarks: core and batch against solve_ivp, the node (benchmarks/)'
+	@echo 'make bench  the benchmarks: core and batch against solve_ivp, the node, start times'
 	@echo 'make docs   regenerate docs/report/ (report.md, its figures) and docs/steady_lift.png'
 	@echo 'make clean  remove build/, install/, log/ (keeps .venv)'
 
@@ -69,6 +69,8 @@ bench: build
 	$(VENV)/bin/python benchmarks/bench_core.py
 	set +u && source install/setup.bash && set -u && $(VENV)/bin/python benchmarks/bench_node.py
 	set +u && source install/setup.bash && set -u && $(VENV)/bin/python benchmarks/bench_batch.py
+	set +u && source install/setup.bash && set -u && HELICOID_SIM_INSTALL=$(CURDIR)/install \
+		PATH=$(CURDIR)/$(PREFIX)/lib/helicoid_sim:$$PATH $(VENV)/bin/python benchmarks/bench_start.py
 
 # The comparison report and its figures, from this checkout (test/test_report.py checks that
 # the committed numbers are the ones the core gives).
