@@ -4,8 +4,9 @@ Time a cold and a warm start of sim_node (to its first pose) and of ``helicoid-s
 Cold: the engine's numba cache in the install (``__pycache__/*.nbi``, ``*.nbc`` next to the
 installed core) is removed first, so the start compiles it (and caches it again); warm: the
 start that follows, which loads the cache. The node runs config/closed.yaml with particles 1
-(the Simulator alone) and then with particles 100 (the cloud's many-member entry point too); ``simulate`` runs 0.5 s
-of config/closed.yaml. Prints wall times; the machine may be shared (the load is printed).
+(the Simulator alone) and then with particles 100 (the cloud's many-member entry point too);
+``simulate`` runs 0.5 s of config/closed.yaml. Prints wall times; the machine may be shared
+(the load is printed).
 
 Run after ``make build``::
 
@@ -29,8 +30,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402, I100
 
 def clear_cache(base: pathlib.Path) -> int:
     """Remove the numba cache files of the install; return how many."""
-    files = [p for p in base.rglob('*.nb[ic]') if p.parent.name == '__pycache__' and
-             p.parent.parent.name == 'core']
+    files = [p for p in base.rglob('*.nb[ic]')
+             if p.parent.name == '__pycache__' and p.parent.parent.name == 'core']
     for path in files:
         path.unlink()
     return len(files)
