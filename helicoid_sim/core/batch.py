@@ -92,6 +92,7 @@ class Batch:
         self._st = np.zeros((n, STATE_WIDTH))
         self._ev = np.zeros((n, EVENT_BUFFER if keep_events else 0, EVENT_WIDTH))
         self._log = []  # (members, event records) arrays, in order
+        self._where = np.zeros((n, 1, SNAP_WIDTH))  # positions(), every tick of the node
         self._start(np.arange(n), np.full(n, float(phi0)))
 
     @property
@@ -138,9 +139,8 @@ class Batch:
     def positions(self, t: float = None) -> np.ndarray:
         """Return the absolute position (m) of every member, shape (3, n), at t (s; now)."""
         t = self.t if t is None else t
-        out = np.empty((self.n, 1, SNAP_WIDTH))
-        self._call(engine.CURRENT, t, out=out)
-        return out[:, 0, Q_X:Q_Z + 1].T.copy()
+        self._call(engine.CURRENT, t, out=self._where)
+        return self._where[:, 0, Q_X:Q_Z + 1].T.copy()
 
     def run(self, t_end: float, t_eval: Sequence[float] = None) -> BatchResult:
         """Advance to t_end (s), sampling at t_eval (default: only t_end); return the result."""
