@@ -39,7 +39,7 @@ class Cloud:
         self.refed = 0  # grains fed again after their run ended
         self.restart(params, t, phi)
         if count > 0:
-            # Load the compiled kernel now, not at the first tick (it would stall the ticks).
+            # Load the compiled engine now, not at the first tick (it would stall the ticks).
             Batch(members_from_values(params, {'start_angle': [0.0]})).run(1e-3)
 
     def restart(self, params: Params, t: float, phi: float) -> None:
