@@ -29,7 +29,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 help:
 	@echo 'make test   set up if needed, colcon build, run every test (pytest over test/)'
 	@echo 'make run    set up if needed, colcon build, run the node with $(PARAMS)'
-	@echo 'make bench  the benchmarks: core and batch against solve_ivp, the node (benchmarks/)'
+	@echo 'make bench  the benchmarks: core and batch against solve_ivp, the node, start times'
 	@echo 'make docs   regenerate docs/parameters.md, docs/report/ (report.md, figures),'
 	@echo '            docs/steady_lift.png and docs/design.png'
 	@echo 'make clean  remove build/, install/, log/ (keeps .venv)'
@@ -49,6 +49,10 @@ build: $(NODE)
 $(NODE): $(STAMP) $(SOURCES)
 	colcon build --paths . --event-handlers console_direct- 2>&1 | tail -n 3
 	@test -x $@
+	@# The first run after an install compiles the engine (numba) and caches it in the
+	@# install's __pycache__: done here, so that no node start waits for it.
+	set +u && source install/setup.bash && set -u && cd install && $(CURDIR)/$(VENV)/bin/python -c \
+		'import helicoid_sim.core.batch as b; b.compile_engine()'
 	@touch $@
 
 # The tests see the build as a user does after `source install/setup.bash`, with the
@@ -68,6 +72,8 @@ bench: build
 	set +u && source install/setup.bash && set -u && $(VENV)/bin/python benchmarks/bench_node.py
 	set +u && source install/setup.bash && set -u && $(VENV)/bin/python benchmarks/bench_batch.py
 	$(VENV)/bin/python benchmarks/bench_sweep.py
+	set +u && source install/setup.bash && set -u && HELICOID_SIM_INSTALL=$(CURDIR)/install \
+		PATH=$(CURDIR)/$(PREFIX)/lib/helicoid_sim:$$PATH $(VENV)/bin/python benchmarks/bench_start.py
 
 # The comparison report and its figures, from this checkout (test/test_report.py checks that
 # the committed numbers are the ones the core gives).

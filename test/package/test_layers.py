@@ -10,8 +10,6 @@ above or beside it; no chain of imports comes back to where it started.
 import ast
 import pathlib
 
-import pytest
-
 PACKAGE = pathlib.Path(__file__).resolve().parents[2] / 'helicoid_sim'
 ALLOWED = {'core': {'core'}, 'ros': {'core', 'ros'}, 'viz': {'core', 'viz'},
            'cli': {'core', 'ros', 'viz', 'cli'}}
@@ -66,8 +64,6 @@ def test_no_module_imports_a_layer_above_or_beside_its_own():
     assert wrong == []
 
 
-@pytest.mark.xfail(strict=True, reason='core.batch <-> core.batch_casing: the two-engine cycle '
-                   'that the one engine removes')
 def test_the_import_graph_has_no_cycle():
     graph = _graph()
     state = {}

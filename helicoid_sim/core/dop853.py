@@ -1,0 +1,199 @@
+"""
+One DOP853 step with dense output, for one member of the compiled engine.
+
+Dormand and Prince's order 8(5,3) with scipy's tables, step-size control and 7th-order
+interpolant (scipy.integrate.DOP853; Hairer, Norsett, Wanner, Solving ODEs I, Sec. II.10),
+the stages summed in scipy's order: its steps to rounding. On the member's row (layout.S_*):
+tau from the segment's start, y, f = y', the next step size, the last step's interpolant.
+``K`` is a scratch array (WORK_ROWS, 4): the stages.
+
+"""
+
+import math
+
+import numpy as np
+from scipy.integrate._ivp import dop853_coefficients as _c
+
+from .jit import jitable
+from .layout import P_ATOL, P_RTOL, S_COEFFS, S_F, S_H, S_HAS_STEP, S_TAU, S_TAU_BOUND, \
+    S_TAU_NEW, S_TAU_OLD, S_Y, S_Y_OLD
+from .rhs import rhs
+
+N_STAGES = _c.N_STAGES                 # 12; stage 12 is f(y_new)
+N_ALL = _c.N_STAGES_EXTENDED           # 16, with the interpolant's 3 extra stages
+A = np.array(_c.A, dtype=float)
+B = np.array(_c.B, dtype=float)
+E3 = np.array(_c.E3, dtype=float)
+E5 = np.array(_c.E5, dtype=float)
+D = np.array(_c.D, dtype=float)
+WORK_ROWS = N_ALL
+SAFETY = 0.9
+MIN_FACTOR = 0.2
+MAX_FACTOR = 10.0
+ERROR_EXPONENT = -1.0 / 8.0  # -1 / (error estimator order 7 + 1)
+
+
+@jitable
+def _combine(y, h, row, n, K):
+    """Return y + h sum_j row[j] K[j] over the non-zero row[j], j < n, in order (4-tuple)."""
+    a0 = a1 = a2 = a3 = 0.0
+    for j in range(n):
+        c = row[j]
+        if c != 0.0:
+            a0 += c * K[j, 0]
+            a1 += c * K[j, 1]
+            a2 += c * K[j, 2]
+            a3 += c * K[j, 3]
+    return (y[0] + h * a0, y[1] + h * a1, y[2] + h * a2, y[3] + h * a3)
+
+
+@jitable
+def _put(K, s, d):
+    K[s, 0], K[s, 1], K[s, 2], K[s, 3] = d
+
+
+@jitable
+def _row(st, at):
+    return (st[at], st[at + 1], st[at + 2], st[at + 3])
+
+
+@jitable
+def _rms(v, scale):
+    acc = 0.0
+    for i in range(4):
+        acc += (v[i] / scale[i]) ** 2
+    return math.sqrt(acc / 4.0)
+
+
+@jitable
+def initial_step(prm, st):
+    """Set the first step size (s): Hairer's rule, as scipy's select_initial_step."""
+    y, f = _row(st, S_Y), _row(st, S_F)
+    interval = st[S_TAU_BOUND] - st[S_TAU]
+    if interval <= 0.0:
+        st[S_H] = 0.0
+        return
+    rtol, atol = prm[P_RTOL], prm[P_ATOL]
+    scale = (atol + abs(y[0]) * rtol, atol + abs(y[1]) * rtol, atol + abs(y[2]) * rtol,
+             atol + abs(y[3]) * rtol)
+    d0, d1 = _rms(y, scale), _rms(f, scale)
+    h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
+    h0 = min(h0, interval)
+    f1 = rhs(prm, st, (y[0] + h0 * f[0], y[1] + h0 * f[1], y[2] + h0 * f[2],
+                       y[3] + h0 * f[3]))
+    d2 = _rms((f1[0] - f[0], f1[1] - f[1], f1[2] - f[2], f1[3] - f[3]), scale) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+    st[S_H] = min(min(100.0 * h0, h1), interval)
+
+
+@jitable
+def _attempt(prm, st, h, K):
+    """Try a step h (s): fill K[:13]; return (the error norm, y_new)."""
+    y = _row(st, S_Y)
+    _put(K, 0, _row(st, S_F))
+    for s in range(1, N_STAGES):
+        _put(K, s, rhs(prm, st, _combine(y, h, A[s], s, K)))
+    y_new = _combine(y, h, B, N_STAGES, K)
+    _put(K, N_STAGES, rhs(prm, st, y_new))
+    err5 = _combine((0.0, 0.0, 0.0, 0.0), 1.0, E5, N_STAGES + 1, K)
+    err3 = _combine((0.0, 0.0, 0.0, 0.0), 1.0, E3, N_STAGES + 1, K)
+    e5 = 0.0
+    e3 = 0.0
+    for i in range(4):
+        scale = prm[P_ATOL] + max(abs(y[i]), abs(y_new[i])) * prm[P_RTOL]
+        e5 += (err5[i] / scale) ** 2
+        e3 += (err3[i] / scale) ** 2
+    if e5 == 0.0 and e3 == 0.0:
+        return 0.0, y_new
+    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * 4.0), y_new
+
+
+@jitable
+def step(prm, st, K):
+    """
+    Take one accepted step from TAU, never past TAU_BOUND; keep it as the last step.
+
+    Return 0.0, or the step-size floor (s, 10 ulp of tau) when the step fell below it (the
+    state is then unchanged).
+
+    """
+    tau = st[S_TAU]
+    min_step = 10.0 * abs(np.nextafter(tau, np.inf) - tau)
+    h_abs = st[S_H]
+    if min_step > h_abs:
+        h_abs = min_step
+    rejected = False
+    while True:
+        if h_abs < min_step:
+            return min_step
+        t_new = min(tau + h_abs, st[S_TAU_BOUND])
+        h = t_new - tau
+        err, y_new = _attempt(prm, st, h, K)
+        grow = SAFETY * err ** ERROR_EXPONENT
+        if err < 1.0:
+            factor = MAX_FACTOR
+            if err != 0.0 and grow < MAX_FACTOR:
+                factor = grow
+            if rejected and factor > 1.0:
+                factor = 1.0
+            st[S_H] = h * factor
+            break
+        # A NaN error (a state no longer finite) shrinks the step to the floor.
+        h_abs = h * (grow if grow > MIN_FACTOR else MIN_FACTOR)
+        rejected = True
+    _keep(prm, st, K, tau, t_new, y_new)
+    return 0.0
+
+
+@jitable
+def _keep(prm, st, K, tau, t_new, y_new):
+    """Store the accepted step (stages in K) as the last step, with its interpolant."""
+    h = t_new - tau
+    y_old = _row(st, S_Y)
+    for s in range(N_STAGES + 1, N_ALL):  # the extra stages, at 3 evaluations
+        _put(K, s, rhs(prm, st, _combine(y_old, h, A[s], s, K)))
+    c = S_COEFFS + 12  # the rows 3..6: h D K, summed over the stages in order
+    for j in range(16):
+        st[c + j] = 0.0
+    for s in range(N_ALL):  # the stage outermost: 16 independent sums in flight at once
+        for k in range(4):
+            d = D[k, s]
+            for i in range(4):
+                st[c + 4 * k + i] += d * K[s, i]
+    for j in range(16):
+        st[c + j] *= h
+    for i in range(4):
+        f_old, f_new = K[0, i], K[N_STAGES, i]
+        dy = y_new[i] - y_old[i]
+        st[S_COEFFS + i] = dy
+        st[S_COEFFS + 4 + i] = h * f_old - dy
+        st[S_COEFFS + 8 + i] = 2.0 * dy - h * (f_new + f_old)
+        st[S_Y_OLD + i] = y_old[i]
+        st[S_Y + i] = y_new[i]
+        st[S_F + i] = f_new
+    st[S_TAU_OLD], st[S_TAU_NEW], st[S_HAS_STEP] = tau, t_new, 1.0
+
+
+@jitable
+def evaluate(st, tau):
+    """Return the state (4-tuple) at tau (s from T0) on the last step's interpolant."""
+    if st[S_HAS_STEP] == 0.0 or tau == st[S_TAU_NEW]:
+        return (st[S_Y], st[S_Y + 1], st[S_Y + 2], st[S_Y + 3])
+    if tau == st[S_TAU_OLD]:
+        return (st[S_Y_OLD], st[S_Y_OLD + 1], st[S_Y_OLD + 2], st[S_Y_OLD + 3])
+    x = (tau - st[S_TAU_OLD]) / (st[S_TAU_NEW] - st[S_TAU_OLD])
+    return (_interpolate(st, x, 0), _interpolate(st, x, 1), _interpolate(st, x, 2),
+            _interpolate(st, x, 3))
+
+
+@jitable
+def _interpolate(st, x, i):
+    """Return component i at x in [0, 1] of the last step: y_old + sum_k F_k b_k(x)."""
+    acc = 0.0
+    for k in range(6, -1, -1):  # b_k = x (1-x) x (1-x) ... (k + 1 factors, the last x)
+        factor = x if (6 - k) % 2 == 0 else 1.0 - x
+        acc = (acc + st[S_COEFFS + 4 * k + i]) * factor
+    return acc + st[S_Y_OLD + i]

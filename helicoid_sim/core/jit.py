@@ -1,0 +1,49 @@
+"""
+The compiler's settings, and the core's equations made callable from compiled code.
+
+The engine (numba) calls the functions of dynamics.py, casing.py and geometry.py themselves,
+on a ``BladeRow`` (r, p, outer_radius). numba's cache (in __pycache__) is keyed on the file of
+each entry point, not of what it calls: after editing the core, remove the ``*.nbi``/``*.nbc``.
+
+"""
+
+from collections import namedtuple
+import inspect
+import os
+
+# OpenMP (numba's threading layer here) spins its idle threads at each loop's end by
+# default: on a shared machine they took the cores from the working ones (2 threads were
+# twice the CPU time of 1, and slower). Read when the threading layer loads, at the first
+# parallel call.
+os.environ.setdefault('OMP_WAIT_POLICY', 'PASSIVE')
+
+import numba  # noqa: E402, I100
+from numba.extending import register_jitable  # noqa: E402
+
+from . import casing, dynamics, geometry  # noqa: E402
+
+# No checks for division by zero (IEEE results, as numpy gives); no fast-math: the sums keep
+# the order of scipy's DOP853, whose step sizes the tests compare to.
+OPTIONS = {'error_model': 'numpy'}
+
+for _module in (casing, dynamics, geometry):  # every function of theirs (compiled when called)
+    for _func in list(vars(_module).values()):
+        if inspect.isfunction(_func) and _func.__module__ == _module.__name__:
+            register_jitable(**OPTIONS)(_func)
+
+BladeRow = namedtuple('BladeRow', 'r p outer_radius')
+
+
+def jitable(func):
+    """Return func compiled into the entry points that call it (and inlined there)."""
+    return register_jitable(**OPTIONS)(func)
+
+
+def entry(func):
+    """Return func compiled (and cached) as an entry point called from Python."""
+    return numba.njit(cache=True, **OPTIONS)(func)
+
+
+def parallel_entry(func):
+    """Return func compiled (and cached) with its prange loop run on every core."""
+    return numba.njit(cache=True, parallel=True, **OPTIONS)(func)
