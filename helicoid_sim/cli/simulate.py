@@ -19,10 +19,12 @@ from .common import (add_params_arguments, json_safe, Outputs, plural, PROG, res
 
 DEFAULT_DT = 0.001  # seconds between output rows
 MAX_ROWS = 2_000_000  # default --max-rows: more is taken for a mistake in --dt or --duration
-# Measured peak memory per output row and CSV bytes per row (100k and 400k rows of the
-# closed blade, 2026-12-15, this machine: 440 B and 204 B), for the estimate shown.
-MEMORY_PER_ROW = 450  # bytes
-CSV_PER_ROW = 205  # bytes
+# Measured peak memory per output row and CSV bytes per row, with the power columns (100k
+# and 400k rows of the closed blade without casing, 2026-12-15, this machine: peak RSS 263 and
+# 401 MB, so 460 B a row above what the engine itself takes; 394 B of CSV a row), for the
+# estimate shown.
+MEMORY_PER_ROW = 460  # bytes
+CSV_PER_ROW = 395  # bytes
 CHUNK_ROWS = 50_000  # output rows per call of the core: a step of the progress bar
 
 

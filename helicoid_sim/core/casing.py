@@ -30,8 +30,8 @@ Along P_a (the only free direction) and along p e_psi + R e_z (normal to P_a and
 
 so N1 = R (g + f2 Omega^2 q) / (u_c L^2 / (R D) - f2 k q). N2 >= 0 whenever N1 >= 0
 (k >= 0), so the particle can leave the casing only by leaving the blade first (N1 < 0).
-Without friction a'' = -g p / L^2, whatever omega. ``test/test_stage2_equations.py`` derives
-the same from the parametrisation with sympy.
+Without friction a'' = -g p / L^2, whatever omega. ``test/physics/test_casing_equations.py``
+derives the same from the parametrisation with sympy.
 
 """
 

@@ -252,7 +252,7 @@ BAD_INPUTS = [
     ('no duration', [], {'--duration': None}, ['--duration']),
     ('negative dt', ['--dt', '-0.1'], {}, ['--dt']),
     ('rows beyond the guard', ['--dt', '1e-7'], {},
-     ['up to 10000002 rows', 'about 4.5 GB of memory', '2.1 GB of CSV',
+     ['up to 10000002 rows', 'about 4.6 GB of memory', 'and 4 GB of CSV',
       'more than --max-rows 2000000', '--max-rows 10000002 to run it anyway']),
     ('rows beyond a given guard', ['--max-rows', '100'], {},
      ['up to 1002 rows', 'more than --max-rows 100']),

@@ -88,3 +88,23 @@ def test_the_graph_is_read_from_the_sources():
     assert 'helicoid_sim.core.params' in graph['helicoid_sim.ros.node_params']
     assert 'helicoid_sim.ros.bag' in graph['helicoid_sim.cli.simulate']
     assert 'helicoid_sim.viz.plotting' in graph['helicoid_sim.viz.report']
+
+
+def test_the_ros_free_suite_imports_no_ros_package():
+    # pytest -m "not ros" collects every test module outside test/ros (importing the core,
+    # the CLI and the figures) and none under it: rclpy and the message packages stay out.
+    import subprocess
+    import sys
+    probe = ('import sys, pytest\n'
+             'code = pytest.main(["-m", "not ros", "--collect-only", "-q", "-p",'
+             ' "no:cacheprovider", sys.argv[1]])\n'
+             'ros = sorted(m for m in sys.modules if m.split(".")[0] in ("rclpy",'
+             ' "geometry_msgs", "std_msgs", "sensor_msgs", "rosbags"))\n'
+             'print("RESULT", code, ros)\n')
+    test_dir = PACKAGE.parent / 'test'
+    done = subprocess.run([sys.executable, '-c', probe, str(test_dir)], capture_output=True,
+                          text=True, timeout=300, cwd=PACKAGE.parent)
+    result = [line for line in done.stdout.splitlines() if line.startswith('RESULT')]
+    assert result == ['RESULT 0 []'], done.stdout[-2000:] + done.stderr[-2000:]
+    collected = [line for line in done.stdout.splitlines() if '::' in line]
+    assert len(collected) > 300 and not any(line.startswith('test/ros/') for line in collected)
