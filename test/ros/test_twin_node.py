@@ -81,9 +81,16 @@ def test_omega_cmd_sets_the_target_the_parameter_tells_it_and_the_particle_follo
     node.changes.append((t_ns, 'params', {'omega': 14.5}))
     assert tester.get_parameters(NODE, ['omega'])['omega'] == (
         ParameterType.PARAMETER_DOUBLE, 14.5)
-    after = tester.wait_for_messages('/blade_state', 20)
-    later = [b for b in after if harness.stamp_ns(b.header.stamp) > t_ns]
-    assert later and all(list(b.velocity) == [-14.5] for b in later)
+    blades = tester.received['/blade_state']
+
+    def after_change():
+        return [b for b in blades if harness.stamp_ns(b.header.stamp) > t_ns]
+
+    # The tester may still be taking older messages: wait for 20 stamped after the change.
+    assert tester.spin_until(lambda: len(after_change()) >= 20)
+    assert all(list(b.velocity) == [-14.5] for b in after_change())
+    assert all(list(b.velocity) == [-omega()] for b in blades
+               if harness.stamp_ns(b.header.stamp) <= t_ns)
     tester.wait_for_messages('/pose', 20)
     harness.assert_poses_match_offline(tester.received['/pose'], harness.closed_unbounded(),
                                        node.changes)
@@ -98,8 +105,10 @@ def test_a_bad_omega_cmd_is_refused_with_its_reason_and_changes_nothing(node, te
     tester.omega_cmd.publish(Float64(data=bad))
     assert node.wait_for_output(f'omega_cmd refused: {reason}; omega stays 14.5 rad/s')
     assert tester.get_parameters(NODE, ['omega'])['omega'][1] == 14.5
-    after = tester.wait_for_messages('/blade_state', 10)
-    assert all(list(b.velocity) == [-14.5] for b in after)
+    tester.wait_for_messages('/blade_state', 10)
+    t_change = node.changes[-1][0]
+    assert all(list(b.velocity) == [-14.5] for b in tester.received['/blade_state']
+               if harness.stamp_ns(b.header.stamp) > t_change)
 
 
 def test_diagnostics_report_the_rate_the_phase_and_ok_once_a_second(node, tester):
@@ -128,7 +137,8 @@ def test_a_subscriber_joining_while_paused_gets_the_current_phase(node, tester):
     t_pause = round(float(response.message.split('=')[1].split()[0]) * 1e9)
     assert tester.spin_until(lambda: any(harness.stamp_ns(p.header.stamp) == t_pause
                                          for p in tester.received['/pose']))
-    current = tester.received['/phase'][-1].data
+    # The phase there, from the core run offline with the same commands.
+    current = harness.replay(harness.closed_unbounded(), node.changes, [t_pause])[0].phase
     late = []
     qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
