@@ -34,10 +34,24 @@ and friction, f N against the relative velocity, grows with N: sliding,
 
 A particle at rest on the blade needs the holding force of the frictionless acceleration
 (eq. 14 at u' = alpha' = 0) plus (d u'', d alpha''), against f_s (N/m + dN/m). In flight the
-particle moves in the absolute frame and only the blade angle phi(t) matters. Checked against
-a sympy derivation with phi(t) any function and Newton's law in the absolute frame with the
-blade turning at phi(t) (test/physics/test_ramp.py). The casing phases (stage 2) are not
-derived here.
+particle moves in the absolute frame and only the blade angle phi(t) matters.
+
+On the blade's outer edge (stage 2, u = u_c = sqrt(R^2 - r^2), alpha alone free) the edge's
+tangent is T = S_a = R e_psi + p e_z (length L = sqrt(R^2 + p^2)) and E = omega' R e_psi. In
+the frame (T, e_r, b = (p e_psi - R e_z) / L) the reactions N1 n1 and -N2 e_r and the
+blade's friction (along T) have no T, no e_r, no T part respectively, and
+n1 . e_r = k = p r / (R q), n1 . b = -u_c L / (R q), q = sqrt(p^2 + u_c^2); the absolute
+velocity is v = alpha' T - omega R e_psi, so v . b = -omega R p / L, v . T = alpha' L^2 -
+omega R^2. E adds omega' R^2 along T and omega' R p / L along b, none along e_r:
+
+    dN1/m     = -omega' R p / (L (n1 . b - f2 k (v . b) / |v|))
+    dN2/m     = k dN1/m                               (0 on a closed blade, r = 0)
+    d alpha'' = [omega' R^2 - f1 s1 L dN1/m - f2 (dN2/m) (v . T) / |v|] / L^2
+
+with s1 the sign of alpha' that the blade's friction opposes. Checked against a sympy
+derivation with phi(t) any function, Newton's law in the absolute frame with the blade
+turning at phi(t), and for the edge the two-contact Cartesian model turning at phi(t)
+(test/physics/test_ramp.py).
 
 """
 
@@ -141,3 +155,33 @@ def euler_acceleration(u: float, r: float, p: float, omega_dot: float) -> Tuple[
 def euler_normal_force_per_mass(u: float, p: float, omega_dot: float) -> float:
     """Return dN/m (m/s^2) of the Euler term: omega' p u / sqrt(p^2 + u^2) (module docstring)."""
     return omega_dot * p * u / (p * p + u * u) ** 0.5
+
+
+def edge_euler_terms(alpha_dot: float, r: float, p: float, big_r: float, omega: float,
+                     omega_dot: float, friction: float, casing_friction: float,
+                     s1: float) -> Tuple[float, float, float]:
+    """
+    Return (d alpha'', dN1/m, dN2/m) of the Euler term on the blade's outer edge (stage 2).
+
+    alpha' (rad/s) on the edge of a blade of offset r, screw parameter p (m/rad) and outer
+    radius big_r (m), turning at omega (rad/s) with angular acceleration omega' (rad/s^2);
+    friction f1 with the blade (against s1 T, s1 = +-1), casing_friction f2 (against the
+    absolute velocity, which must not be 0). Units m/s^2 and rad/s^2; see the module
+    docstring for the derivation.
+
+    """
+    u2 = big_r * big_r - r * r
+    length2 = big_r * big_r + p * p
+    length = length2 ** 0.5
+    q = (p * p + u2) ** 0.5
+    k = p * r / (big_r * q)                        # n1 . e_r
+    n1_b = -(u2 ** 0.5) * length / (big_r * q)     # n1 . b
+    speed = (alpha_dot * alpha_dot * length2 - 2.0 * alpha_dot * omega * big_r * big_r
+             + omega * omega * big_r * big_r) ** 0.5
+    v_b = -omega * big_r * p / length
+    v_t = alpha_dot * length2 - omega * big_r * big_r
+    dn1 = -omega_dot * big_r * p / (length * (n1_b - casing_friction * k * v_b / speed))
+    dn2 = k * dn1
+    d_alpha = (omega_dot * big_r * big_r - friction * s1 * length * dn1
+               - casing_friction * dn2 * v_t / speed) / length2
+    return d_alpha, dn1, dn2

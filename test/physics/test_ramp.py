@@ -10,17 +10,25 @@ The blade speed ramp (core/ramp.py): its kinematics, and the Euler term of the e
 - A sliding run through a ramp, integrated in blade coordinates with those terms, against
   Newton's law in the absolute frame (reference_models.CartesianModel turning at phi(t)):
   positions to 1e-8 m.
+- On the blade's outer edge (stage 2): the edge equations (test_casing_equations' sympy
+  derivation) plus core/ramp.py's edge terms against Newton's law in the absolute frame with
+  both contacts, the blade's level set turning at phi(t) (as in
+  test_casing_cartesian_reference), at random states.
 
 """
 
+import functools
 import math
 
 from helicoid_sim.core.params import ParameterError
-from helicoid_sim.core.ramp import euler_acceleration, euler_normal_force_per_mass, Ramp
+from helicoid_sim.core.ramp import (edge_euler_terms, euler_acceleration,
+                                    euler_normal_force_per_mass, Ramp)
 import numpy as np
 import pytest
 from reference_models import CartesianModel, sympy_sliding, sympy_sliding_ramped
 from scipy.integrate import quad, solve_ivp
+import sympy as sp
+from test_casing_equations import derived as edge_equations
 from test_equations import assert_close, constants, corrected_eq14, random_states
 
 POSITION_TOL = 1e-8  # m
@@ -189,3 +197,86 @@ def test_a_run_through_a_ramp_matches_newton_in_the_absolute_frame(name):
         y[0], y[2], y[3], omega=ramp.omega_start, **c)[:2]], (0.0, t_end), y0,
         method='DOP853', rtol=1e-12, atol=1e-14)
     assert abs(steady.y[1, -1] - blade[-1, 1]) > 1e-3
+
+
+# -- On the blade's outer edge (stage 2) ------------------------------------------------------
+
+
+@functools.lru_cache(maxsize=None)
+def turning_level_set(r, p):
+    """
+    Return numeric functions of (x, y, z, phi) for the blade turned by phi: G = z - p alpha.
+
+    (grad G, Hessian of G, d(grad G)/dphi, dG/dphi, d^2G/dphi^2): with phi(t) any function,
+    dG/dt = G_phi phi' and d^2 G/dt^2 at a fixed point = G_phi phi'' + G_phiphi phi'^2.
+
+    """
+    x, y, z, phi = sp.symbols('x y z phi', real=True)
+    bx = sp.cos(phi) * x + sp.sin(phi) * y    # the point in blade axes: undo the turn
+    by = -sp.sin(phi) * x + sp.cos(phi) * y
+    u = sp.sqrt(bx ** 2 + by ** 2 - r ** 2)
+    level = z - p * (sp.atan2(by, bx) - sp.atan2(u, r))
+    coords = (x, y, z)
+    grad = [sp.diff(level, c) for c in coords]
+    hess = [[sp.diff(g, c) for c in coords] for g in grad]
+    grad_phi = [sp.diff(g, phi) for g in grad]
+    exprs = (grad, hess, grad_phi, sp.diff(level, phi), sp.diff(level, phi, 2))
+    return tuple(sp.lambdify((x, y, z, phi), e, 'math') for e in exprs)
+
+
+def two_contacts(pos, vel, phi, dphi, ddphi, r, p, f1, f2):
+    """Return (acceleration, N1/m, N2/m) of Newton's law on the edge, absolute frame."""
+    grad, hess, grad_phi, level_phi, level_phiphi = (
+        np.array(f(*pos, phi), dtype=float) for f in turning_level_set(r, p))
+    n1 = grad / np.linalg.norm(grad)                              # upward: dG/dz = 1
+    w = vel - dphi * np.array([-pos[1], pos[0], 0.0])             # relative to the blade
+    e_r = np.array([pos[0], pos[1], 0.0]) / math.hypot(pos[0], pos[1])
+    matrix = np.zeros((5, 5))
+    matrix[:3, :3] = np.eye(3)
+    matrix[:3, 3] = -(n1 - f1 * w / np.linalg.norm(w))
+    matrix[:3, 4] = -(-e_r - f2 * vel / np.linalg.norm(vel))
+    matrix[3, :3] = grad                                          # d^2 G / dt^2 = 0
+    matrix[4, :3] = [pos[0], pos[1], 0.0]                         # d^2 (rho^2) / dt^2 = 0
+    rhs = np.array([0.0, 0.0, -9.81,
+                    -(vel @ hess @ vel + 2.0 * dphi * grad_phi @ vel
+                      + level_phi * ddphi + level_phiphi * dphi ** 2),
+                    -(vel[0] ** 2 + vel[1] ** 2)])
+    solution = np.linalg.solve(matrix, rhs)
+    return solution[:3], solution[3], solution[4]
+
+
+@pytest.mark.parametrize('kind', ['closed', 'open'])
+def test_the_edge_terms_equal_newton_with_both_contacts_turning_at_phi_of_t(kind):
+    rng = np.random.default_rng(7)
+    big_r, p = 0.1, 0.1 * math.tan(math.radians(15.0))
+    r = 0.03 if kind == 'open' else 0.0
+    u_c = math.sqrt(big_r ** 2 - r ** 2)
+    edge = edge_equations()
+    worst = 0.0
+    for _ in range(60):
+        omega, omega_dot = rng.uniform(-30.0, 30.0), rng.uniform(-300.0, 300.0)
+        alpha, alpha_dot = rng.uniform(-3.0, 3.0), rng.uniform(-20.0, 20.0)
+        f1, f2 = rng.uniform(0.0, 0.8), rng.uniform(0.0, 0.8)
+        s1 = math.copysign(1.0, alpha_dot)
+        # At this instant the blade is at phi = 0, turning at -omega, speeding up at omega'.
+        c, s = math.cos(alpha), math.sin(alpha)
+        point = np.array([r * c - u_c * s, r * s + u_c * c, p * alpha])
+        tangent = np.array([-r * s - u_c * c, r * c - u_c * s, p])
+        spin = np.array([-point[1], point[0], 0.0])                 # e_z x S
+        vel = alpha_dot * tangent - omega * spin
+        accel, n1, n2 = two_contacts(point, vel, 0.0, -omega, -omega_dot, r, p, f1, f2)
+        # The edge equations at omega (theta = omega t - alpha at t = 0), plus the terms.
+        a_dd, n1_0, n2_0 = edge(0.0, alpha, alpha_dot, omega, big_r, r, p, f1, f2, s1)
+        da, dn1, dn2 = edge_euler_terms(alpha_dot, r, p, big_r, omega, omega_dot, f1, f2, s1)
+        second = np.array([-r * c + u_c * s, -r * s - u_c * c, 0.0])  # S_aa
+        # p'' = S_a a'' + S_aa a'^2 + 2 phi' (e_z x S_a) a' + phi'^2 e_z x (e_z x S)
+        #       + phi'' e_z x S, at phi = 0 with phi' = -omega, phi'' = -omega'
+        predicted = (tangent * (a_dd + da) + second * alpha_dot ** 2
+                     - 2.0 * omega * alpha_dot * np.array([-tangent[1], tangent[0], 0.0])
+                     - omega ** 2 * np.array([point[0], point[1], 0.0]) - omega_dot * spin)
+        scale = 1.0 + np.max(np.abs(accel))
+        worst = max(worst, np.max(np.abs(predicted - accel)) / scale,
+                    abs(n1_0 + dn1 - n1) / (1.0 + abs(n1)), abs(n2_0 + dn2 - n2) / (1.0 + abs(n2)))
+    assert worst < 1e-10
+    if kind == 'closed':  # the casing's reaction does not feel the Euler force there
+        assert edge_euler_terms(3.0, 0.0, p, big_r, 10.0, 50.0, 0.3, 0.3, 1.0)[2] == 0.0
