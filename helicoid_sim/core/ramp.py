@@ -33,8 +33,9 @@ and friction, f N against the relative velocity, grows with N: sliding,
     N/m     = [eq. 14 at omega(t)] + dN/m.
 
 A particle at rest on the blade needs the holding force of the frictionless acceleration
-(eq. 14 at u' = alpha' = 0) plus (d u'', d alpha''), against f_s (N/m + dN/m). In flight the
-particle moves in the absolute frame and only the blade angle phi(t) matters.
+(eq. 14 at u' = alpha' = 0) plus (d u'', d alpha''), against f_s (N/m + dN/m). In flight and
+on the casing wall alone the particle moves in the absolute frame and only the blade angle
+phi(t) matters. The edge at rest (carried) is not derived here.
 
 On the blade's outer edge (stage 2, u = u_c = sqrt(R^2 - r^2), alpha alone free) the edge's
 tangent is T = S_a = R e_psi + p e_z (length L = sqrt(R^2 + p^2)) and E = omega' R e_psi. In
