@@ -35,7 +35,7 @@ and friction, f N against the relative velocity, grows with N: sliding,
 A particle at rest on the blade needs the holding force of the frictionless acceleration
 (eq. 14 at u' = alpha' = 0) plus (d u'', d alpha''), against f_s (N/m + dN/m). In flight and
 on the casing wall alone the particle moves in the absolute frame and only the blade angle
-phi(t) matters. The edge at rest (carried) is not derived here.
+phi(t) matters.
 
 On the blade's outer edge (stage 2, u = u_c = sqrt(R^2 - r^2), alpha alone free) the edge's
 tangent is T = S_a = R e_psi + p e_z (length L = sqrt(R^2 + p^2)) and E = omega' R e_psi. In
@@ -49,7 +49,12 @@ omega R^2. E adds omega' R^2 along T and omega' R p / L along b, none along e_r:
     dN2/m     = k dN1/m                               (0 on a closed blade, r = 0)
     d alpha'' = [omega' R^2 - f1 s1 L dN1/m - f2 (dN2/m) (v . T) / |v|] / L^2
 
-with s1 the sign of alpha' that the blade's friction opposes. Checked against a sympy
+with s1 the sign of alpha' that the blade's friction opposes. Carried at rest on the edge
+(alpha' = 0, omega != 0: |v| = |omega| R), dN1 and dN2 are those at alpha' = 0, and the
+blade's holding force along T / L (up the edge) must also give the edge's share of E and of
+the casing friction's change: d hold/m = -(omega' R^2 + f2 (dN2/m) sign(omega) R) / L.
+
+Checked against a sympy
 derivation with phi(t) any function, Newton's law in the absolute frame with the blade
 turning at phi(t), and for the edge the two-contact Cartesian model turning at phi(t)
 (test/physics/test_ramp.py).
@@ -186,3 +191,20 @@ def edge_euler_terms(alpha_dot: float, r: float, p: float, big_r: float, omega: 
     d_alpha = (omega_dot * big_r * big_r - friction * s1 * length * dn1
                - casing_friction * dn2 * v_t / speed) / length2
     return d_alpha, dn1, dn2
+
+
+def carried_euler_terms(r: float, p: float, big_r: float, omega: float, omega_dot: float,
+                        casing_friction: float) -> Tuple[float, float, float]:
+    """
+    Return (dN1/m, dN2/m, d hold/m) of the Euler term for a particle carried on the edge.
+
+    At rest on the edge (alpha' = 0) of the blade (r, p, big_r in m, m/rad, m) turning at
+    omega != 0 (rad/s) with omega' (rad/s^2): the changes of both reactions and of the
+    blade's friction needed to hold it, along T / L up the edge (m/s^2; module docstring).
+
+    """
+    _, dn1, dn2 = edge_euler_terms(0.0, r, p, big_r, omega, omega_dot, 0.0, casing_friction,
+                                   1.0)
+    length = (big_r * big_r + p * p) ** 0.5
+    sign = math.copysign(1.0, omega)
+    return dn1, dn2, -(omega_dot * big_r * big_r + casing_friction * dn2 * sign * big_r) / length

@@ -13,22 +13,25 @@ The blade speed ramp (core/ramp.py): its kinematics, and the Euler term of the e
 - On the blade's outer edge (stage 2): the edge equations (test_casing_equations' sympy
   derivation) plus core/ramp.py's edge terms against Newton's law in the absolute frame with
   both contacts, the blade's level set turning at phi(t) (as in
-  test_casing_cartesian_reference), at random states.
+  test_casing_cartesian_reference), at random states; carried at rest on the edge, the
+  reactions and the holding force (core casing.holding_forces plus the terms) against
+  Newton's law for a particle turning with the blade.
 
 """
 
 import functools
 import math
 
+from helicoid_sim.core import casing
 from helicoid_sim.core.params import ParameterError
-from helicoid_sim.core.ramp import (edge_euler_terms, euler_acceleration,
+from helicoid_sim.core.ramp import (carried_euler_terms, edge_euler_terms, euler_acceleration,
                                     euler_normal_force_per_mass, Ramp)
 import numpy as np
 import pytest
 from reference_models import CartesianModel, sympy_sliding, sympy_sliding_ramped
 from scipy.integrate import quad, solve_ivp
 import sympy as sp
-from test_casing_equations import derived as edge_equations
+from test_casing_equations import derived as edge_equations, Edge
 from test_equations import assert_close, constants, corrected_eq14, random_states
 
 POSITION_TOL = 1e-8  # m
@@ -280,3 +283,33 @@ def test_the_edge_terms_equal_newton_with_both_contacts_turning_at_phi_of_t(kind
     assert worst < 1e-10
     if kind == 'closed':  # the casing's reaction does not feel the Euler force there
         assert edge_euler_terms(3.0, 0.0, p, big_r, 10.0, 50.0, 0.3, 0.3, 1.0)[2] == 0.0
+
+
+@pytest.mark.parametrize('kind', ['closed', 'open'])
+def test_carried_on_the_edge_the_holding_force_and_reactions_follow_the_blade(kind):
+    # At rest on the edge the particle turns with the blade: its acceleration is known, and
+    # Newton's law gives N1, N2 and the blade's holding force F along T / L (a 3x3 solve).
+    rng = np.random.default_rng(8)
+    big_r, p, g = 0.1, 0.1 * math.tan(math.radians(15.0)), 9.81
+    r = 0.03 if kind == 'open' else 0.0
+    u_c = math.sqrt(big_r ** 2 - r ** 2)
+    worst = 0.0
+    for _ in range(60):
+        omega = rng.choice([-1.0, 1.0]) * rng.uniform(1.0, 30.0)
+        omega_dot, f2 = rng.uniform(-300.0, 300.0), rng.uniform(0.0, 0.8)
+        alpha = rng.uniform(-3.0, 3.0)
+        c, s = math.cos(alpha), math.sin(alpha)
+        point = np.array([r * c - u_c * s, r * s + u_c * c, p * alpha])
+        tangent = np.array([-r * s - u_c * c, r * c - u_c * s, p])
+        normal = np.array([p * c, p * s, u_c]) / math.hypot(p, u_c)
+        spin = np.array([-point[1], point[0], 0.0])                 # e_z x S
+        e_r = np.array([point[0], point[1], 0.0]) / big_r
+        v_hat = -math.copysign(1.0, omega) * spin / big_r             # v = -omega e_z x S
+        accel = -omega_dot * spin - omega ** 2 * np.array([point[0], point[1], 0.0])
+        matrix = np.column_stack([normal, -(e_r + f2 * v_hat), tangent / np.linalg.norm(tangent)])
+        n1, n2, hold = np.linalg.solve(matrix, accel + np.array([0.0, 0.0, g]))
+        n1_0, n2_0, hold_0 = casing.holding_forces(Edge(r, p, big_r), omega, f2, g)
+        dn1, dn2, dhold = carried_euler_terms(r, p, big_r, omega, omega_dot, f2)
+        worst = max(worst, *(abs(a + b - ref) / (1.0 + abs(ref)) for a, b, ref in (
+            (n1_0, dn1, n1), (n2_0, dn2, n2), (hold_0, dhold, hold))))
+    assert worst < 1e-10
