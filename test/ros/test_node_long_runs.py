@@ -20,13 +20,6 @@ ARGS = ['--params-file', 'config/closed.yaml', '-p', 'helix_angle_deg:=5.0', '-p
 
 
 @pytest.fixture(scope='module')
-def tester():
-    t = harness.Tester()
-    yield t
-    t.close()
-
-
-@pytest.fixture(scope='module')
 def node(tester, tmp_path_factory):
     env = harness.sourced_environment(harness.install_base())
     process = harness.NodeProcess(harness.find_executable(env), env, ARGS,
