@@ -138,11 +138,12 @@ def test_speeds_in_rpm_on_the_command_line(capsys):
     assert json.loads(capsys.readouterr().out)['omega_range'] == plain['omega_range']
 
 
-def test_the_worked_example_in_docs_is_what_the_command_prints(capsys):
+@pytest.mark.parametrize('page', ['docs/design.md', 'README.md'])
+def test_the_worked_example_in_docs_is_what_the_command_prints(capsys, page):
     from helicoid_sim.cli import main
-    page = (REPO / 'docs' / 'design.md').read_text()
+    text = (REPO / page).read_text()
     command = '--params-file config/closed.yaml --throughput 5'
-    assert f'$ helicoid-sim design {command} --plot docs/design.png\n' in page
     assert main(['design', '--params-file', str(REPO / 'config' / 'closed.yaml'),
                  '--throughput', '5']) == 0
-    assert capsys.readouterr().out in page
+    assert f'$ helicoid-sim design {command} --plot docs/design.png\n' + \
+        capsys.readouterr().out in text
