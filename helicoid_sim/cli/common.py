@@ -64,12 +64,31 @@ def speed_in_rad_s(value: float, in_rpm: bool) -> float:
     return rad_per_s(value) if in_rpm else value
 
 
-def resolve_params(files, overrides, check_start: bool = True):
+def omega_from_rpm(speed_rpm: float, where: str) -> float:
+    """
+    Return a blade speed typed in rpm as omega, rad/s, within the omega parameter's range.
+
+    UsageError, in one line starting with ``where`` (the option or axis) and the speed, for
+    a speed that is not finite or is out of that range once converted.
+
+    """
+    from ..core import ParameterError
+    from ..core.params import checked, SPECS
+    from ..core.power import rad_per_s
+    try:
+        return checked(SPECS['omega'], rad_per_s(speed_rpm))
+    except ParameterError as error:
+        raise UsageError(f'{where} {speed_rpm:g}: {error}') from None
+
+
+def resolve_params(files, overrides, check_start: bool = True, omega_rpm=None):
     """
     Return validated Params (defaults, files, -p in order) and the node-only names seen.
 
     A value the model refuses raises UsageError with the core's one-line reason;
     ``check_start`` False, for commands that do not use the start state, leaves it unchecked.
+    ``omega_rpm`` (an ``--omega-rpm``, rpm), when given, sets omega after the files; with a
+    ``-p omega:=...`` too it is refused (UsageError), as two speeds for one run.
 
     """
     from ..core import ParameterError, Params
@@ -80,7 +99,12 @@ def resolve_params(files, overrides, check_start: bool = True):
             values.update(load_params_file(path))
         for text in overrides:
             name, value = parse_override(text)
+            if name == 'omega' and omega_rpm is not None:
+                raise UsageError(f'--omega-rpm {omega_rpm:g} and -p {text} both set the '
+                                 'blade speed; give one of them')
             values[name] = value
+        if omega_rpm is not None:
+            values['omega'] = omega_from_rpm(omega_rpm, '--omega-rpm')
         core, node_only = split_node_only(values)  # node-only names configure sim_node only
         return Params.from_flat(core, check_start), sorted(node_only)
     except ParameterError as error:

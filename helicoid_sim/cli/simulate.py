@@ -2,6 +2,7 @@
 ``helicoid-sim simulate``: one run of the physics core, written as CSV (and a JSON summary).
 
     helicoid-sim simulate --params-file config/closed.yaml --duration 1 --output traj.csv
+    helicoid-sim simulate --omega-rpm 191 --duration 1 --output fast.csv   # 20.0 rad/s
 
 Rows are every --dt of simulated time, interpolated on the integrator's dense output; a
 terminal event ends them early with the state at the event as the last row (exit 0). After
@@ -41,6 +42,10 @@ def add_parser(commands, formatter):
                '--duration; the CSV then ends with the state at the event, and the exit '
                'code is 0.')
     add_params_arguments(simulate)
+    simulate.add_argument('--omega-rpm', metavar='N', type=float, default=None,
+                          help='blade speed in revolutions per minute, set after the params '
+                               'files (the omega parameter itself is in rad/s); not with '
+                               '-p omega:=...')
     simulate.add_argument('--duration', metavar='T', type=float, required=True,
                           help='simulated time to run, s')
     simulate.add_argument('--dt', metavar='DT', type=float, default=DEFAULT_DT,
@@ -68,7 +73,8 @@ def run(args) -> int:
     """Run the simulation, write its outputs all-or-nothing; return the exit code."""
     from ..core import ParameterError
     from ..core.results import ERROR
-    params, ignored = resolve_params(args.params_file, args.overrides)
+    params, ignored = resolve_params(args.params_file, args.overrides,
+                                     omega_rpm=args.omega_rpm)
     t_eval = _output_times(args.duration, args.dt, args.max_rows)
     outputs = bag = None
     # On SIGTERM, unwind through the finally below, which removes the temporary files.
@@ -246,6 +252,7 @@ def _write_summary(stream, params, ignored, args, trajectory, rows):
         'ignored_node_parameters': ignored,
         'params_files': list(args.params_file),
         'overrides': list(args.overrides),
+        'omega_rpm_option': args.omega_rpm,
         'duration': args.duration,
         'dt': args.dt,
         'rows': len(rows['t']),

@@ -6,8 +6,10 @@ r"""
 
 Each ``-s NAME=START:STOP:COUNT`` (numpy linspace: COUNT values from START to STOP, both
 included) or ``-s NAME=A,B,C`` (a list, values typed as for -p) is an axis; the members are
-every combination (the first axis varies slowest). Base parameters come from --params-file and
--p as for ``simulate``. One CSV row per member: the swept values, then
+every combination (the first axis varies slowest). NAME is a parameter, or ``omega_rpm``: the
+blade speed in rpm (``-s omega_rpm=0:300:61``), the members' omega in rad/s. Base parameters
+come from --params-file and -p as for ``simulate``. One CSV row per member: the swept values
+(an ``omega_rpm`` axis as typed, in place of the result column below), then
 
 - ``lift_height``: z - z0 at --duration (m), or where a terminal event held the particle
   (both stages, on the blade and at the casing, all in the batch engine);
@@ -31,8 +33,8 @@ more than ``--max-members`` is refused before it is built.
 import math
 import sys
 
-from .common import (add_params_arguments, Outputs, plural, PROG, resolve_params, RunError,
-                     sigterm_unwinds, Terminated, UsageError)
+from .common import (add_params_arguments, omega_from_rpm, Outputs, plural, PROG,
+                     resolve_params, RunError, sigterm_unwinds, Terminated, UsageError)
 
 # The columns _run_chunk returns, in the CSV's order after the swept values, with their
 # units ('' a pure number, None text): the header, --value's choices (the numbers) and the
@@ -57,6 +59,9 @@ MEMORY_PER_MEMBER = 800
 RESULT_ROW_BYTES = 100
 VALUE_BYTES = 20
 CHUNK_MAX = 5000  # members per chunk by default at most
+# Axes typed in rpm, each for a parameter in rad/s: the CSV column keeps the axis's name and
+# the values as typed, in place of the result column of that name.
+RPM_AXES = {'omega_rpm': 'omega'}
 
 
 def add_parser(commands, formatter):
@@ -78,7 +83,8 @@ def add_parser(commands, formatter):
                        default=[], dest='axes', required=True,
                        help='one axis: COUNT values from START to STOP (numpy linspace), or '
                             'NAME=A,B,C (a list); may be repeated, the grid is every '
-                            'combination')
+                            'combination; NAME a parameter, or omega_rpm for the blade '
+                            'speed in rpm')
     sweep.add_argument('--duration', metavar='T', type=float, required=True,
                        help='simulated time to run each member, s')
     sweep.add_argument('--output', metavar='sweep.csv', required=True,
@@ -111,19 +117,38 @@ def parse_axis(text: str, max_members=MAX_MEMBERS):
     """
     Return (name, values) of one ``NAME=START:STOP:COUNT`` or ``NAME=A,B,C`` axis.
 
-    A COUNT above max_members is refused before the values are made (UsageError).
+    The values are as typed, in rpm for an axis of RPM_AXES (``parameter_values`` converts
+    them), and within the range of the parameter they set. A COUNT above max_members is
+    refused before the values are made (UsageError).
 
     """
-    import numpy as np
     from ..core import ParameterError
-    from ..core.params import checked, SPECS
-    from ..ros.params_file import parse_override
+    from ..core.params import checked, coerce, SPECS
     name, sep, spec = text.partition('=')
     name = name.strip()
     if not sep or not name or not spec:
         raise UsageError(f'-s {text}: expected NAME=START:STOP:COUNT or NAME=A,B,C')
-    if name not in SPECS:
+    parameter = RPM_AXES.get(name, name)
+    if parameter not in SPECS:
         raise UsageError(f'-s {text}: unknown parameter {name!r}; see {PROG} params')
+    values = _typed_values(text, parameter, spec, max_members)
+    try:
+        if name in RPM_AXES:  # the range is the parameter's, in rad/s
+            values = [coerce(parameter, value) for value in values]
+            for value in values:
+                omega_from_rpm(value, f'-s {text}: {name}')
+            return name, values
+        return name, [checked(SPECS[name], value) for value in values]
+    except ParameterError as error:
+        raise UsageError(f'-s {text}: {error}') from None
+
+
+def _typed_values(text: str, name: str, spec: str, max_members):
+    """Return the values of parameter name that spec lists (axis text), typed, unchecked."""
+    import numpy as np
+    from ..core import ParameterError
+    from ..core.params import SPECS
+    from ..ros.params_file import parse_override
     parts = spec.split(':')
     if len(parts) == 3:
         try:
@@ -136,20 +161,23 @@ def parse_axis(text: str, max_members=MAX_MEMBERS):
         if count < 1 or not (math.isfinite(start) and math.isfinite(stop)):
             raise UsageError(f'-s {text}: COUNT must be at least 1, START and STOP finite')
         _check_size(f'-s {text}', count, 1, max_members)
-        values = np.linspace(start, stop, count).tolist()
-    elif len(parts) == 1:
+        return np.linspace(start, stop, count).tolist()
+    if len(parts) == 1:
         values = []
         for item in spec.split(','):
             try:
                 values.append(parse_override(f'{name}:={item.strip()}')[1])
             except ParameterError as error:
                 raise UsageError(f'-s {text}: {error}') from None
-    else:
-        raise UsageError(f'-s {text}: expected NAME=START:STOP:COUNT or NAME=A,B,C')
-    try:
-        return name, [checked(SPECS[name], value) for value in values]
-    except ParameterError as error:
-        raise UsageError(f'-s {text}: {error}') from None
+        return values
+    raise UsageError(f'-s {text}: expected NAME=START:STOP:COUNT or NAME=A,B,C')
+
+
+def parameter_values(values) -> dict:
+    """Return grid values ({axis name: values}) by parameter name, rpm axes in rad/s."""
+    from ..core.power import rad_per_s
+    return {RPM_AXES.get(name, name): [rad_per_s(v) for v in column] if name in RPM_AXES
+            else column for name, column in values.items()}
 
 
 def grid(axes, max_members=MAX_MEMBERS):
@@ -162,8 +190,11 @@ def grid(axes, max_members=MAX_MEMBERS):
     """
     import itertools
     names = [name for name, _ in axes]
-    if len(set(names)) != len(names):
-        raise UsageError('-s names a parameter twice')
+    parameters = [RPM_AXES.get(name, name) for name in names]
+    if len(set(parameters)) != len(parameters):
+        twice = next(p for p in parameters if parameters.count(p) > 1)
+        setting = [name for name, p in zip(names, parameters) if p == twice]
+        raise UsageError(f'-s names the parameter {twice} twice ({", ".join(setting)})')
     _check_size('the grid', math.prod(len(values) for _, values in axes), len(axes),
                 max_members)
     combos = list(itertools.product(*[values for _, values in axes]))
@@ -202,7 +233,7 @@ def run(args) -> int:
         _require_pyarrow()
     values = grid(axes, args.max_members)
     try:
-        members = members_from_values(base, values)
+        members = members_from_values(base, parameter_values(values))
     except ParameterError as error:
         raise UsageError(str(error)) from None
     # Connected before any output exists: an unreachable cluster writes nothing.
@@ -261,8 +292,10 @@ def _run_chunks(outputs, figure, backend, members, values, args, base):
     from ..core.design import sweep_figures
     from .chunks import ChunkFailed, in_order
     from .progress import Progress
-    names = list(values)
-    header = names + list(RESULT_COLUMNS)
+    names, settings = list(values), parameter_values(values)
+    # An axis named as a result column (omega_rpm) is that column: it is not repeated.
+    header = names + [name for name in RESULT_COLUMNS if name not in names]
+    steady = [name for name in STEADY_COLUMNS if name not in names]
     total = len(members)
     bounds = _bounds(total, args.chunk, backend.slots())
     # Each chunk carries its own members only (views here, pickled alone for a cluster).
@@ -278,7 +311,7 @@ def _run_chunks(outputs, figure, backend, members, values, args, base):
             for (start, stop), chunk in zip(bounds, in_order(backend, calls)):
                 for name in names:
                     chunk[name] = values[name][start:stop]
-                chunk.update(sweep_figures(base, values, start, stop, STEADY_COLUMNS))
+                chunk.update(sweep_figures(base, settings, start, stop, steady))
                 _write_rows(stream, header, chunk)
                 for name in kept:
                     rows[name].extend(chunk[name])
