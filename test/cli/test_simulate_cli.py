@@ -168,6 +168,30 @@ def test_overrides_apply_after_the_file(cli, tmp_path):
     assert float(rows[-1][0]) <= 0.05
 
 
+def test_omega_rpm_is_the_run_at_that_speed_in_rad_s(cli, tmp_path):
+    # 191 rpm replaces the file's omega (10 rad/s): the rows are those of -p omega:= typed
+    # at the converted speed, byte for byte.
+    from helicoid_sim.core.power import rad_per_s
+    omega = rad_per_s(191.0)
+    assert omega == pytest.approx(191.0 * 2.0 * math.pi / 60.0, rel=1e-15)
+    common = ['--params-file', CONFIG / 'closed.yaml', '-p', 'friction:=0.25', '--duration',
+              0.3, '--dt', 0.01]
+    by_rpm = cli('simulate', *common, '--omega-rpm', 191, '--output', 'rpm.csv',
+                 '--summary', 'rpm.json')
+    by_rad = cli('simulate', *common, '-p', f'omega:={omega!r}', '--output', 'rad.csv',
+                 '--summary', 'rad.json')
+    assert by_rpm.returncode == 0 and by_rad.returncode == 0, by_rpm.stderr + by_rad.stderr
+    assert_quiet_stderr(by_rpm)
+    assert (tmp_path / 'rpm.csv').read_bytes() == (tmp_path / 'rad.csv').read_bytes()
+    header, rows, summary = check_trajectory(tmp_path / 'rpm.csv', tmp_path / 'rpm.json')
+    assert summary['parameters']['omega'] == omega
+    assert (summary['omega_rpm_option'], summary['overrides']) == (191.0, ['friction:=0.25'])
+    assert json.loads((tmp_path / 'rad.json').read_text())['omega_rpm_option'] is None
+    speeds = {float(row[header.index('omega_rpm')]) for row in rows}
+    assert len(speeds) == 1 and speeds.pop() == pytest.approx(191.0, rel=1e-15)
+    assert {row[header.index('phase')] for row in rows} >= {'sliding', 'on_edge'}
+
+
 def test_later_params_files_win(cli, tmp_path):
     (tmp_path / 'faster.yaml').write_text('/**:\n  ros__parameters:\n    omega: 12.5\n')
     result = cli('simulate', '--params-file', CONFIG / 'open.yaml', '--params-file',
@@ -264,6 +288,12 @@ BAD_INPUTS = [
      ['--summary', 'nowhere/summary.json']),
     ('output and summary the same', [], {'--summary': 'traj.csv'}, ['--summary', '--output']),
     ('unknown option', ['--bogus'], {}, ['--bogus']),
+    ('--omega-rpm and -p omega', ['--omega-rpm', '100', '-p', 'omega:=3'], {},
+     ['--omega-rpm 100 and -p omega:=3 both set the blade speed']),
+    ('--omega-rpm out of range', ['--omega-rpm', '-10000'], {},
+     ['--omega-rpm -10000: omega = -1047.19', 'outside [-1000.0, 1000.0] rad/s']),
+    ('--omega-rpm not finite', ['--omega-rpm', 'inf'], {}, ['--omega-rpm inf', 'finite']),
+    ('--omega-rpm not a number', ['--omega-rpm', 'fast'], {}, ['--omega-rpm', 'fast']),
 ]
 
 

@@ -17,9 +17,11 @@ import time
 
 from helicoid_sim.cli import main
 from helicoid_sim.cli.chunks import in_order, Local
-from helicoid_sim.cli.sweep import grid, parse_axis, RESULT_COLUMNS, STEADY_COLUMNS
+from helicoid_sim.cli.sweep import (grid, parameter_values, parse_axis, RESULT_COLUMNS,
+                                    STEADY_COLUMNS)
 from helicoid_sim.core import Params, Simulator
 from helicoid_sim.core.design import figures
+from helicoid_sim.core.power import rad_per_s
 import numpy as np
 import pytest
 
@@ -71,6 +73,49 @@ def test_rows_equal_single_simulator_runs(tmp_path, capsys):
     assert '8 members to' in capsys.readouterr().out
 
 
+def test_an_rpm_axis_is_typed_in_rpm_and_runs_the_members_in_rad_s():
+    assert parse_axis('omega_rpm=100,200') == ('omega_rpm', [100.0, 200.0])
+    assert parse_axis('omega_rpm=0:300:4') == ('omega_rpm', [0.0, 100.0, 200.0, 300.0])
+    values = grid([('omega_rpm', [100.0, 200.0]), ('friction', [0.1, 0.2])])
+    assert parameter_values(values) == {'omega': [rad_per_s(100.0)] * 2 + [rad_per_s(200.0)] * 2,
+                                        'friction': [0.1, 0.2] * 2}
+    assert rad_per_s(300.0) == pytest.approx(10.0 * math.pi, rel=1e-15)
+
+
+def test_rpm_axis_rows_equal_the_rad_s_axis_rows(tmp_path):
+    # The same members typed in rpm and in rad/s: every result column equal, and the rpm
+    # axis is the CSV's one omega_rpm column, as typed.
+    speeds = [0.0, 100.0, 200.0, 300.0]
+    in_rad_s = ','.join(repr(rad_per_s(speed)) for speed in speeds)
+    common = ['-s', 'helix_angle_deg=10,25', '--duration', '0.4', '-q']
+    assert main(['sweep', '-s', 'omega_rpm=0:300:4', *common, '--output',
+                 str(tmp_path / 'rpm.csv')]) == 0
+    assert main(['sweep', '-s', f'omega={in_rad_s}', *common, '--output',
+                 str(tmp_path / 'rad.csv')]) == 0
+    by_rpm, by_rad = read_rows(tmp_path / 'rpm.csv'), read_rows(tmp_path / 'rad.csv')
+    header = (tmp_path / 'rpm.csv').read_text().splitlines()[0].split(',')
+    assert header == ['omega_rpm', 'helix_angle_deg'] + [
+        name for name in RESULT_COLUMNS if name != 'omega_rpm']
+    assert len(by_rpm) == len(by_rad) == 8
+    for rpm_row, rad_row, speed in zip(by_rpm, by_rad, np.repeat(speeds, 2).tolist()):
+        assert rpm_row['omega_rpm'] == repr(speed)
+        assert float(rad_row['omega_rpm']) == pytest.approx(speed, rel=1e-15)
+        assert float(rad_row['omega']) == rad_per_s(speed)
+        for name in header[1:]:
+            if name != 'omega_rpm':
+                assert rpm_row[name] == rad_row[name], name
+    assert {row['end_phase'] for row in by_rpm} >= {'on_edge', 'sliding'}
+
+
+def test_the_heatmap_of_an_rpm_axis_is_labelled_in_rpm(tmp_path):
+    fig = tmp_path / 'map.svg'
+    assert main(['sweep', '-s', 'omega_rpm=0:200:3', '-s', 'friction=0.1,0.3', '--duration',
+                 '0.1', '--output', str(tmp_path / 's.csv'), '--heatmap', str(fig),
+                 '-q']) == 0
+    text = fig.read_text()  # matplotlib writes each text drawn as paths in a comment
+    assert '<!-- omega_rpm (rpm) -->' in text and '<!-- friction -->' in text
+
+
 def test_heatmap_is_written_for_a_two_axis_grid(tmp_path):
     fig = tmp_path / 'map.png'
     assert main(['sweep', '-s', 'omega=0:20:5', '-s', 'helix_angle_deg=5:25:3', '--duration',
@@ -83,6 +128,12 @@ def test_heatmap_is_written_for_a_two_axis_grid(tmp_path):
     (['-s', 'omega=0:30'], 'expected NAME=START:STOP:COUNT'),
     (['-s', 'omegaa=1,2'], "unknown parameter 'omegaa'"),
     (['-s', 'omega=0:3000:3'], '-s omega=0:3000:3: omega = 1500.0 is outside'),
+    (['-s', 'omega_rpm=0:20000:3'],
+     '-s omega_rpm=0:20000:3: omega_rpm 10000: omega = 1047.19'),
+    (['-s', 'omega_rpm=100,nan'], '-s omega_rpm=100,nan: omega_rpm nan: omega must be finite'),
+    (['-s', 'omega_rpm=100,fast'], 'omega must be a number'),
+    (['-s', 'omega_rpm=1,2', '-s', 'omega=1,2'],
+     '-s names the parameter omega twice (omega_rpm, omega)'),
     (['-s', 'inner_radius=0.01,0.5'], 'inner_radius'),
     (['-s', 'omega=1,2', '--heatmap', 'x.png'], '--heatmap needs exactly two'),
     (['-s', 'omega=1:2:0'], 'COUNT must be at least 1'),
