@@ -61,7 +61,7 @@ def pool_rows(argv, workers):
     base, _ = resolve_params(args.params_file, args.overrides)
     values = sweep.grid([sweep.parse_axis(text) for text in args.axes])
     start = time.perf_counter()
-    members = members_from_values(base, values)
+    members = members_from_values(base, sweep.parameter_values(values))
     bounds = sweep._bounds(len(members), None, workers)
     with multiprocessing.get_context('fork').Pool(workers) as pool:
         calls = [pool.apply_async(sweep._run_chunk, (members, a, b, args.duration))

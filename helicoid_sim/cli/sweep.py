@@ -232,8 +232,9 @@ def run(args) -> int:
     if args.parquet:
         _require_pyarrow()
     values = grid(axes, args.max_members)
+    settings = parameter_values(values)
     try:
-        members = members_from_values(base, parameter_values(values))
+        members = members_from_values(base, settings)
     except ParameterError as error:
         raise UsageError(str(error)) from None
     # Connected before any output exists: an unreachable cluster writes nothing.
@@ -246,7 +247,8 @@ def run(args) -> int:
             outputs = Outputs(targets)
             # The figure apart: an interrupted sweep keeps its rows, but draws no figure.
             figure = Outputs([('--heatmap', args.heatmap)]) if args.heatmap else None
-            phases = _run_chunks(outputs, figure, backend, members, values, args, base)
+            phases = _run_chunks(outputs, figure, backend, members, (values, settings), args,
+                                 base)
         finally:
             backend.close()
             for out in (outputs, figure):
@@ -280,19 +282,22 @@ def _bounds(total, chunk, slots):
     return [(start, min(start + size, total)) for start in range(0, total, size)]
 
 
-def _run_chunks(outputs, figure, backend, members, values, args, base):
+def _run_chunks(outputs, figure, backend, members, grid_values, args, base):
     """
     Run and write chunk by chunk; return the count of each end phase (a Counter).
 
-    On an interrupt, commit the finished rows and re-raise. Only the columns that Parquet
-    or the heat map need are kept in memory besides the CSV.
+    grid_values: the grid by axis name, as the CSV writes it, and by parameter name
+    (``parameter_values``), as the members run. On an interrupt, commit the finished rows
+    and re-raise. Only the columns that Parquet or the heat map need are kept in memory
+    besides the CSV.
 
     """
     from collections import Counter
     from ..core.design import sweep_figures
     from .chunks import ChunkFailed, in_order
     from .progress import Progress
-    names, settings = list(values), parameter_values(values)
+    values, settings = grid_values
+    names = list(values)
     # An axis named as a result column (omega_rpm) is that column: it is not repeated.
     header = names + [name for name in RESULT_COLUMNS if name not in names]
     steady = [name for name in STEADY_COLUMNS if name not in names]
