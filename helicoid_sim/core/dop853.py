@@ -22,6 +22,7 @@ from .rhs import rhs
 N_STAGES = _c.N_STAGES                 # 12; stage 12 is f(y_new)
 N_ALL = _c.N_STAGES_EXTENDED           # 16, with the interpolant's 3 extra stages
 A = np.array(_c.A, dtype=float)
+C = np.array(_c.C, dtype=float)  # the stages' times, as fractions of the step
 B = np.array(_c.B, dtype=float)
 E3 = np.array(_c.E3, dtype=float)
 E5 = np.array(_c.E5, dtype=float)
@@ -79,8 +80,8 @@ def initial_step(prm, st):
     d0, d1 = _rms(y, scale), _rms(f, scale)
     h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
     h0 = min(h0, interval)
-    f1 = rhs(prm, st, (y[0] + h0 * f[0], y[1] + h0 * f[1], y[2] + h0 * f[2],
-                       y[3] + h0 * f[3]))
+    f1 = rhs(prm, st, st[S_TAU] + h0, (y[0] + h0 * f[0], y[1] + h0 * f[1],
+                                       y[2] + h0 * f[2], y[3] + h0 * f[3]))
     d2 = _rms((f1[0] - f[0], f1[1] - f[1], f1[2] - f[2], f1[3] - f[3]), scale) / h0
     if d1 <= 1e-15 and d2 <= 1e-15:
         h1 = max(1e-6, h0 * 1e-3)
@@ -92,12 +93,12 @@ def initial_step(prm, st):
 @jitable
 def _attempt(prm, st, h, K):
     """Try a step h (s): fill K[:13]; return (the error norm, y_new)."""
-    y = _row(st, S_Y)
+    y, tau = _row(st, S_Y), st[S_TAU]
     _put(K, 0, _row(st, S_F))
     for s in range(1, N_STAGES):
-        _put(K, s, rhs(prm, st, _combine(y, h, A[s], s, K)))
+        _put(K, s, rhs(prm, st, tau + C[s] * h, _combine(y, h, A[s], s, K)))
     y_new = _combine(y, h, B, N_STAGES, K)
-    _put(K, N_STAGES, rhs(prm, st, y_new))
+    _put(K, N_STAGES, rhs(prm, st, tau + h, y_new))
     err5 = _combine((0.0, 0.0, 0.0, 0.0), 1.0, E5, N_STAGES + 1, K)
     err3 = _combine((0.0, 0.0, 0.0, 0.0), 1.0, E3, N_STAGES + 1, K)
     e5 = 0.0
@@ -154,7 +155,7 @@ def _keep(prm, st, K, tau, t_new, y_new):
     h = t_new - tau
     y_old = _row(st, S_Y)
     for s in range(N_STAGES + 1, N_ALL):  # the extra stages, at 3 evaluations
-        _put(K, s, rhs(prm, st, _combine(y_old, h, A[s], s, K)))
+        _put(K, s, rhs(prm, st, tau + C[s] * h, _combine(y_old, h, A[s], s, K)))
     c = S_COEFFS + 12  # the rows 3..6: h D K, summed over the stages in order
     for j in range(16):
         st[c + j] = 0.0

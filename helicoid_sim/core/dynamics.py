@@ -64,9 +64,22 @@ def sliding_rhs(t: float, y: Sequence[float], blade: Blade, omega: float, fricti
     acceleration, so friction opposes that (the limit of eq. 14 as V -> 0 along the path).
 
     """
-    u, _, ud, ad = y
     u_dd, a_dd = free_acceleration(y, blade, omega, gravity)
-    k = friction * normal_force_per_mass(y, blade, omega, gravity)
+    return with_friction(y, blade, u_dd, a_dd,
+                         normal_force_per_mass(y, blade, omega, gravity), friction)
+
+
+def with_friction(y: Sequence[float], blade: Blade, u_dd: float, a_dd: float, n: float,
+                  friction: float) -> tuple:
+    """
+    Return y' while sliding: the frictionless (u'', alpha'') less friction f N/m = f n.
+
+    Friction acts against the relative velocity; from rest (V = 0) against the frictionless
+    acceleration (see sliding_rhs). The ramp's Euler terms enter through u_dd, a_dd and n.
+
+    """
+    u, _, ud, ad = y
+    k = friction * n
     speed = relative_speed(blade, y)
     if speed > 0.0:
         du, da = ud / speed, ad / speed

@@ -17,11 +17,11 @@ import numpy as np
 from . import dop853
 from .events import first_crossing, INTERIOR, keep_values, TABLE, values
 from .jit import entry, jitable, parallel_entry
-from .layout import END, FLIGHT, LANDING, NONE, NOT_FINISHED, Q_T, S_A_END, S_A_PREV, S_EVENTS, \
-    S_G, S_H_FLIGHT, S_HELD, S_PEND, S_PEND_TAU, S_PHASE, S_T0, S_TAU, S_TAU_BOUND, S_TAU_NEW, \
-    S_TAU_OLD, S_TERM, SNAP_WIDTH
+from .layout import CARRIED, FLIGHT, LANDING, NONE, NOT_FINISHED, Q_T, S_A_END, S_A_PREV, \
+    S_EVENTS, S_G, S_H_FLIGHT, S_HELD, S_PEND, S_PEND_TAU, S_PHASE, S_T0, S_TAU, S_TAU_BOUND, \
+    S_TAU_NEW, S_TAU_OLD, S_TERM, SNAP_WIDTH, STUCK
 from .motion import snapshot, state_at
-from .phases import _pend, carry_on, fail, handle, start
+from .phases import _pend, bound_code, carry_on, fail, handle, start
 
 REACHED, FULL, FINISHED = range(3)  # how advance returns
 # An event handled writes at most this many events: the buffer must have room for them.
@@ -41,16 +41,18 @@ def _step(prm, st, ev, K, T):
 
     A DOP853 step on the blade, on its edge or on the wall (its events looked for at the
     interior points and the end), or a flight's sub-step (looked at its end, over the sheet
-    below at its start: a_near).
+    below at its start: a_near), or one at rest while the blade ramps (the same sub-step).
 
     """
-    flight = st[S_PHASE] == FLIGHT
-    if flight:
+    phase = st[S_PHASE]
+    flight = phase == FLIGHT
+    if flight or phase == STUCK or phase == CARRIED:  # at rest: only while the blade ramps
         t_old, a_near = st[S_TAU], st[S_A_END]
         t_new = min(t_old + st[S_H_FLIGHT], st[S_TAU_BOUND])
         T[0], T[1] = t_old, t_new
         looks = T[:2]
-        st[S_A_PREV] = a_near
+        if flight:
+            st[S_A_PREV] = a_near
     else:
         floor = dop853.step(prm, st, K)
         if floor > 0.0:
@@ -74,7 +76,7 @@ def _step(prm, st, ev, K, T):
     if flight:
         st[S_A_END] = values(prm, st, t_new, a_near)[1]
     if t_new >= st[S_TAU_BOUND]:
-        _pend(st, END, t_new, state_at(prm, st, t_new))
+        _pend(st, bound_code(st), t_new, state_at(prm, st, t_new))
 
 
 @jitable

@@ -5,7 +5,8 @@ Each phase has its events (``TABLE``, in the order ties are broken): a function 
 whose zero it is, a direction (+1 rising, -1 falling), strict or not (a start exactly at zero
 left out). An event absent in a member (no top, casing, hole) is -inf (rising) or +inf
 (falling): it never crosses. A root is located by Brent's method (scipy's brentq, with its
-tolerances).
+tolerances). At rest (stuck, carried) the one event is the slip, f_s N - F falling through
+zero, looked at only while the blade's speed ramps (otherwise the holding force is constant).
 
 """
 
@@ -16,11 +17,12 @@ import numpy as np
 from . import casing, dynamics, geometry
 from .dop853 import evaluate
 from .jit import jitable
-from .layout import CASING, DISCHARGE, FLIGHT, INNER, LANDING, LEAVE, LIFT_OFF, LIFTING, \
-    N_EVENTS, NONE, P_F1, P_F2, P_G, P_P, P_RHO_MAX, P_RIN, P_TOP, P_U_INNER, P_U_MAX, PAINLEVE, \
-    S_G, S_OMEGA, S_PHASE, S_S1, S_TURNS, SLIDING, STOP, UNDER
-from .motion import edge_angle, flight_position, phi_at
-from .rhs import blade_of
+from .layout import CARRIED, CASING, DISCHARGE, FLIGHT, INNER, LANDING, LEAVE, LIFT_OFF, \
+    LIFTING, N_EVENTS, NONE, P_F2, P_P, P_RHO_MAX, P_RIN, P_TOP, P_U_INNER, P_U_MAX, PAINLEVE, \
+    S_G, S_PHASE, S_S1, S_TURNS, S_Y, SLIDING, SLIP, STOP, STUCK, UNDER
+from .motion import edge_angle, flight_position
+from .rhs import blade_of, carried_margin, edge_forces, omega_at, phi_at, sliding_forces, \
+    stuck_margin
 
 # A particle whose relative speed falls to this (m/s) has stopped: friction brings V to zero
 # in finite time, and what is cut off is below 1e-14 m of travel. Not a regularisation: the
@@ -38,15 +40,17 @@ MAX_ITERATIONS = 100
 # The events of each phase (rows: layout's phase codes; NONE pads).
 TABLE = np.array((
     (DISCHARGE, LIFT_OFF, STOP, INNER, CASING),   # sliding
-    (NONE, NONE, NONE, NONE, NONE),               # stuck
+    (SLIP, NONE, NONE, NONE, NONE),               # stuck (looked at while ramping)
     (LANDING, DISCHARGE, UNDER, INNER, CASING),   # flight
     (DISCHARGE, STOP, LIFT_OFF, LEAVE, PAINLEVE),  # lifting
-    (NONE, NONE, NONE, NONE, NONE),               # carried
+    (SLIP, NONE, NONE, NONE, NONE),               # carried (looked at while ramping)
     (LANDING, DISCHARGE, UNDER, NONE, NONE),      # on_casing
 ))
 # Per event code (layout): rising (+1) or falling; strict.
-RISING = np.array((False, False, False, True, False, False, True, False, False, True))
-STRICT = np.array((False, True, False, False, False, True, False, False, False, False))
+RISING = np.array((False, False, False, True, False, False, True, False, False, True, False,
+                   False))
+STRICT = np.array((False, True, False, False, False, True, False, False, False, False, False,
+                   False))
 
 
 @jitable
@@ -79,7 +83,12 @@ def values(prm, st, tau, a_near):
 
     """
     phase = st[S_PHASE]
-    blade, omega = blade_of(prm), st[S_OMEGA]
+    blade = blade_of(prm)
+    if phase == STUCK:  # f_s N - F, at rest
+        return (stuck_margin(prm, st, tau, (st[S_Y], st[S_Y + 1])), np.inf, np.inf, np.inf,
+                np.inf), a_near
+    if phase == CARRIED:
+        return (carried_margin(prm, st, tau), np.inf, np.inf, np.inf, np.inf), a_near
     if phase == FLIGHT:
         x, y, z = flight_position(prm, st, tau)
         u, a = geometry.blade_coordinates(blade, phi_at(st, tau), x, y, a_near)
@@ -89,14 +98,13 @@ def values(prm, st, tau, a_near):
     y = evaluate(st, tau)
     if phase == SLIDING:
         return (_top(prm, prm[P_P] * y[1]),
-                dynamics.normal_force_per_mass(y, blade, omega, prm[P_G]),
+                sliding_forces(prm, st, tau, y)[2],
                 dynamics.relative_speed(blade, y) - STOP_SPEED,
                 y[0] - (prm[P_U_INNER] - EDGE_TOL), y[0] - prm[P_U_MAX]), a_near
     if phase == LIFTING:
-        _, n1, n2 = casing.contact_forces(y[3], blade, omega, prm[P_F1], prm[P_F2], prm[P_G],
-                                          st[S_S1])
+        _, n1, n2 = edge_forces(prm, st, tau, y[3], st[S_S1])
         return (_top(prm, prm[P_P] * y[1]), st[S_S1] * y[3], n1, n2,
-                casing.painleve_margin(y[3], blade, omega, prm[P_F2])), a_near
+                casing.painleve_margin(y[3], blade, omega_at(st, tau), prm[P_F2])), a_near
     gap = y[1] - prm[P_P] * edge_angle(prm, st, tau, y[0], st[S_TURNS])  # on the wall
     return (gap, _top(prm, y[1]), _under(prm, gap), np.inf, np.inf), a_near
 

@@ -1,7 +1,7 @@
 """
 The compiler's settings, and the core's equations made callable from compiled code.
 
-The engine (numba) calls the functions of dynamics.py, casing.py and geometry.py themselves,
+The engine (numba) calls the functions of dynamics.py, casing.py, geometry.py and ramp.py,
 on a ``BladeRow`` (r, p, outer_radius). numba's cache (in __pycache__) is keyed on the file of
 each entry point, not of what it calls: after editing the core, remove the ``*.nbi``/``*.nbc``.
 
@@ -20,13 +20,14 @@ os.environ.setdefault('OMP_WAIT_POLICY', 'PASSIVE')
 import numba  # noqa: E402, I100
 from numba.extending import register_jitable  # noqa: E402
 
-from . import casing, dynamics, geometry  # noqa: E402
+from . import casing, dynamics, geometry, ramp  # noqa: E402
 
 # No checks for division by zero (IEEE results, as numpy gives); no fast-math: the sums keep
 # the order of scipy's DOP853, whose step sizes the tests compare to.
 OPTIONS = {'error_model': 'numpy'}
 
-for _module in (casing, dynamics, geometry):  # every function of theirs (compiled when called)
+# Every function of theirs (compiled when called).
+for _module in (casing, dynamics, geometry, ramp):
     for _func in list(vars(_module).values()):
         if inspect.isfunction(_func) and _func.__module__ == _module.__name__:
             register_jitable(**OPTIONS)(_func)

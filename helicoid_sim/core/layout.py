@@ -12,9 +12,10 @@ from .results import MOVING_PHASES, TERMINAL_PHASES
 # Parameters of one member, in row order (members.Members has a field of each name).
 PARAMS = ('r', 'p', 'inner_radius', 'outer_radius', 'u_inner_edge', 'u_max', 'rho_max',
           'closed', 'conveyor_height', 'friction', 'f_static', 'f_casing', 'gravity', 'mass',
-          'omega', 'end_time', 'rtol', 'atol', 'u0', 'a0', 'ud0', 'ad0', 'z0')
+          'omega', 'omega_accel_limit', 'end_time', 'rtol', 'atol', 'u0', 'a0', 'ud0', 'ad0', 'z0')
 (P_R, P_P, P_RIN, P_ROUT, P_U_INNER, P_U_MAX, P_RHO_MAX, P_CLOSED, P_TOP, P_F1, P_FS, P_F2,
- P_G, P_MASS, P_OMEGA, P_END, P_RTOL, P_ATOL, P_U0, P_A0, P_UD0, P_AD0, P_Z0) = range(23)
+ P_G, P_MASS, P_OMEGA, P_ACCEL, P_END, P_RTOL, P_ATOL, P_U0, P_A0, P_UD0, P_AD0,
+ P_Z0) = range(24)
 PARAM_WIDTH = len(PARAMS)
 
 # Phases. The moving ones first; a finished member keeps its last moving phase (whose rules
@@ -24,9 +25,12 @@ DISCHARGED, IN_HOLE, AT_SHAFT, UNDER_BLADE, ENDED, ERROR = range(6, 12)
 PHASE_NAMES = MOVING_PHASES + TERMINAL_PHASES  # the names of the codes above, in order
 NOT_FINISHED = -1.0
 
-# Events that end a segment (pending); NONE: no event pending.
+# Events that end a segment (pending); NONE: no event pending. RAMP_END: the blade's ramp
+# has reached its target (a segment boundary, not logged); SLIP: static friction stops
+# holding a particle at rest while the blade's speed ramps.
 NONE = -1
-LIFT_OFF, STOP, INNER, CASING, END, LANDING, UNDER, LEAVE, PAINLEVE, DISCHARGE = range(10)
+LIFT_OFF, STOP, INNER, CASING, END, LANDING, UNDER, LEAVE, PAINLEVE, DISCHARGE, RAMP_END, \
+    SLIP = range(12)
 
 # Events of the log (results.EVENT_TYPES), as codes: EVENT_NAMES[code].
 EVENT_NAMES = ('lift_off', 'landing', 'stick', 'slip', 'at_casing', 'discharge', 'in_hole',
@@ -51,13 +55,14 @@ E_SNAP = 4
 EVENT_WIDTH = E_SNAP + SNAP_WIDTH
 
 # The state of a member. Time inside the engine is tau = t - T0, from the segment's start
-# (absolute time t = T0 + tau); the blade angle is phi = PHI0 - OMEGA tau in a segment.
+# (absolute time t = T0 + tau); the blade angle is phi = PHI0 - OMEGA tau - OMEGA_DOT tau^2 / 2
+# in a segment while its speed ramps (tau < RAMP_TAU), then it turns at TARGET (ramp.profile).
 S_PHASE, S_TERM = 0, 1  # the moving phase and the terminal one (or NOT_FINISHED)
 S_T0 = 2            # the segment's start, absolute s
 S_TAU = 3           # how far the segment has got (its end at an event), s from T0
 S_TAU_BOUND, S_T_RUN, S_T_BOUND = 4, 5, 6  # end time (s from T0), last (re)start, end (abs)
 S_PHI0 = 7          # blade angle at T0, rad (within [-pi, pi])
-S_OMEGA = 8         # blade speed in the segment, rad/s
+S_OMEGA = 8         # blade speed at the segment's start, rad/s
 S_S1 = 9            # lifting: the sign of alpha' that the blade friction opposes
 S_Y = 10            # the solver's state (4) at the end of its last step
 S_F = 14            # its derivative (4)
@@ -71,9 +76,12 @@ S_PEND, S_PEND_TAU, S_PEND_Y = 59, 60, 61  # the pending event (code, NONE), tau
 S_POS0, S_VEL0 = 65, 68  # flight: position (3, m) and velocity (3, m/s) at T0
 S_A_PREV = 71       # flight: alpha of the sheet below at the last sub-step's start
 S_A_END = 72        # ... and at its end
-S_H_FLIGHT = 73     # flight: the sub-step, s
+S_H_FLIGHT = 73     # flight, or at rest while the blade ramps: the sub-step, s
 S_TURNS = 74        # on the wall: the turn count of the edge below
 S_EVENTS = 75       # events written to the event buffer since it was emptied
-S_HELD = 76         # the held snapshot of a finished member
+S_OMEGA_DOT = 76    # the blade's angular acceleration in the segment's ramp, rad/s^2
+S_RAMP_TAU = 77     # when the ramp reaches the target, s from T0 (0: no ramp)
+S_TARGET = 78       # the speed after the ramp, rad/s
+S_HELD = 79         # the held snapshot of a finished member
 STATE_WIDTH = S_HELD + SNAP_WIDTH
 N_EVENTS = 5        # events looked for per phase, at most

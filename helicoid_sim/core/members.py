@@ -42,8 +42,8 @@ class _Rows:
 # p = R tan(beta) (m/rad), inner_radius, outer_radius (m), u_inner_edge (m), u_max (m, inf
 # without a casing), rho_max (m, inf without a casing), closed (bool); conveyor_height (m,
 # 0 = none); particle: friction, f_static, f_casing, gravity (m/s^2), mass (kg); omega
-# (rad/s), end_time (s), rtol, atol; start: u0 (m), a0 (rad), ud0 (m/s), ad0 (rad/s),
-# z0 = p a0 (m).
+# (rad/s), omega_accel_limit (rad/s^2), end_time (s), rtol, atol; start: u0 (m), a0 (rad),
+# ud0 (m/s), ad0 (rad/s), z0 = p a0 (m).
 Members = make_dataclass('Members', [(name, np.ndarray) for name in PARAMS], bases=(_Rows,),
                          frozen=True)
 Members.__doc__ = 'The parameters of n members as arrays of length n (see layout.PARAMS).'
@@ -132,7 +132,8 @@ def _members(cols: dict, blades, n: int) -> Members:
         closed=cols['helicoid_type'] == 'closed', conveyor_height=cols['conveyor_height'],
         friction=cols['friction'], f_static=per_blade(lambda q: q.particle.f_static),
         f_casing=per_blade(lambda q: q.particle.f_casing),
-        gravity=cols['gravity'], mass=cols['mass'], omega=cols['omega'], end_time=cols['end_time'],
+        gravity=cols['gravity'], mass=cols['mass'], omega=cols['omega'],
+        omega_accel_limit=cols['omega_accel_limit'], end_time=cols['end_time'],
         rtol=cols['rtol'], atol=cols['atol'],
         u0=np.sqrt(np.maximum(rho0 * rho0 - r * r, 0.0)),  # Blade.u_of_rho
         a0=cols['start_angle'], ud0=cols['start_u_dot'], ad0=cols['start_alpha_dot'],

@@ -2,9 +2,9 @@
 Where a member is at a time in its segment: the state of each phase, for the compiled engine.
 
 On the blade (sliding, lifting): the last step's interpolant; at rest (stuck, carried):
-constant; in flight: closed form (gravity only) from the start's position and velocity; on
-the casing wall alone: the interpolated wall state [psi, z, psi', z'] (x = R sin psi,
-y = R cos psi). Off the blade the blade state is that of the point below.
+constant (also while the blade ramps); in flight: closed form (gravity only) from the start's
+position and velocity; on the casing wall alone: the interpolated wall state [psi, z, psi',
+z'] (x = R sin psi, y = R cos psi). Off the blade the blade state is that of the point below.
 
 """
 
@@ -15,14 +15,8 @@ from .dop853 import evaluate
 from .jit import jitable
 from .layout import CARRIED, FLIGHT, LIFTING, NOT_FINISHED, ON_CASING, P_G, P_P, P_R, P_ROUT, \
     Q_A, Q_AD, Q_OMEGA, Q_PHASE, Q_PHI, Q_S1, Q_T, Q_TERM, Q_U, Q_UD, Q_VX, Q_VY, Q_VZ, Q_X, Q_Y, \
-    Q_Z, S_A_PREV, S_OMEGA, S_PHASE, S_PHI0, S_POS0, S_S1, S_T0, S_TURNS, S_VEL0, S_Y, STUCK
-from .rhs import blade_of
-
-
-@jitable
-def phi_at(st, tau):
-    """Return the blade angle (rad) at tau (s from the segment's start): phi0 - omega tau."""
-    return st[S_PHI0] - st[S_OMEGA] * tau
+    Q_Z, S_A_PREV, S_PHASE, S_POS0, S_S1, S_T0, S_TURNS, S_VEL0, S_Y, STUCK
+from .rhs import blade_of, omega_at, phi_at
 
 
 @jitable
@@ -74,7 +68,7 @@ def edge_below(prm, st, tau, w):
 
     """
     u_c, _, length, _ = casing.edge_terms(blade_of(prm))
-    along = -prm[P_ROUT] ** 2 * (w[2] - st[S_OMEGA]) + prm[P_P] * w[3]
+    along = -prm[P_ROUT] ** 2 * (w[2] - omega_at(st, tau)) + prm[P_P] * w[3]
     return (u_c, edge_angle(prm, st, tau, w[0], st[S_TURNS]), 0.0, along / length ** 2)
 
 
@@ -86,7 +80,7 @@ def below_flight(prm, st, tau, a_near):
     vx, vy, vz = flight_velocity(prm, st, tau)
     phi = phi_at(st, tau)
     u, a = geometry.blade_coordinates(blade, phi, x, y, a_near)
-    bx, by, _ = geometry.blade_velocity(st[S_OMEGA], x, y)
+    bx, by, _ = geometry.blade_velocity(omega_at(st, tau), x, y)
     u_dot, a_dot = geometry.blade_rates(blade, u, a, (vx - bx, vy - by, vz), phi)
     return (u, a, u_dot, a_dot)
 
@@ -95,7 +89,7 @@ def below_flight(prm, st, tau, a_near):
 def state_at(prm, st, tau):
     """Return the blade state (u, alpha, u', alpha') at tau (s) in any phase."""
     phase = st[S_PHASE]
-    if phase == STUCK or phase == CARRIED:
+    if phase == STUCK or phase == CARRIED:  # at rest, also while the blade ramps
         return (st[S_Y], st[S_Y + 1], st[S_Y + 2], st[S_Y + 3])
     if phase == FLIGHT:
         return below_flight(prm, st, tau, st[S_A_PREV])
@@ -114,7 +108,7 @@ def kinematics(prm, st, tau, y):
         return wall_kinematics(prm, evaluate(st, tau))
     blade, phi = blade_of(prm), phi_at(st, tau)
     return (geometry.absolute_position(blade, phi, y[0], y[1]),
-            geometry.absolute_velocity(blade, st[S_OMEGA], phi, y[0], y[1], y[2], y[3]))
+            geometry.absolute_velocity(blade, omega_at(st, tau), phi, y[0], y[1], y[2], y[3]))
 
 
 @jitable
@@ -129,5 +123,5 @@ def snapshot(prm, st, tau, out):
     out[Q_X], out[Q_Y], out[Q_Z] = pos
     out[Q_VX], out[Q_VY], out[Q_VZ] = vel
     out[Q_PHI] = phi_at(st, tau)
-    out[Q_OMEGA] = st[S_OMEGA]
+    out[Q_OMEGA] = omega_at(st, tau)
     out[Q_S1] = st[S_S1] if st[S_PHASE] == LIFTING else 0.0

@@ -22,23 +22,27 @@ from .layout import AT_SHAFT, AUX_NONE, AUX_ON_EDGE, AUX_ONTO_WALL, AUX_PAINLEVE
     ERROR, EV_AT_CASING, EV_AT_SHAFT, EV_DISCHARGE, EV_END_TIME, EV_ERROR, EV_IN_HOLE, \
     EV_LANDING, EV_LEAVE_CASING, EV_LIFT_OFF, EV_SLIP, EV_STICK, EV_UNDER_BLADE, FLIGHT, IN_HOLE, \
     INNER, LANDING, LEAVE, LIFT_OFF, LIFTING, NONE, NOT_FINISHED, ON_CASING, P_A0, P_AD0, \
-    P_CLOSED, P_END, P_F1, P_F2, P_FS, P_G, P_MASS, P_OMEGA, P_RIN, P_U0, P_U_MAX, P_UD0, \
-    PAINLEVE, Q_TERM, S_A_END, S_A_PREV, S_EVENTS, S_F, S_G, S_H_FLIGHT, S_HAS_STEP, S_HELD, \
-    S_OMEGA, S_PEND, S_PEND_TAU, S_PEND_Y, S_PHASE, S_PHI0, S_POS0, S_S1, S_T0, S_T_BOUND, \
-    S_T_RUN, S_TAU, S_TAU_BOUND, S_TERM, S_TURNS, S_VEL0, S_Y, SLIDING, SNAP_WIDTH, STOP, STUCK, \
-    UNDER, UNDER_BLADE
+    P_ACCEL, P_CLOSED, P_END, P_F1, P_F2, P_MASS, P_OMEGA, P_RIN, P_U0, P_U_MAX, P_UD0, PAINLEVE, \
+    Q_TERM, RAMP_END, S_A_END, S_A_PREV, S_EVENTS, S_F, S_G, S_H_FLIGHT, S_HAS_STEP, S_HELD, \
+    S_OMEGA, S_OMEGA_DOT, S_PEND, S_PEND_TAU, S_PEND_Y, S_PHASE, S_PHI0, S_POS0, S_RAMP_TAU, \
+    S_S1, S_T0, S_T_BOUND, S_T_RUN, S_TAU, S_TAU_BOUND, S_TARGET, S_TERM, S_TURNS, S_VEL0, S_Y, \
+    SLIDING, SLIP, SNAP_WIDTH, STOP, STUCK, UNDER, UNDER_BLADE
 from .motion import below_flight, edge_angle, edge_below, flight_position, flight_velocity, \
-    phi_at, snapshot, state_at, wall_kinematics, wall_state_of
-from .rhs import blade_of, rhs
+    snapshot, state_at, wall_kinematics, wall_state_of
+from .rhs import blade_of, carried_at, edge_forces, edge_slip_sign, omega_at, phi_at, rhs, \
+    sliding_forces, sticks_at
 
 # Look-ahead (s) of the first-order test for leaving the blade where N = 0.
 LOOK_AHEAD = 1e-6
 # A flight starts with the gap to the sheet below just positive (opening): a gap closing at
 # once (grazing) is a landing too, at the first look.
 JUST_POSITIVE = 5e-324
+# At rest while the blade ramps: the holding condition is looked at every this many s (it is
+# a quadratic in omega: a sub-step this short steps over no slip that matters).
+REST_STEP = 1e-3
 # The events that end the run (by pending code): the phase then, and the event logged.
-TERMINAL = np.full(PAINLEVE + 2, -1)
-TERMINAL_EVENT = np.full(PAINLEVE + 2, -1)
+TERMINAL = np.full(SLIP + 1, -1)
+TERMINAL_EVENT = np.full(SLIP + 1, -1)
 for _code, _phase, _event in ((DISCHARGE, DISCHARGED, EV_DISCHARGE), (INNER, IN_HOLE, EV_IN_HOLE),
                               (UNDER, UNDER_BLADE, EV_UNDER_BLADE), (END, ENDED, EV_END_TIME)):
     TERMINAL[_code], TERMINAL_EVENT[_code] = _phase, _event
@@ -73,13 +77,27 @@ def insert(prm, st, ev, first, code, lost, aux):
 
 @jitable
 def begin(prm, st, tau, phase):
-    """Start a new segment at tau (s) of the current one: its time counts from there."""
-    phi = phi_at(st, tau)
+    """
+    Start a new segment at tau (s) of the current one: its time counts from there.
+
+    The blade goes on from its angle and speed at tau: toward the target speed prm omega at
+    the angular acceleration omega_accel_limit (at once when 0); the segment ends where the
+    ramp does (ramp.profile), so that omega' is constant within it.
+
+    """
+    phi, omega = phi_at(st, tau), omega_at(st, tau)
     st[S_PHI0] = phi - 2.0 * math.pi * math.floor(phi / (2.0 * math.pi) + 0.5)
     st[S_T0] += tau
-    st[S_OMEGA] = prm[P_OMEGA]
+    target, limit = prm[P_OMEGA], prm[P_ACCEL]
+    st[S_TARGET] = target
     st[S_TAU] = 0.0
     st[S_TAU_BOUND] = st[S_T_BOUND] - st[S_T0]
+    if limit > 0.0 and omega != target:
+        st[S_OMEGA], st[S_OMEGA_DOT] = omega, math.copysign(limit, target - omega)
+        st[S_RAMP_TAU] = abs(target - omega) / limit
+        st[S_TAU_BOUND] = min(st[S_TAU_BOUND], st[S_RAMP_TAU])
+    else:
+        st[S_OMEGA], st[S_OMEGA_DOT], st[S_RAMP_TAU] = target, 0.0, 0.0
     st[S_PHASE] = phase
     st[S_PEND] = NONE
     st[S_HAS_STEP] = 0.0
@@ -90,19 +108,37 @@ def _integrated(prm, st, y, phase):
     """Start an integrated phase (sliding, lifting, the wall) from state y."""
     st[S_PHASE] = phase
     st[S_Y:S_Y + 4] = y
-    st[S_F], st[S_F + 1], st[S_F + 2], st[S_F + 3] = rhs(prm, st, y)
+    st[S_F], st[S_F + 1], st[S_F + 2], st[S_F + 3] = rhs(prm, st, st[S_TAU], y)
     initial_step(prm, st)
     keep_values(st, values(prm, st, 0.0, 0.0)[0])
 
 
 @jitable
 def _rest(prm, st, y, phase):
-    """Start a phase at rest (stuck, carried): it lasts until the run's end time."""
+    """
+    Start a phase at rest (stuck, carried): it lasts until the run's end time.
+
+    While the blade's speed ramps the holding force changes with omega and omega': the phase
+    is looked at in sub-steps (the slip event, events.py) up to the ramp's end.
+
+    """
     st[S_PHASE] = phase
     st[S_Y:S_Y + 4] = y
+    if st[S_OMEGA_DOT] != 0.0:
+        st[S_H_FLIGHT] = REST_STEP
+        keep_values(st, values(prm, st, 0.0, 0.0)[0])
+        return
     st[S_TAU] = st[S_TAU_BOUND]
     if np.isfinite(st[S_TAU_BOUND]):
         _pend(st, END, st[S_TAU_BOUND], y)
+
+
+@jitable
+def bound_code(st):
+    """Return the pending code at the segment's bound: the ramp's end or the run's."""
+    if st[S_OMEGA_DOT] != 0.0 and st[S_RAMP_TAU] < st[S_T_BOUND] - st[S_T0]:
+        return RAMP_END
+    return END
 
 
 @jitable
@@ -120,7 +156,8 @@ def start_flight(prm, st, pos, vel, a0):
     st[S_A_PREV] = st[S_A_END] = a0
     # Sub-steps short enough that the blade turns little under the particle: the sheet below
     # (a continuous alpha) is tracked and no short hop is stepped over.
-    turn_rate = abs(st[S_OMEGA]) + math.hypot(vel[0], vel[1]) / max(prm[P_RIN], 1e-3)
+    turn_rate = max(abs(st[S_OMEGA]), abs(st[S_TARGET])) + \
+        math.hypot(vel[0], vel[1]) / max(prm[P_RIN], 1e-3)
     st[S_H_FLIGHT] = min(1e-3, 0.05 / (turn_rate + 1e-12))
     keep_values(st, values(prm, st, 0.0, a0)[0])
     st[S_G] = max(st[S_G], JUST_POSITIVE)
@@ -144,27 +181,27 @@ def leaves_blade(prm, st, y):
     inner edge of an open blade at rest N = 0, yet the blade curves away under it.
 
     """
-    blade, omega, g = blade_of(prm), st[S_OMEGA], prm[P_G]
-    n = dynamics.normal_force_per_mass(y, blade, omega, g)
+    tau = st[S_TAU]
+    u_dd, a_dd, n = sliding_forces(prm, st, tau, y)
     if n != 0.0:
         return n < 0.0
-    d = dynamics.sliding_rhs(0.0, y, blade, omega, prm[P_F1], g)
+    d = dynamics.with_friction(y, blade_of(prm), u_dd, a_dd, n, prm[P_F1])
     ahead = (y[0] + LOOK_AHEAD * d[0], y[1] + LOOK_AHEAD * d[1], y[2] + LOOK_AHEAD * d[2],
              y[3] + LOOK_AHEAD * d[3])
-    return dynamics.normal_force_per_mass(ahead, blade, omega, g) < 0.0
+    return sliding_forces(prm, st, tau + LOOK_AHEAD, ahead)[2] < 0.0
 
 
 @jitable
 def enter_contact(prm, st, ev, y, prev):
     """Start the phase that a particle on the blade in state y is in; prev: the last one."""
-    blade, omega = blade_of(prm), st[S_OMEGA]
+    blade = blade_of(prm)
     if prev == LIFTING or prev == CARRIED or y[0] >= prm[P_U_MAX] - EDGE_TOL:
         enter_edge(prm, st, ev, y[1], y[3], prev)
     elif leaves_blade(prm, st, y):
         fly(prm, st, ev, y)
     elif dynamics.relative_speed(blade, y) > STOP_SPEED:
         _integrated(prm, st, y, SLIDING)
-    elif dynamics.sticks(y, blade, omega, prm[P_G], prm[P_FS]):
+    elif sticks_at(prm, st, st[S_TAU], y):
         _rest(prm, st, (y[0], y[1], 0.0, 0.0), STUCK)
         if prev != STUCK:
             record(prm, st, ev, EV_STICK, 0.0, AUX_NONE, 0.0)
@@ -177,16 +214,16 @@ def enter_contact(prm, st, ev, y, prev):
 @jitable
 def enter_edge(prm, st, ev, a, a_dot, prev):
     """Start the stage-2 phase of a particle on the edge at alpha a, rate a_dot (rad/s)."""
-    blade, omega, f2, g = blade_of(prm), st[S_OMEGA], prm[P_F2], prm[P_G]
+    blade, tau = blade_of(prm), st[S_TAU]
     y = (casing.edge_terms(blade)[0], a, 0.0, a_dot)
-    if casing.painleve_margin(a_dot, blade, omega, f2) <= 0.0:
+    if casing.painleve_margin(a_dot, blade, omega_at(st, tau), prm[P_F2]) <= 0.0:
         painleve(prm, st, ev)
         return
-    if a_dot == 0.0 and casing.carried(blade, omega, f2, g, prm[P_FS]):
+    if a_dot == 0.0 and carried_at(prm, st, tau):
         _carried(prm, st, ev, y, prev)
         return
-    s1 = math.copysign(1.0, a_dot) if a_dot != 0.0 else casing.slip_sign(blade, omega, f2, g)
-    a_dd, n1, _ = casing.contact_forces(a_dot, blade, omega, prm[P_F1], f2, g, s1)
+    s1 = math.copysign(1.0, a_dot) if a_dot != 0.0 else edge_slip_sign(prm, st, tau)
+    a_dd, n1, _ = edge_forces(prm, st, tau, a_dot, s1)
     if n1 < 0.0:
         to_wall(prm, st, ev, y)
     elif a_dot == 0.0 and s1 * a_dd <= 0.0:
@@ -248,9 +285,9 @@ def to_wall(prm, st, ev, y):
 @jitable
 def _on_blade(prm, st, y):
     """Return the absolute position and velocity of blade state y now."""
-    blade, phi = blade_of(prm), phi_at(st, st[S_TAU])
+    blade, phi, omega = blade_of(prm), phi_at(st, st[S_TAU]), omega_at(st, st[S_TAU])
     return (geometry.absolute_position(blade, phi, y[0], y[1]),
-            geometry.absolute_velocity(blade, st[S_OMEGA], phi, y[0], y[1], y[2], y[3]))
+            geometry.absolute_velocity(blade, omega, phi, y[0], y[1], y[2], y[3]))
 
 
 @jitable
@@ -258,6 +295,9 @@ def start(prm, st, ev, t, phi):
     """Start the member from its start state at time t (s), the blade at angle phi (rad)."""
     y0 = (prm[P_U0], prm[P_A0], prm[P_UD0], prm[P_AD0])
     st[S_T0], st[S_PHI0], st[S_TAU] = t, phi, 0.0
+    # The blade at its target speed (a restart mid-ramp ends the ramp).
+    st[S_OMEGA] = st[S_TARGET] = prm[P_OMEGA]
+    st[S_OMEGA_DOT] = st[S_RAMP_TAU] = 0.0
     st[S_T_RUN] = t
     st[S_T_BOUND] = t + prm[P_END] if prm[P_END] > 0.0 else np.inf
     st[S_TERM] = NOT_FINISHED
@@ -276,11 +316,17 @@ def carry_on(prm, st, ev, t):
     st[S_T_BOUND] = st[S_T_RUN] + prm[P_END] if prm[P_END] > 0.0 else np.inf
     tau = t - st[S_T0]
     y = state_at(prm, st, tau)
-    prev = st[S_PHASE]
     if t >= st[S_T_BOUND]:
         _pend(st, END, tau, y)
         handle(prm, st, ev)
-    elif prev == FLIGHT:
+    else:
+        _go_on(prm, st, ev, tau, y, st[S_PHASE])
+
+
+@jitable
+def _go_on(prm, st, ev, tau, y, prev):
+    """Start a new segment at tau in which the member goes on as it was (state y there)."""
+    if prev == FLIGHT:
         pos, vel = flight_position(prm, st, tau), flight_velocity(prm, st, tau)
         begin(prm, st, tau, FLIGHT)
         start_flight(prm, st, pos, vel, y[1])
@@ -291,6 +337,25 @@ def carry_on(prm, st, ev, t):
     else:
         begin(prm, st, tau, prev)
         enter_contact(prm, st, ev, y, prev)
+
+
+@jitable
+def _slip(prm, st, ev, tau, y, prev):
+    """Static friction stops holding a particle at rest (the blade ramps): it slides."""
+    begin(prm, st, tau, prev)
+    if prev == CARRIED:
+        s1 = edge_slip_sign(prm, st, 0.0)
+        if edge_forces(prm, st, 0.0, 0.0, s1)[1] < 0.0:
+            to_wall(prm, st, ev, y)
+            return
+        st[S_S1] = s1
+        _integrated(prm, st, y, LIFTING)
+    elif leaves_blade(prm, st, y):
+        fly(prm, st, ev, y)
+        return
+    else:
+        _integrated(prm, st, y, SLIDING)
+    record(prm, st, ev, EV_SLIP, 0.0, AUX_NONE, 0.0)
 
 
 @jitable
@@ -322,6 +387,10 @@ def handle(prm, st, ev):
     elif code == STOP:
         begin(prm, st, tau, prev)
         enter_contact(prm, st, ev, (y[0], y[1], 0.0, 0.0), prev)
+    elif code == RAMP_END:  # the blade at its target speed: a segment boundary only
+        _go_on(prm, st, ev, tau, y, prev)
+    elif code == SLIP:
+        _slip(prm, st, ev, tau, y, prev)
     elif code == LEAVE:  # the guard: N2 < 0 cannot come first (casing.py)
         begin(prm, st, tau, prev)
         _integrated(prm, st, y, SLIDING)
@@ -354,7 +423,7 @@ def _reach_casing(prm, st, ev, tau, y, prev, first):
 @jitable
 def _land(prm, st, ev, tau, prev, first):
     """Inelastic landing (from a flight or the wall): the normal part of w is lost."""
-    blade, mass, omega = blade_of(prm), prm[P_MASS], st[S_OMEGA]
+    blade, mass, omega = blade_of(prm), prm[P_MASS], omega_at(st, tau)
     if prev == ON_CASING:  # on the edge: all but the part along it is lost, |w|^2 - w_a^2
         w = evaluate(st, tau)
         edge = edge_below(prm, st, tau, w)

@@ -114,35 +114,42 @@ class Ramp:
 
     def omega(self, t: float) -> float:
         """Return the blade speed (rad/s) at t (s): omega_start, then linear, then target."""
-        if t < self.t_start:
-            return self.omega_start
-        if t >= self.t_end:
-            return self.target
-        return self.omega_start + self._sign * self.accel_limit * (t - self.t_start)
+        return self._at(t)[1]
 
     def omega_dot(self, t: float) -> float:
         """Return the blade's angular acceleration (rad/s^2) at t (s): +-accel_limit or 0."""
-        if self.t_start <= t < self.t_end:
-            return self._sign * self.accel_limit
-        return 0.0
+        return self._at(t)[2]
 
     def phi(self, t: float) -> float:
-        """
-        Return the blade angle (rad) at t (s): phi_start minus the integral of omega.
+        """Return the blade angle (rad) at t (s): phi_start minus the integral of omega."""
+        return self.phi_start - self._at(t)[0]
 
-        At constant speed the angle turns at -omega (eq. 5); on the ramp, tau = t - t_start,
-        the angle is phi_start - omega_start tau - sign accel_limit tau^2 / 2.
-
-        """
-        if t <= self.t_start:
-            return self.phi_start - self.omega_start * (t - self.t_start)
-        tau = min(t, self.t_end) - self.t_start  # 0 with accel_limit 0: target at once
-        ramped = self.omega_start * tau + 0.5 * self._sign * self.accel_limit * tau * tau
-        return self.phi_start - ramped - self.target * max(t - self.t_end, 0.0)
+    def _at(self, t: float) -> Tuple[float, float, float]:
+        return profile(self.omega_start, self.target, self._sign * self.accel_limit,
+                       self.t_end - self.t_start, t - self.t_start)
 
     def towards(self, target: float, t: float) -> 'Ramp':
         """Return the ramp to a new target commanded at t (s), from the speed and angle there."""
         return Ramp(target, self.accel_limit, t, self.omega(t), self.phi(t))
+
+
+def profile(omega_start: float, target: float, accel: float, duration: float,
+            tau: float) -> Tuple[float, float, float]:
+    """
+    Return (the angle turned, rad; omega, rad/s; omega', rad/s^2) at tau (s) from a ramp start.
+
+    The speed goes from omega_start at tau = 0 to target at tau = duration (s) at the signed
+    angular acceleration accel (rad/s^2), then stays at target; before tau = 0 it is
+    omega_start. The angle turned is the integral of omega from 0 to tau: omega_start tau +
+    accel tau^2 / 2 on the ramp (the blade angle is phi_start minus it, eq. 5).
+
+    """
+    if tau < 0.0:
+        return omega_start * tau, omega_start, 0.0
+    if tau >= duration:
+        turned = omega_start * duration + 0.5 * accel * duration * duration
+        return turned + target * (tau - duration), target, 0.0
+    return omega_start * tau + 0.5 * accel * tau * tau, omega_start + accel * tau, accel
 
 
 def euler_acceleration(u: float, r: float, p: float, omega_dot: float) -> Tuple[float, float]:

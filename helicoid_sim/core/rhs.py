@@ -1,14 +1,18 @@
 """
-The right-hand side y' = f(y) of each integrated phase, for the compiled engine.
+The blade's motion and the right-hand side y' = f(tau, y) of each phase, for the engine.
 
-Sliding: eq. (14) corrected, y = [u, alpha, u', alpha']; lifting: eq. (C1) on the edge, the
-same layout; on the casing wall alone: y = [psi, z, psi', z']. None depends on time.
+The blade's speed in a segment: omega(tau) = OMEGA + OMEGA_DOT tau up to the ramp's end, then
+TARGET (ramp.profile). Sliding: eq. (14) corrected at omega(tau), with the Euler terms of
+ramp.py while the speed ramps, y = [u, alpha, u', alpha']; lifting: eq. (C1) on the edge with
+the edge's Euler terms, the same layout; on the casing wall alone: y = [psi, z, psi', z']
+(absolute, no blade term). The forces that decide contact and holding are here too.
 
 """
 
-from . import casing, dynamics
+from . import casing, dynamics, ramp
 from .jit import BladeRow, jitable
-from .layout import LIFTING, P_F1, P_F2, P_G, P_P, P_R, P_ROUT, S_OMEGA, S_PHASE, S_S1, SLIDING
+from .layout import LIFTING, P_F1, P_F2, P_FS, P_G, P_P, P_R, P_ROUT, S_OMEGA, \
+    S_OMEGA_DOT, S_PHASE, S_PHI0, S_RAMP_TAU, S_S1, S_TARGET, SLIDING
 
 
 @jitable
@@ -18,12 +22,109 @@ def blade_of(prm):
 
 
 @jitable
-def rhs(prm, st, y):
-    """Return y' (a 4-tuple) at state y (4-tuple) in the member's phase."""
+def blade_at(st, tau):
+    """Return (the angle turned since T0, rad; omega, rad/s; omega', rad/s^2) at tau (s)."""
+    return ramp.profile(st[S_OMEGA], st[S_TARGET], st[S_OMEGA_DOT], st[S_RAMP_TAU], tau)
+
+
+@jitable
+def phi_at(st, tau):
+    """Return the blade angle (rad) at tau (s from the segment's start): phi0 - turned."""
+    return st[S_PHI0] - blade_at(st, tau)[0]
+
+
+@jitable
+def omega_at(st, tau):
+    """Return the blade speed (rad/s) at tau (s from the segment's start)."""
+    return blade_at(st, tau)[1]
+
+
+@jitable
+def sliding_forces(prm, st, tau, y):
+    """Return (u'', alpha'') without friction and N/m on the blade at tau: eq. (14) + Euler."""
+    _, omega, omega_dot = blade_at(st, tau)
+    blade, g = blade_of(prm), prm[P_G]
+    u_dd, a_dd = dynamics.free_acceleration(y, blade, omega, g)
+    n = dynamics.normal_force_per_mass(y, blade, omega, g)
+    if omega_dot != 0.0:
+        du, da = ramp.euler_acceleration(y[0], blade.r, blade.p, omega_dot)
+        u_dd, a_dd = u_dd + du, a_dd + da
+        n += ramp.euler_normal_force_per_mass(y[0], blade.p, omega_dot)
+    return u_dd, a_dd, n
+
+
+@jitable
+def edge_forces(prm, st, tau, a_dot, s1):
+    """Return (alpha'', N1/m, N2/m) on the edge at tau, rate a_dot: eqs. (C1)-(C3) + Euler."""
+    _, omega, omega_dot = blade_at(st, tau)
+    blade, f1, f2 = blade_of(prm), prm[P_F1], prm[P_F2]
+    a_dd, n1, n2 = casing.contact_forces(a_dot, blade, omega, f1, f2, prm[P_G], s1)
+    if omega_dot != 0.0:
+        da, dn1, dn2 = ramp.edge_euler_terms(a_dot, blade.r, blade.p, blade.outer_radius,
+                                             omega, omega_dot, f1, f2, s1)
+        a_dd, n1, n2 = a_dd + da, n1 + dn1, n2 + dn2
+    return a_dd, n1, n2
+
+
+@jitable
+def edge_holding(prm, st, tau):
+    """Return (N1/m, F/m) for a particle at rest on the edge at tau (casing.holding_forces)."""
+    _, omega, omega_dot = blade_at(st, tau)
+    blade, f2 = blade_of(prm), prm[P_F2]
+    n1, _, hold = casing.holding_forces(blade, omega, f2, prm[P_G])
+    if omega_dot != 0.0 and omega != 0.0:
+        dn1, _, d_hold = ramp.carried_euler_terms(blade.r, blade.p, blade.outer_radius, omega,
+                                                  omega_dot, f2)
+        n1, hold = n1 + dn1, hold + d_hold
+    return n1, hold
+
+
+@jitable
+def stuck_margin(prm, st, tau, y):
+    """
+    Return f_s N - F (m/s^2) of a particle at rest at y on the blade at tau: >= 0 holds.
+
+    F is the frictionless acceleration's metric length (at rest there is no Coriolis force),
+    with the Euler terms while the blade ramps (dynamics.holding_force_per_mass).
+
+    """
+    u_dd, a_dd, n = sliding_forces(prm, st, tau, (y[0], y[1], 0.0, 0.0))
+    return prm[P_FS] * n - dynamics.metric_norm(blade_of(prm), y[0], u_dd, a_dd)
+
+
+@jitable
+def carried_margin(prm, st, tau):
+    """Return f_s N1 - |F| (m/s^2) of a particle at rest on the edge at tau: >= 0 holds."""
+    n1, hold = edge_holding(prm, st, tau)
+    return prm[P_FS] * n1 - abs(hold)
+
+
+@jitable
+def edge_slip_sign(prm, st, tau):
+    """Return the sign of alpha' with which a particle not held on the edge starts to slide."""
+    return -1.0 if edge_holding(prm, st, tau)[1] > 0.0 else 1.0
+
+
+@jitable
+def rhs(prm, st, tau, y):
+    """Return y' (a 4-tuple) at tau (s from T0), state y (4-tuple), in the member's phase."""
     phase = st[S_PHASE]
     if phase == SLIDING:
-        return dynamics.sliding_rhs(0.0, y, blade_of(prm), st[S_OMEGA], prm[P_F1], prm[P_G])
+        u_dd, a_dd, n = sliding_forces(prm, st, tau, y)
+        return dynamics.with_friction(y, blade_of(prm), u_dd, a_dd, n, prm[P_F1])
     if phase == LIFTING:
-        return casing.edge_rhs(0.0, y, blade_of(prm), st[S_OMEGA], prm[P_F1], prm[P_F2],
-                               prm[P_G], st[S_S1])
+        return (0.0, y[3], 0.0, edge_forces(prm, st, tau, y[3], st[S_S1])[0])
     return casing.wall_rhs(0.0, y, prm[P_ROUT], prm[P_F2], prm[P_G])
+
+
+@jitable
+def sticks_at(prm, st, tau, y):
+    """Tell whether a particle at rest at y on the blade stays at rest at tau (N > 0)."""
+    n = sliding_forces(prm, st, tau, (y[0], y[1], 0.0, 0.0))[2]
+    return n > 0.0 and stuck_margin(prm, st, tau, y) >= 0.0
+
+
+@jitable
+def carried_at(prm, st, tau):
+    """Tell whether a particle at rest on the edge stays there at tau: N1 > 0, |F| <= f_s N1."""
+    return edge_holding(prm, st, tau)[0] > 0.0 and carried_margin(prm, st, tau) >= 0.0

@@ -7,11 +7,12 @@ from typing import Optional, Sequence
 import numpy as np
 
 from . import engine, output, results
-from .layout import ERROR, EVENT_WIDTH, NOT_FINISHED, P_Z0, PHASE_NAMES, S_EVENTS, S_OMEGA, \
-    S_PHASE, S_PHI0, S_T0, S_TERM, SNAP_WIDTH, STATE_WIDTH
+from .layout import ERROR, EVENT_WIDTH, NOT_FINISHED, P_Z0, PHASE_NAMES, S_EVENTS, S_PHASE, \
+    S_T0, S_TERM, SNAP_WIDTH, STATE_WIDTH
 from .members import members_from_params
 from .params import Params
 from .results import Event, Sample, Trajectory
+from .rhs import omega_at, phi_at
 
 EVENT_BUFFER = 64  # events taken from the engine at a time
 _NO_TIMES = np.zeros(0)
@@ -71,9 +72,13 @@ class Simulator:
 
     @property
     def blade_angle(self) -> float:
-        """Return the blade angle phi (rad) at the current time: it turns at -omega."""
-        st = self._state
-        return float(st[S_PHI0] - st[S_OMEGA] * (self._t - st[S_T0]))
+        """Return the blade's actual angle phi (rad) at the current time: it turns at -omega."""
+        return float(phi_at(self._state, self._t - self._state[S_T0]))
+
+    @property
+    def blade_speed(self) -> float:
+        """Return the blade's actual speed omega (rad/s) now: the target once a ramp is over."""
+        return float(omega_at(self._state, self._t - self._state[S_T0]))
 
     @property
     def events(self) -> tuple:
@@ -199,7 +204,9 @@ class Simulator:
         Apply new parameters at the current time.
 
         Return True when they restarted the particle from its start (a change of blade or
-        start), False when it carries on from where it is.
+        start), False when it carries on from where it is. A new omega with
+        omega_accel_limit > 0 is a target: the blade ramps to it from its actual speed now
+        (mid-ramp too: from where it is), at that angular acceleration.
 
         """
         restart = self._params.needs_restart(params)

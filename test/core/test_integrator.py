@@ -17,9 +17,10 @@ def both():
     prm = members_from_params([params]).rows()[0]
     st = np.zeros(layout.STATE_WIDTH)
     st[layout.S_PHASE], st[layout.S_OMEGA] = layout.SLIDING, params.omega
+    st[layout.S_TARGET] = params.omega  # no ramp
     st[layout.S_TAU_BOUND] = T_BOUND
     st[layout.S_Y:layout.S_Y + 4] = Y0
-    st[layout.S_F:layout.S_F + 4] = rhs(prm, st, Y0)
+    st[layout.S_F:layout.S_F + 4] = rhs(prm, st, 0.0, Y0)
     dop853.initial_step(prm, st)  # the compiled code's source, run by Python here
     blade, part = params.blade, params.particle
     ref = DOP853(lambda t, y: np.array(dynamics.sliding_rhs(

@@ -1,0 +1,162 @@
+"""
+The engine through a blade speed ramp, against Newton's law in the absolute frame.
+
+The Simulator is commanded a new omega with omega_accel_limit > 0 and integrates the blade
+turning at phi(t) (ramp.Ramp); the reference is reference_models.CartesianModel turning at
+the same phi(t), solved piece by piece between the ramp's corners. A particle at rest is
+checked against the force the blade must give a point fixed on it (the absolute acceleration
+of that point, from the same Cartesian rotation), against static friction.
+
+"""
+
+import math
+
+from helicoid_sim.core import Params, Simulator
+from helicoid_sim.core.ramp import Ramp
+import numpy as np
+import pytest
+from reference_models import CartesianModel
+from test_equations import constants, INNER
+
+POSITION_TOL = 1e-8  # m
+T_END = 0.5  # s
+
+# (blade, the start speed, the commanded one, the limit, when, the start [u, a, u', a']).
+RUNS = {
+    'closed-up': ('closed', 10.0, 25.0, 60.0, 0.1, [0.05, 0.0, 0.05, 2.0]),
+    'open-down': ('open', 12.0, 2.0, 40.0, 0.05, [math.sqrt(0.06 ** 2 - INNER ** 2), 0.0, 0.05,
+                                                  2.0]),
+}
+
+
+def commanded(kind, omega, limit, y0, **extra):
+    """Return the Simulator's Params for a run on blade kind from state y0 (no casing)."""
+    r = INNER if kind == 'open' else 0.0
+    return Params().with_values(
+        helicoid_type=kind, inner_radius=INNER, casing=False, omega=omega,
+        omega_accel_limit=limit, friction=0.3, start_radius=math.hypot(r, y0[0]),
+        start_angle=y0[1], start_u_dot=y0[2], start_alpha_dot=y0[3], rtol=1e-12, atol=1e-14,
+        **extra)
+
+
+def reference_positions(model, ramp, y0, times, kind):
+    """Return the reference's absolute positions (m) at times, solved between the corners."""
+    breaks = [0.0, ramp.t_start, ramp.t_end, T_END]
+    out, y = [], np.array(y0, float)
+    for a, b in zip(breaks, breaks[1:]):
+        inside = times[(times >= a) & (times < b)] if b < T_END else times[times >= a]
+        if b <= a:
+            continue
+        piece = model.solve(y, b, t0=a, u_min=0.0 if kind == 'open' else None)
+        assert piece.status == 0, 'the reference left sliding: pick another start'
+        out.extend(model.position(t, piece.sol(t)) for t in inside)
+        y = piece.y[:, -1]
+    return np.array(out)
+
+
+def same_angle(a, b):
+    """Tell whether two blade angles (rad) agree to 1e-12 rad, modulo 2 pi."""
+    return abs(math.remainder(a - b, 2.0 * math.pi)) < 1e-12
+
+
+@pytest.mark.parametrize('name', sorted(RUNS))
+def test_the_engine_through_a_ramp_matches_newton_in_the_absolute_frame(name):
+    kind, omega0, target, limit, t_cmd, y0 = RUNS[name]
+    params = commanded(kind, omega0, limit, y0)
+    sim = Simulator(params)
+    sim.advance_to(t_cmd)
+    assert sim.blade_speed == omega0
+    sim.set_params(params.with_values(omega=target))
+    times = np.linspace(t_cmd, T_END, 81)
+    run = sim.run(T_END, times)
+    assert run.phase == 'sliding' and not [e for e in run.events if e.type != 'end_time']
+    ramp = Ramp(target, limit, t_cmd, omega0, -omega0 * t_cmd)  # phi = -omega0 t before
+    assert ramp.t_end < T_END
+    c = constants(kind, 0.0, 0.3)
+    del c['omega']
+    model = CartesianModel(**c, omega=0.0, turning=lambda t: (
+        ramp.phi(t), -ramp.omega(t), -ramp.omega_dot(t)))
+    expected = reference_positions(model, ramp, y0, times, kind)
+    got = np.column_stack([run.column('x'), run.column('y'), run.column('z')])
+    assert np.max(np.abs(got - expected)) < POSITION_TOL
+    assert sim.blade_speed == target
+    assert same_angle(sim.blade_angle, ramp.phi(T_END))
+
+
+def test_the_blade_speed_follows_the_ramp_and_a_new_command_ramps_from_where_it_is():
+    params = commanded('closed', 10.0, 50.0, [0.05, 0.0, 0.05, 2.0])
+    sim = Simulator(params)
+    sim.advance_to(0.1)
+    sim.set_params(params.with_values(omega=30.0))
+    sim.advance_to(0.2)
+    assert sim.blade_speed == pytest.approx(15.0, abs=1e-12)
+    sim.set_params(params.with_values(omega=0.0))  # mid-ramp: back down from 15 rad/s
+    sim.advance_to(0.3)
+    assert sim.blade_speed == pytest.approx(10.0, abs=1e-12)
+    sim.advance_to(0.6)
+    assert sim.blade_speed == 0.0
+    down = Ramp(30.0, 50.0, 0.1, 10.0, -1.0).towards(0.0, 0.2)  # phi(0.1) = -10 * 0.1
+    assert same_angle(sim.blade_angle, down.phi(0.6))
+
+
+def test_with_no_limit_the_speed_changes_at_once():
+    params = commanded('closed', 10.0, 0.0, [0.05, 0.0, 0.05, 2.0])
+    sim = Simulator(params)
+    sim.advance_to(0.1)
+    sim.set_params(params.with_values(omega=20.0))
+    assert sim.blade_speed == 20.0
+
+
+# -- At rest on the blade while it spins up ---------------------------------------------------
+
+AT_REST = [0.05, 0.3, 0.0, 0.0]  # u (m), alpha (rad): on the closed blade, held at omega = 0
+
+
+def holding_margin(ramp, t, y):
+    """
+    Return f_s N - |F| (m/s^2) for a point fixed on the blade at y: Newton, absolute frame.
+
+    The blade must give the point its absolute acceleration less gravity; N is that force's
+    part along the normal, F the rest.
+
+    """
+    c = constants('closed', 0.0, 0.3)
+    del c['omega']
+    model = CartesianModel(**c, omega=0.0, turning=lambda s: (
+        ramp.phi(s), -ramp.omega(s), -ramp.omega_dot(s)))
+    surface = model._surface(y[0], y[1])[0]
+    force = model._rotations(t)[2] @ surface - np.array([0.0, 0.0, -9.81])
+    normal = model.normal(t, y)
+    n = force @ normal
+    return 0.8 * n - np.linalg.norm(force - n * normal)
+
+
+def stuck_then(target, limit):
+    """Return (the Simulator, its run) of a particle stuck at omega = 0 commanded to target."""
+    params = commanded('closed', 0.0, limit, AT_REST, static_friction=0.8)
+    sim = Simulator(params)
+    assert sim.phase == 'stuck'
+    sim.advance_to(0.1)
+    sim.set_params(params.with_values(omega=target))
+    return sim, sim.run(1.0, np.linspace(0.1, 1.0, 91))
+
+
+def test_a_stuck_particle_slips_where_static_friction_stops_holding_on_the_ramp():
+    sim, run = stuck_then(30.0, 20.0)
+    slips = [e for e in run.events if e.type == 'slip']
+    assert len(slips) == 1
+    t_slip = slips[0].t
+    ramp = Ramp(30.0, 20.0, 0.1, 0.0)
+    assert 0.1 < t_slip < ramp.t_end  # mid-ramp: the speed, not the jump of omega', did it
+    assert abs(holding_margin(ramp, t_slip, AT_REST)) < 1e-9
+    assert holding_margin(ramp, t_slip - 1e-3, AT_REST) > 0.0
+    assert sim.blade_speed == pytest.approx(ramp.omega(1.0), abs=1e-12)
+
+
+def test_a_stuck_particle_stays_stuck_through_a_gentle_ramp():
+    sim, run = stuck_then(3.0, 5.0)
+    ramp = Ramp(3.0, 5.0, 0.1, 0.0)
+    times = np.linspace(0.1, 1.0, 91)
+    assert min(holding_margin(ramp, t, AT_REST) for t in times) > 0.0
+    assert run.phase == 'stuck' and not [e for e in run.events if e.type == 'slip']
+    assert np.ptp(run.column('u')) == 0.0 and sim.blade_speed == 3.0
