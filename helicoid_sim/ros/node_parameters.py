@@ -84,8 +84,7 @@ def declare_parameters(node) -> Tuple[Params, Dict[str, Any]]:
     """
     values = {spec.name: _declare(node, spec) for spec in PARAMETERS + NODE_PARAMETERS}
     try:
-        params = check_ramp_supported(Params.from_flat({name: values[name]
-                                                        for name in CORE_NAMES}))
+        params = Params.from_flat({name: values[name] for name in CORE_NAMES})
         node_values = {spec.name: node_value(spec.name, values[spec.name])
                        for spec in NODE_PARAMETERS}
     except ParameterError as err:
@@ -149,23 +148,7 @@ def parameter_changes(params: Params,
             core[p.name] = p.value
         elif p.name in ALL_SPECS:
             node[p.name] = node_value(p.name, p.value)
-    return (check_ramp_supported(params.with_values(**core)) if core else None), node
-
-
-def check_ramp_supported(params: Params) -> Params:
-    """
-    Return params, or raise ParameterError for omega_accel_limit > 0: no ramp in the engine yet.
-
-    core/ramp.py has the ramp and its equations of motion; until the engine integrates them
-    the node offers only a change of omega at once (0), rather than a ramp it would not
-    compute.
-
-    """
-    if params.omega_accel_limit > 0.0:
-        raise ParameterError(
-            f'omega_accel_limit = {params.omega_accel_limit} rad/s^2: a ramped blade speed is '
-            'not in the physics engine yet; only 0 (omega changes at once) is supported')
-    return params
+    return (params.with_values(**core) if core else None), node
 
 
 def validation(params: Params, parameters: Iterable[Parameter]) -> SetParametersResult:

@@ -19,13 +19,15 @@ with one stamp (the simulated time) and one frame (``frame_id``):
   angle, the casing, the shaft or hole, the particle, every 1 / markers_rate_hz s;
 - ``cloud`` (geometry_msgs/PoseArray): the positions of all ``particles`` grains, particle 0
   (the one above) first, the others a stream fed at the inner edge (helicoid_sim/core/stream.py);
-- ``blade_state`` (sensor_msgs/JointState): the blade as joint ``blade_joint``, its angle phi
-  (rad) and dphi/dt = -omega (rad/s), with the stamp of ``pose``;
+- ``blade_state`` (sensor_msgs/JointState): the blade as joint ``blade_joint``, its actual
+  angle phi (rad) and dphi/dt = -omega (rad/s, the actual speed, also while it ramps), with
+  the stamp of ``pose``;
 - ``/clock`` (rosgraph_msgs/Clock) with the same simulated time, when ``publish_clock``.
 
 Also ``/diagnostics`` (diagnostic_msgs/DiagnosticArray) once a second: whether the ticks keep
 ``rate_hz`` (ros/diagnostics.py). It subscribes to ``omega_cmd`` (std_msgs/Float64, rad/s):
-the target blade speed, set as the ``omega`` parameter is.
+the target blade speed, set as the ``omega`` parameter is; with ``omega_accel_limit`` > 0 the
+blade ramps to it at that angular acceleration (core/ramp.py).
 
 Services: ``reset`` (std_srvs/Trigger) and ``pause`` (std_srvs/SetBool). The node computes no
 physics itself.
@@ -406,7 +408,7 @@ class SimNode(Node):
         cloud = (self._cloud_bytes(t_ns, sample)
                  if sample is not None and self._cloud.count else None)
         for topic, msg in tick_messages(
-                t_ns, sample, self._sim.blade_angle, self._params.omega, self._views,
+                t_ns, sample, self._sim.blade_angle, self._sim.blade_speed, self._views,
                 self._params, self._frame_id, ERROR_PHASE if sample is None else None,
                 clock=self._pub_clock is not None, cloud=cloud):
             (self._pub_clock if topic == CLOCK.name else self._pubs[topic]).publish(msg)

@@ -160,3 +160,45 @@ def test_a_stuck_particle_stays_stuck_through_a_gentle_ramp():
     assert min(holding_margin(ramp, t, AT_REST) for t in times) > 0.0
     assert run.phase == 'stuck' and not [e for e in run.events if e.type == 'slip']
     assert np.ptp(run.column('u')) == 0.0 and sim.blade_speed == 3.0
+
+
+# -- Reaching the casing during a ramp (stage 2 on the edge) ----------------------------------
+
+
+def test_on_the_edge_during_a_ramp_the_engine_matches_newton_with_both_contacts():
+    # The engine's state just after the impact with the casing, then Newton's law in the
+    # absolute frame with both contacts (test_ramp.two_contacts) turning at phi(t).
+    from scipy.integrate import solve_ivp
+    from test_ramp import two_contacts
+    params = Params().with_values(helicoid_type='closed', inner_radius=INNER, omega=20.0,
+                                  omega_accel_limit=40.0, friction=0.3, casing_friction=0.3,
+                                  start_radius=INNER, rtol=1e-12, atol=1e-14)
+    sim = Simulator(params)
+    sim.advance_to(0.05)
+    sim.set_params(params.with_values(omega=30.0))
+    ramp = Ramp(30.0, 40.0, 0.05, 20.0, -20.0 * 0.05)  # to 30 rad/s at 0.3 s
+    run = sim.run(0.45, np.linspace(0.05, 0.45, 401))
+    assert [e.type for e in run.events] == ['at_casing'], run.events
+    entry = run.events[0].sample
+    assert 0.05 < entry.t < ramp.t_end - 0.1 and run.phase == 'on_edge'
+    p = 0.1 * math.tan(math.radians(15.0))
+
+    def newton(t, s):
+        accel = two_contacts(s[:3], s[3:], ramp.phi(t), -ramp.omega(t), -ramp.omega_dot(t),
+                             0.0, p, 0.3, 0.3)[0]
+        return np.concatenate((s[3:], accel))
+
+    state = np.array([entry.x, entry.y, entry.z, entry.vx, entry.vy, entry.vz])
+    times = run.column('t')
+    later = times > entry.t
+    expected = []
+    for a, b in ((entry.t, ramp.t_end), (ramp.t_end, 0.45)):
+        inside = times[later & (times > a) & ((times <= b) if b < 0.45 else True)]
+        piece = solve_ivp(newton, (a, b), state, method='DOP853', rtol=1e-12, atol=1e-14,
+                          dense_output=True)
+        assert piece.success, piece.message
+        expected.extend(piece.sol(t)[:3] for t in inside)
+        state = piece.y[:, -1]
+    got = np.column_stack([run.column(c)[later] for c in ('x', 'y', 'z')])
+    assert np.max(np.abs(got - np.array(expected))) < POSITION_TOL
+    assert np.all(np.hypot(got[:, 0], got[:, 1]) == pytest.approx(0.1, abs=1e-12))

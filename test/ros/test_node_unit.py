@@ -147,6 +147,7 @@ class FailingSimulator:
         self.finished = False
         self.phase = 'sliding'
         self.blade_angle = 0.0
+        self.blade_speed = params.omega
 
     def sample(self, phase='sliding') -> Sample:
         return Sample(self.t, phase, 0.03 + self.t, 0.0, self.t, 1.0, 0.0, 1.0,
@@ -386,13 +387,21 @@ def test_omega_cmd_sets_the_omega_parameter_and_refuses_nan_or_out_of_range(
         node.destroy_node()
 
 
-def test_a_ramped_speed_is_refused_until_the_engine_integrates_it(context, monkeypatch):
+def test_omega_cmd_with_a_limit_sets_the_target_and_the_blade_ramps_to_it(context, monkeypatch):
     from rclpy.parameter import Parameter
+    from std_msgs.msg import Float64
     node = make_node(context, monkeypatch)
     try:
-        result = node.set_parameters([Parameter('omega_accel_limit', value=5.0)])[0]
-        assert not result.successful and 'not in the physics engine yet' in result.reason
-        assert node.get_parameter('omega_accel_limit').value == 0.0
+        assert node.set_parameters([Parameter('omega_accel_limit', value=20.0)])[0].successful
+        start = node._sim.blade_speed
+        node._on_omega_cmd(Float64(data=start + 10.0))
+        # The parameter is the target; the blade is where the ramp has got to.
+        assert node.get_parameter('omega').value == start + 10.0
+        assert node._sim.blade_speed == start
+        node._sim.advance_to(node._sim.t + 0.25)
+        assert node._sim.blade_speed == pytest.approx(start + 5.0, abs=1e-12)
+        node._sim.advance_to(node._sim.t + 0.5)
+        assert node._sim.blade_speed == start + 10.0
     finally:
         node.destroy_node()
 

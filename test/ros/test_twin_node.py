@@ -152,3 +152,39 @@ def test_a_subscriber_joining_while_paused_gets_the_current_phase(node, tester):
     finally:
         tester.node.destroy_subscription(subscription)
         tester.call(SetBool, '/pause', SetBool.Request(data=False))
+
+
+def test_with_a_limit_omega_cmd_ramps_the_blade_speed_and_the_poses_follow_offline(
+        node, tester):
+    from helicoid_sim.core.ramp import Ramp
+    results = tester.set_parameters(NODE, {'omega_accel_limit': 20.0})
+    assert all(r.successful for r in results), [r.reason for r in results]
+    t_limit = harness.logged_times_ns(
+        node, r'omega_accel_limit = 20\.0: applied at t = ([0-9.]+) s, the particle carries on',
+        1, tester=tester)[0]
+    node.changes.append((t_limit, 'params', {'omega_accel_limit': 20.0}))
+    tester.omega_cmd.publish(Float64(data=20.5))
+    t_ns = harness.logged_times_ns(
+        node, r'omega = 20\.5: applied at t = ([0-9.]+) s, the particle carries on', 1,
+        tester=tester)[0]
+    node.changes.append((t_ns, 'params', {'omega': 20.5}))
+    # The parameter is the target at once; the blade gets there at 20 rad/s^2, in 0.3 s.
+    assert tester.get_parameters(NODE, ['omega'])['omega'] == (
+        ParameterType.PARAMETER_DOUBLE, 20.5)
+    ramp = Ramp(20.5, 20.0, t_ns / 1e9, 14.5)
+    blades = tester.received['/blade_state']
+
+    def after(stamp_ns):
+        return [b for b in blades if harness.stamp_ns(b.header.stamp) > stamp_ns]
+
+    assert tester.spin_until(lambda: len(after(round(ramp.t_end * 1e9))) >= 5, timeout=20.0)
+    ramping = 0
+    for b in after(t_ns):
+        t = harness.stamp_ns(b.header.stamp) / 1e9
+        assert abs(b.velocity[0] + ramp.omega(t)) < 1e-9, (t, b.velocity[0])
+        ramping += 14.5 < ramp.omega(t) < 20.5
+    assert ramping >= 10  # 0.3 s at 50 Hz: the speed seen between the old and the new
+    assert list(after(round(ramp.t_end * 1e9))[-1].velocity) == [-20.5]
+    tester.wait_for_messages('/pose', 20)
+    harness.assert_poses_match_offline(tester.received['/pose'], harness.closed_unbounded(),
+                                       node.changes)
