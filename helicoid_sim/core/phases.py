@@ -21,11 +21,11 @@ from .layout import AT_SHAFT, AUX_NONE, AUX_ON_EDGE, AUX_ONTO_WALL, AUX_PAINLEVE
     CARRIED, CASING, DISCHARGE, DISCHARGED, E_AUX, E_CODE, E_LOST, E_SNAP, E_VALUE, END, ENDED, \
     ERROR, EV_AT_CASING, EV_AT_SHAFT, EV_DISCHARGE, EV_END_TIME, EV_ERROR, EV_IN_HOLE, \
     EV_LANDING, EV_LEAVE_CASING, EV_LIFT_OFF, EV_SLIP, EV_STICK, EV_UNDER_BLADE, FLIGHT, IN_HOLE, \
-    INNER, LANDING, LEAVE, LIFT_OFF, LIFTING, NONE, NOT_FINISHED, ON_CASING, P_A0, P_AD0, \
-    P_ACCEL, P_CLOSED, P_END, P_F1, P_F2, P_MASS, P_OMEGA, P_RIN, P_U0, P_U_MAX, P_UD0, PAINLEVE, \
+    INNER, LANDING, LEAVE, LIFT_OFF, LIFTING, NONE, NOT_FINISHED, ON_CASING, P_A0, P_ACCEL, \
+    P_AD0, P_CLOSED, P_END, P_F1, P_F2, P_MASS, P_OMEGA, P_RIN, P_U0, P_U_MAX, P_UD0, PAINLEVE, \
     Q_TERM, RAMP_END, S_A_END, S_A_PREV, S_EVENTS, S_F, S_G, S_H_FLIGHT, S_HAS_STEP, S_HELD, \
     S_OMEGA, S_OMEGA_DOT, S_PEND, S_PEND_TAU, S_PEND_Y, S_PHASE, S_PHI0, S_POS0, S_RAMP_TAU, \
-    S_S1, S_T0, S_T_BOUND, S_T_RUN, S_TAU, S_TAU_BOUND, S_TARGET, S_TERM, S_TURNS, S_VEL0, S_Y, \
+    S_S1, S_T0, S_T_BOUND, S_T_RUN, S_TARGET, S_TAU, S_TAU_BOUND, S_TERM, S_TURNS, S_VEL0, S_Y, \
     SLIDING, SLIP, SNAP_WIDTH, STOP, STUCK, UNDER, UNDER_BLADE
 from .motion import below_flight, edge_angle, edge_below, flight_position, flight_velocity, \
     snapshot, state_at, wall_kinematics, wall_state_of
@@ -341,7 +341,7 @@ def _go_on(prm, st, ev, tau, y, prev):
 
 @jitable
 def _slip(prm, st, ev, tau, y, prev):
-    """Static friction stops holding a particle at rest (the blade ramps): it slides."""
+    """Start sliding where static friction stops holding a particle at rest (a ramp)."""
     begin(prm, st, tau, prev)
     if prev == CARRIED:
         s1 = edge_slip_sign(prm, st, 0.0)
