@@ -43,10 +43,11 @@ AUX_NONE, AUX_ONTO_WALL, AUX_ON_EDGE, AUX_UNDERFLOW, AUX_PAINLEVE = range(5)
 # A snapshot: the state of a member at one time, what output.py turns into samples.
 # Q_PHASE is the moving phase (its force rules), Q_TERM the terminal phase or NOT_FINISHED;
 # u, a, u', a' the blade state (below the particle off the blade); the absolute position
-# and velocity; the blade angle phi (rad) and speed omega (rad/s); s1 (lifting).
+# and velocity; the blade angle phi (rad), speed omega (rad/s) and angular acceleration
+# omega' (rad/s^2, while it ramps); s1 (lifting).
 (Q_T, Q_PHASE, Q_TERM, Q_U, Q_A, Q_UD, Q_AD, Q_X, Q_Y, Q_Z, Q_VX, Q_VY, Q_VZ, Q_PHI,
- Q_OMEGA, Q_S1) = range(16)
-SNAP_WIDTH = 16
+ Q_OMEGA, Q_S1, Q_OMEGA_DOT) = range(17)
+SNAP_WIDTH = 17
 
 # An event record: its code, the energy it took (J), its variant and a number the text
 # quotes, then the snapshot just after it (its time is the event's).

@@ -14,9 +14,9 @@ from . import casing, geometry
 from .dop853 import evaluate
 from .jit import jitable
 from .layout import CARRIED, FLIGHT, LIFTING, NOT_FINISHED, ON_CASING, P_G, P_P, P_R, P_ROUT, \
-    Q_A, Q_AD, Q_OMEGA, Q_PHASE, Q_PHI, Q_S1, Q_T, Q_TERM, Q_U, Q_UD, Q_VX, Q_VY, Q_VZ, Q_X, Q_Y, \
-    Q_Z, S_A_PREV, S_PHASE, S_POS0, S_S1, S_T0, S_TURNS, S_VEL0, S_Y, STUCK
-from .rhs import blade_of, omega_at, phi_at
+    Q_A, Q_AD, Q_OMEGA, Q_OMEGA_DOT, Q_PHASE, Q_PHI, Q_S1, Q_T, Q_TERM, Q_U, Q_UD, Q_VX, Q_VY, \
+    Q_VZ, Q_X, Q_Y, Q_Z, S_A_PREV, S_PHASE, S_POS0, S_S1, S_T0, S_TURNS, S_VEL0, S_Y, STUCK
+from .rhs import blade_at, blade_of, omega_at, phi_at
 
 
 @jitable
@@ -123,5 +123,5 @@ def snapshot(prm, st, tau, out):
     out[Q_X], out[Q_Y], out[Q_Z] = pos
     out[Q_VX], out[Q_VY], out[Q_VZ] = vel
     out[Q_PHI] = phi_at(st, tau)
-    out[Q_OMEGA] = omega_at(st, tau)
+    _, out[Q_OMEGA], out[Q_OMEGA_DOT] = blade_at(st, tau)
     out[Q_S1] = st[S_S1] if st[S_PHASE] == LIFTING else 0.0

@@ -10,11 +10,11 @@ import math
 
 import numpy as np
 
-from . import casing, dynamics, geometry
+from . import casing, dynamics, geometry, ramp
 from .layout import AUX_ON_EDGE, AUX_ONTO_WALL, AUX_PAINLEVE, AUX_UNDERFLOW, CARRIED, E_AUX, \
     E_CODE, E_LOST, E_SNAP, E_VALUE, EVENT_NAMES, FLIGHT, LIFTING, NOT_FINISHED, ON_CASING, \
-    PHASE_NAMES, Q_A, Q_AD, Q_OMEGA, Q_PHASE, Q_PHI, Q_S1, Q_T, Q_TERM, Q_U, Q_UD, Q_VX, Q_VY, \
-    Q_VZ, Q_X, Q_Y, Q_Z, STUCK
+    PHASE_NAMES, Q_A, Q_AD, Q_OMEGA, Q_OMEGA_DOT, Q_PHASE, Q_PHI, Q_S1, Q_T, Q_TERM, Q_U, Q_UD, \
+    Q_VX, Q_VY, Q_VZ, Q_X, Q_Y, Q_Z, STUCK
 from .params import Params
 from .results import Event, Trajectory
 
@@ -27,7 +27,7 @@ def phase_names(phase: np.ndarray, term: np.ndarray) -> np.ndarray:
 
 
 def columns(snaps: np.ndarray, params: Params, z0: float) -> dict:
-    """Return each Sample field (results.SAMPLE_FIELDS) over snapshots of shape (n, 16)."""
+    """Return each Sample field (results.SAMPLE_FIELDS) over snapshots (n, layout.SNAP_WIDTH)."""
     blade = params.blade
     t, phase, omega, u, a, phi = (snaps[:, q] for q in (Q_T, Q_PHASE, Q_OMEGA, Q_U, Q_A, Q_PHI))
     x, yy, z, vx, vy, vz = (snaps[:, q] for q in (Q_X, Q_Y, Q_Z, Q_VX, Q_VY, Q_VZ))
@@ -53,21 +53,40 @@ def forces(snaps: np.ndarray, params: Params):
     blade, part = params.blade, params.particle
     mass, g, f1, f2 = part.mass, part.gravity, part.friction, part.f_casing
     phase, omega, y = snaps[:, Q_PHASE], snaps[:, Q_OMEGA], snaps[:, Q_U:Q_U + 4].T
-    # On the blade (sliding, stuck): eq. (14); held by static friction when stuck.
-    normal = mass * dynamics.normal_force_per_mass(y, blade, omega, g)
-    friction = np.where(phase == STUCK,
-                        mass * dynamics.holding_force_per_mass(y, blade, omega, g),
-                        f1 * normal)
+    omega_dot = snaps[:, Q_OMEGA_DOT]
+    # On the blade (sliding, stuck): eq. (14) with the ramp's Euler terms (docs/model.md
+    # §10); held by static friction when stuck: the frictionless acceleration at rest.
+    du, da = ramp.euler_acceleration(y[0], blade.r, blade.p, omega_dot)
+    normal = mass * (dynamics.normal_force_per_mass(y, blade, omega, g)
+                     + ramp.euler_normal_force_per_mass(y[0], blade.p, omega_dot))
+    u_dd, a_dd = dynamics.free_acceleration((y[0], y[1], 0.0 * y[0], 0.0 * y[0]), blade,
+                                            omega, g)
+    hold = dynamics.metric_norm(blade, y[0], u_dd + du, a_dd + da)
+    friction = np.where(phase == STUCK, mass * hold, f1 * normal)
     on_casing = np.zeros(len(phase))
     lifting = phase == LIFTING
     if lifting.any():  # eqs. (C1)-(C3)
         _, n1, n2 = casing.contact_forces(y[3, lifting], blade, omega[lifting], f1, f2, g,
                                           snaps[lifting, Q_S1])
+        ramping = lifting & (omega_dot != 0.0)
+        if ramping.any():
+            _, dn1, dn2 = ramp.edge_euler_terms(
+                y[3, ramping], blade.r, blade.p, blade.outer_radius, omega[ramping],
+                omega_dot[ramping], f1, f2, snaps[ramping, Q_S1])
+            n1[ramping[lifting]] += dn1
+            n2[ramping[lifting]] += dn2
         normal[lifting], friction[lifting], on_casing[lifting] = \
             mass * n1, f1 * mass * n1, mass * n2
     carried = phase == CARRIED
     if carried.any():  # at rest on the edge: the holding forces
         n1, n2, hold = casing.holding_forces(blade, omega[carried], f2, g)
+        ramping = carried & (omega_dot != 0.0) & (omega != 0.0)
+        if ramping.any():
+            dn1, dn2, d_hold = ramp.carried_euler_terms(
+                blade.r, blade.p, blade.outer_radius, omega[ramping], omega_dot[ramping], f2)
+            which = ramping[carried]
+            n1[which], n2[which], hold[which] = n1[which] + dn1, n2[which] + dn2, \
+                hold[which] + d_hold
         normal[carried], friction[carried], on_casing[carried] = \
             mass * n1, mass * np.abs(hold), mass * n2
     off = (phase == FLIGHT) | (phase == ON_CASING)

@@ -65,6 +65,8 @@ from dataclasses import dataclass
 import math
 from typing import Tuple
 
+import numpy as np
+
 from .params import ParameterError
 
 
@@ -213,5 +215,5 @@ def carried_euler_terms(r: float, p: float, big_r: float, omega: float, omega_do
     _, dn1, dn2 = edge_euler_terms(0.0, r, p, big_r, omega, omega_dot, 0.0, casing_friction,
                                    1.0)
     length = (big_r * big_r + p * p) ** 0.5
-    sign = math.copysign(1.0, omega)
+    sign = np.copysign(1.0, omega)  # numpy's: on arrays too (output.py)
     return dn1, dn2, -(omega_dot * big_r * big_r + casing_friction * dn2 * sign * big_r) / length

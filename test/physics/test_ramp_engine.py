@@ -79,6 +79,11 @@ def test_the_engine_through_a_ramp_matches_newton_in_the_absolute_frame(name):
     expected = reference_positions(model, ramp, y0, times, kind)
     got = np.column_stack([run.column('x'), run.column('y'), run.column('z')])
     assert np.max(np.abs(got - expected)) < POSITION_TOL
+    # The blade's reaction (mass 1 kg) with the Euler term: Newton's at the engine's state.
+    states = np.column_stack([run.column(c) for c in ('u', 'alpha', 'u_dot', 'alpha_dot')])
+    newton = np.array([model.accelerations(t, y)[2] for t, y in zip(times, states)])
+    off_corner = np.abs(times - ramp.t_end) > 1e-12  # N jumps with omega' there
+    assert np.max(np.abs(run.column('normal_force') - newton)[off_corner]) < 1e-9
     assert sim.blade_speed == target
     assert same_angle(sim.blade_angle, ramp.phi(T_END))
 
@@ -112,9 +117,9 @@ def test_with_no_limit_the_speed_changes_at_once():
 AT_REST = [0.05, 0.3, 0.0, 0.0]  # u (m), alpha (rad): on the closed blade, held at omega = 0
 
 
-def holding_margin(ramp, t, y):
+def holding(ramp, t, y):
     """
-    Return f_s N - |F| (m/s^2) for a point fixed on the blade at y: Newton, absolute frame.
+    Return (N, |F|), m/s^2, for a point fixed on the blade at y: Newton, absolute frame.
 
     The blade must give the point its absolute acceleration less gravity; N is that force's
     part along the normal, F the rest.
@@ -128,7 +133,13 @@ def holding_margin(ramp, t, y):
     force = model._rotations(t)[2] @ surface - np.array([0.0, 0.0, -9.81])
     normal = model.normal(t, y)
     n = force @ normal
-    return 0.8 * n - np.linalg.norm(force - n * normal)
+    return n, np.linalg.norm(force - n * normal)
+
+
+def holding_margin(ramp, t, y):
+    """Return f_s N - |F| (m/s^2), f_s = 0.8: >= 0 while static friction holds."""
+    n, hold = holding(ramp, t, y)
+    return 0.8 * n - hold
 
 
 def stuck_then(target, limit):
@@ -160,6 +171,10 @@ def test_a_stuck_particle_stays_stuck_through_a_gentle_ramp():
     assert min(holding_margin(ramp, t, AT_REST) for t in times) > 0.0
     assert run.phase == 'stuck' and not [e for e in run.events if e.type == 'slip']
     assert np.ptp(run.column('u')) == 0.0 and sim.blade_speed == 3.0
+    # The reactions published (mass 1 kg): the blade's normal force and its holding force.
+    n, hold = np.array([holding(ramp, t, AT_REST) for t in times]).T
+    assert np.max(np.abs(run.column('normal_force') - n)) < 1e-9
+    assert np.max(np.abs(run.column('friction_force') - hold)) < 1e-9
 
 
 # -- Reaching the casing during a ramp (stage 2 on the edge) ----------------------------------
