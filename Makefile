@@ -50,7 +50,10 @@ $(NODE): $(STAMP) $(SOURCES)
 	colcon build --paths . --event-handlers console_direct- 2>&1 | tail -n 3
 	@test -x $@
 	@# The first run after an install compiles the engine (numba) and caches it in the
-	@# install's __pycache__: done here, so that no node start waits for it.
+	@# install's __pycache__: done here, so that no node start waits for it. numba keys its
+	@# cache on the entry point's file only (engine.py): a change elsewhere in the core would
+	@# load a stale engine, so the cache is always rebuilt.
+	find install -path '*/helicoid_sim/core/__pycache__/*.nb[ic]' -delete
 	set +u && source install/setup.bash && set -u && cd install && $(CURDIR)/$(VENV)/bin/python -c \
 		'import helicoid_sim.core.batch as b; b.compile_engine()'
 	@touch $@
