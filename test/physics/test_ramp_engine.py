@@ -217,3 +217,47 @@ def test_on_the_edge_during_a_ramp_the_engine_matches_newton_with_both_contacts(
     got = np.column_stack([run.column(c)[later] for c in ('x', 'y', 'z')])
     assert np.max(np.abs(got - np.array(expected))) < POSITION_TOL
     assert np.all(np.hypot(got[:, 0], got[:, 1]) == pytest.approx(0.1, abs=1e-12))
+
+
+def carried_holding(ramp, t, alpha):
+    """
+    Return f_s N1 - |F| (m/s^2), f_s = 0.3, at rest on the closed blade's edge at alpha.
+
+    Newton's law for the point turning with the blade (test_ramp's carried check): the
+    reactions N1 (blade normal), N2 (casing, with its friction against v) and the blade's
+    holding force F along the edge give the point's absolute acceleration against gravity.
+
+    """
+    big_r, p, f2 = 0.1, 0.1 * math.tan(math.radians(15.0)), 0.3
+    omega, omega_dot = ramp.omega(t), ramp.omega_dot(t)
+    c, s = math.cos(alpha), math.sin(alpha)
+    point = np.array([-big_r * s, big_r * c, p * alpha])  # in blade axes: r = 0, u = R
+    tangent = np.array([-big_r * c, -big_r * s, p])
+    normal = np.array([p * c, p * s, big_r]) / math.hypot(p, big_r)
+    spin = np.array([-point[1], point[0], 0.0])
+    e_r = np.array([point[0], point[1], 0.0]) / big_r
+    v_hat = -math.copysign(1.0, omega) * spin / big_r
+    accel = -omega_dot * spin - omega ** 2 * np.array([point[0], point[1], 0.0])
+    matrix = np.column_stack([normal, -(e_r + f2 * v_hat), tangent / np.linalg.norm(tangent)])
+    n1, _, hold = np.linalg.solve(matrix, accel + np.array([0.0, 0.0, 9.81]))
+    return 0.3 * n1 - abs(hold)
+
+
+def test_carried_on_the_edge_it_slips_where_the_spin_up_breaks_the_hold():
+    # Below omega_cr (14.2 rad/s) the grain rides round at the casing; spun up to 20 rad/s
+    # it slips mid-ramp and lifts on the edge. Blade axes: the angle is taken at phi = 0.
+    params = Params().with_values(helicoid_type='closed', inner_radius=INNER, omega=10.0,
+                                  omega_accel_limit=10.0, friction=0.3, casing_friction=0.3,
+                                  start_radius=INNER, rtol=1e-12, atol=1e-14)
+    sim = Simulator(params)
+    sim.advance_to(0.4)
+    assert sim.phase == 'carried'
+    sim.set_params(params.with_values(omega=20.0))
+    ramp = Ramp(20.0, 10.0, 0.4, 10.0)
+    run = sim.run(1.5, np.linspace(0.4, 1.5, 111))
+    slips = [e for e in run.events if e.type == 'slip']
+    assert len(slips) == 1 and run.phase == 'on_edge'
+    t_slip, alpha = slips[0].t, slips[0].sample.alpha
+    assert 0.4 < t_slip < ramp.t_end
+    assert abs(carried_holding(ramp, t_slip, alpha)) < 1e-9
+    assert carried_holding(ramp, t_slip - 1e-3, alpha) > 0.0
