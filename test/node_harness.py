@@ -160,6 +160,20 @@ def find_executable(env: dict, package: str = PACKAGE, executable: str = EXECUTA
     raise LookupError(f'package {package} not found in AMENT_PREFIX_PATH')
 
 
+def running_node(env: dict, args, tmp_path_factory, name: str = 'node'):
+    """
+    Yield the colcon-built sim_node started with args, for a module fixture; kill it after.
+
+    The process's ``changes`` list is for the test's record of what the node applied, as
+    (t_ns, what, values), to replay offline.
+
+    """
+    process = NodeProcess(find_executable(env), env, args, tmp_path_factory.mktemp(name))
+    process.changes = []
+    yield process
+    process.kill()
+
+
 class NodeProcess:
     """A sim_node process with its output in a file; stop it with a signal."""
 

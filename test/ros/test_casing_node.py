@@ -28,12 +28,8 @@ def values() -> dict:
 
 
 @pytest.fixture(scope='module')
-def node(tester, tmp_path_factory):
-    env = harness.sourced_environment(harness.install_base())
-    process = harness.NodeProcess(harness.find_executable(env), env, START_ARGS,
-                                  tmp_path_factory.mktemp('node'))
-    yield process
-    process.kill()
+def node(env, tester, tmp_path_factory):
+    yield from harness.running_node(env, START_ARGS, tmp_path_factory)
 
 
 def test_lift_height_keeps_growing_through_stage_2_with_casing_force(node, tester):

@@ -30,11 +30,7 @@ closed_unbounded = harness.closed_unbounded
 
 @pytest.fixture(scope='module')
 def node(env, tester, tmp_path_factory):
-    process = harness.NodeProcess(harness.find_executable(env), env, START_ARGS,
-                                  tmp_path_factory.mktemp('node'))
-    process.changes = []  # (t_ns, what, value) in the order the node applied them
-    yield process
-    process.kill()
+    yield from harness.running_node(env, START_ARGS, tmp_path_factory)
 
 
 def poses(tester):

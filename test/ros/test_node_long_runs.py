@@ -20,12 +20,8 @@ ARGS = ['--params-file', 'config/closed.yaml', '-p', 'helix_angle_deg:=5.0', '-p
 
 
 @pytest.fixture(scope='module')
-def node(tester, tmp_path_factory):
-    env = harness.sourced_environment(harness.install_base())
-    process = harness.NodeProcess(harness.find_executable(env), env, ARGS,
-                                  tmp_path_factory.mktemp('node'))
-    yield process
-    process.kill()
+def node(env, tester, tmp_path_factory):
+    yield from harness.running_node(env, ARGS, tmp_path_factory)
 
 
 def test_a_reset_at_1e3_s_slides_and_sticks_again(node, tester):

@@ -11,6 +11,7 @@ applied at the same simulated times, to 1e-9 m.
 """
 
 import math
+import re
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import node_harness as harness
@@ -42,11 +43,17 @@ def tester():
 
 @pytest.fixture(scope='module')
 def node(env, tester, tmp_path_factory):
-    process = harness.NodeProcess(harness.find_executable(env), env, START_ARGS,
-                                  tmp_path_factory.mktemp('twin'))
-    process.changes = []  # (t_ns, 'params', values) as the node applied them
-    yield process
-    process.kill()
+    yield from harness.running_node(env, START_ARGS, tmp_path_factory, 'twin')
+
+
+def command_omega(node, tester, value: float) -> int:
+    """Publish omega_cmd value (rad/s); return the time (ns) the node applied it, recorded."""
+    tester.omega_cmd.publish(Float64(data=value))
+    text = re.escape(f'omega = {value}: applied at t = ')
+    t_ns = harness.logged_times_ns(node, text + r'([0-9.]+) s, the particle carries on', 1,
+                                   tester=tester)[0]
+    node.changes.append((t_ns, 'params', {'omega': value}))
+    return t_ns
 
 
 def omega():
@@ -74,11 +81,7 @@ def test_blade_state_is_the_blade_angle_and_speed_at_the_pose_stamps(node, teste
 
 def test_omega_cmd_sets_the_target_the_parameter_tells_it_and_the_particle_follows(
         node, tester):
-    tester.omega_cmd.publish(Float64(data=14.5))
-    t_ns = harness.logged_times_ns(
-        node, r'omega = 14\.5: applied at t = ([0-9.]+) s, the particle carries on', 1,
-        tester=tester)[0]
-    node.changes.append((t_ns, 'params', {'omega': 14.5}))
+    t_ns = command_omega(node, tester, 14.5)
     assert tester.get_parameters(NODE, ['omega'])['omega'] == (
         ParameterType.PARAMETER_DOUBLE, 14.5)
     blades = tester.received['/blade_state']
@@ -163,11 +166,7 @@ def test_with_a_limit_omega_cmd_ramps_the_blade_speed_and_the_poses_follow_offli
         node, r'omega_accel_limit = 20\.0: applied at t = ([0-9.]+) s, the particle carries on',
         1, tester=tester)[0]
     node.changes.append((t_limit, 'params', {'omega_accel_limit': 20.0}))
-    tester.omega_cmd.publish(Float64(data=20.5))
-    t_ns = harness.logged_times_ns(
-        node, r'omega = 20\.5: applied at t = ([0-9.]+) s, the particle carries on', 1,
-        tester=tester)[0]
-    node.changes.append((t_ns, 'params', {'omega': 20.5}))
+    t_ns = command_omega(node, tester, 20.5)
     # The parameter is the target at once; the blade gets there at 20 rad/s^2, in 0.3 s.
     assert tester.get_parameters(NODE, ['omega'])['omega'] == (
         ParameterType.PARAMETER_DOUBLE, 20.5)
