@@ -16,9 +16,12 @@ final positions within 1e-8 m (a larger difference is the one failure: exit 1). 
 members/s of both, their ratio, the speed-up from 1 core to all, and the figure as a share
 of the right-hand-side bound: right-hand-side evaluations per member (solve_ivp's count on
 the same steps, plus the 3 of each step's interpolant, which the engine builds to look for
-events inside the step) times the measured cost of one evaluation (a compiled loop of
-independent evaluations). A missed target is printed, never an error: this machine may be
-shared.
+events inside the step) times the measured CPU cost of one evaluation: the engine's own
+right-hand side (rhs.py) on a member's rows inside a step, each state formed from the last
+derivative as a DOP853 stage is from those before it (independent evaluations, which the
+core can overlap, are printed too). Where the rest goes: the events' 5 looks a step (their
+measured cost) and what remains (stage sums, step control, interpolant, output). A missed
+target is printed, never an error: this machine may be shared.
 
 Run after ``make build`` (``make bench`` does)::
 
@@ -35,6 +38,9 @@ import time
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))  # run from a checkout
 from helicoid_sim.core import casing, dynamics, geometry, jit, Params  # noqa: E402, I100
 from helicoid_sim.core.batch import Batch, members_from_values  # noqa: E402, I100
+from helicoid_sim.core.events import values  # noqa: E402, I100
+from helicoid_sim.core.layout import S_TAU_NEW, S_TAU_OLD, S_Y  # noqa: E402, I100
+from helicoid_sim.core.rhs import rhs  # noqa: E402, I100
 import numba  # noqa: E402, I100
 import numpy as np  # noqa: E402, I100
 from scipy.integrate import solve_ivp  # noqa: E402, I100
@@ -88,9 +94,9 @@ def run_engine(case: str, n: int, repeats: int):
 
 
 def baseline(case: str, n: int, picked):
-    """Run solve_ivp on members ``picked``; return (seconds, positions (3, k), evaluations)."""
+    """Run solve_ivp on members ``picked``: (seconds, positions (3, k), evaluations, steps)."""
     base, omega, angle = members(case, n)
-    out, evaluations = np.empty((3, len(picked))), []
+    out, evaluations, steps = np.empty((3, len(picked))), [], []
     start = time.perf_counter()
     for k, i in enumerate(picked):
         params = base.with_values(omega=float(omega[i]), start_angle=float(angle[i]))
@@ -106,33 +112,73 @@ def baseline(case: str, n: int, picked):
         sol = solve_ivp(rhs, (0.0, T_END), y0, method='DOP853', rtol=params.rtol,
                         atol=params.atol, args=args)
         evaluations.append(sol.nfev + 3 * (len(sol.t) - 1))
+        steps.append(len(sol.t) - 1)
         u, a = sol.y[0, -1], sol.y[1, -1]
         out[:, k] = geometry.absolute_position(blade, -params.omega * T_END, u, a)
-    return time.perf_counter() - start, out, float(np.mean(evaluations))
+    return time.perf_counter() - start, out, float(np.mean(evaluations)), float(np.mean(steps))
 
 
-@numba.njit(**jit.OPTIONS)
-def _rhs_loop(count, blade, omega, friction, gravity):
-    """Evaluate the sliding right-hand side count times at nearby independent states."""
-    acc = 0.0
+@numba.njit(**{**jit.ENTRY_OPTIONS, "cache": False})  # as the engine is compiled
+def _rhs_loop(count, prm, st, chained):
+    """
+    Evaluate the engine's right-hand side count times on a member's rows; return a checksum.
+
+    Chained: each state is formed from the last derivative, as a DOP853 stage is from the
+    stages before it (the engine's case: each evaluation waits for the one before).
+    Independent: states that need no earlier result (the core may overlap evaluations).
+
+    """
+    y0 = (st[S_Y], st[S_Y + 1], st[S_Y + 2], st[S_Y + 3])
+    y, acc = y0, 0.0
     for i in range(count):
-        d = dynamics.sliding_rhs(0.0, (0.05 + 1e-9 * i, 0.1, 0.2, -1.0), blade, omega,
-                                 friction, gravity)
+        d = rhs(prm, st, 1e-6, y)
         acc += d[2]
+        if chained:
+            y = (y0[0] + 1e-12 * d[0], y0[1] + 1e-12 * d[1], y0[2] + 1e-12 * d[2],
+                 y0[3] + 1e-12 * d[3])
+        else:
+            y = (y0[0] + 1e-12 * i, y0[1], y0[2], y0[3])
     return acc
 
 
-def rhs_cost() -> float:
-    """Return the measured cost (s) of one compiled right-hand side evaluation."""
-    blade = jit.BladeRow(0.0, 0.1 * np.tan(np.radians(15.0)), 0.1)
-    _rhs_loop(10, blade, 10.0, 0.3, 9.81)
-    count = 5_000_000
-    start = time.perf_counter()
-    _rhs_loop(count, blade, 10.0, 0.3, 9.81)
-    return (time.perf_counter() - start) / count
+@numba.njit(**{**jit.ENTRY_OPTIONS, "cache": False})  # as the engine is compiled
+def _look_loop(count, prm, st):
+    """Look at the events count times inside the member's last step; return a checksum."""
+    acc, t_old, t_new = 0.0, st[S_TAU_OLD], st[S_TAU_NEW]
+    for i in range(count):
+        acc += values(prm, st, t_old + (t_new - t_old) * ((i % 4 + 1) / 5.0), 0.0)[0][1]
+    return acc
 
 
-def bench(case: str, n: int, sample: int, repeats: int, cost: float) -> bool:
+def _cpu_per_call(loop, count, *args) -> float:
+    """Return the best CPU time (s) per call of a compiled loop over 3 runs of count calls."""
+    loop(10, *args)
+    best = np.inf
+    for _ in range(3):
+        start = time.process_time()
+        loop(count, *args)
+        best = min(best, time.process_time() - start)
+    return best / count
+
+
+def unit_costs(case: str) -> dict:
+    """
+    Return the CPU cost (s) of the engine's own pieces on a member of the case, in a step.
+
+    ``chained`` / ``independent``: one right-hand-side evaluation (see _rhs_loop); ``look``:
+    one look at the events at a time inside a step (the engine looks 5 times a step).
+
+    """
+    base, omega, angle = members(case, 1)
+    batch = Batch(members_from_values(base, {'omega': omega, 'start_angle': angle}))
+    batch.advance_to(T_END / 20)  # inside a step of the case's own kind
+    prm, st = batch._prm[0].copy(), batch._st[0].copy()
+    return {'chained': _cpu_per_call(_rhs_loop, 2_000_000, prm, st, True),
+            'independent': _cpu_per_call(_rhs_loop, 2_000_000, prm, st, False),
+            'look': _cpu_per_call(_look_loop, 2_000_000, prm, st)}
+
+
+def bench(case: str, n: int, sample: int, repeats: int) -> bool:
     """Print one case's figures; return whether the engine and solve_ivp agree."""
     cores = numba.config.NUMBA_NUM_THREADS
     rates, splits = {}, {}
@@ -141,21 +187,27 @@ def bench(case: str, n: int, sample: int, repeats: int, cost: float) -> bool:
         seconds, result, splits[threads] = run_engine(case, n, repeats)
         rates[threads] = n / seconds
     picked = np.random.default_rng(1).choice(n, min(sample, n), replace=False)
-    base_s, positions, evaluations = baseline(case, n, picked)
+    base_s, positions, evaluations, steps = baseline(case, n, picked)
     got = np.array([result.x[-1, picked], result.y[-1, picked], result.z[-1, picked]])
     worst = float(np.abs(got - positions).max())
     base_rate = len(picked) / base_s
-    bound = 1.0 / (evaluations * cost)
+    cost = unit_costs(case)
+    rhs_s, looks_s = evaluations * cost['chained'], 5 * steps * cost['look']
     print(f'{case}: {n} members, engine {rates[1]:,.0f}/s on 1 core, {rates[cores]:,.0f}/s '
           f'on {cores} (x{rates[cores] / rates[1]:.2f}); solve_ivp {base_rate:,.1f}/s '
           f'(ratio {rates[cores] / base_rate:,.0f}); agreement {worst:.1e} m; '
-          f'{evaluations:.0f} RHS per member: 1-core bound {bound:,.0f}/s, the engine at '
-          f'{100 * rates[1] / bound:.0f} % of it', flush=True)
+          f'{evaluations:.0f} RHS per member in {steps:.1f} steps: 1-core bound '
+          f'{1 / rhs_s:,.0f}/s, the engine at {100 * rates[1] * rhs_s:.0f} % of it', flush=True)
     built, started, ran = splits[1]
+    ran_us = 1e6 * ran / n
+    print(f'  one RHS: {1e9 * cost["chained"]:.1f} ns chained as stages are, '
+          f'{1e9 * cost["independent"]:.1f} ns independent; one look at the events '
+          f'{1e9 * cost["look"]:.1f} ns', flush=True)
     print(f'  1 core, CPU time per member: validating {1e6 * built / n:.2f} us, starting '
-          f'{1e6 * started / n:.2f} us, running {1e6 * ran / n:.2f} us (of which the RHS '
-          f'bound {1e6 * evaluations * cost:.2f} us); {n / sum(splits[1]):,.0f} members per '
-          f'CPU second', flush=True)
+          f'{1e6 * started / n:.2f} us, running {ran_us:.2f} us: the RHS chain '
+          f'{1e6 * rhs_s:.2f} us, the events\' looks {1e6 * looks_s:.2f} us, the rest (stage '
+          f'sums, step control, interpolant, output) {ran_us - 1e6 * (rhs_s + looks_s):.2f} '
+          f'us; {n / sum(splits[1]):,.0f} members per CPU second', flush=True)
     if case == 'stage 1':
         for what, value, target in (('members/s', rates[cores], TARGET_RATE),
                                     ('speed-up', rates[cores] / rates[1], TARGET_SPEEDUP)):
@@ -180,10 +232,7 @@ def main(argv=None) -> int:
     print(f'machine: {os.cpu_count()} CPUs ({cpu}); load average '
           f'{os.getloadavg()[0]:.1f} (a shared machine slows every figure)', flush=True)
     Batch(members_from_values(Params(), {'omega': [10.0]})).run(1e-3)  # load the cache
-    cost = rhs_cost()
-    print(f'one right-hand side: {cost * 1e9:.1f} ns (compiled, independent evaluations)',
-          flush=True)
-    ok = [bench(case, args.members, args.sample, args.repeats, cost) for case in CASES]
+    ok = [bench(case, args.members, args.sample, args.repeats) for case in CASES]
     return 0 if all(ok) else 1
 
 

@@ -93,6 +93,7 @@ class Batch:
         self._ev = np.zeros((n, EVENT_BUFFER if keep_events else 0, EVENT_WIDTH))
         self._log = []  # (members, event records) arrays, in order
         self._where = np.zeros((n, 1, SNAP_WIDTH))  # positions(), every tick of the node
+        self._work = engine.work(-(-n // CHUNK))
         self._start(np.arange(n), np.full(n, float(phi0)))
 
     @property
@@ -128,7 +129,8 @@ class Batch:
         phi = np.zeros(self.n) if phi is None else phi
         out = np.empty((self.n, 0, SNAP_WIDTH)) if out is None else out
         while (status == engine.FULL).any():
-            engine.many(op, self._prm, self._st, t, phi, times, k, out, self._ev, status, CHUNK)
+            engine.many(op, self._prm, self._st, t, phi, times, k, out, self._ev, status, CHUNK,
+                        *self._work)
             self._drain()
         return k
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from . import dop853
 from .events import first_crossing, INTERIOR, keep_values, TABLE, values
-from .jit import entry, jitable, parallel_entry
+from .jit import copy, entry, jitable, parallel_entry
 from .layout import CARRIED, FLIGHT, LANDING, NONE, NOT_FINISHED, Q_T, S_A_END, S_A_PREV, \
     S_EVENTS, S_G, S_H_FLIGHT, S_HELD, S_PEND, S_PEND_TAU, S_PHASE, S_T0, S_TAU, S_TAU_BOUND, \
     S_TAU_NEW, S_TAU_OLD, S_TERM, SNAP_WIDTH, STUCK
@@ -28,10 +28,13 @@ REACHED, FULL, FINISHED = range(3)  # how advance returns
 EVENTS_PER_HANDLE = 3
 
 
-@jitable
-def _scratch():
-    """Return the work arrays of one member: the stages, the times an event is looked at."""
-    return np.empty((dop853.WORK_ROWS, 4)), np.empty(INTERIOR.size + 1)
+def work(chunks: int):
+    """
+    Return the work arrays (K, T) of ``chunks`` chunks of members (the compiled code
+    allocates nothing, see jit.py): each chunk's DOP853 stages, the times of a look.
+
+    """
+    return np.empty((chunks, dop853.WORK_ROWS, 4)), np.empty((chunks, INTERIOR.size + 1))
 
 
 @jitable
@@ -127,7 +130,7 @@ def finish(prm, st, t_end, ev):
 def current(prm, st, t, out):
     """Write the member's snapshot at t (s, within its last step) or its held one."""
     if st[S_TERM] != NOT_FINISHED:
-        out[:] = st[S_HELD:S_HELD + SNAP_WIDTH]
+        copy(out, st[S_HELD:S_HELD + SNAP_WIDTH])
     else:
         snapshot(prm, st, t - st[S_T0], out)
         out[Q_T] = t
@@ -154,7 +157,7 @@ def _apply(op, prm, st, t, phi, out_t, k, out, ev, K, T):
 
 
 @entry
-def one(op, prm, st, t, phi, out_t, k, out, ev):
+def one(op, prm, st, t, phi, out_t, k, out, ev, K, T):
     """
     Do op on one member (the Simulator); return (output times written, status).
 
@@ -162,23 +165,21 @@ def one(op, prm, st, t, phi, out_t, k, out, ev):
     (see advance); FINISH the events due by t; write the CURRENT snapshot at t to out[k].
 
     """
-    K, T = _scratch()
-    return _apply(op, prm, st, t, phi, out_t, k, out, ev, K, T)
+    return _apply(op, prm, st, t, phi, out_t, k, out, ev, K[0], T[0])
 
 
 @parallel_entry
-def many(op, prm, st, t, phi, out_t, k, out, ev, status, chunk):
+def many(op, prm, st, t, phi, out_t, k, out, ev, status, chunk, K, T):
     """
     Do op (see ``one``) on every member whose status is FULL, on every core.
 
     Member i: rows prm[i], st[i], angle phi[i], outputs out[i] from k[i], events ev[i]; k[i],
-    status[i] updated. In chunks of ``chunk`` members, each with its work arrays.
+    status[i] updated. In chunks of ``chunk`` members, chunk c with work arrays K[c], T[c].
 
     """
     n = prm.shape[0]
     for c in numba.prange((n + chunk - 1) // chunk):
-        K, T = _scratch()
         for i in range(c * chunk, min(n, (c + 1) * chunk)):
             if status[i] == FULL:
                 k[i], status[i] = _apply(op, prm[i], st[i], t, phi[i], out_t, k[i], out[i],
-                                         ev[i], K, T)
+                                         ev[i], K[c], T[c])

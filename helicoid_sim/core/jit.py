@@ -25,6 +25,11 @@ from . import casing, dynamics, geometry, ramp  # noqa: E402
 # No checks for division by zero (IEEE results, as numpy gives); no fast-math: the sums keep
 # the order of scipy's DOP853, whose step sizes the tests compare to.
 OPTIONS = {'error_model': 'numpy'}
+# The entry points run without numba's runtime (NRT): it counts references to every array
+# passed between the compiled functions, two atomic operations a call that it cannot prove
+# redundant, and that took 22 of the 31 ns of a right-hand side in the engine. Without it the
+# compiled code allocates nothing: its callers pass its work arrays (engine.work).
+ENTRY_OPTIONS = {'cache': True, '_nrt': False, **OPTIONS}
 
 # Every function of theirs (compiled when called).
 for _module in (casing, dynamics, geometry, ramp):
@@ -40,11 +45,18 @@ def jitable(func):
     return register_jitable(**OPTIONS)(func)
 
 
+@jitable
+def copy(dst, src):
+    """Copy the 1-d array src into dst (an array assignment would need the runtime, NRT)."""
+    for i in range(src.size):
+        dst[i] = src[i]
+
+
 def entry(func):
     """Return func compiled (and cached) as an entry point called from Python."""
-    return numba.njit(cache=True, **OPTIONS)(func)
+    return numba.njit(**ENTRY_OPTIONS)(func)
 
 
 def parallel_entry(func):
     """Return func compiled (and cached) with its prange loop run on every core."""
-    return numba.njit(cache=True, parallel=True, **OPTIONS)(func)
+    return numba.njit(parallel=True, **ENTRY_OPTIONS)(func)

@@ -16,7 +16,7 @@ import numpy as np
 from . import casing, dynamics, geometry
 from .dop853 import evaluate, initial_step
 from .events import EDGE_TOL, keep_values, STOP_SPEED, values
-from .jit import jitable
+from .jit import copy, jitable
 from .layout import AT_SHAFT, AUX_NONE, AUX_ON_EDGE, AUX_ONTO_WALL, AUX_PAINLEVE, AUX_UNDERFLOW, \
     CARRIED, CASING, DISCHARGE, DISCHARGED, E_AUX, E_CODE, E_LOST, E_SNAP, E_VALUE, END, ENDED, \
     ERROR, EV_AT_CASING, EV_AT_SHAFT, EV_DISCHARGE, EV_END_TIME, EV_ERROR, EV_IN_HOLE, \
@@ -58,7 +58,7 @@ def record(prm, st, ev, code, lost, aux, value):
     row = ev[n]
     row[E_CODE], row[E_LOST], row[E_AUX], row[E_VALUE] = code, lost, aux, value
     if st[S_TERM] != NOT_FINISHED:
-        row[E_SNAP:] = st[S_HELD:S_HELD + SNAP_WIDTH]
+        copy(row[E_SNAP:], st[S_HELD:S_HELD + SNAP_WIDTH])
     else:
         snapshot(prm, st, 0.0, row[E_SNAP:])  # at the start of the segment just begun
 
@@ -69,10 +69,11 @@ def insert(prm, st, ev, first, code, lost, aux):
     n = int(st[S_EVENTS])
     record(prm, st, ev, code, lost, aux, 0.0)
     if n < ev.shape[0]:
-        row = ev[n].copy()
-        for i in range(n, first, -1):
-            ev[i] = ev[i - 1]
-        ev[first] = row
+        for j in range(ev.shape[1]):  # rows first..n turned by one, in place
+            value = ev[n, j]
+            for i in range(n, first, -1):
+                ev[i, j] = ev[i - 1, j]
+            ev[first, j] = value
 
 
 @jitable

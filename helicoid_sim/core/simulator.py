@@ -38,6 +38,7 @@ class Simulator:
         self._last_good: Optional[Sample] = None
         self._state = np.zeros(STATE_WIDTH)
         self._buffer = np.zeros((EVENT_BUFFER, EVENT_WIDTH))
+        self._work = engine.work(1)
         self._one = np.zeros((1, SNAP_WIDTH))
         self._use(params)
         self._call(engine.START, 0.0, 0.0)
@@ -121,7 +122,7 @@ class Simulator:
               k: int = 0, out: np.ndarray = None):
         """Do an engine operation on the particle (engine.one)."""
         return engine.one(op, self._row, self._state, t, phi, times, k,
-                          self._one if out is None else out, self._buffer)
+                          self._one if out is None else out, self._buffer, *self._work)
 
     def _drain(self) -> None:
         """Turn the engine's new events into Event objects; note a run that has ended."""
