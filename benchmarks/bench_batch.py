@@ -118,7 +118,7 @@ def baseline(case: str, n: int, picked):
     return time.perf_counter() - start, out, float(np.mean(evaluations)), float(np.mean(steps))
 
 
-@numba.njit(**{**jit.ENTRY_OPTIONS, "cache": False})  # as the engine is compiled
+@numba.njit(**{**jit.ENTRY_OPTIONS, 'cache': False})  # as the engine is compiled
 def _rhs_loop(count, prm, st, chained):
     """
     Evaluate the engine's right-hand side count times on a member's rows; return a checksum.
@@ -141,7 +141,7 @@ def _rhs_loop(count, prm, st, chained):
     return acc
 
 
-@numba.njit(**{**jit.ENTRY_OPTIONS, "cache": False})  # as the engine is compiled
+@numba.njit(**{**jit.ENTRY_OPTIONS, 'cache': False})  # as the engine is compiled
 def _look_loop(count, prm, st):
     """Look at the events count times inside the member's last step; return a checksum."""
     acc, t_old, t_new = 0.0, st[S_TAU_OLD], st[S_TAU_NEW]
@@ -205,7 +205,7 @@ def bench(case: str, n: int, sample: int, repeats: int) -> bool:
           f'{1e9 * cost["look"]:.1f} ns', flush=True)
     print(f'  1 core, CPU time per member: validating {1e6 * built / n:.2f} us, starting '
           f'{1e6 * started / n:.2f} us, running {ran_us:.2f} us: the RHS chain '
-          f'{1e6 * rhs_s:.2f} us, the events\' looks {1e6 * looks_s:.2f} us, the rest (stage '
+          f'{1e6 * rhs_s:.2f} us, the looks at events {1e6 * looks_s:.2f} us, the rest (stage '
           f'sums, step control, interpolant, output) {ran_us - 1e6 * (rhs_s + looks_s):.2f} '
           f'us; {n / sum(splits[1]):,.0f} members per CPU second', flush=True)
     if case == 'stage 1':

@@ -5,7 +5,7 @@ Dormand and Prince's order 8(5,3) with scipy's tables, step-size control and 7th
 interpolant (scipy.integrate.DOP853; Hairer, Norsett, Wanner, Solving ODEs I, Sec. II.10),
 the stages summed in scipy's order: its steps to rounding. On the member's row (layout.S_*):
 tau from the segment's start, y, f = y', the next step size, the last step's interpolant.
-``K`` is a scratch array (WORK_ROWS, 4): the stages.
+Steps are taken on several members at once (lanes, below).
 
 """
 
@@ -27,24 +27,41 @@ B = np.array(_c.B, dtype=float)
 E3 = np.array(_c.E3, dtype=float)
 E5 = np.array(_c.E5, dtype=float)
 D = np.array(_c.D, dtype=float)
-WORK_ROWS = N_ALL
 SAFETY = 0.9
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
 ERROR_EXPONENT = -1.0 / 8.0  # -1 / (error estimator order 7 + 1)
 
 
+def _nonzero(table):
+    """Return (the columns of each row's non-zero entries, padded, and their counts)."""
+    table = np.atleast_2d(table)
+    cols = np.zeros(table.shape, dtype=np.int64)
+    counts = np.zeros(table.shape[0], dtype=np.int64)
+    for i, row in enumerate(table):
+        nz = np.flatnonzero(row)
+        cols[i, :nz.size], counts[i] = nz, nz.size
+    return cols, counts
+
+
+# The non-zero coefficients of each sum, listed once: no test of zero in the loop.
+A_COLS, A_COUNT = _nonzero(A[:, :N_ALL])
+B_COLS, B_COUNT = _nonzero(B)
+E3_COLS, E3_COUNT = _nonzero(E3)
+E5_COLS, E5_COUNT = _nonzero(E5)
+
+
 @jitable
-def _combine(y, h, row, n, K):
-    """Return y + h sum_j row[j] K[j] over the non-zero row[j], j < n, in order (4-tuple)."""
+def _combine(y, h, row, cols, count, K):
+    """Return y + h sum_j row[j] K[j] over the non-zero row[j] (columns cols[:count])."""
     a0 = a1 = a2 = a3 = 0.0
-    for j in range(n):
+    for m in range(count):
+        j = cols[m]
         c = row[j]
-        if c != 0.0:
-            a0 += c * K[j, 0]
-            a1 += c * K[j, 1]
-            a2 += c * K[j, 2]
-            a3 += c * K[j, 3]
+        a0 += c * K[j, 0]
+        a1 += c * K[j, 1]
+        a2 += c * K[j, 2]
+        a3 += c * K[j, 3]
     return (y[0] + h * a0, y[1] + h * a1, y[2] + h * a2, y[3] + h * a3)
 
 
@@ -90,17 +107,43 @@ def initial_step(prm, st):
     st[S_H] = min(min(100.0 * h0, h1), interval)
 
 
+# Lanes: members whose steps are taken together, their stages interleaved. One member's
+# stages are a chain (each needs the last), 25 ns of latency each; the lanes' chains are
+# independent, and the core runs them side by side. K[lane] holds a lane's stages (rows
+# 0..15) and y_new (row Y_NEW); W[lane] its scalars at the W_* offsets.
+LANES = 4
+Y_NEW = N_ALL
+WORK_ROWS = N_ALL + 1
+W_MIN, W_H_ABS, W_H, W_T_NEW, W_REJECTED, W_TRYING, W_ERR, W_FLOOR = range(8)
+W_WIDTH = 8
+
+
 @jitable
-def _attempt(prm, st, h, K):
-    """Try a step h (s): fill K[:13]; return (the error norm, y_new)."""
-    y, tau = _row(st, S_Y), st[S_TAU]
-    _put(K, 0, _row(st, S_F))
+def _attempts(prm, st, idx, n, K, W):
+    """Try the step W[lane, W_H] (s) on each trying lane < n: its stages, its error norm."""
+    for lane in range(n):
+        if W[lane, W_TRYING] != 0.0:
+            _put(K[lane], 0, _row(st[idx[lane]], S_F))
     for s in range(1, N_STAGES):
-        _put(K, s, rhs(prm, st, tau + C[s] * h, _combine(y, h, A[s], s, K)))
-    y_new = _combine(y, h, B, N_STAGES, K)
-    _put(K, N_STAGES, rhs(prm, st, tau + h, y_new))
-    err5 = _combine((0.0, 0.0, 0.0, 0.0), 1.0, E5, N_STAGES + 1, K)
-    err3 = _combine((0.0, 0.0, 0.0, 0.0), 1.0, E3, N_STAGES + 1, K)
+        for lane in range(n):  # the lanes' stage s: independent of one another
+            if W[lane, W_TRYING] != 0.0:
+                i, h = idx[lane], W[lane, W_H]
+                y = _combine(_row(st[i], S_Y), h, A[s], A_COLS[s], A_COUNT[s], K[lane])
+                _put(K[lane], s, rhs(prm[i], st[i], st[i, S_TAU] + C[s] * h, y))
+    for lane in range(n):
+        if W[lane, W_TRYING] != 0.0:
+            i, h = idx[lane], W[lane, W_H]
+            y_new = _combine(_row(st[i], S_Y), h, B, B_COLS[0], B_COUNT[0], K[lane])
+            _put(K[lane], Y_NEW, y_new)
+            _put(K[lane], N_STAGES, rhs(prm[i], st[i], st[i, S_TAU] + h, y_new))
+            W[lane, W_ERR] = _error(prm[i], _row(st[i], S_Y), y_new, h, K[lane])
+
+
+@jitable
+def _error(prm, y, y_new, h, K):
+    """Return the error norm of a step h (s) from y to y_new, its stages in K."""
+    err5 = _combine((0.0, 0.0, 0.0, 0.0), 1.0, E5, E5_COLS[0], E5_COUNT[0], K)
+    err3 = _combine((0.0, 0.0, 0.0, 0.0), 1.0, E3, E3_COLS[0], E3_COUNT[0], K)
     e5 = 0.0
     e3 = 0.0
     for i in range(4):
@@ -108,54 +151,87 @@ def _attempt(prm, st, h, K):
         e5 += (err5[i] / scale) ** 2
         e3 += (err3[i] / scale) ** 2
     if e5 == 0.0 and e3 == 0.0:
-        return 0.0, y_new
-    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * 4.0), y_new
+        return 0.0
+    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * 4.0)
 
 
 @jitable
-def step(prm, st, K):
+def steps(prm, st, idx, n, K, W):
     """
-    Take one accepted step from TAU, never past TAU_BOUND; keep it as the last step.
+    Take one accepted step from TAU, never past TAU_BOUND, on members idx[:n] (lanes).
 
-    Return 0.0, or the step-size floor (s, 10 ulp of tau) when the step fell below it (the
-    state is then unchanged).
+    Each keeps its step as its last. W[lane, W_FLOOR] is 0.0, or the step-size floor (s, 10
+    ulp of tau) when that lane's step fell below it (its state is then unchanged).
 
     """
+    for lane in range(n):
+        tau = st[idx[lane], S_TAU]
+        W[lane, W_MIN] = 10.0 * abs(np.nextafter(tau, np.inf) - tau)
+        W[lane, W_H_ABS] = max(st[idx[lane], S_H], W[lane, W_MIN])
+        W[lane, W_REJECTED], W[lane, W_TRYING], W[lane, W_FLOOR] = 0.0, 1.0, 0.0
+    trying = n
+    while trying > 0:
+        for lane in range(n):
+            if W[lane, W_TRYING] != 0.0:
+                _size(st[idx[lane]], W[lane])
+        _attempts(prm, st, idx, n, K, W)
+        trying = 0
+        for lane in range(n):
+            if W[lane, W_TRYING] != 0.0:
+                _control(st[idx[lane]], W[lane])
+                trying += W[lane, W_TRYING] != 0.0
+    _keeps(prm, st, idx, n, K, W)
+
+
+@jitable
+def _size(st, w):
+    """Set the lane's step w[W_H] (s) to try, or stop it at the floor."""
+    if w[W_H_ABS] < w[W_MIN]:
+        w[W_FLOOR], w[W_TRYING] = w[W_MIN], 0.0
+        return
     tau = st[S_TAU]
-    min_step = 10.0 * abs(np.nextafter(tau, np.inf) - tau)
-    h_abs = st[S_H]
-    if min_step > h_abs:
-        h_abs = min_step
-    rejected = False
-    while True:
-        if h_abs < min_step:
-            return min_step
-        t_new = min(tau + h_abs, st[S_TAU_BOUND])
-        h = t_new - tau
-        err, y_new = _attempt(prm, st, h, K)
-        grow = SAFETY * err ** ERROR_EXPONENT
-        if err < 1.0:
-            factor = MAX_FACTOR
-            if err != 0.0 and grow < MAX_FACTOR:
-                factor = grow
-            if rejected and factor > 1.0:
-                factor = 1.0
-            st[S_H] = h * factor
-            break
-        # A NaN error (a state no longer finite) shrinks the step to the floor.
-        h_abs = h * (grow if grow > MIN_FACTOR else MIN_FACTOR)
-        rejected = True
-    _keep(prm, st, K, tau, t_new, y_new)
-    return 0.0
+    w[W_T_NEW] = min(tau + w[W_H_ABS], st[S_TAU_BOUND])
+    w[W_H] = w[W_T_NEW] - tau
 
 
 @jitable
-def _keep(prm, st, K, tau, t_new, y_new):
-    """Store the accepted step (stages in K) as the last step, with its interpolant."""
-    h = t_new - tau
-    y_old = _row(st, S_Y)
+def _control(st, w):
+    """Accept the lane's step (the next size in st) or shrink it after a rejection."""
+    h, err = w[W_H], w[W_ERR]
+    grow = SAFETY * err ** ERROR_EXPONENT
+    if err < 1.0:
+        factor = MAX_FACTOR
+        if err != 0.0 and grow < MAX_FACTOR:
+            factor = grow
+        if w[W_REJECTED] != 0.0 and factor > 1.0:
+            factor = 1.0
+        st[S_H] = h * factor
+        w[W_TRYING] = 0.0
+        return
+    # A NaN error (a state no longer finite) shrinks the step to the floor.
+    w[W_H_ABS] = h * (grow if grow > MIN_FACTOR else MIN_FACTOR)
+    w[W_REJECTED] = 1.0
+
+
+@jitable
+def _keeps(prm, st, idx, n, K, W):
+    """Store each accepted step (stages in K[lane]) as the lane's last, its interpolant."""
     for s in range(N_STAGES + 1, N_ALL):  # the extra stages, at 3 evaluations
-        _put(K, s, rhs(prm, st, tau + C[s] * h, _combine(y_old, h, A[s], s, K)))
+        for lane in range(n):
+            if W[lane, W_FLOOR] == 0.0:
+                i, h = idx[lane], W[lane, W_H]
+                y = _combine(_row(st[i], S_Y), h, A[s], A_COLS[s], A_COUNT[s], K[lane])
+                _put(K[lane], s, rhs(prm[i], st[i], st[i, S_TAU] + C[s] * h, y))
+    for lane in range(n):
+        if W[lane, W_FLOOR] == 0.0:
+            _keep(st[idx[lane]], K[lane], W[lane, W_H], W[lane, W_T_NEW])
+
+
+@jitable
+def _keep(st, K, h, t_new):
+    """Store the accepted step h to t_new (s; its stages in K) as the last, its interpolant."""
+    tau = st[S_TAU]
+    y_old, y_new = _row(st, S_Y), _row(K[Y_NEW], 0)
     c = S_COEFFS + 12  # the rows 3..6: h D K, summed over the stages in order
     for j in range(16):
         st[c + j] = 0.0

@@ -1,13 +1,15 @@
 """
-The hybrid integrator: one member advanced through its phases and events (compiled).
+The hybrid integrator: members advanced through their phases and events (compiled).
 
-``advance`` takes a member's natural steps (DOP853 on the blade, its edge and the casing
+``advance`` takes each member's natural steps (DOP853 on the blade, its edge and the casing
 wall; closed-form sub-steps in flight) and handles its events (phases.py) until it reaches a
 target time or its run ends, writing snapshots at output times on the way, each on the
-interpolant of the step it lies in. ``one`` calls it for one member (the Simulator), ``many``
-in a parallel loop over members (the Batch). Arguments: ``prm``, ``st`` parameter and state
-rows (layout.py); ``ev`` the event buffer (no rows: none kept); ``out_t`` absolute output
-times (s, increasing) and ``out`` their snapshots.
+interpolant of the step it lies in. The DOP853 steps of up to dop853.LANES members are
+taken together, their stages interleaved (a member's stages are a chain; the lanes' chains
+overlap on one core). ``one`` calls it for one member (the Simulator), ``many`` on chunks of
+members in a parallel loop (the Batch). Arguments: ``prm``, ``st`` parameter and state rows
+(layout.py); ``ev`` the event buffers (no rows: none kept); ``out_t`` absolute output times
+(s, increasing) and ``out`` their snapshots.
 
 """
 
@@ -24,47 +26,59 @@ from .motion import snapshot, state_at
 from .phases import _pend, bound_code, carry_on, fail, handle, start
 
 REACHED, FULL, FINISHED = range(3)  # how advance returns
+STEP = 3  # (inside advance) the member's next move is a DOP853 step
 # An event handled writes at most this many events: the buffer must have room for them.
 EVENTS_PER_HANDLE = 3
 
 
 def work(chunks: int):
     """
-    Return the work arrays (K, T) of ``chunks`` chunks of members (the compiled code
-    allocates nothing, see jit.py): each chunk's DOP853 stages, the times of a look.
+    Return the work arrays (K, W, T, idx) of ``chunks`` chunks of members.
+
+    The compiled code allocates nothing (see jit.py). Per chunk: its lanes' stages K and
+    scalars W (dop853.py), the times T of a look at the events, the members idx in the lanes.
 
     """
-    return np.empty((chunks, dop853.WORK_ROWS, 4)), np.empty((chunks, INTERIOR.size + 1))
+    lanes = dop853.LANES
+    return (np.empty((chunks, lanes, dop853.WORK_ROWS, 4)), np.empty((chunks, lanes,
+            dop853.W_WIDTH)), np.empty((chunks, INTERIOR.size + 1)),
+            np.empty((chunks, lanes), dtype=np.int64))
 
 
 @jitable
-def _step(prm, st, ev, K, T):
+def _substep(prm, st, T):
     """
-    Take one natural step of the segment; set its pending event if one ends it.
+    Take a flight's sub-step, or one at rest while the blade ramps; look for its events.
 
-    A DOP853 step on the blade, on its edge or on the wall (its events looked for at the
-    interior points and the end), or a flight's sub-step (looked at its end, over the sheet
-    below at its start: a_near), or one at rest while the blade ramps (the same sub-step).
+    A flight's events are looked at its end, over the sheet below at its start (a_near).
 
     """
-    phase = st[S_PHASE]
-    flight = phase == FLIGHT
-    if flight or phase == STUCK or phase == CARRIED:  # at rest: only while the blade ramps
-        t_old, a_near = st[S_TAU], st[S_A_END]
-        t_new = min(t_old + st[S_H_FLIGHT], st[S_TAU_BOUND])
-        T[0], T[1] = t_old, t_new
-        looks = T[:2]
-        if flight:
-            st[S_A_PREV] = a_near
-    else:
-        floor = dop853.step(prm, st, K)
-        if floor > 0.0:
-            fail(prm, st, ev, floor)
-            return
-        t_old, t_new, a_near, looks = st[S_TAU_OLD], st[S_TAU_NEW], 0.0, T
-        for k in range(INTERIOR.size):
-            T[k] = t_old + INTERIOR[k] * (t_new - t_old)
-        T[INTERIOR.size] = t_new
+    flight = st[S_PHASE] == FLIGHT
+    t_old, a_near = st[S_TAU], st[S_A_END]
+    t_new = min(t_old + st[S_H_FLIGHT], st[S_TAU_BOUND])
+    T[0], T[1] = t_old, t_new
+    if flight:
+        st[S_A_PREV] = a_near
+    _look(prm, st, T[:2], a_near)
+
+
+@jitable
+def _stepped(prm, st, ev, floor, T):
+    """Look for events in the DOP853 step just taken, at its interior points and its end."""
+    if floor > 0.0:
+        fail(prm, st, ev, floor)
+        return
+    t_old, t_new = st[S_TAU_OLD], st[S_TAU_NEW]
+    for k in range(INTERIOR.size):
+        T[k] = t_old + INTERIOR[k] * (t_new - t_old)
+    T[INTERIOR.size] = t_new
+    _look(prm, st, T, 0.0)
+
+
+@jitable
+def _look(prm, st, looks, a_near):
+    """Go to the end of the step looks[0]..looks[-1] (s), or pend its first event."""
+    flight, t_new = st[S_PHASE] == FLIGHT, looks[-1]
     last = (st[S_G], st[S_G + 1], st[S_G + 2], st[S_G + 3], st[S_G + 4])
     e, t_hit, g = first_crossing(prm, st, looks, a_near, last)
     if e >= 0:
@@ -89,13 +103,11 @@ def _room(st, ev):
 
 
 @jitable
-def advance(prm, st, t_target, out_t, k, out, ev, K, T):
+def _until_step(prm, st, t_target, out_t, k, out, ev, T):
     """
-    Advance the member to t_target (s, absolute); snapshot out_t[k:] on the way.
+    Advance the member to t_target (s) or to its next DOP853 step: (outputs written, how).
 
-    Return (the count of output times written, REACHED | FULL | FINISHED): FULL when the
-    event buffer has no room left (empty it and call again), FINISHED when the run ended
-    first (the output times after its end are not written).
+    How: REACHED, FULL, FINISHED (see advance) or STEP. Snapshots out_t[k:] on the way.
 
     """
     while st[S_TERM] == NOT_FINISHED:
@@ -108,11 +120,51 @@ def advance(prm, st, t_target, out_t, k, out, ev, K, T):
             return k, REACHED
         if not _room(st, ev):
             return k, FULL
+        phase = st[S_PHASE]
         if st[S_PEND] != NONE:
             handle(prm, st, ev)
+        elif phase == FLIGHT or phase == STUCK or phase == CARRIED:  # at rest: while ramping
+            _substep(prm, st, T)
         else:
-            _step(prm, st, ev, K, T)
+            return k, STEP
     return k, FINISHED
+
+
+@jitable
+def advance(prm, st, t_target, out_t, k, out, ev, status, lo, hi, work):
+    """
+    Advance members lo..hi-1 whose status is FULL to t_target (s, absolute).
+
+    Member i (rows prm[i], st[i]) snapshots out_t[k[i]:] into out[i] on the way; k[i] is set
+    to the count written, status[i] to REACHED, FULL (its event buffer ev[i] has no room
+    left: empty it and call again) or FINISHED (its run ended first; the output times after
+    its end are not written). Up to LANES members are in the lanes at a time, their DOP853
+    steps taken together (dop853.steps); a member leaving them makes room for the next.
+
+    """
+    K, W, T, idx = work
+    n, nxt = 0, lo  # the members in the lanes: idx[:n]; the next one to take in
+    while True:
+        m = q = 0
+        while q < n or (m < dop853.LANES and nxt < hi):
+            if q < n:
+                i, q = idx[q], q + 1
+            else:
+                i, nxt = nxt, nxt + 1
+                if status[i] != FULL:
+                    continue
+            k[i], how = _until_step(prm[i], st[i], t_target, out_t, k[i], out[i], ev[i], T)
+            if how == STEP:
+                idx[m], m = i, m + 1
+            else:
+                status[i] = how
+        if m == 0:
+            return
+        n = m
+        dop853.steps(prm, st, idx, n, K, W)
+        for lane in range(n):
+            i = idx[lane]
+            _stepped(prm[i], st[i], ev[i], W[lane, dop853.W_FLOOR], T)
 
 
 @jitable
@@ -141,45 +193,47 @@ START, CARRY_ON, ADVANCE, FINISH, CURRENT = range(5)
 
 
 @jitable
-def _apply(op, prm, st, t, phi, out_t, k, out, ev, K, T):
-    """Do operation op on one member, work arrays K, T; return (outputs written, status)."""
-    if op == START:
-        start(prm, st, ev, t, phi)
-    elif op == CARRY_ON:
-        carry_on(prm, st, ev, t)
-    elif op == ADVANCE:
-        return advance(prm, st, t, out_t, k, out, ev, K, T)
-    elif op == FINISH:
-        return k, finish(prm, st, t, ev)
-    else:
-        current(prm, st, t, out[k])
-    return k, REACHED
+def _apply(op, prm, st, t, phi, out_t, k, out, ev, status, lo, hi, work):
+    """Do operation op on members lo..hi-1 whose status is FULL (see ``one``, ``many``)."""
+    if op == ADVANCE:
+        advance(prm, st, t, out_t, k, out, ev, status, lo, hi, work)
+        return
+    for i in range(lo, hi):
+        if status[i] != FULL:
+            continue
+        status[i] = REACHED
+        if op == START:
+            start(prm[i], st[i], ev[i], t, phi[i])
+        elif op == CARRY_ON:
+            carry_on(prm[i], st[i], ev[i], t)
+        elif op == FINISH:
+            status[i] = finish(prm[i], st[i], t, ev[i])
+        else:
+            current(prm[i], st[i], t, out[i, k[i]])
 
 
 @entry
-def one(op, prm, st, t, phi, out_t, k, out, ev, K, T):
+def one(op, prm, st, t, phi, out_t, k, out, ev, status, K, W, T, idx):
     """
-    Do op on one member (the Simulator); return (output times written, status).
+    Do op on one member (the Simulator): the arguments of ``many`` for one member.
 
     START at t (s), the blade at phi (rad); CARRY_ON at t with parameters prm; ADVANCE to t
     (see advance); FINISH the events due by t; write the CURRENT snapshot at t to out[k].
 
     """
-    return _apply(op, prm, st, t, phi, out_t, k, out, ev, K[0], T[0])
+    _apply(op, prm, st, t, phi, out_t, k, out, ev, status, 0, 1, (K[0], W[0], T[0], idx[0]))
 
 
 @parallel_entry
-def many(op, prm, st, t, phi, out_t, k, out, ev, status, chunk, K, T):
+def many(op, prm, st, t, phi, out_t, k, out, ev, status, chunk, K, W, T, idx):
     """
     Do op (see ``one``) on every member whose status is FULL, on every core.
 
     Member i: rows prm[i], st[i], angle phi[i], outputs out[i] from k[i], events ev[i]; k[i],
-    status[i] updated. In chunks of ``chunk`` members, chunk c with work arrays K[c], T[c].
+    status[i] updated. In chunks of ``chunk`` members, chunk c with work arrays [c] (work).
 
     """
     n = prm.shape[0]
     for c in numba.prange((n + chunk - 1) // chunk):
-        for i in range(c * chunk, min(n, (c + 1) * chunk)):
-            if status[i] == FULL:
-                k[i], status[i] = _apply(op, prm[i], st[i], t, phi[i], out_t, k[i], out[i],
-                                         ev[i], K[c], T[c])
+        _apply(op, prm, st, t, phi, out_t, k, out, ev, status, c * chunk,
+               min(n, (c + 1) * chunk), (K[c], W[c], T[c], idx[c]))

@@ -120,9 +120,12 @@ class Simulator:
 
     def _call(self, op: int, t: float, phi: float = 0.0, times: np.ndarray = _NO_TIMES,
               k: int = 0, out: np.ndarray = None):
-        """Do an engine operation on the particle (engine.one)."""
-        return engine.one(op, self._row, self._state, t, phi, times, k,
-                          self._one if out is None else out, self._buffer, *self._work)
+        """Do an engine operation on the particle (engine.one); return (k, status)."""
+        counts, status = np.array([k]), np.array([engine.FULL])
+        out = self._one if out is None else out
+        engine.one(op, self._row[None], self._state[None], t, np.array([phi]), times, counts,
+                   out[None], self._buffer[None], status, *self._work)
+        return int(counts[0]), int(status[0])
 
     def _drain(self) -> None:
         """Turn the engine's new events into Event objects; note a run that has ended."""

@@ -11,6 +11,13 @@ Y0 = (0.04, 0.2, 0.3, -2.0)  # m, rad, m/s, rad/s: sliding on a blade without a 
 T_BOUND = 0.5
 
 
+def step(prm, st):
+    """Take one step on the member alone (one lane); return its floor (0.0: taken)."""
+    K, W = np.empty((1, dop853.WORK_ROWS, 4)), np.empty((1, dop853.W_WIDTH))
+    dop853.steps(prm[None], st[None], np.array([0]), 1, K, W)
+    return W[0, dop853.W_FLOOR]
+
+
 def both():
     """Return (the engine's state row, its parameter row, scipy's solver) at the start."""
     params = Params().with_values(casing=False, rtol=1e-10, atol=1e-12)
@@ -36,7 +43,7 @@ def test_first_step_and_its_interpolant_equal_scipys():
     # That step is rejected, and the next size depends on the rounding of the error norm:
     # start both from a step that is accepted.
     st[layout.S_H] = ref.h_abs = 1e-3
-    assert dop853.step(prm, st, np.zeros((dop853.WORK_ROWS, 4))) == 0.0
+    assert step(prm, st) == 0.0
     ref.step()
     assert st[layout.S_TAU_NEW] == ref.t
     assert np.allclose(st[layout.S_Y:layout.S_Y + 4], ref.y, rtol=1e-12, atol=1e-16)
@@ -49,10 +56,9 @@ def test_whole_run_takes_the_same_steps_to_rounding():
     # The error estimate cancels heavily, so summation order moves step sizes by ~1e-9
     # relative; the step count and the solution must not move beyond that.
     st, prm, ref = both()
-    work = np.zeros((dop853.WORK_ROWS, 4))
     count = 0
     while st[layout.S_TAU] < T_BOUND:
-        assert dop853.step(prm, st, work) == 0.0
+        assert step(prm, st) == 0.0
         st[layout.S_TAU] = st[layout.S_TAU_NEW]
         count += 1
     ref_count = 0
@@ -69,4 +75,4 @@ def test_the_step_floor_is_relative_to_the_segments_start():
     # that of t = 0 however long the run has been, not 10 ulp of the absolute time.
     st, prm, _ = both()
     st[layout.S_H] = 1e-15  # below 10 ulp of 32 s (7.1e-14 s), far above 10 ulp of 0
-    assert dop853.step(prm, st, np.zeros((dop853.WORK_ROWS, 4))) == 0.0
+    assert step(prm, st) == 0.0
