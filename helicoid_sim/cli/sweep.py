@@ -30,7 +30,9 @@ more than ``--max-members`` is refused before it is built.
 
 """
 
+import contextlib
 import math
+import signal
 import sys
 
 from .common import (add_params_arguments, omega_from_rpm, Outputs, plural, PROG,
@@ -317,10 +319,11 @@ def _run_chunks(outputs, figure, backend, members, grid_values, args, base):
                 for name in names:
                     chunk[name] = values[name][start:stop]
                 chunk.update(sweep_figures(base, settings, start, stop, steady))
-                _write_rows(stream, header, chunk)
-                for name in kept:
-                    rows[name].extend(chunk[name])
-                phases.update(chunk['end_phase'])
+                with _signals_held():  # a chunk is written and counted, or neither
+                    _write_rows(stream, header, chunk)
+                    for name in kept:
+                        rows[name].extend(chunk[name])
+                    phases.update(chunk['end_phase'])
                 progress.update(phases.total())
     except OSError as error:
         raise RunError(f'--output {args.output}: cannot write: '
@@ -334,6 +337,28 @@ def _run_chunks(outputs, figure, backend, members, grid_values, args, base):
     progress.close()
     _finish(outputs, figure, rows, header, args)
     return phases
+
+
+@contextlib.contextmanager
+def _signals_held():
+    """
+    Hold SIGINT and SIGTERM back until the block is done; they take effect just after it.
+
+    Their handlers raise where the program is: between writing a chunk's rows and counting
+    them, the message would say fewer members were kept than the file holds. (Masking them
+    would not do: another thread, Dask's or numba's, would take them.)
+
+    """
+    caught = []
+    held = (signal.SIGINT, signal.SIGTERM)
+    previous = [signal.signal(number, lambda n, _: caught.append(n)) for number in held]
+    try:
+        yield
+    finally:
+        for number, handler in zip(held, previous):
+            signal.signal(number, handler)
+        if caught:
+            signal.raise_signal(caught[0])
 
 
 def _finish(outputs, figure, rows, header, args):

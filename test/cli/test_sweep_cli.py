@@ -271,3 +271,16 @@ def test_a_grid_within_max_members_runs(tmp_path):
     assert main(['sweep', '-s', 'omega=1,2,3', '--duration', '0.05', '--output', str(out),
                  '--max-members', '3', '-q']) == 0
     assert len(read_rows(out)) == 3
+
+
+def test_a_signal_while_a_chunk_is_written_takes_effect_after_it():
+    # Between writing a chunk's rows and counting them, an interrupt would make the message
+    # say fewer members were kept than the file holds (seen on the Dask path): it waits.
+    from helicoid_sim.cli import sweep as sweep_cli
+    done = []
+    with pytest.raises(KeyboardInterrupt):
+        with sweep_cli._signals_held():
+            signal.raise_signal(signal.SIGINT)
+            done.append('written and counted')
+    assert done == ['written and counted']
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
