@@ -38,6 +38,7 @@ class Simulator:
         self._last_good: Optional[Sample] = None
         self._state = np.zeros(STATE_WIDTH)
         self._buffer = np.zeros((EVENT_BUFFER, EVENT_WIDTH))
+        self._work = engine.work(1)
         self._one = np.zeros((1, SNAP_WIDTH))
         self._use(params)
         self._call(engine.START, 0.0, 0.0)
@@ -119,9 +120,12 @@ class Simulator:
 
     def _call(self, op: int, t: float, phi: float = 0.0, times: np.ndarray = _NO_TIMES,
               k: int = 0, out: np.ndarray = None):
-        """Do an engine operation on the particle (engine.one)."""
-        return engine.one(op, self._row, self._state, t, phi, times, k,
-                          self._one if out is None else out, self._buffer)
+        """Do an engine operation on the particle (engine.one); return (k, status)."""
+        counts, status = np.array([k]), np.array([engine.FULL])
+        out = self._one if out is None else out
+        engine.one(op, self._row[None], self._state[None], t, np.array([phi]), times, counts,
+                   out[None], self._buffer[None], status, *self._work)
+        return int(counts[0]), int(status[0])
 
     def _drain(self) -> None:
         """Turn the engine's new events into Event objects; note a run that has ended."""
