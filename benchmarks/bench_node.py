@@ -15,6 +15,7 @@ its own, subscribes to ``pose`` and ``/clock`` and, over a window of ``--seconds
 Run it after ``make build`` (``make bench`` does both)::
 
     .venv/bin/python benchmarks/bench_node.py [--rates 100 1000] [--seconds 10]
+        [--particles 10000] [-p end_time:=1.0]
 
 """
 
@@ -103,19 +104,22 @@ def main(argv=None) -> int:
     parser.add_argument('--real-time-factor', type=float, default=1.0)
     parser.add_argument('--params-file', default='config/unbounded.yaml',
                         help='params file (a particle that keeps moving costs the most)')
+    parser.add_argument('--particles', type=int, default=1,
+                        help='particles (the grains on cloud: particle 0 and a stream)')
     parser.add_argument('-p', dest='overrides', action='append', default=None,
                         metavar='NAME:=VALUE',
                         help='parameter overrides (default: end_time:=0.0, so that the '
                              'particle slides for the whole window)')
     args = parser.parse_args(argv)
+    overrides = args.overrides if args.overrides is not None else ['end_time:=0.0']
+    overrides = overrides + [f'particles:={args.particles}']
     ok = True
     for rate in args.rates:
-        r = measure(rate, args.seconds, args.real_time_factor, args.params_file,
-                    args.overrides if args.overrides is not None else ['end_time:=0.0'])
+        r = measure(rate, args.seconds, args.real_time_factor, args.params_file, overrides)
         passed = abs(r['rate_error_pct']) <= 2.0 and abs(r['drift_ms']) <= 1.0
         ok = ok and passed
-        print(f"rate_hz {r['rate_hz']:g}: {r['count']} poses received in "
-              f"{r['window_s']:.2f} s = {r['received_rate_hz']:.2f} Hz "
+        print(f"rate_hz {r['rate_hz']:g}, particles {args.particles}: {r['count']} poses "
+              f"received in {r['window_s']:.2f} s = {r['received_rate_hz']:.2f} Hz "
               f"({r['rate_error_pct']:+.2f} %), {r['sim_rate_hz']:.2f} per simulated s, "
               f"{r['late']} late ticks, {r['skipped']} skipped; sim time vs steady clock: "
               f"drift {r['drift_ms']:+.3f} ms over the window, latency spread p99 "

@@ -26,6 +26,23 @@ def absolute_position(blade: Blade, phi: float, u: float, a: float) -> Vec3:
     return (u * s + blade.r * c, u * c - blade.r * s, blade.p * a)
 
 
+def screw_motion(blade: Blade, delta: float) -> Tuple[float, float, float]:
+    """
+    Return the screw motion of a turn delta (rad): (cos delta, sin delta, rise p delta, m).
+
+    The helicoid's symmetry: where the blade point (u, a) is, the point (u, a + delta) is so
+    moved (absolute_position: theta is one less delta, z one more p delta). See screw.
+
+    """
+    return np.cos(delta), np.sin(delta), blade.p * delta
+
+
+def screw(motion: Tuple[float, float, float], x: float, y: float, z: float) -> Vec3:
+    """Return the point (x, y, z), m, turned about the z axis and raised by a screw_motion."""
+    c, s, rise = motion
+    return (c * x - s * y, s * x + c * y, z + rise)
+
+
 def absolute_velocity(blade: Blade, omega: float, phi: float, u: float, a: float,
                       u_dot: float, a_dot: float) -> Vec3:
     """Return the absolute velocity (m/s) of a point moving on the blade: eq. (6)."""

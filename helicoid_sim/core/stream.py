@@ -13,7 +13,15 @@ Particle 0 is the node's single Simulator; the grains 1 .. particles - 1 run in 
 - a parameter change, or a reset, feeds every grain again at the current time, on the blade
   as it has turned by then.
 
-The node encodes the positions on the wire with ros.messages.pose_array_cdr.
+Grains fed together differ only in their start angle, and the model is screw-symmetric:
+nothing in it depends on alpha or z (gravity is along the axis, the blade, its edges and
+the casing are the same after a turn delta with a rise p delta) but the discharge at
+``conveyor_height``. So without a top the grains fed together move as one, each its
+start angle's screw image of the others (geometry.screw): the Batch runs one member for
+them (a cohort) and the grains are placed from it. With a top every grain is a cohort of
+its own (the top ends their runs at different times).
+
+The node encodes the positions on the wire with ros.messages.PoseArrayEncoder.
 
 """
 
@@ -22,6 +30,7 @@ import math
 import numpy as np
 
 from .batch import Batch, members_from_values
+from .geometry import screw, screw_motion
 from .params import Params
 
 SEED = 20260
@@ -44,8 +53,12 @@ class Cloud:
         self.params, self.t0 = params, t
         self.batch = None
         if self.count > 0:
-            angles = self._angles(self.count)
-            members = members_from_values(params, {'start_angle': angles})
+            self._cohort = cohorts(params, self.count)
+            self._leader = np.unique(self._cohort, return_index=True)[1]  # its first grain
+            self._start_angle = self._angles(self.count)  # rad, per grain
+            self._screw = self._motions()
+            members = members_from_values(
+                params, {'start_angle': self._start_angle[self._leader]})
             self.batch = Batch(members, phi0=phi, keep_events=False)
 
     def phi(self, t: float) -> float:
@@ -59,11 +72,32 @@ class Cloud:
         if self.batch is None:
             return np.zeros((3, 0))
         self.batch.advance_to(t - self.t0)
-        done = np.flatnonzero(self.batch.finished)
+        done = np.flatnonzero(self.batch.finished)  # the cohorts whose run ended
         if done.size:
-            self.batch.refeed(done, self._angles(done.size))
-            self.refed += done.size
-        return self.batch.positions()
+            grains = np.flatnonzero(np.isin(self._cohort, done))
+            self._start_angle[grains] = self._angles(grains.size)
+            self._screw = self._motions()
+            self.batch.refeed(done, self._start_angle[self._leader[done]])
+            self.refed += grains.size
+        x, y, z = self.batch.positions()[:, self._cohort]
+        return np.array(screw(self._screw, x, y, z))
+
+    def _motions(self) -> tuple:
+        """Return the screw motions from each grain's cohort to it (geometry.screw_motion)."""
+        turn = self._start_angle - self._start_angle[self._leader[self._cohort]]  # rad
+        return screw_motion(self.params.blade, turn)
 
     def _angles(self, n: int) -> np.ndarray:
         return self.rng.uniform(0.0, 2.0 * math.pi, n)
+
+
+def cohorts(params: Params, count: int) -> np.ndarray:
+    """
+    Return, per grain, the Batch member that moves it (see the module's docstring).
+
+    One member for all without a top (the model is screw-symmetric), one each with one.
+
+    """
+    if params.blade.conveyor_height > 0.0:
+        return np.arange(count)
+    return np.zeros(count, dtype=np.int64)

@@ -136,30 +136,44 @@ def tick_messages(t_ns: int, sample: Optional[Sample], phi: float, omega: float,
     return out
 
 
-_IDENTITY = (0.0, 0.0, 0.0, 1.0)
-
-
 def pose_array_cdr(sec: int, nanosec: int, frame_id: str, positions: np.ndarray) -> bytes:
     """
     Return a geometry_msgs/PoseArray serialized as rmw does (CDR, little endian).
 
-    Building 999 Pose objects and converting them costs about 5 ms a tick, this encoding
-    0.05 ms: the node's cloud goes out as these bytes.
-
-    positions: (3, n) m; every orientation is the identity. The layout: the encapsulation
-    header, std_msgs/Header (stamp int32 sec, uint32 nanosec; frame_id as uint32 length with
-    the NUL, bytes, NUL), then uint32 n and n poses of 7 float64 aligned to 8 (the alignment
-    counts from after the 4-byte encapsulation header).
+    positions: (3, n) m; every orientation is the identity (see PoseArrayEncoder).
 
     """
-    name = frame_id.encode('utf-8') + b'\0'
-    body = struct.pack('<iII', sec, nanosec, len(name)) + name
-    body += b'\0' * (-len(body) % 4)
-    n = positions.shape[1]
-    body += struct.pack('<I', n)
-    if n:
-        body += b'\0' * (-len(body) % 8)
-    poses = np.empty((n, 7))
-    poses[:, :3] = positions.T
-    poses[:, 3:] = _IDENTITY
-    return b'\0\1\0\0' + body + poses.astype('<f8').tobytes()
+    return PoseArrayEncoder(frame_id, positions.shape[1]).encode(sec, nanosec, positions)
+
+
+class PoseArrayEncoder:
+    """
+    A geometry_msgs/PoseArray of n poses serialized as rmw does (CDR, little endian).
+
+    Building 999 Pose objects and converting them costs about 5 ms a tick: the node's cloud
+    goes out as these bytes. The layout: the encapsulation header, std_msgs/Header (stamp
+    int32 sec, uint32 nanosec; frame_id as uint32 length with the NUL, bytes, NUL), then
+    uint32 n and n poses of 7 float64 aligned to 8 (the alignment counts from after the
+    4-byte encapsulation header). Everything but the stamp and the positions is written
+    once, in a buffer kept from call to call.
+
+    """
+
+    def __init__(self, frame_id: str, n: int):
+        name = frame_id.encode('utf-8') + b'\0'
+        head = struct.pack('<iII', 0, 0, len(name)) + name
+        head += b'\0' * (-len(head) % 4) + struct.pack('<I', n)
+        if n:
+            head += b'\0' * (-len(head) % 8)
+        # Message byte k is _raw[4 + k]: the poses (at 4 + 8 j) are aligned float64s.
+        self._raw = np.zeros(8 + len(head) + 56 * n, dtype=np.uint8)
+        self._raw[4:8] = (0, 1, 0, 0)
+        self._raw[8:8 + len(head)] = np.frombuffer(head, dtype=np.uint8)
+        self._poses = self._raw[8 + len(head):].view('<f8').reshape(n, 7)
+        self._poses[:, 6] = 1.0  # the identity quaternion (0, 0, 0, 1)
+
+    def encode(self, sec: int, nanosec: int, positions: np.ndarray) -> bytes:
+        """Return the message with this stamp (s, ns) and positions ((3, n) m) as bytes."""
+        struct.pack_into('<iI', self._raw, 8, sec, nanosec)
+        self._poses[:, :3] = positions.T
+        return self._raw[4:].tobytes()

@@ -47,7 +47,7 @@ from helicoid_sim.core.stream import Cloud
 from helicoid_sim.ros.diagnostics import (diagnostic_array, PERIOD_S as DIAGNOSTICS_PERIOD_S,
                                           simulation_status, TickCount, Window)
 from helicoid_sim.ros.markers import Views
-from helicoid_sim.ros.messages import clock_message, pose_array_cdr, tick_messages
+from helicoid_sim.ros.messages import clock_message, PoseArrayEncoder, tick_messages
 from helicoid_sim.ros.node_parameters import (as_doubles, declare_parameters,
                                               parameter_changes, StartupArgs, StartupError,
                                               validation)
@@ -92,9 +92,10 @@ class SimNode(Node):
         self._on_end = values['on_end']
         self._rate_hz = values['rate_hz']
         self._sim = Simulator(self._params)
-        # Grains 1 .. particles - 1 of the cloud (particle 0 is self._sim): see cloud.py.
+        # Grains 1 .. particles - 1 of the cloud (particle 0 is self._sim): see stream.py.
         self._cloud = Cloud(self._params, values['particles'] - 1)
         self._cloud_positions = None
+        self._cloud_encoder = PoseArrayEncoder(self._frame_id, values['particles'])
         # Why the run stopped for good until a reset: the core raised, or a restart failed.
         self._failure: Optional[str] = None
         self._last_event = None  # the last event logged (the one that ended a run)
@@ -426,7 +427,7 @@ class SimNode(Node):
         positions[:, 1:] = grains
         # Serialized here (as rmw would): converting 1000 Pose objects costs ~5 ms a tick.
         sec, nanosec = divmod(int(t_ns), 1_000_000_000)
-        return pose_array_cdr(sec, nanosec, self._frame_id, positions)
+        return self._cloud_encoder.encode(sec, nanosec, positions)
 
     def _publisher(self, msg_type, topic: str, qos: QoSProfile):
         return self.create_publisher(
