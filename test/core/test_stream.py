@@ -1,0 +1,112 @@
+"""
+The node's stream of grains (core/stream.py) against the same stream run grain by grain.
+
+The Cloud runs the grains fed together as one Batch member and places each by the
+helicoid's screw symmetry (geometry.screw); here every grain is a Batch member of its own,
+fed and fed again as the Cloud feeds (the same seeded angles), as the engine runs any
+particle. Through every phase: sliding, at rest, flight, on the edge, carried, on the wall;
+with a top (conveyor_height) every grain is its own member, so the two are equal exactly.
+
+"""
+
+import math
+
+from helicoid_sim.core import Params
+from helicoid_sim.core.batch import Batch, members_from_values
+from helicoid_sim.core.geometry import absolute_position, screw, screw_motion
+from helicoid_sim.core.stream import Cloud, SEED
+import numpy as np
+import pytest
+
+GRAINS = 40
+TICKS = np.arange(0.0, 0.605, 0.01)  # s, a node at 100 Hz
+POSITION_TOL = 1e-9  # m: the integration's own error (rtol 1e-10) is of this size
+
+CASES = {
+    # The node's benchmark (config/unbounded.yaml): sliding out, fed again at end_time.
+    'unbounded': {'casing': False, 'omega': 20.0, 'end_time': 0.25},
+    # The paper's compartment: to the casing, carried (10 rad/s) or lifting (20 rad/s).
+    'carried': {'omega': 10.0, 'end_time': 0.4},
+    'lifting': {'omega': 20.0},
+    # The paper's open start at rest on the inner edge: lift-off, flight, landing.
+    'open': {'helicoid_type': 'open', 'inner_radius': 0.03, 'start_radius': 0.03,
+             'omega': 10.0},
+    # A stationary blade: thrown outward, friction stops it and it sticks.
+    'stuck': {'omega': 0.0, 'helix_angle_deg': 10.0, 'start_radius': 0.08,
+              'start_u_dot': 0.2, 'casing': False},
+    # Flies off the blade into the casing, onto the wall alone.
+    'wall': {'helicoid_type': 'closed', 'inner_radius': 0.03, 'omega': -27.0226050600702,
+             'friction': 0.5715806493104763, 'helix_angle_deg': 26.7659257478734,
+             'start_radius': 0.05546052553735558, 'start_u_dot': 0.5227800436065253,
+             'start_alpha_dot': 6.513718100671969},
+    # On the edge with N1 < 0, off onto the casing wall, under the next turn; end_time.
+    'under': {'helicoid_type': 'closed', 'inner_radius': 0.02,
+              'helix_angle_deg': 28.19003567669405, 'omega': -51.307489796272996,
+              'friction': 0.7848456058455751, 'casing_friction': 0.5575349454281405,
+              'start_radius': 0.1, 'start_alpha_dot': 16.58625458555207, 'end_time': 0.3},
+}
+TOP = {'omega': 25.0, 'conveyor_height': 0.15}  # m: grains discharge, each at its own time
+
+
+def per_grain(params: Params, count: int):
+    """Yield (positions (3, count) m, phases, grains fed again) at TICKS, grain by grain."""
+    rng = np.random.default_rng(SEED)
+    members = members_from_values(params, {'start_angle': rng.uniform(0.0, 2 * math.pi, count)})
+    batch = Batch(members, keep_events=False)
+    refed = 0
+    for t in TICKS:
+        batch.advance_to(t)
+        phases = set(batch.phase_names())
+        done = np.flatnonzero(batch.finished)
+        if done.size:
+            batch.refeed(done, rng.uniform(0.0, 2 * math.pi, done.size))
+            refed += done.size
+        yield batch.positions(), phases, refed
+
+
+def compare(values: dict):
+    """Return (largest position difference m, phases met, refed, the Cloud) over TICKS."""
+    params = Params.from_flat(values)
+    cloud = Cloud(params, GRAINS)
+    worst, phases = 0.0, set()
+    for t, (expected, met, refed) in zip(TICKS, per_grain(params, GRAINS)):
+        got = cloud.advance_to(t)
+        assert cloud.refed == refed, t
+        worst = max(worst, float(np.abs(got - expected).max()))
+        phases |= met
+    return worst, phases, cloud.refed, cloud
+
+
+@pytest.fixture(scope='module')
+def runs():
+    return {name: compare(values) for name, values in CASES.items()}
+
+
+@pytest.mark.parametrize('name', CASES)
+def test_every_grain_moves_as_its_own_run_would(runs, name):
+    worst, _, _, cloud = runs[name]
+    assert worst <= POSITION_TOL
+    assert cloud.batch.n == 1  # the grains fed together: one member
+
+
+def test_the_cases_meet_every_phase_and_feed_again(runs):
+    phases = set().union(*(met for _, met, _, _ in runs.values()))
+    assert {'sliding', 'stuck', 'flight', 'on_edge', 'carried', 'on_casing', 'ended',
+            'under_blade'} <= phases
+    assert runs['unbounded'][2] == runs['under'][2] == 2 * GRAINS  # fed together again
+
+
+def test_with_a_top_every_grain_is_its_own_member_exactly():
+    worst, phases, refed, cloud = compare(TOP)
+    assert 'discharged' in phases and refed > 0
+    assert worst == 0.0 and cloud.batch.n == GRAINS
+
+
+@pytest.mark.parametrize('kind, inner', [('closed', 0.03), ('open', 0.02)])
+def test_screw_moves_a_blade_point_to_the_point_at_alpha_plus_delta(kind, inner):
+    blade = Params.from_flat({'helicoid_type': kind, 'inner_radius': inner}).blade
+    rng = np.random.default_rng(7)
+    u, a, phi, delta = rng.uniform(0.0, 0.1, 50), *rng.uniform(-7.0, 7.0, (3, 50))
+    moved = screw(screw_motion(blade, delta), *absolute_position(blade, phi, u, a))
+    np.testing.assert_allclose(moved, absolute_position(blade, phi, u, a + delta),
+                               rtol=0.0, atol=1e-15)
