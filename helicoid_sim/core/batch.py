@@ -93,6 +93,7 @@ class Batch:
         self._ev = np.zeros((n, EVENT_BUFFER if keep_events else 0, EVENT_WIDTH))
         self._log = []  # (members, event records) arrays, in order
         self._where = np.zeros((n, 1, SNAP_WIDTH))  # positions(), every tick of the node
+        self._fresh = np.zeros(n, dtype=bool)  # whose _where is their snapshot at self.t
         self._start(np.arange(n), np.full(n, float(phi0)))
 
     @property
@@ -113,7 +114,9 @@ class Batch:
         """Advance every member to simulated time t (s), not earlier than ``self.t``."""
         if not t >= self.t:
             raise ValueError(f'cannot advance to t = {t} s: the batch is at {self.t} s')
-        self._advance(t, np.zeros(0), None)
+        # The snapshots at t taken on the way, for positions(): one pass over the members a
+        # tick of the node, not two (a member that ends before t has none: its held one).
+        self._fresh = self._advance(t, np.array([float(t)]), self._where) > 0
         self.t = t
 
     def _advance(self, t, times, out):
@@ -134,18 +137,25 @@ class Batch:
 
     def finish(self, t: float) -> None:
         """Handle the events due at or before t (s), the end of a run (as Simulator.run)."""
+        self._fresh[:] = False
         self._call(engine.FINISH, t)
 
     def positions(self, t: float = None) -> np.ndarray:
         """Return the absolute position (m) of every member, shape (3, n), at t (s; now)."""
         t = self.t if t is None else t
-        self._call(engine.CURRENT, t, out=self._where)
+        if t == self.t:  # those whose snapshot advance_to took are there already
+            self._call(engine.CURRENT, t, which=~self._fresh, out=self._where)
+            self._fresh[:] = True
+        else:
+            self._call(engine.CURRENT, t, out=self._where)
+            self._fresh[:] = False
         return self._where[:, 0, Q_X:Q_Z + 1].T.copy()
 
     def run(self, t_end: float, t_eval: Sequence[float] = None) -> BatchResult:
         """Advance to t_end (s), sampling at t_eval (default: only t_end); return the result."""
         t_eval = np.array([t_end] if t_eval is None else t_eval, dtype=float)
         snaps = np.zeros((self.n, len(t_eval), SNAP_WIDTH))
+        self._fresh[:] = False
         k = self._advance(t_end, t_eval, snaps)
         self.t = t_end
         self.finish(t_end)
@@ -185,6 +195,7 @@ class Batch:
 
     def _start(self, idx, phi):
         """Start members idx at self.t, their blades at angles phi (rad, one per member)."""
+        self._fresh[idx] = False
         self._call(engine.START, self.t, which=idx, phi=phi)
 
     def _drain(self) -> None:

@@ -192,6 +192,33 @@ def test_refeed_restarts_a_member_like_a_fresh_simulator_later():
     assert np.isclose(np.hypot(*batch.positions()[:2, 1]), fresh.rho, rtol=0, atol=1e-9)
 
 
+def test_ticks_fed_again_are_the_simulators_positions_exactly():
+    # As the node's cloud uses a Batch: advance_to a tick, feed the ended runs again at new
+    # angles, positions(); each member as a Simulator restarted with that angle at the tick.
+    params = [Params.from_flat(dict(v, end_time=0.2)) for v in SPECIAL[:-1]] + \
+        [Params.from_flat(v) for v in random_members(3, 30)]
+    batch = Batch(members_from_params(params), keep_events=False)
+    sims = [Simulator(p) for p in params]
+    rng = np.random.default_rng(1)
+    refed = 0
+    for t in np.arange(0.0, 0.605, 0.01):
+        batch.advance_to(t)
+        for sim in sims:
+            sim.advance_to(t)
+        done = np.flatnonzero(batch.finished)
+        angles = rng.uniform(0.0, 2 * np.pi, done.size)
+        batch.refeed(done, angles)
+        for i, angle in zip(done, angles):
+            params[i] = params[i].with_values(start_angle=float(angle))
+            sims[i].set_params(params[i])
+        refed += done.size
+        samples = [sim.advance_to(t) for sim in sims]
+        expected = np.array([[s.x for s in samples], [s.y for s in samples],
+                             [s.z for s in samples]])
+        assert np.array_equal(batch.positions(), expected), t
+    assert refed > len(SPECIAL)
+
+
 def test_values_are_checked_like_params():
     base = Params()
     with pytest.raises(ParameterError, match='member 2: omega'):
