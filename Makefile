@@ -73,6 +73,9 @@ bench: build
 	$(VENV)/bin/python benchmarks/bench_core.py
 	$(VENV)/bin/python benchmarks/bench_power.py
 	set +u && source install/setup.bash && set -u && $(VENV)/bin/python benchmarks/bench_node.py
+	set +u && source install/setup.bash && set -u && \
+		$(VENV)/bin/python benchmarks/bench_node.py --rates 100 --particles 10000 -p end_time:=1.0
+	set +u && source install/setup.bash && set -u && $(VENV)/bin/python benchmarks/bench_cloud.py
 	set +u && source install/setup.bash && set -u && $(VENV)/bin/python benchmarks/bench_batch.py
 	$(VENV)/bin/python benchmarks/bench_sweep.py
 	set +u && source install/setup.bash && set -u && HELICOID_SIM_INSTALL=$(CURDIR)/install \
