@@ -5,7 +5,7 @@ import math
 from geometry_msgs.msg import PoseArray
 from helicoid_sim.core import Params
 from helicoid_sim.core.stream import Cloud
-from helicoid_sim.ros.messages import pose_array_cdr
+from helicoid_sim.ros.messages import pose_array_cdr, PoseArrayEncoder
 import node_harness as harness
 import numpy as np
 import pytest
@@ -32,6 +32,19 @@ def test_pose_array_encoding_is_what_rclpy_serializes(frame, n):
     assert got.reshape(3, n).tolist() == positions.tolist()
     assert all((p.orientation.x, p.orientation.w) == (0.0, 1.0) for p in msg.poses)
     assert len(serialize_message(msg)) == len(ours)
+
+
+def test_an_encoder_used_again_writes_each_stamp_and_positions_anew():
+    encoder = PoseArrayEncoder('map', 4)
+    rng = np.random.default_rng(5)
+    for sec, nanosec in ((3, 999_999_999), (-2, 0), (40, 17)):
+        positions = rng.normal(size=(3, 4))
+        ours = encoder.encode(sec, nanosec, positions)
+        msg = deserialize_message(ours, PoseArray)
+        assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (sec, nanosec)
+        got = np.array([[p.position.x, p.position.y, p.position.z] for p in msg.poses]).T
+        assert got.tolist() == positions.tolist()
+        assert len(ours) == len(serialize_message(msg))  # its padding is not zeroed
 
 
 def test_cloud_refeeds_finished_grains_at_the_inner_edge():
