@@ -8,15 +8,35 @@ engine and caches it next to the modules; later starts load the cache.
 
 """
 
-from . import casing, steady
+from importlib import import_module
+
 from .params import (Blade, Bulk, ParameterError, PARAMETERS, ParameterSpec, Params, Particle,
                      Start)
 from .results import (CSV_COLUMNS, Event, EVENT_TYPES, MOVING_PHASES, Sample,
                       TERMINAL_PHASES, Trajectory)
-from .simulator import Simulator
 
 __all__ = [
     'Blade', 'Bulk', 'CSV_COLUMNS', 'Event', 'EVENT_TYPES', 'MOVING_PHASES', 'PARAMETERS',
     'ParameterError', 'ParameterSpec', 'Params', 'Particle', 'Sample', 'Simulator', 'Start',
     'TERMINAL_PHASES', 'Trajectory', 'casing', 'steady',
 ]
+
+# What needs the engine or scipy (numba, scipy.integrate, scipy.optimize: 0.8 s to import)
+# is imported on first use (PEP 562), so that a command refusing its input, or anything
+# needing only the parameters, starts without them: name -> (module, attribute or None).
+_ON_FIRST_USE = {'Simulator': ('simulator', 'Simulator'), 'casing': ('casing', None),
+                 'steady': ('steady', None)}
+
+
+def __getattr__(name):
+    """
+    Return Simulator, casing or steady, importing its module on first use.
+
+    Raises AttributeError for any other name, as a module does.
+
+    """
+    if name not in _ON_FIRST_USE:
+        raise AttributeError(f'module {__name__!r} has no attribute {name!r}')
+    module, attribute = _ON_FIRST_USE[name]
+    value = import_module(f'.{module}', __name__)
+    return value if attribute is None else getattr(value, attribute)
