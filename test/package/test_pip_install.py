@@ -40,7 +40,10 @@ def test_pip_install_in_a_fresh_venv_gives_a_cli_that_runs_without_ros(tmp_path)
     venv = tmp_path / 'venv'
     run(sys.executable, '-m', 'venv', venv)
     python, cli = venv / 'bin' / 'python', venv / 'bin' / 'helicoid-sim'
-    run(python, '-m', 'pip', 'install', '--quiet', source, timeout=600, cwd=tmp_path)
+    # --no-compile: pip's byte-compiling of every module of scipy and numba (11 s here) is no
+    # part of the check; the modules the CLI imports are compiled as it imports them.
+    run(python, '-m', 'pip', 'install', '--quiet', '--no-compile', source, timeout=600,
+        cwd=tmp_path)
 
     out = tmp_path / 'run.csv'
     done = run(cli, 'simulate', '--duration', '0.2', '--output', out, cwd=tmp_path)
