@@ -13,6 +13,7 @@ suite runs without importing rclpy or any ROS message package.
 
 """
 
+import os
 import pathlib
 import sys
 
@@ -20,6 +21,8 @@ import pytest
 
 HERE = pathlib.Path(__file__).resolve().parent
 ROS_DIR = HERE / 'ros'
+# Under xdist, the nice increment of a worker that begins with tests outside ros/.
+OTHERS_NICE = 10
 # The shared helpers (node_harness) live beside this file; the test folders hold no
 # __init__.py, so put this folder on sys.path for the modules below it.
 if str(HERE) not in sys.path:
@@ -42,11 +45,46 @@ def pytest_ignore_collect(collection_path, config):
     return None
 
 
+@pytest.hookimpl(tryfirst=True)  # before xdist's, which reads the groups
 def pytest_collection_modifyitems(config, items):
-    """Mark every test under ros/ with ``ros``."""
+    """
+    Mark every test under ros/ with ``ros``, and give every test its xdist group.
+
+    Under ``pytest -n N --dist loadgroup`` (``make test``) a group runs on one worker, in
+    order: the tests under ros/ are one group, so that one node test runs at a time, as
+    alone (on the one ROS_DOMAIN_ID of that worker); any other module is a group of its
+    own, so that its module fixtures (the Dask cluster, say) are set up once.
+
+    """
     for item in items:
-        if ROS_DIR in pathlib.Path(item.fspath).parents:
+        path = pathlib.Path(item.fspath)
+        if ROS_DIR in path.parents:
             item.add_marker(pytest.mark.ros)
+            item.add_marker(pytest.mark.xdist_group('ros'))
+        else:
+            item.add_marker(pytest.mark.xdist_group(str(path.relative_to(HERE))))
+
+
+_WORKER = {'ran_ros': False, 'niced': False}
+
+
+def pytest_runtest_setup(item):
+    """
+    Under xdist, lower the priority of a worker whose first test is outside ros/.
+
+    The node tests wait on a node process and a tester that must keep up with it in real
+    time; the other modules mostly compute. The worker of the ros group (the largest, so
+    scheduled first) keeps the usual priority, and the other worker, with the processes it
+    starts, gets what CPU time the node tests leave: so they run beside it as they run alone.
+
+    """
+    if 'PYTEST_XDIST_WORKER' not in os.environ:
+        return
+    if item.get_closest_marker('ros'):
+        _WORKER['ran_ros'] = True
+    elif not (_WORKER['ran_ros'] or _WORKER['niced']):
+        os.nice(OTHERS_NICE)
+        _WORKER['niced'] = True
 
 
 @pytest.fixture(scope='module')
