@@ -19,8 +19,8 @@ PARAMS ?= config/closed.yaml
 PYTEST_ARGS ?=
 # No test may hang the run (a lost DDS peer, say): pytest-timeout ends it, in seconds.
 PYTEST_TIMEOUT ?= 600
-# Workers of pytest-xdist: the tests under test/ros on one, in order (one group); the other
-# modules, whole, on whichever worker is free (test/conftest.py gives the groups).
+# Workers of pytest-xdist: the tests under test/ros on one, in order; the other
+# modules, whole, on whichever worker is free (test/conftest.py makes test/ros one scope).
 PYTEST_WORKERS ?= 2
 SOURCES := package.xml setup.py setup.cfg resource/helicoid_sim $(wildcard scripts/*) \
 	$(shell find helicoid_sim -name '*.py' 2>/dev/null) $(wildcard config/*.yaml) $(wildcard rviz/*.rviz)
@@ -82,7 +82,7 @@ test: build
 	set +u && source install/setup.bash && set -u && \
 	PATH=$(CURDIR)/$(PREFIX)/lib/helicoid_sim:$$PATH HELICOID_SIM_INSTALL=$(CURDIR)/install \
 	$(VENV)/bin/python -m pytest test/ --timeout=$(PYTEST_TIMEOUT) \
-		-n $(PYTEST_WORKERS) --dist loadgroup $(PYTEST_ARGS)
+		-n $(PYTEST_WORKERS) --dist loadscope $(PYTEST_ARGS)
 
 run: build
 	set +u && source install/setup.bash && set -u && exec $(NODE) --ros-args --params-file $(PARAMS)

@@ -45,24 +45,34 @@ def pytest_ignore_collect(collection_path, config):
     return None
 
 
-@pytest.hookimpl(tryfirst=True)  # before xdist's, which reads the groups
 def pytest_collection_modifyitems(config, items):
-    """
-    Mark every test under ros/ with ``ros``, and give every test its xdist group.
-
-    Under ``pytest -n N --dist loadgroup`` (``make test``) a group runs on one worker, in
-    order: the tests under ros/ are one group, so that one node test runs at a time, as
-    alone (on the one ROS_DOMAIN_ID of that worker); any other module is a group of its
-    own, so that its module fixtures (the Dask cluster, say) are set up once.
-
-    """
+    """Mark every test under ros/ with ``ros``."""
     for item in items:
-        path = pathlib.Path(item.fspath)
-        if ROS_DIR in path.parents:
+        if ROS_DIR in pathlib.Path(item.fspath).parents:
             item.add_marker(pytest.mark.ros)
-            item.add_marker(pytest.mark.xdist_group('ros'))
-        else:
-            item.add_marker(pytest.mark.xdist_group(str(path.relative_to(HERE))))
+
+
+def pytest_xdist_make_scheduler(config, log):
+    """
+    Under ``pytest -n N --dist loadscope`` (``make test``), make ros/ one scope.
+
+    A scope runs on one worker, in order. The tests under ros/ are one, so that one node
+    test runs at a time, as alone (on the one ROS_DOMAIN_ID of that worker); any other module
+    is a scope of its own, so that its module fixtures (the Dask cluster, say) are set up
+    once. (xdist's loadgroup marks do not work with pytest 9: it renames nodeid, now read-only.)
+
+    """
+    if config.getvalue('dist') != 'loadscope':
+        return None
+    from xdist.scheduler import LoadScopeScheduling
+    ros = ROS_DIR.relative_to(config.rootpath).as_posix() + '/'
+
+    class RosAsOneScope(LoadScopeScheduling):
+        def _split_scope(self, nodeid):
+            module = nodeid.split('::', 1)[0]
+            return 'ros' if module.startswith(ros) else module
+
+    return RosAsOneScope(config, log)
 
 
 _WORKER = {'ran_ros': False, 'niced': False}
@@ -73,7 +83,7 @@ def pytest_runtest_setup(item):
     Under xdist, lower the priority of a worker whose first test is outside ros/.
 
     The node tests wait on a node process and a tester that must keep up with it in real
-    time; the other modules mostly compute. The worker of the ros group (the largest, so
+    time; the other modules mostly compute. The worker of the ros scope (the largest, so
     scheduled first) keeps the usual priority, and the other worker, with the processes it
     starts, gets what CPU time the node tests leave: so they run beside it as they run alone.
 
