@@ -54,25 +54,29 @@ def pytest_collection_modifyitems(config, items):
 
 def pytest_xdist_make_scheduler(config, log):
     """
-    Under ``pytest -n N --dist loadscope`` (``make test``), make ros/ one scope.
+    Under ``pytest -n N --dist loadscope`` (``make test``), make ros/ and package/ scopes.
 
-    A scope runs on one worker, in order. The tests under ros/ are one, so that one node
-    test runs at a time, as alone (on the one ROS_DOMAIN_ID of that worker); any other module
-    is a scope of its own, so that its module fixtures (the Dask cluster, say) are set up
-    once. (xdist's loadgroup marks do not work with pytest 9: it renames nodeid, now read-only.)
+    A scope runs on one worker, in order; xdist starts the scopes with the most tests first.
+    The tests under ros/ are one, so that one node test runs at a time, as alone (on the one
+    ROS_DOMAIN_ID of that worker), and it starts first. So is package/: its modules hold few
+    tests, but long ones (the pip install, the linters), which would otherwise start last
+    and keep one worker busy alone at the end. Any other module is a scope of its own, so that
+    its module fixtures (the Dask cluster, say) are set up once. (xdist's own groups, the
+    loadgroup marks, do not work with pytest 9: xdist renames nodeid, read-only there.)
 
     """
     if config.getvalue('dist') != 'loadscope':
         return None
     from xdist.scheduler import LoadScopeScheduling
-    ros = ROS_DIR.relative_to(config.rootpath).as_posix() + '/'
+    folders = [folder.relative_to(config.rootpath).as_posix() + '/'
+               for folder in (ROS_DIR, HERE / 'package')]
 
-    class RosAsOneScope(LoadScopeScheduling):
+    class FoldersAsScopes(LoadScopeScheduling):
         def _split_scope(self, nodeid):
             module = nodeid.split('::', 1)[0]
-            return 'ros' if module.startswith(ros) else module
+            return next((f for f in folders if module.startswith(f)), module)
 
-    return RosAsOneScope(config, log)
+    return FoldersAsScopes(config, log)
 
 
 _WORKER = {'ran_ros': False, 'niced': False}
@@ -80,7 +84,7 @@ _WORKER = {'ran_ros': False, 'niced': False}
 
 def pytest_runtest_setup(item):
     """
-    Under xdist, lower the priority of a worker whose first test is outside ros/.
+    Under xdist, lower the priority of a worker whose first test is outside ros/ (if any is).
 
     The node tests wait on a node process and a tester that must keep up with it in real
     time; the other modules mostly compute. The worker of the ros scope (the largest, so
@@ -93,8 +97,9 @@ def pytest_runtest_setup(item):
     if item.get_closest_marker('ros'):
         _WORKER['ran_ros'] = True
     elif not (_WORKER['ran_ros'] or _WORKER['niced']):
-        os.nice(OTHERS_NICE)
         _WORKER['niced'] = True
+        if any(other.get_closest_marker('ros') for other in item.session.items):
+            os.nice(OTHERS_NICE)
 
 
 @pytest.fixture(scope='module')
