@@ -15,6 +15,9 @@ PREFIX := install/helicoid_sim
 NODE := $(PREFIX)/lib/helicoid_sim/sim_node
 INSTALL_CORE = $(wildcard $(PREFIX)/lib/python3*/site-packages/helicoid_sim/core)
 SOURCE_CACHE := helicoid_sim/core/__pycache__
+# Compile (or load) the engine of the helicoid_sim first on sys.path, caching it beside it.
+COMPILE_ENGINE := $(CURDIR)/$(VENV)/bin/python -c \
+	'import helicoid_sim.core.batch as b; b.compile_engine()'
 PARAMS ?= config/closed.yaml
 PYTEST_ARGS ?=
 # No test may hang the run (a lost DDS peer, say): pytest-timeout ends it, in seconds.
@@ -59,19 +62,18 @@ $(NODE): $(STAMP) $(SOURCES)
 	@# cache on the entry point's file only (engine.py): a change elsewhere in the core would
 	@# load a stale engine, so the cache is always rebuilt.
 	find install -path '*/helicoid_sim/core/__pycache__/*.nb[ic]' -delete
-	set +u && source install/setup.bash && set -u && cd install && $(CURDIR)/$(VENV)/bin/python -c \
-		'import helicoid_sim.core.batch as b; b.compile_engine()'
+	set +u && source install/setup.bash && set -u && cd install && $(COMPILE_ENGINE)
 	@# The in-process tests run the source tree's core (python -m pytest puts it first on
 	@# sys.path), with a cache of its own in helicoid_sim/core/__pycache__. numba keys a cache
 	@# on the entry point's file's mtime and size, which colcon's copy keeps: when the core's
 	@# files equal the install's, the install's cache is the source tree's too (copied, not
-	@# compiled a second time); otherwise the source tree's is compiled.
+	@# compiled a second time: the same code, only the file names it carries for error
+	@# locations are the install's); otherwise the source tree's is compiled.
 	rm -f $(SOURCE_CACHE)/*.nb[ic]
 	if diff -rq -x __pycache__ helicoid_sim/core $(INSTALL_CORE) > /dev/null; then \
 		mkdir -p $(SOURCE_CACHE) && cp -p $(INSTALL_CORE)/__pycache__/*.nb[ic] $(SOURCE_CACHE)/; \
 	else \
-		PYTHONPATH=$(CURDIR) $(VENV)/bin/python -c \
-			'import helicoid_sim.core.batch as b; b.compile_engine()'; \
+		PYTHONPATH=$(CURDIR) $(COMPILE_ENGINE); \
 	fi
 	@touch $@
 
