@@ -52,6 +52,7 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.ros)
 
 
+@pytest.hookimpl(optionalhook=True)  # xdist's hook: unknown without it (-p no:xdist)
 def pytest_xdist_make_scheduler(config, log):
     """
     Under ``pytest -n N --dist loadscope`` (``make test``), make ros/ and package/ scopes.
