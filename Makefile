@@ -24,6 +24,7 @@ PYTEST_ARGS ?=
 PYTEST_TIMEOUT ?= 600
 # Workers of pytest-xdist: the tests under test/ros on one, in order; the other
 # modules, whole, on whichever worker is free (test/conftest.py makes test/ros one scope).
+# PYTEST_WORKERS=0 runs every test in pytest's own process, in order.
 PYTEST_WORKERS ?= 2
 SOURCES := package.xml setup.py setup.cfg resource/helicoid_sim $(wildcard scripts/*) \
 	$(shell find helicoid_sim -name '*.py' 2>/dev/null) $(wildcard config/*.yaml) $(wildcard rviz/*.rviz)
