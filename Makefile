@@ -13,10 +13,19 @@ REQ_HASH := $(shell sha256sum requirements.txt | cut -c1-16)
 STAMP := $(VENV)/.installed-$(REQ_HASH)
 PREFIX := install/helicoid_sim
 NODE := $(PREFIX)/lib/helicoid_sim/sim_node
+INSTALL_CORE = $(wildcard $(PREFIX)/lib/python3*/site-packages/helicoid_sim/core)
+SOURCE_CACHE := helicoid_sim/core/__pycache__
+# Compile (or load) the engine of the helicoid_sim first on sys.path, caching it beside it.
+COMPILE_ENGINE := $(CURDIR)/$(VENV)/bin/python -c \
+	'import helicoid_sim.core.batch as b; b.compile_engine()'
 PARAMS ?= config/closed.yaml
 PYTEST_ARGS ?=
 # No test may hang the run (a lost DDS peer, say): pytest-timeout ends it, in seconds.
 PYTEST_TIMEOUT ?= 600
+# Workers of pytest-xdist: the tests under test/ros on one, in order; the other
+# modules, whole, on whichever worker is free (test/conftest.py makes test/ros one scope).
+# PYTEST_WORKERS=0 runs every test in pytest's own process, in order.
+PYTEST_WORKERS ?= 2
 SOURCES := package.xml setup.py setup.cfg resource/helicoid_sim $(wildcard scripts/*) \
 	$(shell find helicoid_sim -name '*.py' 2>/dev/null) $(wildcard config/*.yaml) $(wildcard rviz/*.rviz)
 # The venv's tools first.
@@ -54,8 +63,19 @@ $(NODE): $(STAMP) $(SOURCES)
 	@# cache on the entry point's file only (engine.py): a change elsewhere in the core would
 	@# load a stale engine, so the cache is always rebuilt.
 	find install -path '*/helicoid_sim/core/__pycache__/*.nb[ic]' -delete
-	set +u && source install/setup.bash && set -u && cd install && $(CURDIR)/$(VENV)/bin/python -c \
-		'import helicoid_sim.core.batch as b; b.compile_engine()'
+	set +u && source install/setup.bash && set -u && cd install && $(COMPILE_ENGINE)
+	@# The in-process tests run the source tree's core (python -m pytest puts it first on
+	@# sys.path), with a cache of its own in helicoid_sim/core/__pycache__. numba keys a cache
+	@# on the entry point's file's mtime and size, which colcon's copy keeps: when the core's
+	@# files equal the install's, the install's cache is the source tree's too (copied, not
+	@# compiled a second time: the same code, only the file names it carries for error
+	@# locations are the install's); otherwise the source tree's is compiled.
+	rm -f $(SOURCE_CACHE)/*.nb[ic]
+	if diff -rq -x __pycache__ helicoid_sim/core $(INSTALL_CORE) > /dev/null; then \
+		mkdir -p $(SOURCE_CACHE) && cp -p $(INSTALL_CORE)/__pycache__/*.nb[ic] $(SOURCE_CACHE)/; \
+	else \
+		PYTHONPATH=$(CURDIR) $(COMPILE_ENGINE); \
+	fi
 	@touch $@
 
 # The tests see the build as a user does after `source install/setup.bash`, with the
@@ -64,7 +84,8 @@ $(NODE): $(STAMP) $(SOURCES)
 test: build
 	set +u && source install/setup.bash && set -u && \
 	PATH=$(CURDIR)/$(PREFIX)/lib/helicoid_sim:$$PATH HELICOID_SIM_INSTALL=$(CURDIR)/install \
-	$(VENV)/bin/python -m pytest test/ --timeout=$(PYTEST_TIMEOUT) $(PYTEST_ARGS)
+	$(VENV)/bin/python -m pytest test/ --timeout=$(PYTEST_TIMEOUT) \
+		-n $(PYTEST_WORKERS) --dist loadscope $(PYTEST_ARGS)
 
 run: build
 	set +u && source install/setup.bash && set -u && exec $(NODE) --ros-args --params-file $(PARAMS)

@@ -13,6 +13,7 @@ suite runs without importing rclpy or any ROS message package.
 
 """
 
+import os
 import pathlib
 import sys
 
@@ -20,6 +21,8 @@ import pytest
 
 HERE = pathlib.Path(__file__).resolve().parent
 ROS_DIR = HERE / 'ros'
+# Under xdist, the nice increment of a worker that begins with tests outside ros/.
+OTHERS_NICE = 10
 # The shared helpers (node_harness) live beside this file; the test folders hold no
 # __init__.py, so put this folder on sys.path for the modules below it.
 if str(HERE) not in sys.path:
@@ -47,6 +50,57 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if ROS_DIR in pathlib.Path(item.fspath).parents:
             item.add_marker(pytest.mark.ros)
+
+
+@pytest.hookimpl(optionalhook=True)  # xdist's hook: unknown without it (-p no:xdist)
+def pytest_xdist_make_scheduler(config, log):
+    """
+    Under ``pytest -n N --dist loadscope`` (``make test``), make ros/ and package/ scopes.
+
+    A scope runs on one worker, in order; xdist starts the scopes with the most tests first.
+    The tests under ros/ are one, so that one node test runs at a time, as alone (on the one
+    ROS_DOMAIN_ID of that worker), and it starts first. So is package/: its modules hold few
+    tests, but long ones (the pip install, the linters), which would otherwise start last
+    and keep one worker busy alone at the end. Any other module is a scope of its own, so that
+    its module fixtures (the Dask cluster, say) are set up once. (xdist's own groups, the
+    loadgroup marks, do not work with pytest 9: xdist renames nodeid, read-only there.)
+
+    """
+    if config.getvalue('dist') != 'loadscope':
+        return None
+    from xdist.scheduler import LoadScopeScheduling
+    folders = [folder.relative_to(config.rootpath).as_posix() + '/'
+               for folder in (ROS_DIR, HERE / 'package')]
+
+    class FoldersAsScopes(LoadScopeScheduling):
+        def _split_scope(self, nodeid):
+            module = nodeid.split('::', 1)[0]
+            return next((f for f in folders if module.startswith(f)), module)
+
+    return FoldersAsScopes(config, log)
+
+
+_WORKER = {'ran_ros': False, 'niced': False}
+
+
+def pytest_runtest_setup(item):
+    """
+    Under xdist, lower the priority of a worker whose first test is outside ros/ (if any is).
+
+    The node tests wait on a node process and a tester that must keep up with it in real
+    time; the other modules mostly compute. The worker of the ros scope (the largest, so
+    scheduled first) keeps the usual priority, and the other worker, with the processes it
+    starts, gets what CPU time the node tests leave: so they run beside it as they run alone.
+
+    """
+    if 'PYTEST_XDIST_WORKER' not in os.environ:
+        return
+    if item.get_closest_marker('ros'):
+        _WORKER['ran_ros'] = True
+    elif not (_WORKER['ran_ros'] or _WORKER['niced']):
+        _WORKER['niced'] = True
+        if any(other.get_closest_marker('ros') for other in item.session.items):
+            os.nice(OTHERS_NICE)
 
 
 @pytest.fixture(scope='module')
