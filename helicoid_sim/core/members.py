@@ -103,16 +103,25 @@ def _column(name: str, raw, n: int) -> np.ndarray:
 
 def _coupled(base: Params, cols: dict, n: int):
     """Validate each distinct combination of the coupled values; return (Params, index)."""
-    keys = list(zip(*[cols[name].tolist() for name in _COUPLED]))
-    distinct, inverse = {}, np.empty(n, dtype=int)
-    for i, key in enumerate(keys):
-        if key not in distinct:
-            try:
-                distinct[key] = (len(distinct), base.with_values(**dict(zip(_COUPLED, key))))
-            except ParameterError as err:
-                raise ParameterError(f'member {i}: {err}') from None
-        inverse[i] = distinct[key][0]
-    return [p for _, p in distinct.values()], inverse
+    codes = np.empty((n, len(_COUPLED)), dtype=np.int64)
+    for k, name in enumerate(_COUPLED):
+        column = cols[name]
+        if n and (column == column[0]).all():  # most are: no sort
+            codes[:, k] = 0
+        else:
+            codes[:, k] = np.unique(column, return_inverse=True)[1].reshape(-1)
+    if not codes.any():  # one combination (a sweep of the uncoupled values)
+        first, inverse = np.zeros(min(n, 1), dtype=np.int64), np.zeros(n, dtype=np.int64)
+    else:
+        _, first, inverse = np.unique(codes, axis=0, return_index=True, return_inverse=True)
+    params = [None] * len(first)
+    for j in np.argsort(first):  # in member order: an error names the first member it has
+        i = int(first[j])
+        try:
+            params[j] = base.with_values(**{name: cols[name][i].tolist() for name in _COUPLED})
+        except ParameterError as err:
+            raise ParameterError(f'member {i}: {err}') from None
+    return params, inverse.reshape(-1)
 
 
 def _members(cols: dict, blades, n: int) -> Members:

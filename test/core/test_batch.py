@@ -225,6 +225,12 @@ def test_values_are_checked_like_params():
         members_from_values(base, {'omega': [1.0, 2.0, 5000.0]})
     with pytest.raises(ParameterError, match='member 1: inner_radius'):
         members_from_values(base, {'inner_radius': [0.03, 0.2]})
+    # Of two bad combinations, the one of the first member is named (not the first sorted).
+    with pytest.raises(ParameterError, match=r'member 1: inner_radius \(0.3 m\)'):
+        members_from_values(base, {'inner_radius': [0.03, 0.3, 0.2, 0.03]})
+    many = members_from_values(base, {'inner_radius': [0.03, 0.0, 0.03, 0.02],
+                                      'friction': [0.3, 0.3, 0.3, 0.5]})
+    assert many.u_inner_edge[0] == many.u_inner_edge[2] != many.u_inner_edge[3]
     with pytest.raises(ParameterError, match='unknown parameter'):
         members_from_values(base, {'omegaa': [1.0]})
 
