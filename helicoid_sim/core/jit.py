@@ -22,9 +22,10 @@ from numba.extending import register_jitable  # noqa: E402
 
 from . import casing, dynamics, geometry, ramp  # noqa: E402
 
-# No checks for division by zero (IEEE results, as numpy gives); no fast-math: the sums keep
-# the order of scipy's DOP853, whose step sizes the tests compare to.
-OPTIONS = {'error_model': 'numpy'}
+# No checks for division by zero (IEEE results, as numpy gives). Of fast-math only 'contract':
+# a * b + c in one fused multiply-add (one rounding, not two; 10 % of the engine's time). No
+# reordering: the sums keep the order of scipy's DOP853, whose steps the tests compare to.
+OPTIONS = {'error_model': 'numpy', 'fastmath': {'contract'}}
 # The entry points run without numba's runtime (NRT): it counts references to every array
 # passed between the compiled functions, two atomic operations a call that it cannot prove
 # redundant, and that took 22 of the 31 ns of a right-hand side in the engine. Without it the
