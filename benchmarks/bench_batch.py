@@ -17,9 +17,10 @@ members/s of both, their ratio, the speed-up from 1 core to all, and the figure 
 of the right-hand-side bound: right-hand-side evaluations per member (solve_ivp's count on
 the same steps, plus the 3 of each step's interpolant, which the engine builds to look for
 events inside the step) times the measured CPU cost of one evaluation: the engine's own
-right-hand side (rhs.py) on a member's rows inside a step, each state formed from the last
-derivative as a DOP853 stage is from those before it (independent evaluations, which the
-core can overlap, are printed too). Where the rest goes: the events' 5 looks a step (their
+right-hand side (rhs.py, compiled as the engine is) on a member's rows inside a step, at
+independent states (the cost when nothing waits; the engine's lanes overlap 4 members'
+chains). The cost of one chain, each state formed from the last derivative as one member's
+DOP853 stages are, is printed too. Where the rest goes: the events' 5 looks a step (their
 measured cost) and what remains (stage sums, step control, interpolant, output). A missed
 target is printed, never an error: this machine may be shared.
 
@@ -192,7 +193,8 @@ def bench(case: str, n: int, sample: int, repeats: int) -> bool:
     worst = float(np.abs(got - positions).max())
     base_rate = len(picked) / base_s
     cost = unit_costs(case)
-    rhs_s, looks_s = evaluations * cost['chained'], 5 * steps * cost['look']
+    rhs_s, chain_s = evaluations * cost['independent'], evaluations * cost['chained']
+    looks_s = 5 * steps * cost['look']
     print(f'{case}: {n} members, engine {rates[1]:,.0f}/s on 1 core, {rates[cores]:,.0f}/s '
           f'on {cores} (x{rates[cores] / rates[1]:.2f}); solve_ivp {base_rate:,.1f}/s '
           f'(ratio {rates[cores] / base_rate:,.0f}); agreement {worst:.1e} m; '
@@ -200,14 +202,15 @@ def bench(case: str, n: int, sample: int, repeats: int) -> bool:
           f'{1 / rhs_s:,.0f}/s, the engine at {100 * rates[1] * rhs_s:.0f} % of it', flush=True)
     built, started, ran = splits[1]
     ran_us = 1e6 * ran / n
-    print(f'  one RHS: {1e9 * cost["chained"]:.1f} ns chained as stages are, '
-          f'{1e9 * cost["independent"]:.1f} ns independent; one look at the events '
-          f'{1e9 * cost["look"]:.1f} ns', flush=True)
+    print(f'  one RHS: {1e9 * cost["independent"]:.1f} ns (independent evaluations: the '
+          f'bound), {1e9 * cost["chained"]:.1f} ns chained as one member\'s stages are; one '
+          f'look at the events {1e9 * cost["look"]:.1f} ns', flush=True)
     print(f'  1 core, CPU time per member: validating {1e6 * built / n:.2f} us, starting '
-          f'{1e6 * started / n:.2f} us, running {ran_us:.2f} us: the RHS chain '
-          f'{1e6 * rhs_s:.2f} us, the looks at events {1e6 * looks_s:.2f} us, the rest (stage '
-          f'sums, step control, interpolant, output) {ran_us - 1e6 * (rhs_s + looks_s):.2f} '
-          f'us; {n / sum(splits[1]):,.0f} members per CPU second', flush=True)
+          f'{1e6 * started / n:.2f} us, running {ran_us:.2f} us: the RHS {1e6 * rhs_s:.2f} us '
+          f'({1e6 * chain_s:.2f} us as one chain), the looks at events {1e6 * looks_s:.2f} us, '
+          f'the rest (stage sums, step control, interpolant, output) '
+          f'{ran_us - 1e6 * (rhs_s + looks_s):.2f} us; {n / sum(splits[1]):,.0f} members per '
+          f'CPU second', flush=True)
     if case == 'stage 1':
         for what, value, target in (('members/s', rates[cores], TARGET_RATE),
                                     ('speed-up', rates[cores] / rates[1], TARGET_SPEEDUP)):
