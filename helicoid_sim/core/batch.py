@@ -10,6 +10,7 @@ runs the Simulator's compiled code, in a parallel loop on every core. Time is co
 from dataclasses import dataclass
 from typing import Sequence
 
+import numba
 import numpy as np
 
 from . import engine
@@ -131,10 +132,16 @@ class Batch:
         k = np.zeros(self.n, dtype=np.int64)
         phi = np.zeros(self.n) if phi is None else phi
         out = np.empty((self.n, 0, SNAP_WIDTH)) if out is None else out
-        while (status == engine.FULL).any():
-            engine.many(op, self._prm, self._st, t, phi, times, k, out, self._ev, status, CHUNK,
-                        *self._work)
-            self._drain()
+        # The chunks are handed to the threads one at a time as they come free, not split in
+        # equal shares beforehand: members' costs differ, and a shared machine slows a thread.
+        previous = numba.set_parallel_chunksize(1)
+        try:
+            while (status == engine.FULL).any():
+                engine.many(op, self._prm, self._st, t, phi, times, k, out, self._ev, status,
+                            CHUNK, *self._work)
+                self._drain()
+        finally:
+            numba.set_parallel_chunksize(previous)
         return k
 
     def finish(self, t: float) -> None:
