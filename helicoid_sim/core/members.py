@@ -47,6 +47,7 @@ class _Rows:
 Members = make_dataclass('Members', [(name, np.ndarray) for name in PARAMS], bases=(_Rows,),
                          frozen=True)
 Members.__doc__ = 'The parameters of n members as arrays of length n (see layout.PARAMS).'
+Members.__module__ = __name__  # where pickle finds it (make_dataclass names 'types')
 
 
 def members_from_values(base: Params, values: Mapping[str, Sequence] = None) -> Members:

@@ -266,3 +266,12 @@ def test_the_top_is_not_passed_while_a_member_stops_at_its_highest_point():
         single = Simulator(p).run(1.5)
         assert result.phase[i] == single.phase == 'discharged'
         assert abs(result.first_event_time('discharge')[i] - single.events[-1].t) < 1e-9
+
+
+def test_members_pickle_for_worker_processes():
+    import pickle
+    members = members_from_values(Params(), {'omega': [10.0, 20.0]})
+    again = pickle.loads(pickle.dumps(members))
+    assert type(again) is type(members)
+    assert np.array_equal(again.rows(), members.rows())
+
