@@ -55,18 +55,17 @@ def timed_sweep(argv, output):
     return time.perf_counter() - start
 
 
-def pool_rows(argv, workers):
-    """Run the grid's default chunks on a pool of forked processes; return (s, rows)."""
+def pool_rows(pool, argv, workers):
+    """Run the grid's default chunks on a pool of processes; return (s, rows)."""
     args = build_parser().parse_args(['sweep', '--output', 'x'] + argv)
     base, _ = resolve_params(args.params_file, args.overrides)
     values = sweep.grid([sweep.parse_axis(text) for text in args.axes])
     start = time.perf_counter()
     members = members_from_values(base, sweep.parameter_values(values))
     bounds = sweep._bounds(len(members), None, workers)
-    with multiprocessing.get_context('fork').Pool(workers) as pool:
-        calls = [pool.apply_async(sweep._run_chunk, (members, a, b, args.duration))
-                 for a, b in bounds]
-        chunks = [call.get() for call in calls]
+    calls = [pool.apply_async(sweep._run_chunk, (members, a, b, args.duration))
+             for a, b in bounds]
+    chunks = [call.get() for call in calls]
     seconds = time.perf_counter() - start
     return seconds, {name: sum((c[name] for c in chunks), []) for name in chunks[0]}
 
@@ -85,7 +84,10 @@ def main(argv=None) -> int:
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   host='127.0.0.1', dashboard_address=None,
                                   env={'PYTHONPATH': str(REPO)}) as cluster, \
-            tempfile.TemporaryDirectory() as tmp:
+            tempfile.TemporaryDirectory() as tmp, \
+            multiprocessing.get_context('spawn').Pool(2) as processes:
+        # Spawned, not forked: a fork of a process that has run OpenMP (the engine's threads)
+        # is unsafe, and GNU OpenMP ends the child.
         print(f'LocalCluster of 2 workers up in {time.perf_counter() - start:.1f} s')
         remote = ['--scheduler', cluster.scheduler_address]
         for name, grid in GRIDS.items():
@@ -94,8 +96,8 @@ def main(argv=None) -> int:
             timed_sweep(grid + remote, there)
             local = best(lambda: timed_sweep(grid, here), options.repeat)
             dask = best(lambda: timed_sweep(grid + remote, there), options.repeat)
-            pool_rows(grid, 2)
-            pool, rows = min((pool_rows(grid, 2) for _ in range(options.repeat)),
+            pool_rows(processes, grid, 2)  # warm-up: the engine loaded in each process
+            pool, rows = min((pool_rows(processes, grid, 2) for _ in range(options.repeat)),
                              key=lambda run: run[0])
             same = pathlib.Path(here).read_bytes() == pathlib.Path(there).read_bytes()
             members = len(rows['end_phase'])
