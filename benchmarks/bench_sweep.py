@@ -2,7 +2,7 @@
 Benchmark ``helicoid-sim sweep`` here against a two-worker Dask LocalCluster.
 
 For each grid, in one process: the sweep as the CLI runs it (``cli.main``, in this process,
-default chunks), then the same chunks of ``sweep._run_chunk`` on a pool of two forked
+default chunks), then the same chunks of ``sweep._run_chunk`` on a pool of two spawned
 processes (the local alternative, timed to re-check the choice of running chunks here one
 after the other), then ``sweep --scheduler`` on a ``distributed.LocalCluster`` of two
 single-threaded worker processes on 127.0.0.1. Every run is timed after a warm-up run of the
@@ -61,10 +61,13 @@ def pool_rows(pool, argv, workers):
     base, _ = resolve_params(args.params_file, args.overrides)
     values = sweep.grid([sweep.parse_axis(text) for text in args.axes])
     start = time.perf_counter()
-    members = members_from_values(base, sweep.parameter_values(values))
+    settings = sweep.parameter_values(values)
+    members = members_from_values(base, settings)
+    steady = [name for name in sweep.STEADY_COLUMNS if name not in values]
     bounds = sweep._bounds(len(members), None, workers)
-    calls = [pool.apply_async(sweep._run_chunk, (members, a, b, args.duration))
-             for a, b in bounds]
+    calls = [pool.apply_async(sweep._run_chunk, (
+        members, a, b, args.duration, base,
+        {name: column[a:b] for name, column in settings.items()}, steady)) for a, b in bounds]
     chunks = [call.get() for call in calls]
     seconds = time.perf_counter() - start
     return seconds, {name: sum((c[name] for c in chunks), []) for name in chunks[0]}

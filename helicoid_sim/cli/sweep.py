@@ -295,7 +295,6 @@ def _run_chunks(outputs, figure, backend, members, grid_values, args, base):
 
     """
     from collections import Counter
-    from ..core.design import sweep_figures
     from .chunks import ChunkFailed, in_order
     from .progress import Progress
     values, settings = grid_values
@@ -305,8 +304,11 @@ def _run_chunks(outputs, figure, backend, members, grid_values, args, base):
     steady = [name for name in STEADY_COLUMNS if name not in names]
     total = len(members)
     bounds = _bounds(total, args.chunk, backend.slots())
-    # Each chunk carries its own members only (views here, pickled alone for a cluster).
-    calls = ((_run_chunk, (_part(members, start, stop), 0, stop - start, args.duration))
+    # Each chunk carries its own members and settings only (views here, pickled alone for a
+    # cluster), and computes its steady-state figures where it runs: on a cluster's workers.
+    calls = ((_run_chunk, (_part(members, start, stop), 0, stop - start, args.duration, base,
+                           {name: column[start:stop] for name, column in settings.items()},
+                           steady))
              for start, stop in bounds)
     kept = header if args.parquet else [args.value] if args.heatmap else []
     rows, phases = {name: [] for name in kept}, Counter()
@@ -318,7 +320,6 @@ def _run_chunks(outputs, figure, backend, members, grid_values, args, base):
             for (start, stop), chunk in zip(bounds, in_order(backend, calls)):
                 for name in names:
                     chunk[name] = values[name][start:stop]
-                chunk.update(sweep_figures(base, settings, start, stop, steady))
                 with _signals_held():  # a chunk is written and counted, or neither
                     _write_rows(stream, header, chunk)
                     for name in kept:
@@ -378,12 +379,14 @@ def _part(members, start, stop):
     return Members(**{f.name: getattr(members, f.name)[start:stop] for f in fields(Members)})
 
 
-def _run_chunk(members, start, stop, duration):
+def _run_chunk(members, start, stop, duration, base=None, settings=None, steady=()):
     """
     Run members[start:stop] to duration (s); return their result columns as lists.
 
-    The batch engine runs them through both stages, as the Simulator would one by one. A
-    pure function of its arguments, so that a Dask worker can run it (and run it again).
+    The batch engine runs them through both stages, as the Simulator would one by one. With
+    ``steady`` column names, also their steady-state figures (design.sweep_figures: base with
+    settings[name][i] for member i of the chunk). A pure function of its arguments, so that
+    a Dask worker can run it (and run it again).
 
     """
     import numpy as np
@@ -395,9 +398,13 @@ def _run_chunk(members, start, stop, duration):
     casing_height = result.first_event_z('at_casing') - part.z0
     with np.errstate(divide='ignore', invalid='ignore'):
         speed = np.where(end_time > 0.0, lift / end_time, np.nan)
-    return {'lift_height': lift.tolist(), 'casing_time': casing_time.tolist(),
-            'casing_height': casing_height.tolist(), 'end_phase': phase.tolist(),
-            'end_time': end_time.tolist(), 'mean_lift_speed': speed.tolist()}
+    columns = {'lift_height': lift.tolist(), 'casing_time': casing_time.tolist(),
+               'casing_height': casing_height.tolist(), 'end_phase': phase.tolist(),
+               'end_time': end_time.tolist(), 'mean_lift_speed': speed.tolist()}
+    if steady:
+        from ..core.design import sweep_figures
+        columns.update(sweep_figures(base, settings, 0, stop - start, steady))
+    return columns
 
 
 def _cell(value) -> str:
