@@ -274,4 +274,3 @@ def test_members_pickle_for_worker_processes():
     again = pickle.loads(pickle.dumps(members))
     assert type(again) is type(members)
     assert np.array_equal(again.rows(), members.rows())
-
