@@ -30,6 +30,8 @@ OPTIONS = {'error_model': 'numpy', 'fastmath': {'contract'}}
 # passed between the compiled functions, two atomic operations a call that it cannot prove
 # redundant, and that took 22 of the 31 ns of a right-hand side in the engine. Without it the
 # compiled code allocates nothing: its callers pass its work arrays (engine.work).
+# `_nrt` is numba's own flag, not documented API: numba is pinned (requirements.txt), and a
+# numba that drops it fails at the first compile (make build), not later.
 ENTRY_OPTIONS = {'cache': True, '_nrt': False, **OPTIONS}
 
 # Every function of theirs (compiled when called).
