@@ -16,6 +16,7 @@ on stderr and exit code 2, before anything is written.
 """
 
 import datetime
+import faulthandler
 import signal
 import sys
 from typing import Dict, Tuple
@@ -172,6 +173,9 @@ def record(args, path, topics, quiet: bool) -> int:
         print(f'{PROG}: error: cannot start: {str(error).splitlines()[0]}', file=sys.stderr)
         return 2
     disarm()  # rclpy's handlers from now on: a signal shuts the context down
+    # SIGUSR1 prints every thread's stack and goes on: how a stuck recorder can be asked
+    # where it is (test_startup_signals does, before it kills one that did not stop).
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     writer = node = None
     failure = None
     try:

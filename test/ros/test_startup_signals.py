@@ -46,9 +46,13 @@ def trial(args, sig, delay: float, env, cwd):
     process.send_signal(sig)
     try:
         out, _ = process.communicate(timeout=30.0)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        out, _ = process.communicate()
+    except subprocess.TimeoutExpired:  # stuck: ask where (the recorder prints its stacks)
+        process.send_signal(signal.SIGUSR1)
+        try:
+            out, _ = process.communicate(timeout=2.0)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            out, _ = process.communicate()
         return None, out, delay, waited
     return process.returncode, out, delay, waited
 
@@ -68,7 +72,8 @@ def test_a_signal_at_any_moment_of_start_up_exits_0_without_a_traceback(env, tmp
     rng.shuffle(jobs)
     with ThreadPoolExecutor(max_workers=8) as pool:
         results = list(pool.map(lambda job: (job, trial(*job, env, tmp_path)), jobs))
-    bad = [(job[0][0].rsplit('/', 1)[-1], job[1].name, f'{delay:.3f} s', code, out[-400:])
+    bad = [(job[0][0].rsplit('/', 1)[-1], job[1].name, f'{delay:.3f} s', code,
+            out[-400 if code is not None else -4000:])
            for job, (code, out, delay, _) in results
            if code != 0 or 'Traceback' in out or 'context' in out.lower()]
     waited = sum(w for _, (*_, w) in results)
