@@ -289,6 +289,7 @@ class Tester:
         self.received = {}
         self.clock = []
         self.subscriptions = []
+        self._clients = {}
         self._clock_sub = None
         if watch:
             self.watch(namespace)
@@ -329,15 +330,21 @@ class Tester:
         return got[start:]
 
     def call(self, srv_type, name: str, request, timeout: float = 10.0):
-        """Call a service, waiting for it to appear; return the response."""
-        client = self.node.create_client(srv_type, name)
-        try:
-            assert self.spin_until(client.service_is_ready, timeout), f'no service {name}'
-            future = client.call_async(request)
-            assert self.spin_until(future.done, timeout), f'no answer from {name}'
-            return future.result()
-        finally:
-            self.node.destroy_client(client)
+        """
+        Call a service, waiting for it to appear; return the response.
+
+        A service's client is made at its first call and kept until :meth:`close`: a client
+        destroyed while the middleware's threads may still deliver to it is the kind of race
+        that crashes a process (ros2/rclpy#1508), and a test process calls dozens of times.
+
+        """
+        client = self._clients.get((srv_type, name))
+        if client is None:
+            client = self._clients[srv_type, name] = self.node.create_client(srv_type, name)
+        assert self.spin_until(client.service_is_ready, timeout), f'no service {name}'
+        future = client.call_async(request)
+        assert self.spin_until(future.done, timeout), f'no answer from {name}'
+        return future.result()
 
     def set_parameters(self, node: str, values: dict, timeout: float = 10.0):
         """Set parameters through the standard ``<node>/set_parameters`` service."""

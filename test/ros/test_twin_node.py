@@ -145,7 +145,10 @@ def test_a_subscriber_joining_while_paused_gets_the_current_phase(node, tester):
     late = []
     qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    subscription = tester.node.create_subscription(String, '/phase', late.append, qos)
+    # Kept until the tester closes, once the node is gone (see Tester.call: no destroying
+    # what the middleware may be delivering to).
+    tester.subscriptions.append(
+        tester.node.create_subscription(String, '/phase', late.append, qos))
     try:
         assert tester.spin_until(lambda: late, timeout=10.0), 'no phase for a late subscriber'
         assert [m.data for m in late] == [current]
@@ -153,7 +156,6 @@ def test_a_subscriber_joining_while_paused_gets_the_current_phase(node, tester):
             # (discovery tells durability and reliability, not the history depth)
             assert info.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
     finally:
-        tester.node.destroy_subscription(subscription)
         tester.call(SetBool, '/pause', SetBool.Request(data=False))
 
 
