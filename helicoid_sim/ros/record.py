@@ -22,6 +22,7 @@ import sys
 from typing import Dict, Tuple
 
 PROG = 'record'
+TEARDOWN = 10.0  # s: the longest the node's destruction and rclpy's shutdown may take
 
 
 class RecordError(ValueError):
@@ -196,15 +197,33 @@ def record(args, path, topics, quiet: bool) -> int:
         # A second Ctrl-C must not cut the bag short while it is finalized.
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        if node is not None:
-            node.destroy_node()
-        try:
+        try:  # the bag first: no callback runs once spinning stopped, whatever rclpy does
             if writer is not None:
                 writer.close()
         except BagError as error:
             failure = f'{failure}; {error}' if failure else str(error)
-        rclpy.try_shutdown()
+        finally:
+            _tear_down(node, rclpy)
     return _report(path, writer, failure, quiet)
+
+
+def _tear_down(node, rclpy) -> None:
+    """
+    Destroy the node and shut rclpy down, or print every stack and exit 1 after TEARDOWN s.
+
+    The bag is closed before: a middleware that never returns from its teardown (a race of
+    rclpy's signal thread, say) must leave the user neither a stuck process nor a hidden
+    fault. faulthandler's timer is a thread of C code, so it fires even where the stuck
+    call holds the interpreter lock.
+
+    """
+    faulthandler.dump_traceback_later(TEARDOWN, exit=True)
+    try:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    finally:
+        faulthandler.cancel_dump_traceback_later()
 
 
 def _report(path, writer, failure, quiet: bool) -> int:

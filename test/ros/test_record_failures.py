@@ -12,6 +12,7 @@ import errno
 import os
 import signal
 import subprocess
+import sys
 
 from helicoid_sim.ros.bag import BagWriter, read_columns, read_messages
 import node_harness as harness
@@ -161,3 +162,36 @@ def test_a_simulated_enospc_keeps_what_reached_the_disk_with_metadata(tmp_path):
     messages = list(read_messages(tmp_path / 'bag'))
     assert len(messages) == kept and messages[-1][3].data == 'x' * 100
     assert [t for _, _, t, _ in messages] == list(range(kept))
+
+
+STUCK = """
+import sys, time
+import helicoid_sim.ros.record as record
+record.TEARDOWN = {teardown}
+
+
+class Node:
+    def destroy_node(self):
+        time.sleep({sleep})
+
+
+class Rclpy:
+    def try_shutdown(self):
+        print('shut down', flush=True)
+
+
+record._tear_down(Node(), Rclpy())
+print('returned', flush=True)
+"""
+
+
+@pytest.mark.parametrize('sleep, code, said', [(0.0, 0, 'shut down\nreturned'),
+                                               (60.0, 1, 'in destroy_node')])
+def test_a_teardown_that_never_returns_prints_every_stack_and_exits_1(sleep, code, said):
+    # The bag is closed before (record()); here, what follows when rclpy's teardown hangs.
+    done = subprocess.run([sys.executable, '-c', STUCK.format(teardown=1.0, sleep=sleep)],
+                          capture_output=True, text=True, timeout=30.0)
+    assert done.returncode == code, done.stderr
+    assert said in done.stdout + done.stderr
+    if code:
+        assert 'Timeout (0:00:01)!' in done.stderr and 'returned' not in done.stdout

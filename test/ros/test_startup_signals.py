@@ -73,7 +73,7 @@ def test_a_signal_at_any_moment_of_start_up_exits_0_without_a_traceback(env, tmp
     with ThreadPoolExecutor(max_workers=8) as pool:
         results = list(pool.map(lambda job: (job, trial(*job, env, tmp_path)), jobs))
     bad = [(job[0][0].rsplit('/', 1)[-1], job[1].name, f'{delay:.3f} s', code,
-            out[-400 if code is not None else -4000:])
+            out[-400 if code == 0 else -4000:])
            for job, (code, out, delay, _) in results
            if code != 0 or 'Traceback' in out or 'context' in out.lower()]
     waited = sum(w for _, (*_, w) in results)
