@@ -404,12 +404,15 @@ def assert_poses_match_offline(poses, values: dict, changes=()):
     """Assert that PoseStamped messages match the offline core to TOL; return its samples."""
     stamps = [stamp_ns(m.header.stamp) for m in poses]
     offline = replay(values, changes, stamps)
-    worst = 0.0
-    for msg, sample in zip(poses, offline):
+    worst, where = 0.0, None
+    for msg, sample, t_ns in zip(poses, offline, stamps):
         p, q = msg.pose.position, msg.pose.orientation
-        worst = max(worst, abs(p.x - sample.x), abs(p.y - sample.y), abs(p.z - sample.z),
+        error = max(abs(p.x - sample.x), abs(p.y - sample.y), abs(p.z - sample.z),
                     *(abs(a - b) for a, b in zip((q.x, q.y, q.z, q.w), sample.quaternion)))
-    assert worst < TOL, f'poses differ from the offline run by {worst}'
+        if error > worst:
+            worst, where = error, (t_ns, sample.phase)
+    assert worst < TOL, (f'poses differ from the offline run by {worst} at {where} (t ns, '
+                         f'phase), of {len(stamps)} from {stamps[0]}; changes {list(changes)}')
     return offline
 
 
