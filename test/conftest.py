@@ -77,6 +77,23 @@ def pytest_xdist_make_scheduler(config, log):
             module = nodeid.split('::', 1)[0]
             return next((f for f in folders if module.startswith(f)), module)
 
+        def remove_node(self, node):
+            # As xdist's, but the test a crashed worker was running is reported (returned)
+            # and not run again: xdist's queues it with the rest of its scope, where it ran
+            # after the crash without the module state its earlier tests had made.
+            workload = self.assigned_work.pop(node)
+            pending = [(unit, nodeid) for unit in workload.values()
+                       for nodeid, done in unit.items() if not done]
+            if not pending:
+                return None
+            unit, crashed = pending[0]
+            unit[crashed] = True
+            self.workqueue.update({scope: unit for scope, unit in workload.items()
+                                   if not all(unit.values())})
+            for other in self.assigned_work:
+                self._reschedule(other)
+            return crashed
+
     return FoldersAsScopes(config, log)
 
 
