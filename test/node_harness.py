@@ -318,7 +318,9 @@ class Tester:
             left = deadline - time.monotonic()
             if left <= 0:
                 return False
-            self.executor.spin_once(timeout_sec=min(left, 0.05))
+            # One slice always: the executor keeps its wait (and its timeout timer) between
+            # calls with the same arguments, and makes new ones for new arguments.
+            self.executor.spin_once(timeout_sec=0.05)
         return True
 
     def wait_for_messages(self, topic: str, count: int, timeout: float = 10.0) -> list:
