@@ -34,9 +34,10 @@ def pinned(names):
 setup(
     name=package_name,
     version='0.1.0',
-    # The layers: core (physics, no ROS), ros (the node), viz (figures), cli (on top).
+    # The layers: core (physics, no ROS), design (the designer's answers over it), ros (the
+    # node), viz (figures), cli (on top).
     packages=[package_name] + [f'{package_name}.{layer}'
-                               for layer in ('core', 'ros', 'viz', 'cli')],
+                               for layer in ('core', 'design', 'ros', 'viz', 'cli')],
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),

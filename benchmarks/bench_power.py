@@ -17,8 +17,8 @@ import time
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))  # run from a checkout
 from helicoid_sim.core import Params, Simulator  # noqa: E402, I100
-from helicoid_sim.core.power import add_power_columns, sample_figures  # noqa: E402, I100
-from helicoid_sim.core.work import run_work  # noqa: E402, I100
+from helicoid_sim.design.power import add_power_columns, sample_figures  # noqa: E402, I100
+from helicoid_sim.design.work import run_work  # noqa: E402, I100
 import numpy as np  # noqa: E402, I100
 
 OPEN = {'helicoid_type': 'open', 'inner_radius': 0.03, 'start_radius': 0.03, 'omega': 20.0}

@@ -60,7 +60,7 @@ def add_params_arguments(parser: argparse.ArgumentParser) -> None:
 
 def speed_in_rad_s(value: float, in_rpm: bool) -> float:
     """Return a blade speed typed on the command line in rad/s (value in rpm when in_rpm)."""
-    from ..core.power import rad_per_s
+    from ..design.power import rad_per_s
     return rad_per_s(value) if in_rpm else value
 
 
@@ -74,7 +74,7 @@ def omega_from_rpm(speed_rpm: float, where: str) -> float:
     """
     from ..core import ParameterError
     from ..core.params import checked, SPECS
-    from ..core.power import rad_per_s
+    from ..design.power import rad_per_s
     try:
         return checked(SPECS['omega'], rad_per_s(speed_rpm))
     except ParameterError as error:

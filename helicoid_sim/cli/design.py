@@ -5,7 +5,7 @@
     helicoid-sim design -p friction:=0.4 --min-energy --omega-range 0 100 --plot design.png
 
 One target: a steady lift speed (m/s), a throughput (t/h), or the least specific energy
-over --omega-range, all from the closed-form steady state at the casing (core/design.py:
+over --omega-range, all from the closed-form steady state at the casing (design/design.py:
 every grain is taken to move as the one at the casing, which overestimates the flow).
 
 """
@@ -63,7 +63,7 @@ def add_parser(commands, formatter):
 def run(args) -> int:
     """Find the speed, print the figures there, write the plot; return 0."""
     from ..core import ParameterError
-    from ..core.design import DesignError, figures
+    from ..design.design import DesignError, figures
     # The design answers come from the steady state, which does not use the start.
     params, _ = resolve_params(args.params_file, args.overrides, check_start=False)
     low, high = (DEFAULT_RANGE if args.omega_range is None else
@@ -86,7 +86,7 @@ def run(args) -> int:
 
 def _solve(params, args, low: float, high: float):
     """Return (omega (rad/s), the target in words) for the target of args."""
-    from ..core import design
+    from ..design import design
     if args.min_energy:
         return design.least_energy_speed(params, low, high), 'least specific energy'
     if args.throughput is not None:
@@ -103,7 +103,7 @@ def _solve(params, args, low: float, high: float):
 
 def _print(params, result) -> None:
     import math
-    from ..core.design import FIGURE_UNITS
+    from ..design.design import FIGURE_UNITS
     blade, part, bulk = params.blade, params.particle, params.bulk
     print(f'{blade.helicoid_type} blade, R = {blade.outer_radius:g} m, beta = '
           f'{blade.helix_angle_deg:g} deg; f1 = {part.friction:g}, f2 = {part.f_casing:g}; '
@@ -121,7 +121,7 @@ def _print(params, result) -> None:
 def _write_plot(params, path: str, low: float, high: float, omega: float, target: str):
     """Write the plot all-or-nothing (a temporary file beside path, renamed at the end)."""
     import numpy as np
-    from ..core.design import figures
+    from ..design.design import figures
     from ..viz.plotting import design_curves, figure_bytes
     omegas = np.linspace(low, high, PLOT_POINTS)
     rows = [figures(params, w) for w in omegas]

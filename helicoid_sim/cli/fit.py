@@ -1,5 +1,5 @@
 """
-``helicoid-sim fit``: friction coefficients estimated from measurements (core/fit.py).
+``helicoid-sim fit``: friction coefficients estimated from measurements (design/fit.py).
 
     helicoid-sim fit --params-file config/closed.yaml --lift-speeds measured.csv
     helicoid-sim fit -p helicoid_type:=open --trajectory traj.csv --fit friction --plot fit.png
@@ -48,12 +48,12 @@ def add_parser(commands, formatter):
 
 def run(args) -> int:
     """Read the data, fit, print the result, write the plot; return 0."""
-    from ..core import fit as core_fit
+    from ..design import fit as design_fit
     params, _ = resolve_params(args.params_file, args.overrides)
-    names = args.fit or list(core_fit.FITTABLE)
+    names = args.fit or list(design_fit.FITTABLE)
     try:
-        core_fit.checked_names(names)
-    except core_fit.FitError as error:
+        design_fit.checked_names(names)
+    except design_fit.FitError as error:
         raise UsageError(f'--fit: {error}') from None
     if args.lift_speeds:
         x, data = _lift_speeds(args.lift_speeds, args.rpm)
@@ -61,10 +61,10 @@ def run(args) -> int:
         x, data = _trajectory(args)
     try:
         if args.lift_speeds:
-            found = core_fit.fit_lift_speeds(params, x, data, names)
+            found = design_fit.fit_lift_speeds(params, x, data, names)
         else:
-            found = core_fit.fit_trajectory(params, x, *data, names)
-    except core_fit.FitError as error:
+            found = design_fit.fit_trajectory(params, x, *data, names)
+    except design_fit.FitError as error:
         raise UsageError(f'cannot fit: {error}') from None
     if args.plot:
         _write_plot(args, found, x, data)
@@ -114,16 +114,16 @@ def _print(found, unit: str) -> None:
 def _write_plot(args, found, x, data) -> None:
     """Write data against the fitted model all-or-nothing."""
     import numpy as np
-    from ..core import fit as core_fit
+    from ..design import fit as design_fit
     from ..viz.plotting import figure_bytes, fit_comparison
     fitted = ', '.join(f'{n} = {v:.4g}' for n, v in zip(found.names, found.estimates))
     if args.lift_speeds:
         grid = np.linspace(0.0, float(np.max(x)) * 1.1, MODEL_POINTS)
         panels = [{'label': 'lift speeds', 'xlabel': 'blade speed $\\omega$, rad/s',
                    'ylabel': 'steady lift speed, m/s', 'x': x, 'data': data,
-                   'model_x': grid, 'model': core_fit.lift_speed_model(found.params, grid)}]
+                   'model_x': grid, 'model': design_fit.lift_speed_model(found.params, grid)}]
     else:
-        model = core_fit.trajectory_model(found.params, x).reshape(3, -1)
+        model = design_fit.trajectory_model(found.params, x).reshape(3, -1)
         panels = [{'label': name, 'xlabel': 't, s', 'ylabel': f'{name}, m', 'x': x,
                    'data': values, 'model_x': x, 'model': model[row]}
                   for row, (name, values) in enumerate(zip(('x', 'y', 'z'), data))]

@@ -6,9 +6,9 @@
 
 Rows are every --dt of simulated time, interpolated on the integrator's dense output; a
 terminal event ends them early with the state at the event as the last row (exit 0). After
-the state columns come the power columns of core/power.py (per unit mass: W/kg, J/(kg m)),
+the state columns come the power columns of design/power.py (per unit mass: W/kg, J/(kg m)),
 and the summary has a ``work`` block: the work of each kind over the run and the energy
-balance (core/work.py).
+balance (design/work.py).
 
 """
 
@@ -188,7 +188,7 @@ def _run(params, t_eval, quiet: bool = True):
 
     """
     from ..core import Simulator
-    from ..core.power import add_power_columns
+    from ..design.power import add_power_columns
     from ..core.results import SAMPLE_FIELDS, stack_columns, Trajectory
     from .progress import Progress
     simulator = Simulator(params)
@@ -207,7 +207,7 @@ def _run(params, t_eval, quiet: bool = True):
     last = parts[-1]
     trajectory = Trajectory(stack_columns([part.columns for part in parts]), simulator.events,
                             last.phase, last.status, last.message)
-    # The one place the power columns join the engine's output (core/power.py).
+    # The one place the power columns join the engine's output (design/power.py).
     return trajectory, add_power_columns(
         {name: trajectory.column(name) for name in SAMPLE_FIELDS}, params)
 
@@ -220,7 +220,7 @@ def _row(rows, i) -> dict:
 def csv_header() -> tuple:
     """Return the trajectory CSV's columns: the core's CSV_COLUMNS, then the POWER_COLUMNS."""
     from ..core import CSV_COLUMNS
-    from ..core.power import POWER_COLUMNS
+    from ..design.power import POWER_COLUMNS
     return CSV_COLUMNS + tuple(POWER_COLUMNS)
 
 
@@ -274,12 +274,12 @@ def _write_summary(stream, params, ignored, args, trajectory, rows):
 
 def _work_summary(params, duration) -> dict:
     """
-    Return the work of each kind over the run and the energy balance, J/kg (core/work.py).
+    Return the work of each kind over the run and the energy balance, J/kg (design/work.py).
 
     From runs of their own (the quadrature's output times), so it costs about two more runs.
 
     """
-    from ..core.work import run_work
+    from ..design.work import run_work
     try:
         return run_work(params, duration).as_dict()
     except RuntimeError as error:
@@ -292,13 +292,13 @@ def _stage2_summary(params, trajectory, last) -> dict:
 
     ``casing_time`` (s), ``casing_height`` (lift height z - z0 there, m) and
     ``casing_energy_lost`` (J) of the first ``at_casing`` event; ``steady_lift_speed``, the
-    closed form at omega (m/s, core/steady.py), and ``final_lift_speed``, vz at the end (m/s);
+    closed form at omega (m/s, design/steady.py), and ``final_lift_speed``, vz at the end (m/s);
     ``discharge_time`` (s) and ``discharge_speed`` (absolute, m/s). None where it did not
     happen (or no steady state exists).
 
     """
     import math
-    from ..core import steady
+    from ..design import steady
     entry = next((e for e in trajectory.events if e.type == 'at_casing'), None)
     top = next((e for e in trajectory.events if e.type == 'discharge'), None)
     state = steady.steady_state(params) if params.blade.casing else None

@@ -5,8 +5,8 @@
     helicoid-sim steady -p helicoid_type:=open --omega 10 --omega 20 --json
 
 The critical blade speed omega_cr, the co-rotation band, and for each blade speed the
-steady regime, the particle's angular velocity, its lift speed, N1 and N2 (core/steady.py),
-with the design figures there (core/design.py): speed in rpm, R omega^2 / g, torque and power
+steady regime, the particle's angular velocity, its lift speed, N1 and N2 (design/steady.py),
+with the design figures there (design/design.py): speed in rpm, R omega^2 / g, torque and power
 per unit mass and their split, specific energy, efficiencies, and the throughput.
 
 """
@@ -53,10 +53,10 @@ def add_parser(commands, formatter):
 def run(args) -> int:
     """Print the steady states; return 0."""
     import math
-    from ..core import steady
+    from ..design import steady
     from ..core.params import SPECS
-    from ..core.design import figures
-    from ..core.power import rpm
+    from ..design.design import figures
+    from ..design.power import rpm
     # The steady state does not use the start: a start off this blade is no error here.
     params, _ = resolve_params(args.params_file, args.overrides, check_start=False)
     omegas = [speed_in_rad_s(w, args.rpm) for w in args.omega] or [params.omega]

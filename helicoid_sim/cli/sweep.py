@@ -19,7 +19,7 @@ come from --params-file and -p as for ``simulate``. One CSV row per member: the 
 - ``mean_lift_speed``: lift_height / end_time (m/s);
 - ``omega_rpm``, ``froude`` (R omega^2 / g), and the closed-form steady state at the casing:
   ``steady_lift_speed`` (m/s), ``steady_blade_power`` (W/kg), ``steady_specific_energy``
-  (J/(kg m)), ``steady_lift_efficiency``, ``steady_mass_flow`` (t/h) (core/design.py).
+  (J/(kg m)), ``steady_lift_efficiency``, ``steady_mass_flow`` (t/h) (design/design.py).
 
 Members run in chunks (``--chunk-size``), here one after the other, or on a Dask cluster with
 ``--scheduler tcp://HOST:8786`` (``chunks.Dask``; dask.distributed is imported only then).
@@ -41,7 +41,7 @@ from .common import (add_params_arguments, omega_from_rpm, Outputs, plural, PROG
 # The columns _run_chunk returns, in the CSV's order after the swept values, with their
 # units ('' a pure number, None text): the header, --value's choices (the numbers) and the
 # figure's labels come from here.
-# The last ones are the design figures at each member's steady state (core.design.figures,
+# The last ones are the design figures at each member's steady state (design.design.figures,
 # by the name without 'steady_'), computed as each chunk is written.
 STEADY_COLUMNS = {'omega_rpm': 'rpm', 'froude': '', 'steady_lift_speed': 'm/s',
                   'steady_blade_power': 'W/kg', 'steady_specific_energy': 'J/(kg m)',
@@ -177,7 +177,7 @@ def _typed_values(text: str, name: str, spec: str, max_members):
 
 def parameter_values(values) -> dict:
     """Return grid values ({axis name: values}) by parameter name, rpm axes in rad/s."""
-    from ..core.power import rad_per_s
+    from ..design.power import rad_per_s
     return {RPM_AXES.get(name, name): [rad_per_s(v) for v in column] if name in RPM_AXES
             else column for name, column in values.items()}
 
@@ -402,7 +402,7 @@ def _run_chunk(members, start, stop, duration, base=None, settings=None, steady=
                'casing_height': casing_height.tolist(), 'end_phase': phase.tolist(),
                'end_time': end_time.tolist(), 'mean_lift_speed': speed.tolist()}
     if steady:
-        from ..core.design import sweep_figures
+        from ..design.design import sweep_figures
         columns.update(sweep_figures(base, settings, 0, stop - start, steady))
     return columns
 

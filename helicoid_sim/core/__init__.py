@@ -18,19 +18,18 @@ from .results import (CSV_COLUMNS, Event, EVENT_TYPES, MOVING_PHASES, Sample,
 __all__ = [
     'Blade', 'Bulk', 'CSV_COLUMNS', 'Event', 'EVENT_TYPES', 'MOVING_PHASES', 'PARAMETERS',
     'ParameterError', 'ParameterSpec', 'Params', 'Particle', 'Sample', 'Simulator', 'Start',
-    'TERMINAL_PHASES', 'Trajectory', 'casing', 'steady',
+    'TERMINAL_PHASES', 'Trajectory', 'casing',
 ]
 
 # What needs the engine or scipy (numba, scipy.integrate, scipy.optimize: 0.8 s to import)
 # is imported on first use (PEP 562), so that a command refusing its input, or anything
 # needing only the parameters, starts without them: name -> (module, attribute or None).
-_ON_FIRST_USE = {'Simulator': ('simulator', 'Simulator'), 'casing': ('casing', None),
-                 'steady': ('steady', None)}
+_ON_FIRST_USE = {'Simulator': ('simulator', 'Simulator'), 'casing': ('casing', None)}
 
 
 def __getattr__(name):
     """
-    Return Simulator, casing or steady, importing its module on first use.
+    Return Simulator or casing, importing its module on first use.
 
     Raises AttributeError for any other name, as a module does.
 

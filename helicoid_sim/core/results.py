@@ -18,7 +18,7 @@ STUCK = 'stuck'
 FLIGHT = 'flight'
 # Stage 2, at the casing (rho = R): on the blade's outer edge and on the casing, sliding on
 # both (on_edge: the lift speed is negative when it slides down the edge, below the
-# co-rotation band; the steady regimes, core/steady.py, tell lifting from descending);
+# co-rotation band; the steady regimes, design/steady.py, tell lifting from descending);
 # at rest on the blade, co-rotating and sliding on the casing only, no lift; off the blade, on
 # the casing wall alone until it lands on the blade's edge again.
 LIFTING = 'on_edge'  # where it is, not which way: the lift speed has either sign

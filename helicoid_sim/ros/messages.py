@@ -14,7 +14,7 @@ from typing import Dict, List, Optional, Tuple
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Pose, PoseArray, PoseStamped, TwistStamped
 from helicoid_sim.core import Params, Sample
-from helicoid_sim.core.power import sample_figures
+from helicoid_sim.design.power import sample_figures
 from helicoid_sim.ros.topics import CLOCK
 import numpy as np
 from rosgraph_msgs.msg import Clock
@@ -66,7 +66,7 @@ def state_messages(sample: Optional[Sample], t_ns: int, frame_id: str,
     Every message of the tick has the stamp t_ns (simulated time, ns) and ``frame_id``.
     ``phase`` replaces the sample's phase (the node's ``error``); with no sample (the core
     failed before any good state) only ``phase`` is there. ``params``, those in force, give
-    ``power`` (W) and ``specific_energy`` (J/(kg m)) (core/power.py).
+    ``power`` (W) and ``specific_energy`` (J/(kg m)) (design/power.py).
 
     """
     out = {}

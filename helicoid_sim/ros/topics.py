@@ -86,7 +86,7 @@ TOPICS = (
           'normal reaction N2 of the casing, N, radially inward (0 off the casing)'),
     Topic('power', 'std_msgs/msg/Float64', STATE,
           'power the blade gives the particle, W: its contact force dotted with the blade '
-          "point's velocity (core/power.py; 0 off the blade)"),
+          "point's velocity (design/power.py; 0 off the blade)"),
     Topic('specific_energy', 'std_msgs/msg/Float64', STATE,
           "the blade's power per unit mass and lift speed, J/(kg m); NaN while the particle "
           'does not rise'),

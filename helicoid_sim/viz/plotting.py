@@ -27,9 +27,10 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Rectangle
 import numpy as np
 
-from ..core import geometry, results, steady
+from ..core import geometry, results
 from ..core.params import Blade, Params
 from ..core.results import MOVING_PHASES, TERMINAL_PHASES
+from ..design import steady
 
 Columns = Mapping[str, np.ndarray]
 Runs = Mapping[str, Columns]
@@ -278,7 +279,7 @@ def steady_lift(params: Params, omega_max: float = 40.0,
     """
     Return the steady lift speed at the casing against omega in [0, omega_max] (rad/s).
 
-    One line per blade type (gids 'closed blade', 'open blade'; core.steady), omega_cr as a
+    One line per blade type (gids 'closed blade', 'open blade'; design.steady), omega_cr as a
     dashed vertical line (gids 'closed cr', 'open cr'), and dots at the blade speeds ``marks``.
 
     """
@@ -309,7 +310,7 @@ def design_curves(params: Params, curves: Mapping[str, np.ndarray], target: floa
     """
     Return power, efficiency and throughput at the steady state against omega (rad/s).
 
-    ``curves`` maps 'omega' (rad/s) and names of core.design.figures to arrays over it;
+    ``curves`` maps 'omega' (rad/s) and names of design.design.figures to arrays over it;
     three panels (labels 'power', 'efficiency', 'throughput'), lines with gids of those
     names, and the target speed as a vertical line in each (gid 'target').
 

@@ -14,8 +14,9 @@ from dataclasses import dataclass
 import math
 from typing import Dict, List, Tuple
 
-from ..core import dynamics, Params, Simulator, steady, Trajectory
+from ..core import dynamics, Params, Simulator, Trajectory
 from ..core.params import HELICOID_TYPES
+from ..design import steady
 
 PAPER = ('Volina, Pylypaka et al. (2026), "Construction of a generalized mathematical model '
          'for particle sliding on the surface of a rotating vertical straight helicoid", '

@@ -1,4 +1,4 @@
-"""Design answers (core/design.py, ``helicoid-sim design``) against fine scans."""
+"""Design answers (design/design.py, ``helicoid-sim design``) against fine scans."""
 
 import json
 import math
@@ -7,7 +7,8 @@ from pathlib import Path
 import subprocess
 import sys
 
-from helicoid_sim.core import design, Params, steady
+from helicoid_sim.core import Params
+from helicoid_sim.design import design, steady
 import numpy as np
 import pytest
 

@@ -1,5 +1,5 @@
 """
-Friction fitted from measurements (core/fit.py, ``helicoid-sim fit``).
+Friction fitted from measurements (design/fit.py, ``helicoid-sim fit``).
 
 Noise-free data the engine made give f1 and f2 back to 1e-6; seeded noisy data give
 estimates within their stated standard errors; data that cannot determine a coefficient are
@@ -13,7 +13,8 @@ from pathlib import Path
 import subprocess
 import sys
 
-from helicoid_sim.core import fit, Params, Simulator, steady
+from helicoid_sim.core import Params, Simulator
+from helicoid_sim.design import fit, steady
 import numpy as np
 import pytest
 

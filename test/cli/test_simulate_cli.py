@@ -171,7 +171,7 @@ def test_overrides_apply_after_the_file(cli, tmp_path):
 def test_omega_rpm_is_the_run_at_that_speed_in_rad_s(cli, tmp_path):
     # 191 rpm replaces the file's omega (10 rad/s): the rows are those of -p omega:= typed
     # at the converted speed, byte for byte.
-    from helicoid_sim.core.power import rad_per_s
+    from helicoid_sim.design.power import rad_per_s
     omega = rad_per_s(191.0)
     assert omega == pytest.approx(191.0 * 2.0 * math.pi / 60.0, rel=1e-15)
     common = ['--params-file', CONFIG / 'closed.yaml', '-p', 'friction:=0.25', '--duration',

@@ -14,8 +14,9 @@ import subprocess
 import sys
 
 from helicoid_sim.cli import main
-from helicoid_sim.core import CSV_COLUMNS, Params, steady
-from helicoid_sim.core.power import POWER_COLUMNS
+from helicoid_sim.core import CSV_COLUMNS, Params
+from helicoid_sim.design import steady
+from helicoid_sim.design.power import POWER_COLUMNS
 import numpy as np
 import pytest
 
@@ -126,7 +127,7 @@ def test_steady_plot_writes_a_png_and_nothing_else(tmp_path):
 
 
 def test_steady_curves_are_zero_below_and_rising_above_omega_cr():
-    from helicoid_sim.core.steady import lift_speed_curves
+    from helicoid_sim.design.steady import lift_speed_curves
     omegas = np.linspace(0.0, 40.0, 81)
     for kind, (speeds, omega_cr) in lift_speed_curves(Params(), omegas).items():
         assert np.all(speeds[omegas < omega_cr] == 0.0)
@@ -135,7 +136,7 @@ def test_steady_curves_are_zero_below_and_rising_above_omega_cr():
 
 
 def test_steady_plot_draws_the_closed_form():
-    from helicoid_sim.core.steady import critical_speed, steady_state
+    from helicoid_sim.design.steady import critical_speed, steady_state
     from helicoid_sim.viz.plotting import plotted_lines, steady_lift
     lines = plotted_lines(steady_lift(Params(), omega_max=30.0))
     for kind in ('closed', 'open'):

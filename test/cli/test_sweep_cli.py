@@ -20,8 +20,8 @@ from helicoid_sim.cli.chunks import in_order, Local
 from helicoid_sim.cli.sweep import (grid, parameter_values, parse_axis, RESULT_COLUMNS,
                                     STEADY_COLUMNS)
 from helicoid_sim.core import Params, Simulator
-from helicoid_sim.core.design import figures
-from helicoid_sim.core.power import rad_per_s
+from helicoid_sim.design.design import figures
+from helicoid_sim.design.power import rad_per_s
 import numpy as np
 import pytest
 

@@ -1,18 +1,24 @@
 """
 The package's layers, read from its sources: which module imports which.
 
-core (physics, numpy/scipy/numba) <- ros (the node, bags, the recorder) and viz (figures,
-the report) <- cli (on top). A module may import its own layer and those below, never one
-above or beside it; no chain of imports comes back to where it started.
+core (physics, numpy/scipy/numba) <- design (the designer's answers: steady state, power,
+work, design speeds, fit; numpy/scipy) <- ros (the node, bags, the recorder) and viz
+(figures, the report) <- cli (on top). A module may import its own layer and those below,
+never one above or beside it; no chain of imports comes back to where it started. core and
+design import nothing but the standard library, numpy, scipy and (core only) numba.
 
 """
 
 import ast
 import pathlib
+import sys
 
 PACKAGE = pathlib.Path(__file__).resolve().parents[2] / 'helicoid_sim'
-ALLOWED = {'core': {'core'}, 'ros': {'core', 'ros'}, 'viz': {'core', 'viz'},
-           'cli': {'core', 'ros', 'viz', 'cli'}}
+ALLOWED = {'core': {'core'}, 'design': {'core', 'design'},
+           'ros': {'core', 'design', 'ros'}, 'viz': {'core', 'design', 'viz'},
+           'cli': {'core', 'design', 'ros', 'viz', 'cli'}}
+# The packages outside the standard library each ROS-free layer may import.
+THIRD_PARTY = {'core': {'numpy', 'scipy', 'numba'}, 'design': {'numpy', 'scipy'}}
 
 
 def _module_name(path: pathlib.Path) -> str:
@@ -64,6 +70,33 @@ def test_no_module_imports_a_layer_above_or_beside_its_own():
     assert wrong == []
 
 
+def _external_imports(path: pathlib.Path):
+    """Yield the top-level name of every absolute import in path that is not helicoid_sim."""
+    for node in ast.walk(ast.parse(path.read_text(encoding='utf-8'))):
+        if isinstance(node, ast.Import):
+            yield from (alias.name.split('.')[0] for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and not node.level:
+            yield node.module.split('.')[0]
+
+
+def test_core_and_design_import_only_numpy_scipy_numba_and_the_standard_library():
+    wrong = [(str(path.relative_to(PACKAGE)), name)
+             for layer, allowed in THIRD_PARTY.items()
+             for path in sorted((PACKAGE / layer).glob('*.py'))
+             for name in _external_imports(path)
+             if name != 'helicoid_sim' and name not in allowed
+             and name not in sys.stdlib_module_names]
+    assert wrong == []
+
+
+def test_the_layer_reader_sees_the_design_layer():
+    # The design layer is read as one (or the test above it would pass empty).
+    graph = _graph()
+    assert 'helicoid_sim.core.casing' in graph['helicoid_sim.design.steady']
+    assert 'helicoid_sim.design.power' in graph['helicoid_sim.ros.messages']
+    assert 'numba' in set(_external_imports(PACKAGE / 'core' / 'engine.py'))
+
+
 def test_the_import_graph_has_no_cycle():
     graph = _graph()
     state = {}
@@ -94,7 +127,6 @@ def test_the_ros_free_suite_imports_no_ros_package():
     # pytest -m "not ros" collects every test module outside test/ros (importing the core,
     # the CLI and the figures) and none under it: rclpy and the message packages stay out.
     import subprocess
-    import sys
     probe = ('import sys, pytest\n'
              'code = pytest.main(["-m", "not ros", "--collect-only", "-q", "-p",'
              ' "no:cacheprovider", sys.argv[1]])\n'

@@ -1,5 +1,5 @@
 """
-Stage 2 equations (core/casing.py, core/steady.py) against a sympy derivation and closed forms.
+Stage 2 equations (core/casing.py, design/steady.py) against a sympy derivation and closed forms.
 
 The reference: the particle on the blade's outer edge, p(t) = eq. (5) at u = sqrt(R^2 - r^2)
 with alpha(t) free, differentiated with sympy; the blade normal from the cross product of
@@ -11,7 +11,8 @@ and both Coulomb frictions solved for (alpha'', N1, N2) at each state.
 import functools
 import math
 
-from helicoid_sim.core import casing, Params, steady
+from helicoid_sim.core import casing, Params
+from helicoid_sim.design import steady
 import numpy as np
 import pytest
 import sympy as sp

@@ -2,13 +2,14 @@
 Stage 2 by integration: invariants through the casing, the steady state, the critical speed.
 
 Everything is computed from the simulator's public samples and compared with integrals of the
-motion (f = 0), with the closed forms of core/steady.py (f > 0), or with a power balance.
+motion (f = 0), with the closed forms of design/steady.py (f > 0), or with a power balance.
 
 """
 
 import math
 
-from helicoid_sim.core import ParameterError, Params, Simulator, steady
+from helicoid_sim.core import ParameterError, Params, Simulator
+from helicoid_sim.design import steady
 import numpy as np
 import pytest
 

@@ -14,8 +14,9 @@ import signal
 import subprocess
 import sys
 
-from helicoid_sim.core import ParameterError, Params, Simulator, steady
+from helicoid_sim.core import ParameterError, Params, Simulator
 from helicoid_sim.core.params import SPECS
+from helicoid_sim.design import steady
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp

@@ -1,5 +1,5 @@
 """
-Power and work (core/power.py, core/work.py) against hand calculations and the trajectory.
+Power and work (design/power.py, design/work.py) against hand calculations and the trajectory.
 
 The power split at the casing's steady state from the steady forces by hand; the kinetic
 power against the finite-difference rate of the trajectory's kinetic energy; the energy
@@ -9,10 +9,11 @@ balance of whole runs, through stage 1, flights, landings, the casing wall and s
 
 import math
 
-from helicoid_sim.core import design, Params, Simulator, steady
+from helicoid_sim.core import Params, Simulator
 from helicoid_sim.core.phases import STOP_SPEED
-from helicoid_sim.core.power import add_power_columns, POWER_COLUMNS, rad_per_s, rpm
-from helicoid_sim.core.work import quadrature_times, run_work
+from helicoid_sim.design import design, steady
+from helicoid_sim.design.power import add_power_columns, POWER_COLUMNS, rad_per_s, rpm
+from helicoid_sim.design.work import quadrature_times, run_work
 import numpy as np
 import pytest
 

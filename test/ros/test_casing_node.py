@@ -9,7 +9,7 @@ stamps, and every casing_force value against the offline N2 at its pose's stamp.
 """
 
 from helicoid_sim.core import Params
-from helicoid_sim.core.power import sample_figures
+from helicoid_sim.design.power import sample_figures
 import node_harness as harness
 import numpy as np
 import pytest

@@ -1,7 +1,8 @@
 """The node's power and specific_energy messages: the core's steady figures, in W and J/(kg m)."""
 
-from helicoid_sim.core import design, Params, Simulator
+from helicoid_sim.core import Params, Simulator
 from helicoid_sim.core.results import LIFTING
+from helicoid_sim.design import design
 from helicoid_sim.ros.messages import state_messages
 import pytest
 

@@ -14,7 +14,8 @@ import re
 import subprocess
 import sys
 
-from helicoid_sim.core import Params, Simulator, steady
+from helicoid_sim.core import Params, Simulator
+from helicoid_sim.design import steady
 from helicoid_sim.ros.params_file import load_params_file
 from helicoid_sim.viz import plotting, report
 from matplotlib.image import imread

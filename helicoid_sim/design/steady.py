@@ -31,8 +31,8 @@ import sys
 import numpy as np
 from scipy.optimize import brentq
 
-from . import casing
-from .params import checked, HELICOID_TYPES, Params, SPECS
+from ..core import casing
+from ..core.params import checked, HELICOID_TYPES, Params, SPECS
 
 # Regimes of the steady state.
 LIFTING = 'lifting'

@@ -22,10 +22,11 @@ import math
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
-from . import casing, steady
-from .params import Params, SPECS
+from . import steady
 from .power import add_power_columns, POWER_COLUMNS
-from .results import CARRIED, LIFTING
+from ..core import casing
+from ..core.params import Params, SPECS
+from ..core.results import CARRIED, LIFTING
 
 SECONDS_PER_HOUR = 3600.0
 FLOW_COLUMNS = {

@@ -1,7 +1,7 @@
 """
 The work of each kind over a run, per unit mass, and the energy balance it must close.
 
-Integrating the power columns of core/power.py over time gives the blade's work and where it
+Integrating the power columns of design/power.py over time gives the blade's work and where it
 went; by the balance of power.py, over a run from t0 to t1
 
     W_blade + W_impulses = Delta KE + g Delta z + W_blade friction + W_casing friction
@@ -41,10 +41,10 @@ import sys
 import numpy as np
 from scipy.optimize import brentq
 
-from .params import Params
 from .power import add_power_columns
-from .results import CARRIED, LIFTING, ON_CASING, SLIDING
-from .simulator import Simulator
+from ..core.params import Params
+from ..core.results import CARRIED, LIFTING, ON_CASING, SLIDING
+from ..core.simulator import Simulator
 
 GAUSS_NODES = 8  # per sub-interval: exact for polynomials up to degree 15
 MAX_INTERVAL = 1e-3  # s, the longest sub-interval of a segment

@@ -30,9 +30,9 @@ import math
 
 import numpy as np
 
-from . import casing, dynamics
-from .params import Params
-from .results import CARRIED, LIFTING, Sample, sample_columns, SLIDING, STUCK
+from ..core import casing, dynamics
+from ..core.params import Params
+from ..core.results import CARRIED, LIFTING, Sample, sample_columns, SLIDING, STUCK
 
 RPM_PER_RAD_S = 30.0 / math.pi  # 1 rad/s = 60 / (2 pi) revolutions per minute
 

@@ -25,8 +25,8 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from . import steady
-from .params import ParameterError, Params, SPECS
-from .simulator import Simulator
+from ..core.params import ParameterError, Params, SPECS
+from ..core.simulator import Simulator
 
 FITTABLE = ('friction', 'casing_friction')
 # J^T J with a reciprocal condition number below this is taken for singular: the data
