@@ -118,12 +118,9 @@ class Batch:
             raise ValueError(f'cannot advance to t = {t} s: the batch is at {self.t} s')
         # The snapshots at t taken on the way, for positions(): one pass over the members a
         # tick of the node, not two (a member that ends before t has none: its held one).
-        self._fresh = self._advance(t, np.array([float(t)]), self._where) > 0
+        self._fresh = self._call(engine.ADVANCE, t, times=np.array([float(t)]),
+                                 out=self._where) > 0
         self.t = t
-
-    def _advance(self, t, times, out):
-        """Advance the engine to t (s), snapshots at times; return how many per member."""
-        return self._call(engine.ADVANCE, t, times=times, out=out)
 
     def _call(self, op, t, which=None, phi=None, times=np.zeros(0), out=None):
         """Do an engine operation on members which (default all) until done (engine.many)."""
@@ -165,7 +162,7 @@ class Batch:
         t_eval = np.array([t_end] if t_eval is None else t_eval, dtype=float)
         snaps = np.zeros((self.n, len(t_eval), SNAP_WIDTH))
         self._fresh[:] = False
-        k = self._advance(t_end, t_eval, snaps)
+        k = self._call(engine.ADVANCE, t_end, times=t_eval, out=snaps)
         self.t = t_end
         self.finish(t_end)
         held = self._st[:, S_HELD:S_HELD + SNAP_WIDTH]

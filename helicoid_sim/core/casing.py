@@ -59,27 +59,19 @@ def edge_terms(blade):
 PAINLEVE_MARGIN = 1e-6
 
 
-def normal_denominator(a_dot, blade, omega, casing_friction):
-    """
-    Return u_c L^2 / (R D) - f2 k q (m), the denominator of N1 in (C2), at alpha' = a_dot.
-
-    q = R p omega / |v| (0 at v = 0). It is positive but for large casing friction on an
-    open blade turning forwards (f2 k q > u_c L^2 / (R D)): there Coulomb friction has no
-    consistent contact forces (Painleve's paradox) and the simulator stops with an error.
-
-    """
-    return _denominator(blade, casing_friction, _casing_terms(a_dot, blade, omega)[3])
-
-
 def painleve_margin(a_dot, blade, omega, casing_friction):
     """
-    Return the denominator of N1 over its value without casing friction, less the margin.
+    Return the denominator of N1 in (C2) over its value without casing friction, less margin.
 
-    Zero or less: Painleve's paradox (PAINLEVE_MARGIN): no consistent contact forces.
+    The denominator, u_c L^2 / (R D) - f2 k q (m) at alpha' = a_dot, q = R p omega / |v| (0
+    at v = 0), is positive but for large casing friction on an open blade turning forwards
+    (f2 k q > u_c L^2 / (R D)). Zero or less: there Coulomb friction has no consistent
+    contact forces (Painleve's paradox, PAINLEVE_MARGIN) and the simulator stops with an error.
 
     """
-    return (normal_denominator(a_dot, blade, omega, casing_friction) /
-            _denominator(blade, 0.0, 0.0) - PAINLEVE_MARGIN)
+    q = _casing_terms(a_dot, blade, omega)[3]
+    return _denominator(blade, casing_friction, q) / _denominator(blade, 0.0, 0.0) - \
+        PAINLEVE_MARGIN
 
 
 def _denominator(blade, casing_friction, q):
@@ -206,8 +198,3 @@ def entry_energy_lost(blade, u_dot):
     """
     length2 = blade.outer_radius ** 2 + blade.p ** 2
     return 0.5 * u_dot * u_dot * (1.0 - blade.r ** 2 / length2)
-
-
-def lift_speed(blade, a_dot):
-    """Return the lift speed dz/dt = p alpha' (m/s) on the edge."""
-    return blade.p * a_dot

@@ -5,7 +5,7 @@ State on the blade: y = [u, alpha, u_dot, alpha_dot] (m, rad, m/s, rad/s), relat
 blade. Per unit mass throughout; multiply by the mass for forces in newtons. Plain
 arithmetic only, so that the compiled engine runs them on floats (core/jit.py) and the
 same functions also work element by element on numpy arrays, for output (except
-sliding_rhs and sticks, which branch).
+sliding_rhs and with_friction, which branch).
 
 The corrected eq. (14) of docs/model.md §3, with p = R tan(beta) and w = omega - alpha', reads
 after cancelling cos(beta) from B^2 = cos^2(beta) (p^2 + u^2) and
@@ -24,9 +24,8 @@ from .params import Blade
 
 
 def relative_speed(blade: Blade, y: Sequence[float]) -> float:
-    """Return the speed V (m/s) relative to the blade, eq. (3)."""
-    u, _, ud, ad = y
-    return ((ud + blade.r * ad) ** 2 + ad * ad * (u * u + blade.p ** 2)) ** 0.5
+    """Return the speed V (m/s) relative to the blade, eq. (3): the metric length of (u', a')."""
+    return metric_norm(blade, y[0], y[2], y[3])
 
 
 def normal_force_per_mass(y: Sequence[float], blade: Blade, omega: float,
@@ -87,27 +86,3 @@ def with_friction(y: Sequence[float], blade: Blade, u_dd: float, a_dd: float, n:
         size = metric_norm(blade, u, u_dd, a_dd)
         du, da = (u_dd / size, a_dd / size) if size > 0.0 else (0.0, 0.0)
     return (ud, ad, u_dd - k * du, a_dd - k * da)
-
-
-def holding_force_per_mass(y: Sequence[float], blade: Blade, omega: float,
-                           gravity: float) -> float:
-    """
-    Return the tangential force per mass (m/s^2) that keeps a particle at rest on the blade.
-
-    At rest (u' = alpha' = 0) the Coriolis force vanishes, so the force needed is minus
-    gravity plus centrifugal force along the surface, whose size is the metric length of
-    the frictionless acceleration.
-
-    """
-    u, a = y[0], y[1]
-    u_dd, a_dd = free_acceleration((u, a, 0.0, 0.0), blade, omega, gravity)
-    return metric_norm(blade, u, u_dd, a_dd)
-
-
-def sticks(y: Sequence[float], blade: Blade, omega: float, gravity: float,
-           static_friction: float) -> bool:
-    """Tell whether a particle at rest at (u, alpha) stays at rest: F_hold <= f_s N, N > 0."""
-    at_rest = (y[0], y[1], 0.0, 0.0)
-    n = normal_force_per_mass(at_rest, blade, omega, gravity)
-    return n > 0.0 and holding_force_per_mass(at_rest, blade, omega, gravity) <= \
-        static_friction * n

@@ -47,10 +47,8 @@ TABLE = np.array((
     (LANDING, DISCHARGE, UNDER, NONE, NONE),      # on_casing
 ))
 # Per event code (layout): rising (+1) or falling; strict.
-RISING = np.array((False, False, False, True, False, False, True, False, False, True, False,
-                   False))
-STRICT = np.array((False, True, False, False, False, True, False, False, False, False, False,
-                   False))
+RISING = np.isin(np.arange(SLIP + 1), (CASING, UNDER, DISCHARGE))
+STRICT = np.isin(np.arange(SLIP + 1), (STOP, LANDING))
 
 
 @jitable
@@ -184,37 +182,34 @@ def first_crossing(prm, st, times, a_near, g_old):
     table = TABLE[int(st[S_PHASE])]
     for k in range(1, times.size):
         g_new = values(prm, st, times[k], a_near)[0]
-        best, t_best = -1, 0.0
-        for e in range(N_EVENTS):
-            if table[e] != NONE and crossed(table[e], g_old[e], g_new[e]):
-                t = root(prm, st, e, a_near, times[k - 1], times[k])
-                if best < 0 or t < t_best:
-                    best, t_best = e, t
-        if best >= 0:
-            best, t_best = _no_earlier(prm, st, table, a_near, times[k - 1], g_old, best,
-                                       t_best)
-            return best, t_best, g_new
+        best, t_best = _earliest(prm, st, table, a_near, times[k - 1], times[k], g_old, g_new,
+                                 -1)
+        # An event can cross and back between two looks (z over the top and down again): at
+        # the root found, every other event is looked at again, for an earlier root.
+        while best >= 0:
+            g = values(prm, st, t_best, a_near)[0]
+            earlier, t_earlier = _earliest(prm, st, table, a_near, times[k - 1], t_best, g_old,
+                                           g, best)
+            if earlier < 0:
+                return best, t_best, g_new
+            best, t_best = earlier, t_earlier
         g_old = g_new
     return -1, 0.0, g_old
 
 
 @jitable
-def _no_earlier(prm, st, table, a_near, t_old, g_old, best, t_best):
+def _earliest(prm, st, table, a_near, t_old, t_new, g_old, g_new, skip):
     """
-    Return (best, t_best), or an earlier root of another event crossed by then (g_old at t_old).
+    Return (the event crossed from g_old at t_old to g_new at t_new (s) first, or -1; its root).
 
-    An event can cross and back between two looks (z over the top and down again): at the
-    root found, every other event is looked at again.
+    Every event of the phase but ``skip`` (-1: none). With a skip, only a root before t_new
+    counts (an event earlier than the one skipped, whose root t_new is).
 
     """
-    while True:
-        g = values(prm, st, t_best, a_near)[0]
-        earlier, t_earlier = -1, 0.0
-        for e in range(N_EVENTS):
-            if e != best and table[e] != NONE and crossed(table[e], g_old[e], g[e]):
-                t = root(prm, st, e, a_near, t_old, t_best)
-                if t < t_best and (earlier < 0 or t < t_earlier):
-                    earlier, t_earlier = e, t
-        if earlier < 0:
-            return best, t_best
-        best, t_best = earlier, t_earlier
+    best, t_best = -1, t_new
+    for e in range(N_EVENTS):
+        if e != skip and table[e] != NONE and crossed(table[e], g_old[e], g_new[e]):
+            t = root(prm, st, e, a_near, t_old, t_new)
+            if t < t_best or (best < 0 and skip < 0):
+                best, t_best = e, t
+    return best, t_best

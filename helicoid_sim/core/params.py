@@ -155,17 +155,12 @@ def _coerce(spec: ParameterSpec, value: Any) -> Any:
 
 
 def _check_range(spec: ParameterSpec, value: Any) -> None:
-    if spec.type is int and ((spec.low is not None and value < spec.low) or (
+    if spec.type is float and not math.isfinite(value):
+        raise ParameterError(f'{spec.name} must be finite, got {value}')
+    if spec.type in (int, float) and ((spec.low is not None and value < spec.low) or (
             spec.high is not None and value > spec.high)):
         raise ParameterError(
             f'{spec.name} = {value} is outside [{spec.low}, {spec.high}] {spec.unit}'.strip())
-    if spec.type is float:
-        if not math.isfinite(value):
-            raise ParameterError(f'{spec.name} must be finite, got {value}')
-        if (spec.low is not None and value < spec.low) or (
-                spec.high is not None and value > spec.high):
-            raise ParameterError(
-                f'{spec.name} = {value} is outside [{spec.low}, {spec.high}] {spec.unit}'.strip())
     if spec.choices and value not in spec.choices:
         raise ParameterError(
             f'{spec.name} must be one of {", ".join(spec.choices)}, got {value!r}')
@@ -217,11 +212,6 @@ class Blade:
     def p(self) -> float:
         """Screw parameter p = R tan(beta), m/rad: the lift per radian of alpha (eq. 1)."""
         return self.outer_radius * math.tan(self.beta)
-
-    @property
-    def rho_min(self) -> float:
-        """Smallest distance from the axis on the blade, m (shaft or hole radius)."""
-        return self.inner_radius
 
     @property
     def u_min(self) -> float:
@@ -368,9 +358,10 @@ class Params:
                 f'start_radius ({rho0} m) must be more than {AXIS_TOL} m on a closed blade '
                 'without a shaft (inner_radius 0): the axis is its inner edge')
         rho_max = blade.outer_radius if blade.casing else math.inf
-        if not blade.rho_min <= rho0 <= rho_max:
-            where = f'[{blade.rho_min}, {blade.outer_radius}]' if blade.casing else \
-                f'[{blade.rho_min}, inf)'
+        # The smallest distance from the axis on the blade is inner_radius (shaft or hole).
+        if not blade.inner_radius <= rho0 <= rho_max:
+            where = f'[{blade.inner_radius}, {blade.outer_radius}]' if blade.casing else \
+                f'[{blade.inner_radius}, inf)'
             raise ParameterError(
                 f'start_radius ({rho0} m) must be on the blade, in {where} m for a '
                 f'{blade.helicoid_type} helicoid with inner_radius {blade.inner_radius} m')

@@ -172,12 +172,10 @@ class Trajectory:
 
     def sample(self, i: int) -> Sample:
         """Return the i-th output time as a Sample."""
-        values = {name: self.columns[name][i] for name in SAMPLE_FIELDS}
-        values['quaternion'] = tuple(float(q) for q in values['quaternion'])
-        for name in SAMPLE_FIELDS:
-            if name not in ('phase', 'quaternion'):
-                values[name] = float(values[name])
-        values['phase'] = str(values['phase'])
+        values = {name: float(self.columns[name][i]) for name in SAMPLE_FIELDS
+                  if name not in _NOT_NUMBERS}
+        values['quaternion'] = tuple(float(q) for q in self.columns['quaternion'][i])
+        values['phase'] = str(self.columns['phase'][i])
         return Sample(**values)
 
 

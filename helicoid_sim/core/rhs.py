@@ -85,7 +85,7 @@ def stuck_margin(prm, st, tau, y):
     Return f_s N - F (m/s^2) of a particle at rest at y on the blade at tau: >= 0 holds.
 
     F is the frictionless acceleration's metric length (at rest there is no Coriolis force),
-    with the Euler terms while the blade ramps (dynamics.holding_force_per_mass).
+    with the Euler terms while the blade ramps (dynamics.metric_norm).
 
     """
     u_dd, a_dd, n = sliding_forces(prm, st, tau, (y[0], y[1], 0.0, 0.0))

@@ -42,7 +42,6 @@ class Simulator:
         self._one = np.zeros((1, SNAP_WIDTH))
         self._use(params)
         self._call(engine.START, 0.0, 0.0)
-        self._drain()
 
     def _use(self, params: Params) -> None:
         self._params = params
@@ -98,8 +97,7 @@ class Simulator:
         """Advance to simulated time t (s), not earlier than ``self.t``; return the state."""
         if not t >= self._t:
             raise ValueError(f'cannot advance to t = {t} s: the simulation is at {self._t} s')
-        times = np.array([t])
-        self._advance(t, times, self._one)
+        self._call(engine.ADVANCE, t, times=np.array([t]))
         self._t = t
         if self._held is not None:
             return self._frozen(t)
@@ -110,22 +108,23 @@ class Simulator:
         self._last_good = sample
         return sample
 
-    def _advance(self, t: float, times: np.ndarray, out: np.ndarray) -> int:
-        """Advance the engine to t (s), snapshots at times into out; return how many."""
-        k, status = 0, engine.FULL
-        while status == engine.FULL:
-            k, status = self._call(engine.ADVANCE, t, 0.0, times, k, out)
-            self._drain()
-        return k
-
     def _call(self, op: int, t: float, phi: float = 0.0, times: np.ndarray = _NO_TIMES,
-              k: int = 0, out: np.ndarray = None):
-        """Do an engine operation on the particle (engine.one); return (k, status)."""
-        counts, status = np.array([k]), np.array([engine.FULL])
+              out: np.ndarray = None) -> int:
+        """
+        Do an engine operation on the particle (engine.one); return the snapshots written.
+
+        At t (s), the blade at phi (rad) for START, snapshots at times into out (default the
+        one of advance_to). The events are drained after each call, and a call that filled
+        the event buffer is made again, until it is done.
+
+        """
+        counts, status = np.array([0]), np.array([engine.FULL])
         out = self._one if out is None else out
-        engine.one(op, self._row[None], self._state[None], t, np.array([phi]), times, counts,
-                   out[None], self._buffer[None], status, *self._work)
-        return int(counts[0]), int(status[0])
+        while status[0] == engine.FULL:
+            engine.one(op, self._row[None], self._state[None], t, np.array([phi]), times,
+                       counts, out[None], self._buffer[None], status, *self._work)
+            self._drain()
+        return int(counts[0])
 
     def _drain(self) -> None:
         """Turn the engine's new events into Event objects; note a run that has ended."""
@@ -149,10 +148,11 @@ class Simulator:
         return replace(held, t=t, vx=0.0, vy=0.0, vz=0.0, u_dot=0.0, alpha_dot=0.0,
                        relative_speed=0.0)
 
-    def _snapshot(self, t: float) -> np.ndarray:
+    def _sample_at(self, t: float) -> Sample:
+        """Return the engine's current state at t (s) as a Sample."""
         out = np.zeros((1, SNAP_WIDTH))
         self._call(engine.CURRENT, t, 0.0, out=out)
-        return out
+        return output.samples(out, self._params, self._z0)[0]
 
     def run(self, t_end: float, t_eval: Sequence[float] = None) -> Trajectory:
         """
@@ -166,9 +166,10 @@ class Simulator:
         # Events at the start time belong to this run too (those of the construction).
         first_event = sum(1 for e in self._events if e.t < self._t)
         snaps = np.zeros((len(t_eval), SNAP_WIDTH))
-        k = self._advance(t_end, t_eval, snaps) if self._held is None else 0
+        k = self._call(engine.ADVANCE, t_end, times=t_eval, out=snaps) if self._held is None \
+            else 0
         self._t = t_end
-        self._finish(t_end)
+        self._call(engine.FINISH, t_end)  # an event exactly at t_end belongs to this run
         columns = output.columns(snaps[:k], self._params, self._z0)
         held = self._held
         if held is not None:  # the held state replaces a row at the event's own time
@@ -182,13 +183,6 @@ class Simulator:
             message += f': {self._events[-1].detail}'
         return Trajectory(columns, tuple(self._events[first_event:]), self.phase, status,
                           message)
-
-    def _finish(self, t_end: float) -> None:
-        """Handle an event exactly at t_end (s): it belongs to this run."""
-        status = engine.FULL
-        while status == engine.FULL and self._held is None:
-            status = self._call(engine.FINISH, t_end)[1]
-            self._drain()
 
     def _output_times(self, t_end: float, t_eval) -> np.ndarray:
         if not (math.isfinite(t_end) and t_end >= self._t):
@@ -219,7 +213,6 @@ class Simulator:
             self._restart('parameters changed the blade or the start')
         else:
             self._call(engine.CARRY_ON, self._t)
-            self._drain()
         return restart
 
     def reset(self) -> None:
@@ -231,13 +224,10 @@ class Simulator:
         self._held = None
         first = len(self._events)
         self._call(engine.START, t, phi)
-        self._drain()
-        now = output.samples(self._snapshot(t), self._params, self._z0)[0]
-        self._events.insert(first, Event('restart', t, now, why))
+        self._events.insert(first, Event('restart', t, self._sample_at(t), why))
 
     def _fail(self, why: str) -> None:
-        good = self._last_good or output.samples(self._snapshot(self._t), self._params,
-                                                 self._z0)[0]
+        good = self._last_good or self._sample_at(self._t)
         self._held = replace(good, phase=results.ERROR)
         self._state[S_TERM] = ERROR
         self._events.append(Event('error', self._t, self._held, why))

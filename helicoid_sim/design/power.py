@@ -80,7 +80,7 @@ def _friction_coordinates(columns, params: Params, masks):
 
     Sliding (stage 1): f1 N / m against the relative velocity, (u', a') / V; from rest (V = 0)
     against the frictionless acceleration, as dynamics.sliding_rhs. Stuck: minus the
-    frictionless acceleration at rest, which it holds (dynamics.holding_force_per_mass).
+    frictionless acceleration at rest, which it holds (dynamics.free_acceleration).
     Lifting: f1 N1 / m against s1 P_a / L (s1 the sign of alpha', or of the slip from rest).
     Carried: the holding force along +P_a / L (casing.holding_forces). Otherwise 0.
 
