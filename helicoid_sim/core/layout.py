@@ -7,7 +7,7 @@ read by the compiled engine as compile-time constants.
 
 """
 
-from .results import MOVING_PHASES, TERMINAL_PHASES
+from .results import EVENT_TYPES, MOVING_PHASES, TERMINAL_PHASES
 
 # Parameters of one member, in row order (members.Members has a field of each name).
 PARAMS = ('r', 'p', 'inner_radius', 'outer_radius', 'u_inner_edge', 'u_max', 'rho_max',
@@ -32,9 +32,9 @@ NONE = -1
 LIFT_OFF, STOP, INNER, CASING, END, LANDING, UNDER, LEAVE, PAINLEVE, DISCHARGE, RAMP_END, \
     SLIP = range(12)
 
-# Events of the log (results.EVENT_TYPES), as codes: EVENT_NAMES[code].
-EVENT_NAMES = ('lift_off', 'landing', 'stick', 'slip', 'at_casing', 'discharge', 'in_hole',
-               'at_shaft', 'under_blade', 'end_time', 'leave_casing', 'error')
+# Events of the log (results.EVENT_TYPES but the restart, which the Simulator logs), as
+# codes: EVENT_NAMES[code].
+EVENT_NAMES = tuple(name for name in EVENT_TYPES if name != 'restart')
 (EV_LIFT_OFF, EV_LANDING, EV_STICK, EV_SLIP, EV_AT_CASING, EV_DISCHARGE, EV_IN_HOLE,
  EV_AT_SHAFT, EV_UNDER_BLADE, EV_END_TIME, EV_LEAVE_CASING, EV_ERROR) = range(12)
 # What an event's variant (E_AUX) says: which of the texts of output.event_detail.
