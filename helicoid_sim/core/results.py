@@ -18,7 +18,7 @@ STUCK = 'stuck'
 FLIGHT = 'flight'
 # Stage 2, at the casing (rho = R): on the blade's outer edge and on the casing, sliding on
 # both (on_edge: the lift speed is negative when it slides down the edge, below the
-# co-rotation band; the steady regimes, core/steady.py, tell lifting from descending);
+# co-rotation band; the steady regimes, design/steady.py, tell lifting from descending);
 # at rest on the blade, co-rotating and sliding on the casing only, no lift; off the blade, on
 # the casing wall alone until it lands on the blade's edge again.
 LIFTING = 'on_edge'  # where it is, not which way: the lift speed has either sign
@@ -172,12 +172,10 @@ class Trajectory:
 
     def sample(self, i: int) -> Sample:
         """Return the i-th output time as a Sample."""
-        values = {name: self.columns[name][i] for name in SAMPLE_FIELDS}
-        values['quaternion'] = tuple(float(q) for q in values['quaternion'])
-        for name in SAMPLE_FIELDS:
-            if name not in ('phase', 'quaternion'):
-                values[name] = float(values[name])
-        values['phase'] = str(values['phase'])
+        values = {name: float(self.columns[name][i]) for name in SAMPLE_FIELDS
+                  if name not in _NOT_NUMBERS}
+        values['quaternion'] = tuple(float(q) for q in self.columns['quaternion'][i])
+        values['phase'] = str(self.columns['phase'][i])
         return Sample(**values)
 
 
