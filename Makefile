@@ -13,7 +13,9 @@ REQ_HASH := $(shell sha256sum requirements.txt | cut -c1-16)
 STAMP := $(VENV)/.installed-$(REQ_HASH)
 PREFIX := install/helicoid_sim
 NODE := $(PREFIX)/lib/helicoid_sim/sim_node
-INSTALL_CORE = $(wildcard $(PREFIX)/lib/python3*/site-packages/helicoid_sim/core)
+# In the shell, when the recipe runs: make expands a whole recipe before its first line, so a
+# $(wildcard) would not see the install that colcon makes in it (on a fresh clone).
+INSTALL_CORE := $$(echo $(PREFIX)/lib/python3*/site-packages/helicoid_sim/core)
 SOURCE_CACHE := helicoid_sim/core/__pycache__
 # Compile (or load) the engine of the helicoid_sim first on sys.path, caching it beside it.
 COMPILE_ENGINE := $(CURDIR)/$(VENV)/bin/python -c \
