@@ -81,9 +81,9 @@ def run(tmp_path_factory):
                                  >= 40, 30.0), node.output()
         yield tester, clouds
     finally:
-        tester.close()
-        node.stop()
+        node.stop()  # first: no publisher left while the tester's readers are destroyed
         node.kill()
+        tester.close()
 
 
 def test_cloud_has_every_particle_and_particle_0_is_the_pose(run):

@@ -23,8 +23,8 @@ def running(env, tmp_path_factory):
                                tmp_path_factory.mktemp('markers'))
     tester = harness.Tester(watch=False)
     yield node, tester
+    node.kill()  # first: no publisher left while the tester's readers are destroyed
     tester.close()
-    node.kill()
 
 
 def subscribe(tester, topic, durability):

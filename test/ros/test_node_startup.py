@@ -84,6 +84,8 @@ def tester(nodes):
                                t.received['/int_arg/particle_pose'].append,
                                QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
     yield t
+    for process in nodes.values():  # first: no publisher left while the tester's readers go
+        process.kill()
     t.close()
 
 

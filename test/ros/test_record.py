@@ -87,8 +87,8 @@ def bags(env, tmp_path_factory):
             if process.poll() is None:
                 process.kill()
                 process.wait(timeout=10)
+        node.kill()  # first: no publisher left while the tester's readers are destroyed
         tester.close()
-        node.kill()
 
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
@@ -241,8 +241,8 @@ def test_a_namespaced_node_and_a_choice_of_topics(env, tmp_path):
     finally:
         if recorder is not None and recorder.poll() is None:
             recorder.kill()
+        node.kill()  # first: no publisher left while the tester's readers are destroyed
         tester.close()
-        node.kill()
     messages = read_bag(tmp_path / 'ns_bag')
     assert set(messages) == {'/conveyor1/pose', '/conveyor1/markers'}
     assert len(messages['/conveyor1/pose']) >= 20
@@ -305,10 +305,10 @@ def test_a_recorder_started_first_waits_for_the_node_and_adapts_to_a_best_effort
     finally:
         if recorder.poll() is None:
             recorder.kill()
+        if node is not None:  # first: no publisher left while the tester's readers go
+            node.kill()
         if tester is not None:
             tester.close()
-        if node is not None:
-            node.kill()
     output = output_of(recorder)
     assert 'WARN' not in output and 'incompatible' not in output, output
     messages = read_bag(tmp_path / 'be_bag')

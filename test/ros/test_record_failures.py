@@ -34,8 +34,8 @@ def fast_node(env, tmp_path_factory):
         tester.wait_for_messages(f'{NAMESPACE}/pose', 10, timeout=30.0)
         yield node
     finally:
+        node.kill()  # first: no publisher left while the tester's readers are destroyed
         tester.close()
-        node.kill()
 
 
 def recording(env, bag, work):
