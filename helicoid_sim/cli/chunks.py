@@ -17,6 +17,8 @@ scheduler, which is imported only then.
 from concurrent.futures import CancelledError
 from contextlib import contextmanager
 import logging
+import os
+import signal
 import uuid
 
 from .common import RunError, Terminated, UsageError
@@ -78,6 +80,126 @@ class Local:
     def close(self):
         """Forget the queued chunks."""
         self._queue.clear()
+
+
+class Pool:
+    """
+    Run the chunks in a pool of ``workers`` spawned processes on this machine (a slot each).
+
+    Each worker runs the engine on one thread (``NUMBA_NUM_THREADS=1`` in its environment
+    from its start, before numba is imported), so that the workers use one core each, and
+    ignores SIGINT and SIGTERM: the sweep's process handles them, closing the pool. The
+    chunks outstanding when a worker dies (killed, out of memory: BrokenProcessPool) run
+    again in a fresh pool; a chunk outstanding in two broken pools raises ChunkFailed.
+
+    """
+
+    def __init__(self, workers: int):
+        self._workers = workers
+        self._outstanding = {}  # future: (index, fn, args)
+        self._lost = set()  # the chunks outstanding in a pool that broke
+        self._executor = _start_pool(workers)
+
+    def slots(self) -> int:
+        """Return the number of worker processes."""
+        return self._workers
+
+    def submit(self, index, fn, args):
+        """Send chunk number index, the call ``fn(*args)``, to the pool."""
+        self._outstanding[self._executor.submit(fn, *args)] = (index, fn, args)
+
+    def next_done(self):
+        """Wait for any chunk to finish; return (index, result)."""
+        from concurrent.futures import FIRST_COMPLETED, wait
+        from concurrent.futures.process import BrokenProcessPool
+        while True:
+            done, _ = wait(self._outstanding, return_when=FIRST_COMPLETED)
+            future = min(done, key=lambda f: self._outstanding[f][0])
+            if not isinstance(future.exception(), BrokenProcessPool):
+                return self._outstanding.pop(future)[0], future.result()
+            self._restart()
+
+    def _restart(self):
+        """Run the chunks the broken pool had not finished again, in a fresh pool."""
+        from concurrent.futures.process import BrokenProcessPool
+        _stop(self._executor, kill=True)
+        lost = sorted((call for future, call in self._outstanding.items()
+                       if isinstance(future.exception(), BrokenProcessPool)),
+                      key=lambda call: call[0])
+        twice = [index for index, _, _ in lost if index in self._lost]
+        if twice:
+            raise ChunkFailed(f'the process pool lost chunk {twice[0]} twice: a worker '
+                              'process died while it was outstanding (killed, or out of '
+                              'memory?)')
+        self._outstanding = {future: call for future, call in self._outstanding.items()
+                             if call not in lost}
+        self._lost.update(index for index, _, _ in lost)
+        self._executor = _start_pool(self._workers)
+        for index, fn, args in lost:
+            self.submit(index, fn, args)
+
+    def close(self):
+        """Cancel the chunks not finished yet and stop the workers."""
+        running = [future for future in self._outstanding if not future.cancel()]
+        _stop(self._executor, kill=any(not future.done() for future in running))
+        self._outstanding.clear()
+
+
+def _start_pool(workers: int):
+    """
+    Return a ProcessPoolExecutor of workers spawned processes, started (see Pool).
+
+    Spawned, not forked: a fork of a process whose engine has run OpenMP threads is unsafe
+    (GNU OpenMP ends the child). The workers inherit this process's environment and signal
+    mask when they start: both are set for them meanwhile. SIGINT and SIGTERM blocked from
+    their first instruction, then ignored (_ignore_signals), leave no moment at which a
+    Ctrl-C on the terminal (sent to every process of the group) would end one.
+
+    """
+    from concurrent.futures import ProcessPoolExecutor
+    import multiprocessing
+    executor = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context('spawn'),
+                                   initializer=_ignore_signals)
+    held = {signal.SIGINT, signal.SIGTERM}
+    threads = os.environ.get('NUMBA_NUM_THREADS')
+    os.environ['NUMBA_NUM_THREADS'] = '1'
+    signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        # Python 3.11's executor starts a spawned process at each submit while none is
+        # idle: these calls start them all, now, with the settings above.
+        for _ in range(workers):
+            executor.submit(os.getpid)
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
+        if threads is None:
+            del os.environ['NUMBA_NUM_THREADS']
+        else:
+            os.environ['NUMBA_NUM_THREADS'] = threads
+    return executor
+
+
+def _ignore_signals():
+    """Ignore SIGINT and SIGTERM from now on, then stop blocking them (a pool's worker)."""
+    held = {signal.SIGINT, signal.SIGTERM}
+    for number in held:
+        signal.signal(number, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
+
+
+def _stop(executor, kill: bool):
+    """
+    Stop the executor's workers (kill: at once, with SIGKILL) and wait until they end.
+
+    SIGKILL, since the workers ignore SIGTERM: the executor, when one of them dies, sends it
+    to the others and waits for them to end, which a worker busy with a chunk, or blocked
+    sending its result to a pool that no longer reads, would not do. Python 3.11's executor
+    has no public call for it (3.14 adds ``kill_workers``): its ``_processes``.
+
+    """
+    if kill:  # (None once shut down)
+        for process in list((executor._processes or {}).values()):
+            process.kill()
+    executor.shutdown(wait=True, cancel_futures=True)
 
 
 class Dask:

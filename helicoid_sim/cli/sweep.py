@@ -32,6 +32,7 @@ more than ``--max-members`` is refused before it is built.
 
 import contextlib
 import math
+import os
 import signal
 import sys
 
@@ -61,6 +62,10 @@ MEMORY_PER_MEMBER = 800
 RESULT_ROW_BYTES = 100
 VALUE_BYTES = 20
 CHUNK_MAX = 5000  # members per chunk by default at most
+# From this many members up, the chunks run in a pool of processes, one per core, by
+# default: a worker's start (spawn, imports, the engine's cache) costs about 1 s of wall
+# time, which a grid this large gives back (docs/performance.md has the measurements).
+POOL_MIN_MEMBERS = 10_000
 # Axes typed in rpm, each for a parameter in rad/s: the CSV column keeps the axis's name and
 # the values as typed, in place of the result column of that name.
 RPM_AXES = {'omega_rpm': 'omega'}
@@ -102,6 +107,11 @@ def add_parser(commands, formatter):
                        help='members per chunk, written as each chunk finishes (default: '
                             'two chunks per worker thread, one thread without --scheduler; '
                             f'at most {CHUNK_MAX} members)')
+    sweep.add_argument('-j', '--jobs', metavar='N', type=int, default=None,
+                       help='run the chunks in N processes of this machine, one core each '
+                            '(1: in this process, the engine on every core; default: one '
+                            f'per core when the grid has at least {POOL_MIN_MEMBERS} '
+                            'members, else 1)')
     sweep.add_argument('--scheduler', metavar='ADDRESS', default=None,
                        help='run the chunks on the Dask cluster of this scheduler '
                             '(tcp://HOST:8786; needs dask.distributed), not in this process')
@@ -225,7 +235,7 @@ def run(args) -> int:
     """Run the sweep chunk by chunk, writing rows as chunks finish; return the exit code."""
     from ..core import ParameterError
     from ..core.batch import members_from_values
-    from .chunks import Dask, Local
+    from .chunks import Dask
     base, _ = resolve_params(args.params_file, args.overrides)
     _check_numbers(args)
     axes = [parse_axis(text, args.max_members) for text in args.axes]
@@ -240,7 +250,8 @@ def run(args) -> int:
     except ParameterError as error:
         raise UsageError(str(error)) from None
     # Connected before any output exists: an unreachable cluster writes nothing.
-    backend = Dask(args.scheduler, args.connect_timeout) if args.scheduler else Local()
+    backend = (Dask(args.scheduler, args.connect_timeout) if args.scheduler
+               else _local(args.jobs, len(members)))
     targets = [('--output', args.output)]
     targets += [('--parquet', args.parquet)] if args.parquet else []
     with sigterm_unwinds():
@@ -274,13 +285,35 @@ def _check_numbers(args):
                          f'{args.connect_timeout}')
     if args.max_members < 1:
         raise UsageError(f'--max-members must be at least 1, got {args.max_members}')
+    if args.jobs is not None and args.jobs < 1:
+        raise UsageError(f'--jobs must be at least 1, got {args.jobs}')
+    if args.jobs is not None and args.scheduler:
+        raise UsageError('--jobs runs the chunks on this machine, --scheduler on a Dask '
+                         'cluster; give one of them')
+
+
+def _local(jobs, members):
+    """
+    Return the back end of this machine: a pool of jobs processes, or this process (1).
+
+    jobs None: a process per core this process may run on when there are POOL_MIN_MEMBERS
+    members or more (below, the pool's start would cost more than it gives), else 1.
+
+    """
+    from .chunks import Local, Pool
+    if jobs is None:
+        cores = len(os.sched_getaffinity(0))
+        jobs = cores if members >= POOL_MIN_MEMBERS else 1
+    return Pool(jobs) if jobs > 1 else Local()
 
 
 def _bounds(total, chunk, slots):
     """Return (start, stop) of each chunk: chunk members each (None: the default size)."""
-    # Two chunks per slot keep every slot busy while the output streams; the engine runs
-    # a large chunk faster per member (numpy over the chunk), up to about CHUNK_MAX.
-    size = chunk or min(CHUNK_MAX, max(1, math.ceil(total / (2 * slots))))
+    # Two chunks per slot at least keep every slot busy while the output streams; the
+    # engine runs a large chunk faster per member (numpy over the chunk), up to about
+    # CHUNK_MAX. A whole number of chunks per slot: no slot runs one more than the others.
+    count = slots * max(2, math.ceil(total / (slots * CHUNK_MAX)))
+    size = chunk or max(1, math.ceil(total / count))
     return [(start, min(start + size, total)) for start in range(0, total, size)]
 
 
