@@ -24,6 +24,9 @@ import uuid
 from .common import RunError, Terminated, UsageError
 
 
+PR_SET_PDEATHSIG = 1  # prctl(2): the signal a process gets when its parent ends (Linux)
+
+
 class ChunkFailed(RunError):
     """A chunk the cluster could not run (workers kept dying under it, or it raised)."""
 
@@ -152,38 +155,59 @@ def _start_pool(workers: int):
     Spawned, not forked: a fork of a process whose engine has run OpenMP threads is unsafe
     (GNU OpenMP ends the child). The workers inherit this process's environment and signal
     mask when they start: both are set for them meanwhile. SIGINT and SIGTERM blocked from
-    their first instruction, then ignored (_ignore_signals), leave no moment at which a
+    their first instruction, then ignored (_worker_start), leave no moment at which a
     Ctrl-C on the terminal (sent to every process of the group) would end one.
 
     """
     from concurrent.futures import ProcessPoolExecutor
     import multiprocessing
     executor = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context('spawn'),
-                                   initializer=_ignore_signals)
+                                   initializer=_worker_start, initargs=(os.getpid(),))
+    try:
+        with _worker_settings():
+            # Python 3.11's executor starts a spawned process at each submit while none is
+            # idle: these calls start them all, now, with the settings above.
+            for _ in range(workers):
+                executor.submit(os.getpid)
+    except BaseException:  # an interrupt: the sweep has no pool to close yet
+        _stop(executor, kill=True)
+        raise
+    return executor
+
+
+@contextmanager
+def _worker_settings():
+    """Within the block, NUMBA_NUM_THREADS is 1 and this thread blocks SIGINT and SIGTERM."""
     held = {signal.SIGINT, signal.SIGTERM}
     threads = os.environ.get('NUMBA_NUM_THREADS')
     os.environ['NUMBA_NUM_THREADS'] = '1'
     signal.pthread_sigmask(signal.SIG_BLOCK, held)
     try:
-        # Python 3.11's executor starts a spawned process at each submit while none is
-        # idle: these calls start them all, now, with the settings above.
-        for _ in range(workers):
-            executor.submit(os.getpid)
+        yield
     finally:
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
         if threads is None:
             del os.environ['NUMBA_NUM_THREADS']
         else:
             os.environ['NUMBA_NUM_THREADS'] = threads
-    return executor
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, held)  # a signal held back acts here
 
 
-def _ignore_signals():
-    """Ignore SIGINT and SIGTERM from now on, then stop blocking them (a pool's worker)."""
+def _worker_start(parent: int):
+    """
+    Set up a pool's worker: SIGINT and SIGTERM ignored, killed if parent (a pid) ends.
+
+    The executor's workers would otherwise outlive a sweep killed with SIGKILL: each holds
+    both ends of the pipe it reads its chunks from, so it never sees the end of it.
+
+    """
+    import ctypes
     held = {signal.SIGINT, signal.SIGTERM}
     for number in held:
         signal.signal(number, signal.SIG_IGN)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
+    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    if os.getppid() != parent:  # it ended before prctl
+        os._exit(1)
 
 
 def _stop(executor, kill: bool):
