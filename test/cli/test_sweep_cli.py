@@ -1,11 +1,13 @@
 """
 ``helicoid-sim sweep``: the grid, the rows against single runs, bad input, interrupts.
 
-Also the chunks' order (``chunks.in_order``) and the size guard; a Dask cluster in
+Also the chunks' order (``chunks.in_order``), the size guard and the pool of processes
+(``--jobs``: the same bytes, interrupts, a worker killed); a Dask cluster in
 test_sweep_dask.py.
 
 """
 
+import contextlib
 import csv
 import math
 import os
@@ -16,9 +18,9 @@ import sys
 import time
 
 from helicoid_sim.cli import main
-from helicoid_sim.cli.chunks import in_order, Local
-from helicoid_sim.cli.sweep import (grid, parameter_values, parse_axis, RESULT_COLUMNS,
-                                    STEADY_COLUMNS)
+from helicoid_sim.cli.chunks import in_order, Local, Pool
+from helicoid_sim.cli.sweep import (_local, grid, parameter_values, parse_axis,
+                                    POOL_MIN_MEMBERS, RESULT_COLUMNS, STEADY_COLUMNS)
 from helicoid_sim.core import Params, Simulator
 from helicoid_sim.design.design import figures
 from helicoid_sim.design.power import rad_per_s
@@ -145,6 +147,11 @@ def test_heatmap_is_written_for_a_two_axis_grid(tmp_path):
     (['-s', 'omega=1,2', '--chunk-size', '0'], '--chunk-size must be at least 1'),
     (['-s', 'omega=1,2', '--scheduler', 'tcp://127.0.0.1:1', '--connect-timeout', '0'],
      '--connect-timeout must be a positive number of seconds, got 0.0'),
+    (['-s', 'omega=1,2', '--jobs', '0'], '--jobs must be at least 1, got 0'),
+    (['-s', 'omega=1,2', '--jobs', '-3'], '--jobs must be at least 1, got -3'),
+    (['-s', 'omega=1,2', '--jobs', 'all'], "argument -j/--jobs: invalid int value: 'all'"),
+    (['-s', 'omega=1,2', '--jobs', '2', '--scheduler', 'tcp://127.0.0.1:1'],
+     '--jobs runs the chunks on this machine, --scheduler on a Dask cluster; give one'),
 ])
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, argv, message):
     env = dict(os.environ, PYTHONPATH=str(REPO))
@@ -156,34 +163,182 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, argv, message
     assert os.listdir(tmp_path) == []
 
 
-@pytest.mark.parametrize('sig, code', [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-def test_an_interrupt_keeps_the_finished_chunks_in_a_complete_file(tmp_path, sig, code):
+# Many short chunks (the Dask tests' grid): whenever the sweep runs, a chunk is in hand.
+LONG = ['-p', 'casing:=false', '-s', 'start_angle=0:1:1000', '--duration', '20',
+        '--chunk-size', '10']
+
+
+def start_sweep(tmp_path, argv, name='out.csv'):
+    """Start ``helicoid-sim sweep argv --output name`` in tmp_path; return the Popen."""
     env = dict(os.environ, PYTHONPATH=str(REPO))
-    process = subprocess.Popen(
-        [sys.executable, '-m', 'helicoid_sim.cli', 'sweep', '-p', 'casing:=false', '-s',
-         'start_angle=0:1:100000', '--duration', '20', '--chunk-size', '50', '--output',
-         'out.csv'], cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-        text=True)
+    return subprocess.Popen(
+        [sys.executable, '-m', 'helicoid_sim.cli', 'sweep', '--output', name] + argv,
+        cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def wait_for(condition, timeout, what):
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < deadline, f'timed out waiting for {what}'
+        time.sleep(0.05)
+
+
+def rows_written(directory):
+    """Return whether a sweep's temporary output in directory has a row after its header."""
+    temps = [p for p in directory.iterdir() if p.name.endswith('.tmp')]
+    return bool(temps) and temps[0].read_text().count('\n') > 1
+
+
+def children(pid):
+    """Return the pids of the child processes of pid (from /proc)."""
+    found = []
+    for task in Path(f'/proc/{pid}/task').iterdir():
+        with contextlib.suppress(OSError):
+            found += [int(p) for p in (task / 'children').read_text().split()]
+    return found
+
+
+def ended(pid):
+    """Return whether process pid is gone, or has ended and waits for its parent (zombie)."""
     try:
-        deadline = time.monotonic() + 120
+        stat = Path(f'/proc/{pid}/stat').read_text()
+    except OSError:
+        return True
+    return stat.rpartition(')')[2].split()[0] in ('Z', 'X')
 
-        def written():
-            temps = [p for p in tmp_path.iterdir() if p.name.endswith('.tmp')]
-            return temps and temps[0].read_text().count('\n') > 1
 
-        while not written() and time.monotonic() < deadline:
-            time.sleep(0.05)
-        assert written(), 'no chunk finished'
+def workers(pid):
+    """Return the pids of the pool's workers among the children of pid."""
+    return [child for child in children(pid)
+            if b'multiprocessing.spawn' in _cmdline(child) and b'spawn_main' in _cmdline(child)
+            and b'resource_tracker' not in _cmdline(child)]
+
+
+def _cmdline(pid):
+    try:
+        return Path(f'/proc/{pid}/cmdline').read_bytes()
+    except OSError:
+        return b''
+
+
+@pytest.mark.parametrize('jobs', ['1', '2'])
+@pytest.mark.parametrize('sig, code, last', [(signal.SIGINT, 130, 'interrupted'),
+                                             (signal.SIGTERM, 143, 'terminated')])
+def test_an_interrupt_keeps_the_finished_chunks_in_a_complete_file(tmp_path, sig, code, last,
+                                                                   jobs):
+    process = start_sweep(tmp_path, ['-p', 'casing:=false', '-s', 'start_angle=0:1:100000',
+                                     '--duration', '20', '--chunk-size', '50', '--jobs', jobs])
+    try:
+        wait_for(lambda: rows_written(tmp_path), 120, 'a finished chunk')
+        started = children(process.pid)  # the pool's workers and resource tracker
+        assert len(workers(process.pid)) == (0 if jobs == '1' else 2)
         process.send_signal(sig)
         _, stderr = process.communicate(timeout=120)
     finally:
         process.kill()
     assert process.returncode == code, stderr
-    assert 'finished member' in stderr
     assert sorted(os.listdir(tmp_path)) == ['out.csv']
     rows = read_rows(tmp_path / 'out.csv')
+    assert stderr == (f'helicoid-sim: kept {len(rows)} finished members of 100000 in out.csv\n'
+                      f'helicoid-sim: {last}\n')
     assert 0 < len(rows) < 100000 and len(rows) % 50 == 0
     assert all(row['end_phase'] == 'sliding' and row['mean_lift_speed'] for row in rows)
+    # No worker is left behind (the zombie of the resource tracker, orphaned when the sweep
+    # ended, is the init process's to reap).
+    wait_for(lambda: all(ended(pid) for pid in started), 30, 'the workers to end')
+
+
+def test_a_worker_killed_mid_sweep_loses_nothing(tmp_path):
+    process = start_sweep(tmp_path, LONG + ['--jobs', '2'], 'pool.csv')
+    try:
+        wait_for(lambda: rows_written(tmp_path), 120, 'a finished chunk')
+        first = workers(process.pid)
+        assert len(first) == 2
+        os.kill(first[0], signal.SIGKILL)
+        # The chunks it had outstanding run again in a fresh pool.
+        wait_for(lambda: set(workers(process.pid)) - set(first) or process.poll() is not None,
+                 60, 'a fresh pool')
+        assert set(workers(process.pid)) - set(first), 'no fresh pool'
+        _, stderr = process.communicate(timeout=180)
+    finally:
+        process.kill()
+    assert process.returncode == 0 and stderr == '', stderr
+    reference = start_sweep(tmp_path, LONG + ['--jobs', '1'], 'here.csv')
+    assert reference.communicate(timeout=180)[1] == '' and reference.returncode == 0
+    assert (tmp_path / 'pool.csv').read_bytes() == (tmp_path / 'here.csv').read_bytes()
+
+
+def test_a_chunk_lost_with_two_pools_is_one_line_exit_1_and_the_rows_are_kept(tmp_path):
+    process = start_sweep(tmp_path, LONG + ['--jobs', '2'])
+    try:
+        wait_for(lambda: rows_written(tmp_path), 120, 'a finished chunk')
+        first = workers(process.pid)
+        os.kill(first[0], signal.SIGKILL)
+        # The fresh pool's workers, killed as they start: before they can have finished the
+        # chunks outstanding in the first pool (a worker loads the engine first).
+        wait_for(lambda: set(workers(process.pid)) - set(first), 60, 'a fresh pool')
+        os.kill(sorted(set(workers(process.pid)) - set(first))[0], signal.SIGKILL)
+        started = children(process.pid)
+        _, stderr = process.communicate(timeout=120)
+    finally:
+        process.kill()
+    assert process.returncode == 1, stderr
+    rows = (tmp_path / 'out.csv').read_text().splitlines()[1:]
+    kept, error = stderr.splitlines()
+    assert kept == f'helicoid-sim: kept {len(rows)} finished members of 1000 in out.csv'
+    assert error.startswith('helicoid-sim: error: the process pool lost chunk ')
+    assert 0 < len(rows) < 1000 and len(rows) % 10 == 0
+    assert sorted(os.listdir(tmp_path)) == ['out.csv']
+    wait_for(lambda: all(ended(pid) for pid in started), 30, 'the workers to end')
+
+
+def test_the_pool_s_rows_are_byte_identical_to_this_process_s(tmp_path):
+    # Through both stages, with the steady-state columns, in chunks of 7 finishing in
+    # whatever order the two workers finish them; and the heat map, and Parquet if pyarrow.
+    grid = ['--params-file', str(REPO / 'config/closed.yaml'), '-s', 'omega=0:30:16', '-s',
+            'helix_angle_deg=5:30:8', '--duration', '1', '--chunk-size', '7', '-q']
+    outputs = {}
+    for jobs in ('1', '2'):
+        names = {'csv': tmp_path / f'{jobs}.csv', 'png': tmp_path / f'{jobs}.png'}
+        argv = ['sweep', *grid, '--jobs', jobs, '--output', str(names['csv']), '--heatmap',
+                str(names['png'])]
+        if _has_pyarrow():
+            names['parquet'] = tmp_path / f'{jobs}.parquet'
+            argv += ['--parquet', str(names['parquet'])]
+        assert main(argv) == 0
+        outputs[jobs] = {kind: path.read_bytes() for kind, path in names.items()}
+    assert outputs['2'] == outputs['1']
+    data = outputs['1']['csv']
+    assert data.count(b'\n') == 1 + 128 and b',on_edge,' in data and b',carried,' in data
+    header = data.split(b'\n')[0].decode().split(',')
+    assert header[-len(STEADY_COLUMNS):] == list(STEADY_COLUMNS)
+
+
+def _has_pyarrow():
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def test_the_pool_s_workers_run_the_engine_on_one_thread_and_ignore_signals():
+    import numba
+    backend = _local(None, POOL_MIN_MEMBERS)
+    try:
+        cores = len(os.sched_getaffinity(0))
+        assert isinstance(backend, Pool if cores > 1 else Local)
+        if cores == 1:
+            return
+        assert backend.slots() == cores
+        calls = [(numba.get_num_threads, ()), (signal.getsignal, (signal.SIGINT,)),
+                 (signal.getsignal, (signal.SIGTERM,)), (os.getenv, ('NUMBA_NUM_THREADS',))]
+        assert list(in_order(backend, calls)) == [1, signal.SIG_IGN, signal.SIG_IGN, '1']
+    finally:
+        backend.close()
+    assert 'NUMBA_NUM_THREADS' not in os.environ or os.environ['NUMBA_NUM_THREADS'] != '1'
+    assert isinstance(_local(None, POOL_MIN_MEMBERS - 1), Local)
+    assert isinstance(_local(1, 10 * POOL_MIN_MEMBERS), Local)
 
 
 def test_progress_bar_on_a_terminal_only(tmp_path):
