@@ -1,17 +1,23 @@
 """
-Benchmark ``helicoid-sim sweep`` here against a two-worker Dask LocalCluster.
+Benchmark ``helicoid-sim sweep``: in this process, on its pool of processes, on Dask.
 
-For each grid, in one process: the sweep as the CLI runs it (``cli.main``, in this process,
-default chunks), then the same chunks of ``sweep._run_chunk`` on a pool of two spawned
-processes (the local alternative, timed to re-check the choice of running chunks here one
-after the other), then ``sweep --scheduler`` on a ``distributed.LocalCluster`` of two
-single-threaded worker processes on 127.0.0.1. Every run is timed after a warm-up run of the
-same kind (the compiled kernel loaded, the workers started). The cluster's CSV must be
-byte-identical to the local one, and the pool's rows the same: otherwise the exit code is 1.
-Times depend on what else the machine runs: the load average is printed with them.
+For each grid, through the CLI (``cli.main``) in this process: ``--jobs 1`` (the chunks here,
+one after the other, the engine on every core), ``--jobs N`` (the pool of N spawned
+processes, one per core this process may use, started anew by each run as a user's sweep
+starts it), then ``--scheduler`` on a ``distributed.LocalCluster`` of N single-threaded worker
+processes on 127.0.0.1 (started once). Every run is timed after a warm-up run of the same
+kind; the best of --repeat is kept. The pool's and the cluster's CSV must be byte-identical
+to the one of ``--jobs 1``: otherwise the exit code is 1. A speed-up below TARGET is printed
+as missed, exit code 0: times depend on what else the machine runs, and the load average is
+printed with them.
+
+First the pool's start-up: a 2-member sweep in N one-member chunks with ``--jobs N`` less
+the same with ``--jobs 1`` (spawn, imports, the engine's cache loaded in each worker), which
+``sweep.POOL_MIN_MEMBERS`` (the default's rule) has to pay back.
 
 Grids: the README's (config/closed.yaml, omega 0 to 30 rad/s by 61, helix angle 5 to 30 deg
-by 26, 2 s, both stages) and a stage-1 one (no casing, 20 000 members, 0.1 s).
+by 26, 2 s, both stages), the same at 201 x 100 for 1 s, and a stage-1 one (no casing,
+20 000 members, 0.1 s).
 
 Run after ``make build`` (needs dask and distributed, as the tests do)::
 
@@ -22,7 +28,6 @@ Run after ``make build`` (needs dask and distributed, as the tests do)::
 import argparse
 import contextlib
 import io
-import multiprocessing
 import os
 import pathlib
 import sys
@@ -31,18 +36,21 @@ import time
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))  # run from a checkout
-from helicoid_sim.cli import build_parser, main as cli  # noqa: E402, I100
-from helicoid_sim.cli import sweep  # noqa: E402, I100
-from helicoid_sim.cli.common import resolve_params  # noqa: E402, I100
-from helicoid_sim.core.batch import members_from_values  # noqa: E402, I100
+from helicoid_sim.cli import main as cli  # noqa: E402, I100
+from helicoid_sim.cli.sweep import POOL_MIN_MEMBERS  # noqa: E402, I100
 
+CLOSED = ['--params-file', str(REPO / 'config/closed.yaml')]
 GRIDS = {
-    'closed.yaml 61 x 26, 2 s': ['--params-file', str(REPO / 'config/closed.yaml'), '-s',
-                                 'omega=0:30:61', '-s', 'helix_angle_deg=5:30:26',
-                                 '--duration', '2'],
+    'closed.yaml 61 x 26, 2 s': CLOSED + ['-s', 'omega=0:30:61', '-s',
+                                          'helix_angle_deg=5:30:26', '--duration', '2'],
+    'closed.yaml 201 x 100, 1 s': CLOSED + ['-s', 'omega=0:30:201', '-s',
+                                            'helix_angle_deg=5:30:100', '--duration', '1'],
     'stage 1, 200 x 100, 0.1 s': ['-p', 'casing:=false', '-s', 'omega=5:30:200', '-s',
                                   'start_angle=-3:3:100', '--duration', '0.1'],
 }
+# The pool's speed-up over --jobs 1 expected of a grid of POOL_MIN_MEMBERS or more, per
+# core beyond the first (on an idle machine; 1.5x on 2 cores).
+TARGET_PER_CORE = 0.5
 
 
 def timed_sweep(argv, output):
@@ -55,26 +63,13 @@ def timed_sweep(argv, output):
     return time.perf_counter() - start
 
 
-def pool_rows(pool, argv, workers):
-    """Run the grid's default chunks on a pool of processes; return (s, rows)."""
-    args = build_parser().parse_args(['sweep', '--output', 'x'] + argv)
-    base, _ = resolve_params(args.params_file, args.overrides)
-    values = sweep.grid([sweep.parse_axis(text) for text in args.axes])
-    start = time.perf_counter()
-    settings = sweep.parameter_values(values)
-    members = members_from_values(base, settings)
-    steady = [name for name in sweep.STEADY_COLUMNS if name not in values]
-    bounds = sweep._bounds(len(members), None, workers)
-    calls = [pool.apply_async(sweep._run_chunk, (
-        members, a, b, args.duration, base,
-        {name: column[a:b] for name, column in settings.items()}, steady)) for a, b in bounds]
-    chunks = [call.get() for call in calls]
-    seconds = time.perf_counter() - start
-    return seconds, {name: sum((c[name] for c in chunks), []) for name in chunks[0]}
-
-
 def best(function, repeat):
+    function()  # warm-up
     return min(function() for _ in range(repeat))
+
+
+def load() -> str:
+    return ' '.join(f'{x:.1f}' for x in os.getloadavg())
 
 
 def main(argv=None) -> int:
@@ -82,51 +77,50 @@ def main(argv=None) -> int:
     parser.add_argument('--repeat', type=int, default=3, help='runs of each, best kept')
     options = parser.parse_args(argv)
     import distributed
+    cores = len(os.sched_getaffinity(0))
+    jobs = ['--jobs', str(cores)]
     wrong = 0
-    start = time.perf_counter()
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  host='127.0.0.1', dashboard_address=None,
-                                  env={'PYTHONPATH': str(REPO)}) as cluster, \
-            tempfile.TemporaryDirectory() as tmp, \
-            multiprocessing.get_context('spawn').Pool(2) as processes:
-        # Spawned, not forked: a fork of a process that has run OpenMP (the engine's threads)
-        # is unsafe, and GNU OpenMP ends the child.
-        print(f'LocalCluster of 2 workers up in {time.perf_counter() - start:.1f} s')
-        remote = ['--scheduler', cluster.scheduler_address]
-        for name, grid in GRIDS.items():
-            here, there = os.path.join(tmp, 'here.csv'), os.path.join(tmp, 'there.csv')
-            timed_sweep(grid, here)  # warm-ups: the kernel loaded, here and on the workers
-            timed_sweep(grid + remote, there)
-            local = best(lambda: timed_sweep(grid, here), options.repeat)
-            dask = best(lambda: timed_sweep(grid + remote, there), options.repeat)
-            pool_rows(processes, grid, 2)  # warm-up: the engine loaded in each process
-            pool, rows = min((pool_rows(processes, grid, 2) for _ in range(options.repeat)),
-                             key=lambda run: run[0])
-            same = pathlib.Path(here).read_bytes() == pathlib.Path(there).read_bytes()
-            members = len(rows['end_phase'])
-            expected = _rows_of(here, list(rows))
-            pooled = {key: [sweep._cell(v) for v in column] for key, column in rows.items()}
-            same_pool = pooled == expected
-            wrong += not (same and same_pool)
-            print(f'{name}: {members} members, load average '
-                  f'{" ".join(f"{x:.1f}" for x in os.getloadavg())}')
-            print(f'  here, one chunk after the other   {local:6.2f} s '
-                  f'{members / local:8.0f} members/s')
-            print(f'  here, pool of 2 processes         {pool:6.2f} s '
-                  f'{members / pool:8.0f} members/s  ({local / pool:.2f}x)'
-                  f'{"" if same_pool else "  ROWS DIFFER"}')
-            print(f'  LocalCluster, 2 workers x 1 thread {dask:5.2f} s '
-                  f'{members / dask:8.0f} members/s  ({local / dask:.2f}x)'
-                  f'{"  CSV byte-identical" if same else "  CSV DIFFERS"}')
+    with tempfile.TemporaryDirectory() as tmp:
+        csv = {kind: os.path.join(tmp, f'{kind}.csv') for kind in ('here', 'pool', 'dask')}
+        tiny = ['-s', 'omega=1,2', '--duration', '0.01', '--chunk-size', '1']
+        start_up = (best(lambda: timed_sweep(tiny + jobs, csv['pool']), options.repeat)
+                    - best(lambda: timed_sweep(tiny + ['--jobs', '1'], csv['here']),
+                           options.repeat))
+        print(f'{cores} cores; the pool of {cores} processes starts in {start_up:.2f} s '
+              f'(load average {load()}); by default from {POOL_MIN_MEMBERS} members')
+        start = time.perf_counter()
+        with distributed.LocalCluster(n_workers=cores, threads_per_worker=1, processes=True,
+                                      host='127.0.0.1', dashboard_address=None,
+                                      env={'PYTHONPATH': str(REPO)}) as cluster:
+            print(f'LocalCluster of {cores} workers up in {time.perf_counter() - start:.1f} s')
+            remote = ['--scheduler', cluster.scheduler_address]
+            for name, grid in GRIDS.items():
+                wrong += _compare(name, grid, jobs, remote, csv, options.repeat)
     return 1 if wrong else 0
 
 
-def _rows_of(path, columns):
-    """Return the columns of a sweep CSV as lists of their text."""
-    import csv
-    with open(path, newline='', encoding='utf-8') as stream:
-        rows = list(csv.DictReader(stream))
-    return {name: [row[name] for row in rows] for name in columns}
+def _compare(name, grid, jobs, remote, csv, repeat) -> bool:
+    """Time and print one grid here, on the pool and on the cluster; return if rows differ."""
+    here = best(lambda: timed_sweep(grid + ['--jobs', '1'], csv['here']), repeat)
+    pool = best(lambda: timed_sweep(grid + jobs, csv['pool']), repeat)
+    dask = best(lambda: timed_sweep(grid + remote, csv['dask']), repeat)
+    data = pathlib.Path(csv['here']).read_bytes()
+    same_pool = pathlib.Path(csv['pool']).read_bytes() == data
+    same_dask = pathlib.Path(csv['dask']).read_bytes() == data
+    members = data.count(b'\n') - 1
+    cores = int(jobs[1])
+    target = 1 + TARGET_PER_CORE * (cores - 1)
+    verdict = ('' if members < POOL_MIN_MEMBERS else
+               f'  target {target:.2f}x {"met" if here / pool >= target else "MISSED"}')
+    print(f'{name}: {members} members, load average {load()}')
+    print(f'  --jobs 1 (this process)          {here:6.2f} s {members / here:8.0f} members/s')
+    print(f'  --jobs {cores} (pool of processes)    {pool:6.2f} s {members / pool:8.0f} '
+          f'members/s  ({here / pool:.2f}x){verdict}'
+          f'{"  CSV byte-identical" if same_pool else "  CSV DIFFERS"}')
+    print(f'  LocalCluster, {cores} workers x 1 thread {dask:5.2f} s {members / dask:8.0f} '
+          f'members/s  ({here / dask:.2f}x)'
+          f'{"  CSV byte-identical" if same_dask else "  CSV DIFFERS"}')
+    return not (same_pool and same_dask)
 
 
 if __name__ == '__main__':

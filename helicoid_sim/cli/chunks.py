@@ -1,5 +1,5 @@
 """
-Where a sweep's chunks run: in this process, or on a Dask cluster; results back in order.
+Where a sweep's chunks run: here, in a pool of processes, on Dask; results back in order.
 
 A back end runs calls ``fn(*args)`` (a chunk each) and gives their results back as they
 finish: ``submit(index, fn, args)``, ``next_done() -> (index, result)``, ``slots()`` (how
@@ -7,10 +7,12 @@ many chunks it runs at once) and ``close()`` (cancel what is outstanding). ``in_
 drives one over a sequence of chunks and yields their results in the order of the sequence,
 whatever the order they finish in, so the output does not depend on the back end.
 
-``Local`` runs the chunks here, one after the other: the batch engine is vectorized over the
-members of a chunk (and, compiled, parallel inside one call), so a process pool gave no more
-on this machine (the README has the figures). ``Dask`` sends them to a dask.distributed
-scheduler, which is imported only then.
+``Local`` runs the chunks here, one after the other: the engine is parallel over the members
+of a chunk, on every core, but the steady-state figures each chunk computes after it are
+Python, on one core. ``Pool`` runs them in spawned processes of this machine, one per core,
+the engine on one thread in each, so that the figures too run on every core: worth its
+start (about 1 s) on a large grid only (``sweep.POOL_MIN_MEMBERS``; docs/performance.md has
+the figures). ``Dask`` sends them to a dask.distributed scheduler, imported only then.
 
 """
 
@@ -101,7 +103,7 @@ class Pool:
         self._workers = workers
         self._outstanding = {}  # future: (index, fn, args)
         self._lost = set()  # the chunks outstanding in a pool that broke
-        self._executor = _start_pool(workers)
+        self._executor, self._started = _start_pool(workers)
 
     def slots(self) -> int:
         """Return the number of worker processes."""
@@ -137,20 +139,20 @@ class Pool:
         self._outstanding = {future: call for future, call in self._outstanding.items()
                              if call not in lost}
         self._lost.update(index for index, _, _ in lost)
-        self._executor = _start_pool(self._workers)
+        self._executor, self._started = _start_pool(self._workers)
         for index, fn, args in lost:
             self.submit(index, fn, args)
 
     def close(self):
         """Cancel the chunks not finished yet and stop the workers."""
         running = [future for future in self._outstanding if not future.cancel()]
-        _stop(self._executor, kill=any(not future.done() for future in running))
+        _stop(self._executor, kill=any(not future.done() for future in running + self._started))
         self._outstanding.clear()
 
 
 def _start_pool(workers: int):
     """
-    Return a ProcessPoolExecutor of workers spawned processes, started (see Pool).
+    Return a ProcessPoolExecutor of workers spawned processes, and the futures of their start.
 
     Spawned, not forked: a fork of a process whose engine has run OpenMP threads is unsafe
     (GNU OpenMP ends the child). The workers inherit this process's environment and signal
@@ -167,12 +169,11 @@ def _start_pool(workers: int):
         with _worker_settings():
             # Python 3.11's executor starts a spawned process at each submit while none is
             # idle: these calls start them all, now, with the settings above.
-            for _ in range(workers):
-                executor.submit(os.getpid)
+            started = [executor.submit(os.getpid) for _ in range(workers)]
     except BaseException:  # an interrupt: the sweep has no pool to close yet
         _stop(executor, kill=True)
         raise
-    return executor
+    return executor, started
 
 
 @contextmanager

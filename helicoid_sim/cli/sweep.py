@@ -21,7 +21,9 @@ come from --params-file and -p as for ``simulate``. One CSV row per member: the 
   ``steady_lift_speed`` (m/s), ``steady_blade_power`` (W/kg), ``steady_specific_energy``
   (J/(kg m)), ``steady_lift_efficiency``, ``steady_mass_flow`` (t/h) (design/design.py).
 
-Members run in chunks (``--chunk-size``), here one after the other, or on a Dask cluster with
+Members run in chunks (``--chunk-size``): in a pool of spawned processes, one per core
+(``--jobs N``, ``chunks.Pool``; by default from POOL_MIN_MEMBERS members), in this process
+one after the other (``--jobs 1``, the default below that), or on a Dask cluster with
 ``--scheduler tcp://HOST:8786`` (``chunks.Dask``; dask.distributed is imported only then).
 Rows are written in member order as soon as the chunks before them are done, so the CSV is
 the same byte for byte wherever and in whatever order the chunks ran, and an interrupt
@@ -63,9 +65,11 @@ RESULT_ROW_BYTES = 100
 VALUE_BYTES = 20
 CHUNK_MAX = 5000  # members per chunk by default at most
 # From this many members up, the chunks run in a pool of processes, one per core, by
-# default: a worker's start (spawn, imports, the engine's cache) costs about 1 s of wall
-# time, which a grid this large gives back (docs/performance.md has the measurements).
-POOL_MIN_MEMBERS = 10_000
+# default. A pool's start (spawn, imports, the engine's cache loaded in each worker) costs
+# about 1 s of wall time; it gives back about half of the steady-state figures' 0.17 ms a
+# member (Python, on one core here), on 2 cores: it pays from about 12,000 members
+# (measured in docs/performance.md, "The sweep").
+POOL_MIN_MEMBERS = 12_000
 # Axes typed in rpm, each for a parameter in rad/s: the CSV column keeps the axis's name and
 # the values as typed, in place of the result column of that name.
 RPM_AXES = {'omega_rpm': 'omega'}
@@ -83,8 +87,9 @@ def add_parser(commands, formatter):
                     'the casing up to conveyor_height). Base parameters as for simulate.',
         epilog='Interrupting (Ctrl-C, SIGTERM) keeps the rows of the finished chunks: the '
                'output is then a complete CSV of fewer rows, and the exit code 130 or 143. '
-               'With --scheduler the chunks run on a Dask cluster (dask scheduler; dask '
-               'worker ADDRESS, where helicoid_sim is installed); the CSV is the same.')
+               'With --jobs N they run in N processes here, with --scheduler on a Dask '
+               'cluster (dask scheduler; dask worker ADDRESS, where helicoid_sim is '
+               'installed); the CSV is the same.')
     add_params_arguments(sweep)
     sweep.add_argument('-s', '--sweep', metavar='NAME=START:STOP:COUNT', action='append',
                        default=[], dest='axes', required=True,
@@ -105,8 +110,9 @@ def add_parser(commands, formatter):
                        help='the column the heat map shows')
     sweep.add_argument('--chunk-size', metavar='N', type=int, default=None, dest='chunk',
                        help='members per chunk, written as each chunk finishes (default: '
-                            'two chunks per worker thread, one thread without --scheduler; '
-                            f'at most {CHUNK_MAX} members)')
+                            'two chunks or more per worker, a whole number each: one worker '
+                            'in this process, --jobs N processes, or the threads of '
+                            f'the workers of --scheduler; at most {CHUNK_MAX} members)')
     sweep.add_argument('-j', '--jobs', metavar='N', type=int, default=None,
                        help='run the chunks in N processes of this machine, one core each '
                             '(1: in this process, the engine on every core; default: one '
@@ -235,7 +241,6 @@ def run(args) -> int:
     """Run the sweep chunk by chunk, writing rows as chunks finish; return the exit code."""
     from ..core import ParameterError
     from ..core.batch import members_from_values
-    from .chunks import Dask
     base, _ = resolve_params(args.params_file, args.overrides)
     _check_numbers(args)
     axes = [parse_axis(text, args.max_members) for text in args.axes]
@@ -250,8 +255,7 @@ def run(args) -> int:
     except ParameterError as error:
         raise UsageError(str(error)) from None
     # Connected before any output exists: an unreachable cluster writes nothing.
-    backend = (Dask(args.scheduler, args.connect_timeout) if args.scheduler
-               else _local(args.jobs, len(members)))
+    backend = _backend(args, len(members))
     targets = [('--output', args.output)]
     targets += [('--parquet', args.parquet)] if args.parquet else []
     with sigterm_unwinds():
@@ -292,18 +296,21 @@ def _check_numbers(args):
                          'cluster; give one of them')
 
 
-def _local(jobs, members):
+def _backend(args, members):
     """
-    Return the back end of this machine: a pool of jobs processes, or this process (1).
+    Return where the chunks run: on --scheduler's cluster, in a pool of processes, or here.
 
-    jobs None: a process per core this process may run on when there are POOL_MIN_MEMBERS
-    members or more (below, the pool's start would cost more than it gives), else 1.
+    --jobs None: a process per core this process may run on when there are
+    POOL_MIN_MEMBERS members or more (below, the pool's start would cost more than it
+    gives), else here (1).
 
     """
-    from .chunks import Local, Pool
+    from .chunks import Dask, Local, Pool
+    if args.scheduler:
+        return Dask(args.scheduler, args.connect_timeout)
+    jobs = args.jobs
     if jobs is None:
-        cores = len(os.sched_getaffinity(0))
-        jobs = cores if members >= POOL_MIN_MEMBERS else 1
+        jobs = len(os.sched_getaffinity(0)) if members >= POOL_MIN_MEMBERS else 1
     return Pool(jobs) if jobs > 1 else Local()
 
 

@@ -7,6 +7,7 @@ test_sweep_dask.py.
 
 """
 
+import argparse
 import contextlib
 import csv
 import math
@@ -19,7 +20,7 @@ import time
 
 from helicoid_sim.cli import main
 from helicoid_sim.cli.chunks import in_order, Local, Pool
-from helicoid_sim.cli.sweep import (_local, grid, parameter_values, parse_axis,
+from helicoid_sim.cli.sweep import (_backend, grid, parameter_values, parse_axis,
                                     POOL_MIN_MEMBERS, RESULT_COLUMNS, STEADY_COLUMNS)
 from helicoid_sim.core import Params, Simulator
 from helicoid_sim.design.design import figures
@@ -324,7 +325,11 @@ def _has_pyarrow():
 
 def test_the_pool_s_workers_run_the_engine_on_one_thread_and_ignore_signals():
     import numba
-    backend = _local(None, POOL_MIN_MEMBERS)
+
+    def backend_of(jobs, members):
+        return _backend(argparse.Namespace(scheduler=None, jobs=jobs), members)
+
+    backend = backend_of(None, POOL_MIN_MEMBERS)
     try:
         cores = len(os.sched_getaffinity(0))
         assert isinstance(backend, Pool if cores > 1 else Local)
@@ -337,8 +342,8 @@ def test_the_pool_s_workers_run_the_engine_on_one_thread_and_ignore_signals():
     finally:
         backend.close()
     assert 'NUMBA_NUM_THREADS' not in os.environ or os.environ['NUMBA_NUM_THREADS'] != '1'
-    assert isinstance(_local(None, POOL_MIN_MEMBERS - 1), Local)
-    assert isinstance(_local(1, 10 * POOL_MIN_MEMBERS), Local)
+    assert isinstance(backend_of(None, POOL_MIN_MEMBERS - 1), Local)
+    assert isinstance(backend_of(1, 10 * POOL_MIN_MEMBERS), Local)
 
 
 def test_progress_bar_on_a_terminal_only(tmp_path):
