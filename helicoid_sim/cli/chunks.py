@@ -111,7 +111,13 @@ class Pool:
 
     def submit(self, index, fn, args):
         """Send chunk number index, the call ``fn(*args)``, to the pool."""
-        self._outstanding[self._executor.submit(fn, *args)] = (index, fn, args)
+        from concurrent.futures.process import BrokenProcessPool
+        try:
+            future = self._executor.submit(fn, *args)
+        except BrokenProcessPool:  # a worker died since the last result
+            self._restart()
+            future = self._executor.submit(fn, *args)
+        self._outstanding[future] = (index, fn, args)
 
     def next_done(self):
         """Wait for any chunk to finish; return (index, result)."""
@@ -127,20 +133,19 @@ class Pool:
     def _restart(self):
         """Run the chunks the broken pool had not finished again, in a fresh pool."""
         from concurrent.futures.process import BrokenProcessPool
-        _stop(self._executor, kill=True)
-        lost = sorted((call for future, call in self._outstanding.items()
-                       if isinstance(future.exception(), BrokenProcessPool)),
-                      key=lambda call: call[0])
-        twice = [index for index, _, _ in lost if index in self._lost]
+        _stop(self._executor, kill=True)  # then every chunk it had not finished is marked
+        lost = [future for future in self._outstanding
+                if isinstance(future.exception(), BrokenProcessPool)]
+        # In order of index (unique: the chunks' data is never compared).
+        calls = sorted(self._outstanding.pop(future) for future in lost)
+        twice = [index for index, _, _ in calls if index in self._lost]
         if twice:
             raise ChunkFailed(f'the process pool lost chunk {twice[0]} twice: a worker '
                               'process died while it was outstanding (killed, or out of '
                               'memory?)')
-        self._outstanding = {future: call for future, call in self._outstanding.items()
-                             if call not in lost}
-        self._lost.update(index for index, _, _ in lost)
+        self._lost.update(index for index, _, _ in calls)
         self._executor, self._started = _start_pool(self._workers)
-        for index, fn, args in lost:
+        for index, fn, args in calls:
             self.submit(index, fn, args)
 
     def close(self):

@@ -19,7 +19,7 @@ import sys
 import time
 
 from helicoid_sim.cli import main
-from helicoid_sim.cli.chunks import in_order, Local, Pool
+from helicoid_sim.cli.chunks import ChunkFailed, in_order, Local, Pool
 from helicoid_sim.cli.sweep import (_backend, grid, parameter_values, parse_axis,
                                     POOL_MIN_MEMBERS, RESULT_COLUMNS, STEADY_COLUMNS)
 from helicoid_sim.core import Params, Simulator
@@ -291,6 +291,23 @@ def test_a_chunk_lost_with_two_pools_is_one_line_exit_1_and_the_rows_are_kept(tm
     assert 0 < len(rows) < 1000 and len(rows) % 10 == 0
     assert sorted(os.listdir(tmp_path)) == ['out.csv']
     wait_for(lambda: all(ended(pid) for pid in started), 30, 'the workers to end')
+
+
+def test_a_chunk_that_ends_its_worker_runs_once_more_in_a_fresh_pool_then_fails():
+    backend = Pool(2)
+    try:
+        backend.submit(0, math.sqrt, (4.0,))
+        assert backend.next_done() == (0, 2.0)
+        backend.submit(1, os._exit, (3,))
+        wait_for(lambda: all(f.done() for f in backend._outstanding), 60, 'a broken pool')
+        backend.submit(2, math.sqrt, (9.0,))  # to the broken pool: to a fresh one, after 1
+        done = []
+        with pytest.raises(ChunkFailed, match='^the process pool lost chunk 1 twice: '):
+            while True:
+                done.append(backend.next_done())
+        assert done in ([], [(2, 3.0)])
+    finally:
+        backend.close()
 
 
 def test_the_pool_s_rows_are_byte_identical_to_this_process_s(tmp_path):
