@@ -30,7 +30,7 @@ PR_SET_PDEATHSIG = 1  # prctl(2): the signal a process gets when its parent ends
 
 
 class ChunkFailed(RunError):
-    """A chunk the cluster could not run (workers kept dying under it, or it raised)."""
+    """A chunk that could not be run (its workers kept dying, the cluster went, it raised)."""
 
 
 def in_order(backend, chunks, window=None):
