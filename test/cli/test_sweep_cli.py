@@ -170,11 +170,12 @@ LONG = ['-p', 'casing:=false', '-s', 'start_angle=0:1:1000', '--duration', '20',
 
 
 def start_sweep(tmp_path, argv, name='out.csv'):
-    """Start ``helicoid-sim sweep argv --output name`` in tmp_path; return the Popen."""
+    """Start ``helicoid-sim sweep argv --output name`` in tmp_path, its own process group."""
     env = dict(os.environ, PYTHONPATH=str(REPO))
     return subprocess.Popen(
         [sys.executable, '-m', 'helicoid_sim.cli', 'sweep', '--output', name] + argv,
-        cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        start_new_session=True)
 
 
 def wait_for(condition, timeout, what):
@@ -233,7 +234,9 @@ def test_an_interrupt_keeps_the_finished_chunks_in_a_complete_file(tmp_path, sig
         wait_for(lambda: rows_written(tmp_path), 120, 'a finished chunk')
         started = children(process.pid)  # the pool's workers and resource tracker
         assert len(workers(process.pid)) == (0 if jobs == '1' else 2)
-        process.send_signal(sig)
+        # To the whole group, as a Ctrl-C on the terminal: the workers ignore it (one dying
+        # of it would print its traceback, and its chunks would run again).
+        os.killpg(process.pid, sig)
         _, stderr = process.communicate(timeout=120)
     finally:
         process.kill()
@@ -247,6 +250,29 @@ def test_an_interrupt_keeps_the_finished_chunks_in_a_complete_file(tmp_path, sig
     # No worker is left behind (the zombie of the resource tracker, orphaned when the sweep
     # ended, is the init process's to reap).
     wait_for(lambda: all(ended(pid) for pid in started), 30, 'the workers to end')
+
+
+def test_the_workers_ignore_sigint_and_sigterm_of_their_own(tmp_path):
+    process = start_sweep(tmp_path, LONG + ['--jobs', '2'])
+    try:
+        wait_for(lambda: rows_written(tmp_path), 120, 'a finished chunk')
+        first = workers(process.pid)
+        for pid in first:
+            os.kill(pid, signal.SIGINT)
+            os.kill(pid, signal.SIGTERM)
+        seen = set()
+
+        def finished():
+            seen.update(workers(process.pid))
+            return process.poll() is not None
+
+        wait_for(finished, 120, 'the sweep to finish')
+        _, stderr = process.communicate(timeout=60)
+    finally:
+        process.kill()
+    assert process.returncode == 0 and stderr == '', stderr
+    assert seen <= set(first), 'a fresh pool: a worker died of the signal'
+    assert len(read_rows(tmp_path / 'out.csv')) == 1000
 
 
 def test_a_worker_killed_mid_sweep_loses_nothing(tmp_path):
@@ -342,6 +368,7 @@ def _has_pyarrow():
 
 def test_the_pool_s_workers_run_the_engine_on_one_thread_and_ignore_signals():
     import numba
+    threads = os.environ.get('NUMBA_NUM_THREADS')
 
     def backend_of(jobs, members):
         return _backend(argparse.Namespace(scheduler=None, jobs=jobs), members)
@@ -358,7 +385,7 @@ def test_the_pool_s_workers_run_the_engine_on_one_thread_and_ignore_signals():
         assert list(in_order(backend, calls)) == [1, signal.SIG_IGN, signal.SIG_IGN, '1']
     finally:
         backend.close()
-    assert 'NUMBA_NUM_THREADS' not in os.environ or os.environ['NUMBA_NUM_THREADS'] != '1'
+    assert os.environ.get('NUMBA_NUM_THREADS') == threads  # this process's own, as it was
     assert isinstance(backend_of(None, POOL_MIN_MEMBERS - 1), Local)
     assert isinstance(backend_of(1, 10 * POOL_MIN_MEMBERS), Local)
 
