@@ -1,5 +1,5 @@
 """
-Where a sweep's chunks run: in this process, or on a Dask cluster; results back in order.
+Where a sweep's chunks run: here, in a pool of processes, on Dask; results back in order.
 
 A back end runs calls ``fn(*args)`` (a chunk each) and gives their results back as they
 finish: ``submit(index, fn, args)``, ``next_done() -> (index, result)``, ``slots()`` (how
@@ -7,23 +7,30 @@ many chunks it runs at once) and ``close()`` (cancel what is outstanding). ``in_
 drives one over a sequence of chunks and yields their results in the order of the sequence,
 whatever the order they finish in, so the output does not depend on the back end.
 
-``Local`` runs the chunks here, one after the other: the batch engine is vectorized over the
-members of a chunk (and, compiled, parallel inside one call), so a process pool gave no more
-on this machine (the README has the figures). ``Dask`` sends them to a dask.distributed
-scheduler, which is imported only then.
+``Local`` runs the chunks here, one after the other: the engine is parallel over the members
+of a chunk, on every core, but the steady-state figures each chunk computes after it are
+Python, on one core. ``Pool`` runs them in spawned processes of this machine, one per core,
+the engine on one thread in each, so that the figures too run on every core: worth its
+start (about 1 s) on a large grid only (``sweep.POOL_MIN_MEMBERS``; docs/performance.md has
+the figures). ``Dask`` sends them to a dask.distributed scheduler, imported only then.
 
 """
 
 from concurrent.futures import CancelledError
 from contextlib import contextmanager
 import logging
+import os
+import signal
 import uuid
 
 from .common import RunError, Terminated, UsageError
 
 
+PR_SET_PDEATHSIG = 1  # prctl(2): the signal a process gets when its parent ends (Linux)
+
+
 class ChunkFailed(RunError):
-    """A chunk the cluster could not run (workers kept dying under it, or it raised)."""
+    """A chunk that could not be run (its workers kept dying, the cluster went, it raised)."""
 
 
 def in_order(backend, chunks, window=None):
@@ -78,6 +85,151 @@ class Local:
     def close(self):
         """Forget the queued chunks."""
         self._queue.clear()
+
+
+class Pool:
+    """
+    Run the chunks in a pool of ``workers`` spawned processes on this machine (a slot each).
+
+    Each worker runs the engine on one thread (``NUMBA_NUM_THREADS=1`` in its environment
+    from its start, before numba is imported), so that the workers use one core each, and
+    ignores SIGINT and SIGTERM: the sweep's process handles them, closing the pool. The
+    chunks outstanding when a worker dies (killed, out of memory: BrokenProcessPool) run
+    again in a fresh pool; a chunk outstanding in two broken pools raises ChunkFailed.
+
+    """
+
+    def __init__(self, workers: int):
+        self._workers = workers
+        self._outstanding = {}  # future: (index, fn, args)
+        self._lost = set()  # the chunks outstanding in a pool that broke
+        self._executor, self._started = _start_pool(workers)
+
+    def slots(self) -> int:
+        """Return the number of worker processes."""
+        return self._workers
+
+    def submit(self, index, fn, args):
+        """Send chunk number index, the call ``fn(*args)``, to the pool."""
+        from concurrent.futures.process import BrokenProcessPool
+        try:
+            future = self._executor.submit(fn, *args)
+        except BrokenProcessPool:  # a worker died since the last result
+            self._restart()
+            future = self._executor.submit(fn, *args)
+        self._outstanding[future] = (index, fn, args)
+
+    def next_done(self):
+        """Wait for any chunk to finish; return (index, result)."""
+        from concurrent.futures import FIRST_COMPLETED, wait
+        from concurrent.futures.process import BrokenProcessPool
+        while True:
+            done, _ = wait(self._outstanding, return_when=FIRST_COMPLETED)
+            future = min(done, key=lambda f: self._outstanding[f][0])
+            if not isinstance(future.exception(), BrokenProcessPool):
+                return self._outstanding.pop(future)[0], future.result()
+            self._restart()
+
+    def _restart(self):
+        """Run the chunks the broken pool had not finished again, in a fresh pool."""
+        from concurrent.futures.process import BrokenProcessPool
+        _stop(self._executor, kill=True)  # then every chunk it had not finished is marked
+        lost = [future for future in self._outstanding
+                if isinstance(future.exception(), BrokenProcessPool)]
+        # In order of index (unique: the chunks' data is never compared).
+        calls = sorted(self._outstanding.pop(future) for future in lost)
+        twice = [index for index, _, _ in calls if index in self._lost]
+        if twice:
+            raise ChunkFailed(f'the process pool lost chunk {twice[0]} twice: a worker '
+                              'process died while it was outstanding (killed, or out of '
+                              'memory?)')
+        self._lost.update(index for index, _, _ in calls)
+        self._executor, self._started = _start_pool(self._workers)
+        for index, fn, args in calls:
+            self.submit(index, fn, args)
+
+    def close(self):
+        """Cancel the chunks not finished yet and stop the workers."""
+        running = [future for future in self._outstanding if not future.cancel()]
+        _stop(self._executor, kill=any(not future.done() for future in running + self._started))
+        self._outstanding.clear()
+
+
+def _start_pool(workers: int):
+    """
+    Return a ProcessPoolExecutor of workers spawned processes, and the futures of their start.
+
+    Spawned, not forked: a fork of a process whose engine has run OpenMP threads is unsafe
+    (GNU OpenMP ends the child). The workers inherit this process's environment and signal
+    mask when they start: both are set for them meanwhile. SIGINT and SIGTERM blocked from
+    their first instruction, then ignored (_worker_start), leave no moment at which a
+    Ctrl-C on the terminal (sent to every process of the group) would end one.
+
+    """
+    from concurrent.futures import ProcessPoolExecutor
+    import multiprocessing
+    executor = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context('spawn'),
+                                   initializer=_worker_start, initargs=(os.getpid(),))
+    try:
+        with _worker_settings():
+            # Python 3.11's executor starts a spawned process at each submit while none is
+            # idle: these calls start them all, now, with the settings above.
+            started = [executor.submit(os.getpid) for _ in range(workers)]
+    except BaseException:  # an interrupt: the sweep has no pool to close yet
+        _stop(executor, kill=True)
+        raise
+    return executor, started
+
+
+@contextmanager
+def _worker_settings():
+    """Within the block, NUMBA_NUM_THREADS is 1 and this thread blocks SIGINT and SIGTERM."""
+    held = {signal.SIGINT, signal.SIGTERM}
+    threads = os.environ.get('NUMBA_NUM_THREADS')
+    os.environ['NUMBA_NUM_THREADS'] = '1'
+    signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        if threads is None:
+            del os.environ['NUMBA_NUM_THREADS']
+        else:
+            os.environ['NUMBA_NUM_THREADS'] = threads
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, held)  # a signal held back acts here
+
+
+def _worker_start(parent: int):
+    """
+    Set up a pool's worker: SIGINT and SIGTERM ignored, killed if parent (a pid) ends.
+
+    The executor's workers would otherwise outlive a sweep killed with SIGKILL: each holds
+    both ends of the pipe it reads its chunks from, so it never sees the end of it.
+
+    """
+    import ctypes
+    held = {signal.SIGINT, signal.SIGTERM}
+    for number in held:
+        signal.signal(number, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
+    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    if os.getppid() != parent:  # it ended before prctl
+        os._exit(1)
+
+
+def _stop(executor, kill: bool):
+    """
+    Stop the executor's workers (kill: at once, with SIGKILL) and wait until they end.
+
+    SIGKILL, since the workers ignore SIGTERM: the executor, when one of them dies, sends it
+    to the others and waits for them to end, which a worker busy with a chunk, or blocked
+    sending its result to a pool that no longer reads, would not do. Python 3.11's executor
+    has no public call for it (3.14 adds ``kill_workers``): its ``_processes``.
+
+    """
+    if kill:  # (None once shut down)
+        for process in list((executor._processes or {}).values()):
+            process.kill()
+    executor.shutdown(wait=True, cancel_futures=True)
 
 
 class Dask:

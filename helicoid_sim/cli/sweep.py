@@ -21,7 +21,9 @@ come from --params-file and -p as for ``simulate``. One CSV row per member: the 
   ``steady_lift_speed`` (m/s), ``steady_blade_power`` (W/kg), ``steady_specific_energy``
   (J/(kg m)), ``steady_lift_efficiency``, ``steady_mass_flow`` (t/h) (design/design.py).
 
-Members run in chunks (``--chunk-size``), here one after the other, or on a Dask cluster with
+Members run in chunks (``--chunk-size``): in a pool of spawned processes, one per core
+(``--jobs N``, ``chunks.Pool``; by default from POOL_MIN_MEMBERS members), in this process
+one after the other (``--jobs 1``, the default below that), or on a Dask cluster with
 ``--scheduler tcp://HOST:8786`` (``chunks.Dask``; dask.distributed is imported only then).
 Rows are written in member order as soon as the chunks before them are done, so the CSV is
 the same byte for byte wherever and in whatever order the chunks ran, and an interrupt
@@ -32,6 +34,7 @@ more than ``--max-members`` is refused before it is built.
 
 import contextlib
 import math
+import os
 import signal
 import sys
 
@@ -61,6 +64,12 @@ MEMORY_PER_MEMBER = 800
 RESULT_ROW_BYTES = 100
 VALUE_BYTES = 20
 CHUNK_MAX = 5000  # members per chunk by default at most
+# From this many members up, the chunks run in a pool of processes, one per core, by
+# default. A pool's start (spawn, imports, the engine's cache loaded in each worker) costs
+# about 1 s of wall time; it gives back about half of the steady-state figures' 0.17 ms a
+# member (Python, on one core here), on 2 cores: it pays from about 12,000 members
+# (measured in docs/performance.md, "The sweep").
+POOL_MIN_MEMBERS = 12_000
 # Axes typed in rpm, each for a parameter in rad/s: the CSV column keeps the axis's name and
 # the values as typed, in place of the result column of that name.
 RPM_AXES = {'omega_rpm': 'omega'}
@@ -78,8 +87,9 @@ def add_parser(commands, formatter):
                     'the casing up to conveyor_height). Base parameters as for simulate.',
         epilog='Interrupting (Ctrl-C, SIGTERM) keeps the rows of the finished chunks: the '
                'output is then a complete CSV of fewer rows, and the exit code 130 or 143. '
-               'With --scheduler the chunks run on a Dask cluster (dask scheduler; dask '
-               'worker ADDRESS, where helicoid_sim is installed); the CSV is the same.')
+               'With --jobs N they run in N processes here, with --scheduler on a Dask '
+               'cluster (dask scheduler; dask worker ADDRESS, where helicoid_sim is '
+               'installed); the CSV is the same.')
     add_params_arguments(sweep)
     sweep.add_argument('-s', '--sweep', metavar='NAME=START:STOP:COUNT', action='append',
                        default=[], dest='axes', required=True,
@@ -100,8 +110,14 @@ def add_parser(commands, formatter):
                        help='the column the heat map shows')
     sweep.add_argument('--chunk-size', metavar='N', type=int, default=None, dest='chunk',
                        help='members per chunk, written as each chunk finishes (default: '
-                            'two chunks per worker thread, one thread without --scheduler; '
-                            f'at most {CHUNK_MAX} members)')
+                            'two chunks or more per worker, a whole number each: one worker '
+                            'in this process, --jobs N processes, or the threads of '
+                            f'the workers of --scheduler; at most {CHUNK_MAX} members)')
+    sweep.add_argument('-j', '--jobs', metavar='N', type=int, default=None,
+                       help='run the chunks in N processes of this machine, one core each '
+                            '(1: in this process, the engine on every core; default: one '
+                            f'per core when the grid has at least {POOL_MIN_MEMBERS} '
+                            'members, else 1)')
     sweep.add_argument('--scheduler', metavar='ADDRESS', default=None,
                        help='run the chunks on the Dask cluster of this scheduler '
                             '(tcp://HOST:8786; needs dask.distributed), not in this process')
@@ -225,7 +241,6 @@ def run(args) -> int:
     """Run the sweep chunk by chunk, writing rows as chunks finish; return the exit code."""
     from ..core import ParameterError
     from ..core.batch import members_from_values
-    from .chunks import Dask, Local
     base, _ = resolve_params(args.params_file, args.overrides)
     _check_numbers(args)
     axes = [parse_axis(text, args.max_members) for text in args.axes]
@@ -240,7 +255,7 @@ def run(args) -> int:
     except ParameterError as error:
         raise UsageError(str(error)) from None
     # Connected before any output exists: an unreachable cluster writes nothing.
-    backend = Dask(args.scheduler, args.connect_timeout) if args.scheduler else Local()
+    backend = _backend(args, len(members))
     targets = [('--output', args.output)]
     targets += [('--parquet', args.parquet)] if args.parquet else []
     with sigterm_unwinds():
@@ -274,13 +289,38 @@ def _check_numbers(args):
                          f'{args.connect_timeout}')
     if args.max_members < 1:
         raise UsageError(f'--max-members must be at least 1, got {args.max_members}')
+    if args.jobs is not None and args.jobs < 1:
+        raise UsageError(f'--jobs must be at least 1, got {args.jobs}')
+    if args.jobs is not None and args.scheduler:
+        raise UsageError('--jobs runs the chunks on this machine, --scheduler on a Dask '
+                         'cluster; give one of them')
+
+
+def _backend(args, members):
+    """
+    Return where the chunks run: on --scheduler's cluster, in a pool of processes, or here.
+
+    --jobs None: a process per core this process may run on when there are
+    POOL_MIN_MEMBERS members or more (below, the pool's start would cost more than it
+    gives), else here (1).
+
+    """
+    from .chunks import Dask, Local, Pool
+    if args.scheduler:
+        return Dask(args.scheduler, args.connect_timeout)
+    jobs = args.jobs
+    if jobs is None:
+        jobs = len(os.sched_getaffinity(0)) if members >= POOL_MIN_MEMBERS else 1
+    return Pool(jobs) if jobs > 1 else Local()
 
 
 def _bounds(total, chunk, slots):
     """Return (start, stop) of each chunk: chunk members each (None: the default size)."""
-    # Two chunks per slot keep every slot busy while the output streams; the engine runs
-    # a large chunk faster per member (numpy over the chunk), up to about CHUNK_MAX.
-    size = chunk or min(CHUNK_MAX, max(1, math.ceil(total / (2 * slots))))
+    # Two chunks per slot at least keep every slot busy while the output streams; the
+    # engine runs a large chunk faster per member (numpy over the chunk), up to about
+    # CHUNK_MAX. A whole number of chunks per slot: no slot runs one more than the others.
+    count = slots * max(2, math.ceil(total / (slots * CHUNK_MAX)))
+    size = chunk or max(1, math.ceil(total / count))
     return [(start, min(start + size, total)) for start in range(0, total, size)]
 
 
