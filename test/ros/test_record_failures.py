@@ -2,12 +2,14 @@
 ``record`` when things go wrong: bad namespaces, kill -9 then bag-repair, a full disk.
 
 One node publishes fast (the path 50 times a simulated second: about 2 MB/s of bag) in its
-own namespace; recorders are killed with SIGKILL or write onto a 3 MB tmpfs (when the test
-can mount one: root), and what they leave is repaired and read with rosbags' AnyReader and
-``bag.read_columns``. A full disk is also simulated in-process (ENOSPC from the file).
+own namespace; recorders write onto a 3 MB tmpfs (when the test can mount one: root) or are
+killed with SIGKILL (recording a fast node of their own), and what they leave is repaired
+and read with rosbags' AnyReader and ``bag.read_columns``. A full disk is also simulated
+in-process (ENOSPC from the file).
 
 """
 
+import contextlib
 import errno
 import os
 import signal
@@ -22,27 +24,33 @@ from test_record import output_of, start_recorder, wait_for_line
 NAMESPACE = '/failures'
 
 
-@pytest.fixture(scope='module')
-def fast_node(env, tmp_path_factory):
-    """Start a node in NAMESPACE whose bag grows by about 2 MB/s."""
-    work = tmp_path_factory.mktemp('failures')
+@contextlib.contextmanager
+def running_fast_node(env, work, namespace=NAMESPACE):
+    """Run a node in namespace whose bag grows by about 2 MB/s, once it publishes."""
     node = harness.NodeProcess(harness.find_executable(env), env,
-                               ['-r', f'__ns:={NAMESPACE}', '-p', 'path_rate_hz:=50.0',
+                               ['-r', f'__ns:={namespace}', '-p', 'path_rate_hz:=50.0',
                                 '-p', 'casing:=false', '-p', 'publish_clock:=false'], work)
-    tester = harness.Tester(namespace=NAMESPACE)
+    tester = harness.Tester(namespace=namespace)
     try:
-        tester.wait_for_messages(f'{NAMESPACE}/pose', 10, timeout=30.0)
+        tester.wait_for_messages(f'{namespace}/pose', 10, timeout=30.0)
         yield node
     finally:
         node.kill()  # first: no publisher left while the tester's readers are destroyed
         tester.close()
 
 
-def recording(env, bag, work):
+@pytest.fixture(scope='module')
+def fast_node(env, tmp_path_factory):
+    """Run the fast node of the tests that leave it as they found it."""
+    with running_fast_node(env, tmp_path_factory.mktemp('failures')) as node:
+        yield node
+
+
+def recording(env, bag, work, node, namespace=NAMESPACE):
     """Start a recorder of the fast node into bag; return it once its data arrives."""
-    recorder = start_recorder(env, bag, work, '--namespace', NAMESPACE)
-    assert wait_for_line(recorder, f'receiving {NAMESPACE}/path', timeout=40.0), \
-        output_of(recorder)
+    recorder = start_recorder(env, bag, work, '--namespace', namespace)
+    assert wait_for_line(recorder, f'receiving {namespace}/path', timeout=40.0), \
+        f'{output_of(recorder)}\nthe node:\n{node.output()[-2000:]}'
     return recorder
 
 
@@ -65,22 +73,24 @@ def test_invalid_namespaces_are_refused_in_one_line_before_anything_is_created(e
     assert list(tmp_path.iterdir()) == []
 
 
-def test_kill_9_then_bag_repair_then_rosbags_and_read_columns_open_it(
-        env, fast_node, tmp_path):
+def test_kill_9_then_bag_repair_then_rosbags_and_read_columns_open_it(env, tmp_path):
+    # A node of its own: its publishers go on sending to the killed recorder's readers until
+    # discovery declares that participant gone, which the other tests should not wait out.
     bag = tmp_path / 'killed'
-    recorder = recording(env, bag, tmp_path)
-    mcap = bag / 'killed.mcap'
-    try:  # a first chunk (1 MiB) on disk, and some of the next one
-        assert harness.wait_until(lambda: mcap.stat().st_size > 1_200_000, timeout=30.0)
-    finally:
-        recorder.send_signal(signal.SIGKILL)
-        recorder.wait(timeout=10)
+    with running_fast_node(env, tmp_path, '/killed') as node:
+        recorder = recording(env, bag, tmp_path, node, '/killed')
+        mcap = bag / 'killed.mcap'
+        try:  # a first chunk (1 MiB) on disk, and some of the next one
+            assert harness.wait_until(lambda: mcap.stat().st_size > 1_200_000, timeout=30.0)
+        finally:
+            recorder.send_signal(signal.SIGKILL)
+            recorder.wait(timeout=10)
     assert not (bag / 'metadata.yaml').exists()
     done = harness.run_cli('bag-repair', str(bag), cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     assert 'metadata.yaml written' in done.stdout and 'cut after byte' in done.stdout
     topics = {topic for topic, *_ in read_messages(bag)}  # rosbags' AnyReader
-    assert f'{NAMESPACE}/pose' in topics and f'{NAMESPACE}/path' in topics
+    assert '/killed/pose' in topics and '/killed/path' in topics
     columns = read_columns(bag)
     assert len(columns['t']) >= 10 and all(columns['t'][1:] > columns['t'][:-1])
     again = harness.run_cli('bag-repair', str(bag), cwd=tmp_path)  # now complete: no harm
@@ -106,7 +116,7 @@ def small_disk(tmp_path):
 def test_a_full_disk_stops_record_in_one_line_exit_1_keeping_a_readable_bag(
         env, fast_node, small_disk):
     bag = small_disk / 'full'
-    recorder = recording(env, bag, small_disk.parent)
+    recorder = recording(env, bag, small_disk.parent, fast_node)
     try:
         code = recorder.wait(timeout=60)
     finally:
