@@ -13,12 +13,12 @@ import signal
 import socket
 import subprocess
 import sys
-import time
 
 import pytest
 
 distributed = pytest.importorskip('distributed')
 import dask  # noqa: E402, I100 (there if distributed is)
+from test_sweep_cli import rows_written, wait_for  # noqa: E402, I100
 
 REPO = Path(__file__).resolve().parents[2]
 ENV = dict(os.environ, PYTHONPATH=os.pathsep.join(
@@ -53,19 +53,6 @@ def finish(process, timeout=180):
     finally:
         process.kill()
     return process.returncode, out, err
-
-
-def wait_for(condition, timeout, what):
-    deadline = time.monotonic() + timeout
-    while not condition():
-        assert time.monotonic() < deadline, f'timed out waiting for {what}'
-        time.sleep(0.05)
-
-
-def rows_written(directory):
-    """Return whether a sweep's temporary output in directory has a row after its header."""
-    temps = [p for p in directory.iterdir() if p.name.endswith('.tmp')]
-    return bool(temps) and temps[0].read_text().count('\n') > 1
 
 
 def rerun(scheduler):
