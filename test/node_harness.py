@@ -209,10 +209,22 @@ class NodeProcess:
         return code, time.monotonic() - start
 
     def kill(self):
-        """End the process for good (teardown)."""
+        """
+        End the process for good (teardown): SIGINT first, SIGKILL if it is still there.
+
+        A node stopped by SIGINT tells the other participants that it leaves (they drop it
+        within 0.2 s here); a killed one stays in their discovery until its lease runs out,
+        20 s later, and its removal then lands in whatever they do: this suite's process
+        crashed in rclpy's destroy_node at such a moment.
+
+        """
         if self.process.poll() is None:
-            self.process.kill()
-            self.process.wait(timeout=10)
+            self.process.send_signal(signal.SIGINT)
+            try:
+                self.process.wait(timeout=5.0)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait(timeout=10)
         self._log.close()
 
 
@@ -366,7 +378,16 @@ class Tester:
                 for n, v in zip(names, response.values)}
 
     def close(self) -> None:
-        """Destroy the node and shut the context down."""
+        """Destroy the node and shut the context down, once discovery has gone quiet."""
+        # Not while discovery reports peers gone (see NodeProcess.kill): two looks at the
+        # graph a spin apart agree first (at most 2 s).
+        last = [None]
+
+        def settled():
+            now = sorted(self.node.get_node_names_and_namespaces())
+            same, last[0] = now == last[0], now
+            return same
+        self.spin_until(settled, timeout=2.0)
         self.executor.remove_node(self.node)
         self.node.destroy_node()
         self.executor.shutdown()

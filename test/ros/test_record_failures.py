@@ -31,6 +31,7 @@ def running_fast_node(env, work, namespace=NAMESPACE):
                                ['-r', f'__ns:={namespace}', '-p', 'path_rate_hz:=50.0',
                                 '-p', 'casing:=false', '-p', 'publish_clock:=false'], work)
     tester = harness.Tester(namespace=namespace)
+    node.tester = tester
     try:
         tester.wait_for_messages(f'{namespace}/pose', 10, timeout=30.0)
         yield node
@@ -85,17 +86,21 @@ def test_kill_9_then_bag_repair_then_rosbags_and_read_columns_open_it(env, tmp_p
         finally:
             recorder.send_signal(signal.SIGKILL)
             recorder.wait(timeout=10)
-    assert not (bag / 'metadata.yaml').exists()
-    done = harness.run_cli('bag-repair', str(bag), cwd=tmp_path)
-    assert done.returncode == 0, done.stderr
-    assert 'metadata.yaml written' in done.stdout and 'cut after byte' in done.stdout
-    topics = {topic for topic, *_ in read_messages(bag)}  # rosbags' AnyReader
-    assert '/killed/pose' in topics and '/killed/path' in topics
-    columns = read_columns(bag)
-    assert len(columns['t']) >= 10 and all(columns['t'][1:] > columns['t'][:-1])
-    again = harness.run_cli('bag-repair', str(bag), cwd=tmp_path)  # now complete: no harm
-    assert again.returncode == 0 and '(complete)' in again.stdout, again.stdout
-    assert len(read_columns(bag)['t']) == len(columns['t'])
+        assert not (bag / 'metadata.yaml').exists()
+        done = harness.run_cli('bag-repair', str(bag), cwd=tmp_path)
+        assert done.returncode == 0, done.stderr
+        assert 'metadata.yaml written' in done.stdout and 'cut after byte' in done.stdout
+        topics = {topic for topic, *_ in read_messages(bag)}  # rosbags' AnyReader
+        assert '/killed/pose' in topics and '/killed/path' in topics
+        columns = read_columns(bag)
+        assert len(columns['t']) >= 10 and all(columns['t'][1:] > columns['t'][:-1])
+        again = harness.run_cli('bag-repair', str(bag), cwd=tmp_path)  # complete: no harm
+        assert again.returncode == 0 and '(complete)' in again.stdout, again.stdout
+        assert len(read_columns(bag)['t']) == len(columns['t'])
+        # The killed recorder leaves discovery when its lease runs out (20 s): here, not in
+        # the middle of a later test's teardown (see NodeProcess.kill).
+        assert node.tester.spin_until(
+            lambda: 'helicoid_sim_record' not in node.tester.node.get_node_names(), 40.0)
 
 
 @pytest.fixture
