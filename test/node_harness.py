@@ -218,13 +218,9 @@ class NodeProcess:
         crashed in rclpy's destroy_node at such a moment.
 
         """
-        if self.process.poll() is None:
-            self.process.send_signal(signal.SIGINT)
-            try:
-                self.process.wait(timeout=5.0)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait(timeout=10)
+        if self.stop(signal.SIGINT, timeout=5.0)[0] is None:
+            self.process.kill()
+            self.process.wait(timeout=10)
         self._log.close()
 
 

@@ -81,8 +81,7 @@ def run(tmp_path_factory):
                                  >= 40, 30.0), node.output()
         yield tester, clouds
     finally:
-        node.stop()  # first: no publisher left while the tester's readers are destroyed
-        node.kill()
+        node.kill()  # first: no publisher left while the tester's readers are destroyed
         tester.close()
 
 
