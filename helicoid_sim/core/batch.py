@@ -14,8 +14,9 @@ import numba
 import numpy as np
 
 from . import engine
-from .layout import E_LOST, E_SNAP, EVENT_NAMES, EVENT_WIDTH, NOT_FINISHED, P_A0, P_P, P_Z0, Q_T, \
-    Q_X, Q_Z, S_EVENTS, S_HELD, S_OMEGA, S_PHASE, S_PHI0, S_T0, S_TERM, SNAP_WIDTH, STATE_WIDTH
+from .layout import E_LOST, E_SNAP, ENDED, EVENT_NAMES, EVENT_WIDTH, NOT_FINISHED, P_A0, P_P, \
+    P_TOP, P_Z0, Q_T, Q_X, Q_Z, S_CHAIN, S_EVENTS, S_HELD, S_OMEGA, S_PHASE, S_PHI0, S_T0, \
+    S_TERM, SNAP_WIDTH, STATE_WIDTH, T_Z, TOP_WIDTH
 from .members import Members, members_from_params, members_from_values  # noqa: F401
 from .output import phase_names
 
@@ -78,14 +79,19 @@ class Batch:
 
     Build it from Members (``members_from_params`` / ``members_from_values``). Then
     ``advance_to(t)`` repeatedly and ``positions()``, or ``run(t_end, t_eval)``. ``refeed``
-    restarts some members from a new start angle at the current time (the node's stream).
+    restarts some members from a new start angle at the current time, ``add`` makes room for
+    more (the node's stream). ``tops`` (rows, default none) holds chains of tops: a member
+    refed with one stands for several grains, its screw images (stream.py, layout.T_*).
 
     """
 
-    def __init__(self, members: Members, phi0: float = 0.0, keep_events: bool = True):
+    def __init__(self, members: Members, phi0: float = 0.0, keep_events: bool = True,
+                 tops: int = 0):
         self.m = members
         # A stream that runs for hours (the node's cloud) keeps no event log.
         self.keep_events = keep_events
+        self.tops = np.full((tops, TOP_WIDTH), np.nan)
+        self._top = members.conveyor_height.copy()  # m: each member's own
         self.phi0 = phi0  # blade angle at t = 0, rad; it turns as phi0 - omega t
         self.n = n = len(members)
         self.t = 0.0
@@ -134,8 +140,8 @@ class Batch:
         previous = numba.set_parallel_chunksize(1)
         try:
             while (status == engine.FULL).any():
-                engine.many(op, self._prm, self._st, t, phi, times, k, out, self._ev, status,
-                            CHUNK, *self._work)
+                engine.many(op, self._prm, self._st, t, phi, times, k, out, self._ev, self.tops,
+                            status, CHUNK, *self._work)
                 self._drain()
         finally:
             numba.set_parallel_chunksize(previous)
@@ -191,13 +197,39 @@ class Batch:
                 't': snap[:, Q_T], 'x': snap[:, Q_X], 'y': snap[:, Q_X + 1],
                 'z': snap[:, Q_Z], 'energy_lost': records[:, E_LOST]}
 
-    def refeed(self, idx: np.ndarray, start_angle: np.ndarray) -> None:
-        """Restart members idx from their start with new start angles (rad), at ``self.t``."""
+    def refeed(self, idx: np.ndarray, start_angle: np.ndarray, chain: np.ndarray = None) -> None:
+        """
+        Restart members idx from their start with new start angles (rad), at ``self.t``.
+
+        ``chain``: per member, the first row of its chain of tops, linked in ``tops``
+        beforehand (layout.T_*), or -1: its own conveyor_height (the default for all).
+
+        """
         idx = np.asarray(idx, dtype=np.int64)
         self._prm[idx, P_A0] = start_angle
         self._prm[idx, P_Z0] = self._prm[idx, P_P] * self._prm[idx, P_A0]
+        first = np.full(idx.size, -1) if chain is None else np.asarray(chain, dtype=np.int64)
+        top, linked = self._top[idx], first >= 0
+        top[linked] = self.tops[first[linked], T_Z]
+        self._prm[idx, P_TOP] = top
         st = self._st
+        st[idx, S_CHAIN] = first + 1
         self._start(idx, st[:, S_PHI0] - st[:, S_OMEGA] * (self.t - st[:, S_T0]))
+
+    def add(self, count: int) -> None:
+        """Add count members like member 0, on its blade, ended (phase ended) until refed."""
+        n, more = self.n, int(count)
+        self._prm = np.concatenate([self._prm, np.repeat(self._prm[:1], more, axis=0)])
+        self._top = np.concatenate([self._top, np.repeat(self._top[:1], more)])
+        st = np.repeat(self._st[:1], more, axis=0)
+        st[:, S_CHAIN] = 0.0
+        st[:, S_TERM] = ENDED
+        self._st = np.concatenate([self._st, st])
+        self._ev = np.concatenate([self._ev, np.zeros((more,) + self._ev.shape[1:])])
+        self._where = np.concatenate([self._where, np.zeros((more, 1, SNAP_WIDTH))])
+        self._fresh = np.concatenate([self._fresh, np.zeros(more, dtype=bool)])
+        self.n = n + more
+        self._work = engine.work(-(-self.n // CHUNK))
 
     def _start(self, idx, phi):
         """Start members idx at self.t, their blades at angles phi (rad, one per member)."""

@@ -8,8 +8,9 @@ interpolant of the step it lies in. The DOP853 steps of up to dop853.LANES membe
 taken together, their stages interleaved (a member's stages are a chain; the lanes' chains
 overlap on one core). ``one`` calls it for one member (the Simulator), ``many`` on chunks of
 members in a parallel loop (the Batch). Arguments: ``prm``, ``st`` parameter and state rows
-(layout.py); ``ev`` the event buffers (no rows: none kept); ``out_t`` absolute output times
-(s, increasing) and ``out`` their snapshots.
+(layout.py); ``ev`` the event buffers (no rows: none kept); ``tops`` the chains of tops
+(layout.T_*; no rows: none); ``out_t`` absolute output times (s, increasing) and ``out``
+their snapshots.
 
 """
 
@@ -19,9 +20,9 @@ import numpy as np
 from . import dop853
 from .events import first_crossing, INTERIOR, keep_values, TABLE, values
 from .jit import copy, entry, jitable, parallel_entry
-from .layout import CARRIED, FLIGHT, LANDING, NONE, NOT_FINISHED, Q_T, S_A_END, S_A_PREV, \
-    S_EVENTS, S_G, S_H_FLIGHT, S_HELD, S_PEND, S_PEND_TAU, S_PHASE, S_T0, S_TAU, S_TAU_BOUND, \
-    S_TAU_NEW, S_TAU_OLD, S_TERM, SNAP_WIDTH, STUCK
+from .layout import CARRIED, DISCHARGE, FLIGHT, LANDING, NONE, NOT_FINISHED, P_TOP, Q_T, \
+    S_A_END, S_A_PREV, S_CHAIN, S_EVENTS, S_G, S_H_FLIGHT, S_HELD, S_PEND, S_PEND_TAU, S_PHASE, \
+    S_T0, S_TAU, S_TAU_BOUND, S_TAU_NEW, S_TAU_OLD, S_TERM, SNAP_WIDTH, STUCK, T_NEXT, T_T, T_Z
 from .motion import snapshot, state_at
 from .phases import _pend, bound_code, carry_on, fail, handle, start
 
@@ -46,7 +47,7 @@ def work(chunks: int):
 
 
 @jitable
-def _substep(prm, st, T):
+def _substep(prm, st, T, tops):
     """
     Take a flight's sub-step, or one at rest while the blade ramps; look for its events.
 
@@ -59,11 +60,11 @@ def _substep(prm, st, T):
     T[0], T[1] = t_old, t_new
     if flight:
         st[S_A_PREV] = a_near
-    _look(prm, st, T[:2], a_near)
+    _look(prm, st, T[:2], a_near, tops)
 
 
 @jitable
-def _stepped(prm, st, ev, floor, T):
+def _stepped(prm, st, ev, floor, T, tops):
     """Look for events in the DOP853 step just taken, at its interior points and its end."""
     if floor > 0.0:
         fail(prm, st, ev, floor)
@@ -72,15 +73,23 @@ def _stepped(prm, st, ev, floor, T):
     for k in range(INTERIOR.size):
         T[k] = t_old + INTERIOR[k] * (t_new - t_old)
     T[INTERIOR.size] = t_new
-    _look(prm, st, T, 0.0)
+    _look(prm, st, T, 0.0, tops)
 
 
 @jitable
-def _look(prm, st, looks, a_near):
+def _look(prm, st, looks, a_near, tops):
     """Go to the end of the step looks[0]..looks[-1] (s), or pend its first event."""
     flight, t_new = st[S_PHASE] == FLIGHT, looks[-1]
     last = (st[S_G], st[S_G + 1], st[S_G + 2], st[S_G + 3], st[S_G + 4])
     e, t_hit, g = first_crossing(prm, st, looks, a_near, last)
+    # A top of a chain but its last: that grain is discharged, the member goes on in the
+    # same step (its motion is the grains' still), from the crossing to the next top.
+    lo = 0
+    while e >= 0 and TABLE[int(st[S_PHASE])][e] == DISCHARGE and _chained(st, tops):
+        g = _raise_top(prm, st, tops, t_hit, a_near)
+        if g[e] <= 0.0:  # else the next top is crossed already (the same, to the root's tol)
+            lo = _rest(looks, lo, t_hit)
+            e, t_hit, g = first_crossing(prm, st, looks[lo:], a_near, g)
     if e >= 0:
         code = TABLE[int(st[S_PHASE])][e]
         if flight and code == LANDING and t_hit == 0.0:
@@ -97,13 +106,40 @@ def _look(prm, st, looks, a_near):
 
 
 @jitable
+def _chained(st, tops):
+    """Tell whether the member's current top has a next in its chain (layout.T_*)."""
+    return st[S_CHAIN] > 0.0 and tops[int(st[S_CHAIN]) - 1, T_NEXT] >= 0.0
+
+
+@jitable
+def _raise_top(prm, st, tops, tau, a_near):
+    """Mark the current top crossed at tau (s), make the next current; its event values."""
+    row = int(st[S_CHAIN]) - 1
+    tops[row, T_T] = st[S_T0] + tau
+    row = int(tops[row, T_NEXT])
+    st[S_CHAIN] = row + 1
+    prm[P_TOP] = tops[row, T_Z]
+    return values(prm, st, tau, a_near)[0]
+
+
+@jitable
+def _rest(looks, lo, tau):
+    """Return where the looks from tau (s) on start (after lo), that look set to tau."""
+    j = lo + 1
+    while j < looks.size and looks[j] <= tau:
+        j += 1
+    looks[j - 1] = tau
+    return j - 1
+
+
+@jitable
 def _room(st, ev):
     """Tell whether the event buffer can take the events of one more handled event."""
     return ev.shape[0] == 0 or st[S_EVENTS] + EVENTS_PER_HANDLE <= ev.shape[0]
 
 
 @jitable
-def _until_step(prm, st, t_target, out_t, k, out, ev, T):
+def _until_step(prm, st, t_target, out_t, k, out, ev, T, tops):
     """
     Advance the member to t_target (s) or to its next DOP853 step: (outputs written, how).
 
@@ -124,14 +160,14 @@ def _until_step(prm, st, t_target, out_t, k, out, ev, T):
         if st[S_PEND] != NONE:
             handle(prm, st, ev)
         elif phase == FLIGHT or phase == STUCK or phase == CARRIED:  # at rest: while ramping
-            _substep(prm, st, T)
+            _substep(prm, st, T, tops)
         else:
             return k, STEP
     return k, FINISHED
 
 
 @jitable
-def advance(prm, st, t_target, out_t, k, out, ev, status, lo, hi, work):
+def advance(prm, st, t_target, out_t, k, out, ev, tops, status, lo, hi, work):
     """
     Advance members lo..hi-1 whose status is FULL to t_target (s, absolute).
 
@@ -153,7 +189,8 @@ def advance(prm, st, t_target, out_t, k, out, ev, status, lo, hi, work):
                 i, nxt = nxt, nxt + 1
                 if status[i] != FULL:
                     continue
-            k[i], how = _until_step(prm[i], st[i], t_target, out_t, k[i], out[i], ev[i], T)
+            k[i], how = _until_step(prm[i], st[i], t_target, out_t, k[i], out[i], ev[i], T,
+                                    tops)
             if how == STEP:
                 idx[m], m = i, m + 1
             else:
@@ -164,7 +201,7 @@ def advance(prm, st, t_target, out_t, k, out, ev, status, lo, hi, work):
         dop853.steps(prm, st, idx, n, K, W)
         for lane in range(n):
             i = idx[lane]
-            _stepped(prm[i], st[i], ev[i], W[lane, dop853.W_FLOOR], T)
+            _stepped(prm[i], st[i], ev[i], W[lane, dop853.W_FLOOR], T, tops)
 
 
 @jitable
@@ -193,10 +230,10 @@ START, CARRY_ON, ADVANCE, FINISH, CURRENT = range(5)
 
 
 @jitable
-def _apply(op, prm, st, t, phi, out_t, k, out, ev, status, lo, hi, work):
+def _apply(op, prm, st, t, phi, out_t, k, out, ev, tops, status, lo, hi, work):
     """Do operation op on members lo..hi-1 whose status is FULL (see ``one``, ``many``)."""
     if op == ADVANCE:
-        advance(prm, st, t, out_t, k, out, ev, status, lo, hi, work)
+        advance(prm, st, t, out_t, k, out, ev, tops, status, lo, hi, work)
         return
     for i in range(lo, hi):
         if status[i] != FULL:
@@ -213,7 +250,7 @@ def _apply(op, prm, st, t, phi, out_t, k, out, ev, status, lo, hi, work):
 
 
 @entry
-def one(op, prm, st, t, phi, out_t, k, out, ev, status, K, W, T, idx):
+def one(op, prm, st, t, phi, out_t, k, out, ev, tops, status, K, W, T, idx):
     """
     Do op on one member (the Simulator): the arguments of ``many`` for one member.
 
@@ -221,19 +258,21 @@ def one(op, prm, st, t, phi, out_t, k, out, ev, status, K, W, T, idx):
     (see advance); FINISH the events due by t; write the CURRENT snapshot at t to out[k].
 
     """
-    _apply(op, prm, st, t, phi, out_t, k, out, ev, status, 0, 1, (K[0], W[0], T[0], idx[0]))
+    _apply(op, prm, st, t, phi, out_t, k, out, ev, tops, status, 0, 1,
+           (K[0], W[0], T[0], idx[0]))
 
 
 @parallel_entry
-def many(op, prm, st, t, phi, out_t, k, out, ev, status, chunk, K, W, T, idx):
+def many(op, prm, st, t, phi, out_t, k, out, ev, tops, status, chunk, K, W, T, idx):
     """
     Do op (see ``one``) on every member whose status is FULL, on every core.
 
-    Member i: rows prm[i], st[i], angle phi[i], outputs out[i] from k[i], events ev[i]; k[i],
-    status[i] updated. In chunks of ``chunk`` members, chunk c with work arrays [c] (work).
+    Member i: rows prm[i], st[i], angle phi[i], outputs out[i] from k[i], events ev[i], its
+    chain of tops in tops (layout.S_CHAIN); k[i], status[i] updated. In chunks of ``chunk``
+    members, chunk c with work arrays [c] (work).
 
     """
     n = prm.shape[0]
     for c in numba.prange((n + chunk - 1) // chunk):
-        _apply(op, prm, st, t, phi, out_t, k, out, ev, status, c * chunk,
+        _apply(op, prm, st, t, phi, out_t, k, out, ev, tops, status, c * chunk,
                min(n, (c + 1) * chunk), (K[c], W[c], T[c], idx[c]))

@@ -83,6 +83,15 @@ S_EVENTS = 75       # events written to the event buffer since it was emptied
 S_OMEGA_DOT = 76    # the blade's angular acceleration in the segment's ramp, rad/s^2
 S_RAMP_TAU = 77     # when the ramp reaches the target, s from T0 (0: no ramp)
 S_TARGET = 78       # the speed after the ramp, rad/s
-S_HELD = 79         # the held snapshot of a finished member
+S_CHAIN = 79        # 1 + the row of its current top in a chain of tops (below); 0: none
+S_HELD = 80         # the held snapshot of a finished member
 STATE_WIDTH = S_HELD + SNAP_WIDTH
 N_EVENTS = 5        # events looked for per phase, at most
+
+# A chain of tops: a member that stands for several grains (the node's cloud, stream.py),
+# each its own screw image of the member, has one top per grain, in the rows of a tops
+# array linked in the order the member meets them. Row j: the member's top for grain j (m,
+# its P_TOP while it is the current one), the row of the next (-1: the last, whose crossing
+# ends the run), and when the member crossed it (s, absolute; NaN before).
+T_Z, T_NEXT, T_T = range(3)
+TOP_WIDTH = 3

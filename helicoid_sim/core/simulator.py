@@ -8,7 +8,7 @@ import numpy as np
 
 from . import engine, output, results
 from .layout import ERROR, EVENT_WIDTH, NOT_FINISHED, P_Z0, PHASE_NAMES, S_EVENTS, S_PHASE, \
-    S_T0, S_TERM, SNAP_WIDTH, STATE_WIDTH
+    S_T0, S_TERM, SNAP_WIDTH, STATE_WIDTH, TOP_WIDTH
 from .members import members_from_params
 from .params import Params
 from .results import Event, Sample, Trajectory
@@ -16,6 +16,7 @@ from .rhs import omega_at, phi_at
 
 EVENT_BUFFER = 64  # events taken from the engine at a time
 _NO_TIMES = np.zeros(0)
+_NO_TOPS = np.zeros((0, TOP_WIDTH))  # one particle, one top (engine.py)
 
 
 class Simulator:
@@ -122,7 +123,7 @@ class Simulator:
         out = self._one if out is None else out
         while status[0] == engine.FULL:
             engine.one(op, self._row[None], self._state[None], t, np.array([phi]), times,
-                       counts, out[None], self._buffer[None], status, *self._work)
+                       counts, out[None], self._buffer[None], _NO_TOPS, status, *self._work)
             self._drain()
         return int(counts[0])
 

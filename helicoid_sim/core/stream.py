@@ -16,10 +16,16 @@ Particle 0 is the node's single Simulator; the grains 1 .. particles - 1 run in 
 Grains fed together differ only in their start angle, and the model is screw-symmetric:
 nothing in it depends on alpha or z (gravity is along the axis, the blade, its edges and
 the casing are the same after a turn delta with a rise p delta) but the discharge at
-``conveyor_height``. So without a top the grains fed together move as one, each its
-start angle's screw image of the others (geometry.screw): the Batch runs one member for
-them (a cohort) and the grains are placed from it. With a top every grain is a cohort of
-its own (the top ends their runs at different times).
+``conveyor_height``. So the grains fed together (a cohort) move as one, each its start
+angle's screw image of the others (geometry.screw): the Batch runs one member for them and
+the grains are placed from it. The member starts as the cohort's lowest grain (z0 = p
+alpha0 least). With a top, grain g reaches it when the member reaches conveyor_height -
+(z0_g - z0_member): the member has a chain of tops (layout.T_*), one per grain, highest z0
+first; at each but the last the engine marks that grain discharged (the first crossing,
+by its event finder) and goes on to the next top within the same step (engine._look), and
+the grain is fed again at the next tick, in the cohort of that tick; the last one, and any
+other terminal event, ends the member's run and its grains are fed again. A grain that
+starts at or above its top is a member of its own (its first crossing needs a fall first).
 
 The node encodes the positions on the wire with ros.messages.PoseArrayEncoder.
 
@@ -31,6 +37,7 @@ import numpy as np
 
 from .batch import Batch, members_from_values
 from .geometry import screw, screw_motion
+from .layout import T_NEXT, T_T, T_Z
 from .params import Params
 
 SEED = 20260
@@ -53,13 +60,14 @@ class Cloud:
         self.params, self.t0 = params, t
         self.batch = None
         if self.count > 0:
-            self._cohort = cohorts(params, self.count)
-            self._leader = np.unique(self._cohort, return_index=True)[1]  # its first grain
             self._start_angle = self._angles(self.count)  # rad, per grain
-            self._screw = self._motions()
-            members = members_from_values(
-                params, {'start_angle': self._start_angle[self._leader]})
-            self.batch = Batch(members, phi0=phi, keep_events=False)
+            self._member = np.zeros(self.count, dtype=np.int64)  # the member that moves it
+            self._screw = screw_motion(params.blade, np.zeros(self.count))  # from it to it
+            top = params.blade.conveyor_height > 0.0
+            members = members_from_values(params, {'start_angle': [0.0]})
+            self.batch = Batch(members, phi0=phi, keep_events=False,
+                               tops=self.count if top else 0)
+            self._feed(np.arange(self.count), spare=[0])  # member 0 is the Batch's first
 
     def phi(self, t: float) -> float:
         """Return the blade angle (rad) at time t (s), continuous across restarts."""
@@ -72,32 +80,57 @@ class Cloud:
         if self.batch is None:
             return np.zeros((3, 0))
         self.batch.advance_to(t - self.t0)
-        done = np.flatnonzero(self.batch.finished)  # the cohorts whose run ended
-        if done.size:
-            grains = np.flatnonzero(np.isin(self._cohort, done))
+        done = self.batch.finished[self._member]  # the grains whose run ended
+        if self.batch.tops.size:
+            done |= self.batch.tops[:, T_T] <= self.batch.t  # discharged, in a chain
+        grains = np.flatnonzero(done)
+        if grains.size:
             self._start_angle[grains] = self._angles(grains.size)
-            self._screw = self._motions()
-            self.batch.refeed(done, self._start_angle[self._leader[done]])
+            self._feed(grains)
             self.refed += grains.size
-        x, y, z = self.batch.positions()[:, self._cohort]
+        x, y, z = self.batch.positions()[:, self._member]
         return np.array(screw(self._screw, x, y, z))
 
-    def _motions(self) -> tuple:
-        """Return the screw motions from each grain's cohort to it (geometry.screw_motion)."""
-        turn = self._start_angle - self._start_angle[self._leader[self._cohort]]  # rad
-        return screw_motion(self.params.blade, turn)
+    def _feed(self, grains: np.ndarray, spare=()) -> None:
+        """Start grains (at their start angles) now: their cohort, those above the top."""
+        blade = self.params.blade
+        top, angle = blade.conveyor_height, self._start_angle
+        z0 = blade.p * angle[grains]  # m
+        below = z0 < top if top > 0.0 else np.ones(grains.size, dtype=bool)
+        cohort, alone = grains[below], grains[~below]
+        leads, chain = alone, np.full(alone.size, -1)
+        turn = np.zeros(grains.size)  # rad, from each grain's member to it
+        if self.batch.tops.size:
+            self.batch.tops[grains] = (top, -1, np.nan)  # none crossed; unlinked
+        if cohort.size:
+            order = cohort[np.argsort(-z0[below], kind='stable')]  # the first to discharge first
+            lead = order[-1]  # the lowest: the others are its screw images, raised
+            first = self._link(order, lead) if top > 0.0 else -1
+            leads, chain = np.concatenate([[lead], alone]), np.concatenate([[first], chain])
+            turn[below] = angle[cohort] - angle[lead]
+        slots = self._slots(leads.size, spare)
+        self.batch.refeed(slots, angle[leads], chain)
+        self._member[cohort] = slots[0]
+        self._member[alone] = slots[leads.size - alone.size:]
+        for part, value in zip(self._screw, screw_motion(blade, turn)):
+            part[grains] = value
+
+    def _slots(self, count: int, spare) -> np.ndarray:
+        """Return count members to feed: ended ones (all their grains are fed now), spare."""
+        free = np.union1d(np.flatnonzero(self.batch.finished), spare).astype(np.int64)
+        if free.size < count:
+            more = max(count - free.size, self.batch.n)  # room for as many again
+            free = np.concatenate([free, self.batch.n + np.arange(more)])
+            self.batch.add(more)
+        return free[:count]
+
+    def _link(self, order: np.ndarray, lead: int) -> int:
+        """Chain the tops of the grains order (highest z0 first) for the member of lead."""
+        tops, p = self.batch.tops, self.params.blade.p
+        rise = p * (self._start_angle[order] - self._start_angle[lead])  # m above the member
+        tops[order, T_Z] = self.params.blade.conveyor_height - rise
+        tops[order[:-1], T_NEXT] = order[1:]
+        return int(order[0])
 
     def _angles(self, n: int) -> np.ndarray:
         return self.rng.uniform(0.0, 2.0 * math.pi, n)
-
-
-def cohorts(params: Params, count: int) -> np.ndarray:
-    """
-    Return, per grain, the Batch member that moves it (see the module's docstring).
-
-    One member for all without a top (the model is screw-symmetric), one each with one.
-
-    """
-    if params.blade.conveyor_height > 0.0:
-        return np.arange(count)
-    return np.zeros(count, dtype=np.int64)
