@@ -71,7 +71,8 @@ def main(argv=None) -> int:
     ms = cost * 1e3
     total = ms.sum(axis=1)
     print(f'particles {args.particles}, {args.rate:g} Hz, {len(ms)} ticks, '
-          f'{cloud.batch.n} batch members, {cloud.refed} grains fed again; CPU per tick: '
+          f'{cloud.members} batch members ({cloud.batch.n} kept), {cloud.refed} grains fed '
+          f'again; CPU per tick: '
           f'advance and place {ms[:, 0].mean():.2f} ms (median {np.median(ms[:, 0]):.2f}, '
           f'worst {ms[:, 0].max():.1f}), encode {ms[:, 1].mean():.2f} ms; total '
           f'{total.mean():.2f} ms = {total.mean() * args.rate / 10:.1f} % of a core')

@@ -69,6 +69,11 @@ class Cloud:
                                tops=self.count if top else 0)
             self._feed(np.arange(self.count), spare=[0])  # member 0 is the Batch's first
 
+    @property
+    def members(self) -> int:
+        """Return how many Batch members move the grains now (cohorts, and grains alone)."""
+        return 0 if self.batch is None else np.unique(self._member).size
+
     def phi(self, t: float) -> float:
         """Return the blade angle (rad) at time t (s), continuous across restarts."""
         if self.batch is None:

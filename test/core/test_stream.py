@@ -5,7 +5,8 @@ The Cloud runs the grains fed together as one Batch member and places each by th
 helicoid's screw symmetry (geometry.screw); here every grain is a Batch member of its own,
 fed and fed again as the Cloud feeds (the same seeded angles), as the engine runs any
 particle. Through every phase: sliding, at rest, flight, on the edge, carried, on the wall;
-with a top (conveyor_height) every grain is its own member, so the two are equal exactly.
+with a top (conveyor_height), where each grain of a cohort is discharged by the member's
+chain of tops, one per grain: lifting at the casing through it, and in flights over it.
 
 """
 
@@ -45,7 +46,14 @@ CASES = {
               'friction': 0.7848456058455751, 'casing_friction': 0.5575349454281405,
               'start_radius': 0.1, 'start_alpha_dot': 16.58625458555207, 'end_time': 0.3},
 }
-TOP = {'omega': 25.0, 'conveyor_height': 0.15}  # m: grains discharge, each at its own time
+TOPS = {
+    # Lifting at the casing through the top (m), each grain at its own time, 5 a tick in
+    # GRAINS_MANY; the grains that start above it (z0 = p alpha0 up to 0.168 m) are alone.
+    'lifting': {'omega': 25.0, 'conveyor_height': 0.15},
+    # Off the edge onto the wall, under the next turn: the top crossed in flights.
+    'flight': {**CASES['under'], 'end_time': 0.0, 'conveyor_height': 0.1},
+}
+GRAINS_MANY = 400
 
 
 def per_grain(params: Params, count: int):
@@ -64,16 +72,19 @@ def per_grain(params: Params, count: int):
         yield batch.positions(), phases, refed
 
 
-def compare(values: dict):
+def compare(values: dict, grains: int = GRAINS, watch=None):
     """Return (largest position difference m, phases met, refed, the Cloud) over TICKS."""
     params = Params.from_flat(values)
-    cloud = Cloud(params, GRAINS)
+    cloud = Cloud(params, grains)
     worst, phases = 0.0, set()
-    for t, (expected, met, refed) in zip(TICKS, per_grain(params, GRAINS)):
+    for t, (expected, met, refed) in zip(TICKS, per_grain(params, grains)):
+        before = cloud._member.copy(), cloud._start_angle.copy()
         got = cloud.advance_to(t)
         assert cloud.refed == refed, t
         worst = max(worst, float(np.abs(got - expected).max()))
         phases |= met
+        if watch is not None:
+            watch(cloud, *before)
     return worst, phases, cloud.refed, cloud
 
 
@@ -86,7 +97,7 @@ def runs():
 def test_every_grain_moves_as_its_own_run_would(runs, name):
     worst, _, _, cloud = runs[name]
     assert worst <= POSITION_TOL
-    assert cloud.batch.n == 1  # the grains fed together: one member
+    assert cloud.batch.n == cloud.members == 1  # the grains fed together: one member
 
 
 def test_the_cases_meet_every_phase_and_feed_again(runs):
@@ -96,10 +107,49 @@ def test_the_cases_meet_every_phase_and_feed_again(runs):
     assert runs['unbounded'][2] == runs['under'][2] == 2 * GRAINS  # fed together again
 
 
-def test_with_a_top_every_grain_is_its_own_member_exactly():
-    worst, phases, refed, cloud = compare(TOP)
+@pytest.fixture(scope='module')
+def went_on():
+    """Return the lifting case's run with, per tick, grains discharged from a cohort going on."""
+    ticks = []
+
+    def watch(cloud, member, angle):
+        refed = cloud._start_angle != angle
+        # Discharged from a member that still moves grains not fed again: its chain went on.
+        chained = refed & np.isin(member, member[~refed])
+        ticks.append(np.bincount(member[chained], minlength=cloud.batch.n))
+
+    return compare(TOPS['lifting'], GRAINS_MANY, watch), ticks
+
+
+@pytest.mark.parametrize('name', TOPS)
+def test_with_a_top_every_grain_moves_and_is_fed_again_as_its_own_run_would(name):
+    worst, phases, refed, cloud = compare(TOPS[name])
     assert 'discharged' in phases and refed > 0
-    assert worst == 0.0 and cloud.batch.n == GRAINS
+    assert worst <= POSITION_TOL
+    assert cloud.members < GRAINS  # the grains fed together: one member, but those above
+
+
+def test_grains_of_a_cohort_discharged_within_a_tick_are_fed_again_at_its_end(went_on):
+    (worst, phases, refed, cloud), ticks = went_on
+    assert worst <= POSITION_TOL and 'discharged' in phases
+    most = max(counts.max(initial=0) for counts in ticks)
+    assert most >= 2  # several grains of one member in one tick, the member going on
+    assert sum(counts.sum() for counts in ticks) > GRAINS_MANY // 2
+    assert cloud.members < GRAINS_MANY // 2  # one a tick, and the grains above the top
+
+
+def test_the_flight_case_crosses_the_top_in_flight():
+    params = Params.from_flat(TOPS['flight'])
+    angles = np.random.default_rng(SEED).uniform(0.0, 2 * math.pi, GRAINS)
+    run = Batch(members_from_values(params, {'start_angle': angles})).run(TICKS[-1])
+    in_flight = 0
+    for i in range(GRAINS):
+        types = [kind for kind, _ in run.member_events(i)]
+        if 'discharge' in types:
+            before = [kind for kind in types[:types.index('discharge')]
+                      if kind in ('lift_off', 'landing', 'at_casing')]
+            in_flight += bool(before) and before[-1] == 'lift_off'
+    assert in_flight >= 3
 
 
 @pytest.mark.parametrize('kind, inner', [('closed', 0.03), ('open', 0.02)])
