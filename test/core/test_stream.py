@@ -50,6 +50,8 @@ TOPS = {
     # Lifting at the casing through the top (m), each grain at its own time, 5 a tick in
     # GRAINS_MANY; the grains that start above it (z0 = p alpha0 up to 0.168 m) are alone.
     'lifting': {'omega': 25.0, 'conveyor_height': 0.15},
+    # As lifting, with end_time: it ends the cohorts whose first grains have left.
+    'ended': {'omega': 25.0, 'conveyor_height': 0.15, 'end_time': 0.3},
     # Off the edge onto the wall, under the next turn: the top crossed in flights.
     'flight': {**CASES['under'], 'end_time': 0.0, 'conveyor_height': 0.1},
 }
@@ -125,6 +127,7 @@ def went_on():
 def test_with_a_top_every_grain_moves_and_is_fed_again_as_its_own_run_would(name):
     worst, phases, refed, cloud = compare(TOPS[name])
     assert 'discharged' in phases and refed > 0
+    assert ('ended' in phases) == (name == 'ended')
     assert worst <= POSITION_TOL
     assert cloud.members < GRAINS  # the grains fed together: one member, but those above
 
