@@ -87,7 +87,9 @@ class Cloud:
         self.batch.advance_to(t - self.t0)
         done = self.batch.finished[self._member]  # the grains whose run ended
         if self.batch.tops.size:
-            done |= self.batch.tops[:, T_T] <= self.batch.t  # discharged, in a chain
+            # Discharged from a chain by now (a step that the engine looked at may end after t:
+            # a crossing in it is marked already, and counts at the tick after it).
+            done |= self.batch.tops[:, T_T] <= self.batch.t
         grains = np.flatnonzero(done)
         if grains.size:
             self._start_angle[grains] = self._angles(grains.size)
