@@ -10,13 +10,13 @@ import math
 
 import numpy as np
 
-from . import casing, dynamics, geometry, ramp
+from . import dynamics, geometry
 from .layout import AUX_ON_EDGE, AUX_ONTO_WALL, AUX_PAINLEVE, AUX_UNDERFLOW, CARRIED, E_AUX, \
     E_CODE, E_LOST, E_SNAP, E_VALUE, EVENT_NAMES, FLIGHT, LIFTING, NOT_FINISHED, ON_CASING, \
-    PHASE_NAMES, Q_A, Q_AD, Q_OMEGA, Q_OMEGA_DOT, Q_PHASE, Q_PHI, Q_S1, Q_T, Q_TERM, Q_U, Q_UD, \
-    Q_VX, Q_VY, Q_VZ, Q_X, Q_Y, Q_Z, STUCK
-from .params import Params
+    P_F1, P_F2, P_MASS, P_ROUT, P_Z0, PHASE_NAMES, Q_A, Q_AD, Q_OMEGA, Q_OMEGA_DOT, Q_PHASE, \
+    Q_PHI, Q_S1, Q_T, Q_TERM, Q_U, Q_UD, Q_VX, Q_VY, Q_VZ, Q_X, Q_Y, Q_Z, STUCK
 from .results import Event, Trajectory
+from .rhs import blade_of, edge_forces, edge_holding, rest_forces, sliding_forces
 
 _NAMES = np.array(PHASE_NAMES, dtype=object)
 
@@ -26,9 +26,14 @@ def phase_names(phase: np.ndarray, term: np.ndarray) -> np.ndarray:
     return _NAMES[np.where(term != NOT_FINISHED, term, phase).astype(int)]
 
 
-def columns(snaps: np.ndarray, params: Params, z0: float) -> dict:
-    """Return each Sample field (results.SAMPLE_FIELDS) over snapshots (n, layout.SNAP_WIDTH)."""
-    blade = params.blade
+def columns(snaps: np.ndarray, prm: np.ndarray) -> dict:
+    """
+    Return each Sample field (results.SAMPLE_FIELDS) over snapshots (n, layout.SNAP_WIDTH).
+
+    prm is the member's parameter row (layout.PARAMS); the lift height is from its z0.
+
+    """
+    blade = blade_of(prm)
     t, phase, omega, u, a, phi = (snaps[:, q] for q in (Q_T, Q_PHASE, Q_OMEGA, Q_U, Q_A, Q_PHI))
     x, yy, z, vx, vy, vz = (snaps[:, q] for q in (Q_X, Q_Y, Q_Z, Q_VX, Q_VY, Q_VZ))
     y = snaps[:, Q_U:Q_U + 4].T
@@ -37,83 +42,66 @@ def columns(snaps: np.ndarray, params: Params, z0: float) -> dict:
     bx, by, _ = geometry.blade_velocity(omega, x, yy)
     off_speed = np.sqrt((vx - bx) ** 2 + (vy - by) ** 2 + vz ** 2)
     speed = np.where(off, off_speed, dynamics.relative_speed(blade, y))
-    normal, friction, on_casing = forces(snaps, params)
+    normal, friction, on_casing = forces(snaps, prm)
     rho = np.where(off, np.hypot(x, yy), np.hypot(blade.r, u))
     out = {'t': t, 'x': x, 'y': yy, 'z': z, 'vx': vx, 'vy': vy, 'vz': vz, 'u': u, 'alpha': a,
            'u_dot': snaps[:, Q_UD], 'alpha_dot': snaps[:, Q_AD], 'rho': rho,
-           'lift_height': z - z0, 'normal_force': normal, 'friction_force': friction,
+           'lift_height': z - prm[P_Z0], 'normal_force': normal, 'friction_force': friction,
            'relative_speed': speed, 'casing_force': on_casing}
     out['quaternion'] = np.column_stack(geometry.surface_quaternion(blade, phi, u, a))
     out['phase'] = phase_names(phase, snaps[:, Q_TERM])
     return out
 
 
-def forces(snaps: np.ndarray, params: Params):
-    """Return (N, friction, N2) in newtons at the snapshots, by the rules of each phase."""
-    blade, part = params.blade, params.particle
-    mass, g, f1, f2 = part.mass, part.gravity, part.friction, part.f_casing
-    phase, omega, y = snaps[:, Q_PHASE], snaps[:, Q_OMEGA], snaps[:, Q_U:Q_U + 4].T
-    omega_dot = snaps[:, Q_OMEGA_DOT]
-    # On the blade (sliding, stuck): eq. (14) with the ramp's Euler terms (docs/model.md
-    # §10); held by static friction when stuck: the frictionless acceleration at rest.
-    du, da = ramp.euler_acceleration(y[0], blade.r, blade.p, omega_dot)
-    normal = mass * (dynamics.normal_force_per_mass(y, blade, omega, g)
-                     + ramp.euler_normal_force_per_mass(y[0], blade.p, omega_dot))
-    u_dd, a_dd = dynamics.free_acceleration((y[0], y[1], 0.0 * y[0], 0.0 * y[0]), blade,
-                                            omega, g)
-    hold = dynamics.metric_norm(blade, y[0], u_dd + du, a_dd + da)
+def forces(snaps: np.ndarray, prm: np.ndarray):
+    """
+    Return (N, friction, N2) in newtons at the snapshots, by the rules of each phase.
+
+    The rules are the engine's (rhs.py) on arrays: on the blade eq. (14) with the ramp's
+    Euler terms (docs/model.md §10), held by static friction when stuck; on the edge eqs.
+    (C1)-(C3) or, carried, the holding forces; on the wall N2 = m R psi'^2.
+
+    """
+    mass, f1 = prm[P_MASS], prm[P_F1]
+    phase, omega, omega_dot = snaps[:, Q_PHASE], snaps[:, Q_OMEGA], snaps[:, Q_OMEGA_DOT]
+    y = snaps[:, Q_U:Q_U + 4].T
+    normal = mass * sliding_forces(prm, y, omega, omega_dot)[2]
+    hold = rest_forces(prm, y[0], y[1], omega, omega_dot)[1]
     friction = np.where(phase == STUCK, mass * hold, f1 * normal)
     on_casing = np.zeros(len(phase))
     lifting = phase == LIFTING
-    if lifting.any():  # eqs. (C1)-(C3)
-        _, n1, n2 = casing.contact_forces(y[3, lifting], blade, omega[lifting], f1, f2, g,
-                                          snaps[lifting, Q_S1])
-        ramping = lifting & (omega_dot != 0.0)
-        if ramping.any():
-            _, dn1, dn2 = ramp.edge_euler_terms(
-                y[3, ramping], blade.r, blade.p, blade.outer_radius, omega[ramping],
-                omega_dot[ramping], f1, f2, snaps[ramping, Q_S1])
-            n1[ramping[lifting]] += dn1
-            n2[ramping[lifting]] += dn2
-        normal[lifting], friction[lifting], on_casing[lifting] = \
-            mass * n1, f1 * mass * n1, mass * n2
+    _, n1, n2 = edge_forces(prm, y[3, lifting], snaps[lifting, Q_S1], omega[lifting],
+                            omega_dot[lifting])
+    normal[lifting], friction[lifting], on_casing[lifting] = mass * n1, f1 * mass * n1, mass * n2
     carried = phase == CARRIED
-    if carried.any():  # at rest on the edge: the holding forces
-        n1, n2, hold = casing.holding_forces(blade, omega[carried], f2, g)
-        ramping = carried & (omega_dot != 0.0) & (omega != 0.0)
-        if ramping.any():
-            dn1, dn2, d_hold = ramp.carried_euler_terms(
-                blade.r, blade.p, blade.outer_radius, omega[ramping], omega_dot[ramping], f2)
-            which = ramping[carried]
-            n1[which], n2[which], hold[which] = n1[which] + dn1, n2[which] + dn2, \
-                hold[which] + d_hold
-        normal[carried], friction[carried], on_casing[carried] = \
-            mass * n1, mass * np.abs(hold), mass * n2
+    n1, n2, hold = edge_holding(prm, omega[carried], omega_dot[carried])
+    normal[carried], friction[carried], on_casing[carried] = \
+        mass * n1, mass * np.abs(hold), mass * n2
     off = (phase == FLIGHT) | (phase == ON_CASING)
     normal[off] = friction[off] = 0.0
     wall = phase == ON_CASING
-    if wall.any():  # N2 = m R psi'^2, the tangential speed squared over R
-        tangential = snaps[wall, Q_VX] ** 2 + snaps[wall, Q_VY] ** 2
-        on_casing[wall] = mass * tangential / blade.outer_radius
+    # N2 = m R psi'^2, the tangential speed squared over R
+    tangential = snaps[wall, Q_VX] ** 2 + snaps[wall, Q_VY] ** 2
+    on_casing[wall] = mass * tangential / prm[P_ROUT]
     return normal, friction, on_casing
 
 
-def samples(snaps: np.ndarray, params: Params, z0: float) -> list:
-    """Return the snapshots as Sample objects."""
-    traj = Trajectory(columns(snaps, params, z0), (), '', 0, '')
+def samples(snaps: np.ndarray, prm: np.ndarray) -> list:
+    """Return the snapshots as Sample objects (prm: the member's parameter row)."""
+    traj = Trajectory(columns(snaps, prm), (), '', 0, '')
     return [traj.sample(i) for i in range(len(traj))]
 
 
-def events(records: np.ndarray, params: Params, z0: float) -> list:
+def events(records: np.ndarray, prm: np.ndarray) -> list:
     """Return event records (n, EVENT_WIDTH) as results.Event objects, with their texts."""
     if not len(records):
         return []
-    found = samples(np.ascontiguousarray(records[:, E_SNAP:]), params, z0)
-    return [Event(EVENT_NAMES[int(r[E_CODE])], s.t, s, event_detail(r, s, params),
+    found = samples(np.ascontiguousarray(records[:, E_SNAP:]), prm)
+    return [Event(EVENT_NAMES[int(r[E_CODE])], s.t, s, event_detail(r, s, prm),
                   float(r[E_LOST])) for r, s in zip(records, found)]
 
 
-def event_detail(record: np.ndarray, sample, params: Params) -> str:
+def event_detail(record: np.ndarray, sample, prm: np.ndarray) -> str:
     """Return the text of an event record whose sample (just after it) is given."""
     name, aux, lost = EVENT_NAMES[int(record[E_CODE])], int(record[E_AUX]), record[E_LOST]
     if name == 'slip':
@@ -130,7 +118,7 @@ def event_detail(record: np.ndarray, sample, params: Params) -> str:
         return f'absolute speed {speed:.9g} m/s'
     if name == 'error' and aux == AUX_PAINLEVE:
         return (f'no consistent contact forces on the edge at t = {sample.t:.9g} s (Painleve: '
-                f'casing_friction {params.particle.f_casing:g} is too large for this '
+                f'casing_friction {prm[P_F2]:g} is too large for this '
                 'blade)')
     if name == 'error' and aux == AUX_UNDERFLOW:
         return (f'integration failed: step size fell below {record[E_VALUE]:.3g} s at '

@@ -29,8 +29,8 @@ from .layout import AT_SHAFT, AUX_NONE, AUX_ON_EDGE, AUX_ONTO_WALL, AUX_PAINLEVE
     SLIDING, SLIP, SNAP_WIDTH, STOP, STUCK, UNDER, UNDER_BLADE
 from .motion import below_flight, edge_angle, edge_below, flight_position, flight_velocity, \
     snapshot, state_at, wall_kinematics, wall_state_of
-from .rhs import blade_of, carried_at, edge_forces, edge_slip_sign, omega_at, phi_at, rhs, \
-    sliding_forces, sticks_at
+from .rhs import blade_at, blade_of, carried_at, edge_forces, edge_slip_sign, omega_at, \
+    phi_at, rhs, sliding_forces, sticks_at
 
 # Look-ahead (s) of the first-order test for leaving the blade where N = 0.
 LOOK_AHEAD = 1e-6
@@ -183,13 +183,13 @@ def leaves_blade(prm, st, y):
 
     """
     tau = st[S_TAU]
-    u_dd, a_dd, n = sliding_forces(prm, st, tau, y)
+    u_dd, a_dd, n = sliding_forces(prm, y, *blade_at(st, tau)[1:])
     if n != 0.0:
         return n < 0.0
     d = dynamics.with_friction(y, blade_of(prm), u_dd, a_dd, n, prm[P_F1])
     ahead = (y[0] + LOOK_AHEAD * d[0], y[1] + LOOK_AHEAD * d[1], y[2] + LOOK_AHEAD * d[2],
              y[3] + LOOK_AHEAD * d[3])
-    return sliding_forces(prm, st, tau + LOOK_AHEAD, ahead)[2] < 0.0
+    return sliding_forces(prm, ahead, *blade_at(st, tau + LOOK_AHEAD)[1:])[2] < 0.0
 
 
 @jitable
@@ -224,7 +224,7 @@ def enter_edge(prm, st, ev, a, a_dot, prev):
         _carried(prm, st, ev, y, prev)
         return
     s1 = math.copysign(1.0, a_dot) if a_dot != 0.0 else edge_slip_sign(prm, st, tau)
-    a_dd, n1, _ = edge_forces(prm, st, tau, a_dot, s1)
+    a_dd, n1, _ = edge_forces(prm, a_dot, s1, *blade_at(st, tau)[1:])
     if n1 < 0.0:
         to_wall(prm, st, ev, y)
     elif a_dot == 0.0 and s1 * a_dd <= 0.0:
@@ -346,7 +346,7 @@ def _slip(prm, st, ev, tau, y, prev):
     begin(prm, st, tau, prev)
     if prev == CARRIED:
         s1 = edge_slip_sign(prm, st, 0.0)
-        if edge_forces(prm, st, 0.0, 0.0, s1)[1] < 0.0:
+        if edge_forces(prm, 0.0, s1, *blade_at(st, 0.0)[1:])[1] < 0.0:
             to_wall(prm, st, ev, y)
             return
         st[S_S1] = s1

@@ -181,8 +181,8 @@ def edge_euler_terms(alpha_dot: float, r: float, p: float, big_r: float, omega: 
     alpha' (rad/s) on the edge of a blade of offset r, screw parameter p (m/rad) and outer
     radius big_r (m), turning at omega (rad/s) with angular acceleration omega' (rad/s^2);
     friction f1 with the blade (against s1 T, s1 = +-1), casing_friction f2 (against the
-    absolute velocity, which must not be 0). Units m/s^2 and rad/s^2; see the module
-    docstring for the derivation.
+    absolute velocity; at v = 0 against s1 T). Units m/s^2 and rad/s^2; see the module
+    docstring for the derivation. Works element by element on numpy arrays.
 
     """
     u2 = big_r * big_r - r * r
@@ -193,12 +193,19 @@ def edge_euler_terms(alpha_dot: float, r: float, p: float, big_r: float, omega: 
     n1_b = -(u2 ** 0.5) * length / (big_r * q)     # n1 . b
     speed = (alpha_dot * alpha_dot * length2 - 2.0 * alpha_dot * omega * big_r * big_r
              + omega * omega * big_r * big_r) ** 0.5
+    # At v = 0 (alpha' = omega = 0) the casing friction takes the direction the particle
+    # starts in, s1 T / L, as in casing.contact_forces: v . b / |v| -> 0, v . T / |v| -> s1 L.
+    # Finite there, so the terms are exactly 0 at omega' = 0: on an array of snapshots some
+    # ramping, the others get 0 (output.py). np.maximum rather than casing.py's speed +
+    # (speed == 0): the compiled events look cost 35 % more with that here (bench_batch.py).
+    safe = np.maximum(speed, 1e-300)
     v_b = -omega * big_r * p / length
     v_t = alpha_dot * length2 - omega * big_r * big_r
-    dn1 = -omega_dot * big_r * p / (length * (n1_b - casing_friction * k * v_b / speed))
+    dn1 = -omega_dot * big_r * p / (length * (n1_b - casing_friction * k * v_b / safe))
     dn2 = k * dn1
     d_alpha = (omega_dot * big_r * big_r - friction * s1 * length * dn1
-               - casing_friction * dn2 * v_t / speed) / length2
+               - casing_friction * dn2 * v_t / safe
+               - casing_friction * dn2 * s1 * length * (speed == 0.0)) / length2
     return d_alpha, dn1, dn2
 
 
@@ -208,12 +215,17 @@ def carried_euler_terms(r: float, p: float, big_r: float, omega: float, omega_do
     Return (dN1/m, dN2/m, d hold/m) of the Euler term for a particle carried on the edge.
 
     At rest on the edge (alpha' = 0) of the blade (r, p, big_r in m, m/rad, m) turning at
-    omega != 0 (rad/s) with omega' (rad/s^2): the changes of both reactions and of the
-    blade's friction needed to hold it, along T / L up the edge (m/s^2; module docstring).
+    omega (rad/s) with omega' (rad/s^2): the changes of both reactions and of the blade's
+    friction needed to hold it, along T / L up the edge (m/s^2; module docstring); 0 at
+    omega = 0. Works element by element on numpy arrays.
 
     """
     _, dn1, dn2 = edge_euler_terms(0.0, r, p, big_r, omega, omega_dot, 0.0, casing_friction,
                                    1.0)
     length = (big_r * big_r + p * p) ** 0.5
     sign = np.copysign(1.0, omega)  # numpy's: on arrays too (output.py)
-    return dn1, dn2, -(omega_dot * big_r * big_r + casing_friction * dn2 * sign * big_r) / length
+    # At omega = 0 both contacts are static and casing.holding_forces's rule alone decides:
+    # no Euler term (by arithmetic, exact: the terms are finite there).
+    moving = 1.0 * (omega != 0.0)
+    return moving * dn1, moving * dn2, moving * (
+        -(omega_dot * big_r * big_r + casing_friction * dn2 * sign * big_r) / length)

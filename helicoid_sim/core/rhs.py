@@ -9,6 +9,8 @@ the edge's Euler terms, the same layout; on the casing wall alone: y = [psi, z, 
 
 """
 
+import numpy as np
+
 from . import casing, dynamics, ramp
 from .jit import BladeRow, jitable
 from .layout import LIFTING, P_F1, P_F2, P_FS, P_G, P_P, P_R, P_ROUT, S_OMEGA, \
@@ -40,26 +42,61 @@ def omega_at(st, tau):
 
 
 @jitable
-def sliding_forces(prm, st, tau, y):
-    """Return (u'', alpha'') without friction and N/m on the blade at tau: eq. (14) + Euler."""
-    _, omega, omega_dot = blade_at(st, tau)
+def ramping(omega_dot):
+    """
+    Tell whether the blade's speed changes: omega' (rad/s^2, a float or an array) is not 0.
+
+    On an array: anywhere. The Euler terms are exactly 0 where omega' = 0 (ramp.py), so on
+    arrays they may be added to every element once any ramps; the engine skips them at once.
+
+    """
+    return np.any(omega_dot != 0.0)
+
+
+@jitable
+def sliding_forces(prm, y, omega, omega_dot):
+    """
+    Return (u'', alpha'') without friction and N/m on the blade: eq. (14) + the Euler terms.
+
+    At the blade speed omega (rad/s) and angular acceleration omega' (rad/s^2): floats in the
+    engine (``blade_at(st, tau)[1:]``), arrays for the output (output.forces).
+
+    """
     blade, g = blade_of(prm), prm[P_G]
     u_dd, a_dd = dynamics.free_acceleration(y, blade, omega, g)
     n = dynamics.normal_force_per_mass(y, blade, omega, g)
-    if omega_dot != 0.0:
+    if ramping(omega_dot):
         du, da = ramp.euler_acceleration(y[0], blade.r, blade.p, omega_dot)
         u_dd, a_dd = u_dd + du, a_dd + da
-        n += ramp.euler_normal_force_per_mass(y[0], blade.p, omega_dot)
+        n = n + ramp.euler_normal_force_per_mass(y[0], blade.p, omega_dot)
     return u_dd, a_dd, n
 
 
 @jitable
-def edge_forces(prm, st, tau, a_dot, s1):
-    """Return (alpha'', N1/m, N2/m) on the edge at tau, rate a_dot: eqs. (C1)-(C3) + Euler."""
-    _, omega, omega_dot = blade_at(st, tau)
+def rest_forces(prm, u, a, omega, omega_dot):
+    """
+    Return (N/m, F/m) of a particle at rest at (u, alpha) on the blade (m/s^2).
+
+    F is the frictionless acceleration's metric length (at rest there is no Coriolis force),
+    with the Euler terms (dynamics.metric_norm): the force static friction must give.
+
+    """
+    u_dd, a_dd, n = sliding_forces(prm, (u, a, 0.0, 0.0), omega, omega_dot)
+    return n, dynamics.metric_norm(blade_of(prm), u, u_dd, a_dd)
+
+
+@jitable
+def edge_forces(prm, a_dot, s1, omega, omega_dot):
+    """
+    Return (alpha'', N1/m, N2/m) on the edge at alpha' = a_dot: eqs. (C1)-(C3) + Euler.
+
+    omega, omega' as for sliding_forces (floats or arrays); s1 the sign of alpha' that the
+    blade's friction opposes.
+
+    """
     blade, f1, f2 = blade_of(prm), prm[P_F1], prm[P_F2]
     a_dd, n1, n2 = casing.contact_forces(a_dot, blade, omega, f1, f2, prm[P_G], s1)
-    if omega_dot != 0.0:
+    if ramping(omega_dot):
         da, dn1, dn2 = ramp.edge_euler_terms(a_dot, blade.r, blade.p, blade.outer_radius,
                                              omega, omega_dot, f1, f2, s1)
         a_dd, n1, n2 = a_dd + da, n1 + dn1, n2 + dn2
@@ -67,42 +104,40 @@ def edge_forces(prm, st, tau, a_dot, s1):
 
 
 @jitable
-def edge_holding(prm, st, tau):
-    """Return (N1/m, F/m) for a particle at rest on the edge at tau (casing.holding_forces)."""
-    _, omega, omega_dot = blade_at(st, tau)
+def edge_holding(prm, omega, omega_dot):
+    """
+    Return (N1/m, N2/m, F/m) for a particle at rest on the edge (casing.holding_forces).
+
+    omega, omega' as for sliding_forces (floats or arrays), with the Euler terms.
+
+    """
     blade, f2 = blade_of(prm), prm[P_F2]
-    n1, _, hold = casing.holding_forces(blade, omega, f2, prm[P_G])
-    if omega_dot != 0.0 and omega != 0.0:
-        dn1, _, d_hold = ramp.carried_euler_terms(blade.r, blade.p, blade.outer_radius, omega,
-                                                  omega_dot, f2)
-        n1, hold = n1 + dn1, hold + d_hold
-    return n1, hold
+    n1, n2, hold = casing.holding_forces(blade, omega, f2, prm[P_G])
+    if ramping(omega_dot):
+        dn1, dn2, d_hold = ramp.carried_euler_terms(blade.r, blade.p, blade.outer_radius,
+                                                    omega, omega_dot, f2)
+        n1, n2, hold = n1 + dn1, n2 + dn2, hold + d_hold
+    return n1, n2, hold
 
 
 @jitable
 def stuck_margin(prm, st, tau, y):
-    """
-    Return f_s N - F (m/s^2) of a particle at rest at y on the blade at tau: >= 0 holds.
-
-    F is the frictionless acceleration's metric length (at rest there is no Coriolis force),
-    with the Euler terms while the blade ramps (dynamics.metric_norm).
-
-    """
-    u_dd, a_dd, n = sliding_forces(prm, st, tau, (y[0], y[1], 0.0, 0.0))
-    return prm[P_FS] * n - dynamics.metric_norm(blade_of(prm), y[0], u_dd, a_dd)
+    """Return f_s N - F (m/s^2) of a particle at rest at y on the blade at tau: >= 0 holds."""
+    n, hold = rest_forces(prm, y[0], y[1], *blade_at(st, tau)[1:])
+    return prm[P_FS] * n - hold
 
 
 @jitable
 def carried_margin(prm, st, tau):
     """Return f_s N1 - |F| (m/s^2) of a particle at rest on the edge at tau: >= 0 holds."""
-    n1, hold = edge_holding(prm, st, tau)
+    n1, _, hold = edge_holding(prm, *blade_at(st, tau)[1:])
     return prm[P_FS] * n1 - abs(hold)
 
 
 @jitable
 def edge_slip_sign(prm, st, tau):
     """Return the sign of alpha' with which a particle not held on the edge starts to slide."""
-    return -1.0 if edge_holding(prm, st, tau)[1] > 0.0 else 1.0
+    return -1.0 if edge_holding(prm, *blade_at(st, tau)[1:])[2] > 0.0 else 1.0
 
 
 @jitable
@@ -110,21 +145,22 @@ def rhs(prm, st, tau, y):
     """Return y' (a 4-tuple) at tau (s from T0), state y (4-tuple), in the member's phase."""
     phase = st[S_PHASE]
     if phase == SLIDING:
-        u_dd, a_dd, n = sliding_forces(prm, st, tau, y)
+        u_dd, a_dd, n = sliding_forces(prm, y, *blade_at(st, tau)[1:])
         return dynamics.with_friction(y, blade_of(prm), u_dd, a_dd, n, prm[P_F1])
     if phase == LIFTING:
-        return (0.0, y[3], 0.0, edge_forces(prm, st, tau, y[3], st[S_S1])[0])
+        return (0.0, y[3], 0.0, edge_forces(prm, y[3], st[S_S1], *blade_at(st, tau)[1:])[0])
     return casing.wall_rhs(0.0, y, prm[P_ROUT], prm[P_F2], prm[P_G])
 
 
 @jitable
 def sticks_at(prm, st, tau, y):
     """Tell whether a particle at rest at y on the blade stays at rest at tau (N > 0)."""
-    n = sliding_forces(prm, st, tau, (y[0], y[1], 0.0, 0.0))[2]
+    n = rest_forces(prm, y[0], y[1], *blade_at(st, tau)[1:])[0]
     return n > 0.0 and stuck_margin(prm, st, tau, y) >= 0.0
 
 
 @jitable
 def carried_at(prm, st, tau):
     """Tell whether a particle at rest on the edge stays there at tau: N1 > 0, |F| <= f_s N1."""
-    return edge_holding(prm, st, tau)[0] > 0.0 and carried_margin(prm, st, tau) >= 0.0
+    n1 = edge_holding(prm, *blade_at(st, tau)[1:])[0]
+    return n1 > 0.0 and carried_margin(prm, st, tau) >= 0.0

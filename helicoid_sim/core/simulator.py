@@ -7,7 +7,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from . import engine, output, results
-from .layout import ERROR, EVENT_WIDTH, NOT_FINISHED, P_Z0, PHASE_NAMES, S_EVENTS, S_PHASE, \
+from .layout import ERROR, EVENT_WIDTH, NOT_FINISHED, PHASE_NAMES, S_EVENTS, S_PHASE, \
     S_T0, S_TERM, SNAP_WIDTH, STATE_WIDTH
 from .members import members_from_params
 from .params import Params
@@ -46,7 +46,6 @@ class Simulator:
     def _use(self, params: Params) -> None:
         self._params = params
         self._row = members_from_params([params]).rows()[0].copy()
-        self._z0 = float(self._row[P_Z0])
 
     @property
     def params(self) -> Params:
@@ -101,7 +100,7 @@ class Simulator:
         self._t = t
         if self._held is not None:
             return self._frozen(t)
-        sample = output.samples(self._one, self._params, self._z0)[0]
+        sample = output.samples(self._one, self._row)[0]
         if not sample.is_finite():
             self._fail(f'the state stopped being finite at t = {t} s')
             return self._frozen(t)
@@ -131,7 +130,7 @@ class Simulator:
         st = self._state
         n = min(int(st[S_EVENTS]), len(self._buffer))
         st[S_EVENTS] = 0.0
-        for event in output.events(self._buffer[:n], self._params, self._z0):
+        for event in output.events(self._buffer[:n], self._row):
             if event.type == 'error' and event.detail.startswith('integration failed'):
                 # The state held is the last one given out, as for a state gone non-finite.
                 held = replace(self._last_good or event.sample, phase=results.ERROR)
@@ -152,7 +151,7 @@ class Simulator:
         """Return the engine's current state at t (s) as a Sample."""
         out = np.zeros((1, SNAP_WIDTH))
         self._call(engine.CURRENT, t, 0.0, out=out)
-        return output.samples(out, self._params, self._z0)[0]
+        return output.samples(out, self._row)[0]
 
     def run(self, t_end: float, t_eval: Sequence[float] = None) -> Trajectory:
         """
@@ -170,7 +169,7 @@ class Simulator:
             else 0
         self._t = t_end
         self._call(engine.FINISH, t_end)  # an event exactly at t_end belongs to this run
-        columns = output.columns(snaps[:k], self._params, self._z0)
+        columns = output.columns(snaps[:k], self._row)
         held = self._held
         if held is not None:  # the held state replaces a row at the event's own time
             columns = results.stack_columns([columns, results.sample_columns(held)])
