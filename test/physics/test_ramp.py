@@ -16,13 +16,17 @@ The blade speed ramp (core/ramp.py): its kinematics, and the Euler term of the e
   test_casing_cartesian_reference), at random states; carried at rest on the edge, the
   reactions and the holding force (core casing.holding_forces plus the terms) against
   Newton's law for a particle turning with the blade.
+- The edge terms at v = 0 (a still blade speeding up) are the limit of starting along s1;
+  carried at omega = 0 there are none. The forces of each phase (core/rhs.py, which the
+  output also uses) on arrays, rows ramping and not, equal those on each row's floats.
 
 """
 
 import functools
 import math
 
-from helicoid_sim.core import casing
+from helicoid_sim.core import casing, Params, rhs
+from helicoid_sim.core.members import members_from_params
 from helicoid_sim.core.params import ParameterError
 from helicoid_sim.core.ramp import (carried_euler_terms, edge_euler_terms, euler_acceleration,
                                     euler_normal_force_per_mass, Ramp)
@@ -313,3 +317,51 @@ def test_carried_on_the_edge_the_holding_force_and_reactions_follow_the_blade(ki
         worst = max(worst, *(abs(a + b - ref) / (1.0 + abs(ref)) for a, b, ref in (
             (n1_0, dn1, n1), (n2_0, dn2, n2), (hold_0, dhold, hold))))
     assert worst < 1e-10
+
+
+@pytest.mark.parametrize('kind', ['closed', 'open'])
+def test_at_rest_on_a_still_edge_the_edge_terms_are_the_limit_of_starting_along_s1(kind):
+    # v = 0 (alpha' = omega = 0) while the blade speeds up: the casing's friction is taken
+    # along the way the particle starts, s1 T, as casing.contact_forces takes it.
+    big_r, p = 0.1, 0.1 * math.tan(math.radians(15.0))
+    r = 0.03 if kind == 'open' else 0.0
+    for s1 in (1.0, -1.0):
+        at_rest = edge_euler_terms(0.0, r, p, big_r, 0.0, 50.0, 0.3, 0.4, s1)
+        starting = edge_euler_terms(s1 * 1e-9, r, p, big_r, 0.0, 50.0, 0.3, 0.4, s1)
+        assert np.all(np.isfinite(at_rest))
+        assert np.allclose(at_rest, starting, rtol=1e-12, atol=0.0)
+    # Carried on a still blade both contacts are static: casing.holding_forces's rule alone.
+    assert carried_euler_terms(r, p, big_r, 0.0, 50.0, 0.4) == (0.0, 0.0, 0.0)
+    assert carried_euler_terms(r, p, big_r, 1e-3, 50.0, 0.4)[0] != 0.0
+
+
+@pytest.mark.parametrize('kind', ['closed', 'open'])
+def test_the_forces_of_each_phase_on_arrays_are_those_on_each_rows_floats(kind):
+    # rhs.py's rules serve the engine (floats) and output.forces (columns of snapshots, some
+    # rows ramping, some not, some at rest on a still blade).
+    params = Params().with_values(helicoid_type=kind, casing_friction=0.4)
+    prm = members_from_params([params]).rows()[0]
+    rng = np.random.default_rng(11)
+    n = 40
+    omega = rng.uniform(-30.0, 30.0, n)
+    omega_dot = np.where(rng.uniform(size=n) < 0.5, rng.uniform(-300.0, 300.0, n), 0.0)
+    y = np.array([rng.uniform(0.0, 0.07, n), rng.uniform(-3.0, 3.0, n),
+                  rng.uniform(-1.0, 1.0, n), rng.uniform(-20.0, 20.0, n)])
+    s1 = np.copysign(1.0, y[3])
+    omega[:4], y[3, :4] = 0.0, 0.0                # v = 0 on the edge, ramping or not
+    omega_dot[:2], omega_dot[2:4] = 50.0, 0.0
+    rules = {
+        'sliding': (rhs.sliding_forces, lambda i: (prm, y[:, i], omega[i], omega_dot[i]),
+                    (prm, y, omega, omega_dot)),
+        'at rest': (rhs.rest_forces, lambda i: (prm, y[0, i], y[1, i], omega[i], omega_dot[i]),
+                    (prm, y[0], y[1], omega, omega_dot)),
+        'edge': (rhs.edge_forces, lambda i: (prm, y[3, i], s1[i], omega[i], omega_dot[i]),
+                 (prm, y[3], s1, omega, omega_dot)),
+        'carried': (rhs.edge_holding, lambda i: (prm, omega[i], omega_dot[i]),
+                    (prm, omega, omega_dot)),
+    }
+    for name, (rule, one, every) in rules.items():
+        together = np.array(rule(*every))
+        alone = np.array([[float(x) for x in rule(*one(i))] for i in range(n)]).T
+        assert np.all(np.isfinite(together)), name
+        assert np.allclose(together, alone, rtol=1e-14, atol=0.0), name
