@@ -193,11 +193,10 @@ def edge_euler_terms(alpha_dot: float, r: float, p: float, big_r: float, omega: 
     n1_b = -(u2 ** 0.5) * length / (big_r * q)     # n1 . b
     speed = (alpha_dot * alpha_dot * length2 - 2.0 * alpha_dot * omega * big_r * big_r
              + omega * omega * big_r * big_r) ** 0.5
-    # At v = 0 (alpha' = omega = 0) the casing friction takes the direction the particle
-    # starts in, s1 T / L, as in casing.contact_forces: v . b / |v| -> 0, v . T / |v| -> s1 L.
-    # Finite there, so the terms are exactly 0 at omega' = 0: on an array of snapshots some
-    # ramping, the others get 0 (output.py). np.maximum rather than casing.py's speed +
-    # (speed == 0): the compiled events look cost 35 % more with that here (bench_batch.py).
+    # At v = 0 the casing friction is along the start, s1 T / L (as casing.contact_forces):
+    # finite, so the terms are exactly 0 at omega' = 0 (arrays of snapshots, output.py).
+    # np.maximum, not casing.py's speed + (speed == 0): with that the compiled events look
+    # took 35 % longer (bench_batch.py).
     safe = np.maximum(speed, 1e-300)
     v_b = -omega * big_r * p / length
     v_t = alpha_dot * length2 - omega * big_r * big_r

@@ -5,7 +5,9 @@ The blade's speed in a segment: omega(tau) = OMEGA + OMEGA_DOT tau up to the ram
 TARGET (ramp.profile). Sliding: eq. (14) corrected at omega(tau), with the Euler terms of
 ramp.py while the speed ramps, y = [u, alpha, u', alpha']; lifting: eq. (C1) on the edge with
 the edge's Euler terms, the same layout; on the casing wall alone: y = [psi, z, psi', z']
-(absolute, no blade term). The forces that decide contact and holding are here too.
+(absolute, no blade term). The forces that decide contact and holding are here too, once
+for both front ends: the force rules take omega (rad/s) and omega' (rad/s^2), floats in the
+engine (``blade_at(st, tau)[1:]``), columns of snapshots in output.forces.
 
 """
 
@@ -44,10 +46,9 @@ def omega_at(st, tau):
 @jitable
 def ramping(omega_dot):
     """
-    Tell whether the blade's speed changes: omega' (rad/s^2, a float or an array) is not 0.
+    Tell whether omega' (rad/s^2, a float or an array) is not 0 (on an array: anywhere).
 
-    On an array: anywhere. The Euler terms are exactly 0 where omega' = 0 (ramp.py), so on
-    arrays they may be added to every element once any ramps; the engine skips them at once.
+    The Euler terms are exactly 0 where omega' = 0 (ramp.py): on arrays they go to every row.
 
     """
     return np.any(omega_dot != 0.0)
@@ -55,13 +56,7 @@ def ramping(omega_dot):
 
 @jitable
 def sliding_forces(prm, y, omega, omega_dot):
-    """
-    Return (u'', alpha'') without friction and N/m on the blade: eq. (14) + the Euler terms.
-
-    At the blade speed omega (rad/s) and angular acceleration omega' (rad/s^2): floats in the
-    engine (``blade_at(st, tau)[1:]``), arrays for the output (output.forces).
-
-    """
+    """Return (u'', alpha'') without friction and N/m on the blade: eq. (14) + the Euler terms."""
     blade, g = blade_of(prm), prm[P_G]
     u_dd, a_dd = dynamics.free_acceleration(y, blade, omega, g)
     n = dynamics.normal_force_per_mass(y, blade, omega, g)
@@ -78,7 +73,7 @@ def rest_forces(prm, u, a, omega, omega_dot):
     Return (N/m, F/m) of a particle at rest at (u, alpha) on the blade (m/s^2).
 
     F is the frictionless acceleration's metric length (at rest there is no Coriolis force),
-    with the Euler terms (dynamics.metric_norm): the force static friction must give.
+    with the Euler terms (dynamics.metric_norm).
 
     """
     u_dd, a_dd, n = sliding_forces(prm, (u, a, 0.0, 0.0), omega, omega_dot)
@@ -87,13 +82,7 @@ def rest_forces(prm, u, a, omega, omega_dot):
 
 @jitable
 def edge_forces(prm, a_dot, s1, omega, omega_dot):
-    """
-    Return (alpha'', N1/m, N2/m) on the edge at alpha' = a_dot: eqs. (C1)-(C3) + Euler.
-
-    omega, omega' as for sliding_forces (floats or arrays); s1 the sign of alpha' that the
-    blade's friction opposes.
-
-    """
+    """Return (alpha'', N1/m, N2/m) on the edge, rate a_dot, s1: eqs. (C1)-(C3) + Euler."""
     blade, f1, f2 = blade_of(prm), prm[P_F1], prm[P_F2]
     a_dd, n1, n2 = casing.contact_forces(a_dot, blade, omega, f1, f2, prm[P_G], s1)
     if ramping(omega_dot):
@@ -105,12 +94,7 @@ def edge_forces(prm, a_dot, s1, omega, omega_dot):
 
 @jitable
 def edge_holding(prm, omega, omega_dot):
-    """
-    Return (N1/m, N2/m, F/m) for a particle at rest on the edge (casing.holding_forces).
-
-    omega, omega' as for sliding_forces (floats or arrays), with the Euler terms.
-
-    """
+    """Return (N1/m, N2/m, F/m) at rest on the edge: casing.holding_forces + Euler."""
     blade, f2 = blade_of(prm), prm[P_F2]
     n1, n2, hold = casing.holding_forces(blade, omega, f2, prm[P_G])
     if ramping(omega_dot):
