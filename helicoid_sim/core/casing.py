@@ -6,32 +6,16 @@ arithmetic, so the functions also run element by element on numpy arrays (a vect
 engine imports them); ``holding_forces`` uses numpy's sign.
 
 On the edge rho = R, u = u_c = sqrt(R^2 - r^2) and the one degree of freedom is alpha (a).
-Write u_c = R cos(eps), r = R sin(eps). By eq. (5) the particle's absolute polar angle is
-psi = theta + eps (x = R sin psi, y = R cos psi, theta = omega t - a), so its absolute angular
-velocity is Omega = omega - a' and, with e_psi = (cos psi, -sin psi, 0), e_r = (x, y, 0) / R:
-
-    v = R Omega e_psi + p a' e_z,   acceleration = -R Omega^2 e_r - R a'' e_psi + p a'' e_z.
-
-The velocity relative to the blade is w = a' P_a, P_a = dP/da = -R e_psi + p e_z,
-|P_a| = L = sqrt(R^2 + p^2). The blade's upward unit normal there is
-n1 = (p r / R, p u_c / R, u_c) / D in (e_r, e_psi, e_z), D = sqrt(p^2 + u_c^2). Forces: gravity,
-N1 n1, blade friction -f1 N1 s1 P_a / L (s1 = sign a'), the casing's reaction -N2 e_r and its
-friction -f2 N2 v / |v|. With c = R Omega / |v|, s = p a' / |v|, k = p r / (R D):
-
-    e_r:   -R Omega^2 = N1 k - N2
-    e_psi: -R a''     = N1 p u_c / (R D) + f1 N1 s1 R / L - f2 N2 c
-    e_z:    p a''     = -g + N1 u_c / D - f1 N1 s1 p / L - f2 N2 s
-
-Along P_a (the only free direction) and along p e_psi + R e_z (normal to P_a and e_r):
+The functions implement eqs. (C1)-(C3) of docs/model.md §6, which derives them: with the
+particle's absolute angular velocity Omega = omega - a', P_a = -R e_psi + p e_z,
+L = |P_a| = sqrt(R^2 + p^2), D = sqrt(p^2 + u_c^2), k = p r / (R D), c = R Omega / |v|,
+s = p a' / |v|, s1 = sign a':
 
     L^2 a'' = -g p - f1 s1 L N1 + f2 N2 (R c - p s)                                  (C1)
     N1 u_c L^2 / (R D) = R g + f2 N2 q,   q = c p + R s = R p omega / |v|             (C2)
     N2 = R Omega^2 + k N1                                                           (C3)
 
-so N1 = R (g + f2 Omega^2 q) / (u_c L^2 / (R D) - f2 k q). N2 >= 0 whenever N1 >= 0
-(k >= 0), so the particle can leave the casing only by leaving the blade first (N1 < 0).
-Without friction a'' = -g p / L^2, whatever omega. ``test/physics/test_casing_equations.py``
-derives the same from the parametrisation with sympy.
+so N1 = R (g + f2 Omega^2 q) / (u_c L^2 / (R D) - f2 k q).
 
 """
 

@@ -7,9 +7,8 @@ arithmetic only, so that the compiled engine runs them on floats (core/jit.py) a
 same functions also work element by element on numpy arrays, for output (except
 sliding_rhs and with_friction, which branch).
 
-The corrected eq. (14) of docs/model.md §3, with p = R tan(beta) and w = omega - alpha', reads
-after cancelling cos(beta) from B^2 = cos^2(beta) (p^2 + u^2) and
-C = cos^2(beta) (r^2 + u^2 + p^2):
+The corrected eq. (14) of docs/model.md §3 (cos(beta) cancelled there), with p = R tan(beta)
+and w = omega - alpha':
 
     alpha'' = [u w (2u' - r w) - g p] / (p^2 + u^2)                  - f (N/m) alpha' / V
     u''     = [(r^2 + u^2 + p^2) u w^2 - 2 r u u' w + r g p] / (p^2 + u^2) - f (N/m) u' / V

@@ -7,57 +7,10 @@ angular acceleration ``accel_limit`` (0: at once), from time ``t_start`` and bla
 closed form. The blade turns by phi (clockwise seen from above for omega > 0), as in eq. (5).
 
 While omega changes, the blade's frame has an angular acceleration and the equations of
-motion relative to the blade (eq. 14, corrected) gain the Euler term. Per unit mass, the
-frame turns at Omega = phi' e_z = -omega e_z, and a point S = (X, Y, Z) of the blade feels,
-besides the centrifugal and Coriolis forces already in eq. (14) (with omega = omega(t)),
-
-    E = -Omega' x S = omega' e_z x S = omega' (-Y, X, 0).
-
-Projected on the blade (tangents S_u = (-sin a, cos a, 0), S_a = (-r sin a - u cos a,
-r cos a - u sin a, p), unit normal n = (p cos a, p sin a, u) / sqrt(p^2 + u^2)):
-
-    E . S_u = omega' r,   E . S_a = omega' (r^2 + u^2),   E . n = -omega' p u / sqrt(p^2 + u^2).
-
-The normal reaction balances the normal part, and the metric G = [[1, r], [r, r^2 + u^2 +
-p^2]] (det p^2 + u^2) turns the tangential parts into accelerations; with B^2 = cos^2(beta)
-(p^2 + u^2) and p = R tan(beta) as in eq. (14):
-
-    dN/m      = omega' p u / sqrt(p^2 + u^2) = omega' R u sin(beta) / B  (A gains R u omega' sin b)
-    d alpha'' = omega' u^2 / (p^2 + u^2)     = omega' u^2 cos^2(beta) / B^2
-    d u''     = omega' r p^2 / (p^2 + u^2)   = omega' r R^2 sin^2(beta) / B^2
-
-and friction, f N against the relative velocity, grows with N: sliding,
-
-    u''     = [eq. 14 at omega(t)] + d u''     - f (dN/m) u' / V
-    alpha'' = [eq. 14 at omega(t)] + d alpha'' - f (dN/m) alpha' / V
-    N/m     = [eq. 14 at omega(t)] + dN/m.
-
-A particle at rest on the blade needs the holding force of the frictionless acceleration
-(eq. 14 at u' = alpha' = 0) plus (d u'', d alpha''), against f_s (N/m + dN/m). In flight and
-on the casing wall alone the particle moves in the absolute frame and only the blade angle
-phi(t) matters.
-
-On the blade's outer edge (stage 2, u = u_c = sqrt(R^2 - r^2), alpha alone free) the edge's
-tangent is T = S_a = R e_psi + p e_z (length L = sqrt(R^2 + p^2)) and E = omega' R e_psi. In
-the frame (T, e_r, b = (p e_psi - R e_z) / L) the reactions N1 n1 and -N2 e_r and the
-blade's friction (along T) have no T, no e_r, no T part respectively, and
-n1 . e_r = k = p r / (R q), n1 . b = -u_c L / (R q), q = sqrt(p^2 + u_c^2); the absolute
-velocity is v = alpha' T - omega R e_psi, so v . b = -omega R p / L, v . T = alpha' L^2 -
-omega R^2. E adds omega' R^2 along T and omega' R p / L along b, none along e_r:
-
-    dN1/m     = -omega' R p / (L (n1 . b - f2 k (v . b) / |v|))
-    dN2/m     = k dN1/m                               (0 on a closed blade, r = 0)
-    d alpha'' = [omega' R^2 - f1 s1 L dN1/m - f2 (dN2/m) (v . T) / |v|] / L^2
-
-with s1 the sign of alpha' that the blade's friction opposes. Carried at rest on the edge
-(alpha' = 0, omega != 0: |v| = |omega| R), dN1 and dN2 are those at alpha' = 0, and the
-blade's holding force along T / L (up the edge) must also give the edge's share of E and of
-the casing friction's change: d hold/m = -(omega' R^2 + f2 (dN2/m) sign(omega) R) / L.
-
-Checked against a sympy
-derivation with phi(t) any function, Newton's law in the absolute frame with the blade
-turning at phi(t), and for the edge the two-contact Cartesian model turning at phi(t)
-(test/physics/test_ramp.py).
+motion relative to the blade (eq. 14, corrected, at omega = omega(t)) gain the Euler force
+per unit mass E = omega' e_z x S at a point S of the blade. The functions below return its
+terms, derived in docs/model.md §10 (per unit mass; p = R tan(beta)); in flight and on the
+casing wall alone the particle moves in the absolute frame and only phi(t) matters.
 
 """
 
@@ -159,8 +112,8 @@ def euler_acceleration(u: float, r: float, p: float, omega_dot: float) -> Tuple[
     Return (d u'', d alpha'') of the Euler term (m/s^2, rad/s^2), frictionless part.
 
     u (m) on the blade of offset r (m) and screw parameter p (m/rad), blade angular
-    acceleration omega' (rad/s^2): (omega' r p^2, omega' u^2) / (p^2 + u^2), see the module
-    docstring. Works element by element on numpy arrays.
+    acceleration omega' (rad/s^2): (omega' r p^2, omega' u^2) / (p^2 + u^2), docs/model.md
+    §10. Works element by element on numpy arrays.
 
     """
     d = p * p + u * u
@@ -168,7 +121,7 @@ def euler_acceleration(u: float, r: float, p: float, omega_dot: float) -> Tuple[
 
 
 def euler_normal_force_per_mass(u: float, p: float, omega_dot: float) -> float:
-    """Return dN/m (m/s^2) of the Euler term: omega' p u / sqrt(p^2 + u^2) (module docstring)."""
+    """Return dN/m (m/s^2) of the Euler term: omega' p u / sqrt(p^2 + u^2) (docs/model.md §10)."""
     return omega_dot * p * u / (p * p + u * u) ** 0.5
 
 
@@ -181,8 +134,15 @@ def edge_euler_terms(alpha_dot: float, r: float, p: float, big_r: float, omega: 
     alpha' (rad/s) on the edge of a blade of offset r, screw parameter p (m/rad) and outer
     radius big_r (m), turning at omega (rad/s) with angular acceleration omega' (rad/s^2);
     friction f1 with the blade (against s1 T, s1 = +-1), casing_friction f2 (against the
-    absolute velocity; at v = 0 against s1 T). Units m/s^2 and rad/s^2; see the module
-    docstring for the derivation. Works element by element on numpy arrays.
+    absolute velocity v; at v = 0 against s1 T). Units m/s^2 and rad/s^2. With the edge's
+    tangent T = R e_psi + p e_z (L = |T|), b = (p e_psi - R e_z) / L, k = n1 . e_r, as
+    derived in docs/model.md §10:
+
+        dN1/m     = -omega' R p / (L (n1 . b - f2 k (v . b) / |v|))
+        dN2/m     = k dN1/m                               (0 on a closed blade, r = 0)
+        d alpha'' = [omega' R^2 - f1 s1 L dN1/m - f2 (dN2/m) (v . T) / |v|] / L^2
+
+    Works element by element on numpy arrays.
 
     """
     u2 = big_r * big_r - r * r
@@ -214,9 +174,10 @@ def carried_euler_terms(r: float, p: float, big_r: float, omega: float, omega_do
     Return (dN1/m, dN2/m, d hold/m) of the Euler term for a particle carried on the edge.
 
     At rest on the edge (alpha' = 0) of the blade (r, p, big_r in m, m/rad, m) turning at
-    omega (rad/s) with omega' (rad/s^2): the changes of both reactions and of the blade's
-    friction needed to hold it, along T / L up the edge (m/s^2; module docstring); 0 at
-    omega = 0. Works element by element on numpy arrays.
+    omega (rad/s) with omega' (rad/s^2): the changes of both reactions, those of
+    edge_euler_terms at alpha' = 0, and of the blade's friction needed to hold it, along
+    T / L up the edge, d hold/m = -(omega' R^2 + f2 (dN2/m) sign(omega) R) / L (m/s^2;
+    docs/model.md §10); 0 at omega = 0. Works element by element on numpy arrays.
 
     """
     _, dn1, dn2 = edge_euler_terms(0.0, r, p, big_r, omega, omega_dot, 0.0, casing_friction,
