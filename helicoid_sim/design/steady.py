@@ -1,26 +1,12 @@
 """
 Closed-form steady state of stage 2: steady lift, critical speed, co-rotation band.
 
-At steady sliding on blade and casing (alpha'' = 0), with the climb angle gamma of the
-absolute velocity (tan gamma = p alpha' / (R Omega)), s1 = sign alpha' and
-
-    A1 = p u_c / (R D) + s1 f1 R / L,   A2 = u_c / D - s1 f1 p / L,   k = p r / (R D)
-
-(see casing.py for u_c, D, L), the e_psi and e_z equations give
-
-    N1 = g cos(gamma) / (A2 cos(gamma) - A1 sin(gamma)),   N2 = N1 A1 / (f2 cos(gamma)),
-    R Omega^2 = N2 - k N1,   omega = Omega (1 + R tan(gamma) / p),   lift speed p alpha',
-
-explicit in gamma; a given omega is matched by solving omega(gamma) = omega (monotone in
-gamma, checked by a test) with brentq. gamma -> 0 gives the critical blade speed
-
-    omega_cr^2 = g (A1 - f2 k) / (f2 R A2)       (r = 0: g tan(beta + atan f1) / (f2 R)),
-
+The steady sliding on blade and casing (alpha'' = 0) of docs/model.md §7, which derives it
+from the e_psi and e_z equations of §6: explicit in the climb angle gamma of the absolute
+velocity, a given omega matched by brentq; gamma -> 0 gives the critical speed omega_cr,
 above which the particle rises. The co-rotation band is where a particle at rest on the edge
-stays there (casing.carried, with the static friction): its upper edge is omega_cr with f_s
-for f1, its lower edge the same with -f_s (sliding down); when that omega^2 <= 0 the band
-starts at 0. Below the band the particle slides down the edge (s1 = -1, gamma < 0). A flat
-blade (p = 0) cannot lift: above omega_cr it slides round at Omega = omega_cr.
+stays there (casing.carried, with the static friction): its edges are omega_cr with +-f_s
+for f1. Here s1 = sign alpha' carries the sign of §7's f1 (s1 = -1: sliding down, gamma < 0).
 
 """
 
@@ -77,7 +63,13 @@ class SteadyState:
 
 
 def _coefficients(params: Params, s1: float, f1: float):
-    """Return (A1, A2, k) for blade friction f1 opposing s1 = sign(alpha')."""
+    """
+    Return (A1, A2, k) for blade friction f1 opposing s1 = sign(alpha').
+
+    A1 = p u_c / (R D) + s1 f1 R / L, A2 = u_c / D - s1 f1 p / L, k = p r / (R D) (m/m, with
+    u_c, D, L of casing.edge_terms).
+
+    """
     blade = params.blade
     u_c, d, length, k = casing.edge_terms(blade)
     big_r, p = blade.outer_radius, blade.p
@@ -87,7 +79,7 @@ def _coefficients(params: Params, s1: float, f1: float):
 
 def _edge_speed(params: Params, s1: float, f1: float) -> float:
     """
-    Return the blade speed (rad/s) of gamma -> 0 with s1, f1.
+    Return the blade speed (rad/s) of gamma -> 0 with s1, f1: omega^2 = g (A1 - f2 k) / (f2 R A2).
 
     When omega^2 <= 0: nan for s1 = -1 (no lower edge), 0 for s1 = +1 (A1 < f2 k: the
     casing's friction pushes the particle up the edge at any positive speed).
@@ -142,7 +134,13 @@ def co_rotation_band(params: Params):
 
 
 def _state_of_gamma(params: Params, gamma: float, s1: float):
-    """Return (omega, Omega, N1/m, N2/m) of the steady sliding with climb angle gamma."""
+    """
+    Return (omega, Omega, N1/m, N2/m) of the steady sliding with climb angle gamma (rad).
+
+    N1 = g cos(gamma) / (A2 cos(gamma) - A1 sin(gamma)), N2 = N1 A1 / (f2 cos(gamma)),
+    R Omega^2 = N2 - k N1, omega = Omega (1 + R tan(gamma) / p); rad/s and m/s^2.
+
+    """
     a1, a2, k = _coefficients(params, s1, params.particle.friction)
     g, f2 = params.particle.gravity, params.particle.f_casing
     big_r, p = params.blade.outer_radius, params.blade.p
