@@ -3,8 +3,8 @@ Geometry of the turning helicoid: blade coordinates (u, alpha) and the absolute 
 
 The blade of eq. (1), X = r cos a - u sin a, Y = r sin a + u cos a, Z = p a (p = R tan beta),
 is turned about the z axis by the blade angle phi (rad); the paper's phi = -omega t gives
-eq. (5) with theta = omega t - a. Functions take phi rather than t because omega may change
-during a run, and then phi is the integral of -omega dt.
+eq. (5) with theta = omega t - a (docs/model.md §1, §2). Functions take phi rather than t
+because omega may change during a run, and then phi is the integral of -omega dt.
 
 Every function works on floats and, element by element, on numpy arrays.
 
