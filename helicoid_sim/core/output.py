@@ -66,23 +66,31 @@ def forces(snaps: np.ndarray, prm: np.ndarray):
     phase, omega, omega_dot = snaps[:, Q_PHASE], snaps[:, Q_OMEGA], snaps[:, Q_OMEGA_DOT]
     y = snaps[:, Q_U:Q_U + 4].T
     normal = mass * sliding_forces(prm, y, omega, omega_dot)[2]
-    hold = rest_forces(prm, y[0], y[1], omega, omega_dot)[1]
-    friction = np.where(phase == STUCK, mass * hold, f1 * normal)
+    friction = f1 * normal
     on_casing = np.zeros(len(phase))
+    # Each phase's rule on its rows alone, if any: on numpy, even an empty row set costs
+    # microseconds a call, and the node takes one snapshot a tick.
+    stuck = phase == STUCK
+    if stuck.any():
+        held = rest_forces(prm, y[0, stuck], y[1, stuck], omega[stuck], omega_dot[stuck])[1]
+        friction[stuck] = mass * held
     lifting = phase == LIFTING
-    _, n1, n2 = edge_forces(prm, y[3, lifting], snaps[lifting, Q_S1], omega[lifting],
-                            omega_dot[lifting])
-    normal[lifting], friction[lifting], on_casing[lifting] = mass * n1, f1 * mass * n1, mass * n2
+    if lifting.any():
+        _, n1, n2 = edge_forces(prm, y[3, lifting], snaps[lifting, Q_S1], omega[lifting],
+                                omega_dot[lifting])
+        normal[lifting], friction[lifting], on_casing[lifting] = \
+            mass * n1, f1 * mass * n1, mass * n2
     carried = phase == CARRIED
-    n1, n2, hold = edge_holding(prm, omega[carried], omega_dot[carried])
-    normal[carried], friction[carried], on_casing[carried] = \
-        mass * n1, mass * np.abs(hold), mass * n2
+    if carried.any():
+        n1, n2, hold = edge_holding(prm, omega[carried], omega_dot[carried])
+        normal[carried], friction[carried], on_casing[carried] = \
+            mass * n1, mass * np.abs(hold), mass * n2
     off = (phase == FLIGHT) | (phase == ON_CASING)
     normal[off] = friction[off] = 0.0
     wall = phase == ON_CASING
-    # N2 = m R psi'^2, the tangential speed squared over R
-    tangential = snaps[wall, Q_VX] ** 2 + snaps[wall, Q_VY] ** 2
-    on_casing[wall] = mass * tangential / prm[P_ROUT]
+    if wall.any():  # N2 = m R psi'^2, the tangential speed squared over R
+        tangential = snaps[wall, Q_VX] ** 2 + snaps[wall, Q_VY] ** 2
+        on_casing[wall] = mass * tangential / prm[P_ROUT]
     return normal, friction, on_casing
 
 
