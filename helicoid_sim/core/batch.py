@@ -3,7 +3,8 @@ Many particles at once: a front end of the engine (engine.py) for an array of me
 
 A member is one particle with its own parameters (members.py); members do not interact. Each
 runs the Simulator's compiled code, in a parallel loop on every core. Time is common to all:
-``advance_to(t)`` (the node) or ``run(t_end)``; each blade angle is phi0 - omega t.
+``advance_to(t)`` (the node) or ``run(t_end)``; each blade angle is phi0 - omega t, unless
+its speed ramps (omega_accel_limit, a refeed mid-ramp: ramp.profile).
 
 """
 
@@ -13,10 +14,10 @@ from typing import Sequence
 import numba
 import numpy as np
 
-from . import engine
-from .layout import E_LOST, E_SNAP, ENDED, EVENT_NAMES, EVENT_WIDTH, NOT_FINISHED, P_A0, P_P, \
-    P_TOP, P_Z0, Q_T, Q_X, Q_Z, S_CHAIN, S_EVENTS, S_HELD, S_OMEGA, S_PHASE, S_PHI0, S_T0, \
-    S_TERM, SNAP_WIDTH, STATE_WIDTH, T_Z, TOP_WIDTH
+from . import engine, rhs
+from .layout import E_LOST, E_SNAP, ENDED, EVENT_NAMES, EVENT_WIDTH, NOT_FINISHED, P_A0, \
+    P_OMEGA, P_P, P_TOP, P_Z0, Q_T, Q_X, Q_Z, S_CHAIN, S_EVENTS, S_HELD, S_PHASE, S_PHI0, \
+    S_T0, S_TERM, SNAP_WIDTH, STATE_WIDTH, T_Z, TOP_WIDTH
 from .members import Members, members_from_params, members_from_values  # noqa: F401
 from .output import phase_names
 
@@ -82,11 +83,13 @@ class Batch:
     restarts some members from a new start angle at the current time, ``add`` makes room for
     more (the node's stream). ``tops`` (rows, default none) holds chains of tops: a member
     refed with one stands for several grains, its screw images (stream.py, layout.T_*).
+    The blades start at phi0 (rad) turning at each member's omega, or at omega0 (rad/s), from
+    which they ramp to omega at omega_accel_limit.
 
     """
 
     def __init__(self, members: Members, phi0: float = 0.0, keep_events: bool = True,
-                 tops: int = 0):
+                 tops: int = 0, omega0: float = None):
         self.m = members
         # A stream that runs for hours (the node's cloud) keeps no event log.
         self.keep_events = keep_events
@@ -96,13 +99,16 @@ class Batch:
         self.n = n = len(members)
         self.t = 0.0
         self._prm = members.rows()  # refeed changes the start angles
+        # The blade speed at t = 0 (rad/s): each member's omega, or omega0 (a blade mid-ramp,
+        # the node's cloud) from which it ramps to omega at omega_accel_limit.
+        omega = self._prm[:, P_OMEGA] if omega0 is None else np.full(n, float(omega0))
         self._st = np.zeros((n, STATE_WIDTH))
         self._ev = np.zeros((n, EVENT_BUFFER if keep_events else 0, EVENT_WIDTH))
         self._log = []  # (members, event records) arrays, in order
         self._where = np.zeros((n, 1, SNAP_WIDTH))  # positions(), every tick of the node
         self._work = engine.work(-(-n // CHUNK))
         self._fresh = np.zeros(n, dtype=bool)  # whose _where is their snapshot at self.t
-        self._start(np.arange(n), np.full(n, float(phi0)))
+        self._start(np.arange(n), np.full(n, float(phi0)), omega)
 
     @property
     def z0(self) -> np.ndarray:
@@ -128,20 +134,21 @@ class Batch:
                                  out=self._where) > 0
         self.t = t
 
-    def _call(self, op, t, which=None, phi=None, times=np.zeros(0), out=None):
+    def _call(self, op, t, which=None, phi=None, omega=None, times=np.zeros(0), out=None):
         """Do an engine operation on members which (default all) until done (engine.many)."""
         status = np.full(self.n, engine.REACHED, dtype=np.int64)
         status[slice(None) if which is None else which] = engine.FULL
         k = np.zeros(self.n, dtype=np.int64)
         phi = np.zeros(self.n) if phi is None else phi
+        omega = np.zeros(self.n) if omega is None else omega
         out = np.empty((self.n, 0, SNAP_WIDTH)) if out is None else out
         # The chunks are handed to the threads one at a time as they come free, not split in
         # equal shares beforehand: members' costs differ, and a shared machine slows a thread.
         previous = numba.set_parallel_chunksize(1)
         try:
             while (status == engine.FULL).any():
-                engine.many(op, self._prm, self._st, t, phi, times, k, out, self._ev, self.tops,
-                            status, CHUNK, *self._work)
+                engine.many(op, self._prm, self._st, t, phi, omega, times, k, out, self._ev,
+                            self.tops, status, CHUNK, *self._work)
                 self._drain()
         finally:
             numba.set_parallel_chunksize(previous)
@@ -201,6 +208,9 @@ class Batch:
         """
         Restart members idx from their start with new start angles (rad), at ``self.t``.
 
+        Each on its blade as it turns then (``blades``): mid-ramp, it ramps on (a motor does
+        not restart with the particle).
+
         ``chain``: per member, the first row of its chain of tops, linked in ``tops``
         beforehand (layout.T_*), or -1: its own conveyor_height (the default for all).
 
@@ -214,7 +224,16 @@ class Batch:
         self._prm[idx, P_TOP] = top
         st = self._st
         st[idx, S_CHAIN] = first + 1
-        self._start(idx, st[:, S_PHI0] - st[:, S_OMEGA] * (self.t - st[:, S_T0]))
+        phi, omega = np.zeros(self.n), np.zeros(self.n)
+        phi[idx], omega[idx] = self.blades(idx)
+        self._start(idx, phi, omega)
+
+    def blades(self, idx: np.ndarray) -> tuple:
+        """Return the blade angles (rad) and speeds (rad/s) of members idx at ``self.t``."""
+        st = self._st
+        blade = [rhs.blade_at(st[i], self.t - st[i, S_T0]) for i in idx]
+        turned = np.array([b[0] for b in blade])
+        return st[idx, S_PHI0] - turned, np.array([b[1] for b in blade])
 
     def add(self, count: int) -> None:
         """Add count members like member 0, on its blade, ended (phase ended) until refed."""
@@ -231,10 +250,10 @@ class Batch:
         self.n = n + more
         self._work = engine.work(-(-self.n // CHUNK))
 
-    def _start(self, idx, phi):
-        """Start members idx at self.t, their blades at angles phi (rad, one per member)."""
+    def _start(self, idx, phi, omega):
+        """Start members idx at self.t, their blades at phi (rad), omega (rad/s), per member."""
         self._fresh[idx] = False
-        self._call(engine.START, self.t, which=idx, phi=phi)
+        self._call(engine.START, self.t, which=idx, phi=phi, omega=omega)
 
     def _drain(self) -> None:
         """Move the events the engine wrote to the log."""

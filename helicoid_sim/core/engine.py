@@ -230,7 +230,7 @@ START, CARRY_ON, ADVANCE, FINISH, CURRENT = range(5)
 
 
 @jitable
-def _apply(op, prm, st, t, phi, out_t, k, out, ev, tops, status, lo, hi, work):
+def _apply(op, prm, st, t, phi, omega, out_t, k, out, ev, tops, status, lo, hi, work):
     """Do operation op on members lo..hi-1 whose status is FULL (see ``one``, ``many``)."""
     if op == ADVANCE:
         advance(prm, st, t, out_t, k, out, ev, tops, status, lo, hi, work)
@@ -240,7 +240,7 @@ def _apply(op, prm, st, t, phi, out_t, k, out, ev, tops, status, lo, hi, work):
             continue
         status[i] = REACHED
         if op == START:
-            start(prm[i], st[i], ev[i], t, phi[i])
+            start(prm[i], st[i], ev[i], t, phi[i], omega[i])
         elif op == CARRY_ON:
             carry_on(prm[i], st[i], ev[i], t)
         elif op == FINISH:
@@ -250,29 +250,30 @@ def _apply(op, prm, st, t, phi, out_t, k, out, ev, tops, status, lo, hi, work):
 
 
 @entry
-def one(op, prm, st, t, phi, out_t, k, out, ev, tops, status, K, W, T, idx):
+def one(op, prm, st, t, phi, omega, out_t, k, out, ev, tops, status, K, W, T, idx):
     """
     Do op on one member (the Simulator): the arguments of ``many`` for one member.
 
-    START at t (s), the blade at phi (rad); CARRY_ON at t with parameters prm; ADVANCE to t
-    (see advance); FINISH the events due by t; write the CURRENT snapshot at t to out[k].
+    START at t (s), the blade at phi (rad) turning at omega (rad/s) (phases.start); CARRY_ON
+    at t with parameters prm; ADVANCE to t (see advance); FINISH the events due by t; write
+    the CURRENT snapshot at t to out[k].
 
     """
-    _apply(op, prm, st, t, phi, out_t, k, out, ev, tops, status, 0, 1,
+    _apply(op, prm, st, t, phi, omega, out_t, k, out, ev, tops, status, 0, 1,
            (K[0], W[0], T[0], idx[0]))
 
 
 @parallel_entry
-def many(op, prm, st, t, phi, out_t, k, out, ev, tops, status, chunk, K, W, T, idx):
+def many(op, prm, st, t, phi, omega, out_t, k, out, ev, tops, status, chunk, K, W, T, idx):
     """
     Do op (see ``one``) on every member whose status is FULL, on every core.
 
-    Member i: rows prm[i], st[i], angle phi[i], outputs out[i] from k[i], events ev[i], its
-    chain of tops in tops (layout.S_CHAIN); k[i], status[i] updated. In chunks of ``chunk``
-    members, chunk c with work arrays [c] (work).
+    Member i: rows prm[i], st[i], its blade's angle phi[i] and speed omega[i] (START),
+    outputs out[i] from k[i], events ev[i], its chain of tops in tops (layout.S_CHAIN); k[i],
+    status[i] updated. In chunks of ``chunk`` members, chunk c with work arrays [c] (work).
 
     """
     n = prm.shape[0]
     for c in numba.prange((n + chunk - 1) // chunk):
-        _apply(op, prm, st, t, phi, out_t, k, out, ev, tops, status, c * chunk,
+        _apply(op, prm, st, t, phi, omega, out_t, k, out, ev, tops, status, c * chunk,
                min(n, (c + 1) * chunk), (K[c], W[c], T[c], idx[c]))

@@ -292,12 +292,18 @@ def _on_blade(prm, st, y):
 
 
 @jitable
-def start(prm, st, ev, t, phi):
-    """Start the member from its start state at time t (s), the blade at angle phi (rad)."""
+def start(prm, st, ev, t, phi, omega):
+    """
+    Start the member from its start state at time t (s) on the blade at phi, omega.
+
+    The blade's angle phi (rad) and speed omega (rad/s) then: it goes on from there toward
+    prm omega at the limit (``begin``). A motor does not restart with the particle: a restart
+    mid-ramp goes on ramping (the Simulator passes its blade's actual angle and speed).
+
+    """
     y0 = (prm[P_U0], prm[P_A0], prm[P_UD0], prm[P_AD0])
     st[S_T0], st[S_PHI0], st[S_TAU] = t, phi, 0.0
-    # The blade at its target speed (a restart mid-ramp ends the ramp).
-    st[S_OMEGA] = st[S_TARGET] = prm[P_OMEGA]
+    st[S_OMEGA] = st[S_TARGET] = omega
     st[S_OMEGA_DOT] = st[S_RAMP_TAU] = 0.0
     st[S_T_RUN] = t
     st[S_T_BOUND] = t + prm[P_END] if prm[P_END] > 0.0 else np.inf

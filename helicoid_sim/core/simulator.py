@@ -7,8 +7,8 @@ from typing import Optional, Sequence
 import numpy as np
 
 from . import engine, output, results
-from .layout import ERROR, EVENT_WIDTH, NOT_FINISHED, PHASE_NAMES, S_EVENTS, S_PHASE, \
-    S_T0, S_TERM, SNAP_WIDTH, STATE_WIDTH, TOP_WIDTH
+from .layout import ERROR, EVENT_WIDTH, NOT_FINISHED, P_OMEGA, PHASE_NAMES, S_EVENTS, \
+    S_PHASE, S_T0, S_TERM, SNAP_WIDTH, STATE_WIDTH, TOP_WIDTH
 from .members import members_from_params
 from .params import Params
 from .results import Event, Sample, Trajectory
@@ -28,7 +28,7 @@ class Simulator:
     output times on its dense output, so the same parameters give the same trajectory
     however the calls are spaced. Time never goes back; a restart (``reset`` or a change of
     blade or start) puts the particle back at its start at the current time, on the blade
-    as it has turned by then.
+    as it has turned by then, turning as it did: a ramp of its speed goes on through it.
 
     """
 
@@ -42,7 +42,7 @@ class Simulator:
         self._work = engine.work(1)
         self._one = np.zeros((1, SNAP_WIDTH))
         self._use(params)
-        self._call(engine.START, 0.0, 0.0)
+        self._call(engine.START, 0.0, 0.0, self._row[P_OMEGA])  # at the target speed at once
 
     def _use(self, params: Params) -> None:
         self._params = params
@@ -108,21 +108,22 @@ class Simulator:
         self._last_good = sample
         return sample
 
-    def _call(self, op: int, t: float, phi: float = 0.0, times: np.ndarray = _NO_TIMES,
-              out: np.ndarray = None) -> int:
+    def _call(self, op: int, t: float, phi: float = 0.0, omega: float = 0.0,
+              times: np.ndarray = _NO_TIMES, out: np.ndarray = None) -> int:
         """
         Do an engine operation on the particle (engine.one); return the snapshots written.
 
-        At t (s), the blade at phi (rad) for START, snapshots at times into out (default the
-        one of advance_to). The events are drained after each call, and a call that filled
-        the event buffer is made again, until it is done.
+        At t (s), the blade at phi (rad) turning at omega (rad/s) for START, snapshots at
+        times into out (default the one of advance_to). The events are drained after each
+        call, and a call that filled the event buffer is made again, until it is done.
 
         """
         counts, status = np.array([0]), np.array([engine.FULL])
         out = self._one if out is None else out
         while status[0] == engine.FULL:
-            engine.one(op, self._row[None], self._state[None], t, np.array([phi]), times,
-                       counts, out[None], self._buffer[None], _NO_TOPS, status, *self._work)
+            engine.one(op, self._row[None], self._state[None], t, np.array([phi]),
+                       np.array([omega]), times, counts, out[None], self._buffer[None],
+                       _NO_TOPS, status, *self._work)
             self._drain()
         return int(counts[0])
 
@@ -151,7 +152,7 @@ class Simulator:
     def _sample_at(self, t: float) -> Sample:
         """Return the engine's current state at t (s) as a Sample."""
         out = np.zeros((1, SNAP_WIDTH))
-        self._call(engine.CURRENT, t, 0.0, out=out)
+        self._call(engine.CURRENT, t, out=out)
         return output.samples(out, self._row)[0]
 
     def run(self, t_end: float, t_eval: Sequence[float] = None) -> Trajectory:
@@ -216,14 +217,20 @@ class Simulator:
         return restart
 
     def reset(self) -> None:
-        """Restart the particle from its start state at the current simulated time."""
+        """
+        Restart the particle from its start state at the current simulated time.
+
+        The blade goes on as it was, from its actual angle and speed: mid-ramp, it ramps on to
+        the target at the limit and gets there when it would have without the reset.
+
+        """
         self._restart('reset')
 
     def _restart(self, why: str) -> None:
-        t, phi = self._t, self.blade_angle
+        t, phi, omega = self._t, self.blade_angle, self.blade_speed
         self._held = None
         first = len(self._events)
-        self._call(engine.START, t, phi)
+        self._call(engine.START, t, phi, omega)
         self._events.insert(first, Event('restart', t, self._sample_at(t), why))
 
     def _fail(self, why: str) -> None:

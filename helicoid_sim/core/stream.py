@@ -11,11 +11,16 @@ Particle 0 is the node's single Simulator; the grains 1 .. particles - 1 run in 
   again at the inner edge at the next tick, at a new random angle; at the casing the grains
   lift, are carried or go along the wall, as particle 0 does;
 - a parameter change, or a reset, feeds every grain again at the current time, on the blade
-  as it has turned by then.
+  as it is then: particle 0's, at its actual angle and speed (the node passes them);
+- every grain rides that one blade: fed (first, again, or refed after its run ends) on its
+  actual angle and speed, its speed ramping to the same target at the same limit
+  (omega_accel_limit) as particle 0's. The ramp's profile is deterministic (ramp.profile):
+  the same start speed, target, limit and start time give the same blade motion.
 
 Grains fed together differ only in their start angle, and the model is screw-symmetric:
 nothing in it depends on alpha or z (gravity is along the axis, the blade, its edges and
-the casing are the same after a turn delta with a rise p delta) but the discharge at
+the casing are the same after a turn delta with a rise p delta; nor do the Euler terms of a
+ramping blade, ramp.py, which take u, r, p and omega' alone) but the discharge at
 ``conveyor_height``. So the grains fed together (a cohort) move as one, each its start
 angle's screw image of the others (geometry.screw): the Batch runs one member for them and
 the grains are placed from it. The member starts as the cohort's lowest grain (z0 = p
@@ -46,17 +51,24 @@ SEED = 20260
 class Cloud:
     """The grains 1 .. count of the node's stream, advanced in simulated time (s)."""
 
-    def __init__(self, params: Params, count: int, t: float = 0.0, phi: float = 0.0):
+    def __init__(self, params: Params, count: int, t: float = 0.0, phi: float = 0.0,
+                 omega: float = None):
         self.count = count
         self.rng = np.random.default_rng(SEED)
         self.refed = 0  # grains fed again after their run ended
-        self.restart(params, t, phi)
+        self.restart(params, t, phi, params.omega if omega is None else omega)
         if count > 0:
             # Load the compiled engine now, not at the first tick (it would stall the ticks).
             Batch(members_from_values(params, {'start_angle': [0.0]})).run(1e-3)
 
-    def restart(self, params: Params, t: float, phi: float) -> None:
-        """Feed every grain again at time t (s), the blade then at angle phi (rad)."""
+    def restart(self, params: Params, t: float, phi: float, omega: float) -> None:
+        """
+        Feed every grain again at time t (s), the blade then at phi (rad), omega (rad/s).
+
+        The blade goes on from there toward params.omega at params.omega_accel_limit, as
+        particle 0's does (phases.begin): the grains see its motion.
+
+        """
         self.params, self.t0 = params, t
         self.batch = None
         if self.count > 0:
@@ -65,7 +77,7 @@ class Cloud:
             self._screw = screw_motion(params.blade, np.zeros(self.count))  # from it to it
             top = params.blade.conveyor_height > 0.0
             members = members_from_values(params, {'start_angle': [0.0]})
-            self.batch = Batch(members, phi0=phi, keep_events=False,
+            self.batch = Batch(members, phi0=phi, omega0=omega, keep_events=False,
                                tops=self.count if top else 0)
             self._feed(np.arange(self.count), spare=[0])  # member 0 is the Batch's first
 
@@ -73,12 +85,6 @@ class Cloud:
     def members(self) -> int:
         """Return how many Batch members move the grains now (cohorts, and grains alone)."""
         return 0 if self.batch is None else np.unique(self._member).size
-
-    def phi(self, t: float) -> float:
-        """Return the blade angle (rad) at time t (s), continuous across restarts."""
-        if self.batch is None:
-            return 0.0
-        return self.batch.phi0 - self.params.omega * (t - self.t0)
 
     def advance_to(self, t: float) -> np.ndarray:
         """Advance every grain to t (s); feed the finished ones again; return (3, count) m."""

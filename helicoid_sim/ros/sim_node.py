@@ -416,8 +416,9 @@ class SimNode(Node):
 
     def _restart_cloud(self) -> None:
         """Feed every grain of the cloud again now, with the parameters in force."""
-        t = self._sim.t
-        self._cloud.restart(self._params, t, self._cloud.phi(t))
+        # On particle 0's blade as it turns now: one blade, one motor (a ramp goes on).
+        self._cloud.restart(self._params, self._sim.t, self._sim.blade_angle,
+                            self._sim.blade_speed)
 
     def _cloud_bytes(self, t_ns: int, sample: Sample) -> bytes:
         """Return the cloud, particle 0 (the single Simulator's) first, serialized."""

@@ -163,3 +163,65 @@ def test_screw_moves_a_blade_point_to_the_point_at_alpha_plus_delta(kind, inner)
     moved = screw(screw_motion(blade, delta), *absolute_position(blade, phi, u, a))
     np.testing.assert_allclose(moved, absolute_position(blade, phi, u, a + delta),
                                rtol=0.0, atol=1e-15)
+
+
+# -- A cloud on a ramping blade (omega_accel_limit): one blade, one motor ---------------------
+
+RAMPS = {
+    # Sliding out, every grain fed again at end_time, mid-ramp (the ramp: 10 to 30 rad/s at
+    # 40 rad/s^2, from 0.05 s to 0.55 s; fed at 0.1 s, again at 0.35 s).
+    'unbounded': {'casing': False, 'omega': 10.0, 'end_time': 0.25},
+    # Lifting to a top: the grains of a cohort discharged one by one (a chain of tops) and
+    # fed again alone, mid-ramp.
+    'top': {'omega': 10.0, 'conveyor_height': 0.17},
+}
+RAMP = {'omega_accel_limit': 40.0}
+T_COMMAND, T_FEED, TARGET = 0.05, 0.1, 30.0
+
+
+def commanded_simulator(values: dict):
+    """Return a Simulator commanded at T_COMMAND to TARGET (a ramp), advanced to T_FEED."""
+    from helicoid_sim.core import Simulator
+    sim = Simulator(Params.from_flat({**values, **RAMP}))
+    sim.advance_to(T_COMMAND)
+    sim.set_params(sim.params.with_values(omega=TARGET))
+    sim.advance_to(T_FEED)
+    return sim
+
+
+@pytest.mark.parametrize('name', RAMPS)
+def test_a_cloud_fed_mid_ramp_rides_particle_0s_blade_grain_by_grain(name):
+    # Particle 0 (a Simulator) commanded to TARGET; the cloud fed mid-ramp on its blade as
+    # the node feeds it. Each grain is a Simulator of its own with the same command,
+    # restarted at the grain's start angle when the cloud feeds it (a restart keeps the
+    # blade's motion, checked against Newton's law in test_ramp_engine.py).
+    sim = commanded_simulator(RAMPS[name])
+    assert 10.0 < sim.blade_speed < TARGET
+    cloud = Cloud(sim.params, GRAINS, T_FEED, sim.blade_angle, sim.blade_speed)
+    angle = cloud._start_angle.copy()
+    grains = []
+    for g in range(GRAINS):
+        grain = commanded_simulator(RAMPS[name])
+        grain.set_params(grain.params.with_values(start_angle=float(angle[g])))
+        grains.append(grain)
+    worst = refed_mid_ramp = 0
+    for t in TICKS[TICKS >= T_FEED]:
+        sim.advance_to(t)
+        got = cloud.advance_to(t)
+        refed = np.flatnonzero(cloud._start_angle != angle)
+        angle = cloud._start_angle.copy()
+        for g in refed:
+            grains[g].advance_to(t)
+            assert grains[g].finished, (t, g)
+            grains[g].set_params(grains[g].params.with_values(start_angle=float(angle[g])))
+        refed_mid_ramp += refed.size if sim.blade_speed < TARGET else 0
+        expected = np.array([[s.x, s.y, s.z] for s in (grain.advance_to(t) for grain in grains)])
+        worst = max(worst, float(np.abs(got - expected.T).max()))
+        # One blade: the members' blades are particle 0's.
+        phi, omega = cloud.batch.blades(np.arange(cloud.batch.n))
+        assert np.all(np.abs(np.remainder(phi - sim.blade_angle + math.pi, 2 * math.pi)
+                             - math.pi) < 1e-12), t
+        assert np.all(np.abs(omega - sim.blade_speed) < 1e-12), t
+    assert sim.blade_speed == TARGET and refed_mid_ramp > 0
+    assert worst <= POSITION_TOL
+    assert cloud.members < GRAINS  # the cohorts still run as one member

@@ -39,9 +39,10 @@ def commanded(kind, omega, limit, y0, **extra):
         **extra)
 
 
-def reference_positions(model, ramp, y0, times, kind):
-    """Return the reference's absolute positions (m) at times, solved between the corners."""
-    breaks = [0.0, ramp.t_start, ramp.t_end, T_END]
+def reference_positions(model, ramp, y0, times, kind, t0=0.0):
+    """Return the reference's absolute positions (m) at times, from y0 at t0 (s) to T_END."""
+    # Solved between the ramp's corners (omega' jumps there).
+    breaks = [t0] + [c for c in (ramp.t_start, ramp.t_end) if c > t0] + [T_END]
     out, y = [], np.array(y0, float)
     for a, b in zip(breaks, breaks[1:]):
         inside = times[(times >= a) & (times < b)] if b < T_END else times[times >= a]
@@ -102,6 +103,50 @@ def test_the_blade_speed_follows_the_ramp_and_a_new_command_ramps_from_where_it_
     assert sim.blade_speed == 0.0
     down = Ramp(30.0, 50.0, 0.1, 10.0, -1.0).towards(0.0, 0.2)  # phi(0.1) = -10 * 0.1
     assert same_angle(sim.blade_angle, down.phi(0.6))
+
+
+def test_a_reset_mid_ramp_keeps_the_blade_ramping_and_the_particle_follows_newton():
+    # The motor does not care that the particle restarted: the blade goes on from its angle
+    # and speed, reaches the target when it would have without the reset, and the particle
+    # restarted from its start state moves on that blade as Newton's law says.
+    kind, omega0, target, limit, t_cmd, y0 = RUNS['closed-up']
+    params = commanded(kind, omega0, limit, y0)
+    ramp = Ramp(target, limit, t_cmd, omega0, -omega0 * t_cmd)  # to 25 rad/s at 0.35 s
+    t_reset = 0.2
+    sim = Simulator(params)
+    sim.advance_to(t_cmd)
+    sim.set_params(params.with_values(omega=target))
+    sim.advance_to(t_reset)
+    before = sim.blade_angle, sim.blade_speed
+    assert before[1] == pytest.approx(ramp.omega(t_reset), abs=1e-12) and before[1] < target
+    sim.reset()
+    assert (sim.blade_angle, sim.blade_speed) == before  # continuous through the reset
+    times = np.linspace(t_reset, T_END, 61)
+    got, blade = [], []
+    for t in times:
+        sample = sim.advance_to(t)
+        got.append((sample.x, sample.y, sample.z))
+        blade.append((sim.blade_angle, sim.blade_speed))
+    assert sim.phase == 'sliding' and [e.type for e in sim.events] == ['restart']
+    for t, (phi, omega) in zip(times, blade):
+        assert same_angle(phi, ramp.phi(t)), t
+        assert omega == pytest.approx(ramp.omega(t), abs=1e-12), t
+    # The ramp ends when it would have: still ramping just before, at the target just after.
+    again = Simulator(params)
+    again.advance_to(t_cmd)
+    again.set_params(params.with_values(omega=target))
+    again.advance_to(t_reset)
+    again.reset()
+    again.advance_to(ramp.t_end - 1e-9)
+    assert again.blade_speed == pytest.approx(target - limit * 1e-9, abs=1e-11)
+    again.advance_to(ramp.t_end + 1e-9)
+    assert again.blade_speed == target
+    c = constants(kind, 0.0, 0.3)
+    del c['omega']
+    model = CartesianModel(**c, omega=0.0, turning=lambda t: (
+        ramp.phi(t), -ramp.omega(t), -ramp.omega_dot(t)))
+    expected = reference_positions(model, ramp, y0, times, kind, t0=t_reset)
+    assert np.max(np.abs(np.array(got) - expected)) < POSITION_TOL
 
 
 def test_with_no_limit_the_speed_changes_at_once():
