@@ -189,3 +189,40 @@ def test_with_a_limit_omega_cmd_ramps_the_blade_speed_and_the_poses_follow_offli
     tester.wait_for_messages('/pose', 20)
     harness.assert_poses_match_offline(tester.received['/pose'], harness.closed_unbounded(),
                                        node.changes)
+
+
+def test_a_reset_mid_ramp_keeps_the_blade_on_its_ramp_and_the_poses_follow_offline(
+        node, tester):
+    # The motor does not restart with the particle: the blade goes on from its angle and
+    # speed through /reset, on the ramp commanded before it (Simulator.reset).
+    from helicoid_sim.core.ramp import Ramp
+    from std_srvs.srv import Trigger
+    t_ns = command_omega(node, tester, 4.5)  # from 20.5 rad/s at 20 rad/s^2: 0.8 s
+    blades = tester.received['/blade_state']
+
+    def after(stamp_ns):
+        return [b for b in blades if harness.stamp_ns(b.header.stamp) > stamp_ns]
+
+    assert tester.spin_until(lambda: len(after(t_ns)) >= 5)  # 0.1 s into the ramp
+    response = tester.call(Trigger, '/reset', Trigger.Request())
+    assert response.success, response.message
+    t_reset = round(float(re.match(r'particle back at its start state at t = ([0-9.]+) s',
+                                   response.message).group(1)) * 1e9)
+    node.changes.append((t_reset, 'reset', None))
+    phi_cmd = next(b for b in blades if harness.stamp_ns(b.header.stamp) == t_ns).position[0]
+    ramp = Ramp(4.5, 20.0, t_ns / 1e9, 20.5, phi_cmd)
+    assert t_ns < t_reset < ramp.t_end * 1e9, 'the reset came after the ramp: a slow machine'
+    assert tester.spin_until(lambda: len(after(round(ramp.t_end * 1e9))) >= 5, timeout=20.0)
+    after_reset = 0
+    for b in after(t_ns):
+        t = harness.stamp_ns(b.header.stamp) / 1e9
+        assert abs(b.velocity[0] + ramp.omega(t)) < 1e-9, (t, b.velocity[0])
+        assert abs(math.remainder(b.position[0] - ramp.phi(t), 2 * math.pi)) < 1e-9, t
+        after_reset += t_reset / 1e9 < t < ramp.t_end
+    assert after_reset >= 5  # stamps on the ramp after the reset
+    tester.wait_for_messages('/pose', 20)
+    offline = harness.assert_poses_match_offline(tester.received['/pose'],
+                                                 harness.closed_unbounded(), node.changes)
+    restart = next(s for s, m in zip(offline, tester.received['/pose'])
+                   if harness.stamp_ns(m.header.stamp) > t_reset)
+    assert math.hypot(restart.x, restart.y) < 0.04  # the particle restarted near its start
