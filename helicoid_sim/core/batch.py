@@ -4,7 +4,7 @@ Many particles at once: a front end of the engine (engine.py) for an array of me
 A member is one particle with its own parameters (members.py); members do not interact. Each
 runs the Simulator's compiled code, in a parallel loop on every core. Time is common to all:
 ``advance_to(t)`` (the node) or ``run(t_end)``; each blade angle is phi0 - omega t, unless
-its speed ramps (omega_accel_limit, a refeed mid-ramp: ramp.profile).
+the blades start at another speed, omega0, and ramp to omega (ramp.profile).
 
 """
 
@@ -95,7 +95,7 @@ class Batch:
         self.keep_events = keep_events
         self.tops = np.full((tops, TOP_WIDTH), np.nan)
         self._top = members.conveyor_height.copy()  # m: each member's own
-        self.phi0 = phi0  # blade angle at t = 0, rad; it turns as phi0 - omega t
+        self.phi0 = phi0  # blade angle at t = 0, rad; it turns as phi0 - omega t (no ramp)
         self.n = n = len(members)
         self.t = 0.0
         self._prm = members.rows()  # refeed changes the start angles

@@ -19,8 +19,8 @@ Particle 0 is the node's single Simulator; the grains 1 .. particles - 1 run in 
 
 Grains fed together differ only in their start angle, and the model is screw-symmetric:
 nothing in it depends on alpha or z (gravity is along the axis, the blade, its edges and
-the casing are the same after a turn delta with a rise p delta; nor do the Euler terms of a
-ramping blade, ramp.py, which take u, r, p and omega' alone) but the discharge at
+the casing are the same after a turn delta with a rise p delta; the Euler terms of a
+ramping blade, ramp.py, take neither alpha nor z: docs/model.md §10) but the discharge at
 ``conveyor_height``. So the grains fed together (a cohort) move as one, each its start
 angle's screw image of the others (geometry.screw): the Batch runs one member for them and
 the grains are placed from it. The member starts as the cohort's lowest grain (z0 = p
