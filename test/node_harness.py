@@ -295,6 +295,7 @@ class Tester:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.received = {}
+        self.arrivals = {}  # topic: time.monotonic_ns() at each message's callback
         self.clock = []
         self.subscriptions = []
         self._clients = {}
@@ -312,12 +313,21 @@ class Tester:
             module, name = type_name.rsplit('.', 1)
             msg_type = getattr(importlib.import_module(module), name)
             full = f'{namespace}/{topic}'
-            self.received[full] = []
+            self.received[full], self.arrivals[full] = [], []
             self.subscriptions.append(self.node.create_subscription(
-                msg_type, full, self.received[full].append, qos))
+                msg_type, full, self._keeper(full), qos))
         if self._clock_sub is None:
             self._clock_sub = self.node.create_subscription(
                 Clock, '/clock', self.clock.append, qos)
+
+    def _keeper(self, topic: str):
+        """Return a callback keeping each message of topic and when it arrived."""
+        received, arrivals = self.received[topic], self.arrivals[topic]
+
+        def keep(msg):
+            received.append(msg)
+            arrivals.append(time.monotonic_ns())
+        return keep
 
     def spin_until(self, condition, timeout: float = 10.0) -> bool:
         """Spin until ``condition()`` is true; tell whether it became true in time."""

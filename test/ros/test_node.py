@@ -231,16 +231,24 @@ def test_reset_puts_the_particle_back_at_its_start(node, tester):
 def test_real_time_factor_changes_the_pace_not_the_trajectory(node, tester):
     import statistics
 
-    def median_step_ms(rtf):
+    def pace(rtf):
+        """Return simulated over steady time at factor rtf, from 40 poses and their arrival."""
         results = tester.set_parameters(NODE, {'real_time_factor': rtf})
         assert results[0].successful, results[0].reason
         tester.wait_for_messages('/pose', 5)  # ticks at the new pace from here
-        new = tester.wait_for_messages('/pose', 30)
-        stamps = [harness.stamp_ns(m.header.stamp) for m in new]
-        return statistics.median(b - a for a, b in zip(stamps, stamps[1:])) / 1e6
+        start = len(tester.received['/pose'])
+        tester.wait_for_messages('/pose', 40)
+        stamps = [harness.stamp_ns(m.header.stamp) for m in tester.received['/pose'][start:]]
+        arrived = tester.arrivals['/pose'][start:]
+        # The median slope over pairs 10 or more ticks apart (Theil-Sen): a late tick, a
+        # catch-up or a burst of deliveries to a busy tester moves a few pairs, not it.
+        return statistics.median(
+            (stamps[j] - stamps[i]) / (arrived[j] - arrived[i])
+            for i in range(len(stamps)) for j in range(i + 10, len(stamps))
+            if arrived[j] > arrived[i])
 
-    assert abs(median_step_ms(3) - 30.0) < 3.0  # an INTEGER factor, at 100 Hz
-    assert abs(median_step_ms(1.0) - 10.0) < 1.0
+    assert abs(pace(3) - 3.0) < 0.15  # an INTEGER factor; within 5 %
+    assert abs(pace(1.0) - 1.0) < 0.05
     assert_poses_match_offline(node, tester)
 
 
