@@ -78,17 +78,26 @@ def insert(prm, st, ev, first, code, lost, aux):
 
 @jitable
 def begin(prm, st, tau, phase):
+    """Start a new segment at tau (s) of the current one (begin_at, at T0 + tau)."""
+    begin_at(prm, st, tau, phase, st[S_T0] + tau)
+
+
+@jitable
+def begin_at(prm, st, tau, phase, t0):
     """
-    Start a new segment at tau (s) of the current one: its time counts from there.
+    Start a new segment at tau (s) of the current one, at absolute time t0 (s).
 
     The blade goes on from its angle and speed at tau: toward the target speed prm omega at
     the angular acceleration omega_accel_limit (at once when 0); the segment ends where the
-    ramp does (ramp.profile), so that omega' is constant within it.
+    ramp does (ramp.profile), so that omega' is constant within it. Where the caller knows
+    t0 (carry_on's t) it is given, not summed: T0 + (t - T0) can miss t by an ulp, and an
+    advance to t then took a step from just before t, so that two changes at one time gave
+    another run with an advance between them than without.
 
     """
     phi, omega = phi_at(st, tau), omega_at(st, tau)
     st[S_PHI0] = phi - 2.0 * math.pi * math.floor(phi / (2.0 * math.pi) + 0.5)
-    st[S_T0] += tau
+    st[S_T0] = t0
     target, limit = prm[P_OMEGA], prm[P_ACCEL]
     st[S_TARGET] = target
     st[S_TAU] = 0.0
@@ -318,7 +327,7 @@ def start(prm, st, ev, t, phi, omega):
 def carry_on(prm, st, ev, t):
     """Apply new parameters prm at time t (s): the member carries on from where it is."""
     if st[S_TERM] != NOT_FINISHED:  # only the blade's turning changes
-        begin(prm, st, t - st[S_T0], st[S_PHASE])
+        begin_at(prm, st, t - st[S_T0], st[S_PHASE], t)
         return
     st[S_T_BOUND] = st[S_T_RUN] + prm[P_END] if prm[P_END] > 0.0 else np.inf
     tau = t - st[S_T0]
@@ -327,22 +336,22 @@ def carry_on(prm, st, ev, t):
         _pend(st, END, tau, y)
         handle(prm, st, ev)
     else:
-        _go_on(prm, st, ev, tau, y, st[S_PHASE])
+        _go_on(prm, st, ev, tau, y, st[S_PHASE], t)
 
 
 @jitable
-def _go_on(prm, st, ev, tau, y, prev):
-    """Start a new segment at tau in which the member goes on as it was (state y there)."""
+def _go_on(prm, st, ev, tau, y, prev, t0):
+    """Start a new segment at tau, time t0 (s), in which the member goes on (state y there)."""
     if prev == FLIGHT:
         pos, vel = flight_position(prm, st, tau), flight_velocity(prm, st, tau)
-        begin(prm, st, tau, FLIGHT)
+        begin_at(prm, st, tau, FLIGHT, t0)
         start_flight(prm, st, pos, vel, y[1])
     elif prev == ON_CASING:
         pos, vel = wall_kinematics(prm, evaluate(st, tau))
-        begin(prm, st, tau, ON_CASING)
+        begin_at(prm, st, tau, ON_CASING, t0)
         start_wall(prm, st, pos, vel, y[1])
     else:
-        begin(prm, st, tau, prev)
+        begin_at(prm, st, tau, prev, t0)
         enter_contact(prm, st, ev, y, prev)
 
 
@@ -395,7 +404,7 @@ def handle(prm, st, ev):
         begin(prm, st, tau, prev)
         enter_contact(prm, st, ev, (y[0], y[1], 0.0, 0.0), prev)
     elif code == RAMP_END:  # the blade at its target speed: a segment boundary only
-        _go_on(prm, st, ev, tau, y, prev)
+        _go_on(prm, st, ev, tau, y, prev, st[S_T0] + tau)
     elif code == SLIP:
         _slip(prm, st, ev, tau, y, prev)
     elif code == LEAVE:  # the guard: N2 < 0 cannot come first (casing.py)

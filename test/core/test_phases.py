@@ -200,6 +200,29 @@ def test_omega_change_carries_on_and_blade_change_restarts():
     assert at_change[0] == 'restart' and at_change[1:] == ['lift_off']
 
 
+def test_changes_at_one_time_give_one_run_with_or_without_an_advance_between():
+    # The twin node's case: omega 10 -> 14.5 at t1, then the limit and the ramp's target at
+    # one t2 (> 2 t1, so that t1 + (t2 - t1) misses t2 by an ulp). An advance to t2 between
+    # the two changes then took a step from just before t2, which the outward slide grew to
+    # 3e-9 m by 4.8 s; the node, which makes no advance between them, disagreed with a replay.
+    t1, t2 = 1.44463867, 3.98032474
+    times = np.linspace(t2, 4.8, 41)
+
+    def run(advance_between: bool):
+        sim = Simulator(Params.from_flat(dict(PAPER, casing=False)))
+        sim.advance_to(t1)
+        sim.set_params(sim.params.with_values(omega=14.5))
+        sim.advance_to(t2)
+        sim.set_params(sim.params.with_values(omega_accel_limit=20.0))
+        if advance_between:
+            sim.advance_to(t2)
+        sim.set_params(sim.params.with_values(omega=20.5))
+        return [sim.advance_to(t) for t in times]
+
+    assert t1 + (t2 - t1) != t2
+    assert run(True) == run(False)  # every field of every sample, exactly
+
+
 def test_reset_returns_to_the_start_and_keeps_time():
     sim = Simulator(Params.from_flat(dict(PAPER, end_time=0.25)))
     sim.advance_to(0.3)
