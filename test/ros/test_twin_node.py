@@ -223,6 +223,10 @@ def test_a_reset_mid_ramp_keeps_the_blade_on_its_ramp_and_the_poses_follow_offli
     tester.wait_for_messages('/pose', 20)
     offline = harness.assert_poses_match_offline(tester.received['/pose'],
                                                  harness.closed_unbounded(), node.changes)
-    restart = next(s for s, m in zip(offline, tester.received['/pose'])
-                   if harness.stamp_ns(m.header.stamp) > t_reset)
-    assert math.hypot(restart.x, restart.y) < 0.04  # the particle restarted near its start
+    # The reset mattered: without it the replay is elsewhere at the first pose after it
+    # (however late that pose came: a loaded machine may skip ticks).
+    stamps = [harness.stamp_ns(m.header.stamp) for m in tester.received['/pose']]
+    first = next(i for i, t in enumerate(stamps) if t > t_reset)
+    kept = [c for c in node.changes if c[1] != 'reset']
+    without = harness.replay(harness.closed_unbounded(), kept, [stamps[first]])[0]
+    assert math.hypot(without.x - offline[first].x, without.y - offline[first].y) > 0.01
