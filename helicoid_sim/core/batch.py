@@ -16,7 +16,7 @@ import numpy as np
 
 from . import engine, rhs
 from .layout import E_LOST, E_SNAP, ENDED, EVENT_NAMES, EVENT_WIDTH, NOT_FINISHED, P_A0, \
-    P_OMEGA, P_P, P_TOP, P_Z0, Q_T, Q_X, Q_Z, S_CHAIN, S_EVENTS, S_HELD, S_PHASE, S_PHI0, \
+    P_OMEGA, P_P, P_TOP, P_Z0, Q_T, Q_X, Q_Z, S_CHAIN, S_EVENTS, S_HELD, S_PHASE, \
     S_T0, S_TERM, SNAP_WIDTH, STATE_WIDTH, T_Z, TOP_WIDTH
 from .members import Members, members_from_params, members_from_values  # noqa: F401
 from .output import phase_names
@@ -231,9 +231,9 @@ class Batch:
     def blades(self, idx: np.ndarray) -> tuple:
         """Return the blade angles (rad) and speeds (rad/s) of members idx at ``self.t``."""
         st = self._st
-        blade = [rhs.blade_at(st[i], self.t - st[i, S_T0]) for i in idx]
-        turned = np.array([b[0] for b in blade])
-        return st[idx, S_PHI0] - turned, np.array([b[1] for b in blade])
+        taus = self.t - st[idx, S_T0]  # s into each member's segment
+        return (np.array([rhs.phi_at(st[i], tau) for i, tau in zip(idx, taus)]),
+                np.array([rhs.omega_at(st[i], tau) for i, tau in zip(idx, taus)]))
 
     def add(self, count: int) -> None:
         """Add count members like member 0, on its blade, ended (phase ended) until refed."""
