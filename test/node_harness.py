@@ -5,6 +5,11 @@ The tests run the executable that ``ros2 run helicoid_sim sim_node`` runs
 (install/helicoid_sim/lib/helicoid_sim/sim_node, found through AMENT_PREFIX_PATH) as a
 separate process on a ROS_DOMAIN_ID of their own, and talk to it over DDS with rclpy.
 
+Every wait has a deadline scaled to the machine: :func:`deadline` multiplies a time that is
+ample on an idle machine by :func:`slowdown`, measured once per process (how much of the CPU
+a busy loop gets here) or given as ``HELICOID_SIM_TEST_SLOWDOWN``. A node's start-up is waited
+for (:meth:`NodeProcess.wait_until_started`), not timed.
+
 Which build: ``HELICOID_SIM_INSTALL`` (the install base, e.g. ``install/``, which ``make test``
 builds and sets) when given; otherwise the tests colcon-build the repository into a
 temporary directory first.
@@ -115,13 +120,60 @@ def alias_bomb(levels: int = 9, width: int = 9) -> str:
     return '\n'.join(lines) + '\n'
 
 
+SLOWDOWN_ENV = 'HELICOID_SIM_TEST_SLOWDOWN'
+MAX_SLOWDOWN = 20.0
+START_TIMEOUT = 60.0  # s on an idle machine: a node's start (imports, DDS) takes 1 to 3 s
+
+
+@functools.lru_cache(maxsize=None)
+def slowdown() -> float:
+    """
+    Return how much slower than an idle machine this one runs now: 1 or more.
+
+    ``HELICOID_SIM_TEST_SLOWDOWN`` when set; otherwise the wall time over the CPU time of a
+    busy loop of 0.2 s, which is the share of a core this process gets (beside two processes
+    that keep both cores of a 2-core machine busy, about 2). Measured once per process, at
+    the first wait; at most MAX_SLOWDOWN.
+
+    """
+    given = os.environ.get(SLOWDOWN_ENV, '').strip()
+    if given:
+        try:
+            factor = float(given)
+        except ValueError:
+            raise ValueError(f'{SLOWDOWN_ENV}={given!r}: give a number, 1 or more') from None
+        if not factor >= 1.0:
+            raise ValueError(f'{SLOWDOWN_ENV}={given!r}: give a number, 1 or more')
+        return min(factor, MAX_SLOWDOWN)
+    wall0, cpu0 = time.perf_counter(), time.thread_time()
+    while time.perf_counter() - wall0 < 0.2:
+        sum(range(1000))
+    wall, cpu = time.perf_counter() - wall0, time.thread_time() - cpu0
+    return min(max(1.0, wall / max(cpu, 1e-3)), MAX_SLOWDOWN)
+
+
+def deadline(seconds: float) -> float:
+    """Return ``seconds``, ample on an idle machine, scaled to this one (:func:`slowdown`)."""
+    return seconds * slowdown()
+
+
+def waited(timeout: float) -> str:
+    """Return how long a wait of ``timeout`` (idle-machine seconds) lasted, for a message."""
+    return f'{deadline(timeout):.1f} s ({timeout:g} s x {slowdown():.2f}, the slowdown)'
+
+
 def wait_until(condition, timeout: float = 10.0, poll: float = 0.02) -> bool:
-    """Poll ``condition()`` until it is true; tell whether it became true within timeout."""
-    deadline = time.monotonic() + timeout
+    """
+    Poll ``condition()`` until it is true; tell whether it became true within the deadline.
+
+    ``timeout`` is in seconds on an idle machine; the wait lasts :func:`deadline` of it.
+
+    """
+    end = time.monotonic() + deadline(timeout)
     while True:
         if condition():
             return True
-        if time.monotonic() >= deadline:
+        if time.monotonic() >= end:
             return False
         time.sleep(poll)  # for conditions with no event to wait on (a log file, a process)
 
@@ -170,8 +222,12 @@ def running_node(env: dict, args, tmp_path_factory, name: str = 'node'):
     """
     process = NodeProcess(find_executable(env), env, args, tmp_path_factory.mktemp(name))
     process.changes = []
+    process.wait_until_started()
     yield process
     process.kill()
+
+
+STARTED = 'stamps = simulated time'  # in the line sim_node logs when it is up (sim_node.py)
 
 
 class NodeProcess:
@@ -196,17 +252,49 @@ class NodeProcess:
         wait_until(lambda: text in self.output() or self.process.poll() is not None, timeout)
         return text in self.output()
 
+    def wait_until_started(self, timeout: float = START_TIMEOUT) -> None:
+        """
+        Wait until the node logged its start line (its first tick follows), or raise.
+
+        A start is waited for, not timed: on a loaded machine its imports alone may take
+        tens of seconds, and every later wait of a test counts from here.
+
+        """
+        if not self.wait_for_output(STARTED, timeout):
+            raise RuntimeError(f'{self.args} did not start in {waited(timeout)}:\n'
+                               f'{self.output()}')
+
     def stop(self, sig=signal.SIGINT, timeout: float = 2.0):
-        """Send ``sig``; return (exit code, seconds taken), or (None, timeout) if it hangs."""
+        """
+        Send ``sig``; return (exit code, seconds taken), or (None, seconds waited) if it hangs.
+
+        The wait lasts :func:`deadline` of ``timeout`` (idle-machine seconds).
+
+        """
         if self.process.poll() is not None:
             return self.process.returncode, 0.0
         start = time.monotonic()
         self.process.send_signal(sig)
         try:
-            code = self.process.wait(timeout=timeout)
+            code = self.process.wait(timeout=deadline(timeout))
         except subprocess.TimeoutExpired:
-            return None, timeout
+            return None, time.monotonic() - start
         return code, time.monotonic() - start
+
+    def assert_stops(self, sig=signal.SIGINT, within: float = 2.0) -> float:
+        """
+        Assert that ``sig`` ends the node with exit 0 and no traceback; return the seconds.
+
+        The promise is ``within`` seconds on an idle machine; a loaded one gets
+        :func:`deadline` of it (a stop needs CPU time: rclpy's and DDS's teardown).
+
+        """
+        assert self.process.poll() is None, self.output()
+        code, seconds = self.stop(sig, within)
+        assert code == 0, f'exit {code} after {seconds:.2f} s, limit {waited(within)}:\n' \
+            f'{self.output()}'
+        assert 'Traceback' not in self.output()
+        return seconds
 
     def kill(self):
         """
@@ -330,10 +418,15 @@ class Tester:
         return keep
 
     def spin_until(self, condition, timeout: float = 10.0) -> bool:
-        """Spin until ``condition()`` is true; tell whether it became true in time."""
-        deadline = time.monotonic() + timeout
+        """
+        Spin until ``condition()`` is true; tell whether it became true in time.
+
+        ``timeout`` is in seconds on an idle machine; the wait lasts :func:`deadline` of it.
+
+        """
+        end = time.monotonic() + deadline(timeout)
         while not condition():
-            left = deadline - time.monotonic()
+            left = end - time.monotonic()
             if left <= 0:
                 return False
             # One slice always: the executor keeps its wait (and its timeout timer) between
@@ -346,8 +439,25 @@ class Tester:
         got = self.received[topic]
         start = len(got)
         ok = self.spin_until(lambda: len(got) >= start + count, timeout)
-        assert ok, f'{len(got) - start} of {count} messages on {topic} in {timeout} s'
+        assert ok, f'{len(got) - start} of {count} messages on {topic} in {waited(timeout)}'
         return got[start:]
+
+    def wait_for_stamp_after(self, topic: str, t_ns: int, timeout: float = 10.0):
+        """
+        Wait for a message on ``topic`` stamped after ``t_ns``; return the first such one.
+
+        Counting messages is not enough after a change: a busy tester may still be reading
+        what the node published before it.
+
+        """
+        got = self.received[topic]
+
+        def after():
+            return next((m for m in reversed(got) if stamp_ns(m.header.stamp) > t_ns), None)
+
+        assert self.spin_until(lambda: after() is not None, timeout), \
+            f'no message on {topic} stamped after {t_ns} ns in {waited(timeout)}'
+        return next(m for m in got if stamp_ns(m.header.stamp) > t_ns)
 
     def call(self, srv_type, name: str, request, timeout: float = 10.0):
         """
@@ -393,7 +503,7 @@ class Tester:
             now = sorted(self.node.get_node_names_and_namespaces())
             same, last[0] = now == last[0], now
             return same
-        self.spin_until(settled, timeout=2.0)
+        self.spin_until(settled, timeout=2.0 / slowdown())
         self.executor.remove_node(self.node)
         self.node.destroy_node()
         self.executor.shutdown()

@@ -46,6 +46,25 @@ def logged_time_ns(node, tester, pattern: str) -> int:
     return harness.logged_times_ns(node, pattern, 1, tester=tester)[0]
 
 
+def assert_restarted_at(node, tester, t_ns: int, start_radius: float) -> None:
+    """
+    Assert that the particle restarted from its start at t_ns, the last of node.changes.
+
+    The first pose after t_ns may come late on a loaded machine, the particle well on its
+    way: so it is compared with the offline core from the start state at t_ns (to TOL), and
+    with the offline run without the restart (far from it).
+
+    """
+    first = tester.wait_for_stamp_after('/pose', t_ns)
+    start = harness.replay(closed_unbounded(), node.changes, [t_ns + 1])[0]
+    assert abs(math.hypot(start.x, start.y) - start_radius) < 1e-6, 'not from the start'
+    t_first = harness.stamp_ns(first.header.stamp)
+    carried_on = harness.replay(closed_unbounded(), node.changes[:-1], [t_first])[0]
+    p = first.pose.position
+    assert max(abs(p.x - carried_on.x), abs(p.y - carried_on.y)) > 1e-3, 'no restart'
+    assert_poses_match_offline(node, tester)
+
+
 def test_every_topic_with_its_type_increasing_stamps_and_frame(node, tester):
     tester.wait_for_messages('/pose', 50, timeout=20.0)
     for topic in harness.Tester.TOPICS:
@@ -152,11 +171,7 @@ def test_closed_to_open_restarts_the_particle_from_its_start(node, tester):
         node, tester, r"helicoid_type = 'open': the blade or the start changed, the particle "
                       r'restarts from its start at t = ([0-9.]+) s')
     node.changes.append((t_ns, 'params', {'helicoid_type': 'open'}))
-    after = tester.wait_for_messages('/pose', 20)
-    first = next(m for m in after if harness.stamp_ns(m.header.stamp) > t_ns)
-    rho = math.hypot(first.pose.position.x, first.pose.position.y)
-    assert abs(rho - 0.03) < 0.01, 'not back near the start radius'
-    assert_poses_match_offline(node, tester)
+    assert_restarted_at(node, tester, t_ns, 0.03)
 
 
 BAD = [
@@ -222,30 +237,64 @@ def test_reset_puts_the_particle_back_at_its_start(node, tester):
     assert match, response.message
     t_ns = round(float(match.group(1)) * 1e9)
     node.changes.append((t_ns, 'reset', None))
-    after = tester.wait_for_messages('/pose', 20)
-    first = next(m for m in after if harness.stamp_ns(m.header.stamp) > t_ns)
-    assert abs(math.hypot(first.pose.position.x, first.pose.position.y) - 0.04) < 0.01
-    assert_poses_match_offline(node, tester)
+    assert_restarted_at(node, tester, t_ns, 0.04)
+
+
+def paced(stamps, arrived, factor: float) -> float:
+    """
+    Return simulated over steady time from stamps (ns) and arrival times (ns) of poses.
+
+    A pose's stamp is the node's clock at its tick, and it arrives no earlier than that: so
+    the messages that arrived soonest after their tick (the least of arrival less stamp over
+    pace) lie on the line of the pace. It is the slope between the soonest of the first
+    quarter and the soonest of the last, found again with each slope until it holds still.
+    A late tick, a tester that falls behind and catches up, or a burst of deliveries moves
+    other messages, not these (a median of slopes was carried off by them: 4.16 for 3.0 on
+    a loaded machine).
+
+    """
+    quarter = len(stamps) // 4
+    first, last = range(quarter), range(len(stamps) - quarter, len(stamps))
+    pace, chosen = factor, None
+    for _ in range(10):
+        def soonest(indices):
+            return min(indices, key=lambda i: arrived[i] - stamps[i] / pace)
+        pair = soonest(first), soonest(last)
+        if pair == chosen:
+            break
+        chosen = pair
+        pace = (stamps[pair[1]] - stamps[pair[0]]) / (arrived[pair[1]] - arrived[pair[0]])
+    return pace
+
+
+def test_the_pace_is_found_from_the_soonest_arrivals():
+    # 200 ticks 10 ms apart at pace 3, each arriving 2 to 5 ms late, but for a tester that
+    # stalls from tick 40 and then gets ticks 40 to 169 in one burst when tick 170 is due.
+    import random
+    import statistics
+    rng = random.Random(1)
+    ticks = [i * 10_000_000 for i in range(200)]
+    arrived = [t + 2_000_000 + rng.randrange(3_000_000) for t in ticks]
+    for i in range(40, 170):
+        arrived[i] = ticks[170] + 10_000 * (i - 40)
+    stamps = [3 * t for t in ticks]
+    assert abs(paced(stamps, arrived, 1.0) - 3.0) < 0.01
+    median = statistics.median((stamps[j] - stamps[i]) / (arrived[j] - arrived[i])
+                               for i in range(200) for j in range(i + 10, 200)
+                               if arrived[j] > arrived[i])
+    assert abs(median - 3.0) > 0.15  # what the median of slopes made of it
 
 
 def test_real_time_factor_changes_the_pace_not_the_trajectory(node, tester):
-    import statistics
-
     def pace(rtf):
-        """Return simulated over steady time at factor rtf, from 40 poses and their arrival."""
+        """Return simulated over steady time at factor rtf, from 160 poses and their arrival."""
         results = tester.set_parameters(NODE, {'real_time_factor': rtf})
         assert results[0].successful, results[0].reason
-        tester.wait_for_messages('/pose', 5)  # ticks at the new pace from here
+        tester.wait_for_messages('/pose', 20)  # ticks at the new pace from here
         start = len(tester.received['/pose'])
-        tester.wait_for_messages('/pose', 40)
+        tester.wait_for_messages('/pose', 160)
         stamps = [harness.stamp_ns(m.header.stamp) for m in tester.received['/pose'][start:]]
-        arrived = tester.arrivals['/pose'][start:]
-        # The median slope over pairs 10 or more ticks apart (Theil-Sen): a late tick, a
-        # catch-up or a burst of deliveries to a busy tester moves a few pairs, not it.
-        return statistics.median(
-            (stamps[j] - stamps[i]) / (arrived[j] - arrived[i])
-            for i in range(len(stamps)) for j in range(i + 10, len(stamps))
-            if arrived[j] > arrived[i])
+        return paced(stamps, tester.arrivals['/pose'][start:], rtf)
 
     assert abs(pace(3) - 3.0) < 0.15  # an INTEGER factor; within 5 %
     assert abs(pace(1.0) - 1.0) < 0.05
@@ -299,8 +348,4 @@ def test_received_messages_round_trip_through_a_rosbag2_mcap_bag(node, tester, t
 
 
 def test_sigint_ends_it_with_exit_0_within_2_s(node):
-    assert node.process.poll() is None, node.output()
-    code, seconds = node.stop(signal.SIGINT)
-    assert code == 0, node.output()
-    assert seconds < 2.0
-    assert 'Traceback' not in node.output()
+    node.assert_stops(signal.SIGINT, within=2.0)

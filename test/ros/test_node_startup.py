@@ -66,6 +66,9 @@ def nodes(env, tmp_path_factory):
     }
     started = {name: harness.NodeProcess(exe, env, args + common, tmp)
                for name, args in specs.items()}
+    for name, process in started.items():
+        if name != 'bad':
+            process.wait_until_started()
     yield started
     for process in started.values():
         process.kill()
@@ -91,7 +94,7 @@ def tester(nodes):
 
 def test_a_bad_start_value_exits_2_naming_the_problem(nodes):
     bad = nodes['bad']
-    assert bad.process.wait(timeout=20) == 2
+    assert bad.process.wait(timeout=harness.deadline(harness.START_TIMEOUT)) == 2
     out = bad.output()
     assert 'cannot start: inner_radius (0.2 m) must be less than outer_radius (0.1 m)' in out
     assert 'Traceback' not in out
@@ -113,12 +116,7 @@ def test_params_files_with_integers_for_doubles_take_effect(nodes, tester):
 
 
 def test_sigterm_ends_it_with_exit_0_within_2_s(nodes, tester):
-    node = nodes['open_file']
-    assert node.process.poll() is None, node.output()
-    code, seconds = node.stop(signal.SIGTERM)
-    assert code == 0, node.output()
-    assert seconds < 2.0
-    assert 'Traceback' not in node.output()
+    nodes['open_file'].assert_stops(signal.SIGTERM, within=2.0)
 
 
 def test_an_integer_on_the_command_line_and_remapping(nodes, tester):
@@ -138,8 +136,7 @@ def test_an_integer_on_the_command_line_and_remapping(nodes, tester):
                                        {'omega': 20.0})
     node = nodes['int_arg']
     assert "ignoring unknown parameter 'omgea' (did you mean omega?)" in node.output()
-    code, seconds = node.stop(signal.SIGINT)
-    assert code == 0 and seconds < 2.0, node.output()
+    node.assert_stops(signal.SIGINT, within=2.0)
 
 
 def test_on_end_restart_starts_the_particle_again(nodes, tester):
@@ -159,8 +156,7 @@ def test_on_end_restart_starts_the_particle_again(nodes, tester):
     harness.logged_times_ns(node, pattern, 2, timeout=20.0, tester=tester)
     poses = tester.received['/restart/pose']
     assert tester.spin_until(lambda: len(poses) >= 30, 20.0)
-    code, seconds = node.stop(signal.SIGINT)
-    assert code == 0 and seconds < 2.0, node.output()
+    node.assert_stops(signal.SIGINT, within=2.0)
     restarts = harness.logged_times_ns(node, pattern, 2)
     harness.assert_poses_match_offline(poses, dict(config('closed.yaml'), omega=20.0,
                                                    conveyor_height=0.05),
@@ -182,7 +178,7 @@ def test_end_time_with_on_end_restart_repeats_the_run(nodes, tester):
 def test_an_unreadable_params_file_exits_2_in_one_line(env, tmp_path):
     result = subprocess.run(
         [harness.find_executable(env), '--ros-args', '--params-file', str(tmp_path / 'no.yaml')],
-        env=env, capture_output=True, text=True, timeout=30)
+        env=env, capture_output=True, text=True, timeout=harness.deadline(30.0))
     assert result.returncode == 2
     assert 'Traceback' not in result.stderr
     assert 'sim_node: cannot start: ' in result.stderr and 'no.yaml' in result.stderr
@@ -216,7 +212,7 @@ def test_start_up_input_the_cli_refuses_is_refused_by_the_node_in_one_line(env, 
                                       stdout=subprocess.PIPE, stderr=subprocess.PIPE)
                for name, (args, _) in cases.items()}
     for name, process in started.items():
-        out, err = process.communicate(timeout=60)
+        out, err = process.communicate(timeout=harness.deadline(60.0))
         assert process.returncode == 2, (name, err)
         lines = [line for line in err.splitlines() if line.strip()]
         assert len(lines) == 1 and 'cannot start' in lines[0], (name, err)
