@@ -555,10 +555,10 @@ def assert_poses_match_offline(poses, values: dict, changes=()):
     return offline
 
 
-def logged_times_ns(node: NodeProcess, pattern: str, count: int, timeout: float = 10.0,
-                    tester: Tester = None):
+def logged_lines(node: NodeProcess, pattern: str, count: int, timeout: float = 10.0,
+                 tester: Tester = None) -> list:
     """
-    Wait for ``count`` log lines matching ``pattern`` (group 1: t in s); return t in ns.
+    Wait for ``count`` log lines matching ``pattern``; return the groups of every match.
 
     With a ``tester``, spin it meanwhile, so that it keeps receiving.
 
@@ -570,5 +570,11 @@ def logged_times_ns(node: NodeProcess, pattern: str, count: int, timeout: float 
         return len(regex.findall(node.output())) >= count
 
     ok = tester.spin_until(logged, timeout) if tester else wait_until(logged, timeout)
-    assert ok, f'no {count} lines matching {pattern!r} in:\n{node.output()}'
-    return [round(float(t) * 1e9) for t in regex.findall(node.output())]
+    assert ok, f'no {count} lines matching {pattern!r} in {waited(timeout)}:\n{node.output()}'
+    return regex.findall(node.output())
+
+
+def logged_times_ns(node: NodeProcess, pattern: str, count: int, timeout: float = 10.0,
+                    tester: Tester = None):
+    """Wait for ``count`` log lines matching ``pattern`` (group 1: t in s); return t in ns."""
+    return [round(float(t) * 1e9) for t in logged_lines(node, pattern, count, timeout, tester)]

@@ -176,7 +176,12 @@ class SimNode(Node):
 
     def _apply_locked(self, new_params: Optional[Params], node: Dict) -> None:
         if 'real_time_factor' in node:
-            self._rt_clock.set_factor(node['real_time_factor'], time.monotonic_ns())
+            now = time.monotonic_ns()
+            self._rt_clock.set_factor(node['real_time_factor'], now)
+            # The log line's wall time and t, read together: a subscriber's arrival times
+            # are no measure of the pace on a busy machine, these two are.
+            self.get_logger().info(f'real_time_factor = {self._rt_clock.factor:g} from t = '
+                                   f'{self._rt_clock.sim_ns(now) / 1e9:.9f} s')
         if 'on_end' in node:
             self._on_end = node['on_end']
         self._apply_views(node)

@@ -240,64 +240,27 @@ def test_reset_puts_the_particle_back_at_its_start(node, tester):
     assert_restarted_at(node, tester, t_ns, 0.04)
 
 
-def paced(stamps, arrived, factor: float) -> float:
-    """
-    Return simulated over steady time from stamps (ns) and arrival times (ns) of poses.
-
-    A pose's stamp is the node's clock at its tick, and it arrives no earlier than that: so
-    the messages that arrived soonest after their tick (the least of arrival less stamp over
-    pace) lie on the line of the pace. It is the slope between the soonest of the first
-    quarter and the soonest of the last, found again with each slope until it holds still.
-    A late tick, a tester that falls behind and catches up, or a burst of deliveries moves
-    other messages, not these (a median of slopes was carried off by them: 4.16 for 3.0 on
-    a loaded machine).
-
-    """
-    quarter = len(stamps) // 4
-    first, last = range(quarter), range(len(stamps) - quarter, len(stamps))
-    pace, chosen = factor, None
-    for _ in range(10):
-        def soonest(indices):
-            return min(indices, key=lambda i: arrived[i] - stamps[i] / pace)
-        pair = soonest(first), soonest(last)
-        if pair == chosen:
-            break
-        chosen = pair
-        pace = (stamps[pair[1]] - stamps[pair[0]]) / (arrived[pair[1]] - arrived[pair[0]])
-    return pace
-
-
-def test_the_pace_is_found_from_the_soonest_arrivals():
-    # 200 ticks 10 ms apart at pace 3, each arriving 2 to 5 ms late, but for a tester that
-    # stalls from tick 40 and then gets ticks 40 to 169 in one burst when tick 170 is due.
-    import random
-    import statistics
-    rng = random.Random(1)
-    ticks = [i * 10_000_000 for i in range(200)]
-    arrived = [t + 2_000_000 + rng.randrange(3_000_000) for t in ticks]
-    for i in range(40, 170):
-        arrived[i] = ticks[170] + 10_000 * (i - 40)
-    stamps = [3 * t for t in ticks]
-    assert abs(paced(stamps, arrived, 1.0) - 3.0) < 0.01
-    median = statistics.median((stamps[j] - stamps[i]) / (arrived[j] - arrived[i])
-                               for i in range(200) for j in range(i + 10, 200)
-                               if arrived[j] > arrived[i])
-    assert abs(median - 3.0) > 0.15  # what the median of slopes made of it
+FACTOR_LINE = (r'\[INFO\] \[([0-9.]+)\] \[helicoid_sim\]: real_time_factor = ([0-9.e+-]+) '
+               r'from t = ([0-9.]+) s')
 
 
 def test_real_time_factor_changes_the_pace_not_the_trajectory(node, tester):
-    def pace(rtf):
-        """Return simulated over steady time at factor rtf, from 160 poses and their arrival."""
-        results = tester.set_parameters(NODE, {'real_time_factor': rtf})
+    # The pace is simulated over wall time between two changes of the factor, both read in
+    # the node: its log line's wall time and the t it gives. Arrival times at this tester
+    # measure the tester too: beside a busy machine it falls behind 900 messages a second,
+    # and their median slope gave 4.16 for 3.
+    factors = (3, 1.0, 2.0, 1.0)  # 3 an INTEGER
+    for count, factor in enumerate(factors, start=1):
+        results = tester.set_parameters(NODE, {'real_time_factor': factor})
         assert results[0].successful, results[0].reason
-        tester.wait_for_messages('/pose', 20)  # ticks at the new pace from here
-        start = len(tester.received['/pose'])
-        tester.wait_for_messages('/pose', 160)
-        stamps = [harness.stamp_ns(m.header.stamp) for m in tester.received['/pose'][start:]]
-        return paced(stamps, tester.arrivals['/pose'][start:], rtf)
-
-    assert abs(pace(3) - 3.0) < 0.15  # an INTEGER factor; within 5 %
-    assert abs(pace(1.0) - 1.0) < 0.05
+        lines = harness.logged_lines(node, FACTOR_LINE, count, tester=tester)
+        if count < len(factors):
+            tester.wait_for_messages('/pose', 150)  # 1.5 s of ticks at the new pace
+    changes = [(float(wall), float(rtf), float(t)) for wall, rtf, t in lines]
+    assert [rtf for _, rtf, _ in changes] == [3.0, 1.0, 2.0, 1.0]
+    for (wall0, rtf, t0), (wall1, _, t1) in zip(changes, changes[1:]):
+        assert abs((t1 - t0) / (wall1 - wall0) - rtf) < 0.05 * rtf, (changes, rtf)  # 5 %
+    assert harness.stamp_ns(poses(tester)[-1].header.stamp) > changes[0][2] * 1e9
     assert_poses_match_offline(node, tester)
 
 
