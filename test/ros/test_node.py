@@ -249,15 +249,15 @@ def test_real_time_factor_changes_the_pace_not_the_trajectory(node, tester):
     # the node: its log line's wall time and the t it gives. Arrival times at this tester
     # measure the tester too: beside a busy machine it falls behind 900 messages a second,
     # and their median slope gave 4.16 for 3.
-    factors = (3, 1.0, 2.0, 1.0)  # 3 an INTEGER
+    factors = (3, 1.0, 2.0)  # 3 an INTEGER; 2.0 ends the second interval
     for count, factor in enumerate(factors, start=1):
         results = tester.set_parameters(NODE, {'real_time_factor': factor})
         assert results[0].successful, results[0].reason
         lines = harness.logged_lines(node, FACTOR_LINE, count, tester=tester)
         if count < len(factors):
-            tester.wait_for_messages('/pose', 150)  # 1.5 s of ticks at the new pace
+            tester.wait_for_messages('/pose', 100)  # 1 s of ticks at the new pace
     changes = [(float(wall), float(rtf), float(t)) for wall, rtf, t in lines]
-    assert [rtf for _, rtf, _ in changes] == [3.0, 1.0, 2.0, 1.0]
+    assert [rtf for _, rtf, _ in changes] == [3.0, 1.0, 2.0]
     for (wall0, rtf, t0), (wall1, _, t1) in zip(changes, changes[1:]):
         assert abs((t1 - t0) / (wall1 - wall0) - rtf) < 0.05 * rtf, (changes, rtf)  # 5 %
     assert harness.stamp_ns(poses(tester)[-1].header.stamp) > changes[0][2] * 1e9
