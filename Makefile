@@ -35,10 +35,11 @@ export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
 # DDS discovery on this machine only, unless the caller says otherwise.
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: help setup build test run bench docs clean
+.PHONY: help setup build test fuzz run bench docs clean
 
 help:
 	@echo 'make test   set up if needed, colcon build, run every test (pytest over test/)'
+	@echo 'make fuzz   the CLI fuzz harness on random cases for FUZZ_MINUTES (default 30)'
 	@echo 'make run    set up if needed, colcon build, run the node with $(PARAMS)'
 	@echo 'make bench  the benchmarks: core and batch against solve_ivp, the node, start times'
 	@echo 'make docs   regenerate docs/parameters.md, docs/report/ (report.md, figures),'
@@ -88,6 +89,22 @@ test: build
 	PATH=$(CURDIR)/$(PREFIX)/lib/helicoid_sim:$$PATH HELICOID_SIM_INSTALL=$(CURDIR)/install \
 	$(VENV)/bin/python -m pytest test/ --timeout=$(PYTEST_TIMEOUT) \
 		-n $(PYTEST_WORKERS) --dist loadscope $(PYTEST_ARGS)
+
+# The fuzz harness (test/cli/test_fuzz.py) on random cases: rounds of FUZZ_EXAMPLES cases per
+# test until FUZZ_MINUTES have passed (the last round finishes), stopping at the first failure;
+# then the number of cases by test and exit code.
+FUZZ_MINUTES ?= 30
+FUZZ_EXAMPLES ?= 25
+fuzz: build
+	set +u && source install/setup.bash && set -u && \
+	counts=$$(mktemp) && end=$$(( $$(date +%s) + 60 * $(FUZZ_MINUTES) )) && status=0 && \
+	while [ $$(date +%s) -lt $$end ]; do \
+		HELICOID_SIM_FUZZ=$(FUZZ_EXAMPLES) HELICOID_SIM_FUZZ_COUNTS=$$counts \
+		HELICOID_SIM_INSTALL=$(CURDIR)/install $(VENV)/bin/python -m pytest \
+			test/cli/test_fuzz.py -p no:cacheprovider -q -x --timeout=$(PYTEST_TIMEOUT) \
+			$(PYTEST_ARGS) || { status=1; break; }; \
+	done; \
+	$(VENV)/bin/python test/cli/fuzz_cases.py $$counts; rm -f $$counts; exit $$status
 
 run: build
 	set +u && source install/setup.bash && set -u && exec $(NODE) --ros-args --params-file $(PARAMS)

@@ -482,13 +482,18 @@ def time_limit(seconds: float):
 
     def expire(signum, frame):
         raise Hang(f'still running after {seconds:.0f} s')
+    import time
     previous = signal.signal(signal.SIGALRM, expire)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
+    start = time.monotonic()
+    pending, _ = signal.setitimer(signal.ITIMER_REAL, seconds)  # pytest-timeout's, if any
     try:
         yield
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)
+        if pending:  # give the timer it had back, less the time this block took
+            signal.setitimer(signal.ITIMER_REAL, max(pending - (time.monotonic() - start),
+                                                     1e-3))
 
 
 def snapshot(directory: pathlib.Path) -> dict:
@@ -604,3 +609,22 @@ def check_bag(bag: pathlib.Path, result: Result) -> None:
     except Exception as error:  # noqa: B902 -- any error of the reader is the finding
         raise AssertionError(f'{bag} unreadable after exit 0: {error!r}\n{result}') from None
     assert count == total, (bag, result)
+
+
+def summarize(path: str) -> str:
+    """Return the totals of a counts file (HELICOID_SIM_FUZZ_COUNTS): cases by test and exit."""
+    totals = {}
+    with open(path) as stream:
+        for line in stream:
+            record = json.loads(line)
+            test = totals.setdefault(record.pop('test'), {})
+            for key, count in record.items():
+                test[key] = test.get(key, 0) + count
+    lines = [f'{test}: ' + ', '.join(f'{key} {count}' for key, count in sorted(counts.items()))
+             for test, counts in sorted(totals.items())]
+    total = sum(counts.get('cases', 0) for counts in totals.values())
+    return '\n'.join(lines + [f'{total} cases in all'])
+
+
+if __name__ == '__main__':
+    print(summarize(sys.argv[1]))

@@ -31,12 +31,18 @@ COUNTS = os.environ.get('HELICOID_SIM_FUZZ_COUNTS')
 LIMIT = 120.0  # s on an idle machine: the longest one case may take before it is a hang
 
 
-def profile(examples: int):
-    """Return the settings of a test: examples fixed cases in the suite, else FUZZ random."""
+def profile(examples: int, share: float = 1.0):
+    """
+    Return the settings of a test: examples fixed cases in the suite, else random ones.
+
+    Under make fuzz, FUZZ times share random cases (at least 2): a share below 1 for the
+    commands whose runs take a minute.
+
+    """
     common = {'deadline': None, 'database': None, 'print_blob': True,
               'suppress_health_check': list(HealthCheck)}
     if FUZZ:
-        return settings(max_examples=FUZZ, derandomize=False, **common)
+        return settings(max_examples=max(2, round(FUZZ * share)), derandomize=False, **common)
     return settings(max_examples=examples, derandomize=True, **common)
 
 
@@ -143,7 +149,7 @@ def test_params(data):
 @pytest.mark.parametrize('command', ['figures', 'report'])
 def test_figures_and_report(command):
     # Their runs take a minute each here: the suite fuzzes what they refuse, make fuzz all.
-    @profile(4)
+    @profile(4, share=0.1)
     @given(st.data())
     def fuzz(data):
         run_case(command, lambda d: cases.directory_args(command, d, bool(FUZZ)))(data)
