@@ -81,6 +81,21 @@ def omega_from_rpm(speed_rpm: float, where: str) -> float:
         raise UsageError(f'{where} {speed_rpm:g}: {error}') from None
 
 
+def checked_duration(duration: float, option: str = '--duration') -> float:
+    """
+    Return a simulated duration, s: a positive number up to the longest end_time (1e9 s).
+
+    UsageError in one line otherwise: a longer run would not finish (1e300 s ran for ever).
+
+    """
+    from ..core.params import SPECS
+    longest = SPECS['end_time'].high
+    if not (math.isfinite(duration) and 0.0 < duration <= longest):
+        raise UsageError(f'{option} must be a positive number of seconds up to {longest:g} '
+                         f'(the longest end_time), got {duration}')
+    return duration
+
+
 def resolve_params(files, overrides, check_start: bool = True, omega_rpm=None):
     """
     Return validated Params (defaults, files, -p in order) and the node-only names seen.

@@ -15,8 +15,8 @@ balance (design/work.py).
 import math
 import sys
 
-from .common import (add_params_arguments, json_safe, Outputs, plural, PROG, resolve_params,
-                     RunError, sigterm_unwinds, UsageError)
+from .common import (add_params_arguments, checked_duration, json_safe, Outputs, plural, PROG,
+                     resolve_params, RunError, sigterm_unwinds, UsageError)
 
 DEFAULT_DT = 0.001  # seconds between output rows
 MAX_ROWS = 2_000_000  # default --max-rows: more is taken for a mistake in --dt or --duration
@@ -137,8 +137,7 @@ def _write_bag(bag, params, trajectory) -> None:
 def _output_times(duration: float, dt: float, max_rows: int = MAX_ROWS):
     """Return the output times 0, dt, 2 dt, ... and duration itself, s (at most max_rows)."""
     import numpy as np
-    if not (math.isfinite(duration) and duration > 0.0):
-        raise UsageError(f'--duration must be a positive number of seconds, got {duration}')
+    checked_duration(duration)
     if not (math.isfinite(dt) and dt > 0.0):
         raise UsageError(f'--dt must be a positive number of seconds, got {dt}')
     if max_rows < 1:

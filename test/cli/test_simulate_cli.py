@@ -272,6 +272,8 @@ BAD_INPUTS = [
     ('negative duration', [], {'--duration': '-1'}, ['--duration']),
     ('NaN duration', [], {'--duration': 'nan'}, ['--duration']),
     ('zero duration', [], {'--duration': '0'}, ['--duration']),
+    ('a duration that would not end', ['--dt', '1e300'], {'--duration': '1e300'},
+     ['--duration must be a positive number of seconds up to 1e+09', 'got 1e+300']),
     ('duration not a number', [], {'--duration': 'long'}, ['--duration', 'long']),
     ('no duration', [], {'--duration': None}, ['--duration']),
     ('negative dt', ['--dt', '-0.1'], {}, ['--dt']),

@@ -77,6 +77,7 @@ def run(tmp_path_factory):
                                     QoSProfile(depth=100,
                                                reliability=ReliabilityPolicy.RELIABLE))
     try:
+        node.wait_until_started()
         assert tester.spin_until(lambda: len(clouds) >= 40 and len(tester.received['/pose'])
                                  >= 40, 30.0), node.output()
         yield tester, clouds

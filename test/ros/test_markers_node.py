@@ -21,6 +21,7 @@ START_ARGS = ['-p', 'casing:=false', '-p', 'path_length:=20', '-p', 'path_rate_h
 def running(env, tmp_path_factory):
     node = harness.NodeProcess(harness.find_executable(env), env, START_ARGS,
                                tmp_path_factory.mktemp('markers'))
+    node.wait_until_started()
     tester = harness.Tester(watch=False)
     yield node, tester
     node.kill()  # first: no publisher left while the tester's readers are destroyed

@@ -52,6 +52,7 @@ def bags(env, tmp_path_factory):
     tester = harness.Tester()
     recorders = {}
     try:
+        node.wait_until_started()
         tester.wait_for_messages('/pose', 10, timeout=30.0)
         for sig in (signal.SIGINT, signal.SIGTERM):
             recorders[sig] = start_recorder(env, work / f'bag_{sig.name}', work)
@@ -222,6 +223,7 @@ def test_a_namespaced_node_and_a_choice_of_topics(env, tmp_path):
     tester = harness.Tester(namespace='/conveyor1')
     recorder = None
     try:
+        node.wait_until_started()
         tester.wait_for_messages('/conveyor1/pose', 10, timeout=30.0)
         recorder = start_recorder(env, tmp_path / 'ns_bag', tmp_path, '--namespace',
                                   '/conveyor1', '--topics', 'pose', 'markers')

@@ -33,6 +33,7 @@ def running_fast_node(env, work, namespace=NAMESPACE):
     tester = harness.Tester(namespace=namespace)
     node.tester = tester
     try:
+        node.wait_until_started()
         tester.wait_for_messages(f'{namespace}/pose', 10, timeout=30.0)
         yield node
     finally:
