@@ -28,7 +28,13 @@ import pytest
 REPO = pathlib.Path(__file__).resolve().parents[2]
 FUZZ = int(os.environ.get('HELICOID_SIM_FUZZ', '0') or 0)
 COUNTS = os.environ.get('HELICOID_SIM_FUZZ_COUNTS')
-LIMIT = 120.0  # s on an idle machine: the longest one case may take before it is a hang
+LIMIT = 60.0  # s on an idle machine: the longest one case may take before it is a hang
+MAX_LIMIT = 300.0  # s: however loaded the machine
+
+
+def limit() -> float:
+    """Return the time one case may take here before it counts as a hang, s."""
+    return min(harness.deadline(LIMIT), MAX_LIMIT)
 
 
 def profile(examples: int, share: float = 1.0):
@@ -78,7 +84,7 @@ def run_case(name: str, build, check=cases.check):
         with tempfile.TemporaryDirectory(prefix='fuzz_') as tmp:
             directory = pathlib.Path(tmp)
             argv = data.draw(build(directory), label='argv')
-            result = cases.run_main(argv, directory, harness.deadline(LIMIT))
+            result = cases.run_main(argv, directory, limit())
             TALLY[name]['cases'] += 1
             TALLY[name][f'exit {result.code}'] += 1
             check(result, directory)
@@ -167,7 +173,7 @@ def test_a_few_as_subprocesses(argv, tmp_path):
     # What only a process shows: output at interpreter exit (a __del__'s "Exception ignored").
     (tmp_path / 'lift.csv').write_text('omega,v_z\n20,50\n25,60\n30,80\n40,100\n')
     before = cases.snapshot(tmp_path)
-    done = harness.run_cli(*argv, cwd=tmp_path, timeout=harness.deadline(LIMIT))
+    done = harness.run_cli(*argv, cwd=tmp_path, timeout=limit())
     result = cases.Result(argv, done.returncode, done.stdout, done.stderr, [], before,
                           cases.snapshot(tmp_path))
     cases.check(result, tmp_path)

@@ -25,6 +25,10 @@ NODE = '/helicoid_sim'
 RATE_HZ = 50.0
 START_ARGS = ['--params-file', 'config/closed.yaml', '-p', 'casing:=false',
               '-p', f'rate_hz:={RATE_HZ}']
+# The blade's acceleration limit of the ramp tests, rad/s^2: 20 on an idle machine, less on
+# a loaded one (down to 5), so that its ramps last long enough to see ticks and a reset on
+# them (0.3 s and 0.8 s at 20; a loaded machine ran no tick in 0.3 s).
+ACCEL = 20.0 / min(4.0, round(harness.slowdown()))
 
 
 @pytest.fixture(scope='module')
@@ -114,20 +118,42 @@ def test_a_bad_omega_cmd_is_refused_with_its_reason_and_changes_nothing(node, te
                if harness.stamp_ns(b.header.stamp) > t_change)
 
 
-def test_diagnostics_report_the_rate_the_phase_and_ok_once_a_second(node, tester):
-    got = tester.received['/diagnostics']
-    assert tester.spin_until(lambda: any(
-        m.status[0].level == DiagnosticStatus.OK for m in got), timeout=15.0), \
-        [(m.status[0].level, m.status[0].message) for m in got]
-    ok = next(m.status[0] for m in got if m.status[0].level == DiagnosticStatus.OK)
-    assert ok.name == 'helicoid_sim: simulation' and ok.hardware_id == NODE
-    assert ok.message == 'running'
-    values = {kv.key: kv.value for kv in ok.values}
+WARN_MESSAGE = re.compile(r'not keeping rate_hz: ([0-9.]+) of 50 Hz, ([0-9]+) ticks skipped '
+                          r'in ([0-9.]+) s')
+
+
+def assert_status_says_what_it_measured(status) -> None:
+    """Assert a status's fields, and that its level is OK exactly when it kept the rate."""
+    assert status.name == 'helicoid_sim: simulation' and status.hardware_id == NODE
+    values = {kv.key: kv.value for kv in status.values}
     assert set(values) == {'rate_hz', 'tick_rate_hz', 'skipped_ticks', 'skipped_ticks_total',
                            'real_time_factor', 'real_time_factor_achieved', 'paused', 'phase'}
     assert values['rate_hz'] == '50' and values['real_time_factor'] == '1'
-    assert 0.9 * RATE_HZ - 1.5 <= float(values['tick_rate_hz']) <= 1.1 * RATE_HZ + 1.5
     assert values['phase'] in ('sliding', 'stuck', 'flight')
+    rate, skipped = float(values['tick_rate_hz']), int(values['skipped_ticks'])
+    if status.level == DiagnosticStatus.OK:
+        assert status.message == 'running' and skipped == 0
+        assert 0.9 * RATE_HZ - 1.5 <= rate <= 1.1 * RATE_HZ + 1.5
+        return
+    # A machine too busy for 50 Hz: WARN, with the window's figures.
+    assert status.level == DiagnosticStatus.WARN, (status.level, status.message)
+    match = WARN_MESSAGE.fullmatch(status.message)
+    assert match, status.message
+    assert abs(float(match.group(1)) - rate) <= 0.05 and int(match.group(2)) == skipped
+    seconds = float(match.group(3))
+    assert skipped > 0 or rate * seconds < 0.9 * RATE_HZ * seconds - 1.0 + 0.5  # rounding
+
+
+def test_diagnostics_report_the_rate_the_phase_and_ok_once_a_second(node, tester):
+    got = tester.received['/diagnostics']
+    ok = tester.spin_until(lambda: any(
+        m.status[0].level == DiagnosticStatus.OK for m in got), timeout=15.0)
+    assert got, 'no /diagnostics'
+    for m in got:
+        assert_status_says_what_it_measured(m.status[0])
+    # OK once the node keeps its rate; beside other work it may never, and says so (WARN).
+    assert ok or harness.slowdown() > 1.5, \
+        [(m.status[0].level, m.status[0].message) for m in got]
     # Once a second on the steady clock: consecutive stamps (simulated time) about 1 s apart.
     stamps = [harness.stamp_ns(m.header.stamp) for m in got]
     assert all(b > a for a, b in zip(stamps, stamps[1:]))
@@ -162,17 +188,17 @@ def test_a_subscriber_joining_while_paused_gets_the_current_phase(node, tester):
 def test_with_a_limit_omega_cmd_ramps_the_blade_speed_and_the_poses_follow_offline(
         node, tester):
     from helicoid_sim.core.ramp import Ramp
-    results = tester.set_parameters(NODE, {'omega_accel_limit': 20.0})
+    results = tester.set_parameters(NODE, {'omega_accel_limit': ACCEL})
     assert all(r.successful for r in results), [r.reason for r in results]
     t_limit = harness.logged_times_ns(
-        node, r'omega_accel_limit = 20\.0: applied at t = ([0-9.]+) s, the particle carries on',
-        1, tester=tester)[0]
-    node.changes.append((t_limit, 'params', {'omega_accel_limit': 20.0}))
+        node, re.escape(f'omega_accel_limit = {ACCEL!r}: applied at t = ') +
+        r'([0-9.]+) s, the particle carries on', 1, tester=tester)[0]
+    node.changes.append((t_limit, 'params', {'omega_accel_limit': ACCEL}))
     t_ns = command_omega(node, tester, 20.5)
-    # The parameter is the target at once; the blade gets there at 20 rad/s^2, in 0.3 s.
+    # The parameter is the target at once; the blade gets there at ACCEL, in 0.3 s or more.
     assert tester.get_parameters(NODE, ['omega'])['omega'] == (
         ParameterType.PARAMETER_DOUBLE, 20.5)
-    ramp = Ramp(20.5, 20.0, t_ns / 1e9, 14.5)
+    ramp = Ramp(20.5, ACCEL, t_ns / 1e9, 14.5)
     blades = tester.received['/blade_state']
 
     def after(stamp_ns):
@@ -184,8 +210,8 @@ def test_with_a_limit_omega_cmd_ramps_the_blade_speed_and_the_poses_follow_offli
         t = harness.stamp_ns(b.header.stamp) / 1e9
         assert abs(b.velocity[0] + ramp.omega(t)) < 1e-9, (t, b.velocity[0])
         ramping += 14.5 < ramp.omega(t) < 20.5
-    # 0.3 s at 50 Hz: 15 stamps between the old speed and the new (fewer where a loaded
-    # machine skipped ticks); each one on the ramp, checked above.
+    # 0.3 s at 50 Hz (longer on a loaded machine): 15 stamps between the old speed and the
+    # new (fewer where a loaded machine skipped ticks); each one on the ramp, checked above.
     assert ramping >= 3
     assert list(after(round(ramp.t_end * 1e9))[-1].velocity) == [-20.5]
     tester.wait_for_messages('/pose', 20)
@@ -199,7 +225,7 @@ def test_a_reset_mid_ramp_keeps_the_blade_on_its_ramp_and_the_poses_follow_offli
     # speed through /reset, on the ramp commanded before it (Simulator.reset).
     from helicoid_sim.core.ramp import Ramp
     from std_srvs.srv import Trigger
-    t_ns = command_omega(node, tester, 4.5)  # from 20.5 rad/s at 20 rad/s^2: 0.8 s
+    t_ns = command_omega(node, tester, 4.5)  # from 20.5 rad/s at ACCEL: 0.8 s or more
     blades = tester.received['/blade_state']
 
     def after(stamp_ns):
@@ -212,7 +238,7 @@ def test_a_reset_mid_ramp_keeps_the_blade_on_its_ramp_and_the_poses_follow_offli
                                    response.message).group(1)) * 1e9)
     node.changes.append((t_reset, 'reset', None))
     phi_cmd = next(b for b in blades if harness.stamp_ns(b.header.stamp) == t_ns).position[0]
-    ramp = Ramp(4.5, 20.0, t_ns / 1e9, 20.5, phi_cmd)
+    ramp = Ramp(4.5, ACCEL, t_ns / 1e9, 20.5, phi_cmd)
     assert t_ns < t_reset < ramp.t_end * 1e9, 'the reset came after the ramp: a slow machine'
     assert tester.spin_until(lambda: len(after(round(ramp.t_end * 1e9))) >= 5, timeout=20.0)
     after_reset = 0
