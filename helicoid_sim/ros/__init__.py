@@ -2,8 +2,9 @@
 The ROS 2 layer: the node, its topics and QoS, messages, markers, bags and the recorder.
 
 Built on helicoid_sim.core only. Importing this package loads nothing of rclpy: the modules
-that need it (sim_node, record, markers, messages, spinning) import it themselves, so the
-ROS-free ones (params_file, node_params, topics, realtime, and bag reading) serve the CLI
-without ROS.
+that need it (sim_node, record, spinning) import it themselves, and messages and markers
+build rclpy's messages only when given no other classes (msgtypes.py), so the ROS-free ones
+(params_file, node_params, topics, realtime, and bag writing and reading with rosbags)
+serve the CLI without ROS.
 
 """

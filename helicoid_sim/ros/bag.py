@@ -10,7 +10,6 @@ columns.
 
 """
 
-import importlib.util
 import os
 import pathlib
 import shutil
@@ -45,6 +44,14 @@ class BagError(Exception):
     """A bag that cannot be written or read: the message says which and why, in one line."""
 
 
+def need_rosbags(what: str) -> None:
+    """Raise BagError naming the bag extra when rosbags is missing (what: 'writing a bag')."""
+    try:
+        import rosbags  # noqa: F401
+    except ImportError:
+        raise BagError(f"{what} needs the bag extra (rosbags): pip install '.[bag]'") from None
+
+
 def check_new_bag_dir(path) -> pathlib.Path:
     """
     Return path as an absolute Path if a bag can be created there; else raise BagError.
@@ -53,8 +60,7 @@ def check_new_bag_dir(path) -> pathlib.Path:
     any path when the rosbags package is missing.
 
     """
-    if importlib.util.find_spec('rosbags') is None:
-        raise BagError('writing a bag needs the rosbags package: pip install rosbags==0.11.9')
+    need_rosbags('writing a bag')
     path = pathlib.Path(path).absolute()
     if path.exists() or path.is_symlink():
         raise BagError(f'{path}: already exists; give a new directory for the bag')
@@ -308,16 +314,19 @@ def run_messages(params, trajectory, frame_id: str = 'world', namespace: str = '
 
     Each output time of ``trajectory`` (a core Trajectory of ``params``, run from t = 0
     without changes) is one tick stamped with its simulated time (ns), built by
-    messages.tick_messages as the node's are (``views``: a markers.Views; default, the node's
-    defaults). The blade angle is -omega t.
+    messages.tick_messages as the node's are. ``views`` (a markers.Views) schedules path and
+    markers and gives the message classes; by default the node's defaults with rosbags'
+    classes (msgtypes.rosbags_types), so no ROS is needed. The blade angle is -omega t.
 
     """
     from helicoid_sim.ros.markers import Views
     from helicoid_sim.ros.messages import tick_messages
+    from helicoid_sim.ros.msgtypes import rosbags_types
     from helicoid_sim.ros.node_params import NODE_DEFAULTS
     if views is None:
         views = Views(NODE_DEFAULTS['blade_turns'], NODE_DEFAULTS['path_length'],
-                      NODE_DEFAULTS['markers_rate_hz'], NODE_DEFAULTS['path_rate_hz'])
+                      NODE_DEFAULTS['markers_rate_hz'], NODE_DEFAULTS['path_rate_hz'],
+                      rosbags_types())
     prefix = namespace.rstrip('/') + '/'
     for sample in trajectory.samples:
         t_ns = round(sample.t * 1e9)
@@ -326,13 +335,20 @@ def run_messages(params, trajectory, frame_id: str = 'world', namespace: str = '
             yield (topic if topic.startswith('/') else prefix + topic), t_ns, msg
 
 
-def serialized_run_messages(params, trajectory, frame_id: str = 'world'):
+def serialized_run_messages(params, trajectory, frame_id: str = 'world', types=None):
     """
     Yield (topic, t_ns, CDR bytes) of an offline run (see ``run_messages``).
 
-    Bag timestamps are the simulated times too, so ``ros2 bag play`` keeps the spacing.
+    ``types`` (a msgtypes.MessageTypes) builds and serializes the messages: rosbags' by
+    default, which need no ROS and give rclpy's bytes. Bag timestamps are the simulated
+    times too, so ``ros2 bag play`` keeps the spacing.
 
     """
-    from rclpy.serialization import serialize_message
-    for topic, t_ns, msg in run_messages(params, trajectory, frame_id):
-        yield topic, t_ns, serialize_message(msg)
+    from helicoid_sim.ros.markers import Views
+    from helicoid_sim.ros.msgtypes import rosbags_types
+    from helicoid_sim.ros.node_params import NODE_DEFAULTS
+    types = types or rosbags_types()
+    views = Views(NODE_DEFAULTS['blade_turns'], NODE_DEFAULTS['path_length'],
+                  NODE_DEFAULTS['markers_rate_hz'], NODE_DEFAULTS['path_rate_hz'], types)
+    for topic, t_ns, msg in run_messages(params, trajectory, frame_id, views=views):
+        yield topic, t_ns, types.serialize(msg)

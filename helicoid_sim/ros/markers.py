@@ -5,21 +5,19 @@ The geometry comes from the core (core/mesh.py: the blade of eq. 1 in its own fr
 module only turns it into visualization_msgs and nav_msgs messages. The blade's mesh stays in
 the blade's own frame and the marker's pose carries the blade's turn, a rotation by the blade
 angle phi about z, so the mesh is built once per blade and each message only moves it.
+Messages are of a msgtypes.MessageTypes, rclpy's by default (see messages.py).
 
 """
 
 from collections import deque
 from typing import Optional
 
-from geometry_msgs.msg import Point, PoseStamped
 from helicoid_sim.core import Params, Sample
 from helicoid_sim.core.mesh import (blade_mesh, RADIAL_SEGMENTS, rotation_z_quaternion,
                                     triangle_points)
 from helicoid_sim.core.results import CARRIED, FLIGHT, LIFTING, ON_CASING, SLIDING, STUCK
 from helicoid_sim.ros.messages import to_stamp
-from nav_msgs.msg import Path
-from std_msgs.msg import ColorRGBA, Header
-from visualization_msgs.msg import Marker, MarkerArray
+from helicoid_sim.ros.msgtypes import MessageTypes, rclpy_types
 
 NAMESPACES = ('blade', 'casing', 'shaft', 'hole', 'particle')
 """One marker each, id 0: (ns, id) is unique; a part the blade lacks is sent as DELETE."""
@@ -36,8 +34,8 @@ PARTICLE_DIAMETER = 0.08  # of the outer radius R: visible at any scale of the b
 HOLE_LINE_WIDTH = 0.02  # of R
 
 
-def _color(rgba) -> ColorRGBA:
-    return ColorRGBA(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
+def _color(types: MessageTypes, rgba):
+    return types.ColorRGBA(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
 
 
 class BladeMarkers:
@@ -45,18 +43,20 @@ class BladeMarkers:
     The MarkerArray of one blade: built once per (blade, start angle, turns), moved per call.
 
     ``turns`` (of alpha) of the blade are drawn, centred on the start angle, between the inner
-    edge and R; the casing and the shaft are cylinders over the same height.
+    edge and R; the casing and the shaft are cylinders over the same height. ``types``: the
+    message classes (default rclpy's).
 
     """
 
-    def __init__(self, params: Params, turns: float):
+    def __init__(self, params: Params, turns: float, types: Optional[MessageTypes] = None):
+        self.types = types = types or rclpy_types()
         blade = params.blade
         self.key = blade_key(params, turns)
         vertices, triangles = blade_mesh(blade, turns, params.start.start_angle)
-        self._points = [Point(x=x, y=y, z=z) for x, y, z in
+        self._points = [types.Point(x=x, y=y, z=z) for x, y, z in
                         triangle_points(vertices, triangles).tolist()]
         # The grid's first column (u at the inner edge), in alpha order: the hole's outline.
-        self._edge = [Point(x=x, y=y, z=z) for x, y, z in
+        self._edge = [types.Point(x=x, y=y, z=z) for x, y, z in
                       vertices[::RADIAL_SEGMENTS + 1].tolist()]
         z = vertices[:, 2]
         self._z_low, self._z_high = float(z.min()), float(z.max())
@@ -64,80 +64,84 @@ class BladeMarkers:
         self._blade = blade
 
     def message(self, phi: float, sample: Optional[Sample], t_ns: int, frame_id: str,
-                phase: Optional[str] = None) -> MarkerArray:
+                phase: Optional[str] = None):
         """Return the markers with the blade turned to phi (rad) and the particle of sample."""
-        header = Header(stamp=to_stamp(t_ns), frame_id=frame_id)
+        types = self.types
+        header = types.Header(stamp=to_stamp(t_ns, types), frame_id=frame_id)
         blade, big_r = self._blade, self._radius
         markers = [self._mesh(header, phi)]
         height = max(self._z_high - self._z_low, big_r)
         middle = 0.5 * (self._z_high + self._z_low)
-        markers.append(_cylinder(header, 'casing', big_r, height, middle, CASING_COLOR)
-                       if blade.casing else _delete(header, 'casing'))
+        markers.append(_cylinder(types, header, 'casing', big_r, height, middle, CASING_COLOR)
+                       if blade.casing else _delete(types, header, 'casing'))
         has_shaft = blade.helicoid_type == 'closed' and blade.inner_radius > 0.0
-        markers.append(_cylinder(header, 'shaft', blade.inner_radius, height, middle,
-                                 SHAFT_COLOR) if has_shaft else _delete(header, 'shaft'))
+        markers.append(_cylinder(types, header, 'shaft', blade.inner_radius, height, middle,
+                                 SHAFT_COLOR) if has_shaft else _delete(types, header, 'shaft'))
         markers.append(self._hole(header, phi) if blade.helicoid_type == 'open'
-                       else _delete(header, 'hole'))
-        markers.append(_particle(header, sample, phase, big_r) if sample is not None
-                       else _delete(header, 'particle'))
-        return MarkerArray(markers=markers)
+                       else _delete(types, header, 'hole'))
+        markers.append(_particle(types, header, sample, phase, big_r) if sample is not None
+                       else _delete(types, header, 'particle'))
+        return types.MarkerArray(markers=markers)
 
-    def _mesh(self, header: Header, phi: float) -> Marker:
-        marker = _marker(header, 'blade', Marker.TRIANGLE_LIST, BLADE_COLOR)
+    def _mesh(self, header, phi: float):
+        marker = _marker(self.types, header, 'blade', self.types.Marker.TRIANGLE_LIST,
+                         BLADE_COLOR)
         _turn(marker, phi)
         marker.scale.x = marker.scale.y = marker.scale.z = 1.0  # RViz hides a mesh at 0
         marker.points = self._points
         return marker
 
-    def _hole(self, header: Header, phi: float) -> Marker:
-        marker = _marker(header, 'hole', Marker.LINE_STRIP, HOLE_COLOR)
+    def _hole(self, header, phi: float):
+        marker = _marker(self.types, header, 'hole', self.types.Marker.LINE_STRIP, HOLE_COLOR)
         _turn(marker, phi)
         marker.scale.x = HOLE_LINE_WIDTH * self._radius  # a line strip's width, m
         marker.points = self._edge
         return marker
 
 
-def _marker(header: Header, ns: str, kind: int, rgba) -> Marker:
-    marker = Marker(header=header, ns=ns, id=0, type=kind, action=Marker.ADD)
+def _marker(types: MessageTypes, header, ns: str, kind: int, rgba):
+    marker = types.Marker(header=header, ns=ns, id=0, type=kind, action=types.Marker.ADD)
     marker.pose.orientation.w = 1.0
-    marker.color = _color(rgba)
+    marker.color = _color(types, rgba)
     return marker
 
 
-def _turn(marker: Marker, phi: float) -> None:
+def _turn(marker, phi: float) -> None:
     """Give the marker the blade's turn: rotation by phi (rad) about z (core/mesh.py)."""
     q = marker.pose.orientation
     q.x, q.y, q.z, q.w = rotation_z_quaternion(phi)
 
 
-def _cylinder(header: Header, ns: str, radius: float, height: float, z_middle: float,
-              rgba) -> Marker:
-    marker = _marker(header, ns, Marker.CYLINDER, rgba)
+def _cylinder(types: MessageTypes, header, ns: str, radius: float, height: float,
+              z_middle: float, rgba):
+    marker = _marker(types, header, ns, types.Marker.CYLINDER, rgba)
     marker.pose.position.z = z_middle
     marker.scale.x = marker.scale.y = 2.0 * radius  # a cylinder's scale is its diameter, m
     marker.scale.z = height
     return marker
 
 
-def _particle(header: Header, sample: Sample, phase: Optional[str], big_r: float) -> Marker:
+def _particle(types: MessageTypes, header, sample: Sample, phase: Optional[str], big_r: float):
     phase = phase if phase is not None else sample.phase
-    marker = _marker(header, 'particle', Marker.SPHERE, PHASE_COLORS.get(phase, ENDED_COLOR))
+    marker = _marker(types, header, 'particle', types.Marker.SPHERE,
+                     PHASE_COLORS.get(phase, ENDED_COLOR))
     p = marker.pose.position
     p.x, p.y, p.z = float(sample.x), float(sample.y), float(sample.z)
     marker.scale.x = marker.scale.y = marker.scale.z = PARTICLE_DIAMETER * big_r
     return marker
 
 
-def _delete(header: Header, ns: str) -> Marker:
-    marker = Marker(header=header, ns=ns, id=0, action=Marker.DELETE)
+def _delete(types: MessageTypes, header, ns: str):
+    marker = types.Marker(header=header, ns=ns, id=0, action=types.Marker.DELETE)
     marker.pose.orientation.w = 1.0
     return marker
 
 
 class PathHistory:
-    """The last ``length`` poses of the particle, as a nav_msgs/Path."""
+    """The last ``length`` poses of the particle, as a nav_msgs/Path of ``types``."""
 
-    def __init__(self, length: int):
+    def __init__(self, length: int, types: Optional[MessageTypes] = None):
+        self.types = types or rclpy_types()
         self._poses = deque(maxlen=length)
 
     @property
@@ -153,13 +157,13 @@ class PathHistory:
         """Forget the poses (a restart: the particle is somewhere else)."""
         self._poses.clear()
 
-    def add(self, pose: PoseStamped) -> None:
+    def add(self, pose) -> None:
         """Add a pose (the oldest one goes when there are length of them)."""
         self._poses.append(pose)
 
-    def message(self) -> Path:
+    def message(self):
         """Return the path of the recent poses, stamped and framed as the newest one."""
-        return Path(header=self._poses[-1].header, poses=list(self._poses))
+        return self.types.Path(header=self._poses[-1].header, poses=list(self._poses))
 
 
 def blade_key(params: Params, turns: float) -> tuple:
@@ -167,12 +171,12 @@ def blade_key(params: Params, turns: float) -> tuple:
     return (params.blade, params.start.start_angle, turns)
 
 
-def markers_for(current: Optional[BladeMarkers], params: Params,
-                turns: float) -> BladeMarkers:
+def markers_for(current: Optional[BladeMarkers], params: Params, turns: float,
+                types: Optional[MessageTypes] = None) -> BladeMarkers:
     """Return current if it shows params' blade, else new BladeMarkers for it."""
     if current is not None and current.key == blade_key(params, turns):
         return current
-    return BladeMarkers(params, turns)
+    return BladeMarkers(params, turns, types)
 
 
 class Views:
@@ -182,14 +186,16 @@ class Views:
     Both are timed in simulated time: ``markers`` every 1 / markers_rate_hz s and at once
     after the blade changed (``restart``), ``path`` every 1 / path_rate_hz s; every state
     given to ``messages`` is added to the path, which keeps the last path_length poses.
+    ``types``: the message classes of every message of the tick (default rclpy's).
 
     """
 
     def __init__(self, turns: float, path_length: int, markers_rate_hz: float,
-                 path_rate_hz: float):
+                 path_rate_hz: float, types: Optional[MessageTypes] = None):
+        self.types = types or rclpy_types()
         self.turns = turns
         self.markers_rate_hz, self.path_rate_hz = markers_rate_hz, path_rate_hz
-        self.path = PathHistory(path_length)
+        self.path = PathHistory(path_length, self.types)
         self._blade: Optional[BladeMarkers] = None
         self._next_markers_ns: Optional[int] = None  # None: due at the next state
         self._next_path_ns: Optional[int] = None
@@ -200,7 +206,7 @@ class Views:
         self._next_markers_ns = self._next_path_ns = None
 
     def messages(self, t_ns: int, params: Params, phi: float, sample: Optional[Sample],
-                 pose: Optional[PoseStamped], frame_id: str,
+                 pose, frame_id: str,
                  phase: Optional[str] = None) -> dict:
         """
         Return {'markers': MarkerArray, 'path': Path}, or the part due, at t_ns (ns).
@@ -214,7 +220,7 @@ class Views:
             if self._next_path_ns is None or t_ns >= self._next_path_ns:
                 out['path'] = self.path.message()
                 self._next_path_ns = t_ns + round(1e9 / self.path_rate_hz)
-        blade = markers_for(self._blade, params, self.turns)
+        blade = markers_for(self._blade, params, self.turns, self.types)
         if blade is not self._blade:
             self._blade, self._next_markers_ns = blade, None
         if self._next_markers_ns is None or t_ns >= self._next_markers_ns:

@@ -4,22 +4,20 @@ The one conversion of a core Sample to the node's messages, shared by every writ
 ``tick_messages`` turns one tick (stamp, Sample, blade angle and speed, the views) into the
 list of (topic, message) in publish order: the live node publishes it, and
 ``helicoid-sim simulate --bag`` (bag.run_messages) writes it to a bag: the same messages for
-the same state, stamped with the simulated time.
+the same state, stamped with the simulated time. Messages are built from a
+msgtypes.MessageTypes: rclpy's classes by default (the node), rosbags' for a bag written
+without ROS; the fields are mapped here either way.
 
 """
 
 import struct
 from typing import Dict, List, Optional, Tuple
 
-from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Point, Pose, PoseArray, PoseStamped, TwistStamped
 from helicoid_sim.core import Params, Sample
 from helicoid_sim.design.power import sample_figures
+from helicoid_sim.ros.msgtypes import MessageTypes, rclpy_types
 from helicoid_sim.ros.topics import CLOCK
 import numpy as np
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64, Header, String
 
 
 BLADE_COORDINATES = ('u', 'alpha')
@@ -32,25 +30,26 @@ BLADE_JOINT = 'blade_joint'
 of the screw), position the blade angle phi (rad), velocity dphi/dt (rad/s)."""
 
 
-def to_stamp(t_ns: int) -> Time:
-    """Return a builtin_interfaces/Time for a time in integer nanoseconds."""
+def to_stamp(t_ns: int, types: Optional[MessageTypes] = None):
+    """Return a builtin_interfaces/Time for a time in integer nanoseconds (types: rclpy's)."""
     sec, nanosec = divmod(int(t_ns), 1_000_000_000)
-    return Time(sec=sec, nanosec=nanosec)
+    return (types or rclpy_types()).Time(sec=sec, nanosec=nanosec)
 
 
-def stamp_ns(stamp: Time) -> int:
+def stamp_ns(stamp) -> int:
     """Return a builtin_interfaces/Time as integer nanoseconds."""
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
-def clock_message(t_ns: int) -> Clock:
-    """Return the /clock message of simulated time t_ns (ns)."""
-    return Clock(clock=to_stamp(t_ns))
+def clock_message(t_ns: int, types: Optional[MessageTypes] = None):
+    """Return the /clock message of simulated time t_ns (ns) (types: rclpy's)."""
+    types = types or rclpy_types()
+    return types.Clock(clock=to_stamp(t_ns, types))
 
 
-def pose_message(sample: Sample, header: Header) -> PoseStamped:
+def pose_message(sample: Sample, header, types: MessageTypes):
     """Return the particle's pose: position (m) and the blade's surface frame there."""
-    pose = PoseStamped(header=header)
+    pose = types.PoseStamped(header=header)
     position = pose.pose.position
     position.x, position.y, position.z = float(sample.x), float(sample.y), float(sample.z)
     q = pose.pose.orientation
@@ -59,45 +58,48 @@ def pose_message(sample: Sample, header: Header) -> PoseStamped:
 
 
 def state_messages(sample: Optional[Sample], t_ns: int, frame_id: str,
-                   phase: Optional[str] = None, *, params: Params) -> Dict[str, object]:
+                   phase: Optional[str] = None, *, params: Params,
+                   types: Optional[MessageTypes] = None) -> Dict[str, object]:
     """
     Return the state topics' messages of one tick, by relative topic name, in publish order.
 
     Every message of the tick has the stamp t_ns (simulated time, ns) and ``frame_id``.
     ``phase`` replaces the sample's phase (the node's ``error``); with no sample (the core
     failed before any good state) only ``phase`` is there. ``params``, those in force, give
-    ``power`` (W) and ``specific_energy`` (J/(kg m)) (design/power.py).
+    ``power`` (W) and ``specific_energy`` (J/(kg m)) (design/power.py). ``types``: the
+    message classes (default rclpy's).
 
     """
+    types = types or rclpy_types()
     out = {}
     if sample is not None:
-        header = Header(stamp=to_stamp(t_ns), frame_id=frame_id)
-        out['pose'] = pose_message(sample, header)
-        twist = TwistStamped(header=header)
+        header = types.Header(stamp=to_stamp(t_ns, types), frame_id=frame_id)
+        out['pose'] = pose_message(sample, header, types)
+        twist = types.TwistStamped(header=header)
         v = twist.twist.linear
         v.x, v.y, v.z = float(sample.vx), float(sample.vy), float(sample.vz)
         out['velocity'] = twist
-        out['blade_coordinates'] = JointState(
+        out['blade_coordinates'] = types.JointState(
             header=header, name=list(BLADE_COORDINATES),
             position=[float(sample.u), float(sample.alpha)],
             velocity=[float(sample.u_dot), float(sample.alpha_dot)],
             # Not a measured effort: zeros rather than an empty sequence, which Fast CDR pads
             # at the end of the message in a way rosbags 0.11 refuses to read.
             effort=[0.0, 0.0])
-        out['normal_force'] = Float64(data=float(sample.normal_force))
-        out['lift_height'] = Float64(data=float(sample.lift_height))
-        out['casing_force'] = Float64(data=float(sample.casing_force))
+        out['normal_force'] = types.Float64(data=float(sample.normal_force))
+        out['lift_height'] = types.Float64(data=float(sample.lift_height))
+        out['casing_force'] = types.Float64(data=float(sample.casing_force))
         figures = sample_figures(sample, params)
-        out['power'] = Float64(data=params.particle.mass * figures['blade_power'])
-        out['specific_energy'] = Float64(data=figures['specific_energy'])
+        out['power'] = types.Float64(data=float(params.particle.mass * figures['blade_power']))
+        out['specific_energy'] = types.Float64(data=float(figures['specific_energy']))
         # The particle alone (particles = 1); the node puts its other grains after it.
-        out['cloud'] = PoseArray(header=header, poses=[Pose(position=Point(
+        out['cloud'] = types.PoseArray(header=header, poses=[types.Pose(position=types.Point(
             x=float(sample.x), y=float(sample.y), z=float(sample.z)))])
-    out['phase'] = String(data=phase if phase is not None else sample.phase)
+    out['phase'] = types.String(data=phase if phase is not None else sample.phase)
     return out
 
 
-def blade_state_message(header: Header, phi: float, omega: float) -> JointState:
+def blade_state_message(header, phi: float, omega: float, types: MessageTypes):
     """
     Return the blade's joint state: angle phi (rad) and its rate dphi/dt = -omega (rad/s).
 
@@ -107,8 +109,8 @@ def blade_state_message(header: Header, phi: float, omega: float) -> JointState:
 
     """
     # effort: zeros rather than an empty sequence (see state_messages' blade_coordinates).
-    return JointState(header=header, name=[BLADE_JOINT], position=[float(phi)],
-                      velocity=[-float(omega)], effort=[0.0])
+    return types.JointState(header=header, name=[BLADE_JOINT], position=[float(phi)],
+                            velocity=[-float(omega)], effort=[0.0])
 
 
 def tick_messages(t_ns: int, sample: Optional[Sample], phi: float, omega: float, views,
@@ -121,15 +123,16 @@ def tick_messages(t_ns: int, sample: Optional[Sample], phi: float, omega: float,
     (angle phi, rad, and speed omega, rad/s, at t_ns), then ``path`` and ``markers`` when
     ``views`` (a markers.Views of ``params``) says they are due. ``cloud``, when given, is the
     cloud already serialized (the node's many grains), sent in place of the one-pose message.
-    Topic names are relative, except /clock.
+    Topic names are relative, except /clock. The messages are of ``views.types``.
 
     """
-    out = [(CLOCK.name, clock_message(t_ns))] if clock else []
-    messages = state_messages(sample, t_ns, frame_id, phase, params=params)
+    types = views.types
+    out = [(CLOCK.name, clock_message(t_ns, types))] if clock else []
+    messages = state_messages(sample, t_ns, frame_id, phase, params=params, types=types)
     if cloud is not None and 'cloud' in messages:
         messages['cloud'] = cloud
     messages['blade_state'] = blade_state_message(
-        Header(stamp=to_stamp(t_ns), frame_id=frame_id), phi, omega)
+        types.Header(stamp=to_stamp(t_ns, types), frame_id=frame_id), phi, omega, types)
     messages.update(views.messages(t_ns, params, phi, sample, messages.get('pose'),
                                    frame_id, phase))
     out.extend(messages.items())

@@ -144,3 +144,54 @@ def test_simulate_without_bag_never_imports_rclpy(tmp_path):
     done = subprocess.run([sys.executable, '-c', code], cwd=harness.REPO, capture_output=True,
                           text=True, timeout=60)
     assert done.returncode == 0, done.stderr
+
+
+@pytest.mark.parametrize('params_file, overrides', [
+    ('closed.yaml', []),  # a casing and a shaft: cylinders; hole deleted
+    ('open.yaml', ['omega:=20']),  # a hole's line strip; casing and shaft deleted; flight
+], ids=['closed-casing', 'open'])
+def test_rosbags_serializes_every_topic_as_rclpy_does(params_file, overrides):
+    from helicoid_sim.cli.common import resolve_params
+    from helicoid_sim.core import Simulator
+    from helicoid_sim.ros.bag import serialized_run_messages
+    from helicoid_sim.ros.msgtypes import rclpy_types, rosbags_types
+    from rosbags.typesys import get_typestore, Stores
+    store = get_typestore(Stores.ROS2_JAZZY)
+    params, _ = resolve_params([str(CONFIG / params_file)], overrides)
+    trajectory = Simulator(params).run(0.3, t_eval=np.linspace(0.0, 0.3, 301))
+    ours = list(serialized_run_messages(params, trajectory, 'world', rosbags_types()))
+    theirs = list(serialized_run_messages(params, trajectory, 'world', rclpy_types()))
+    assert len(ours) == len(theirs) > 1000
+    types = node_topics()
+    for (topic, t_ns, data), (rclpy_topic, rclpy_t_ns, rclpy_data) in zip(ours, theirs):
+        assert (topic, t_ns) == (rclpy_topic, rclpy_t_ns)
+        assert len(data) == len(rclpy_data), topic
+        # Fast CDR leaves the alignment padding uninitialized (it varies from run to run);
+        # rosbags writes zeros there. Every other byte is rclpy's: rclpy's bytes, read and
+        # written again by rosbags, are ours exactly, and they differ only where ours are 0.
+        again = bytes(store.serialize_cdr(store.deserialize_cdr(rclpy_data, types[topic][0]),
+                                          types[topic][0]))
+        assert again == data, topic
+        assert all(a == 0 for a, b in zip(data, rclpy_data) if a != b), topic
+    assert {topic for topic, _, _ in ours} == set(types)
+
+
+def test_simulate_bag_needs_no_rclpy_and_without_rosbags_refuses_before_the_run(tmp_path):
+    bag = tmp_path / 'bag'
+    code = ('import sys\nfrom helicoid_sim.cli import main\n'
+            f'assert main(["simulate", "--duration", "0.05", "-q", "--output", '
+            f'"{tmp_path / "a.csv"}", "--bag", "{bag}"]) == 0\n'
+            'assert "rclpy" not in sys.modules, "rclpy imported"\n')
+    done = subprocess.run([sys.executable, '-c', code], cwd=harness.REPO, capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert (bag / 'metadata.yaml').is_file()
+    # With rosbags missing (None in sys.modules: its import fails), one line, exit 2.
+    code = ('import sys\nsys.modules["rosbags"] = None\nfrom helicoid_sim.cli import main\n'
+            f'sys.exit(main(["simulate", "--duration", "0.05", "--output", '
+            f'"{tmp_path / "b.csv"}", "--bag", "{tmp_path / "b"}"]))\n')
+    done = subprocess.run([sys.executable, '-c', code], cwd=harness.REPO, capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 2 and done.stdout == ''
+    assert done.stderr.count('\n') == 1 and "pip install '.[bag]'" in done.stderr, done.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['a.csv', 'bag']
