@@ -4,12 +4,13 @@
     helicoid-sim bag-repair rosbag2_2026_12_15-06_00_00
 
 A recorder killed (kill -9, a power cut) or stopped by a full disk leaves its MCAP file
-without an ending and no metadata.yaml, which rosbags, ``helicoid-sim plot`` and
-``bag.read_columns`` need. This cuts the MCAP after its last whole record (what was lost is
-at most the chunk being written, as with rosbag2), closes it, and writes metadata.yaml from
-its own records (helicoid_sim/ros/bag_repair.py). A complete bag only gets metadata.yaml
-written again. Exit codes: 0 repaired, 1 the files could not be written, 2 not a bag it can
-repair.
+without an ending and no metadata.yaml, and a copy cut short loses the file's end; rosbags,
+``helicoid-sim plot`` and ``fit --bag`` need both. This keeps the MCAP up to its last whole
+chunk (what was lost is at most the chunk being written, as with rosbag2), closes it with a
+summary and a footer, writes metadata.yaml from its own records, reads it back, and says
+how many messages it kept and lost (helicoid_sim/ros/bag_repair.py). A complete bag only
+gets metadata.yaml written again. Exit codes: 0 repaired, 1 the files could not be written,
+2 not a bag it can make readable (nothing whole in it, or not MCAP).
 
 """
 
@@ -42,7 +43,16 @@ def run(args) -> int:
     except OSError as error:
         raise RunError(f'{args.bag}: cannot write: {error.strerror or error}') from None
     if not args.quiet:
-        how = 'complete' if salvage.complete else f'cut after byte {salvage.end}'
-        print(f'{args.bag}: {plural(salvage.message_count, "message")} on '
-              f'{plural(len(salvage.channels), "topic")} ({how}); metadata.yaml written')
+        print(f'{args.bag}: {_what(salvage)}; metadata.yaml written')
     return 0
+
+
+def _what(salvage) -> str:
+    """Return what the repair kept and lost, in words."""
+    topics = plural(len(salvage.channels), 'topic')
+    if salvage.complete:
+        return f'{plural(salvage.message_count, "message")} on {topics} (complete)'
+    lost = (f'lost {salvage.lost}' if salvage.lost_exact else
+            f'lost at least {salvage.lost} (no count of the whole to compare with)')
+    return (f'kept {plural(salvage.message_count, "message")} on {topics}, {lost}; the MCAP '
+            f'cut after byte {salvage.end} and closed with a new summary')

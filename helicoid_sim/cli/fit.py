@@ -10,8 +10,8 @@ as ``simulate`` writes it, or a bag of the node's topics) against Simulator runs
 
 """
 
-from .common import (add_params_arguments, json_safe, Outputs, read_csv_columns,
-                     resolve_params, UsageError)
+from .common import (add_params_arguments, json_safe, Outputs, read_bag_columns,
+                     read_csv_columns, resolve_params, UsageError)
 
 MODEL_POINTS = 401  # blade speeds of the fitted curve on the plot
 
@@ -91,11 +91,7 @@ def _trajectory(args):
         table = read_csv_columns(args.trajectory, names, required=names,
                                  what='a trajectory CSV')
     else:
-        from ..ros.bag import BagError, read_columns
-        try:
-            table = read_columns(args.bag)
-        except BagError as error:
-            raise UsageError(f'--bag {error}') from None
+        table = read_bag_columns(args.bag, '--bag ')
     return table['t'], (table['x'], table['y'], table['z'])
 
 

@@ -15,8 +15,8 @@ generatrix (rho^2 = r^2 + u^2) and how far from the axis the particle went.
 import math
 import os
 
-from .common import (add_params_arguments, Outputs, read_csv_columns, resolve_params,
-                     sigterm_unwinds, UsageError)
+from .common import (add_params_arguments, Outputs, read_bag_columns, read_csv_columns,
+                     resolve_params, sigterm_unwinds, UsageError)
 
 NAME = 'plot'
 # The columns the figure needs (of CSV_COLUMNS); text columns, the others are numbers.
@@ -77,7 +77,7 @@ def run(args) -> int:
 def read_input(path: str) -> dict:
     """Return the columns of a trajectory CSV or a rosbag2 directory (UsageError if neither)."""
     if os.path.isdir(path):
-        columns = _read_bag(path)
+        columns = read_bag_columns(path)
     elif os.path.exists(path):
         columns = read_csv(path)
     else:
@@ -94,20 +94,6 @@ def read_csv(path: str) -> dict:
 
     """
     return read_csv_columns(path, NEEDED, text=TEXT_COLUMNS, what='a trajectory CSV')
-
-
-def _read_bag(path: str) -> dict:
-    try:
-        from ..ros.bag import BagError, read_columns
-    except ImportError:
-        raise UsageError(f'{path} is a directory: reading a rosbag2 bag needs '
-                         'helicoid_sim.ros.bag, which this installation does not have') from None
-    try:
-        return read_columns(path)
-    except BagError as error:  # its message names the directory and the problem
-        raise UsageError(str(error)) from None
-    except Exception as error:  # any failure to read INPUT is bad input (rosbags has its own)
-        raise UsageError(f'{path}: cannot read it as a helicoid_sim bag: {error}') from None
 
 
 def _checked_columns(path: str, columns: dict) -> dict:

@@ -10,6 +10,7 @@ columns.
 
 """
 
+from functools import lru_cache
 import os
 import pathlib
 import shutil
@@ -189,25 +190,63 @@ def node_topics(namespace: str = '', clock: bool = True) -> Dict[str, Tuple[str,
     return out
 
 
-def read_messages(bag_dir, topics: Optional[Iterable[str]] = None):
+def read_raw(bag_dir, topics: Optional[Iterable[str]] = None):
     """
-    Yield (topic, type name, bag timestamp ns, message) of a rosbag2 bag, in bag time order.
+    Yield (topic, type name, bag timestamp ns, CDR bytes) of a rosbag2 bag, in bag time order.
 
-    Messages are deserialized with rosbags' own Jazzy types (no rclpy needed). ``topics``
-    selects topic names (absolute; a namespace prefix is matched too).
+    The one reader of bags: every command that reads one comes here. Whatever makes the bag
+    unreadable (no metadata.yaml, a cut MCAP file, a bad record, no rosbags) is a BagError in
+    one line naming the directory. ``topics`` selects topic names (absolute; a namespace
+    prefix is matched too).
 
     """
-    from rosbags.highlevel import AnyReader
-    from rosbags.typesys import get_typestore, Stores
     path = pathlib.Path(bag_dir)
+    need_rosbags('reading a bag')
     if not (path / 'metadata.yaml').is_file():
         raise BagError(f'{path}: not a rosbag2 bag (no metadata.yaml)')
-    with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
-        connections = [c for c in reader.connections
-                       if topics is None or _topic_base(c.topic) in set(topics)]
-        for connection, t_ns, raw in reader.messages(connections=connections):
-            yield (connection.topic, connection.msgtype, t_ns,
-                   reader.deserialize(raw, connection.msgtype))
+    from rosbags.highlevel import AnyReader
+    try:
+        with AnyReader([path], default_typestore=_typestore()) as reader:
+            connections = [c for c in reader.connections
+                           if topics is None or _topic_base(c.topic) in set(topics)]
+            for connection, t_ns, raw in reader.messages(connections=connections):
+                yield connection.topic, connection.msgtype, t_ns, raw
+    except Exception as error:  # rosbags' own errors, and struct or key errors of bad bytes
+        raise BagError(f'{path}: cannot read the bag: {_one_line(error)}; '
+                       f'if it was cut short, try helicoid-sim bag-repair {path}') from None
+
+
+def read_messages(bag_dir, topics: Optional[Iterable[str]] = None):
+    """
+    Yield (topic, type name, bag timestamp ns, message) of a rosbag2 bag (see ``read_raw``).
+
+    Messages are deserialized with rosbags' own Jazzy types (no rclpy needed).
+
+    """
+    store = _typestore()
+    for topic, msgtype, t_ns, raw in read_raw(bag_dir, topics):
+        try:
+            msg = store.deserialize_cdr(raw, msgtype)
+        except Exception as error:
+            raise BagError(f'{bag_dir}: a {msgtype} message on {topic} does not decode: '
+                           f'{_one_line(error)}') from None
+        yield topic, msgtype, t_ns, msg
+
+
+def count_messages(bag_dir) -> int:
+    """Return how many messages a bag holds, reading every one (BagError as ``read_raw``)."""
+    return sum(1 for _ in read_raw(bag_dir))
+
+
+@lru_cache(maxsize=None)
+def _typestore():
+    from rosbags.typesys import get_typestore, Stores
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
+def _one_line(error: Exception) -> str:
+    text = ' '.join(str(error).split()) or type(error).__name__
+    return text.rstrip('.')
 
 
 def _topic_base(topic: str) -> str:
@@ -236,8 +275,12 @@ def read_columns(bag_dir) -> Dict[str, np.ndarray]:
     poses = []  # (bag time ns, stamp ns) of each pose, in order
     unstamped = {name: [] for name in UNSTAMPED}  # name -> [(bag time ns, message)]
     seen_topics = {}
-    for topic, _, t_bag, msg in read_messages(bag_dir, STAMPED + UNSTAMPED):
+    from helicoid_sim.ros.topics import BY_NAME
+    for topic, msgtype, t_bag, msg in read_messages(bag_dir, STAMPED + UNSTAMPED):
         name = _topic_base(topic)
+        if msgtype != BY_NAME[name].type:
+            raise BagError(f'{bag_dir}: {topic} holds {msgtype}, not the node\'s '
+                           f'{BY_NAME[name].type}')
         seen_topics.setdefault(name, set()).add(topic)
         if name in STAMPED:
             t_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
