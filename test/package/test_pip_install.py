@@ -1,10 +1,12 @@
 """
-``pip install .`` in a fresh venv without ROS gives a working ``helicoid-sim``.
+``pip install .`` in a fresh venv without ROS gives a working ``helicoid-sim``; with the extras
+``[plot,bag]``, bags too.
 
 The package's files are copied to a temporary directory first (an in-tree build would leave
 build/ and *.egg-info in the checkout), and installed into a new venv of this Python without
 --system-site-packages, so that a dependency setup.py does not declare is missing there as
 it is for a user. Wheels come from pip's index and cache as configured on the machine.
+The same venv then gets the extras, so the bag commands are tried without ROS as well.
 
 """
 
@@ -40,10 +42,7 @@ def test_pip_install_in_a_fresh_venv_gives_a_cli_that_runs_without_ros(tmp_path)
     venv = tmp_path / 'venv'
     run(sys.executable, '-m', 'venv', venv)
     python, cli = venv / 'bin' / 'python', venv / 'bin' / 'helicoid-sim'
-    # --no-compile: pip's byte-compiling of every module of scipy and numba (11 s here) is no
-    # part of the check; the modules the CLI imports are compiled as it imports them.
-    run(python, '-m', 'pip', 'install', '--quiet', '--no-compile', source, timeout=600,
-        cwd=tmp_path)
+    install(python, source, tmp_path)
 
     out = tmp_path / 'run.csv'
     done = run(cli, 'simulate', '--duration', '0.2', '--output', out, cwd=tmp_path)
@@ -53,5 +52,50 @@ def test_pip_install_in_a_fresh_venv_gives_a_cli_that_runs_without_ros(tmp_path)
     assert len(rows) == 201 and float(rows[-1]['t']) == 0.2
     assert 'lift height' in done.stdout
     # The venv has no ROS: the CLI ran without it.
+    probe = subprocess.run([python, '-c', 'import rclpy'], capture_output=True, timeout=60)
+    assert probe.returncode != 0
+
+    # Without the bag extra, --bag is refused in one line naming it, before the run.
+    bag = tmp_path / 'bag'
+    refused = subprocess.run([cli, 'simulate', '--output', tmp_path / 'b.csv', '--bag', bag],
+                             capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert refused.returncode == 2 and refused.stdout == ''
+    assert refused.stderr.count('\n') == 1 and "pip install '.[bag]'" in refused.stderr
+    assert not bag.exists() and not (tmp_path / 'b.csv').exists()
+    bags_without_ros(python, cli, source, tmp_path)
+
+
+def install(python, source, cwd, extras=''):
+    # --no-compile: pip's byte-compiling of every module of scipy and numba (11 s here) is no
+    # part of the check; the modules the CLI imports are compiled as it imports them.
+    run(python, '-m', 'pip', 'install', '--quiet', '--no-compile', f'{source}{extras}',
+        timeout=600, cwd=cwd)
+
+
+def bags_without_ros(python, cli, source, tmp_path):
+    """With [plot,bag]: simulate --bag, then bag-repair, plot, fit --bag on it, no ROS."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    install(python, source, tmp_path, '[plot,bag]')
+    out, bag = tmp_path / 'p.csv', tmp_path / 'pbag'
+    done = run(cli, 'simulate', '-p', 'omega:=20', '--duration', '0.5', '--output', out,
+               '--bag', bag, cwd=tmp_path)
+    assert done.stderr == ''
+    with open(out, newline='') as f:
+        rows = list(csv.DictReader(f))
+    with open(next(bag.glob('*.mcap')), 'rb') as f:
+        poses = [(m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec, m.pose.position)
+                 for _, _, _, m in make_reader(f, decoder_factories=[DecoderFactory()])
+                 .iter_decoded_messages(topics=['/pose'])]
+    assert [(p.x, p.y, p.z) for _, p in poses] == [
+        (float(r['x']), float(r['y']), float(r['z'])) for r in rows]
+    stamps = [t for t, _ in poses]
+    assert all(b > a for a, b in zip(stamps, stamps[1:])) and len(stamps) == len(rows) > 100
+    assert 'complete' in run(cli, 'bag-repair', bag, cwd=tmp_path).stdout
+    run(cli, 'plot', bag, '-p', 'omega:=20', '--output', tmp_path / 'p.png', cwd=tmp_path)
+    assert (tmp_path / 'p.png').stat().st_size > 10_000
+    fitted = run(cli, 'fit', '-p', 'omega:=20', '--bag', bag, '--fit', 'friction',
+                 cwd=tmp_path)
+    assert fitted.stdout.startswith('friction = '), fitted.stdout
     probe = subprocess.run([python, '-c', 'import rclpy'], capture_output=True, timeout=60)
     assert probe.returncode != 0
