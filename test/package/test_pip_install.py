@@ -1,12 +1,11 @@
 """
-``pip install .`` in a fresh venv without ROS gives a working ``helicoid-sim``; with the extras
-``[plot,bag]``, bags too.
+``pip install .`` in a fresh venv without ROS gives a working ``helicoid-sim``, and bags too.
 
 The package's files are copied to a temporary directory first (an in-tree build would leave
 build/ and *.egg-info in the checkout), and installed into a new venv of this Python without
 --system-site-packages, so that a dependency setup.py does not declare is missing there as
 it is for a user. Wheels come from pip's index and cache as configured on the machine.
-The same venv then gets the extras, so the bag commands are tried without ROS as well.
+The same venv then gets the extras ``[plot,bag]``, and the bag commands run without ROS.
 
 """
 
