@@ -5,8 +5,9 @@ A bag is what ``ros2 bag record`` writes on Jazzy: a directory with metadata.yam
 and one MCAP file of CDR messages. ``BagWriter`` writes one from serialized messages (the
 ``record`` executable, from what it receives); ``NewBag`` with ``serialized_run_messages``
 writes an offline run, stamped and timed with simulated time, into a new directory
-atomically (``helicoid-sim simulate --bag``); ``read_columns`` reads either back as the CSV's
-columns.
+atomically (``helicoid-sim simulate --bag``), with rosbags' message classes and no ROS;
+``read_raw`` is the one reader of bags, and ``read_columns`` reads either kind back as the
+CSV's columns.
 
 """
 
@@ -82,7 +83,7 @@ class BagWriter:
     ``close`` finalizes metadata.yaml. A message is on disk when ``write`` returns... once
     the MCAP chunk holding it is flushed, at the latest at ``close``. When the disk is full
     (``write`` or the close raised OSError), ``close`` keeps what reached the disk instead:
-    the MCAP cut after its last whole record, and metadata.yaml for it (bag_repair.py);
+    the MCAP cut after its last whole chunk and closed, and metadata.yaml (bag_repair.py);
     ``salvage`` then says what was kept, and ``write_error`` why.
 
     """

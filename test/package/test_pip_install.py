@@ -56,7 +56,8 @@ def test_pip_install_in_a_fresh_venv_gives_a_cli_that_runs_without_ros(tmp_path)
 
     # Without the bag extra, --bag is refused in one line naming it, before the run.
     bag = tmp_path / 'bag'
-    refused = subprocess.run([cli, 'simulate', '--output', tmp_path / 'b.csv', '--bag', bag],
+    refused = subprocess.run([cli, 'simulate', '--duration', '0.1', '--output',
+                              tmp_path / 'b.csv', '--bag', bag],
                              capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert refused.returncode == 2 and refused.stdout == ''
     assert refused.stderr.count('\n') == 1 and "pip install '.[bag]'" in refused.stderr
