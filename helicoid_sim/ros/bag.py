@@ -115,7 +115,8 @@ class BagWriter:
         """
         Finish the MCAP file and write metadata.yaml, or keep what is on disk (see above).
 
-        Raises BagError when not even that could be written (the disk still full).
+        Raises BagError when not even that could be written (the disk still full), or when
+        nothing whole reached the disk.
 
         """
         if self._writer is None:
@@ -130,9 +131,11 @@ class BagWriter:
                 writer.abort()
             except OSError:
                 pass  # the buffer it could not write either: cut off below
-        from helicoid_sim.ros.bag_repair import repair_bag
+        from helicoid_sim.ros.bag_repair import repair_bag, RepairError
         try:
             self.salvage = repair_bag(self.path)
+        except RepairError as error:  # nothing whole reached the disk, say
+            raise BagError(f'nothing kept: {error}') from None
         except OSError as error:
             raise BagError(f'{self.path}: metadata.yaml not written: '
                            f'{error.strerror or error}; run helicoid-sim bag-repair '

@@ -16,7 +16,7 @@ import signal
 import subprocess
 import sys
 
-from helicoid_sim.ros.bag import BagWriter, read_columns, read_messages
+from helicoid_sim.ros.bag import BagError, BagWriter, read_columns, read_messages
 import node_harness as harness
 import pytest
 from test_record import output_of, start_recorder, wait_for_line
@@ -178,6 +178,21 @@ def test_a_simulated_enospc_keeps_what_reached_the_disk_with_metadata(tmp_path):
     assert len(messages) == kept and messages[-1][3].data == 'x' * 100
     assert [t for _, _, t, _ in messages] == list(range(kept))
 
+
+
+def test_a_disk_full_before_any_whole_chunk_is_one_bag_error(tmp_path):
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+    writer = BagWriter(tmp_path / 'bag', {'/phase': ('std_msgs/msg/String', 'state')})
+    storage = writer._writer.storage
+    storage.bio = FullDisk(storage.bio, 1000)  # the header fits, the first chunk does not
+    data = serialize_message(String(data='x' * 100))
+    with pytest.raises(OSError):
+        for t_ns in range(10 ** 6):
+            writer.write('/phase', t_ns, data)
+    with pytest.raises(BagError, match='nothing kept: .*no whole message in it'):
+        writer.close()
+    assert writer.salvage is None and not (tmp_path / 'bag' / 'metadata.yaml').exists()
 
 STUCK = """
 import sys, time
