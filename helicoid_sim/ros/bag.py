@@ -283,7 +283,7 @@ def read_columns(bag_dir) -> Dict[str, np.ndarray]:
     for topic, msgtype, t_bag, msg in read_messages(bag_dir, STAMPED + UNSTAMPED):
         name = _topic_base(topic)
         if msgtype != BY_NAME[name].type:
-            raise BagError(f'{bag_dir}: {topic} holds {msgtype}, not the node\'s '
+            raise BagError(f"{bag_dir}: {topic} holds {msgtype}, not the node's "
                            f'{BY_NAME[name].type}')
         seen_topics.setdefault(name, set()).add(topic)
         if name in STAMPED:

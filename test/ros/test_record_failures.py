@@ -179,7 +179,6 @@ def test_a_simulated_enospc_keeps_what_reached_the_disk_with_metadata(tmp_path):
     assert [t for _, _, t, _ in messages] == list(range(kept))
 
 
-
 def test_a_disk_full_before_any_whole_chunk_is_one_bag_error(tmp_path):
     from rclpy.serialization import serialize_message
     from std_msgs.msg import String
@@ -193,6 +192,7 @@ def test_a_disk_full_before_any_whole_chunk_is_one_bag_error(tmp_path):
     with pytest.raises(BagError, match='nothing kept: .*no whole message in it'):
         writer.close()
     assert writer.salvage is None and not (tmp_path / 'bag' / 'metadata.yaml').exists()
+
 
 STUCK = """
 import sys, time
