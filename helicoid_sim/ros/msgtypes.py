@@ -32,14 +32,8 @@ class MessageTypes:
     """
 
     def __init__(self, classes: Dict[str, Callable], serialize: Callable[[object], bytes]):
-        self._classes = classes
+        self.__dict__.update(classes)  # plain attributes: as fast as a module's names
         self.serialize = serialize
-
-    def __getattr__(self, name: str):
-        classes = self.__dict__.get('_classes', {})
-        if name not in classes:
-            raise AttributeError(f'no message type {name} (msgtypes.USED)')
-        return classes[name]
 
 
 def _short(type_name: str) -> str:
