@@ -243,36 +243,56 @@ def plural(count: int, word: str) -> str:
     return f'{count} {word}' if count == 1 else f'{count} {word}s'
 
 
-def read_csv_columns(path: str, wanted, required=(), text=(), what: str = 'a CSV') -> dict:
+def read_csv_columns(path: str, wanted, required=(), text=(), what: str = 'a CSV',
+                     max_rows: int = None) -> dict:
     """
     Return the columns of the CSV at path that are in wanted (name -> numpy array).
 
     Numbers as float arrays, the ``text`` columns as strings. UsageError, in one line, for a
     file that cannot be read or is not ``what`` (a CSV), a row of the wrong length or a value
-    that is not a number (naming the line), or a ``required`` column that is missing.
+    that is not a number (naming the line), a ``required`` column that is missing, or more
+    than max_rows rows after the header (counted while reading, so a huge file is refused
+    without being read whole). Only the wanted columns are kept in memory.
 
     """
     import csv
     try:
         with open(path, newline='', encoding='utf-8') as stream:
-            table = list(csv.reader(stream))
+            header, fields = _csv_fields(path, csv.reader(stream), wanted, required, what,
+                                         max_rows)
     except OSError as error:
         raise UsageError(f'{path}: cannot read: {error.strerror or error}') from None
     except (UnicodeDecodeError, csv.Error) as error:
         raise UsageError(f'{path}: not {what} ({error})') from None
-    if not table:
+    return {name: _csv_column(path, name, values, name in text)
+            for name, values in zip(header, fields) if name is not None}
+
+
+def _csv_fields(path: str, reader, wanted, required, what: str, max_rows):
+    """Return (header, the fields of each column) with None and [] for unwanted columns."""
+    header = next(reader, None)
+    if header is None:
         raise UsageError(f'{path}: empty, not {what}')
-    header, rows = [name.strip() for name in table[0]], table[1:]
+    header = [name.strip() for name in header]
     missing = [name for name in required if name not in header]
     if missing:
         raise UsageError(f'{path}: no column {", ".join(missing)} (need '
                          f'{", ".join(required)})')
-    for number, row in enumerate(rows, start=2):
+    # A repeated name keeps its last column, as a dict of the header would.
+    last = {name: i for i, name in enumerate(header) if name in wanted}
+    keep = [name if last.get(name) == i else None for i, name in enumerate(header)]
+    fields = [[] for _ in header]
+    for number, row in enumerate(reader, start=2):
         if len(row) != len(header):
             raise UsageError(f'{path}, line {number}: {len(row)} fields, the header has '
                              f'{len(header)}')
-    return {name: _csv_column(path, name, [row[i] for row in rows], name in text)
-            for i, name in enumerate(header) if name in wanted}
+        if max_rows is not None and number - 1 > max_rows:
+            raise UsageError(f'{path}: more than {max_rows} rows, the most --max-rows '
+                             'allows; give a larger --max-rows to read it')
+        for name, field, value in zip(keep, fields, row):
+            if name is not None:
+                field.append(value)
+    return keep, fields
 
 
 def _csv_column(path: str, name: str, texts, is_text: bool):

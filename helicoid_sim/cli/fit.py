@@ -14,6 +14,9 @@ from .common import (add_params_arguments, json_safe, Outputs, read_csv_columns,
                      resolve_params, UsageError)
 
 MODEL_POINTS = 401  # blade speeds of the fitted curve on the plot
+# Default --max-rows. Every model evaluation of the fit covers every row (a steady state
+# takes about 0.35 ms, 2026-12-23, the 2-core machine), so more is taken for a mistake.
+MAX_ROWS = 100_000
 
 
 def add_parser(commands, formatter):
@@ -39,6 +42,8 @@ def add_parser(commands, formatter):
                           '(default: both)')
     fit.add_argument('--rpm', action='store_true',
                      help='the omega column of --lift-speeds is in revolutions per minute')
+    fit.add_argument('--max-rows', metavar='N', type=int, default=MAX_ROWS,
+                     help='refuse a CSV or bag of more rows than this (counted while reading)')
     fit.add_argument('--plot', metavar='FILE.png', default=None,
                      help='also write a PNG of the data against the fitted model')
     fit.add_argument('--json', action='store_true',
@@ -50,15 +55,14 @@ def run(args) -> int:
     """Read the data, fit, print the result, write the plot; return 0."""
     from ..design import fit as design_fit
     params, _ = resolve_params(args.params_file, args.overrides)
+    if args.max_rows < 1:
+        raise UsageError(f'--max-rows must be a positive number of rows, got {args.max_rows}')
     names = args.fit or list(design_fit.FITTABLE)
     try:
         design_fit.checked_names(names)
     except design_fit.FitError as error:
         raise UsageError(f'--fit: {error}') from None
-    if args.lift_speeds:
-        x, data = _lift_speeds(args.lift_speeds, args.rpm)
-    else:
-        x, data = _trajectory(args)
+    x, data = _read(args)
     try:
         if args.lift_speeds:
             found = design_fit.fit_lift_speeds(params, x, data, names)
@@ -76,11 +80,23 @@ def run(args) -> int:
     return 0
 
 
-def _lift_speeds(path: str, in_rpm: bool):
+def _read(args):
+    """Return (omega or t, the data) of --lift-speeds, --trajectory or --bag."""
+    if args.lift_speeds:
+        return _lift_speeds(args.lift_speeds, args.rpm, args.max_rows)
+    x, data = _trajectory(args)
+    if len(x) > args.max_rows:  # a bag, read whole: a CSV is refused while it is read
+        raise UsageError(f'--bag {args.bag}: {len(x)} poses, more than --max-rows '
+                         f'{args.max_rows}; give a larger --max-rows to fit them')
+    return x, data
+
+
+def _lift_speeds(path: str, in_rpm: bool, max_rows: int):
     """Return (omega (rad/s), v_z (m/s)) arrays from a CSV with those columns."""
     import numpy as np
     from .common import speed_in_rad_s
-    table = read_csv_columns(path, ('omega', 'v_z'), required=('omega', 'v_z'))
+    table = read_csv_columns(path, ('omega', 'v_z'), required=('omega', 'v_z'),
+                             max_rows=max_rows)
     return speed_in_rad_s(np.asarray(table['omega']), in_rpm), np.asarray(table['v_z'])
 
 
@@ -89,7 +105,7 @@ def _trajectory(args):
     if args.trajectory:
         names = ('t', 'x', 'y', 'z')
         table = read_csv_columns(args.trajectory, names, required=names,
-                                 what='a trajectory CSV')
+                                 what='a trajectory CSV', max_rows=args.max_rows)
     else:
         from ..ros.bag import BagError, read_columns
         try:

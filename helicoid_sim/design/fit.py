@@ -15,11 +15,24 @@ coefficients). Data that cannot determine a coefficient are refused (FitError) r
 given a number: too few data, every lift-speed point at or below omega_cr (v_z = 0 whatever
 f1 and f2), or a Jacobian whose columns are (nearly) zero or dependent.
 
+Data the model cannot explain are refused too, with the best fit found:
+
+- residuals that overflow;
+- residuals whose rms sigma exceeds the model's reach, the rms over the data of the spread
+  of model values between the corners of the coefficients' ranges. No choice of the
+  coefficients moves the model that far, so such residuals are not scatter about it;
+- an estimate on a bound of its range: the data ask for a value outside it;
+- a standard error that is not finite or wider than the whole range, which leaves every
+  value in the range possible.
+
 """
 
+from contextlib import contextmanager
 from dataclasses import dataclass
+import itertools
 import math
 from typing import Sequence, Tuple
+import warnings
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -33,6 +46,9 @@ FITTABLE = ('friction', 'casing_friction')
 # cannot tell the coefficients apart (or one of them changes nothing).
 RCOND_MIN = 1e-10
 TOLERANCE = 1e-15  # ftol, xtol and gtol of least_squares
+# An estimate this close to a bound, relative to the width of the range, is on the bound:
+# least_squares ('trf') keeps its iterates strictly inside, so a bound is only approached.
+ON_BOUND = 1e-9
 
 
 class FitError(ValueError):
@@ -116,10 +132,10 @@ def fit_lift_speeds(params: Params, omegas, lift_speeds,
                        f'where v_z = 0 whatever {" and ".join(names)}, so the data cannot '
                        'determine them')
 
-    def residuals(x):
-        return lift_speed_model(_with(params, names, x), omegas) - data
+    def model(values):
+        return lift_speed_model(_with(params, names, values), omegas)
 
-    return _least_squares(params, names, residuals, 'lift speeds')
+    return _least_squares(params, names, model, data, ('lift speeds', 'm/s'))
 
 
 def trajectory_model(params: Params, t) -> np.ndarray:
@@ -148,10 +164,10 @@ def fit_trajectory(params: Params, t, x, y, z, names: Sequence[str] = FITTABLE) 
     if t[0] < 0.0 or np.any(np.diff(t) <= 0.0):
         raise FitError('the times must start at 0 or later and increase')
 
-    def residuals(values):
-        return trajectory_model(_with(params, names, values), t) - data
+    def model(values):
+        return trajectory_model(_with(params, names, values), t)
 
-    return _least_squares(params, names, residuals, 'positions')
+    return _least_squares(params, names, model, data, ('positions', 'm'))
 
 
 def _check_data(x, data, names, rows: int = 1) -> None:
@@ -167,29 +183,107 @@ def fixed_coefficients(params: Params) -> Params:
     return params.with_values(casing_friction=params.particle.f_casing)
 
 
-def _least_squares(params: Params, names, residuals, what: str) -> Fit:
-    """Run least_squares from the params' coefficients; return the Fit or raise FitError."""
-    bounds = ([SPECS[n].low if SPECS[n].low >= 0.0 else 0.0 for n in names],
-              [SPECS[n].high for n in names])
+def _least_squares(params: Params, names, model, data, what) -> Fit:
+    """
+    Fit model(values) to data from the params' coefficients; return the Fit or raise FitError.
+
+    what is (the data in words, their unit). Overflow and invalid values met on the way are
+    not warned about: the result's finiteness is checked instead (_check_explained).
+
+    """
+    bounds = np.array([[max(SPECS[n].low, 0.0) for n in names], [SPECS[n].high for n in names]])
     start = np.clip(_start(params, names), bounds[0], bounds[1])
-    try:
-        result = least_squares(residuals, start, bounds=bounds, method='trf',
-                               x_scale='jac', ftol=TOLERANCE, xtol=TOLERANCE,
-                               gtol=TOLERANCE)
-    except ParameterError as error:
-        raise FitError(f'the fit left the parameters the model takes: {error}') from None
-    jac = np.atleast_2d(result.jac)
-    _check_determined(jac, names, what)
-    r = result.fun
-    dof = r.size - len(names)
-    sigma2 = float(r @ r) / dof
-    cov = sigma2 * np.linalg.inv(jac.T @ jac)
-    errors = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    with np.errstate(divide='ignore', invalid='ignore'):
+    with _quiet():
+        try:
+            result = least_squares(lambda values: model(values) - data, start, bounds=bounds,
+                                   method='trf', x_scale='jac', ftol=TOLERANCE,
+                                   xtol=TOLERANCE, gtol=TOLERANCE)
+        except ParameterError as error:
+            raise FitError(f'the fit left the parameters the model takes: {error}') from None
+        r, jac = result.fun, np.atleast_2d(result.jac)
+        sigma2 = float(r @ r) / (r.size - len(names))
+        reach = _reach(model, bounds, model(result.x))
+    edges = _on_bounds(names, result, bounds)
+    found = _describe(names, result.x)
+    _check_explained(found + (', on the bound of the range' if edges else ''), data, sigma2,
+                     reach, what)
+    if edges:
+        raise FitError(f'the best fit of the {what[0]} in the range, {found}, is on its '
+                       f'bound: the data ask for {" and ".join(edges)}, outside the range the '
+                       f'model takes (rms residual {math.sqrt(sigma2):.3g} {what[1]} there)')
+    _check_determined(jac, names, what[0])
+    with _quiet():
+        cov = sigma2 * np.linalg.inv(jac.T @ jac)
+        errors = np.sqrt(np.maximum(np.diag(cov), 0.0))
         correlation = float(cov[0, 1] / (errors[0] * errors[1])) if len(names) == 2 \
             else math.nan
+    _check_errors(found, names, errors, bounds, what)
     return Fit(names, tuple(float(v) for v in result.x), tuple(float(e) for e in errors),
                r.copy(), math.sqrt(sigma2), _with(params, names, result.x), correlation)
+
+
+@contextmanager
+def _quiet():
+    """Within it numpy's overflow and invalid values raise no warning (checked after)."""
+    with np.errstate(all='ignore'), warnings.catch_warnings():
+        warnings.simplefilter('ignore', RuntimeWarning)
+        yield
+
+
+def _reach(model, bounds: np.ndarray, fitted: np.ndarray):
+    """
+    Return (low, high): per datum, the least and most the model gives over the ranges.
+
+    Taken over the corners of the box of ranges and the estimate's own values (a lower
+    estimate of the reach where the model is not monotonic in a coefficient).
+
+    """
+    values = [model(np.array(corner)) for corner in itertools.product(*bounds.T)]
+    values = np.array(values + [fitted])
+    values = np.where(np.isfinite(values), values, fitted)
+    return values.min(axis=0), values.max(axis=0)
+
+
+def _describe(names, values) -> str:
+    return ' and '.join(f'{name} = {value:.3g}' for name, value in zip(names, values))
+
+
+def _check_explained(found: str, data, sigma2: float, reach, what) -> None:
+    """Raise FitError when no coefficients in their ranges give the data (sigma > reach)."""
+    words, unit = what
+    low, high = reach
+    gives = f'the model gives {np.min(low):.3g} to {np.max(high):.3g} {unit} here'
+    if not math.isfinite(sigma2):
+        raise FitError(f'the {words} are far beyond the model: their squared residuals '
+                       f'overflow (data up to {np.max(np.abs(data)):.3g} {unit}, {gives})')
+    spread = float(np.sqrt(np.mean((high - low) ** 2)))
+    sigma = math.sqrt(sigma2)
+    if 0.0 < spread < sigma:  # a model that does not move at all: _check_determined
+        raise FitError(f'no friction in the range gives these {words}: the best fit, '
+                       f'{found}, leaves residuals of rms {sigma:.3g} {unit}, more than the '
+                       f'{spread:.3g} {unit} rms by which the coefficients can move the model '
+                       f'over their whole ranges ({gives})')
+
+
+def _on_bounds(names, result, bounds: np.ndarray) -> list:
+    """Return, for each estimate on a bound of its range, where the data push it, in words."""
+    near = ON_BOUND * (bounds[1] - bounds[0])
+    low = (result.active_mask < 0) | (result.x - bounds[0] <= near)
+    high = (result.active_mask > 0) | (bounds[1] - result.x <= near)
+    return [f'{name} below {lo:g}' if at_low else f'{name} above {hi:g}'
+            for name, at_low, at_high, lo, hi in zip(names, low, high, *bounds)
+            if at_low or at_high]
+
+
+def _check_errors(found: str, names, errors, bounds: np.ndarray, what) -> None:
+    """Raise FitError for a standard error not finite or wider than the coefficient's range."""
+    wide = [f'{name} (+/- {error:.3g} on [{low:g}, {high:g}])'
+            for name, error, low, high in zip(names, errors, *bounds)
+            if not error <= high - low]
+    if wide:
+        raise FitError(f'the {what[0]} cannot determine {" or ".join(wide)}: a standard '
+                       'error not finite or wider than the whole range leaves every value '
+                       f'in it possible (the best fit, {found})')
 
 
 def _check_determined(jac: np.ndarray, names, what: str) -> None:

@@ -12,6 +12,7 @@ import os
 from pathlib import Path
 import subprocess
 import sys
+import warnings
 
 from helicoid_sim.core import Params, Simulator
 from helicoid_sim.design import fit, steady
@@ -174,3 +175,82 @@ def test_lift_speeds_at_one_blade_speed_cannot_tell_f1_from_f2():
     found = fit.fit_lift_speeds(Params.from_flat(dict(GUESS, friction=0.35)), [30.0] * 5, data,
                                 ['casing_friction'])
     assert abs(found.estimates[0] - 0.25) < 3.0 * found.standard_errors[0]
+
+
+# Data no friction in the range explains (issue 21): refused in one line, never a number.
+BEYOND = 'omega,v_z\n20,50\n25,60\n30,80\n40,100\n'       # m/s: 100 times what the blade lifts
+
+
+def test_lift_speeds_beyond_the_model_are_refused_with_the_best_fit_on_its_bounds():
+    with pytest.raises(fit.FitError) as refused:
+        fit.fit_lift_speeds(Params.from_flat({}), [20.0, 25.0, 30.0, 40.0],
+                            [50.0, 60.0, 80.0, 100.0])
+    words = str(refused.value)
+    assert 'no friction in the range gives these lift speeds' in words
+    assert 'on the bound of the range' in words and 'casing_friction = 10' in words
+    assert 'the model gives 0 to 0.96 m/s here' in words
+
+
+def test_lift_speeds_that_ask_for_a_coefficient_outside_its_range_are_refused():
+    clean = fit.lift_speed_model(Params.from_flat(TRUE), OMEGAS)
+    with pytest.raises(fit.FitError, match='the data ask for friction below 0'):
+        fit.fit_lift_speeds(Params.from_flat(GUESS), OMEGAS, 1.5 * clean)
+
+
+def test_a_standard_error_wider_than_the_range_is_refused():
+    # f2 = 8 barely changes the lift speeds: with 5 cm/s of scatter any f2 is possible.
+    flat = {'friction': 0.35, 'casing_friction': 8.0}
+    noisy = fit.lift_speed_model(Params.from_flat(flat), OMEGAS) + \
+        np.random.default_rng(1).normal(0.0, 0.05, OMEGAS.size)
+    with pytest.raises(fit.FitError, match=r'cannot determine casing_friction \(\+/- 15.7 on'):
+        fit.fit_lift_speeds(Params.from_flat(dict(flat, casing_friction=1.0)), OMEGAS, noisy)
+
+
+def test_overflowing_lift_speeds_are_refused_without_a_warning():
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        for speeds in ([0.5, 0.6, 0.8, 1e300], [1e300] * 4, [1e100] * 4):
+            with pytest.raises(fit.FitError, match='lift speeds'):
+                fit.fit_lift_speeds(Params.from_flat({}), [20.0, 25.0, 30.0, 40.0], speeds)
+
+
+def test_fit_cli_refuses_lift_speeds_no_friction_gives_in_one_line(tmp_path):
+    (tmp_path / 'beyond.csv').write_text(BEYOND)
+    (tmp_path / 'huge.csv').write_text(BEYOND.replace('100\n', '1e300\n'))
+    (tmp_path / 'all_huge.csv').write_text('omega,v_z\n20,1e300\n25,1e300\n30,1e300\n')
+    for name, words in (('beyond.csv', 'casing_friction = 10, on the bound'),
+                        ('huge.csv', 'overflow'), ('all_huge.csv', 'overflow')):
+        result = cli('fit', '--lift-speeds', name, '--plot', 'no.png', cwd=tmp_path)
+        assert result.returncode == 2 and result.stdout == '', result.stdout
+        assert len(result.stderr.splitlines()) == 1 and words in result.stderr
+        assert not (tmp_path / 'no.png').exists()
+
+
+def test_fit_cli_refuses_a_trajectory_with_z_times_100_in_one_line(tmp_path, capsys):
+    from helicoid_sim.cli import main
+    t = np.linspace(0.0, 0.3, 61)
+    x, y, z = engine_positions(dict(OPEN, **TRUE), t)
+    rows = ['t,x,y,z'] + [','.join(repr(float(v)) for v in (a, b, c, 100.0 * d))
+                          for a, b, c, d in zip(t, x, y, z)]
+    (tmp_path / 'scaled.csv').write_text('\n'.join(rows) + '\n')
+    assert main(['fit', *sum((['-p', f'{k}:={v}'] for k, v in OPEN.items()), []),
+                 '--trajectory', str(tmp_path / 'scaled.csv')]) == 2
+    out = capsys.readouterr()
+    assert out.out == '' and len(out.err.splitlines()) == 1
+    assert 'no friction in the range gives these positions' in out.err
+
+
+def test_fit_cli_refuses_more_rows_than_max_rows_while_reading(tmp_path):
+    from helicoid_sim.cli import fit as fit_cli
+    # A default-sized table and one row more, then a row that is no number: reading it all
+    # would report that row; the guard stops before it.
+    rows = 'omega,v_z\n' + '20,0.1\n' * (fit_cli.MAX_ROWS + 1) + 'twenty,0.1\n'
+    (tmp_path / 'long.csv').write_text(rows)
+    for args, limit in (((), fit_cli.MAX_ROWS), (('--max-rows', 3), 3)):
+        result = cli('fit', '--lift-speeds', 'long.csv', *args, cwd=tmp_path)
+        assert result.returncode == 2 and result.stdout == ''
+        assert result.stderr.splitlines() == [
+            f'helicoid-sim: error: long.csv: more than {limit} rows, the most --max-rows '
+            'allows; give a larger --max-rows to read it']
+    result = cli('fit', '--lift-speeds', 'long.csv', '--max-rows', 0, cwd=tmp_path)
+    assert result.returncode == 2 and '--max-rows must be a positive' in result.stderr
