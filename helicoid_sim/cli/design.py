@@ -15,6 +15,9 @@ from .common import (add_params_arguments, json_safe, Outputs, resolve_params,
 
 DEFAULT_RANGE = (0.0, 100.0)  # rad/s
 PLOT_POINTS = 401
+# A lift speed this close to the target, relatively, meets it. Near omega_cr one float step
+# of omega changes the lift by about 5e-17 m/s: a target not resolved so gets a note.
+RESOLVED = 1e-3
 # What the text output lists, in order: (figure name, label); units from core FIGURE_UNITS.
 REPORT = (
     ('omega_rpm', 'speed'), ('froude', 'Froude number R omega^2/g'),
@@ -89,16 +92,26 @@ def _solve(params, args, low: float, high: float):
     from ..design import design
     if args.min_energy:
         return design.least_energy_speed(params, low, high), 'least specific energy'
-    if args.throughput is not None:
-        lift = design.lift_speed_for_throughput(params, args.throughput)
-        try:
-            return (design.speed_for_lift_speed(params, lift, low, high),
-                    f'throughput {args.throughput:g} t/h')
-        except design.DesignError as error:
-            raise design.DesignError(f'throughput {args.throughput:g} t/h (lift speed '
-                                     f'{lift:.6g} m/s): {error}') from None
-    return (design.speed_for_lift_speed(params, args.lift_speed, low, high),
-            f'lift speed {args.lift_speed:g} m/s')
+    if args.throughput is None:
+        omega = design.speed_for_lift_speed(params, args.lift_speed, low, high)
+        note = _resolved(params, omega, args.lift_speed)
+        return omega, f'lift speed {args.lift_speed:g} m/s{note}'
+    lift = design.lift_speed_for_throughput(params, args.throughput)
+    try:
+        omega = design.speed_for_lift_speed(params, lift, low, high)
+    except design.DesignError as error:
+        raise design.DesignError(f'throughput {args.throughput:g} t/h (lift speed '
+                                 f'{lift:.6g} m/s): {error}') from None
+    return omega, f'throughput {args.throughput:g} t/h' + _resolved(params, omega, lift)
+
+
+def _resolved(params, omega: float, lift: float) -> str:
+    """Return a note when the lift at omega is not lift (m/s): a target below resolution."""
+    from ..design.steady import steady_state
+    reached = steady_state(params, omega).lift_speed
+    if abs(reached - lift) <= RESOLVED * lift:
+        return ''
+    return f' (the nearest lift speed resolved, just above omega_cr, is {reached:.3g} m/s)'
 
 
 def _print(params, result) -> None:

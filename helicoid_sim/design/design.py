@@ -18,6 +18,7 @@ vertical screws show. v_z <= 0 (carried, or sliding down) gives no flow.
 
 from dataclasses import replace
 import math
+import sys
 
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
@@ -38,6 +39,8 @@ FLOW_COLUMNS = {
 # What figures() returns beside omega and the regime, with units.
 FIGURE_UNITS = dict(POWER_COLUMNS, **FLOW_COLUMNS)
 SCAN_POINTS = 201  # blade speeds of the scan before the least-energy minimisation
+# brentq's steps: halving [5e-324, 1000] rad/s down to a float step takes about 1,100.
+MAX_ITERATIONS = 4000
 
 
 class DesignError(ValueError):
@@ -133,7 +136,9 @@ def speed_for_lift_speed(params: Params, lift_speed: float, low: float = 0.0,
     Return the blade speed (rad/s) in [low, high] whose steady lift speed is lift_speed (m/s).
 
     The steady lift speed rises with omega above omega_cr (a test checks it on a fine scan),
-    so the root is bracketed by [max(low, omega_cr), high] and found with brentq.
+    so the root is bracketed by [max(low, omega_cr), high] and found with brentq. A target
+    below the lift at the first float above omega_cr (about 5e-17 m/s) gives that speed: no
+    blade speed resolves a smaller lift.
 
     """
     low, high = omega_range(params, low, high)
@@ -146,16 +151,28 @@ def speed_for_lift_speed(params: Params, lift_speed: float, low: float = 0.0,
     def mismatch(omega):
         return steady.steady_state(params, omega).lift_speed - lift_speed
 
-    top = mismatch(high)
-    if not top >= 0.0:
+    top = steady.steady_state(params, high)
+    if not math.isfinite(top.lift_speed):
+        raise DesignError(f'no steady lift at {high:g} rad/s to reach {lift_speed:.6g} m/s: '
+                          f'{top.message}')
+    if top.lift_speed < lift_speed:
         raise DesignError(f'{lift_speed:.6g} m/s needs more than {high:g} rad/s (it lifts '
-                          f'{top + lift_speed:.6g} m/s there)')
+                          f'{top.lift_speed:.6g} m/s there)')
     if start > critical and mismatch(start) > 0.0:
         raise DesignError(f'{lift_speed:.6g} m/s is reached below {low:g} rad/s (it lifts '
                           f'{mismatch(start) + lift_speed:.6g} m/s there)')
     if start == critical:  # at omega_cr the lift is 0 (or the state is decided by rounding)
         start = math.nextafter(critical, math.inf)
-    return brentq(mismatch, start, high, xtol=1e-12, rtol=1e-13)
+        if mismatch(start) >= 0.0:  # the target is below the least lift resolved
+            return start
+    # To a few float steps of omega: near omega_cr a step changes the lift by about 5e-17 m/s.
+    # A tiny target above omega_cr = 0 may need a bisection through every binary exponent.
+    try:
+        return brentq(mismatch, start, high, xtol=1e-300, rtol=4.0 * sys.float_info.epsilon,
+                      maxiter=MAX_ITERATIONS)
+    except RuntimeError:  # not converged
+        raise DesignError(f'no blade speed for {lift_speed:.6g} m/s found in {MAX_ITERATIONS} '
+                          f'steps of the root finder in [{start:.6g}, {high:g}] rad/s') from None
 
 
 def least_energy_speed(params: Params, low: float, high: float,
@@ -168,12 +185,15 @@ def least_energy_speed(params: Params, low: float, high: float,
 
     """
     low, high = omega_range(params, low, high)
-    start = max(low, math.nextafter(_lifting_from(params, low, high), math.inf))
+    critical = _lifting_from(params, low, high)
+    start = max(low, math.nextafter(critical, math.inf))
     omegas = np.linspace(start, high, points)
     energy = np.array([_specific_energy(params, w) for w in omegas])
     if not np.isfinite(energy).any():
         raise DesignError(f'no steady lift in [{start:.6g}, {high:g}] rad/s')
     best = int(np.nanargmin(np.where(np.isfinite(energy), energy, np.nan)))
+    if best == np.argmax(np.isfinite(energy)) and start > low:  # least at omega_cr's side
+        raise DesignError(_falling_to(params, critical, high))
     lo, hi = omegas[max(best - 1, 0)], omegas[min(best + 1, points - 1)]
     found = minimize_scalar(lambda w: _specific_energy(params, w), bounds=(lo, hi),
                             method='bounded', options={'xatol': 1e-10})
@@ -190,6 +210,14 @@ def _lifting_from(params: Params, low: float, high: float) -> float:
         raise DesignError(f'it does not rise below {high:g} rad/s: omega_cr = '
                           f'{critical:.6g} rad/s is above the range [{low:g}, {high:g}]')
     return critical
+
+
+def _falling_to(params: Params, critical: float, high: float) -> str:
+    """Return why a specific energy least at omega_cr (rad/s) has no least-energy speed."""
+    why = (' (gravity 0: lifting takes no work, and the friction per metre lifted falls '
+           'with the speed)' if params.particle.gravity == 0.0 else '')
+    return (f'the specific energy falls all the way down to omega_cr = {critical:.6g} '
+            f'rad/s, where the lift stops: no least-energy speed up to {high:g} rad/s{why}')
 
 
 def _specific_energy(params: Params, omega: float) -> float:

@@ -65,6 +65,8 @@ def rad_per_s(speed_rpm):
 def froude_number(params: Params, omega=None):
     """Return R omega^2 / g (-): centrifugal over gravitational acceleration at the casing."""
     omega = params.omega if omega is None else omega
+    if params.particle.gravity == 0.0:  # infinite without gravity, nan standing still too
+        return np.where(np.asarray(omega) == 0.0, np.nan, np.inf)[()]
     return params.blade.outer_radius * omega * omega / params.particle.gravity
 
 

@@ -204,7 +204,32 @@ def _lifting(params: Params, omega: float) -> SteadyState:
         mass = params.particle.mass
         return SteadyState(omega, LIFTING, big_omega, omega - big_omega, 0.0, 0.0,
                            mass * n1, mass * n2, 'flat blade: slides round, no lift')
+    if params.particle.gravity == 0.0:
+        return _weightless(params, omega)
     return _sliding(params, omega, 1.0, LIFTING, 'rises at a steady speed')
+
+
+def _weightless(params: Params, omega: float) -> SteadyState:
+    """
+    Return the steady lift at omega (rad/s) without gravity, at the top of climb_range.
+
+    With g = 0, N1 (A2 cos gamma - A1 sin gamma) = 0 holds with N1 > 0 only at tan gamma =
+    A2 / A1, the climb angle that the lift approaches as omega grows when g > 0. Then Omega =
+    omega / (1 + R tan gamma / p), and R Omega^2 = N2 - k N1 with N2 = N1 A1 / (f2 cos gamma)
+    gives N1: everything scales with omega, so the lift speed is proportional to it.
+
+    """
+    a1, _, k = _coefficients(params, 1.0, params.particle.friction)
+    gamma, f2 = climb_range(params, 1.0)[1], params.particle.f_casing
+    big_r, p, mass = params.blade.outer_radius, params.blade.p, params.particle.mass
+    grip = a1 / (f2 * math.cos(gamma)) - k  # R Omega^2 / N1
+    if not (grip > 0.0 and a1 > 0.0):
+        return _none(omega, 'no steady sliding without gravity (large casing friction)')
+    big_omega = omega / (1.0 + big_r * math.tan(gamma) / p)
+    n1 = big_r * big_omega ** 2 / grip
+    return SteadyState(omega, LIFTING, big_omega, omega - big_omega, p * (omega - big_omega),
+                       gamma, mass * n1, mass * n1 * a1 / (f2 * math.cos(gamma)),
+                       'rises at a steady speed')
 
 
 def _sliding(params: Params, omega: float, s1: float, regime: str, message: str):
@@ -218,7 +243,7 @@ def _sliding(params: Params, omega: float, s1: float, regime: str, message: str)
 
     if omega == 0.0 and s1 < 0.0:
         gamma = lo
-    elif mismatch(lo) * mismatch(hi) > 0.0:
+    elif np.sign(mismatch(lo)) * np.sign(mismatch(hi)) > 0.0:  # (the product underflows)
         # R Omega^2 = N2 - k N1 < 0 over the whole range (A1 < f2 k cos gamma: an open
         # blade, a large f2): no steady sliding has this blade speed.
         return _none(omega, 'no steady sliding at this blade speed (large casing friction)')

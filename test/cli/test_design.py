@@ -1,11 +1,15 @@
 """Design answers (design/design.py, ``helicoid-sim design``) against fine scans."""
 
+from contextlib import redirect_stderr, redirect_stdout
+import io
 import json
 import math
 import os
 from pathlib import Path
+import random
 import subprocess
 import sys
+import warnings
 
 from helicoid_sim.core import Params
 from helicoid_sim.design import design, steady
@@ -148,3 +152,104 @@ def test_the_worked_example_in_docs_is_what_the_command_prints(capsys, page):
                  '--throughput', '5']) == 0
     assert f'$ helicoid-sim design {command} --plot docs/design.png\n' + \
         capsys.readouterr().out in text
+
+
+# Targets and parameters at the ends of their ranges (issue 21): an answer or one line.
+def run_design(*args):
+    """Return (exit code, stdout, stderr) of ``helicoid-sim design`` run in this process."""
+    from helicoid_sim.cli import main
+    out, err = io.StringIO(), io.StringIO()
+    with redirect_stdout(out), redirect_stderr(err), warnings.catch_warnings():
+        warnings.simplefilter('error')      # a warning is a failure too
+        code = main(['design', *[str(a) for a in args]])
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.mark.parametrize('target', [
+    ('--lift-speed', 1e-17), ('--lift-speed', 1e-20), ('--lift-speed', 5e-324),
+    ('--throughput', 1e-300)])
+def test_a_target_below_the_resolved_lift_is_answered_with_omega_cr(target):
+    params = Params.from_flat({})
+    code, out, err = run_design(*target, '--json')
+    assert code == 0 and err == ''
+    found = json.loads(out)
+    critical = steady.critical_speed(params)
+    assert found['omega'] == math.nextafter(critical, math.inf)
+    assert 'the nearest lift speed resolved, just above omega_cr, is 4.76e-17 m/s' in \
+        found['target']
+    assert 0.0 < found['figures']['lift_speed'] < 1e-16
+
+
+def test_a_small_target_the_root_finder_resolves_is_met():
+    params = Params.from_flat({})
+    for lift in (1e-15, 1e-13, 1e-9):
+        omega = design.speed_for_lift_speed(params, lift)
+        assert steady.steady_state(params, omega).lift_speed == pytest.approx(lift, rel=0.1)
+    # omega_cr = 0 (an open blade, f2 = 10): 1e-240 m/s lies 800 halvings below 100 rad/s.
+    params = Params.from_flat({'helicoid_type': 'open', 'casing_friction': 10.0})
+    assert steady.critical_speed(params) == 0.0
+    omega = design.speed_for_lift_speed(params, 1e-240)
+    assert steady.steady_state(params, omega).lift_speed == pytest.approx(1e-240, rel=1e-12)
+
+
+def test_without_gravity_the_lift_is_proportional_to_omega_and_has_no_least_energy():
+    params = Params.from_flat({'gravity': 0.0})
+    # The steady state the engine settles into after 40 s at 20 rad/s (0.45980762 m/s).
+    assert steady.steady_state(params, 20.0).lift_speed == pytest.approx(0.45980762, abs=1e-8)
+    lift = [steady.steady_state(params, w).lift_speed for w in (1.0, 10.0, 100.0, 1e-300)]
+    assert lift == pytest.approx([0.022990381056766578 * w for w in (1.0, 10.0, 100.0, 1e-300)],
+                                 rel=1e-12)
+    code, out, err = run_design('--min-energy', '-p', 'gravity:=0')
+    assert code == 2 and out == '' and len(err.splitlines()) == 1
+    assert 'no least-energy speed' in err and 'gravity 0' in err
+    code, out, err = run_design('--throughput', 5, '-p', 'gravity:=0')
+    assert code == 0 and err == '' and 'nan' not in out
+    assert 'throughput 5 t/h: omega = 9.39177 rad/s (lifting)' in out
+
+
+def random_design_args(rng):
+    """Return a random argument list for design: a target, maybe a range, parameters."""
+    numbers = [5e-324, 1e-300, 1e-20, 1e-17, 1e-9, 1e-3, 0.1, 1.0, 5.0, 50.0, 1e4, 1e300,
+               0.0, -1.0, math.nan, math.inf, -math.inf]
+    pick = rng.random()
+    value = rng.choice(numbers + [10.0 ** rng.uniform(-320.0, 308.0)] * 6)
+    args = (['--min-energy'] if pick < 0.3 else
+            [f'{rng.choice(["--lift-speed", "--throughput"])}={value!r}'])
+    if rng.random() < 0.4:
+        ends = sorted(rng.choice([0.0, 1e-300, 1.0, 10.0, 14.0, 20.0, 100.0, 1000.0, 2000.0,
+                                  rng.uniform(0.0, 200.0)]) for _ in range(2))
+        args += ['--omega-range', *ends] + (['--rpm'] if rng.random() < 0.3 else [])
+    for name in rng.sample(sorted(FUZZED), rng.randint(0, 4)):
+        args += ['-p', f'{name}:={rng.choice(FUZZED[name])}']
+    return args + (['--json'] if rng.random() < 0.3 else [])
+
+
+FUZZED = {'gravity': [0.0, 1e-300, 0.01, 9.81, 100.0], 'friction': [0.0, 1e-9, 0.3, 2.0, 10.0],
+          'casing_friction': [-1.0, 0.0, 1e-9, 0.3, 5.0, 10.0],
+          'static_friction': [-1.0, 0.0, 0.3, 10.0],
+          'helix_angle_deg': [0.0, 1e-9, 15.0, 45.0, 89.9], 'outer_radius': [1e-6, 0.1, 10.0],
+          'inner_radius': [0.0, 0.03, 0.099], 'helicoid_type': ['closed', 'open'],
+          'bulk_density': [0.001, 750.0, 20000.0], 'fill_factor': [0.0, 1e-9, 0.3, 1.0],
+          'shaft_diameter': [-1.0, 0.0, 0.06, 0.19], 'mass': [1e-12, 1.0, 1e6]}
+
+
+def test_design_is_total_over_its_options():
+    """Seeded random option lists: exit 0 with finite figures, or exit 2 with one line."""
+    rng = random.Random(21)
+    outcomes = {0: 0, 2: 0}
+    for _ in range(FUZZ_CASES):
+        args = random_design_args(rng)
+        code, out, err = run_design(*args)
+        assert code in outcomes, (args, code, err)
+        outcomes[code] += 1
+        if code == 2:
+            assert out == '' and len(err.splitlines()) == 1, (args, err)
+            continue
+        assert err == '' and 'nan' not in out.lower() and 'infinity' not in out.lower(), \
+            (args, out)
+        if '--json' in args:
+            assert math.isfinite(json.loads(out)['omega'])
+    assert min(outcomes.values()) > FUZZ_CASES // 10    # both outcomes were tried
+
+
+FUZZ_CASES = 150
