@@ -15,7 +15,7 @@ from .common import (add_params_arguments, json_safe, Outputs, read_csv_columns,
 
 MODEL_POINTS = 401  # blade speeds of the fitted curve on the plot
 # Default --max-rows. Every model evaluation of the fit covers every row (a steady state
-# takes about 0.35 ms, 2026-12-23, the 2-core machine), so more is taken for a mistake.
+# takes about 0.3 ms: docs/performance.md), so more is taken for a mistake.
 MAX_ROWS = 100_000
 
 
