@@ -184,12 +184,14 @@ def test_a_small_target_the_root_finder_resolves_is_met():
     params = Params.from_flat({})
     for lift in (1e-15, 1e-13, 1e-9):
         omega = design.speed_for_lift_speed(params, lift)
-        assert steady.steady_state(params, omega).lift_speed == pytest.approx(lift, rel=0.1)
+        assert steady.steady_state(params, omega).lift_speed == pytest.approx(lift, rel=0.1,
+                                                                            abs=0.0)
     # omega_cr = 0 (an open blade, f2 = 10): 1e-240 m/s lies 800 halvings below 100 rad/s.
     params = Params.from_flat({'helicoid_type': 'open', 'casing_friction': 10.0})
     assert steady.critical_speed(params) == 0.0
     omega = design.speed_for_lift_speed(params, 1e-240)
-    assert steady.steady_state(params, omega).lift_speed == pytest.approx(1e-240, rel=1e-12)
+    assert steady.steady_state(params, omega).lift_speed == pytest.approx(1e-240, rel=1e-12,
+                                                                            abs=0.0)
 
 
 def test_without_gravity_the_lift_is_proportional_to_omega_and_has_no_least_energy():
@@ -198,7 +200,7 @@ def test_without_gravity_the_lift_is_proportional_to_omega_and_has_no_least_ener
     assert steady.steady_state(params, 20.0).lift_speed == pytest.approx(0.45980762, abs=1e-8)
     lift = [steady.steady_state(params, w).lift_speed for w in (1.0, 10.0, 100.0, 1e-300)]
     assert lift == pytest.approx([0.022990381056766578 * w for w in (1.0, 10.0, 100.0, 1e-300)],
-                                 rel=1e-12)
+                                 rel=1e-12, abs=0.0)
     code, out, err = run_design('--min-energy', '-p', 'gravity:=0')
     assert code == 2 and out == '' and len(err.splitlines()) == 1
     assert 'no least-energy speed' in err and 'gravity 0' in err
