@@ -184,14 +184,14 @@ def test_a_small_target_the_root_finder_resolves_is_met():
     params = Params.from_flat({})
     for lift in (1e-15, 1e-13, 1e-9):
         omega = design.speed_for_lift_speed(params, lift)
-        assert steady.steady_state(params, omega).lift_speed == pytest.approx(lift, rel=0.1,
-                                                                            abs=0.0)
+        reached = steady.steady_state(params, omega).lift_speed
+        assert reached == pytest.approx(lift, rel=0.1, abs=0.0)
     # omega_cr = 0 (an open blade, f2 = 10): 1e-240 m/s lies 800 halvings below 100 rad/s.
     params = Params.from_flat({'helicoid_type': 'open', 'casing_friction': 10.0})
     assert steady.critical_speed(params) == 0.0
     omega = design.speed_for_lift_speed(params, 1e-240)
-    assert steady.steady_state(params, omega).lift_speed == pytest.approx(1e-240, rel=1e-12,
-                                                                            abs=0.0)
+    reached = steady.steady_state(params, omega).lift_speed
+    assert reached == pytest.approx(1e-240, rel=1e-12, abs=0.0)
 
 
 def test_without_gravity_the_lift_is_proportional_to_omega_and_has_no_least_energy():
