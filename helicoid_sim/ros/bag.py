@@ -227,6 +227,7 @@ def read_messages(bag_dir, topics: Optional[Iterable[str]] = None):
     Messages are deserialized with rosbags' own Jazzy types (no rclpy needed).
 
     """
+    need_rosbags('reading a bag')
     store = _typestore()
     for topic, msgtype, t_ns, raw in read_raw(bag_dir, topics):
         try:

@@ -195,3 +195,10 @@ def test_simulate_bag_needs_no_rclpy_and_without_rosbags_refuses_before_the_run(
     assert done.returncode == 2 and done.stdout == ''
     assert done.stderr.count('\n') == 1 and "pip install '.[bag]'" in done.stderr, done.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ['a.csv', 'bag']
+    # Reading one needs it too: fit --bag (as plot and bag-repair, one reader) says so.
+    code = ('import sys\nsys.modules["rosbags"] = None\nfrom helicoid_sim.cli import main\n'
+            f'sys.exit(main(["fit", "--bag", "{bag}"]))\n')
+    done = subprocess.run([sys.executable, '-c', code], cwd=harness.REPO, capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 2 and done.stderr.count('\n') == 1
+    assert "reading a bag needs the bag extra (rosbags): pip install '.[bag]'" in done.stderr
