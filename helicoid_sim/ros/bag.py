@@ -6,18 +6,18 @@ and one MCAP file of CDR messages. ``BagWriter`` writes one from serialized mess
 ``record`` executable, from what it receives); ``NewBag`` with ``serialized_run_messages``
 writes an offline run, stamped and timed with simulated time, into a new directory
 atomically (``helicoid-sim simulate --bag``), with rosbags' message classes and no ROS;
-``read_raw`` is the one reader of bags, and ``read_columns`` reads either kind back as the
-CSV's columns.
+``read_columns`` reads either kind back as the CSV's columns, through the one reader of
+bags (bag_reader.py).
 
 """
 
-from functools import lru_cache
 import os
 import pathlib
 import shutil
 import tempfile
-from typing import Dict, Iterable, Mapping, Optional, Tuple
+from typing import Dict, Iterable, Mapping, Tuple
 
+from helicoid_sim.ros.bag_reader import BagError, need_rosbags, read_messages, topic_base
 import numpy as np
 
 
@@ -40,18 +40,6 @@ def _qos(kind: str):
                            else QosDurability.VOLATILE),
                deadline=never, lifespan=never, liveliness=QosLiveliness.AUTOMATIC,
                liveliness_lease_duration=never, avoid_ros_namespace_conventions=False)
-
-
-class BagError(Exception):
-    """A bag that cannot be written or read: the message says which and why, in one line."""
-
-
-def need_rosbags(what: str) -> None:
-    """Raise BagError naming the bag extra when rosbags is missing (what: 'writing a bag')."""
-    try:
-        import rosbags  # noqa: F401
-    except ImportError:
-        raise BagError(f"{what} needs the bag extra (rosbags): pip install '.[bag]'") from None
 
 
 def check_new_bag_dir(path) -> pathlib.Path:
@@ -194,71 +182,6 @@ def node_topics(namespace: str = '', clock: bool = True) -> Dict[str, Tuple[str,
     return out
 
 
-def read_raw(bag_dir, topics: Optional[Iterable[str]] = None):
-    """
-    Yield (topic, type name, bag timestamp ns, CDR bytes) of a rosbag2 bag, in bag time order.
-
-    The one reader of bags: every command that reads one comes here. Whatever makes the bag
-    unreadable (no metadata.yaml, a cut MCAP file, a bad record, no rosbags) is a BagError in
-    one line naming the directory. ``topics`` selects topic names (absolute; a namespace
-    prefix is matched too).
-
-    """
-    path = pathlib.Path(bag_dir)
-    need_rosbags('reading a bag')
-    if not (path / 'metadata.yaml').is_file():
-        raise BagError(f'{path}: not a rosbag2 bag (no metadata.yaml)')
-    from rosbags.highlevel import AnyReader
-    try:
-        with AnyReader([path], default_typestore=_typestore()) as reader:
-            connections = [c for c in reader.connections
-                           if topics is None or _topic_base(c.topic) in set(topics)]
-            for connection, t_ns, raw in reader.messages(connections=connections):
-                yield connection.topic, connection.msgtype, t_ns, raw
-    except Exception as error:  # rosbags' own errors, and struct or key errors of bad bytes
-        raise BagError(f'{path}: cannot read the bag: {_one_line(error)}; '
-                       f'if it was cut short, try helicoid-sim bag-repair {path}') from None
-
-
-def read_messages(bag_dir, topics: Optional[Iterable[str]] = None):
-    """
-    Yield (topic, type name, bag timestamp ns, message) of a rosbag2 bag (see ``read_raw``).
-
-    Messages are deserialized with rosbags' own Jazzy types (no rclpy needed).
-
-    """
-    need_rosbags('reading a bag')
-    store = _typestore()
-    for topic, msgtype, t_ns, raw in read_raw(bag_dir, topics):
-        try:
-            msg = store.deserialize_cdr(raw, msgtype)
-        except Exception as error:
-            raise BagError(f'{bag_dir}: a {msgtype} message on {topic} does not decode: '
-                           f'{_one_line(error)}') from None
-        yield topic, msgtype, t_ns, msg
-
-
-def count_messages(bag_dir) -> int:
-    """Return how many messages a bag holds, reading every one (BagError as ``read_raw``)."""
-    return sum(1 for _ in read_raw(bag_dir))
-
-
-@lru_cache(maxsize=None)
-def _typestore():
-    from rosbags.typesys import get_typestore, Stores
-    return get_typestore(Stores.ROS2_JAZZY)
-
-
-def _one_line(error: Exception) -> str:
-    text = ' '.join(str(error).split()) or type(error).__name__
-    return text.rstrip('.')
-
-
-def _topic_base(topic: str) -> str:
-    """Return the last part of a topic name: /conveyor1/pose -> pose."""
-    return topic.rsplit('/', 1)[-1]
-
-
 STAMPED = ('pose', 'velocity', 'blade_coordinates')
 UNSTAMPED = ('normal_force', 'casing_force', 'lift_height', 'phase')
 
@@ -282,7 +205,7 @@ def read_columns(bag_dir) -> Dict[str, np.ndarray]:
     seen_topics = {}
     from helicoid_sim.ros.topics import BY_NAME
     for topic, msgtype, t_bag, msg in read_messages(bag_dir, STAMPED + UNSTAMPED):
-        name = _topic_base(topic)
+        name = topic_base(topic)
         if msgtype != BY_NAME[name].type:
             raise BagError(f"{bag_dir}: {topic} holds {msgtype}, not the node's "
                            f'{BY_NAME[name].type}')

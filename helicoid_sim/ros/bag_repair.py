@@ -9,10 +9,10 @@ copy cut short loses the footer; rosbag2 leaves metadata.yaml unwritten. ``repai
 the records that are whole, keeps the data section up to the last whole chunk (what is lost
 is at most the chunk being written, as with rosbag2), ends it with new message indexes for
 that chunk, a DataEnd, a summary of what it kept and a footer, and writes metadata.yaml
-(version 9, as Jazzy's rosbag2 does). It then reads the bag back with rosbags (bag.py's
-reader) and raises RepairError unless every kept message is there. It needs only the space
-of the summary beyond what the cut frees; on a disk with not even that, the summary is left
-out (readers then scan the file).
+(version 9, as Jazzy's rosbag2 does). It then reads the bag back with the one reader of
+bags (bag_reader.py) and raises RepairError unless every kept message is there. It needs
+only the space of the summary beyond what the cut frees; on a disk with not even that, the
+summary is left out (readers then scan the file).
 
 No rclpy here: rosbags and PyYAML only.
 
@@ -352,8 +352,8 @@ def _count_lost(salvage: Salvage, old_metadata: Optional[str]) -> None:
 
 
 def _read_back(path: pathlib.Path, salvage: Salvage, old_metadata: Optional[str]) -> None:
-    """Read every message back with bag.py's reader; RepairError (metadata.yaml put back) if not."""
-    from helicoid_sim.ros.bag import BagError, count_messages
+    """Read every message back (bag_reader.py); RepairError, metadata.yaml put back, if not."""
+    from helicoid_sim.ros.bag_reader import BagError, count_messages
     try:
         count = count_messages(path)
         problem = None if count == salvage.message_count else (

@@ -12,7 +12,8 @@ import re
 import shutil
 
 from helicoid_sim.cli import main
-from helicoid_sim.ros.bag import read_columns, read_raw
+from helicoid_sim.ros.bag import read_columns
+from helicoid_sim.ros.bag_reader import read_raw
 import numpy as np
 import pytest
 import yaml
@@ -91,7 +92,7 @@ def test_without_metadata_the_loss_is_a_lower_bound(recorded, tmp_path, capsys):
 
 @pytest.mark.parametrize('keep_bytes', [5, 30, 600_000], ids=['magic', 'header', 'chunk'])
 def test_a_bag_with_nothing_whole_is_refused_and_left_as_it_was(recorded, tmp_path, capsys,
-                                                                 keep_bytes):
+                                                                keep_bytes):
     copy, mcap = cut_copy(recorded[0], tmp_path, keep_bytes=keep_bytes)
     metadata = (copy / 'metadata.yaml').read_bytes()
     code, out, err = repair(capsys, copy)
