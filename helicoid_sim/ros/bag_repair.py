@@ -42,12 +42,13 @@ class RepairError(Exception):
 
 @dataclass
 class Chunk:
-    """A whole chunk record: where it is, its times, and its messages (channel, time, offset)."""
+    """A whole chunk record: where it is, its times, its message indexes and messages."""
 
     start: int
     length: int  # bytes: the whole record, opcode and length included
     header: bytes  # message start and end time, uncompressed size, crc
-    messages: List[Tuple[int, int, int]] = field(default_factory=list)
+    messages: List[Tuple[int, int, int]] = field(default_factory=list)  # the last chunk's:
+    # (channel, log time, offset in the records), to write its message indexes again
     indexes: Dict[int, int] = field(default_factory=dict)  # channel -> message index offset
     index_length: int = 0  # bytes of the message index records after it
 
@@ -133,6 +134,8 @@ def _read_top(op: int, body: bytes, salvage: Salvage) -> None:
     """Take in one whole record of the data section."""
     start, length = salvage.end, _OPEN_END.size + len(body)
     if op == _CHUNK:
+        if salvage.chunks:  # only the last chunk's messages may be indexed again
+            salvage.chunks[-1].messages.clear()
         chunk = Chunk(start, length, body[:28])
         _read_chunk(body, salvage, chunk)
         salvage.chunks.append(chunk)
