@@ -5,18 +5,19 @@ A bag is what ``ros2 bag record`` writes on Jazzy: a directory with metadata.yam
 and one MCAP file of CDR messages. ``BagWriter`` writes one from serialized messages (the
 ``record`` executable, from what it receives); ``NewBag`` with ``serialized_run_messages``
 writes an offline run, stamped and timed with simulated time, into a new directory
-atomically (``helicoid-sim simulate --bag``); ``read_columns`` reads either back as the CSV's
-columns.
+atomically (``helicoid-sim simulate --bag``), with rosbags' message classes and no ROS;
+``read_columns`` reads either kind back as the CSV's columns, through the one reader of
+bags (bag_reader.py).
 
 """
 
-import importlib.util
 import os
 import pathlib
 import shutil
 import tempfile
-from typing import Dict, Iterable, Mapping, Optional, Tuple
+from typing import Dict, Iterable, Mapping, Tuple
 
+from helicoid_sim.ros.bag_reader import BagError, need_rosbags, read_messages, topic_base
 import numpy as np
 
 
@@ -41,10 +42,6 @@ def _qos(kind: str):
                liveliness_lease_duration=never, avoid_ros_namespace_conventions=False)
 
 
-class BagError(Exception):
-    """A bag that cannot be written or read: the message says which and why, in one line."""
-
-
 def check_new_bag_dir(path) -> pathlib.Path:
     """
     Return path as an absolute Path if a bag can be created there; else raise BagError.
@@ -53,8 +50,7 @@ def check_new_bag_dir(path) -> pathlib.Path:
     any path when the rosbags package is missing.
 
     """
-    if importlib.util.find_spec('rosbags') is None:
-        raise BagError('writing a bag needs the rosbags package: pip install rosbags==0.11.9')
+    need_rosbags('writing a bag')
     path = pathlib.Path(path).absolute()
     if path.exists() or path.is_symlink():
         raise BagError(f'{path}: already exists; give a new directory for the bag')
@@ -75,7 +71,7 @@ class BagWriter:
     ``close`` finalizes metadata.yaml. A message is on disk when ``write`` returns... once
     the MCAP chunk holding it is flushed, at the latest at ``close``. When the disk is full
     (``write`` or the close raised OSError), ``close`` keeps what reached the disk instead:
-    the MCAP cut after its last whole record, and metadata.yaml for it (bag_repair.py);
+    the MCAP cut after its last whole chunk and closed, and metadata.yaml (bag_repair.py);
     ``salvage`` then says what was kept, and ``write_error`` why.
 
     """
@@ -107,7 +103,8 @@ class BagWriter:
         """
         Finish the MCAP file and write metadata.yaml, or keep what is on disk (see above).
 
-        Raises BagError when not even that could be written (the disk still full).
+        Raises BagError when not even that could be written (the disk still full), or when
+        nothing whole reached the disk.
 
         """
         if self._writer is None:
@@ -122,9 +119,11 @@ class BagWriter:
                 writer.abort()
             except OSError:
                 pass  # the buffer it could not write either: cut off below
-        from helicoid_sim.ros.bag_repair import repair_bag
+        from helicoid_sim.ros.bag_repair import repair_bag, RepairError
         try:
             self.salvage = repair_bag(self.path)
+        except RepairError as error:  # nothing whole reached the disk, say
+            raise BagError(f'nothing kept: {error}') from None
         except OSError as error:
             raise BagError(f'{self.path}: metadata.yaml not written: '
                            f'{error.strerror or error}; run helicoid-sim bag-repair '
@@ -183,32 +182,6 @@ def node_topics(namespace: str = '', clock: bool = True) -> Dict[str, Tuple[str,
     return out
 
 
-def read_messages(bag_dir, topics: Optional[Iterable[str]] = None):
-    """
-    Yield (topic, type name, bag timestamp ns, message) of a rosbag2 bag, in bag time order.
-
-    Messages are deserialized with rosbags' own Jazzy types (no rclpy needed). ``topics``
-    selects topic names (absolute; a namespace prefix is matched too).
-
-    """
-    from rosbags.highlevel import AnyReader
-    from rosbags.typesys import get_typestore, Stores
-    path = pathlib.Path(bag_dir)
-    if not (path / 'metadata.yaml').is_file():
-        raise BagError(f'{path}: not a rosbag2 bag (no metadata.yaml)')
-    with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
-        connections = [c for c in reader.connections
-                       if topics is None or _topic_base(c.topic) in set(topics)]
-        for connection, t_ns, raw in reader.messages(connections=connections):
-            yield (connection.topic, connection.msgtype, t_ns,
-                   reader.deserialize(raw, connection.msgtype))
-
-
-def _topic_base(topic: str) -> str:
-    """Return the last part of a topic name: /conveyor1/pose -> pose."""
-    return topic.rsplit('/', 1)[-1]
-
-
 STAMPED = ('pose', 'velocity', 'blade_coordinates')
 UNSTAMPED = ('normal_force', 'casing_force', 'lift_height', 'phase')
 
@@ -230,8 +203,12 @@ def read_columns(bag_dir) -> Dict[str, np.ndarray]:
     poses = []  # (bag time ns, stamp ns) of each pose, in order
     unstamped = {name: [] for name in UNSTAMPED}  # name -> [(bag time ns, message)]
     seen_topics = {}
-    for topic, _, t_bag, msg in read_messages(bag_dir, STAMPED + UNSTAMPED):
-        name = _topic_base(topic)
+    from helicoid_sim.ros.topics import BY_NAME
+    for topic, msgtype, t_bag, msg in read_messages(bag_dir, STAMPED + UNSTAMPED):
+        name = topic_base(topic)
+        if msgtype != BY_NAME[name].type:
+            raise BagError(f"{bag_dir}: {topic} holds {msgtype}, not the node's "
+                           f'{BY_NAME[name].type}')
         seen_topics.setdefault(name, set()).add(topic)
         if name in STAMPED:
             t_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
@@ -308,16 +285,19 @@ def run_messages(params, trajectory, frame_id: str = 'world', namespace: str = '
 
     Each output time of ``trajectory`` (a core Trajectory of ``params``, run from t = 0
     without changes) is one tick stamped with its simulated time (ns), built by
-    messages.tick_messages as the node's are (``views``: a markers.Views; default, the node's
-    defaults). The blade angle is -omega t.
+    messages.tick_messages as the node's are. ``views`` (a markers.Views) schedules path and
+    markers and gives the message classes; by default the node's defaults with rosbags'
+    classes (msgtypes.rosbags_types), so no ROS is needed. The blade angle is -omega t.
 
     """
     from helicoid_sim.ros.markers import Views
     from helicoid_sim.ros.messages import tick_messages
+    from helicoid_sim.ros.msgtypes import rosbags_types
     from helicoid_sim.ros.node_params import NODE_DEFAULTS
     if views is None:
         views = Views(NODE_DEFAULTS['blade_turns'], NODE_DEFAULTS['path_length'],
-                      NODE_DEFAULTS['markers_rate_hz'], NODE_DEFAULTS['path_rate_hz'])
+                      NODE_DEFAULTS['markers_rate_hz'], NODE_DEFAULTS['path_rate_hz'],
+                      rosbags_types())
     prefix = namespace.rstrip('/') + '/'
     for sample in trajectory.samples:
         t_ns = round(sample.t * 1e9)
@@ -326,13 +306,20 @@ def run_messages(params, trajectory, frame_id: str = 'world', namespace: str = '
             yield (topic if topic.startswith('/') else prefix + topic), t_ns, msg
 
 
-def serialized_run_messages(params, trajectory, frame_id: str = 'world'):
+def serialized_run_messages(params, trajectory, frame_id: str = 'world', types=None):
     """
     Yield (topic, t_ns, CDR bytes) of an offline run (see ``run_messages``).
 
-    Bag timestamps are the simulated times too, so ``ros2 bag play`` keeps the spacing.
+    ``types`` (a msgtypes.MessageTypes) builds and serializes the messages: rosbags' by
+    default, which need no ROS and give rclpy's bytes. Bag timestamps are the simulated
+    times too, so ``ros2 bag play`` keeps the spacing.
 
     """
-    from rclpy.serialization import serialize_message
-    for topic, t_ns, msg in run_messages(params, trajectory, frame_id):
-        yield topic, t_ns, serialize_message(msg)
+    from helicoid_sim.ros.markers import Views
+    from helicoid_sim.ros.msgtypes import rosbags_types
+    from helicoid_sim.ros.node_params import NODE_DEFAULTS
+    types = types or rosbags_types()
+    views = Views(NODE_DEFAULTS['blade_turns'], NODE_DEFAULTS['path_length'],
+                  NODE_DEFAULTS['markers_rate_hz'], NODE_DEFAULTS['path_rate_hz'], types)
+    for topic, t_ns, msg in run_messages(params, trajectory, frame_id, views=views):
+        yield topic, t_ns, types.serialize(msg)
