@@ -19,7 +19,8 @@ come from --params-file and -p as for ``simulate``. One CSV row per member: the 
 - ``mean_lift_speed``: lift_height / end_time (m/s);
 - ``omega_rpm``, ``froude`` (R omega^2 / g), and the closed-form steady state at the casing:
   ``steady_lift_speed`` (m/s), ``steady_blade_power`` (W/kg), ``steady_specific_energy``
-  (J/(kg m)), ``steady_lift_efficiency``, ``steady_mass_flow`` (t/h) (design/design.py).
+  (J/(kg m)), ``steady_lift_efficiency``, ``steady_mass_flow`` (t/h) (design/design.py,
+  computed for all the members of a chunk at once by design/batch.py).
 
 Members run in chunks (``--chunk-size``): in a pool of spawned processes, one per core
 (``--jobs N``, ``chunks.Pool``; by default from POOL_MIN_MEMBERS members), in this process
@@ -44,8 +45,8 @@ from .common import (add_params_arguments, omega_from_rpm, Outputs, plural, PROG
 # The columns _run_chunk returns, in the CSV's order after the swept values, with their
 # units ('' a pure number, None text): the header, --value's choices (the numbers) and the
 # figure's labels come from here.
-# The last ones are the design figures at each member's steady state (design.design.figures,
-# by the name without 'steady_'), computed as each chunk is written.
+# The last ones are the design figures at each member's steady state (design.batch.figures,
+# by the name without 'steady_'), computed where each chunk runs.
 STEADY_COLUMNS = {'omega_rpm': 'rpm', 'froude': '', 'steady_lift_speed': 'm/s',
                   'steady_blade_power': 'W/kg', 'steady_specific_energy': 'J/(kg m)',
                   'steady_lift_efficiency': '', 'steady_mass_flow': 't/h'}
@@ -424,8 +425,8 @@ def _run_chunk(members, start, stop, duration, base=None, settings=None, steady=
     Run members[start:stop] to duration (s); return their result columns as lists.
 
     The batch engine runs them through both stages, as the Simulator would one by one. With
-    ``steady`` column names, also their steady-state figures (design.sweep_figures: base with
-    settings[name][i] for member i of the chunk). A pure function of its arguments, so that
+    ``steady`` column names, also their steady-state figures (design.batch.sweep_figures:
+    base with settings[name][i] for member i of the chunk, all members at once). A pure function of its arguments, so that
     a Dask worker can run it (and run it again).
 
     """
@@ -442,8 +443,8 @@ def _run_chunk(members, start, stop, duration, base=None, settings=None, steady=
                'casing_height': casing_height.tolist(), 'end_phase': phase.tolist(),
                'end_time': end_time.tolist(), 'mean_lift_speed': speed.tolist()}
     if steady:
-        from ..design.design import sweep_figures
-        columns.update(sweep_figures(base, settings, 0, stop - start, steady))
+        from ..design.batch import designs_from_values, sweep_figures
+        columns.update(sweep_figures(designs_from_values(base, settings), steady))
     return columns
 
 

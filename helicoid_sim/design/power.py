@@ -98,9 +98,9 @@ def _friction_coordinates(columns, params: Params, masks):
         slide_u = np.where(speed > 0.0, -size * ud / speed, -from_rest * free_ud)
         slide_a = np.where(speed > 0.0, -size * ad / speed, -from_rest * free_ad)
     _, _, length, _ = casing.edge_terms(blade)
-    s1 = np.where(ad != 0.0, np.sign(ad),
-                  casing.slip_sign(blade, omega, part.f_casing, part.gravity))
     hold = casing.holding_forces(blade, omega, part.f_casing, part.gravity)[2]
+    # casing.slip_sign, for parameters that are arrays too (design/batch.py).
+    s1 = np.where(ad != 0.0, np.sign(ad), np.where(hold > 0.0, -1.0, 1.0))
     edge = np.where(masks[LIFTING], -s1 * size / length,
                     np.where(masks[CARRIED], hold / length, 0.0))
     f_u = np.where(masks[SLIDING], slide_u, np.where(masks[STUCK], -free_ud, 0.0))
