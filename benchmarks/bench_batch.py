@@ -96,7 +96,16 @@ def run_engine(case: str, n: int, repeats: int):
 
 def baseline(case: str, n: int, picked):
     """Run solve_ivp on members ``picked``: (seconds, positions (3, k), evaluations, steps)."""
-    base, omega, angle = members(case, n)
+    return solve_ivp_loop(*members(case, n), picked)
+
+
+def solve_ivp_loop(base, omega, angle, picked):
+    """
+    Run solve_ivp on members ``picked`` of base with omega, start angle (rad/s, rad) each.
+
+    Return (seconds, positions (3, k), evaluations, steps) as ``baseline``.
+
+    """
     out, evaluations, steps = np.empty((3, len(picked))), [], []
     start = time.perf_counter()
     for k, i in enumerate(picked):

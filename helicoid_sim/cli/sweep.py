@@ -458,10 +458,22 @@ def _cell(value) -> str:
     return str(value)
 
 
+def _cells(column) -> list:
+    """Return the CSV cells of a column as _cell writes them, a column at once where it can."""
+    kinds = set(map(type, column))
+    if kinds == {float}:
+        # A list's repr writes each float as float.__repr__ does; nan, the one repr with
+        # 'nan' in it, is written as an empty cell.
+        return repr(column)[1:-1].replace('nan', '').split(', ')
+    if kinds == {str}:
+        return column
+    return list(map(_cell, column))
+
+
 def _write_rows(stream, header, chunk):
-    columns = [chunk[name] for name in header]
+    columns = [_cells(list(chunk[name])) for name in header]
     # One write per chunk: an interrupt comes between chunks, never inside a row.
-    stream.write(''.join(','.join(map(_cell, row)) + '\n' for row in zip(*columns)))
+    stream.write('\n'.join(map(','.join, zip(*columns))) + '\n')
     stream.flush()
 
 
