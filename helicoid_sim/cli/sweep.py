@@ -207,17 +207,24 @@ def grid(axes, max_members=MAX_MEMBERS):
     would take, and the flag that allows it (UsageError).
 
     """
-    import itertools
+    import numpy as np
     names = [name for name, _ in axes]
     parameters = [RPM_AXES.get(name, name) for name in names]
     if len(set(parameters)) != len(parameters):
         twice = next(p for p in parameters if parameters.count(p) > 1)
         setting = [name for name, p in zip(names, parameters) if p == twice]
         raise UsageError(f'-s names the parameter {twice} twice ({", ".join(setting)})')
-    _check_size('the grid', math.prod(len(values) for _, values in axes), len(axes),
-                max_members)
-    combos = list(itertools.product(*[values for _, values in axes]))
-    return {name: [c[i] for c in combos] for i, name in enumerate(names)}
+    sizes = [len(values) for _, values in axes]
+    _check_size('the grid', math.prod(sizes), len(axes), max_members)
+    # Axis i repeats each value for every combination of the axes after it, and the whole
+    # for every combination of those before it (numpy over objects: the values as typed).
+    out = {}
+    for i, (name, values) in enumerate(axes):
+        column = np.empty(len(values), dtype=object)
+        column[:] = values
+        out[name] = np.tile(np.repeat(column, math.prod(sizes[i + 1:])),
+                            math.prod(sizes[:i])).tolist()
+    return out
 
 
 def _check_size(what, members, axes, max_members):
@@ -460,14 +467,22 @@ def _cell(value) -> str:
 
 def _cells(column) -> list:
     """Return the CSV cells of a column as _cell writes them, a column at once where it can."""
+    import numpy as np
     kinds = set(map(type, column))
-    if kinds == {float}:
-        # A list's repr writes each float as float.__repr__ does; nan, the one repr with
-        # 'nan' in it, is written as an empty cell.
-        return repr(column)[1:-1].replace('nan', '').split(', ')
     if kinds == {str}:
         return column
-    return list(map(_cell, column))
+    if kinds != {float}:
+        return list(map(_cell, column))
+    # Each distinct value written once (most columns repeat: the swept values, the design
+    # columns of a member's omega): distinct by their bits, so that -0.0 stays apart from 0.0.
+    bits, inverse = np.unique(np.array(column, dtype=float).view(np.int64), return_inverse=True)
+    return np.array(_float_cells(bits.view(float).tolist()), dtype=object)[inverse].tolist()
+
+
+def _float_cells(values) -> list:
+    """Return the cells of a list of floats: float.__repr__, nan as an empty cell."""
+    # A list's repr writes each float as float.__repr__ does; nan is the one repr with 'nan'.
+    return repr(values)[1:-1].replace('nan', '').split(', ')
 
 
 def _write_rows(stream, header, chunk):
