@@ -7,13 +7,12 @@ processes, one per core this process may use, started anew by each run as a user
 starts it), then ``--scheduler`` on a ``distributed.LocalCluster`` of N single-threaded worker
 processes on 127.0.0.1 (started once). Every run is timed after a warm-up run of the same
 kind; the best of --repeat is kept. The pool's and the cluster's CSV must be byte-identical
-to the one of ``--jobs 1``: otherwise the exit code is 1. A speed-up below TARGET is printed
-as missed, exit code 0: times depend on what else the machine runs, and the load average is
-printed with them.
+to the one of ``--jobs 1``: otherwise the exit code is 1. Times depend on what else the
+machine runs: the load average is printed with them.
 
 First the pool's start-up: a 2-member sweep in N one-member chunks with ``--jobs N`` less
 the same with ``--jobs 1`` (spawn, imports, the engine's cache loaded in each worker), which
-``sweep.POOL_MIN_MEMBERS`` (the default's rule) has to pay back.
+a pool has to pay back (the default is ``--jobs 1``).
 
 Grids: the README's (config/closed.yaml, omega 0 to 30 rad/s by 61, helix angle 5 to 30 deg
 by 26, 2 s, both stages), the same at 201 x 100 for 1 s, and a stage-1 one (no casing,
@@ -37,7 +36,6 @@ import time
 REPO = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))  # run from a checkout
 from helicoid_sim.cli import main as cli  # noqa: E402, I100
-from helicoid_sim.cli.sweep import POOL_MIN_MEMBERS  # noqa: E402, I100
 
 CLOSED = ['--params-file', str(REPO / 'config/closed.yaml')]
 GRIDS = {
@@ -48,9 +46,6 @@ GRIDS = {
     'stage 1, 200 x 100, 0.1 s': ['-p', 'casing:=false', '-s', 'omega=5:30:200', '-s',
                                   'start_angle=-3:3:100', '--duration', '0.1'],
 }
-# The pool's speed-up over --jobs 1 expected of a grid of POOL_MIN_MEMBERS or more, per
-# core beyond the first (on an idle machine; 1.5x on 2 cores).
-TARGET_PER_CORE = 0.5
 
 
 def timed_sweep(argv, output):
@@ -87,7 +82,7 @@ def main(argv=None) -> int:
                     - best(lambda: timed_sweep(tiny + ['--jobs', '1'], csv['here']),
                            options.repeat))
         print(f'{cores} cores; the pool of {cores} processes starts in {start_up:.2f} s '
-              f'(load average {load()}); by default from {POOL_MIN_MEMBERS} members')
+              f'(load average {load()})')
         start = time.perf_counter()
         with distributed.LocalCluster(n_workers=cores, threads_per_worker=1, processes=True,
                                       host='127.0.0.1', dashboard_address=None,
@@ -109,13 +104,10 @@ def _compare(name, grid, jobs, remote, csv, repeat) -> bool:
     same_dask = pathlib.Path(csv['dask']).read_bytes() == data
     members = data.count(b'\n') - 1
     cores = int(jobs[1])
-    target = 1 + TARGET_PER_CORE * (cores - 1)
-    verdict = ('' if members < POOL_MIN_MEMBERS else
-               f'  target {target:.2f}x {"met" if here / pool >= target else "MISSED"}')
     print(f'{name}: {members} members, load average {load()}')
     print(f'  --jobs 1 (this process)          {here:6.2f} s {members / here:8.0f} members/s')
     print(f'  --jobs {cores} (pool of processes)    {pool:6.2f} s {members / pool:8.0f} '
-          f'members/s  ({here / pool:.2f}x){verdict}'
+          f'members/s  ({here / pool:.2f}x)'
           f'{"  CSV byte-identical" if same_pool else "  CSV DIFFERS"}')
     print(f'  LocalCluster, {cores} workers x 1 thread {dask:5.2f} s {members / dask:8.0f} '
           f'members/s  ({here / dask:.2f}x)'

@@ -8,11 +8,11 @@ drives one over a sequence of chunks and yields their results in the order of th
 whatever the order they finish in, so the output does not depend on the back end.
 
 ``Local`` runs the chunks here, one after the other: the engine is parallel over the members
-of a chunk, on every core, but the steady-state figures each chunk computes after it are
-Python, on one core. ``Pool`` runs them in spawned processes of this machine, one per core,
-the engine on one thread in each, so that the figures too run on every core: worth its
-start (about 1 s) on a large grid only (``sweep.POOL_MIN_MEMBERS``; docs/performance.md has
-the figures). ``Dask`` sends them to a dask.distributed scheduler, imported only then.
+of a chunk, on every core, and the design figures each chunk computes after it are numpy
+over its members (design/batch.py). ``Pool`` runs them in spawned processes of this
+machine, one per core, the engine on one thread in each: it costs its start (about 1 s), and
+on 2 cores gives nothing back now that the figures are numpy (docs/performance.md has the
+figures). ``Dask`` sends them to a dask.distributed scheduler, imported only then.
 
 """
 
@@ -251,6 +251,8 @@ class Dask:
         for name in ('distributed', 'distributed.client', 'tornado', 'tornado.application'):
             logging.getLogger(name).setLevel(logging.CRITICAL)
         self._timeout = timeout
+        _check_address(distributed, address)
+        _reach(distributed, address, timeout)
         try:
             self._client = distributed.Client(address, timeout=timeout,
                                               set_as_default=False)
@@ -305,6 +307,51 @@ class Dask:
         if futures:
             self._client.cancel(futures)
         self._client.close(timeout=self._timeout)
+
+
+def _check_address(distributed, address: str):
+    """Refuse (UsageError) an address that names no host and port, before any connection."""
+    try:
+        host, port = distributed.comm.get_address_host_port(address)
+    except (ValueError, TypeError) as error:
+        raise UsageError(f'--scheduler {address}: not a scheduler address '
+                         f'(tcp://HOST:PORT): {_one_line(error)}') from None
+    if not host or not 0 < port < 65536:
+        raise UsageError(f'--scheduler {address}: not a scheduler address (tcp://HOST:PORT): '
+                         f'{"no host" if not host else f"port {port} is not 1 to 65535"}')
+
+
+def _reach(distributed, address: str, timeout: float):
+    """
+    Raise UsageError unless a Dask scheduler at address answers within timeout (s).
+
+    Asked before a Client is made: a Client's own connection waits for ever on a server that
+    accepts and does not answer, and one that fails half-made writes its errors on stderr
+    when it is collected. Anything that answers otherwise than a scheduler is refused too.
+
+    """
+    import asyncio
+
+    async def identity():
+        remote = distributed.rpc(address, timeout=timeout)
+        try:
+            return await remote.identity()
+        finally:
+            await remote.close_rpc()
+
+    try:
+        reply = asyncio.run(asyncio.wait_for(identity(), timeout))
+    except (asyncio.TimeoutError, TimeoutError):
+        raise UsageError(f'--scheduler {address}: no answer within {timeout:g} s '
+                         '(--connect-timeout)') from None
+    except OSError as error:  # refused, unreachable (distributed's own timeout too)
+        raise UsageError(f'--scheduler {address}: cannot connect within {timeout:g} s: '
+                         f'{_one_line(error)}') from None
+    except Exception as error:  # an answer in another protocol
+        raise UsageError(f'--scheduler {address}: what answers there is not a Dask '
+                         f'scheduler ({type(error).__name__}: {_one_line(error)})') from None
+    if not (isinstance(reply, dict) and reply.get('type') == 'Scheduler'):
+        raise UsageError(f'--scheduler {address}: what answers there is not a Dask scheduler')
 
 
 def _import_distributed():

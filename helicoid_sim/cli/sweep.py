@@ -22,9 +22,9 @@ come from --params-file and -p as for ``simulate``. One CSV row per member: the 
   (J/(kg m)), ``steady_lift_efficiency``, ``steady_mass_flow`` (t/h) (design/design.py,
   computed for all the members of a chunk at once by design/batch.py).
 
-Members run in chunks (``--chunk-size``): in a pool of spawned processes, one per core
-(``--jobs N``, ``chunks.Pool``; by default from POOL_MIN_MEMBERS members), in this process
-one after the other (``--jobs 1``, the default below that), or on a Dask cluster with
+Members run in chunks (``--chunk-size``): in this process one after the other, the engine
+on every core (``--jobs 1``, the default), in a pool of spawned processes, one per core
+(``--jobs N``, at most the cores, ``chunks.Pool``), or on a Dask cluster with
 ``--scheduler tcp://HOST:8786`` (``chunks.Dask``; dask.distributed is imported only then).
 Rows are written in member order as soon as the chunks before them are done, so the CSV is
 the same byte for byte wherever and in whatever order the chunks ran, and an interrupt
@@ -65,12 +65,6 @@ MEMORY_PER_MEMBER = 800
 RESULT_ROW_BYTES = 100
 VALUE_BYTES = 20
 CHUNK_MAX = 5000  # members per chunk by default at most
-# From this many members up, the chunks run in a pool of processes, one per core, by
-# default. A pool's start (spawn, imports, the engine's cache loaded in each worker) costs
-# about 1 s of wall time; it gives back about half of the steady-state figures' 0.17 ms a
-# member (Python, on one core here), on 2 cores: it pays from about 12,000 members
-# (measured in docs/performance.md, "The sweep").
-POOL_MIN_MEMBERS = 12_000
 # Axes typed in rpm, each for a parameter in rad/s: the CSV column keeps the axis's name and
 # the values as typed, in place of the result column of that name.
 RPM_AXES = {'omega_rpm': 'omega'}
@@ -115,10 +109,9 @@ def add_parser(commands, formatter):
                             'in this process, --jobs N processes, or the threads of '
                             f'the workers of --scheduler; at most {CHUNK_MAX} members)')
     sweep.add_argument('-j', '--jobs', metavar='N', type=int, default=None,
-                       help='run the chunks in N processes of this machine, one core each '
-                            '(1: in this process, the engine on every core; default: one '
-                            f'per core when the grid has at least {POOL_MIN_MEMBERS} '
-                            'members, else 1)')
+                       help='run the chunks in N processes of this machine, one core each, '
+                            'at most one per core (default 1: in this process, the engine '
+                            'on every core)')
     sweep.add_argument('--scheduler', metavar='ADDRESS', default=None,
                        help='run the chunks on the Dask cluster of this scheduler '
                             '(tcp://HOST:8786; needs dask.distributed), not in this process')
@@ -263,7 +256,7 @@ def run(args) -> int:
     except ParameterError as error:
         raise UsageError(str(error)) from None
     # Connected before any output exists: an unreachable cluster writes nothing.
-    backend = _backend(args, len(members))
+    backend = _backend(args)
     targets = [('--output', args.output)]
     targets += [('--parquet', args.parquet)] if args.parquet else []
     with sigterm_unwinds():
@@ -304,21 +297,23 @@ def _check_numbers(args):
                          'cluster; give one of them')
 
 
-def _backend(args, members):
+def _backend(args):
     """
     Return where the chunks run: on --scheduler's cluster, in a pool of processes, or here.
 
-    --jobs None: a process per core this process may run on when there are
-    POOL_MIN_MEMBERS members or more (below, the pool's start would cost more than it
-    gives), else here (1).
+    --jobs None is 1: here, the engine on every core. More --jobs than the cores this
+    process may run on are capped at their number, with a line on stderr (unless --quiet).
 
     """
     from .chunks import Dask, Local, Pool
     if args.scheduler:
         return Dask(args.scheduler, args.connect_timeout)
-    jobs = args.jobs
-    if jobs is None:
-        jobs = len(os.sched_getaffinity(0)) if members >= POOL_MIN_MEMBERS else 1
+    jobs, cores = args.jobs or 1, len(os.sched_getaffinity(0))
+    if jobs > cores:
+        if not args.quiet:
+            print(f'{PROG}: --jobs {jobs} capped at {cores}: one process per core this '
+                  'process may run on', file=sys.stderr)
+        jobs = cores
     return Pool(jobs) if jobs > 1 else Local()
 
 

@@ -21,7 +21,7 @@ import time
 from helicoid_sim.cli import main
 from helicoid_sim.cli.chunks import ChunkFailed, in_order, Local, Pool
 from helicoid_sim.cli.sweep import (_backend, grid, parameter_values, parse_axis,
-                                    POOL_MIN_MEMBERS, RESULT_COLUMNS, STEADY_COLUMNS)
+                                    RESULT_COLUMNS, STEADY_COLUMNS)
 from helicoid_sim.core import Params, Simulator
 from helicoid_sim.design.design import figures
 from helicoid_sim.design.power import rad_per_s
@@ -370,12 +370,12 @@ def test_the_pool_s_workers_run_the_engine_on_one_thread_and_ignore_signals():
     import numba
     threads = os.environ.get('NUMBA_NUM_THREADS')
 
-    def backend_of(jobs, members):
-        return _backend(argparse.Namespace(scheduler=None, jobs=jobs), members)
+    def backend_of(jobs):
+        return _backend(argparse.Namespace(scheduler=None, jobs=jobs, quiet=True))
 
-    backend = backend_of(None, POOL_MIN_MEMBERS)
+    cores = len(os.sched_getaffinity(0))
+    backend = backend_of(cores)
     try:
-        cores = len(os.sched_getaffinity(0))
         assert isinstance(backend, Pool if cores > 1 else Local)
         if cores == 1:
             return
@@ -386,8 +386,34 @@ def test_the_pool_s_workers_run_the_engine_on_one_thread_and_ignore_signals():
     finally:
         backend.close()
     assert os.environ.get('NUMBA_NUM_THREADS') == threads  # this process's own, as it was
-    assert isinstance(backend_of(None, POOL_MIN_MEMBERS - 1), Local)
-    assert isinstance(backend_of(1, 10 * POOL_MIN_MEMBERS), Local)
+    assert isinstance(backend_of(None), Local)  # the default: here, the engine on every core
+    assert isinstance(backend_of(1), Local)
+
+
+def test_more_jobs_than_cores_are_capped_at_the_cores_with_a_line(tmp_path, monkeypatch,
+                                                                   capsys):
+    from helicoid_sim.cli import chunks
+    started = []
+
+    class Recorded(Local):  # a pool that starts no process: its size is what is tested
+        def __init__(self, workers):
+            super().__init__()
+            started.append(workers)
+
+    monkeypatch.setattr(chunks, 'Pool', Recorded)
+    cores = len(os.sched_getaffinity(0))
+    out = tmp_path / 'out.csv'
+    code = main(['sweep', '-s', 'omega=1:5:5', '--duration', '0.01', '--jobs', '1000',
+                 '--output', str(out)])
+    assert code == 0
+    assert started == ([cores] if cores > 1 else [])
+    err = capsys.readouterr().err
+    assert err == (f'helicoid-sim: --jobs 1000 capped at {cores}: one process per core this '
+                   'process may run on\n')
+    assert len(read_rows(out)) == 5
+    code = main(['sweep', '-s', 'omega=1:5:5', '--duration', '0.01', '--jobs', '1000', '-q',
+                 '--output', str(out)])
+    assert code == 0 and capsys.readouterr().err == ''
 
 
 def test_progress_bar_on_a_terminal_only(tmp_path):

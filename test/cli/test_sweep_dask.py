@@ -142,6 +142,80 @@ def test_an_unreachable_scheduler_or_no_dask_is_one_line_and_writes_nothing(tmp_
     assert os.listdir(tmp_path) == []
 
 
+@pytest.mark.parametrize('address, why', [
+    ('notaurl', "missing port number in address 'notaurl'"),
+    ('tcp://127.0.0.1', "missing port number in address '127.0.0.1'"),
+    ('tcp://:8786', 'no host'),
+    ('tcp://127.0.0.1:99999', 'port 99999 is not 1 to 65535'),
+    ('http://127.0.0.1:8786', "unknown address scheme 'http'")])
+def test_a_malformed_scheduler_address_is_refused_before_any_connection(tmp_path, monkeypatch,
+                                                                         address, why):
+    from helicoid_sim.cli.chunks import Dask
+    from helicoid_sim.cli.common import UsageError
+
+    def connect(*args, **kwargs):
+        raise AssertionError('a connection was tried')
+
+    monkeypatch.setattr(distributed, 'Client', connect)
+    monkeypatch.setattr(distributed, 'rpc', connect)
+    with pytest.raises(UsageError) as refused:
+        Dask(address, 30.0)
+    assert str(refused.value).startswith(f'--scheduler {address}: not a scheduler address '
+                                         '(tcp://HOST:PORT): ')
+    assert why in str(refused.value)
+    # As a command: that one line, exit 2, nothing written (no half-made client's noise).
+    code, _, err = finish(sweep(tmp_path, 'out.csv', ['-s', 'omega=1,2', '--duration', '0.1',
+                                                      '--scheduler', address,
+                                                      '--connect-timeout', '1']), timeout=120)
+    assert code == 2 and err == f'helicoid-sim: error: {refused.value}\n', err
+    assert os.listdir(tmp_path) == []
+
+
+@pytest.fixture
+def listener():
+    """Yield a function starting a server on 127.0.0.1 that accepts and then answers with
+    ``reply`` (None: never); it returns the server's address."""
+    import threading
+    servers, held = [], []
+
+    def start(reply):
+        server = socket.create_server(('127.0.0.1', 0))
+        servers.append(server)
+
+        def serve():
+            while True:
+                try:
+                    conn, _ = server.accept()
+                except OSError:  # closed
+                    return
+                held.append(conn)
+                if reply is not None:
+                    conn.sendall(reply)
+
+        threading.Thread(target=serve, daemon=True).start()
+        return f'tcp://127.0.0.1:{server.getsockname()[1]}'
+
+    yield start
+    for sock in servers + held:
+        sock.close()
+
+
+@pytest.mark.parametrize('reply, message', [
+    (None, 'no answer within 1 s (--connect-timeout)'),
+    (b'HTTP/1.1 400 Bad Request\r\n\r\n' * 20, 'what answers there is not a Dask scheduler')])
+def test_a_server_that_is_no_scheduler_is_given_up_within_the_connect_timeout(
+        tmp_path, listener, reply, message):
+    address = listener(reply)
+    # On main before this, the silent server kept the sweep waiting for ever (the Client's
+    # handshake has no deadline) and the other gave a traceback, exit 1.
+    code, _, err = finish(sweep(tmp_path, 'out.csv', ['-s', 'omega=1,2', '--duration', '0.1',
+                                                      '--scheduler', address,
+                                                      '--connect-timeout', '1']), timeout=60)
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert err.startswith(f'helicoid-sim: error: --scheduler {address}: {message}'), err
+    assert os.listdir(tmp_path) == []
+
+
 def test_a_cluster_of_dask_scheduler_and_dask_worker_and_its_scheduler_lost(tmp_path):
     """The README's cluster: then its scheduler killed mid-sweep is one line, rows kept."""
     file = str(tmp_path / 'scheduler.json')
