@@ -428,8 +428,8 @@ def _run_chunk(members, start, stop, duration, base=None, settings=None, steady=
 
     The batch engine runs them through both stages, as the Simulator would one by one. With
     ``steady`` column names, also their steady-state figures (design.batch.sweep_figures:
-    base with settings[name][i] for member i of the chunk, all members at once). A pure function of its arguments, so that
-    a Dask worker can run it (and run it again).
+    base with settings[name][i] for member i of the chunk, all members at once). A pure
+    function of its arguments, so that a Dask worker can run it (and run it again).
 
     """
     import numpy as np

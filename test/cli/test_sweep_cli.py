@@ -391,7 +391,7 @@ def test_the_pool_s_workers_run_the_engine_on_one_thread_and_ignore_signals():
 
 
 def test_more_jobs_than_cores_are_capped_at_the_cores_with_a_line(tmp_path, monkeypatch,
-                                                                   capsys):
+                                                                  capsys):
     from helicoid_sim.cli import chunks
     started = []
 

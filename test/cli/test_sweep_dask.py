@@ -149,7 +149,7 @@ def test_an_unreachable_scheduler_or_no_dask_is_one_line_and_writes_nothing(tmp_
     ('tcp://127.0.0.1:99999', 'port 99999 is not 1 to 65535'),
     ('http://127.0.0.1:8786', "unknown address scheme 'http'")])
 def test_a_malformed_scheduler_address_is_refused_before_any_connection(tmp_path, monkeypatch,
-                                                                         address, why):
+                                                                        address, why):
     from helicoid_sim.cli.chunks import Dask
     from helicoid_sim.cli.common import UsageError
 
@@ -173,8 +173,12 @@ def test_a_malformed_scheduler_address_is_refused_before_any_connection(tmp_path
 
 @pytest.fixture
 def listener():
-    """Yield a function starting a server on 127.0.0.1 that accepts and then answers with
-    ``reply`` (None: never); it returns the server's address."""
+    """
+    Yield start(reply): a server on 127.0.0.1 that accepts and answers reply (None: never).
+
+    start returns the server's address.
+
+    """
     import threading
     servers, held = [], []
 

@@ -26,15 +26,15 @@ def _random_params(rng):
     kind = str(rng.choice(['closed', 'open']))
     radius = rng.uniform(0.02, 1.0)
     helix = rng.choice([rng.uniform(1.0, 60.0), 89.9] + ([0.0] if kind == 'closed' else []))
-    values = dict(helicoid_type=kind, outer_radius=radius,
-                  inner_radius=rng.choice([0.0, rng.uniform(0.0, 0.7) * radius]),
-                  helix_angle_deg=float(helix),
-                  friction=float(rng.choice([0.0, rng.uniform(0.01, 1.5), 10.0])),
-                  casing_friction=float(rng.choice([-1.0, 0.0, rng.uniform(0.0, 1.5)])),
-                  gravity=float(rng.choice([9.81, rng.uniform(0.1, 100.0)])),
-                  mass=rng.uniform(0.01, 10.0), fill_factor=rng.uniform(0.0, 1.0),
-                  bulk_density=rng.uniform(100.0, 2000.0),
-                  shaft_diameter=float(rng.choice([-1.0, 0.5 * rng.uniform(0.0, radius)])))
+    values = {'helicoid_type': kind, 'outer_radius': radius,
+              'inner_radius': rng.choice([0.0, rng.uniform(0.0, 0.7) * radius]),
+              'helix_angle_deg': float(helix),
+              'friction': float(rng.choice([0.0, rng.uniform(0.01, 1.5), 10.0])),
+              'casing_friction': float(rng.choice([-1.0, 0.0, rng.uniform(0.0, 1.5)])),
+              'gravity': float(rng.choice([9.81, rng.uniform(0.1, 100.0)])),
+              'mass': rng.uniform(0.01, 10.0), 'fill_factor': rng.uniform(0.0, 1.0),
+              'bulk_density': rng.uniform(100.0, 2000.0),
+              'shaft_diameter': float(rng.choice([-1.0, 0.5 * rng.uniform(0.0, radius)]))}
     try:
         params = Params.from_flat(values, check_start=False)
     except ValueError:
@@ -118,8 +118,8 @@ def test_designs_from_values_equal_designs_from_params():
 
 def test_brentq_many_takes_brentq_steps():
     targets = np.linspace(-3.0, 7.0, 41)
-    cases = [(lambda x, c: x ** 3 - c, -5.0, 5.0), (lambda x, c: np.cos(x) - c / 10.0 - x,
-                                                     -20.0, 20.0)]
+    cases = [(lambda x, c: x ** 3 - c, -5.0, 5.0),
+             (lambda x, c: np.cos(x) - c / 10.0 - x, -20.0, 20.0)]
     for f, low, high in cases:
         roots = batch.brentq_many(lambda x, i: f(x, targets[i]), np.full(targets.size, low),
                                   np.full(targets.size, high), 1e-15,
