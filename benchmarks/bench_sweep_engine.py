@@ -7,8 +7,8 @@ process, taken in turn so that both see the same load, best of --repeat after a 
 
 - the engine alone: ``members_from_values`` and ``Batch(members).run(0.1)`` on every member
   at once, the engine on every core (as benchmarks/bench_batch.py);
-- the sweep through ``cli.main`` as a user's command runs it (its default back end, then
-  ``--jobs 1`` and ``--jobs N``): the grid, the members, the engine in chunks, the design
+- the sweep through ``cli.main`` as a user's command runs it (its default, ``--jobs 1``,
+  then ``--jobs N``, the pool): the grid, the members, the engine in chunks, the design
   columns, the CSV written to a temporary file. Python's start and imports are not in it
   (the process is warm, as the engine's figure is).
 
@@ -90,7 +90,7 @@ def main(argv=None) -> int:
     base, omega, angle = case(options.omegas)
     n = omega.size
     cores = len(os.sched_getaffinity(0))
-    kinds = {'default': [], '--jobs 1': ['--jobs', '1'], f'--jobs {cores}': ['--jobs', str(cores)]}
+    kinds = {'default': [], f'--jobs {cores}': ['--jobs', str(cores)]}
     print(f'{n} members, {cores} cores, load average {load()}', flush=True)
     best = dict.fromkeys(['engine', *kinds], np.inf)
     with tempfile.TemporaryDirectory() as tmp:

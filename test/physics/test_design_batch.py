@@ -10,6 +10,7 @@ every field of the steady state within 1e-12 of steady.steady_state.
 
 import math
 import sys
+import warnings
 
 from helicoid_sim.core.params import Params
 from helicoid_sim.design import batch, design, steady
@@ -86,7 +87,9 @@ def test_steady_states_equal_steady_state_member_by_member(members):
 
 
 def test_figures_equal_design_figures_member_by_member(members):
-    got = batch.figures(batch.designs_from_params(members))
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')  # nan and inf where there is no steady state: quietly
+        got = batch.figures(batch.designs_from_params(members))
     expected = [design.figures(p) for p in members]
     assert list(got['regime']) == [e['regime'] for e in expected]
     for name in expected[0]:
