@@ -10,9 +10,9 @@ whatever the order they finish in, so the output does not depend on the back end
 ``Local`` runs the chunks here, one after the other: the engine is parallel over the members
 of a chunk, on every core, and the design figures each chunk computes after it are numpy
 over its members (design/batch.py). ``Pool`` runs them in spawned processes of this
-machine, one per core, the engine on one thread in each: it costs its start (about 1 s), and
-on 2 cores gives nothing back now that the figures are numpy (docs/performance.md has the
-figures). ``Dask`` sends them to a dask.distributed scheduler, imported only then.
+machine, one per core, the engine on one thread in each: it costs its start (about 1 s) and
+shares the same work, so on 2 cores it ran slower than ``Local`` (docs/performance.md has
+the figures). ``Dask`` sends them to a dask.distributed scheduler, imported only then.
 
 """
 
