@@ -264,7 +264,9 @@ def steady_states(d: Designs) -> dict:
                                           part.gravity, 1.0)
         _put(out, regime, flat, steady.LIFTING,
              (high, omega - high, 0.0, 0.0, part.mass * n1, part.mass * n2))
-    _sliding(d, lifting & ~flat, 1.0, steady.LIFTING, out, regime)
+    weightless = lifting & ~flat & (part.gravity == 0.0)
+    _weightless(d, weightless, out, regime)
+    _sliding(d, lifting & ~flat & ~weightless, 1.0, steady.LIFTING, out, regime)
     descending = free & ~lifting & ~np.isnan(low) & (omega <= low)
     _sliding(d, descending, -1.0, steady.DESCENDING, out, regime)
     out['regime'] = regime
@@ -276,6 +278,20 @@ def _put(out, regime, where, name, values):
     regime[where] = name
     for field, value in zip(STATE_FIELDS, values):
         out[field][where] = np.broadcast_to(value, where.shape)[where]
+
+
+def _weightless(d: Designs, where, out, regime):
+    """Put the steady lift without gravity of the members where (steady._weightless)."""
+    part, blade, omega = d.particle, d.blade, d.omega
+    a1, _, k = steady._coefficients(d, 1.0, part.friction)
+    gamma, f2 = climb_range(d, 1.0)[1], part.f_casing
+    with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
+        grip = a1 / (f2 * np.cos(gamma)) - k  # R Omega^2 / N1
+        big_omega = omega / (1.0 + blade.outer_radius * np.tan(gamma) / blade.p)
+        n1 = blade.outer_radius * big_omega ** 2 / grip
+        values = (big_omega, omega - big_omega, blade.p * (omega - big_omega), gamma,
+                  part.mass * n1, part.mass * n1 * a1 / (f2 * np.cos(gamma)))
+    _put(out, regime, where & (grip > 0.0) & (a1 > 0.0), steady.LIFTING, values)
 
 
 def _sliding(d: Designs, where, s1: float, name: str, out, regime):
@@ -294,7 +310,7 @@ def _sliding(d: Designs, where, s1: float, name: str, out, regime):
     still = (m.omega == 0.0) & (s1 < 0.0)
     every = np.arange(index.size)
     with np.errstate(invalid='ignore', over='ignore'):
-        apart = ~still & (mismatch(lo, every) * mismatch(hi, every) > 0.0)
+        apart = ~still & (np.sign(mismatch(lo, every)) * np.sign(mismatch(hi, every)) > 0.0)
     solve = np.flatnonzero(~still & ~apart)
     gamma = np.where(still, lo, math.nan)
     gamma[solve] = brentq_many(lambda x, i: mismatch(x, solve[i]), lo[solve], hi[solve],

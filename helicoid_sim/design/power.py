@@ -64,10 +64,14 @@ def rad_per_s(speed_rpm):
 
 def froude_number(params: Params, omega=None):
     """Return R omega^2 / g (-): centrifugal over gravitational acceleration at the casing."""
-    omega = params.omega if omega is None else omega
-    if params.particle.gravity == 0.0:  # infinite without gravity, nan standing still too
-        return np.where(np.asarray(omega) == 0.0, np.nan, np.inf)[()]
-    return params.blade.outer_radius * omega * omega / params.particle.gravity
+    omega, gravity = params.omega if omega is None else omega, params.particle.gravity
+    if np.ndim(gravity) == 0 and gravity != 0.0:
+        return params.blade.outer_radius * omega * omega / gravity
+    # Infinite without gravity, nan standing still too (gravity an array: design/batch.py).
+    gravity = np.asarray(gravity, dtype=float)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        return np.where(gravity == 0.0, np.where(np.asarray(omega) == 0.0, np.nan, np.inf),
+                        params.blade.outer_radius * omega * omega / gravity)[()]
 
 
 def _phase_masks(columns) -> dict:

@@ -2,8 +2,8 @@
 design/batch.py against the single-member functions it stands for, over many members.
 
 A seeded random set of members: both blades, below and above omega_cr, at the edges of the
-parameter ranges (a flat and a nearly vertical blade, no friction, no casing friction, omega
-0 and +-1000 rad/s, omega at omega_cr exactly). Every figure within 1e-12 of design.figures,
+parameter ranges (a flat and a nearly vertical blade, no friction, no casing friction, no
+gravity, omega 0 and +-1000 rad/s, omega at omega_cr exactly). Every figure within 1e-12 of design.figures,
 every field of the steady state within 1e-12 of steady.steady_state.
 
 """
@@ -32,7 +32,7 @@ def _random_params(rng):
               'helix_angle_deg': float(helix),
               'friction': float(rng.choice([0.0, rng.uniform(0.01, 1.5), 10.0])),
               'casing_friction': float(rng.choice([-1.0, 0.0, rng.uniform(0.0, 1.5)])),
-              'gravity': float(rng.choice([9.81, rng.uniform(0.1, 100.0)])),
+              'gravity': float(rng.choice([9.81, rng.uniform(0.1, 100.0), 0.0])),
               'mass': rng.uniform(0.01, 10.0), 'fill_factor': rng.uniform(0.0, 1.0),
               'bulk_density': rng.uniform(100.0, 2000.0),
               'shaft_diameter': float(rng.choice([-1.0, 0.5 * rng.uniform(0.0, radius)]))}
@@ -86,25 +86,40 @@ def test_steady_states_equal_steady_state_member_by_member(members):
         assert close.all(), (name, np.flatnonzero(~close)[:5])
 
 
+# The figures that are sums of terms which may cancel: the torque's (N p u / sqrt(p^2 + u^2)
+# less the friction's moment: 0 for a grain carried without casing friction), and the
+# powers made of it. Where they cancel both sides are rounding, held to the terms' size.
+CANCELLING = ('shaft_torque', 'blade_power', 'kinetic_power', 'drive_power_per_height')
+
+
+def _torque_scale(params):
+    """Return the size (N m/kg) of the terms of the steady state's torque."""
+    state = steady.steady_state(params)
+    part = params.particle
+    forces = (abs(state.normal_force) + abs(state.casing_force)) / part.mass
+    return params.blade.outer_radius * forces * (1.0 + part.f_static + part.f_casing)
+
+
 def test_figures_equal_design_figures_member_by_member(members):
     with warnings.catch_warnings():
         warnings.simplefilter('error')  # nan and inf where there is no steady state: quietly
         got = batch.figures(batch.designs_from_params(members))
     expected = [design.figures(p) for p in members]
     assert list(got['regime']) == [e['regime'] for e in expected]
+    torque = np.array([_torque_scale(p) for p in members])
+    omega = np.abs([p.omega for p in members])
+    height = np.array([design.mass_per_height(p) for p in members])
     for name in expected[0]:
-        if name in ('regime', 'kinetic_power'):
+        if name == 'regime':
             continue
-        close = _close([e[name] for e in expected], got[name])
+        want = np.array([e[name] for e in expected])
+        close = _close(want, got[name])
+        if name in CANCELLING:
+            scale = torque * (omega if name != 'shaft_torque' else 1.0) * (
+                height if name == 'drive_power_per_height' else 1.0)
+            with np.errstate(invalid='ignore'):
+                close |= np.abs(got[name] - want) <= RELATIVE * scale
         assert close.all(), (name, np.flatnonzero(~close)[:5])
-    # kinetic_power is the balance of the other terms, 0 at a steady state up to their
-    # rounding: held to that size instead.
-    scale = sum(np.abs([e[name] for e in expected]) for name in
-                ('blade_power', 'lift_power', 'blade_friction_power', 'casing_friction_power'))
-    kinetic = np.array([e['kinetic_power'] for e in expected])
-    difference = np.abs(got['kinetic_power'] - kinetic)
-    assert (np.isnan(kinetic) == np.isnan(got['kinetic_power'])).all()
-    assert (difference[~np.isnan(kinetic)] <= RELATIVE * scale[~np.isnan(kinetic)]).all()
 
 
 def test_designs_from_values_equal_designs_from_params():
