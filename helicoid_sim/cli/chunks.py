@@ -342,8 +342,8 @@ def _reach(distributed, address: str, timeout: float):
     try:
         reply = asyncio.run(asyncio.wait_for(identity(), timeout))
     except (asyncio.TimeoutError, TimeoutError):
-        raise UsageError(f'--scheduler {address}: no answer within {timeout:g} s '
-                         '(--connect-timeout)') from None
+        raise UsageError(f'--scheduler {address}: cannot connect within {timeout:g} s: no '
+                         'answer (--connect-timeout)') from None
     except OSError as error:  # refused, unreachable (distributed's own timeout too)
         raise UsageError(f'--scheduler {address}: cannot connect within {timeout:g} s: '
                          f'{_one_line(error)}') from None

@@ -205,7 +205,7 @@ def listener():
 
 
 @pytest.mark.parametrize('reply, message', [
-    (None, 'no answer within 1 s (--connect-timeout)'),
+    (None, 'cannot connect within 1 s: no answer (--connect-timeout)'),
     (b'HTTP/1.1 400 Bad Request\r\n\r\n' * 20, 'what answers there is not a Dask scheduler')])
 def test_a_server_that_is_no_scheduler_is_given_up_within_the_connect_timeout(
         tmp_path, listener, reply, message):
