@@ -3,8 +3,9 @@ design/batch.py against the single-member functions it stands for, over many mem
 
 A seeded random set of members: both blades, below and above omega_cr, at the edges of the
 parameter ranges (a flat and a nearly vertical blade, no friction, no casing friction, no
-gravity, omega 0 and +-1000 rad/s, omega at omega_cr exactly). Every figure within 1e-12 of design.figures,
-every field of the steady state within 1e-12 of steady.steady_state.
+gravity, omega 0 and +-1000 rad/s, omega at omega_cr exactly). Every figure within 1e-12 of
+design.figures (sums whose terms cancel: of the terms' size), every field of the steady
+state within 1e-12 of steady.steady_state.
 
 """
 
