@@ -14,8 +14,10 @@ process, taken in turn so that both see the same load, best of --repeat after a 
 
 A loop of solve_ivp (bench_batch.solve_ivp_loop) runs --sample of the members; its rate
 scales to all. Printed: members/s of each, the sweep's share of the engine's rate (target
-TARGET_SHARE) and its ratio to solve_ivp (target TARGET_RATIO), with the load average. A
-missed target is printed, never an error: this machine may be shared.
+TARGET_SHARE) and its ratio to solve_ivp (target TARGET_RATIO), with the load average, and
+the CPU time of this process (every thread; a pool's workers are not counted), which a
+loaded machine changes less than the wall time. A missed target is printed, never an
+error: this machine may be shared.
 
 Run after ``make build``::
 
@@ -59,22 +61,22 @@ def case(omegas: int):
     return Params.from_flat({'casing': False}), omega.ravel(), angle.ravel()
 
 
-def engine_seconds(base, omega, angle) -> float:
-    """Return the wall time (s) of building and running the members with the engine."""
-    start = time.perf_counter()
+def engine_seconds(base, omega, angle):
+    """Return the (wall, CPU) time (s) of building and running the members with the engine."""
+    start, cpu = time.perf_counter(), time.process_time()
     members = members_from_values(base, {'omega': omega, 'start_angle': angle})
     Batch(members).run(DURATION)
-    return time.perf_counter() - start
+    return time.perf_counter() - start, time.process_time() - cpu
 
 
-def sweep_seconds(argv, output) -> float:
-    """Return the wall time (s) of ``helicoid-sim sweep argv --output output`` in-process."""
-    start = time.perf_counter()
+def sweep_seconds(argv, output):
+    """Return the (wall, CPU) time (s) of ``helicoid-sim sweep argv --output output`` here."""
+    start, cpu = time.perf_counter(), time.process_time()
     with contextlib.redirect_stdout(io.StringIO()):
         code = cli(['sweep', '-q', '--output', output] + argv)
     if code != 0:
         raise SystemExit(f'sweep {argv} exited {code}')
-    return time.perf_counter() - start
+    return time.perf_counter() - start, time.process_time() - cpu
 
 
 def load() -> str:
@@ -91,8 +93,9 @@ def main(argv=None) -> int:
     n = omega.size
     cores = len(os.sched_getaffinity(0))
     kinds = {'default': [], f'--jobs {cores}': ['--jobs', str(cores)]}
+    extra_processes = {'default': False, f'--jobs {cores}': True}  # CPU time not all here
     print(f'{n} members, {cores} cores, load average {load()}', flush=True)
-    best = dict.fromkeys(['engine', *kinds], np.inf)
+    best = dict.fromkeys(['engine', *kinds], (np.inf, np.inf))  # (wall, CPU), each's best
     with tempfile.TemporaryDirectory() as tmp:
         output = os.path.join(tmp, 'sweep.csv')
         for turn in range(options.repeat + 1):  # the first a warm-up
@@ -100,13 +103,16 @@ def main(argv=None) -> int:
             seconds.update({kind: sweep_seconds(grid_argv(options.omegas) + extra, output)
                             for kind, extra in kinds.items()})
             if turn:
-                best = {kind: min(best[kind], seconds[kind]) for kind in best}
+                best = {kind: tuple(map(min, best[kind], seconds[kind])) for kind in best}
+    cpu = {kind: best[kind][1] for kind in best}
+    best = {kind: best[kind][0] for kind in best}
     picked = np.random.default_rng(1).choice(n, min(options.sample, n), replace=False)
     ivp_seconds = solve_ivp_loop(base, omega, angle, picked)[0]
     ivp_rate = len(picked) / ivp_seconds
     engine_rate = n / best['engine']
-    print(f'engine alone: {best["engine"]:.2f} s, {engine_rate:,.0f} members/s; solve_ivp '
-          f'{ivp_rate:,.1f} members/s ({len(picked)} run, scaled); load average {load()}')
+    print(f'engine alone: {best["engine"]:.2f} s, {engine_rate:,.0f} members/s, '
+          f'{cpu["engine"]:.2f} s of CPU; solve_ivp {ivp_rate:,.1f} members/s ({len(picked)} '
+          f'run, scaled); load average {load()}')
     for kind in kinds:
         rate = n / best[kind]
         share, ratio = rate / engine_rate, rate / ivp_rate
@@ -115,7 +121,10 @@ def main(argv=None) -> int:
                                        ('ratio', ratio, TARGET_RATIO)))
         print(f'sweep {kind:>9}: {best[kind]:.2f} s, {rate:,.0f} members/s, {100 * share:.0f} % '
               f'of the engine (target {100 * TARGET_SHARE:.0f} %), {ratio:,.0f} times solve_ivp '
-              f'(target {TARGET_RATIO}): {verdict}')
+              f'(target {TARGET_RATIO}): {verdict}' + (
+                  '' if extra_processes[kind] else
+                  f'; {cpu[kind]:.2f} s of CPU, {100 * cpu["engine"] / cpu[kind]:.0f} % of the '
+                  'engine\'s rate per CPU second'))
     return 0
 
 
