@@ -124,7 +124,7 @@ def main(argv=None) -> int:
               f'(target {TARGET_RATIO}): {verdict}' + (
                   '' if extra_processes[kind] else
                   f'; {cpu[kind]:.2f} s of CPU, {100 * cpu["engine"] / cpu[kind]:.0f} % of the '
-                  'engine\'s rate per CPU second'))
+                  "engine's rate per CPU second"))
     return 0
 
 
