@@ -19,11 +19,12 @@ come from --params-file and -p as for ``simulate``. One CSV row per member: the 
 - ``mean_lift_speed``: lift_height / end_time (m/s);
 - ``omega_rpm``, ``froude`` (R omega^2 / g), and the closed-form steady state at the casing:
   ``steady_lift_speed`` (m/s), ``steady_blade_power`` (W/kg), ``steady_specific_energy``
-  (J/(kg m)), ``steady_lift_efficiency``, ``steady_mass_flow`` (t/h) (design/design.py).
+  (J/(kg m)), ``steady_lift_efficiency``, ``steady_mass_flow`` (t/h) (design/design.py,
+  computed for all the members of a chunk at once by design/batch.py).
 
-Members run in chunks (``--chunk-size``): in a pool of spawned processes, one per core
-(``--jobs N``, ``chunks.Pool``; by default from POOL_MIN_MEMBERS members), in this process
-one after the other (``--jobs 1``, the default below that), or on a Dask cluster with
+Members run in chunks (``--chunk-size``): in this process one after the other, the engine
+on every core (``--jobs 1``, the default), in a pool of spawned processes, one per core
+(``--jobs N``, at most the cores, ``chunks.Pool``), or on a Dask cluster with
 ``--scheduler tcp://HOST:8786`` (``chunks.Dask``; dask.distributed is imported only then).
 Rows are written in member order as soon as the chunks before them are done, so the CSV is
 the same byte for byte wherever and in whatever order the chunks ran, and an interrupt
@@ -44,8 +45,8 @@ from .common import (add_params_arguments, omega_from_rpm, Outputs, plural, PROG
 # The columns _run_chunk returns, in the CSV's order after the swept values, with their
 # units ('' a pure number, None text): the header, --value's choices (the numbers) and the
 # figure's labels come from here.
-# The last ones are the design figures at each member's steady state (design.design.figures,
-# by the name without 'steady_'), computed as each chunk is written.
+# The last ones are the design figures at each member's steady state (design.batch.figures,
+# by the name without 'steady_'), computed where each chunk runs.
 STEADY_COLUMNS = {'omega_rpm': 'rpm', 'froude': '', 'steady_lift_speed': 'm/s',
                   'steady_blade_power': 'W/kg', 'steady_specific_energy': 'J/(kg m)',
                   'steady_lift_efficiency': '', 'steady_mass_flow': 't/h'}
@@ -64,12 +65,6 @@ MEMORY_PER_MEMBER = 800
 RESULT_ROW_BYTES = 100
 VALUE_BYTES = 20
 CHUNK_MAX = 5000  # members per chunk by default at most
-# From this many members up, the chunks run in a pool of processes, one per core, by
-# default. A pool's start (spawn, imports, the engine's cache loaded in each worker) costs
-# about 1 s of wall time; it gives back about half of the steady-state figures' 0.17 ms a
-# member (Python, on one core here), on 2 cores: it pays from about 12,000 members
-# (measured in docs/performance.md, "The sweep").
-POOL_MIN_MEMBERS = 12_000
 # Axes typed in rpm, each for a parameter in rad/s: the CSV column keeps the axis's name and
 # the values as typed, in place of the result column of that name.
 RPM_AXES = {'omega_rpm': 'omega'}
@@ -114,10 +109,9 @@ def add_parser(commands, formatter):
                             'in this process, --jobs N processes, or the threads of '
                             f'the workers of --scheduler; at most {CHUNK_MAX} members)')
     sweep.add_argument('-j', '--jobs', metavar='N', type=int, default=None,
-                       help='run the chunks in N processes of this machine, one core each '
-                            '(1: in this process, the engine on every core; default: one '
-                            f'per core when the grid has at least {POOL_MIN_MEMBERS} '
-                            'members, else 1)')
+                       help='run the chunks in N processes of this machine, one core each, '
+                            'at most one per core (default 1: in this process, the engine '
+                            'on every core)')
     sweep.add_argument('--scheduler', metavar='ADDRESS', default=None,
                        help='run the chunks on the Dask cluster of this scheduler '
                             '(tcp://HOST:8786; needs dask.distributed), not in this process')
@@ -206,17 +200,24 @@ def grid(axes, max_members=MAX_MEMBERS):
     would take, and the flag that allows it (UsageError).
 
     """
-    import itertools
+    import numpy as np
     names = [name for name, _ in axes]
     parameters = [RPM_AXES.get(name, name) for name in names]
     if len(set(parameters)) != len(parameters):
         twice = next(p for p in parameters if parameters.count(p) > 1)
         setting = [name for name, p in zip(names, parameters) if p == twice]
         raise UsageError(f'-s names the parameter {twice} twice ({", ".join(setting)})')
-    _check_size('the grid', math.prod(len(values) for _, values in axes), len(axes),
-                max_members)
-    combos = list(itertools.product(*[values for _, values in axes]))
-    return {name: [c[i] for c in combos] for i, name in enumerate(names)}
+    sizes = [len(values) for _, values in axes]
+    _check_size('the grid', math.prod(sizes), len(axes), max_members)
+    # Axis i repeats each value for every combination of the axes after it, and the whole
+    # for every combination of those before it (numpy over objects: the values as typed).
+    out = {}
+    for i, (name, values) in enumerate(axes):
+        column = np.empty(len(values), dtype=object)
+        column[:] = values
+        out[name] = np.tile(np.repeat(column, math.prod(sizes[i + 1:])),
+                            math.prod(sizes[:i])).tolist()
+    return out
 
 
 def _check_size(what, members, axes, max_members):
@@ -255,7 +256,7 @@ def run(args) -> int:
     except ParameterError as error:
         raise UsageError(str(error)) from None
     # Connected before any output exists: an unreachable cluster writes nothing.
-    backend = _backend(args, len(members))
+    backend = _backend(args)
     targets = [('--output', args.output)]
     targets += [('--parquet', args.parquet)] if args.parquet else []
     with sigterm_unwinds():
@@ -296,21 +297,23 @@ def _check_numbers(args):
                          'cluster; give one of them')
 
 
-def _backend(args, members):
+def _backend(args):
     """
     Return where the chunks run: on --scheduler's cluster, in a pool of processes, or here.
 
-    --jobs None: a process per core this process may run on when there are
-    POOL_MIN_MEMBERS members or more (below, the pool's start would cost more than it
-    gives), else here (1).
+    --jobs None is 1: here, the engine on every core. More --jobs than the cores this
+    process may run on are capped at their number, with a line on stderr (unless --quiet).
 
     """
     from .chunks import Dask, Local, Pool
     if args.scheduler:
         return Dask(args.scheduler, args.connect_timeout)
-    jobs = args.jobs
-    if jobs is None:
-        jobs = len(os.sched_getaffinity(0)) if members >= POOL_MIN_MEMBERS else 1
+    jobs, cores = args.jobs or 1, len(os.sched_getaffinity(0))
+    if jobs > cores:
+        if not args.quiet:
+            print(f'{PROG}: --jobs {jobs} capped at {cores}: one process per core this '
+                  'process may run on', file=sys.stderr)
+        jobs = cores
     return Pool(jobs) if jobs > 1 else Local()
 
 
@@ -424,9 +427,9 @@ def _run_chunk(members, start, stop, duration, base=None, settings=None, steady=
     Run members[start:stop] to duration (s); return their result columns as lists.
 
     The batch engine runs them through both stages, as the Simulator would one by one. With
-    ``steady`` column names, also their steady-state figures (design.sweep_figures: base with
-    settings[name][i] for member i of the chunk). A pure function of its arguments, so that
-    a Dask worker can run it (and run it again).
+    ``steady`` column names, also their steady-state figures (design.batch.sweep_figures:
+    base with settings[name][i] for member i of the chunk, all members at once). A pure
+    function of its arguments, so that a Dask worker can run it (and run it again).
 
     """
     import numpy as np
@@ -442,8 +445,8 @@ def _run_chunk(members, start, stop, duration, base=None, settings=None, steady=
                'casing_height': casing_height.tolist(), 'end_phase': phase.tolist(),
                'end_time': end_time.tolist(), 'mean_lift_speed': speed.tolist()}
     if steady:
-        from ..design.design import sweep_figures
-        columns.update(sweep_figures(base, settings, 0, stop - start, steady))
+        from ..design.batch import designs_from_values, sweep_figures
+        columns.update(sweep_figures(designs_from_values(base, settings), steady))
     return columns
 
 
@@ -457,10 +460,30 @@ def _cell(value) -> str:
     return str(value)
 
 
+def _cells(column) -> list:
+    """Return the CSV cells of a column as _cell writes them, a column at once where it can."""
+    import numpy as np
+    kinds = set(map(type, column))
+    if kinds == {str}:
+        return column
+    if kinds != {float}:
+        return list(map(_cell, column))
+    # Each distinct value written once (most columns repeat: the swept values, the design
+    # columns of a member's omega): distinct by their bits, so that -0.0 stays apart from 0.0.
+    bits, inverse = np.unique(np.array(column, dtype=float).view(np.int64), return_inverse=True)
+    return np.array(_float_cells(bits.view(float).tolist()), dtype=object)[inverse].tolist()
+
+
+def _float_cells(values) -> list:
+    """Return the cells of a list of floats: float.__repr__, nan as an empty cell."""
+    # A list's repr writes each float as float.__repr__ does; nan is the one repr with 'nan'.
+    return repr(values)[1:-1].replace('nan', '').split(', ')
+
+
 def _write_rows(stream, header, chunk):
-    columns = [chunk[name] for name in header]
+    columns = [_cells(list(chunk[name])) for name in header]
     # One write per chunk: an interrupt comes between chunks, never inside a row.
-    stream.write(''.join(','.join(map(_cell, row)) + '\n' for row in zip(*columns)))
+    stream.write('\n'.join(map(','.join, zip(*columns))) + '\n')
     stream.flush()
 
 
