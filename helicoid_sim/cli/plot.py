@@ -51,6 +51,8 @@ def run(args) -> int:
     params, _ = resolve_params(args.params_file, args.overrides, check_start=False)
     if not args.output.lower().endswith('.png'):
         raise UsageError(f'--output {args.output}: must be a .png file')
+    title = drawable(args.title if args.title is not None else os.path.basename(
+        os.path.normpath(args.input)))
     columns = read_input(args.input)
     check_blade(params.blade, columns, args.input)
     outputs = None
@@ -58,8 +60,6 @@ def run(args) -> int:
         try:
             outputs = Outputs([('--output', args.output)])
             from ..viz import plotting
-            title = args.title if args.title is not None else os.path.basename(
-                os.path.normpath(args.input))
             fig = plotting.overview(columns, params.blade, label=title, title=title)
             data = plotting.png_bytes(fig)
             outputs.write(0, lambda stream: stream.write(data), mode='wb')
@@ -72,6 +72,23 @@ def run(args) -> int:
         print(f'{rows} rows of {args.input} to {args.output}: t from {columns["t"][0]:.6g} '
               f'to {columns["t"][-1]:.6g} s, end phase {columns["phase"][-1]}')
     return 0
+
+
+def drawable(title: str) -> str:
+    """
+    Return title as matplotlib draws it literally (a $ is not mathtext), or raise UsageError.
+
+    A character the figure's font has no glyph for is refused: matplotlib would draw a box
+    and warn (a line on stderr per use).
+
+    """
+    from matplotlib import font_manager, ft2font
+    font = ft2font.FT2Font(font_manager.findfont(font_manager.FontProperties()))
+    missing = sorted({c for c in title if c != '\n' and font.get_char_index(ord(c)) == 0})
+    if missing:
+        raise UsageError(f'--title {title!r}: the font {font.family_name} has no '
+                         f'{"".join(missing)!r}')
+    return title.replace('$', r'\$')
 
 
 def read_input(path: str) -> dict:

@@ -33,11 +33,34 @@ EDGE_NUMBERS = ('0', '-0', '1', '-1', '0.5', '2', '3', '10', '20', '100', '1e-3'
                 '1e309', '0x10', '1_000', ' 5', '', 'ten', '--1')
 
 
-def number_text(low: float = -1e3, high: float = 1e3):
-    """Return a strategy of number texts: the edge cases above, and floats in [low, high]."""
-    return st.one_of(st.sampled_from(EDGE_NUMBERS),
-                     st.floats(low, high, allow_nan=False).map(repr),
-                     st.integers(-100, 100).map(str))
+# Half the cases are clean: every piece drawn from what the command should accept (numbers
+# in range, parameters of the core in their ranges, new output files, no stray token), so
+# that the runs themselves get fuzzed, not only the refusals. The command's strategy draws
+# the mode first (start_case); the pieces drawn after it follow it.
+CLEAN = [False]
+
+
+def start_case(draw) -> None:
+    """Draw whether this case is clean (see CLEAN)."""
+    CLEAN[0] = draw(st.booleans())
+
+
+@st.composite
+def number_text(draw, low: float = -1e3, high: float = 1e3) -> str:
+    """Return a number text: the edge cases above, and floats in [low, high] (only, clean)."""
+    if CLEAN[0]:
+        return repr(draw(st.floats(low, high, allow_nan=False)))
+    return draw(st.one_of(st.sampled_from(EDGE_NUMBERS),
+                          st.floats(low, high, allow_nan=False).map(repr),
+                          st.integers(-100, 100).map(str)))
+
+
+@st.composite
+def count_text(draw, low: int, high: int) -> str:
+    """Return a count's text: an integer in [low, high] (clean), else any number text."""
+    if CLEAN[0]:
+        return str(draw(st.integers(low, high)))
+    return draw(number_text(low, high))
 
 
 def core_specs():
@@ -48,6 +71,10 @@ def core_specs():
 
 NODE_ONLY = ('rate_hz', 'frame_id', 'real_time_factor', 'on_end', 'publish_clock',
              'use_sim_time', 'particles')
+# Parameters that a clean case sets: any value in range of each gives a model (a random
+# inner_radius, outer_radius or start_radius mostly does not fit the others).
+CLEAN_NAMES = ('omega', 'friction', 'casing_friction', 'helix_angle_deg', 'mass',
+               'start_angle', 'casing', 'helicoid_type', 'end_time', 'conveyor_height')
 TYPOS = ('omgea', 'Omega', 'friction ', 'x', '', 'casing.friction', 'qos_overrides./pose.x')
 
 
@@ -55,7 +82,7 @@ TYPOS = ('omgea', 'Omega', 'friction ', 'x', '', 'casing.friction', 'qos_overrid
 def parameter_value(draw, name: str):
     """Return a Python value for parameter name: often in range, sometimes anything."""
     spec = core_specs().get(name)
-    if spec is not None and draw(st.booleans()):
+    if spec is not None and (CLEAN[0] or draw(st.booleans())):
         if spec.choices:
             return draw(st.sampled_from(spec.choices))
         if spec.type is bool:
@@ -71,10 +98,13 @@ def parameter_value(draw, name: str):
         st.lists(st.integers(0, 3), max_size=3), st.dictionaries(st.just('a'), st.integers())))
 
 
-def parameter_name():
-    """Return a strategy of parameter names: the core's, node-only ones, typos."""
-    return st.one_of(st.sampled_from(sorted(core_specs())), st.sampled_from(NODE_ONLY),
-                     st.sampled_from(TYPOS))
+@st.composite
+def parameter_name(draw) -> str:
+    """Return a parameter name: the core's, node-only ones, typos (the core's only, clean)."""
+    if CLEAN[0]:
+        return draw(st.sampled_from(CLEAN_NAMES))
+    return draw(st.one_of(st.sampled_from(sorted(core_specs())), st.sampled_from(NODE_ONLY),
+                          st.sampled_from(TYPOS)))
 
 
 @st.composite
@@ -85,6 +115,8 @@ def override(draw) -> str:
     import yaml
     text = value if isinstance(value, str) else yaml.safe_dump(
         value, default_flow_style=True).strip().removesuffix('...').strip()
+    if CLEAN[0]:
+        return f'{name}:={text}'.replace('\n', ' ')
     return draw(st.sampled_from([f'{name}:={text}', f'{name}={text}', f'{name}:=',
                                  f':={text}', f'{name}:={text}'])).replace('\n', ' ')
 
@@ -93,7 +125,8 @@ def override(draw) -> str:
 def params_file_text(draw) -> bytes:
     """Return the bytes of a params file: mostly well-formed, sometimes not YAML at all."""
     import yaml
-    kind = draw(st.sampled_from(['good', 'good', 'good', 'shape', 'text', 'binary', 'bomb']))
+    kind = 'good' if CLEAN[0] else draw(st.sampled_from(['good', 'good', 'good', 'shape',
+                                                         'text', 'binary', 'bomb']))
     if kind == 'binary':
         return draw(st.binary(max_size=64))
     if kind == 'text':
@@ -122,7 +155,7 @@ def params_arguments(directory: pathlib.Path):
         argv = []
         for index in range(draw(st.integers(0, 2))):
             path = directory / f'params{index}.yaml'
-            if draw(st.integers(0, 9)) == 0:
+            if not CLEAN[0] and draw(st.integers(0, 9)) == 0:
                 path = directory / 'missing.yaml'
             else:
                 path.write_bytes(draw(params_file_text()))
@@ -137,8 +170,8 @@ def output_path(directory: pathlib.Path, suffix: str):
     """Return a strategy of output paths: mostly new files, sometimes bad or odd places."""
     @st.composite
     def path(draw):
-        kind = draw(st.sampled_from(['new'] * 6 + ['existing', 'missing_dir', 'directory',
-                                                   'suffix', 'devnull']))
+        kind = 'new' if CLEAN[0] else draw(st.sampled_from(
+            ['new'] * 6 + ['existing', 'missing_dir', 'directory', 'suffix', 'devnull']))
         if kind == 'existing':
             target = directory / f'old{suffix}'
             target.write_text('old\n')
@@ -161,7 +194,7 @@ def junk(argv_strategy):
     @st.composite
     def with_junk(draw):
         argv = draw(argv_strategy)
-        if draw(st.integers(0, 5)) == 0:
+        if not CLEAN[0] and draw(st.integers(0, 5)) == 0:
             token = draw(st.sampled_from(['--bogus', '-x', '', '--', 'extra', '-', '--help',
                                           '-q', '--output', '-p']))
             argv.insert(draw(st.integers(1, len(argv))), token)
@@ -175,21 +208,22 @@ def simulate_args(directory: pathlib.Path):
     """Return a strategy of ``simulate`` argument lists."""
     @st.composite
     def argv(draw):
+        start_case(draw)
         args = ['simulate'] + draw(params_arguments(directory))
-        if draw(st.booleans()):
+        if CLEAN[0] or draw(st.booleans()):
             args += ['--duration', draw(st.one_of(number_text(0.0, 0.5),
                                                   st.sampled_from(['0.05', '0.2', '1'])))]
         if draw(st.booleans()):
             args += ['--dt', draw(st.one_of(number_text(1e-4, 0.5),
                                             st.sampled_from(['1e-3', '0.01'])))]
-        if draw(st.integers(0, 5)) > 0:
+        if CLEAN[0] or draw(st.integers(0, 5)) > 0:
             args += ['--output', draw(output_path(directory, '.csv'))]
         if draw(st.booleans()):
             args += ['--summary', draw(output_path(directory, '.json'))]
         if draw(st.integers(0, 5)) == 0:
             args += ['--omega-rpm', draw(number_text(-200.0, 400.0))]
         if draw(st.integers(0, 5)) == 0:
-            args += ['--max-rows', draw(number_text(0.0, 1e4))]
+            args += ['--max-rows', draw(count_text(1, 10000))]
         if draw(st.integers(0, 7)) == 0:
             args += ['--bag', str(directory / draw(st.sampled_from(['bag', 'no/bag', '.'])))]
         return args + ['-q'] * draw(st.integers(0, 1))
@@ -205,7 +239,8 @@ def sweep_args(directory: pathlib.Path):
                               parameter_name()))
         spec = draw(st.one_of(
             st.tuples(number_text(0.0, 30.0), number_text(0.0, 30.0),
-                      st.sampled_from(['1', '2', '3', '0', '-1', 'x', '1.5', '10000000',
+                      st.sampled_from(['1', '2', '3'] if CLEAN[0] else
+                                      ['1', '2', '3', '0', '-1', 'x', '1.5', '10000000',
                                        '2'])).map(':'.join),
             st.lists(number_text(0.0, 30.0), min_size=1, max_size=3).map(','.join),
             st.sampled_from(['', '1:2', '1:2:3:4', 'open,closed'])))
@@ -213,13 +248,14 @@ def sweep_args(directory: pathlib.Path):
 
     @st.composite
     def argv(draw):
+        start_case(draw)
         args = ['sweep'] + draw(params_arguments(directory))
-        for _ in range(draw(st.integers(0, 2))):
+        for _ in range(draw(st.integers(1 if CLEAN[0] else 0, 2))):
             args += ['-s', draw(axis())]
-        if draw(st.integers(0, 5)) > 0:
+        if CLEAN[0] or draw(st.integers(0, 5)) > 0:
             args += ['--duration', draw(st.one_of(number_text(0.0, 0.3),
                                                   st.sampled_from(['0.05', '0.1'])))]
-        if draw(st.integers(0, 5)) > 0:
+        if CLEAN[0] or draw(st.integers(0, 5)) > 0:
             args += ['--output', draw(output_path(directory, '.csv'))]
         if draw(st.integers(0, 4)) == 0:
             args += ['--heatmap', draw(output_path(directory, draw(st.sampled_from(
@@ -229,7 +265,7 @@ def sweep_args(directory: pathlib.Path):
         if draw(st.integers(0, 6)) == 0:
             args += ['--parquet', draw(output_path(directory, '.parquet'))]
         if draw(st.integers(0, 4)) == 0:
-            args += ['--chunk-size', draw(number_text(0.0, 10.0))]
+            args += ['--chunk-size', draw(count_text(1, 10))]
         if draw(st.integers(0, 4)) == 0:
             args += ['--jobs', draw(st.sampled_from(JOBS))]
         if draw(st.integers(0, 6)) == 0:
@@ -239,19 +275,20 @@ def sweep_args(directory: pathlib.Path):
             args += ['--connect-timeout', draw(st.sampled_from(['0.5', '0', '-1', 'nan',
                                                                 '1', 'inf']))]
         if draw(st.integers(0, 4)) == 0:
-            args += ['--max-members', draw(number_text(0.0, 10.0))]
+            args += ['--max-members', draw(count_text(1, 10))]
         return args + ['-q'] * draw(st.integers(0, 1))
     return junk(argv())
 
 
-# --jobs values: more than the cores is what branch sweep refuses or caps (issue 21 part 4).
-JOBS = ('-1', '0', '1', 'x', '1.5', '2')
+# --jobs values: more than the cores is capped at them (issue 21 part 4).
+JOBS = ('-1', '0', '1', 'x', '1.5', '2', '1000', '1000000000')
 
 
 def steady_args(directory: pathlib.Path):
     """Return a strategy of ``steady`` argument lists."""
     @st.composite
     def argv(draw):
+        start_case(draw)
         args = ['steady'] + draw(params_arguments(directory))
         for _ in range(draw(st.integers(0, 3))):
             args += ['--omega', draw(number_text(-100.0, 100.0))]
@@ -271,10 +308,13 @@ def design_args(directory: pathlib.Path):
     """Return a strategy of ``design`` argument lists."""
     @st.composite
     def argv(draw):
+        start_case(draw)
         args = ['design'] + draw(params_arguments(directory))
         targets = [['--lift-speed', draw(number_text(-1.0, 5.0))],
                    ['--throughput', draw(number_text(-1.0, 100.0))], ['--min-energy']]
-        for target in draw(st.lists(st.sampled_from(targets), min_size=0, max_size=2)):
+        size = (1, 1) if CLEAN[0] else (0, 2)
+        for target in draw(st.lists(st.sampled_from(targets), min_size=size[0],
+                                    max_size=size[1])):
             args += target
         if draw(st.integers(0, 2)) == 0:
             args += ['--omega-range', draw(number_text(-10.0, 200.0)),
@@ -305,8 +345,10 @@ def fit_args(directory: pathlib.Path, trajectory: pathlib.Path, bag):
     """Return a strategy of ``fit`` argument lists with their data files."""
     @st.composite
     def argv(draw):
+        start_case(draw)
         args = ['fit'] + draw(params_arguments(directory))
-        source = draw(st.sampled_from(['lift', 'lift', 'trajectory', 'real', 'bag', 'none']))
+        source = draw(st.sampled_from(['lift', 'lift', 'trajectory', 'real', 'bag'] +
+                                      ([] if CLEAN[0] else ['none'])))
         if source == 'lift':
             path = directory / 'lift.csv'
             path.write_text(draw(csv_text(('omega', 'v_z'), -50.0, 100.0)))
@@ -336,7 +378,8 @@ def mutated_csv(directory: pathlib.Path, original: pathlib.Path):
     @st.composite
     def mutated(draw):
         lines = original.read_text().splitlines()
-        kind = draw(st.sampled_from(['whole', 'cut', 'rows', 'value', 'column', 'empty']))
+        kind = 'whole' if CLEAN[0] else draw(st.sampled_from(
+            ['whole', 'cut', 'rows', 'value', 'column', 'empty']))
         if kind == 'cut':
             text = '\n'.join(lines)
             text = text[:draw(st.integers(0, len(text)))]
@@ -370,7 +413,8 @@ def mutated_bag(directory: pathlib.Path, original: pathlib.Path):
         shutil.copytree(original, bag)
         mcap = next(bag.glob('*.mcap'))
         size = mcap.stat().st_size
-        kind = draw(st.sampled_from(['whole', 'cut', 'cut', 'flip', 'no_metadata',
+        kind = draw(st.sampled_from(['whole', 'no_metadata'] if CLEAN[0] else
+                                    ['whole', 'cut', 'cut', 'flip', 'no_metadata',
                                      'bad_metadata', 'no_mcap', 'two_mcaps', 'empty_mcap']))
         if kind in ('cut', 'no_metadata') or kind == 'flip' and draw(st.booleans()):
             (bag / 'metadata.yaml').unlink()
@@ -398,6 +442,7 @@ def plot_args(directory: pathlib.Path, trajectory: pathlib.Path, bag):
     """Return a strategy of ``plot`` argument lists with their inputs."""
     @st.composite
     def argv(draw):
+        start_case(draw)
         args = ['plot'] + draw(params_arguments(directory))
         source = draw(st.sampled_from(['csv', 'csv', 'bag', 'missing', 'directory']))
         if source == 'csv':
@@ -408,7 +453,7 @@ def plot_args(directory: pathlib.Path, trajectory: pathlib.Path, bag):
             args.append(str(directory / 'missing.csv'))
         elif source == 'directory':
             args.append(str(directory))
-        if draw(st.integers(0, 5)) > 0:
+        if CLEAN[0] or draw(st.integers(0, 5)) > 0:
             args += ['--output', draw(output_path(directory, '.png'))]
         if draw(st.booleans()):
             args += ['--title', draw(st.text(max_size=20))]
@@ -420,6 +465,7 @@ def bag_repair_args(directory: pathlib.Path, bag):
     """Return a strategy of ``bag-repair`` argument lists with their (damaged) bags."""
     @st.composite
     def argv(draw):
+        start_case(draw)
         kind = draw(st.sampled_from(['bag'] * 6 + ['missing', 'file', 'empty']))
         if kind == 'bag' and bag is not None:
             target = draw(mutated_bag(directory, bag))
@@ -439,6 +485,7 @@ def directory_args(command: str, directory: pathlib.Path, success: bool):
     """Return a strategy of ``figures`` or ``report`` argument lists (their --output DIR)."""
     @st.composite
     def argv(draw):
+        start_case(draw)
         kinds = ['missing_parent', 'file', 'none', 'two']
         if success:
             kinds += ['new', 'existing']
@@ -568,12 +615,21 @@ def check(result: Result, directory: pathlib.Path) -> None:
         assert not result.changed and not result.out, result
         return
     assert 'warning' not in result.err.lower(), result
+    if asks_for_help(result.argv):  # argparse prints the help and exits 0, whatever else
+        assert result.out.startswith('usage: ') and not result.changed, result
+        return
     if '--json' in result.argv:
         json.loads(result.out, parse_constant=_refuse_constant)
     for name in result.changed:
         path = directory / name
         if path.is_file():
             check_output_file(path, result)
+
+
+def asks_for_help(argv) -> bool:
+    """Tell whether argv holds -h or --help before any --."""
+    before = argv[:argv.index('--')] if '--' in argv else argv
+    return bool({'-h', '--help'} & set(before))
 
 
 def _refuse_constant(name):

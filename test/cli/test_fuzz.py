@@ -21,7 +21,7 @@ import sys
 import tempfile
 
 import fuzz_cases as cases
-from hypothesis import given, HealthCheck, settings, strategies as st
+from hypothesis import given, HealthCheck, Phase, settings, strategies as st
 import node_harness as harness
 import pytest
 
@@ -45,8 +45,10 @@ def profile(examples: int, share: float = 1.0):
     commands whose runs take a minute.
 
     """
+    # No shrinking: a case takes up to seconds, and the case as drawn names the problem.
     common = {'deadline': None, 'database': None, 'print_blob': True,
-              'suppress_health_check': list(HealthCheck)}
+              'suppress_health_check': list(HealthCheck),
+              'phases': [Phase.explicit, Phase.reuse, Phase.generate]}
     if FUZZ:
         return settings(max_examples=max(2, round(FUZZ * share)), derandomize=False, **common)
     return settings(max_examples=examples, derandomize=True, **common)
@@ -133,7 +135,7 @@ def check_repair(result, directory):
     """Check the property, and after exit 0 that rosbags reads the bag whole."""
     cases.check(result, directory)
     target = pathlib.Path(next(a for a in result.argv[1:] if not a.startswith('-')))
-    if result.code == 0:
+    if result.code == 0 and not cases.asks_for_help(result.argv):
         cases.check_bag(target, result)
 
 
