@@ -96,6 +96,23 @@ def test_plot_draws_the_run(open_run, tmp_path):
     np.testing.assert_allclose(y, r * np.sin(a) + u * np.cos(a), rtol=0, atol=1e-15)
 
 
+def test_a_title_is_drawn_as_typed_or_refused_in_one_line(open_run, tmp_path, capsys):
+    # A $ is a character, not mathtext; a glyph the font lacks is refused before anything
+    # is drawn (matplotlib drew a box and warned once per use, on stderr).
+    import warnings
+    path, _ = open_run
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        done = in_process(capsys, 'plot', path, '--params-file', OPEN, '--output',
+                          tmp_path / 'a.png', '--title', 'cost $5 or $x$', '-q')
+    assert done.returncode == 0 and done.stderr == '', done
+    assert_png(tmp_path / 'a.png')
+    refused = in_process(capsys, 'plot', path, '--params-file', OPEN, '--output',
+                         tmp_path / 'b.png', '--title', '\U0005e146x')
+    assert_usage_error(refused, "--title '\\U0005e146x'", "has no '\\U0005e146'")
+    assert not (tmp_path / 'b.png').exists()
+
+
 def _write(path, text):
     path.write_text(text, encoding='utf-8')
     return path
