@@ -81,18 +81,22 @@ def omega_from_rpm(speed_rpm: float, where: str) -> float:
         raise UsageError(f'{where} {speed_rpm:g}: {error}') from None
 
 
+SHORTEST_DURATION = 1e-9  # s: a stamp's resolution (ns)
+
+
 def checked_duration(duration: float, option: str = '--duration') -> float:
     """
-    Return a simulated duration, s: a positive number up to the longest end_time (1e9 s).
+    Return a simulated duration, s: from 1 ns up to the longest end_time (1e9 s).
 
-    UsageError in one line otherwise: a longer run would not finish (1e300 s ran for ever).
+    UsageError in one line otherwise: a longer run would not finish (1e300 s ran for ever),
+    and a shorter one is no run (5e-324 s overflowed the specific energy's division).
 
     """
     from ..core.params import SPECS
     longest = SPECS['end_time'].high
-    if not (math.isfinite(duration) and 0.0 < duration <= longest):
-        raise UsageError(f'{option} must be a positive number of seconds up to {longest:g} '
-                         f'(the longest end_time), got {duration}')
+    if not (math.isfinite(duration) and SHORTEST_DURATION <= duration <= longest):
+        raise UsageError(f'{option} must be a number of seconds from {SHORTEST_DURATION:g} '
+                         f'to {longest:g} (the longest end_time), got {duration}')
     return duration
 
 
