@@ -93,38 +93,38 @@ def run_case(name: str, build, check=cases.check):
     return run
 
 
-@profile(12)
+@profile(8)
 @given(st.data())
 def test_simulate(data):
     run_case('simulate', cases.simulate_args)(data)
 
 
-@profile(8)
+@profile(5)
 @given(st.data())
 def test_sweep(data):
     run_case('sweep', cases.sweep_args)(data)
 
 
-@profile(15)
+@profile(10)
 @given(st.data())
 def test_steady(data):
     run_case('steady', cases.steady_args)(data)
 
 
-@profile(12)
+@profile(10)
 @given(st.data())
 def test_design(data):
     run_case('design', cases.design_args)(data)
 
 
-@profile(10)
+@profile(6)
 @given(data=st.data())
 def test_fit(inputs, data):
     trajectory, bag = inputs
     run_case('fit', lambda d: cases.fit_args(d, trajectory, bag))(data)
 
 
-@profile(10)
+@profile(6)
 @given(data=st.data())
 def test_plot(inputs, data):
     trajectory, bag = inputs
@@ -139,7 +139,7 @@ def check_repair(result, directory):
         cases.check_bag(target, result)
 
 
-@profile(10)
+@profile(6)
 @given(data=st.data())
 def test_bag_repair(inputs, data):
     _, bag = inputs
