@@ -51,16 +51,18 @@ def run(args) -> int:
     params, _ = resolve_params(args.params_file, args.overrides, check_start=False)
     if not args.output.lower().endswith('.png'):
         raise UsageError(f'--output {args.output}: must be a .png file')
-    title = drawable(args.title if args.title is not None else os.path.basename(
-        os.path.normpath(args.input)))
     columns = read_input(args.input)
     check_blade(params.blade, columns, args.input)
+    title = drawable(args.title if args.title is not None else os.path.basename(
+        os.path.normpath(args.input)))
     outputs = None
     with sigterm_unwinds():
         try:
             outputs = Outputs([('--output', args.output)])
             from ..viz import plotting
-            fig = plotting.overview(columns, params.blade, label=title, title=title)
+            # matplotlib leaves a label that starts with _ out of the legend (and warns).
+            label = ' ' + title if title.startswith('_') else title
+            fig = plotting.overview(columns, params.blade, label=label, title=title)
             data = plotting.png_bytes(fig)
             outputs.write(0, lambda stream: stream.write(data), mode='wb')
             outputs.commit()
@@ -82,6 +84,9 @@ def drawable(title: str) -> str:
     and warn (a line on stderr per use).
 
     """
+    if not title.strip():
+        raise UsageError(f'--title {title!r}: give a title that is not blank (it names the '
+                         'run in the legend)')
     from matplotlib import font_manager, ft2font
     font = ft2font.FT2Font(font_manager.findfont(font_manager.FontProperties()))
     missing = sorted({c for c in title if c != '\n' and font.get_char_index(ord(c)) == 0})

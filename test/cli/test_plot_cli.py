@@ -110,7 +110,14 @@ def test_a_title_is_drawn_as_typed_or_refused_in_one_line(open_run, tmp_path, ca
     refused = in_process(capsys, 'plot', path, '--params-file', OPEN, '--output',
                          tmp_path / 'b.png', '--title', '\U0005e146x')
     assert_usage_error(refused, "--title '\\U0005e146x'", "has no '\\U0005e146'")
+    blank = in_process(capsys, 'plot', path, '--params-file', OPEN, '--output',
+                       tmp_path / 'b.png', '--title', ' ')
+    assert_usage_error(blank, "--title ' ': give a title that is not blank")
     assert not (tmp_path / 'b.png').exists()
+    with warnings.catch_warnings():  # a label that starts with _ is in the legend too
+        warnings.simplefilter('error')
+        assert in_process(capsys, 'plot', path, '--params-file', OPEN, '--output',
+                          tmp_path / 'c.png', '--title', '_run', '-q').returncode == 0
 
 
 def _write(path, text):
