@@ -472,8 +472,9 @@ def main(args=None) -> int:
     finally:
         if node is not None:
             summary = node.stop_ticking()
+            logger = node.get_logger().name  # conveyor1.helicoid_sim in a namespace
             node.destroy_node()  # then log without /rosout, whose context may be gone
-            rclpy.logging.get_logger(NODE_NAME).info(summary)
+            rclpy.logging.get_logger(logger).info(summary)
         rclpy.try_shutdown()
     return status
 

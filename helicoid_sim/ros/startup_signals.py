@@ -16,6 +16,10 @@ Only the interpreter's own start-up, before the script's first lines, is left to
 defaults: the scripts run ``python -S`` and add the site directories (``site.main``, the
 venv's .pth files: 0.1 to 0.4 s on a loaded machine) once the handlers are set.
 
+``guarded`` also makes the program stop, as on SIGTERM, once the process that started it is
+gone (``watch_parent``, Linux only). A parent killed with SIGKILL, or a launch that fails
+after it started the node, cannot stop its children; the kernel tells them instead.
+
 This module imports nothing but the standard library, so that it costs nothing to import.
 
 """
@@ -23,9 +27,14 @@ This module imports nothing but the standard library, so that it costs nothing t
 from importlib import import_module
 import os
 import signal
+import sys
 from typing import Callable
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
+# What the kernel sends when the parent is gone. Not SIGTERM: it comes also when the parent's
+# thread that started this process ends, so it is only a reason to look at the parent pid.
+PARENT_GONE = signal.SIGUSR2  # SIGUSR1 is the recorder's stack dump (record.py)
+PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 
 _armed = False
 
@@ -47,9 +56,43 @@ def arm() -> None:
         signal.signal(sig, _on_signal)
 
 
+def watch_parent() -> None:
+    """
+    Stop this process with SIGTERM once its parent process is gone (Linux; elsewhere no-op).
+
+    The kernel sends PARENT_GONE when the parent's thread that started this process ends
+    (prctl PR_SET_PDEATHSIG), not only when the parent ends: the handler stops the process
+    only if the parent pid is no longer the one it had. A parent gone before prctl is seen
+    at once. A parent gone before this function runs, during the interpreter's start-up, is
+    not seen.
+
+    """
+    parent = os.getppid()
+    if not sys.platform.startswith('linux'):
+        return
+    import ctypes
+    signal.signal(PARENT_GONE, lambda signum, frame: _stop_if_orphaned(parent))
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.prctl(PR_SET_PDEATHSIG, int(PARENT_GONE), 0, 0, 0) == 0:
+        _stop_if_orphaned(parent)
+
+
+def _stop_if_orphaned(parent: int) -> None:
+    # SIGTERM to itself: before rclpy.init the start-up handler ends the process, after it
+    # rclpy shuts the context down and the program stops as on any SIGTERM.
+    if os.getppid() != parent:
+        os.kill(os.getpid(), signal.SIGTERM)
+
+
 def guarded(main: Callable[[], int], before: Callable[[], None] = None) -> int:
-    """Run before (if any) and main with the start-up handlers in place; return main's code."""
+    """
+    Run before (if any) and main with the start-up handlers in place; return main's code.
+
+    From the start the program also stops when its parent is gone (``watch_parent``).
+
+    """
     arm()
+    watch_parent()
     if before is not None:
         before()
     return main()

@@ -5,6 +5,8 @@ launch is not installable here (no wheel), so the test checks what can be checke
 it: the installed file compiles, imports nothing else, declares its three arguments, and the
 package, executable, params file and RViz config it hands to its nodes exist in the install.
 The stand-ins record what the file builds; ``perform`` reads the given launch arguments.
+ament_index_python is the real one, on an AMENT_PREFIX_PATH of the test's making: the
+install, and for RViz a prefix that has rviz2 or lacks it.
 
 """
 
@@ -35,31 +37,46 @@ class LaunchConfiguration(Recorded):
         return context[self.args[0]]
 
 
-def stand_ins(share):
+class LogInfo(Recorded):
+    """Stands in for launch.actions.LogInfo."""
+
+
+def stand_ins():
     modules = {
         'launch': {'LaunchDescription': Recorded},
-        'launch.actions': {'DeclareLaunchArgument': Recorded, 'OpaqueFunction': Recorded},
+        'launch.actions': {'DeclareLaunchArgument': Recorded, 'LogInfo': LogInfo,
+                           'OpaqueFunction': Recorded},
         'launch.substitutions': {'LaunchConfiguration': LaunchConfiguration},
         'launch_ros': {},
         'launch_ros.actions': {'Node': Recorded},
-        'ament_index_python': {},
-        'ament_index_python.packages': {
-            'get_package_share_directory': lambda name: str(share)
-            if name == harness.PACKAGE else pytest.fail(f'share of {name}')},
     }
     return {name: types.SimpleNamespace(**attrs) for name, attrs in modules.items()}
 
 
 @pytest.fixture
-def installed():
+def installed(monkeypatch):
     base = harness.install_base() / harness.PACKAGE
+    monkeypatch.setenv('AMENT_PREFIX_PATH', str(base))
     return base, base / 'share' / harness.PACKAGE
+
+
+def add_prefix(monkeypatch, prefix, package, executable=None):
+    """Put prefix first on AMENT_PREFIX_PATH with package in its index (and its executable)."""
+    index = prefix / 'share' / 'ament_index' / 'resource_index' / 'packages'
+    index.mkdir(parents=True)
+    (index / package).touch()
+    if executable is not None:
+        path = prefix / 'lib' / package / executable
+        path.parent.mkdir(parents=True)
+        path.write_text('#!/bin/sh\n')
+        path.chmod(0o755)
+    monkeypatch.setenv('AMENT_PREFIX_PATH', f'{prefix}:{os.environ["AMENT_PREFIX_PATH"]}')
 
 
 @pytest.fixture
 def launch_file(installed, monkeypatch):
     _, share = installed
-    for name, module in stand_ins(share).items():
+    for name, module in stand_ins().items():
         monkeypatch.setitem(sys.modules, name, module)
     spec = importlib.util.spec_from_file_location('helicoid_sim_launch', share / 'launch' / LAUNCH)
     module = importlib.util.module_from_spec(spec)
@@ -90,6 +107,7 @@ def test_it_declares_params_file_rviz_and_namespace_with_defaults_that_exist(
     assert arguments['params_file']['default_value'] == str(share / 'config' / 'closed.yaml')
     assert os.path.isfile(arguments['params_file']['default_value'])
     assert arguments['rviz']['choices'] == ['true', 'false']
+    assert arguments['rviz']['default_value'] == 'false'  # a base install has no rviz2
     assert arguments['namespace']['default_value'] == ''
     assert all(kwargs['description'] for kwargs in arguments.values())
 
@@ -101,8 +119,9 @@ def nodes(launch_file, **arguments):
 
 
 def test_the_nodes_are_the_installed_executables_with_the_params_and_the_rviz_config(
-        launch_file, installed):
+        launch_file, installed, monkeypatch, tmp_path):
     base, share = installed
+    add_prefix(monkeypatch, tmp_path / 'rviz', 'rviz2', 'rviz2')
     params = str(harness.REPO / 'config' / 'open.yaml')
     sim, rviz = (n.kwargs for n in nodes(launch_file, params_file=params, rviz='true',
                                          namespace='/conveyor1'))
@@ -121,3 +140,17 @@ def test_the_nodes_are_the_installed_executables_with_the_params_and_the_rviz_co
 
     (alone,) = nodes(launch_file, params_file=params, rviz='false', namespace='')
     assert alone.kwargs['namespace'] == '' and alone.kwargs['executable'] == 'sim_node'
+
+
+def test_rviz_true_without_rviz2_installed_starts_the_node_alone_and_says_so(
+        launch_file, monkeypatch, tmp_path):
+    params = str(harness.REPO / 'config' / 'closed.yaml')
+    # Not in the index; then in the index but without its executable (a broken install).
+    for case in ('absent', 'no_executable'):
+        if case == 'no_executable':
+            add_prefix(monkeypatch, tmp_path / case, 'rviz2')
+        sim, said = nodes(launch_file, params_file=params, rviz='true', namespace='')
+        assert sim.kwargs['executable'] == 'sim_node', case
+        assert isinstance(said, LogInfo), case
+        assert 'rviz2 is not installed' in said.kwargs['msg'], case
+        assert '\n' not in said.kwargs['msg']

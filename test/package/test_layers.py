@@ -70,7 +70,7 @@ def test_no_module_imports_a_layer_above_or_beside_its_own():
     assert wrong == []
 
 
-def _external_imports(path: pathlib.Path):
+def external_imports(path: pathlib.Path):
     """Yield the top-level name of every absolute import in path that is not helicoid_sim."""
     for node in ast.walk(ast.parse(path.read_text(encoding='utf-8'))):
         if isinstance(node, ast.Import):
@@ -83,7 +83,7 @@ def test_core_and_design_import_only_numpy_scipy_numba_and_the_standard_library(
     wrong = [(str(path.relative_to(PACKAGE)), name)
              for layer, allowed in THIRD_PARTY.items()
              for path in sorted((PACKAGE / layer).glob('*.py'))
-             for name in _external_imports(path)
+             for name in external_imports(path)
              if name != 'helicoid_sim' and name not in allowed
              and name not in sys.stdlib_module_names]
     assert wrong == []
@@ -94,7 +94,7 @@ def test_the_layer_reader_sees_the_design_layer():
     graph = _graph()
     assert 'helicoid_sim.core.casing' in graph['helicoid_sim.design.steady']
     assert 'helicoid_sim.design.power' in graph['helicoid_sim.ros.messages']
-    assert 'numba' in set(_external_imports(PACKAGE / 'core' / 'engine.py'))
+    assert 'numba' in set(external_imports(PACKAGE / 'core' / 'engine.py'))
 
 
 def test_the_import_graph_has_no_cycle():

@@ -7,7 +7,7 @@ there; ros2cli is not installed here, so the tests check that contract directly.
 
 """
 
-import ast
+import functools
 import os
 import pathlib
 import subprocess
@@ -15,6 +15,7 @@ import sys
 
 import node_harness as harness
 import pytest
+from test_layers import external_imports
 
 REPO = harness.REPO
 LINTED = ['setup.py', 'scripts/sim_node', 'scripts/record', 'helicoid_sim', 'test',
@@ -29,35 +30,72 @@ def test_colcon_sees_an_ament_python_package():
     assert out.split() == ['helicoid_sim', str(REPO), '(ros.ament_python)']
 
 
-def test_package_xml_is_format_3_and_depends_on_everything_imported():
+# rosdep keys (ros/rosdistro rosdep/python.yaml) of the imports whose key is not their name;
+# a ROS package's key is its name.
+KEYS = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
+        'matplotlib': 'python3-matplotlib', 'numba': 'python3-numba',
+        'rosbags': 'python3-rosbags-pip', 'sympy': 'python3-sympy', 'pytest': 'python3-pytest',
+        '_pytest': 'python3-pytest', 'xdist': 'python3-pytest-xdist',
+        'catkin_pkg': 'python3-catkin-pkg',
+        # mcap has no key: mcap-ros2-support's brings it (pip).
+        'mcap': 'mcap-ros2-support', 'mcap_ros2': 'mcap-ros2-support'}
+# Imports with no key in rosdistro; the code imports them only for the option that needs
+# them, the tests skip without them (package.xml says so).
+NO_KEY = {'dask', 'distributed', 'pyarrow'}
+# What runs installed (exec_depend) and what only the tests import (test_depend too).
+RUN_SOURCES = ('helicoid_sim', 'launch', 'scripts')
+
+
+@functools.lru_cache(maxsize=1)
+def _imports() -> tuple:
+    """Return (file, import, whether it runs installed) for each import outside the package."""
+    local = {'helicoid_sim'} | {p.stem for p in (REPO / 'test').rglob('*.py')}
+    found = []
+    for folder in RUN_SOURCES + ('test',):
+        for path in sorted((REPO / folder).rglob('*')):
+            if not path.is_file() or not (
+                    path.suffix == '.py' or path.read_bytes().startswith(b'#!python')):
+                continue
+            names = set(external_imports(path)) - local - NO_KEY - set(sys.stdlib_module_names)
+            found += [(str(path.relative_to(REPO)), name, folder != 'test')
+                      for name in sorted(names)]
+    return tuple(found)
+
+
+def missing_keys(package) -> list:
+    """Return (file, import, key) for each import whose key package.xml does not declare."""
+    exec_keys = {d.name for d in package.exec_depends}
+    test_keys = exec_keys | {d.name for d in package.test_depends}
+    return [(path, name, KEYS.get(name, name)) for path, name, runs in _imports()
+            if KEYS.get(name, name) not in (exec_keys if runs else test_keys)]
+
+
+def test_package_xml_is_format_3_and_has_the_key_of_every_import():
     from catkin_pkg.package import parse_package
     package = parse_package(str(REPO / 'package.xml'))
     package.validate()
     assert package.package_format == 3
     assert package.name == 'helicoid_sim'
     assert package.get_build_type() == 'ament_python'
-    exec_depends = {d.name for d in package.exec_depends}
-    keys = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
-            'matplotlib': 'python3-matplotlib', 'numba': 'python3-numba'}
-    # rosbags has no rosdep key (ros/rosdistro rosdep/python.yaml): the README says to pip
-    # install it for record and simulate --bag, which import it only when they run.
-    pip_only = {'rosbags'}
-    stdlib = set(sys.stdlib_module_names) | {'helicoid_sim'}
-    imported = set()
-    for path in (REPO / 'helicoid_sim').rglob('*.py'):
-        tree = ast.parse(path.read_text())
-        optional = {id(n) for t in ast.walk(tree) if isinstance(t, ast.Try) and any(
-            isinstance(h.type, ast.Name) and h.type.id == 'ImportError' for h in t.handlers)
-            for n in ast.walk(t)}  # imports under `except ImportError` are optional
-        for node in ast.walk(tree):
-            if id(node) in optional:
-                continue
-            if isinstance(node, ast.Import):
-                imported.update(a.name.split('.')[0] for a in node.names)
-            elif isinstance(node, ast.ImportFrom) and node.level == 0:
-                imported.add(node.module.split('.')[0])
-    needed = {keys.get(name, name) for name in imported - stdlib - pip_only}
-    assert needed <= exec_depends, f'missing exec_depend: {sorted(needed - exec_depends)}'
+    assert missing_keys(package) == []
+
+
+def test_the_key_check_fails_for_each_key_removed():
+    import copy
+    from catkin_pkg.package import parse_package
+    package = parse_package(str(REPO / 'package.xml'))
+    kinds = ('exec_depends', 'test_depends')
+    declared = {d.name for kind in kinds for d in getattr(package, kind)}
+    # The reader sees the imports of the package, the launch file and the tests.
+    for key in ('rclpy', 'launch', 'launch_ros', 'ament_index_python', 'python3-rosbags-pip',
+                'python3-pytest-xdist', 'python3-catkin-pkg', 'mcap-ros2-support'):
+        assert key in declared
+    imported = declared - {'python3-pytest-timeout'}  # a plugin: the Makefile's --timeout
+    for key in sorted(imported):
+        without = copy.deepcopy(package)
+        for kind in kinds:
+            setattr(without, kind, [d for d in getattr(without, kind) if d.name != key])
+        assert key in {k for _, _, k in missing_keys(without)}, key
 
 
 def test_ros2_run_finds_the_executable_through_the_ament_index(env):

@@ -140,6 +140,8 @@ def test_an_integer_on_the_command_line_and_remapping(nodes, tester):
     assert "ignoring unknown parameter 'omgea' (did you mean omega?)" in node.output()
     code, seconds = node.stop(signal.SIGINT)
     assert code == 0 and seconds < 2.0, node.output()
+    # The last line too is logged under the node's name in its namespace.
+    assert '[int_arg.helicoid_sim]: stopped after ' in node.output().splitlines()[-1]
 
 
 def test_on_end_restart_starts_the_particle_again(nodes, tester):

@@ -1,6 +1,8 @@
 """
 SIGINT and SIGTERM at random moments of start-up: sim_node and record exit 0, no traceback.
 
+Also: a node whose parent is gone stops as on SIGTERM; one whose parent lives on does not.
+
 20 trials of each executable (half SIGINT, half SIGTERM) at delays drawn uniformly in the
 first 2 s, several at once. A delay is counted from the moment the process runs code of ours:
 its interpreter's own start-up (before the script's first line, a few ms alone, longer when
@@ -11,9 +13,11 @@ no signal before; how many trials had to wait for that is printed.
 """
 
 from concurrent.futures import ThreadPoolExecutor
+import os
 import random
 import signal
 import subprocess
+import sys
 import time
 
 import node_harness as harness
@@ -81,3 +85,66 @@ def test_a_signal_at_any_moment_of_start_up_exits_0_without_a_traceback(env, tmp
     assert not bad, bad
     for bag in tmp_path.glob('bag*'):  # a bag begun is a bag finished
         assert (bag / 'metadata.yaml').is_file(), bag
+
+
+# A parent that starts its child (argv[2:], output to argv[1]) from a thread of its own,
+# prints the child's pid, ends that thread when told (a line on stdin), then waits.
+PARENT = """
+import subprocess, sys, threading
+told = threading.Event()
+child = []
+def start():
+    with open(sys.argv[1], 'w') as log:
+        child.append(subprocess.Popen(sys.argv[2:], stdout=log, stderr=subprocess.STDOUT,
+                                      stdin=subprocess.DEVNULL))
+    print(child[0].pid, flush=True)
+    told.wait()
+thread = threading.Thread(target=start)
+thread.start()
+sys.stdin.readline()
+told.set()
+thread.join()
+print('thread ended', flush=True)
+sys.stdin.readline()
+"""
+
+
+def gone(pid: int) -> bool:
+    """Tell whether the process has ended (no longer there, or a zombie nobody reaped yet)."""
+    try:
+        with open(f'/proc/{pid}/stat') as stat:
+            return stat.read().rsplit(')', 1)[1].split()[0] == 'Z'
+    except FileNotFoundError:
+        return True
+
+
+@pytest.mark.skipif(not sys.platform.startswith('linux'), reason='PR_SET_PDEATHSIG is Linux')
+def test_the_node_stops_when_its_parent_is_killed_not_when_the_parents_thread_ends(
+        env, tmp_path):
+    log = tmp_path / 'node.log'
+    node = [harness.find_executable(env), '--ros-args', '-p', 'publish_clock:=false',
+            '-r', '__ns:=/orphan']
+    parent = subprocess.Popen([sys.executable, '-c', PARENT, str(log), *node], env=env,
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    pid = int(parent.stdout.readline())
+    tester = harness.Tester(namespace='/orphan')
+    try:
+        tester.wait_for_messages('/orphan/pose', 10, timeout=60.0)
+        # The kernel signals the node when the thread that started it ends: it looks, sees
+        # its parent alive, and ticks on.
+        parent.stdin.write('end the thread\n')
+        parent.stdin.flush()
+        assert parent.stdout.readline() == 'thread ended\n'
+        tester.wait_for_messages('/orphan/pose', 50, timeout=20.0)
+        assert not gone(pid) and 'stopped after' not in log.read_text()
+        parent.kill()  # SIGKILL: the parent cannot stop its child
+        parent.wait(timeout=10)
+        assert harness.wait_until(lambda: gone(pid), timeout=20.0), log.read_text()
+    finally:
+        if not gone(pid):
+            os.kill(pid, signal.SIGKILL)
+        parent.kill()
+        tester.close()
+    out = log.read_text()
+    assert '[orphan.helicoid_sim]: stopped after ' in out.splitlines()[-1], out
+    assert 'Traceback' not in out
