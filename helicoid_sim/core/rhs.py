@@ -11,10 +11,12 @@ engine (``blade_at(st, tau)[1:]``), columns of snapshots in output.forces.
 
 """
 
+from numba import types
+from numba.extending import overload
 import numpy as np
 
 from . import casing, dynamics, ramp
-from .jit import BladeRow, jitable
+from .jit import BladeRow, jitable, OPTIONS
 from .layout import LIFTING, P_F1, P_F2, P_FS, P_G, P_P, P_R, P_ROUT, S_OMEGA, \
     S_OMEGA_DOT, S_PHASE, S_PHI0, S_RAMP_TAU, S_S1, S_TARGET, SLIDING
 
@@ -43,7 +45,6 @@ def omega_at(st, tau):
     return blade_at(st, tau)[1]
 
 
-@jitable
 def ramping(omega_dot):
     """
     Tell whether omega' (rad/s^2, a float or an array) is not 0 (on an array: anywhere).
@@ -52,6 +53,16 @@ def ramping(omega_dot):
 
     """
     return np.any(omega_dot != 0.0)
+
+
+@overload(ramping, jit_options=OPTIONS)
+def _compiled_ramping(omega_dot):
+    # The engine's omega' is a float. numba 0.58 (Ubuntu 24.04's) cannot compile np.any of a
+    # scalar (a lowering error), and every caller retried the failed compile of the whole
+    # chain below it: the engine's compile had not ended after 9 minutes.
+    if isinstance(omega_dot, types.Float):
+        return lambda omega_dot: omega_dot != 0.0
+    return ramping
 
 
 @jitable
