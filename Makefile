@@ -9,9 +9,13 @@ SHELL := /bin/bash
 
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
-REQ_HASH := $(shell sha256sum requirements.txt | cut -c1-16)
+# What the venv installs and where colcon builds: test-noble gives its own (build/noble/).
+REQUIREMENTS := requirements.txt
+INSTALL := install
+COLCON_BASES :=
+REQ_HASH := $(shell sha256sum $(REQUIREMENTS) | cut -c1-16)
 STAMP := $(VENV)/.installed-$(REQ_HASH)
-PREFIX := install/helicoid_sim
+PREFIX := $(INSTALL)/helicoid_sim
 NODE := $(PREFIX)/lib/helicoid_sim/sim_node
 # In the shell, when the recipe runs: make expands a whole recipe before its first line, so a
 # $(wildcard) would not see the install that colcon makes in it (on a fresh clone).
@@ -35,10 +39,11 @@ export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
 # DDS discovery on this machine only, unless the caller says otherwise.
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: help setup build test run bench docs clean
+.PHONY: help setup build test test-noble run bench docs clean
 
 help:
 	@echo 'make test   set up if needed, colcon build, run every test (pytest over test/)'
+	@echo 'make test-noble  the same with Ubuntu 24.04'"'"'s numpy, scipy, numba, matplotlib'
 	@echo 'make run    set up if needed, colcon build, run the node with $(PARAMS)'
 	@echo 'make bench  the benchmarks: core and batch against solve_ivp, the node, start times'
 	@echo 'make docs   regenerate docs/parameters.md, docs/report/ (report.md, figures),'
@@ -47,10 +52,10 @@ help:
 
 setup: $(STAMP)
 
-$(STAMP): requirements.txt
+$(STAMP): $(REQUIREMENTS)
 	@if [ ! -x $(VENV)/bin/python ]; then $(PYTHON) -m venv $(VENV); fi
 	rm -f $(VENV)/.installed-*
-	$(VENV)/bin/python -m pip install --quiet -r requirements.txt
+	$(VENV)/bin/python -m pip install --quiet -r $(REQUIREMENTS)
 	@# colcon crawls the tree for packages: keep it out of the venv's share/*/package.xml.
 	touch $(VENV)/COLCON_IGNORE
 	touch $@
@@ -58,14 +63,14 @@ $(STAMP): requirements.txt
 build: $(NODE)
 
 $(NODE): $(STAMP) $(SOURCES)
-	colcon build --paths . --event-handlers console_direct- 2>&1 | tail -n 3
+	colcon build --paths . $(COLCON_BASES) --event-handlers console_direct- 2>&1 | tail -n 3
 	@test -x $@
 	@# The first run after an install compiles the engine (numba) and caches it in the
 	@# install's __pycache__: done here, so that no node start waits for it. numba keys its
 	@# cache on the entry point's file only (engine.py): a change elsewhere in the core would
 	@# load a stale engine, so the cache is always rebuilt.
-	find install -path '*/helicoid_sim/core/__pycache__/*.nb[ic]' -delete
-	set +u && source install/setup.bash && set -u && cd install && $(COMPILE_ENGINE)
+	find $(INSTALL) -path '*/helicoid_sim/core/__pycache__/*.nb[ic]' -delete
+	set +u && source $(INSTALL)/setup.bash && set -u && cd $(INSTALL) && $(COMPILE_ENGINE)
 	@# The in-process tests run the source tree's core (python -m pytest puts it first on
 	@# sys.path), with a cache of its own in helicoid_sim/core/__pycache__. numba keys a cache
 	@# on the entry point's file's mtime and size, which colcon's copy keeps: when the core's
@@ -84,10 +89,28 @@ $(NODE): $(STAMP) $(SOURCES)
 # package's executables (sim_node, helicoid-sim) on PATH; `python -m pytest` puts the
 # source tree first on sys.path, so in-process tests import the sources.
 test: build
-	set +u && source install/setup.bash && set -u && \
-	PATH=$(CURDIR)/$(PREFIX)/lib/helicoid_sim:$$PATH HELICOID_SIM_INSTALL=$(CURDIR)/install \
+	set +u && source $(INSTALL)/setup.bash && set -u && \
+	PATH=$(CURDIR)/$(PREFIX)/lib/helicoid_sim:$$PATH HELICOID_SIM_INSTALL=$(CURDIR)/$(INSTALL) \
 	$(VENV)/bin/python -m pytest test/ --timeout=$(PYTEST_TIMEOUT) \
 		-n $(PYTEST_WORKERS) --dist loadscope $(PYTEST_ARGS)
+
+# Every test with the oldest versions supported, Ubuntu 24.04's (requirements-noble.txt in
+# place of requirements.txt's pins of the same packages), in a venv and a colcon build of
+# their own under build/noble/, on Python 3.11 (numba 0.58.1's wheels end there; Ubuntu
+# builds it for its 3.12). numba keeps one engine cache in the source tree for either
+# numba (in-process tests): a run of the one after the other compiles it again.
+NOBLE := build/noble
+test-noble: $(NOBLE)/requirements.txt
+	$(MAKE) test VENV=$(NOBLE)/venv REQUIREMENTS=$(NOBLE)/requirements.txt \
+		INSTALL=$(NOBLE)/install \
+		COLCON_BASES='--build-base $(NOBLE)/build --install-base $(NOBLE)/install'
+
+$(NOBLE)/requirements.txt: requirements.txt requirements-noble.txt
+	@mkdir -p $(@D)
+	names=$$(grep -E '^[A-Za-z]' requirements-noble.txt | sed 's/==.*//' | paste -sd '|'); \
+	{ grep -v -i -E "^($$names)==" requirements.txt; grep -E '^[A-Za-z]' requirements-noble.txt; } \
+		> $@.tmp
+	mv $@.tmp $@
 
 run: build
 	set +u && source install/setup.bash && set -u && exec $(NODE) --ros-args --params-file $(PARAMS)

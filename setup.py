@@ -4,9 +4,10 @@ Build the ament_python package helicoid_sim (``colcon build``), or its CLI (``pi
 ``pip install .`` installs the physics core and ``helicoid-sim`` with what they need to run
 (numpy, scipy, PyYAML, numba, llvmlite); the extras ``[plot]`` (matplotlib, for ``plot``,
 ``figures``, ``report``, ``steady --plot``) and ``[bag]`` (rosbags, for ``simulate --bag``).
-The versions are requirements.txt's pins, read from there. colcon's ament_python build
-installs with --single-version-externally-managed, which installs no dependency: under ROS
-they come from requirements.txt (``make setup``).
+Each is declared with its floor, the oldest version tested: requirements-noble.txt, Ubuntu
+24.04's own packages (``make test-noble``); requirements.txt pins the newest tested (the dev
+venv). colcon's ament_python build installs with --single-version-externally-managed, which
+installs no dependency: under ROS they come from rosdep (package.xml) or requirements.txt.
 
 """
 
@@ -21,14 +22,14 @@ RUNTIME = ('numpy', 'scipy', 'PyYAML', 'numba', 'llvmlite')
 EXTRAS = {'plot': ('matplotlib',), 'bag': ('rosbags',)}
 
 
-def pinned(names):
-    """Return requirements.txt's 'name==version' lines for names (the one list of versions)."""
-    text = (pathlib.Path(__file__).resolve().parent / 'requirements.txt').read_text()
-    pins = dict(re.findall(r'^([A-Za-z0-9_.\-]+)==(\S+)', text, re.MULTILINE))
-    missing = [name for name in names if name not in pins]
+def floors(names):
+    """Return 'name>=version' for names, from requirements-noble.txt (the oldest tested)."""
+    text = (pathlib.Path(__file__).resolve().parent / 'requirements-noble.txt').read_text()
+    oldest = dict(re.findall(r'^([A-Za-z0-9_.\-]+)==(\S+)', text, re.MULTILINE))
+    missing = [name for name in names if name not in oldest]
     if missing:
-        raise SystemExit(f'requirements.txt pins no {", ".join(missing)}')
-    return [f'{name}=={pins[name]}' for name in names]
+        raise SystemExit(f'requirements-noble.txt has no {", ".join(missing)}')
+    return [f'{name}>={oldest[name]}' for name in names]
 
 
 setup(
@@ -47,8 +48,8 @@ setup(
     ],
     # sim_node and record: scripts that set their signal handlers first (startup_signals.py).
     scripts=['scripts/sim_node', 'scripts/record'],
-    install_requires=['setuptools'] + pinned(RUNTIME),
-    extras_require={extra: pinned(names) for extra, names in EXTRAS.items()},
+    install_requires=['setuptools'] + floors(RUNTIME),
+    extras_require={extra: floors(names) for extra, names in EXTRAS.items()},
     python_requires='>=3.10',
     zip_safe=True,
     maintainer='helicoid_sim maintainers',

@@ -16,7 +16,8 @@ import sys
 import node_harness as harness
 import pytest
 
-PACKAGE_FILES = ('setup.py', 'setup.cfg', 'package.xml', 'requirements.txt', 'MANIFEST.in',
+PACKAGE_FILES = ('setup.py', 'setup.cfg', 'package.xml', 'requirements.txt',
+                 'requirements-noble.txt', 'MANIFEST.in',
                  'resource', 'config', 'rviz', 'launch', 'scripts', 'helicoid_sim')
 
 

@@ -14,7 +14,7 @@ import math
 from helicoid_sim.core import Params, Simulator
 import numpy as np
 import pytest
-from scipy.integrate import cumulative_simpson
+from scipy.interpolate import CubicSpline
 
 G = 9.81
 MASS = 2.0
@@ -74,7 +74,9 @@ def test_jacobi_integral_is_lost_to_the_work_of_friction(kind, omega):
     jacobi = 0.5 * c['relative_speed'] ** 2 + G * c['z'] - 0.5 * omega ** 2 * c['rho'] ** 2
     np.testing.assert_allclose(c['friction_force'], f * c['normal_force'], rtol=1e-13)
     power = f * c['normal_force'] * c['relative_speed'] / MASS     # W/kg
-    work = cumulative_simpson(power, x=c['t'], initial=0.0)
+    # The work from t[0]: the integral of a cubic spline through the power (scipy 1.11 has no
+    # cumulative_simpson; the trapezoid rule is off by 1e-8 of the work here, the spline 3e-12).
+    work = CubicSpline(c['t'], power).antiderivative()(c['t'])
     loss = jacobi[0] - jacobi
     assert work[-1] > 0.1
     assert np.max(np.abs(loss - work)) < 1e-9 * np.max(work)
