@@ -54,7 +54,8 @@ def check_new_bag_dir(path) -> pathlib.Path:
 
     """
     if importlib.util.find_spec('rosbags') is None:
-        raise BagError('writing a bag needs the rosbags package: pip install rosbags==0.11.9')
+        raise BagError('writing a bag needs the rosbags package (its rosdep key: '
+                       'python3-rosbags-pip; in a venv: pip install rosbags)')
     path = pathlib.Path(path).absolute()
     if path.exists() or path.is_symlink():
         raise BagError(f'{path}: already exists; give a new directory for the bag')
