@@ -140,6 +140,29 @@ def test_requirements_are_pinned():
             'numpy', 'scipy', 'colcon-common-extensions', 'colcon-ros', 'rosbags'} <= names
 
 
+def _release(version):
+    return tuple(int(part) for part in version.split('.'))
+
+
+def _versions(name):
+    lines = [line.split('#')[0].strip() for line in (REPO / name).read_text().splitlines()]
+    return dict(line.split('==') for line in lines if line)
+
+
+def test_the_oldest_versions_are_setup_pys_floors_and_below_the_pins(tmp_path):
+    oldest, pinned = _versions('requirements-noble.txt'), _versions('requirements.txt')
+    assert {'numpy', 'scipy', 'numba', 'llvmlite', 'matplotlib'} <= set(oldest)
+    for name, version in oldest.items():  # make test-noble swaps the one for the other
+        assert name in pinned and _release(version) <= _release(pinned[name]), name
+    done = subprocess.run([sys.executable, 'setup.py', '-q', 'egg_info', '--egg-base',
+                           str(tmp_path)], cwd=REPO, capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    requires = (tmp_path / 'helicoid_sim.egg-info' / 'requires.txt').read_text()
+    declared = {line for line in requires.splitlines() if '>=' in line}
+    assert declared == {f'{name}>={version}' for name, version in oldest.items()}
+
+
 def test_flake8():
     from ament_flake8.main import main_with_errors
     rc, errors = main_with_errors(argv=[str(REPO / f) for f in LINTED])
