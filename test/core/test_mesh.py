@@ -9,6 +9,7 @@ from helicoid_sim.core.mesh import (blade_mesh, blade_u_range, RADIAL_SEGMENTS,
                                     triangle_points)
 import numpy as np
 import pytest
+from scipy.integrate import trapezoid
 
 BLADES = [Blade('closed', 0.03, 0.1, 15.0), Blade('open', 0.03, 0.1, 15.0),
           Blade('closed', 0.0, 0.1, 0.0), Blade('closed', 0.02, 0.1, 30.0, casing=False)]
@@ -56,7 +57,8 @@ def test_triangles_face_up_and_are_not_degenerate(blade):
     # The mesh area approaches the blade's: integral of |e_u x P_a| = sqrt(u^2 + p^2) du da.
     u_in, u_out = blade_u_range(blade)
     u = np.linspace(u_in, u_out, 20001)
-    exact = 2 * math.pi * np.trapezoid(np.sqrt(u ** 2 + blade.p ** 2), u)
+    # scipy's trapezoid: numpy 1.26 (Ubuntu 24.04's) has no np.trapezoid.
+    exact = 2 * math.pi * trapezoid(np.sqrt(u ** 2 + blade.p ** 2), u)
     assert area.sum() == pytest.approx(exact, rel=1e-2)
     fine_v, fine_t = blade_mesh(blade, turns=1.0, segments_per_turn=144, radial_segments=24)
     fine = fine_v[fine_t]
