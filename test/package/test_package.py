@@ -59,6 +59,10 @@ def _imports() -> tuple:
             names = set(external_imports(path)) - local - NO_KEY - set(sys.stdlib_module_names)
             found += [(str(path.relative_to(REPO)), name, folder != 'test')
                       for name in sorted(names)]
+    # The message packages the node imports by name (ros/msgtypes.py), not in an import.
+    from helicoid_sim.ros.msgtypes import USED
+    found += [('helicoid_sim/ros/msgtypes.py', name, True)
+              for name in sorted({full.split('/')[0] for full in USED})]
     return tuple(found)
 
 
