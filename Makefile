@@ -19,7 +19,7 @@ INSTALL_CORE := $$(echo $(PREFIX)/lib/python3*/site-packages/helicoid_sim/core)
 SOURCE_CACHE := helicoid_sim/core/__pycache__
 # Compile (or load) the engine of the helicoid_sim first on sys.path, caching it beside it.
 COMPILE_ENGINE := $(CURDIR)/$(VENV)/bin/python -c \
-	'import helicoid_sim.core.batch as b; b.compile_engine()'
+	'from helicoid_sim.core.engine import compile_engine; compile_engine()'
 PARAMS ?= config/closed.yaml
 PYTEST_ARGS ?=
 # No test may hang the run (a lost DDS peer, say): pytest-timeout ends it, in seconds.
@@ -60,19 +60,13 @@ build: $(NODE)
 $(NODE): $(STAMP) $(SOURCES)
 	colcon build --paths . --event-handlers console_direct- 2>&1 | tail -n 3
 	@test -x $@
-	@# The first run after an install compiles the engine (numba) and caches it in the
-	@# install's __pycache__: done here, so that no node start waits for it. numba keys its
-	@# cache on the entry point's file only (engine.py): a change elsewhere in the core would
-	@# load a stale engine, so the cache is always rebuilt.
-	find install -path '*/helicoid_sim/core/__pycache__/*.nb[ic]' -delete
-	set +u && source install/setup.bash && set -u && cd install && $(COMPILE_ENGINE)
+	@# colcon's install step compiled the engine (numba) into the install's cache (setup.py).
 	@# The in-process tests run the source tree's core (python -m pytest puts it first on
-	@# sys.path), with a cache of its own in helicoid_sim/core/__pycache__. numba keys a cache
-	@# on the entry point's file's mtime and size, which colcon's copy keeps: when the core's
+	@# sys.path), with a cache of its own in helicoid_sim/core/__pycache__. numba keys the
+	@# cache on the core's sources (core/jit.py), which colcon's copy keeps: when the core's
 	@# files equal the install's, the install's cache is the source tree's too (copied, not
 	@# compiled a second time: the same code, only the file names it carries for error
-	@# locations are the install's); otherwise the source tree's is compiled.
-	rm -f $(SOURCE_CACHE)/*.nb[ic]
+	@# locations are the install's); otherwise the source tree's is compiled (or loaded).
 	if diff -rq -x __pycache__ helicoid_sim/core $(INSTALL_CORE) > /dev/null; then \
 		mkdir -p $(SOURCE_CACHE) && cp -p $(INSTALL_CORE)/__pycache__/*.nb[ic] $(SOURCE_CACHE)/; \
 	else \

@@ -8,13 +8,25 @@ The versions are requirements.txt's pins, read from there. colcon's ament_python
 installs with --single-version-externally-managed, which installs no dependency: under ROS
 they come from requirements.txt (``make setup``).
 
+The install step compiles the physics engine (numba) into the install's cache, next to the
+installed core, so that no first start waits for it: ``setup.py install`` (colcon build) and
+``setup.py develop`` (colcon build --symlink-install). A wheel (``pip install .``) carries no
+cache, which numba keys on this machine's CPU: there the first use compiles, and says so.
+
 """
 
 from glob import glob
+import importlib.util
+import os
 import pathlib
 import re
+import subprocess
+import sys
+import time
 
 from setuptools import setup
+from setuptools.command.develop import develop
+from setuptools.command.install import install
 
 package_name = 'helicoid_sim'
 RUNTIME = ('numpy', 'scipy', 'PyYAML', 'numba', 'llvmlite')
@@ -29,6 +41,39 @@ def pinned(names):
     if missing:
         raise SystemExit(f'requirements.txt pins no {", ".join(missing)}')
     return [f'{name}=={pins[name]}' for name in names]
+
+
+def compile_engine(path: str) -> None:
+    """Compile the engine of the helicoid_sim found at path into its cache, in a new Python."""
+    if importlib.util.find_spec('numba') is None:
+        print('numba is not installed: the physics engine compiles at its first use')
+        return
+    start = time.monotonic()
+    env = dict(os.environ)
+    env['PYTHONPATH'] = os.pathsep.join([path] + [p for p in env.get('PYTHONPATH', '').split(
+        os.pathsep) if p])
+    subprocess.run([sys.executable, '-c', 'from helicoid_sim.core.engine import compile_engine;'
+                    ' compile_engine()'], cwd=path, env=env, stderr=subprocess.STDOUT,
+                   check=True)
+    print(f'the physics engine is compiled (numba), {time.monotonic() - start:.0f} s')
+
+
+class InstallCompiled(install):
+    """``install``, then the engine compiled; not into a staging root (a wheel, a package)."""
+
+    def run(self):
+        super().run()
+        if self.root is None:
+            compile_engine(os.path.abspath(self.install_lib))
+
+
+class DevelopCompiled(develop):
+    """``develop`` (colcon's --symlink-install), then the engine compiled where it is linked."""
+
+    def run(self):
+        super().run()
+        if not self.uninstall:
+            compile_engine(os.path.abspath(self.egg_path))
 
 
 setup(
@@ -55,6 +100,7 @@ setup(
     maintainer_email='helicoid-sim@example.org',
     description='A particle on a rotating vertical helicoid: physics core, CLI and ROS 2 node.',
     license='Apache-2.0',
+    cmdclass={'install': InstallCompiled, 'develop': DevelopCompiled},
     entry_points={
         'console_scripts': [
             'helicoid-sim = helicoid_sim.cli:main',

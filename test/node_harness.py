@@ -65,14 +65,10 @@ def build_install_base() -> pathlib.Path:
     command = [str(colcon) if colcon.exists() else 'colcon', '--log-base', str(work / 'log'),
                'build', '--paths', str(REPO), '--build-base', str(work / 'build'),
                '--install-base', str(work / 'install')]
-    done = subprocess.run(command, cwd=work, capture_output=True, text=True, timeout=300)
+    # Its install step compiles the engine into the install's cache (setup.py).
+    done = subprocess.run(command, cwd=work, capture_output=True, text=True, timeout=900)
     if done.returncode != 0:
         raise RuntimeError(f'colcon build failed:\n{done.stdout}\n{done.stderr}')
-    # The first run after an install compiles the engine into the install's cache (as
-    # ``make build`` does): done here, so that no node start waits for it.
-    subprocess.run([sys.executable, '-c', 'import helicoid_sim.core.batch as b; '
-                    'b.compile_engine()'], env=sourced_environment(work / 'install'),
-                   cwd=work / 'install', check=True, timeout=900)
     return work / 'install'
 
 

@@ -3,8 +3,9 @@ The ROS-free physics core of helicoid_sim: a particle on a rotating vertical hel
 
 Imports numpy, scipy and numba (never rclpy or matplotlib). One compiled engine
 (engine.py; a member's rows in layout.py) has two front ends: the Simulator (one particle)
-and batch.Batch (many; not imported here). The first run after an install compiles the
-engine and caches it next to the modules; later starts load the cache.
+and batch.Batch (many; not imported here). An install step (``colcon build``, ``make
+build``) compiles the engine into numba's cache next to the modules; a first use without
+that cache compiles it, and says so first in one line (jit.ready).
 
 """
 

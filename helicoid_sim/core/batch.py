@@ -2,7 +2,8 @@
 Many particles at once: a front end of the engine (engine.py) for an array of members.
 
 A member is one particle with its own parameters (members.py); members do not interact. Each
-runs the Simulator's compiled code, in a parallel loop on every core. Time is common to all:
+runs the Simulator's compiled code, in a parallel loop on every core (engine.many; a single
+member runs engine.one, so that no parallel code is compiled for it). Time is common to all:
 ``advance_to(t)`` (the node) or ``run(t_end)``; each blade angle is phi0 - omega t, unless
 the blades start at another speed, omega0, and ramp to omega (ramp.profile).
 
@@ -139,20 +140,31 @@ class Batch:
         status = np.full(self.n, engine.REACHED, dtype=np.int64)
         status[slice(None) if which is None else which] = engine.FULL
         k = np.zeros(self.n, dtype=np.int64)
-        phi = np.zeros(self.n) if phi is None else phi
-        omega = np.zeros(self.n) if omega is None else omega
+        # The engine's signature (engine.MANY): floats, contiguous arrays (a column of _prm is
+        # not one), or it would refuse the call.
+        phi = np.zeros(self.n) if phi is None else np.ascontiguousarray(phi, dtype=float)
+        omega = np.zeros(self.n) if omega is None else np.ascontiguousarray(omega, dtype=float)
         out = np.empty((self.n, 0, SNAP_WIDTH)) if out is None else out
         # The chunks are handed to the threads one at a time as they come free, not split in
         # equal shares beforehand: members' costs differ, and a shared machine slows a thread.
         previous = numba.set_parallel_chunksize(1)
         try:
             while (status == engine.FULL).any():
-                engine.many(op, self._prm, self._st, t, phi, omega, times, k, out, self._ev,
-                            self.tops, status, CHUNK, *self._work)
+                self._engine(op, self._prm, self._st, float(t), phi, omega, times, k, out,
+                             self._ev, self.tops, status)
                 self._drain()
         finally:
             numba.set_parallel_chunksize(previous)
         return k
+
+    def _engine(self, *args) -> None:
+        """Call engine.many, or engine.one for a single member (no parallel code to load)."""
+        if self.n == 1:
+            engine.ready(engine.one)
+            engine.one(*args, *self._work)
+        else:
+            engine.ready(engine.many)
+            engine.many(*args, CHUNK, *self._work)
 
     def finish(self, t: float) -> None:
         """Handle the events due at or before t (s), the end of a run (as Simulator.run)."""
@@ -264,11 +276,3 @@ class Batch:
             rows = np.arange(cap)[None, :] < counts[:, None]
             self._log.append((np.repeat(np.arange(self.n), counts), self._ev[rows].copy()))
         self._st[:, S_EVENTS] = 0.0
-
-
-def compile_engine() -> None:
-    """Compile (or load from the cache) both entry points of the engine: a short run each."""
-    from .params import Params
-    from .simulator import Simulator
-    Simulator(Params()).run(1e-3)
-    Batch(members_from_params([Params()])).run(1e-3)

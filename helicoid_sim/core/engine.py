@@ -15,11 +15,12 @@ their snapshots.
 """
 
 import numba
+from numba import types
 import numpy as np
 
 from . import dop853
 from .events import first_crossing, INTERIOR, keep_values, TABLE, values
-from .jit import copy, entry, jitable, parallel_entry
+from .jit import copy, entry, jitable, ready
 from .layout import CARRIED, DISCHARGE, FLIGHT, LANDING, NONE, NOT_FINISHED, P_TOP, Q_T, \
     S_A_END, S_A_PREV, S_CHAIN, S_EVENTS, S_G, S_H_FLIGHT, S_HELD, S_PEND, S_PEND_TAU, S_PHASE, \
     S_T0, S_TAU, S_TAU_BOUND, S_TAU_NEW, S_TAU_OLD, S_TERM, SNAP_WIDTH, STUCK, T_NEXT, T_T, T_Z
@@ -228,6 +229,15 @@ def current(prm, st, t, out):
 # The operations of the two entry points (each compiles the whole engine into itself).
 START, CARRY_ON, ADVANCE, FINISH, CURRENT = range(5)
 
+# The entry points' argument types, as the front ends pass them: C-contiguous arrays.
+_F1, _F2, _F3, _F4 = types.float64[::1], types.float64[:, ::1], types.float64[:, :, ::1], \
+    types.float64[:, :, :, ::1]
+_I1, _I2 = types.int64[::1], types.int64[:, ::1]
+_MEMBERS = (types.int64, _F2, _F2, types.float64, _F1, _F1, _F1, _I1, _F3, _F3, _F2, _I1)
+_WORK = (_F4, _F3, _F2, _I2)  # work()
+ONE = _MEMBERS + _WORK
+MANY = _MEMBERS + (types.int64,) + _WORK
+
 
 @jitable
 def _apply(op, prm, st, t, phi, omega, out_t, k, out, ev, tops, status, lo, hi, work):
@@ -249,7 +259,7 @@ def _apply(op, prm, st, t, phi, omega, out_t, k, out, ev, tops, status, lo, hi, 
             current(prm[i], st[i], t, out[i, k[i]])
 
 
-@entry
+@entry(ONE, 'one particle', 25)
 def one(op, prm, st, t, phi, omega, out_t, k, out, ev, tops, status, K, W, T, idx):
     """
     Do op on one member (the Simulator): the arguments of ``many`` for one member.
@@ -263,7 +273,7 @@ def one(op, prm, st, t, phi, omega, out_t, k, out, ev, tops, status, K, W, T, id
            (K[0], W[0], T[0], idx[0]))
 
 
-@parallel_entry
+@entry(MANY, 'many particles', 25, parallel=True)
 def many(op, prm, st, t, phi, omega, out_t, k, out, ev, tops, status, chunk, K, W, T, idx):
     """
     Do op (see ``one``) on every member whose status is FULL, on every core.
@@ -277,3 +287,9 @@ def many(op, prm, st, t, phi, omega, out_t, k, out, ev, tops, status, chunk, K, 
     for c in numba.prange((n + chunk - 1) // chunk):
         _apply(op, prm, st, t, phi, omega, out_t, k, out, ev, tops, status, c * chunk,
                min(n, (c + 1) * chunk), (K[c], W[c], T[c], idx[c]))
+
+
+def compile_engine() -> None:
+    """Compile both entry points (or load them from the cache): what an install step runs."""
+    for dispatcher in (one, many):
+        ready(dispatcher)

@@ -1,15 +1,19 @@
 """
-The compiler's settings, and the core's equations made callable from compiled code.
+The compiler's settings, the core's equations made callable from compiled code, the entries.
 
 The engine (numba) calls the functions of dynamics.py, casing.py, geometry.py and ramp.py,
-on a ``BladeRow`` (r, p, outer_radius). numba's cache (in __pycache__) is keyed on the file of
-each entry point, not of what it calls: after editing the core, remove the ``*.nbi``/``*.nbc``.
+on a ``BladeRow`` (r, p, outer_radius). An entry point is called from Python with one
+signature, compiled on first use (``ready``) or loaded from numba's cache in __pycache__.
+That cache is keyed on the sources of the whole core, not only on the entry point's file.
 
 """
 
 from collections import namedtuple
+import hashlib
 import inspect
 import os
+import pathlib
+import sys
 
 # OpenMP (numba's threading layer here) spins its idle threads at each loop's end by
 # default: on a shared machine they took the cores from the working ones (2 threads were
@@ -55,11 +59,84 @@ def copy(dst, src):
         dst[i] = src[i]
 
 
-def entry(func):
-    """Return func compiled (and cached) as an entry point called from Python."""
-    return numba.njit(**ENTRY_OPTIONS)(func)
+def _core_stamp() -> str:
+    """Return a hash of the core's sources (its *.py files), which the engine is built of."""
+    digest = hashlib.sha256()
+    for path in sorted(pathlib.Path(__file__).parent.glob('*.py')):
+        digest.update(path.name.encode() + b'\0' + path.read_bytes())
+    return digest.hexdigest()
 
 
-def parallel_entry(func):
-    """Return func compiled (and cached) with its prange loop run on every core."""
-    return numba.njit(parallel=True, **ENTRY_OPTIONS)(func)
+CORE_STAMP = _core_stamp()
+
+
+def entry(signature: tuple, label: str, seconds: float, parallel: bool = False):
+    """
+    Return a decorator: func as an entry point for the argument types signature, compiled lazily.
+
+    ``ready`` compiles it, or loads it from the cache. label (what it runs) and seconds (what
+    its compile takes on the 2-core machine, docs/performance.md) are for the line that says
+    a compile starts. parallel: its prange loop runs on every core.
+
+    """
+    def decorate(func):
+        dispatcher = numba.njit(parallel=parallel, **ENTRY_OPTIONS)(func)
+        # numba keys the cache on the entry point's file alone (its content here; its mtime
+        # and size in older numba): an edit of phases.py would load a stale engine. The
+        # stamp that the cache's index holds and is checked against gets the whole core's.
+        # `_cache_file._source_stamp` is numba's own, not documented API (numba is pinned).
+        index = dispatcher._cache._cache_file
+        index._source_stamp = (index._source_stamp, CORE_STAMP)
+        dispatcher.entry_signature = tuple(signature)
+        dispatcher.compile_line = (f'compiling the physics engine (numba, {label}) for this '
+                                   f'install: about {seconds:.0f} s, once')
+        return dispatcher
+    return decorate
+
+
+def _to_stderr(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
+_report = [_to_stderr]
+
+
+def report_compiles_to(report) -> None:
+    """Send the line that says a compile starts to report(line) (default: stderr)."""
+    _report[0] = report
+
+
+def will_compile(dispatcher) -> bool:
+    """
+    Tell whether ``ready(dispatcher)`` compiles: not loaded yet, and not in numba's cache.
+
+    Asks the cache's index, as numba's Dispatcher.compile does before loading: an entry for
+    the signature and this machine's CPU, stamped with the current sources, its data file
+    present. (`_cache`, `_index_key`, `_load_index`, `_data_path`: numba's own API.)
+
+    """
+    signature = dispatcher.entry_signature
+    if signature in dispatcher.overloads:
+        return False
+    cache = dispatcher._cache
+    index = getattr(cache, '_cache_file', None)
+    if index is None:  # caching disabled (NUMBA_DISABLE_CACHE?)
+        return True
+    name = index._load_index().get(cache._index_key(signature, dispatcher.targetctx.codegen()))
+    return name is None or not os.path.exists(index._data_path(name))
+
+
+def ready(dispatcher) -> None:
+    """
+    Compile an entry point (or load it from the cache); a compile says so first, in one line.
+
+    Then it compiles nothing more: a call with other argument types is converted to its
+    signature, or refused (as numba's njit given a signature does).
+
+    """
+    if dispatcher.entry_signature in dispatcher.overloads:
+        return
+    if will_compile(dispatcher):
+        _report[0](dispatcher.compile_line)
+    dispatcher.compile(dispatcher.entry_signature)
+    dispatcher.disable_compile()

@@ -265,12 +265,12 @@ def painleve(prm, st, ev):
     time, for ever. Held: the segment that led here (``handle`` put it in the held snapshot).
 
     """
-    hold(prm, st, ev, ERROR, EV_ERROR, AUX_PAINLEVE)
+    hold(prm, st, ev, ERROR, EV_ERROR, AUX_PAINLEVE, 0.0)
 
 
 @jitable
-def hold(prm, st, ev, term, code, aux, value=0.0):
-    """End the run in terminal phase term with the held snapshot; log event code."""
+def hold(prm, st, ev, term, code, aux, value):
+    """End the run in terminal phase term with the held snapshot; log event code, value."""
     st[S_TERM] = term
     st[S_HELD + Q_TERM] = term
     record(prm, st, ev, code, 0.0, aux, value)
@@ -317,10 +317,12 @@ def start(prm, st, ev, t, phi, omega):
     st[S_T_RUN] = t
     st[S_T_BOUND] = t + prm[P_END] if prm[P_END] > 0.0 else np.inf
     st[S_TERM] = NOT_FINISHED
-    begin(prm, st, 0.0, STUCK)
+    # A phase passed on is a float, as st holds it: an int would compile a second version
+    # of each function it reaches (begin, enter_contact, ...: seconds of the engine's compile).
+    begin(prm, st, 0.0, float(STUCK))
     st[S_Y:S_Y + 4] = y0  # held, at rest, if the start has no consistent contact forces
     snapshot(prm, st, 0.0, st[S_HELD:S_HELD + SNAP_WIDTH])
-    enter_contact(prm, st, ev, y0, NONE)
+    enter_contact(prm, st, ev, y0, float(NONE))
 
 
 @jitable
@@ -344,11 +346,11 @@ def _go_on(prm, st, ev, tau, y, prev, t0):
     """Start a new segment at tau, time t0 (s), in which the member goes on (state y there)."""
     if prev == FLIGHT:
         pos, vel = flight_position(prm, st, tau), flight_velocity(prm, st, tau)
-        begin_at(prm, st, tau, FLIGHT, t0)
+        begin_at(prm, st, tau, prev, t0)  # FLIGHT
         start_flight(prm, st, pos, vel, y[1])
     elif prev == ON_CASING:
         pos, vel = wall_kinematics(prm, evaluate(st, tau))
-        begin_at(prm, st, tau, ON_CASING, t0)
+        begin_at(prm, st, tau, prev, t0)  # ON_CASING
         start_wall(prm, st, pos, vel, y[1])
     else:
         begin_at(prm, st, tau, prev, t0)
@@ -387,7 +389,7 @@ def handle(prm, st, ev):
     if TERMINAL[code] >= 0:
         inner = code == INNER and prm[P_CLOSED] != 0.0  # the shaft, not the hole
         hold(prm, st, ev, AT_SHAFT if inner else TERMINAL[code],
-             EV_AT_SHAFT if inner else TERMINAL_EVENT[code], AUX_NONE)
+             EV_AT_SHAFT if inner else TERMINAL_EVENT[code], AUX_NONE, 0.0)
     elif code == PAINLEVE:
         painleve(prm, st, ev)
     elif code == CASING:

@@ -41,6 +41,7 @@ class Simulator:
         self._buffer = np.zeros((EVENT_BUFFER, EVENT_WIDTH))
         self._work = engine.work(1)
         self._one = np.zeros((1, SNAP_WIDTH))
+        engine.ready(engine.one)
         self._use(params)
         self._call(engine.START, 0.0, 0.0, self._row[P_OMEGA])  # at the target speed at once
 
@@ -97,7 +98,7 @@ class Simulator:
         """Advance to simulated time t (s), not earlier than ``self.t``; return the state."""
         if not t >= self._t:
             raise ValueError(f'cannot advance to t = {t} s: the simulation is at {self._t} s')
-        self._call(engine.ADVANCE, t, times=np.array([t]))
+        self._call(engine.ADVANCE, t, times=np.array([float(t)]))
         self._t = t
         if self._held is not None:
             return self._frozen(t)
@@ -121,8 +122,8 @@ class Simulator:
         counts, status = np.array([0]), np.array([engine.FULL])
         out = self._one if out is None else out
         while status[0] == engine.FULL:
-            engine.one(op, self._row[None], self._state[None], t, np.array([phi]),
-                       np.array([omega]), times, counts, out[None], self._buffer[None],
+            engine.one(op, self._row[None], self._state[None], float(t), np.array([float(phi)]),
+                       np.array([float(omega)]), times, counts, out[None], self._buffer[None],
                        _NO_TOPS, status, *self._work)
             self._drain()
         return int(counts[0])

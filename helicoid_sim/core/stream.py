@@ -40,6 +40,7 @@ import math
 
 import numpy as np
 
+from . import engine
 from .batch import Batch, members_from_values
 from .geometry import screw, screw_motion
 from .layout import T_NEXT, T_T, T_Z
@@ -57,9 +58,10 @@ class Cloud:
         self.rng = np.random.default_rng(SEED)
         self.refed = 0  # grains fed again after their run ended
         self.restart(params, t, phi, params.omega if omega is None else omega)
-        if count > 0:
+        if count > 1:
             # Load the compiled engine now, not at the first tick (it would stall the ticks).
-            Batch(members_from_values(params, {'start_angle': [0.0]})).run(1e-3)
+            # One grain is one member (Batch runs it with engine.one, as the Simulator).
+            engine.ready(engine.many)
 
     def restart(self, params: Params, t: float, phi: float, omega: float) -> None:
         """

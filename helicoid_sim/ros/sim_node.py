@@ -40,7 +40,7 @@ import time
 from typing import Dict, List, Optional
 
 from diagnostic_msgs.msg import DiagnosticArray
-from helicoid_sim.core import ParameterError, Params, Sample, Simulator
+from helicoid_sim.core import jit, ParameterError, Params, Sample, Simulator
 from helicoid_sim.core.params import checked, SPECS
 from helicoid_sim.core.results import ERROR
 from helicoid_sim.core.stream import Cloud
@@ -91,6 +91,8 @@ class SimNode(Node):
         self._frame_id = values['frame_id']
         self._on_end = values['on_end']
         self._rate_hz = values['rate_hz']
+        # A start that must compile the engine (no cache for this install) says so first.
+        jit.report_compiles_to(self.get_logger().info)
         self._sim = Simulator(self._params)
         # Grains 1 .. particles - 1 of the cloud (particle 0 is self._sim): see stream.py.
         self._cloud = Cloud(self._params, values['particles'] - 1)

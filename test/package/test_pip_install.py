@@ -13,6 +13,7 @@ import shutil
 import subprocess
 import sys
 
+from helicoid_sim.core import engine
 import node_harness as harness
 import pytest
 
@@ -45,9 +46,11 @@ def test_pip_install_in_a_fresh_venv_gives_a_cli_that_runs_without_ros(tmp_path)
     run(python, '-m', 'pip', 'install', '--quiet', '--no-compile', source, timeout=600,
         cwd=tmp_path)
 
+    # A wheel carries no numba cache: the first use compiles the engine, and says so first.
     out = tmp_path / 'run.csv'
     done = run(cli, 'simulate', '--duration', '0.2', '--output', out, cwd=tmp_path)
-    assert done.stderr == ''
+    assert done.stderr == engine.one.compile_line + '\n'
+    assert run(cli, 'simulate', '--duration', '0.2', '--output', out, cwd=tmp_path).stderr == ''
     with open(out, newline='') as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 201 and float(rows[-1]['t']) == 0.2
