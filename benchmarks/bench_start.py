@@ -5,13 +5,13 @@ The install paths: ``make`` (this checkout's install/, after ``make build``), ``
 (``colcon build --packages-select helicoid_sim`` alone, of a copy of the package's files in a
 new workspace, as a fresh clone has them) and ``pip`` (``pip install .`` of such a copy into
 a new venv, no ROS: ``simulate`` only). For each, the time of the build, then the starts:
-warm, as the build left the install (its install step compiles the engine); cold, its numba
+warm, the cache as the build leaves it (its install step compiles the engine); cold, its numba
 cache (``core/__pycache__/*.nbi``, ``*.nbc``) removed first, so that the start compiles it;
 warm again, the cache that start wrote. pip's first start is the cold one (a wheel carries
 no cache), its second the warm. Each cold start prints whether it said first that it
-compiles. The node runs config/closed.yaml with particles 1 (the
-Simulator alone) or 100 (the cloud's many-member entry point too); ``simulate`` runs 0.5 s
-of config/closed.yaml. Wall times; the machine may be shared (the load is printed).
+compiles. The node runs config/closed.yaml with particles 1 (the Simulator alone) or 100
+(the cloud's many-member entry point too); ``simulate`` runs 0.5 s of config/closed.yaml.
+Wall times; the machine may be shared (the load is printed).
 
 Run after ``make build``, with install/setup.bash sourced::
 
@@ -81,8 +81,16 @@ def simulate(command: str, env: dict) -> tuple:
         return time.monotonic() - start, done.stderr
 
 
-def starts(name: str, base: pathlib.Path, run) -> None:
+def fill_cache(env: dict) -> None:
+    """Compile the engine into the cache of the install env has, as its build does, or load it."""
+    subprocess.run([sys.executable, '-c', 'from helicoid_sim.core.engine import compile_engine;'
+                    ' compile_engine()'], env=env, cwd=tempfile.gettempdir(),
+                   capture_output=True, check=True, timeout=1800)
+
+
+def starts(name: str, base: pathlib.Path, env: dict, run) -> None:
     """Print the warm, cold (cache removed) and warm again starts of run() on install base."""
+    fill_cache(env)  # as the build left it, whatever a cold start before compiled
     warm, _ = run()
     removed = clear_cache(base)
     cold, said = run()
@@ -127,8 +135,8 @@ def make_path(work: pathlib.Path) -> None:
     env = node_env(base)
     print(f'make build ({base}):', flush=True)
     for particles in (1, 100):
-        starts(f'sim_node, particles {particles}', base, lambda: node_start(env, particles))
-    starts('helicoid-sim simulate 0.5 s', base, lambda: simulate('helicoid-sim', env))
+        starts(f'sim_node, particles {particles}', base, env, lambda: node_start(env, particles))
+    starts('helicoid-sim simulate 0.5 s', base, env, lambda: simulate('helicoid-sim', env))
 
 
 def outside_env() -> dict:
@@ -153,8 +161,8 @@ def colcon_path(work: pathlib.Path) -> None:
     env = node_env(base)
     print(f'colcon build alone: {seconds:.0f} s (its install step compiles the engine)',
           flush=True)
-    starts('sim_node, particles 1', base, lambda: node_start(env, 1))
-    starts('helicoid-sim simulate 0.5 s', base, lambda: simulate('helicoid-sim', env))
+    starts('sim_node, particles 1', base, env, lambda: node_start(env, 1))
+    starts('helicoid-sim simulate 0.5 s', base, env, lambda: simulate('helicoid-sim', env))
 
 
 def pip_path(work: pathlib.Path) -> None:
