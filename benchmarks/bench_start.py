@@ -137,6 +137,7 @@ def make_path(work: pathlib.Path) -> None:
     for particles in (1, 100):
         starts(f'sim_node, particles {particles}', base, env, lambda: node_start(env, particles))
     starts('helicoid-sim simulate 0.5 s', base, env, lambda: simulate('helicoid-sim', env))
+    fill_cache(env)  # the install as make build left it, both entry points
 
 
 def outside_env() -> dict:
