@@ -55,7 +55,8 @@ def compile_engine(path: str) -> None:
     subprocess.run([sys.executable, '-c', 'from helicoid_sim.core.engine import compile_engine;'
                     ' compile_engine()'], cwd=path, env=env, stderr=subprocess.STDOUT,
                    check=True)
-    print(f'the physics engine is compiled (numba), {time.monotonic() - start:.0f} s')
+    seconds = time.monotonic() - start
+    print(f'the physics engine (numba) is in the cache of the install: {seconds:.0f} s')
 
 
 class InstallCompiled(install):

@@ -10,6 +10,7 @@ The same venv then gets the extras ``[plot,bag]``, and the bag commands run with
 """
 
 import csv
+import os
 import shutil
 import subprocess
 import sys
@@ -22,9 +23,20 @@ PACKAGE_FILES = ('setup.py', 'setup.cfg', 'package.xml', 'requirements.txt', 'MA
                  'resource', 'config', 'rviz', 'launch', 'scripts', 'helicoid_sim')
 
 
+def venv_env() -> dict:
+    """
+    Return this environment without PYTHONPATH, for the venv's commands.
+
+    Under `make test` it holds the colcon install, whose helicoid_sim (and its engine cache)
+    the venv's CLI would import instead of its own.
+
+    """
+    return {k: v for k, v in os.environ.items() if k != 'PYTHONPATH'}
+
+
 def run(*args, timeout=300, **kwargs):
     done = subprocess.run([str(a) for a in args], capture_output=True, text=True,
-                          timeout=timeout, **kwargs)
+                          timeout=timeout, env=venv_env(), **kwargs)
     assert done.returncode == 0, f'{args}:\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}'
     return done
 
@@ -54,14 +66,16 @@ def test_pip_install_in_a_fresh_venv_gives_a_cli_that_runs_without_ros(tmp_path)
     assert len(rows) == 201 and float(rows[-1]['t']) == 0.2
     assert 'lift height' in done.stdout
     # The venv has no ROS: the CLI ran without it.
-    probe = subprocess.run([python, '-c', 'import rclpy'], capture_output=True, timeout=60)
+    probe = subprocess.run([python, '-c', 'import rclpy'], capture_output=True, timeout=60,
+                           env=venv_env())
     assert probe.returncode != 0
 
     # Without the bag extra, --bag is refused in one line naming it, before the run.
     bag = tmp_path / 'bag'
     refused = subprocess.run([cli, 'simulate', '--duration', '0.1', '--output',
                               tmp_path / 'b.csv', '--bag', bag],
-                             capture_output=True, text=True, timeout=120, cwd=tmp_path)
+                             capture_output=True, text=True, timeout=120, cwd=tmp_path,
+                             env=venv_env())
     assert refused.returncode == 2 and refused.stdout == ''
     assert refused.stderr.count('\n') == 1 and "pip install '.[bag]'" in refused.stderr
     assert not bag.exists() and not (tmp_path / 'b.csv').exists()
@@ -100,5 +114,6 @@ def bags_without_ros(python, cli, source, tmp_path):
     fitted = run(cli, 'fit', '-p', 'omega:=20', '--bag', bag, '--fit', 'friction',
                  cwd=tmp_path)
     assert fitted.stdout.startswith('friction = '), fitted.stdout
-    probe = subprocess.run([python, '-c', 'import rclpy'], capture_output=True, timeout=60)
+    probe = subprocess.run([python, '-c', 'import rclpy'], capture_output=True, timeout=60,
+                           env=venv_env())
     assert probe.returncode != 0
