@@ -107,7 +107,9 @@ def main(argv=None) -> int:
     cpu = {kind: best[kind][1] for kind in best}
     best = {kind: best[kind][0] for kind in best}
     picked = np.random.default_rng(1).choice(n, min(options.sample, n), replace=False)
+    ivp_cpu = time.process_time()
     ivp_seconds = solve_ivp_loop(base, omega, angle, picked)[0]
+    ivp_cpu = (time.process_time() - ivp_cpu) / len(picked) * n  # s of CPU for all members
     ivp_rate = len(picked) / ivp_seconds
     engine_rate = n / best['engine']
     print(f'engine alone: {best["engine"]:.2f} s, {engine_rate:,.0f} members/s, '
@@ -123,8 +125,10 @@ def main(argv=None) -> int:
               f'of the engine (target {100 * TARGET_SHARE:.0f} %), {ratio:,.0f} times solve_ivp '
               f'(target {TARGET_RATIO}): {verdict}' + (
                   '' if extra_processes[kind] else
-                  f'; {cpu[kind]:.2f} s of CPU, {100 * cpu["engine"] / cpu[kind]:.0f} % of the '
-                  "engine's rate per CPU second"))
+                  f'; per CPU second {100 * cpu["engine"] / cpu[kind]:.0f} % of the '
+                  f"engine's rate and {ivp_cpu / cpu[kind]:,.0f} times solve_ivp's "
+                  f'({cpu[kind]:.2f} s of CPU, the engine {cpu["engine"]:.2f} s, solve_ivp '
+                  f'{ivp_cpu:,.0f} s scaled)'))
     return 0
 
 
