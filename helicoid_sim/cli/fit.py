@@ -10,8 +10,8 @@ as ``simulate`` writes it, or a bag of the node's topics) against Simulator runs
 
 """
 
-from .common import (add_params_arguments, json_safe, Outputs, read_csv_columns,
-                     resolve_params, UsageError)
+from .common import (add_params_arguments, json_safe, Outputs, read_bag_columns,
+                     read_csv_columns, resolve_params, UsageError)
 
 MODEL_POINTS = 401  # blade speeds of the fitted curve on the plot
 # Default --max-rows. Every model evaluation of the fit covers every row (a steady state
@@ -107,11 +107,7 @@ def _trajectory(args):
         table = read_csv_columns(args.trajectory, names, required=names,
                                  what='a trajectory CSV', max_rows=args.max_rows)
     else:
-        from ..ros.bag import BagError, read_columns
-        try:
-            table = read_columns(args.bag)
-        except BagError as error:
-            raise UsageError(f'--bag {error}') from None
+        table = read_bag_columns(args.bag, '--bag ')
     return table['t'], (table['x'], table['y'], table['z'])
 
 
