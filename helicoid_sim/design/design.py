@@ -224,21 +224,3 @@ def _specific_energy(params: Params, omega: float) -> float:
     """Return the steady specific energy (J/(kg m)) at omega (rad/s); inf where none."""
     value = figures(params, omega)['specific_energy']
     return value if math.isfinite(value) else math.inf
-
-
-# The steady-state figures a sweep adds per member (sweep_figures), with units.
-def sweep_figures(base: Params, values, start: int, stop: int, columns) -> dict:
-    """
-    Return the figures named by columns for members start..stop-1 of a sweep, as lists.
-
-    Member i has the parameters of base with values[name][i] for each swept name. A column
-    is a name of ``figures``, optionally prefixed 'steady_' (the sweep's column names).
-
-    """
-    out = {name: [] for name in columns}
-    for i in range(start, stop):
-        params = base.with_values(**{name: column[i] for name, column in values.items()})
-        found = figures(params)
-        for name in columns:
-            out[name].append(found[name.replace('steady_', '', 1)])
-    return out
