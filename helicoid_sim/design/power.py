@@ -64,10 +64,14 @@ def rad_per_s(speed_rpm):
 
 def froude_number(params: Params, omega=None):
     """Return R omega^2 / g (-): centrifugal over gravitational acceleration at the casing."""
-    omega = params.omega if omega is None else omega
-    if params.particle.gravity == 0.0:  # infinite without gravity, nan standing still too
-        return np.where(np.asarray(omega) == 0.0, np.nan, np.inf)[()]
-    return params.blade.outer_radius * omega * omega / params.particle.gravity
+    omega, gravity = params.omega if omega is None else omega, params.particle.gravity
+    if np.ndim(gravity) == 0 and gravity != 0.0:
+        return params.blade.outer_radius * omega * omega / gravity
+    # Infinite without gravity, nan standing still too (gravity an array: design/batch.py).
+    gravity = np.asarray(gravity, dtype=float)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        return np.where(gravity == 0.0, np.where(np.asarray(omega) == 0.0, np.nan, np.inf),
+                        params.blade.outer_radius * omega * omega / gravity)[()]
 
 
 def _phase_masks(columns) -> dict:
@@ -100,9 +104,9 @@ def _friction_coordinates(columns, params: Params, masks):
         slide_u = np.where(speed > 0.0, -size * ud / speed, -from_rest * free_ud)
         slide_a = np.where(speed > 0.0, -size * ad / speed, -from_rest * free_ad)
     _, _, length, _ = casing.edge_terms(blade)
-    s1 = np.where(ad != 0.0, np.sign(ad),
-                  casing.slip_sign(blade, omega, part.f_casing, part.gravity))
     hold = casing.holding_forces(blade, omega, part.f_casing, part.gravity)[2]
+    # casing.slip_sign, for parameters that are arrays too (design/batch.py).
+    s1 = np.where(ad != 0.0, np.sign(ad), np.where(hold > 0.0, -1.0, 1.0))
     edge = np.where(masks[LIFTING], -s1 * size / length,
                     np.where(masks[CARRIED], hold / length, 0.0))
     f_u = np.where(masks[SLIDING], slide_u, np.where(masks[STUCK], -free_ud, 0.0))
