@@ -19,7 +19,8 @@ from helicoid_sim.core import engine
 import node_harness as harness
 import pytest
 
-PACKAGE_FILES = ('setup.py', 'setup.cfg', 'package.xml', 'requirements.txt', 'MANIFEST.in',
+PACKAGE_FILES = ('setup.py', 'setup.cfg', 'package.xml', 'requirements.txt',
+                 'requirements-noble.txt', 'MANIFEST.in',
                  'resource', 'config', 'rviz', 'launch', 'scripts', 'helicoid_sim')
 
 
