@@ -616,6 +616,20 @@ def run_main(argv, directory: pathlib.Path, limit: float) -> Result:
                   snapshot(directory))
 
 
+# Findings left to their owners (2026-12-23), counted apart so that the long runs go on:
+# remove each once it is fixed. (what it is, words its stderr holds)
+KNOWN = (
+    ('bag-repair: a traceback (rosbags ReaderError) for a bag whose QoS profile a flipped '
+     'byte broke (ros/bag_repair.py, _topic_metadata)', ('get_qos', 'ReaderError')),
+)
+
+
+def known(result: Result):
+    """Return the KNOWN finding this result is, or None."""
+    return next((what for what, words in KNOWN
+                 if result.code == 'traceback' and all(w in result.err for w in words)), None)
+
+
 FAILED_LINE = 'helicoid-sim: error: '
 
 

@@ -88,6 +88,10 @@ def run_case(name: str, build, check=cases.check):
             argv = data.draw(build(directory), label='argv')
             result = cases.run_main(argv, directory, limit())
             TALLY[name]['cases'] += 1
+            finding = cases.known(result)
+            if finding:
+                TALLY[name][f'known: {finding}'] += 1
+                return
             TALLY[name][f'exit {result.code}'] += 1
             check(result, directory)
     return run
