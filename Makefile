@@ -39,11 +39,12 @@ export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
 # DDS discovery on this machine only, unless the caller says otherwise.
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: help setup build test test-noble run bench docs clean
+.PHONY: help setup build test test-noble fuzz run bench docs clean
 
 help:
 	@echo 'make test   set up if needed, colcon build, run every test (pytest over test/)'
 	@echo 'make test-noble  the same with Ubuntu 24.04'"'"'s numpy, scipy, numba, matplotlib'
+	@echo 'make fuzz   the CLI fuzz harness on random cases for FUZZ_MINUTES (default 30)'
 	@echo 'make run    set up if needed, colcon build, run the node with $(PARAMS)'
 	@echo 'make bench  the benchmarks: core and batch against solve_ivp, the node, start times'
 	@echo 'make docs   regenerate docs/parameters.md, docs/report/ (report.md, figures),'
@@ -105,6 +106,22 @@ $(NOBLE)/requirements.txt: requirements.txt requirements-noble.txt
 	{ grep -v -i -E "^($$names)==" requirements.txt; grep -E '^[A-Za-z]' requirements-noble.txt; } \
 		> $@.tmp
 	mv $@.tmp $@
+
+# The fuzz harness (test/cli/test_fuzz.py) on random cases: rounds of FUZZ_EXAMPLES cases per
+# test until FUZZ_MINUTES have passed (the last round finishes), stopping at the first failure;
+# then the number of cases by test and exit code.
+FUZZ_MINUTES ?= 30
+FUZZ_EXAMPLES ?= 25
+fuzz: build
+	set +u && source $(INSTALL)/setup.bash && set -u && \
+	counts=$$(mktemp) && end=$$(( $$(date +%s) + 60 * $(FUZZ_MINUTES) )) && status=0 && \
+	while [ $$(date +%s) -lt $$end ]; do \
+		HELICOID_SIM_FUZZ=$(FUZZ_EXAMPLES) HELICOID_SIM_FUZZ_COUNTS=$$counts \
+		HELICOID_SIM_INSTALL=$(CURDIR)/$(INSTALL) $(VENV)/bin/python -m pytest \
+			test/cli/test_fuzz.py -p no:cacheprovider -q -x --timeout=$(PYTEST_TIMEOUT) \
+			$(PYTEST_ARGS) || { status=1; break; }; \
+	done; \
+	$(VENV)/bin/python test/cli/fuzz_cases.py $$counts; rm -f $$counts; exit $$status
 
 run: build
 	set +u && source install/setup.bash && set -u && exec $(NODE) --ros-args --params-file $(PARAMS)

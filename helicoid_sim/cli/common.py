@@ -81,6 +81,25 @@ def omega_from_rpm(speed_rpm: float, where: str) -> float:
         raise UsageError(f'{where} {speed_rpm:g}: {error}') from None
 
 
+SHORTEST_DURATION = 1e-9  # s: a stamp's resolution (ns)
+
+
+def checked_duration(duration: float, option: str = '--duration') -> float:
+    """
+    Return a simulated duration, s: from 1 ns up to the longest end_time (1e9 s).
+
+    UsageError in one line otherwise: a longer run would not finish (1e300 s ran for ever),
+    and a shorter one is no run (5e-324 s overflowed the specific energy's division).
+
+    """
+    from ..core.params import SPECS
+    longest = SPECS['end_time'].high
+    if not (math.isfinite(duration) and SHORTEST_DURATION <= duration <= longest):
+        raise UsageError(f'{option} must be a number of seconds from {SHORTEST_DURATION:g} '
+                         f'to {longest:g} (the longest end_time), got {duration}')
+    return duration
+
+
 def resolve_params(files, overrides, check_start: bool = True, omega_rpm=None):
     """
     Return validated Params (defaults, files, -p in order) and the node-only names seen.
