@@ -37,7 +37,10 @@ def test_the_parameter_reference_is_the_generated_page():
 
 def test_the_readme_is_short_and_links_every_page():
     readme = README.read_text(encoding='utf-8')
-    assert len(readme.splitlines()) <= 210
+    # A door, not the manual: short, and no prose crammed past 99 columns to stay short.
+    assert len(readme.splitlines()) <= 300
+    prose = re.sub(r'```.*?```', '', readme, flags=re.DOTALL)
+    assert [line for line in prose.splitlines() if len(line) > 99] == []
     linked = set(re.findall(r'\]\((docs/[\w./-]+?\.md)(?:#[\w-]+)?\)', readme))
     pages = {str(p.relative_to(REPO)) for p in DOCS.rglob('*.md')}
     assert pages - linked == set(), 'pages the README does not link'
