@@ -101,6 +101,7 @@ def repair_bag(bag_dir) -> Salvage:
         salvage = walk(stream, size)
         if not salvage.message_count:
             raise RepairError(f'{mcap}: no whole message in it: nothing to repair')
+        _check_qos(mcap, salvage)  # before any write: a damaged profile leaves the file as it is
         if salvage.complete:
             salvage.complete = _ends_whole(stream, size, salvage)
         if not salvage.complete:
@@ -397,14 +398,30 @@ def write_metadata(bag_dir: pathlib.Path, mcap_name: str, salvage: Salvage) -> N
     os.replace(temp, bag_dir / 'metadata.yaml')
 
 
+def _check_qos(mcap: pathlib.Path, salvage: Salvage) -> None:
+    """Raise RepairError when a channel's offered QoS profiles do not parse."""
+    for _schema, topic, _encoding, metadata in salvage.channels.values():
+        try:
+            _offered_qos(metadata)
+        except Exception as error:  # rosbags' parser raises its ReaderError, or a KeyError
+            # rosbags' reader parses these profiles too, so no repair here makes it readable.
+            raise RepairError(f'{mcap}: the QoS profiles of {topic} are damaged '
+                              f'({type(error).__name__}): not repairable') from None
+
+
+def _offered_qos(metadata: bytes) -> list:
+    """Return the offered QoS profiles of a channel's metadata, parsed as rosbags reads them."""
+    from rosbags.rosbag2.storage_mcap import get_qos
+    return get_qos(metadata)
+
+
 def _topic_metadata(salvage: Salvage, key: int) -> dict:
     """Return a channel's topic_metadata: name, type, format, offered QoS, type hash."""
     from rosbags.rosbag2.metadata import dump_qos_v9
-    from rosbags.rosbag2.storage_mcap import get_qos
     schema, topic, encoding, metadata = salvage.channels[key]
     msgtype = salvage.schemas.get(schema, ('',))[0]
     return {'name': topic, 'type': msgtype, 'serialization_format': encoding,
-            'offered_qos_profiles': dump_qos_v9(get_qos(metadata)),
+            'offered_qos_profiles': dump_qos_v9(_offered_qos(metadata)),
             'type_description_hash': _type_hash(msgtype)}
 
 

@@ -618,10 +618,7 @@ def run_main(argv, directory: pathlib.Path, limit: float) -> Result:
 
 # Findings left to their owners (2026-12-23), counted apart so that the long runs go on:
 # remove each once it is fixed. (what it is, words its stderr holds)
-KNOWN = (
-    ('bag-repair: a traceback (rosbags ReaderError) for a bag whose QoS profile a flipped '
-     'byte broke (ros/bag_repair.py, _topic_metadata)', ('get_qos', 'ReaderError')),
-)
+KNOWN = ()
 
 
 def known(result: Result):

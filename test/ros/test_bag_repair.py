@@ -118,3 +118,15 @@ def test_every_bag_reader_refuses_an_unreadable_bag_in_one_line(recorded, tmp_pa
     assert code == 2 and out == '', err
     assert err.count('\n') == 1 and str(copy) in err and 'Traceback' not in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ['cut']
+
+
+def test_a_damaged_qos_profile_is_refused_and_the_file_left_as_it_was(recorded, tmp_path,
+                                                                      capsys):
+    # rosbags' reader parses each channel's offered QoS profiles, so no cut can fix these.
+    copy, mcap = cut_copy(recorded[0], tmp_path, cut=20)
+    damaged = mcap.read_bytes().replace(b'depth', b'de:th')  # same length: records stay whole
+    mcap.write_bytes(damaged)
+    code, out, err = repair(capsys, copy)
+    assert code == 2 and out == '' and err.count('\n') == 1, err
+    assert 'QoS profiles of /' in err and 'not repairable' in err
+    assert mcap.read_bytes() == damaged
