@@ -336,14 +336,19 @@ def design_args(directory: pathlib.Path):
         if draw(st.integers(0, 2)) == 0:
             args += ['--omega-range', draw(number_text(-10.0, 200.0)),
                      draw(number_text(-10.0, 200.0))]
-        if draw(st.booleans()):
-            args.append('--rpm')
-        if draw(st.booleans()):
-            args.append('--json')
-        if draw(st.integers(0, 3)) == 0:
-            args += ['--plot', draw(output_path(directory, '.png'))]
-        return args
+        return args + draw(answer_options(directory))
     return junk(argv())
+
+
+@st.composite
+def answer_options(draw, directory: pathlib.Path) -> list:
+    """Return the options design and fit share: --rpm, --json and --plot."""
+    args = ['--rpm'] if draw(st.booleans()) else []
+    if draw(st.booleans()):
+        args.append('--json')
+    if draw(st.integers(0, 3)) == 0:
+        args += ['--plot', draw(output_path(directory, '.png'))]
+    return args
 
 
 @st.composite
@@ -380,13 +385,7 @@ def fit_args(directory: pathlib.Path, trajectory: pathlib.Path, bag):
             args += ['--bag', str(draw(mutated_bag(directory, bag)))]
         for _ in range(draw(st.integers(0, 2))):
             args += ['--fit', draw(st.sampled_from(['friction', 'casing_friction', 'f1', '']))]
-        if draw(st.booleans()):
-            args.append('--rpm')
-        if draw(st.booleans()):
-            args.append('--json')
-        if draw(st.integers(0, 3)) == 0:
-            args += ['--plot', draw(output_path(directory, '.png'))]
-        return args
+        return args + draw(answer_options(directory))
     return junk(argv())
 
 
