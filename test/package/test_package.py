@@ -35,6 +35,7 @@ def test_colcon_sees_an_ament_python_package():
 KEYS = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
         'matplotlib': 'python3-matplotlib', 'numba': 'python3-numba',
         'rosbags': 'python3-rosbags-pip', 'sympy': 'python3-sympy', 'pytest': 'python3-pytest',
+        'hypothesis': 'python3-hypothesis',
         '_pytest': 'python3-pytest', 'xdist': 'python3-pytest-xdist',
         'catkin_pkg': 'python3-catkin-pkg',
         # mcap has no key: mcap-ros2-support's brings it (pip).
