@@ -18,7 +18,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..core import casing
-from ..core.params import checked, HELICOID_TYPES, Params, SPECS
+from ..core.params import checked, HELICOID_TYPES, ParameterError, Params, SPECS
 
 # Regimes of the steady state.
 LIFTING = 'lifting'
@@ -266,12 +266,16 @@ def lift_speed_curves(params: Params, omegas) -> dict:
     """
     Return {blade type: (steady lift speeds (m/s) at omegas (rad/s), omega_cr (rad/s))}.
 
-    Both blade types on the compartment of ``params`` (same inner_radius, R, beta, f1, f2).
+    Both blade types on the compartment of ``params`` (same inner_radius, R, beta, f1, f2),
+    or the closed one alone where the compartment has no open blade (a flat disk, beta 0).
 
     """
     out = {}
     for kind in HELICOID_TYPES:
-        blade = params.with_values(helicoid_type=kind)
+        try:
+            blade = params.with_values(helicoid_type=kind)
+        except ParameterError:  # an open blade at beta = 0 would be a flat annulus
+            continue
         speeds = [steady_state(blade, float(w)).lift_speed for w in omegas]
         out[kind] = (np.array(speeds, dtype=float), critical_speed(blade))
     return out

@@ -146,3 +146,11 @@ def test_steady_plot_draws_the_closed_form():
         expected = [steady_state(blade, w).lift_speed for w in omegas]
         np.testing.assert_array_equal(speeds, expected)
         assert np.all(lines[('steady lift', f'{kind} cr')][0] == critical_speed(blade))
+
+
+def test_steady_curves_of_a_flat_disk_have_the_closed_blade_alone():
+    # An open blade at beta = 0 is no blade (ParameterError): the plot of a disk once gave a
+    # traceback (found by the fuzz harness).
+    from helicoid_sim.design.steady import lift_speed_curves
+    disk = Params().with_values(helix_angle_deg=0.0, helicoid_type='closed')
+    assert list(lift_speed_curves(disk, np.linspace(0.0, 40.0, 5))) == ['closed']
