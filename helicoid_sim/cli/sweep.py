@@ -39,8 +39,8 @@ import os
 import signal
 import sys
 
-from .common import (add_params_arguments, omega_from_rpm, Outputs, plural, PROG,
-                     resolve_params, RunError, sigterm_unwinds, Terminated, UsageError)
+from .common import (add_params_arguments, checked_duration, omega_from_rpm, Outputs, plural,
+                     PROG, resolve_params, RunError, sigterm_unwinds, Terminated, UsageError)
 
 # The columns _run_chunk returns, in the CSV's order after the swept values, with their
 # units ('' a pure number, None text): the header, --value's choices (the numbers) and the
@@ -280,9 +280,7 @@ def run(args) -> int:
 
 def _check_numbers(args):
     """Refuse a --duration, --chunk-size, --connect-timeout or --max-members out of range."""
-    if not (math.isfinite(args.duration) and args.duration > 0.0):
-        raise UsageError(f'--duration must be a positive number of seconds, got '
-                         f'{args.duration}')
+    checked_duration(args.duration)
     if args.chunk is not None and args.chunk < 1:
         raise UsageError(f'--chunk-size must be at least 1, got {args.chunk}')
     if not (math.isfinite(args.connect_timeout) and args.connect_timeout > 0.0):

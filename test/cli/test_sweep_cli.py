@@ -514,3 +514,14 @@ def test_a_signal_while_a_chunk_is_written_takes_effect_after_it():
             done.append('written and counted')
     assert done == ['written and counted']
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+@pytest.mark.parametrize('duration', ['1e300', '5e-324'])
+def test_a_duration_no_run_could_end_or_begin_is_refused(tmp_path, capsys, duration):
+    # 1e300 s ran for ever (found by the fuzz harness); simulate has the same bounds.
+    out = tmp_path / 'sweep.csv'
+    assert main(['sweep', '-s', 'omega=1,2', '--duration', duration, '--output', str(out),
+                 '-q']) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and '--duration must be a number of seconds from' in err, err
+    assert not out.exists()
