@@ -21,7 +21,8 @@ TEXT_SUFFIXES = ('.py', '.md', '.yaml', '.cfg', '.xml', '.txt', '.rviz', '')
 
 
 def _tracked_text_files():
-    skip = {'.git', '.venv', 'build', 'install', 'log', '__pycache__', '.pytest_cache', '.hypothesis'}
+    skip = {'.git', '.venv', 'build', 'install', 'log', '__pycache__', '.pytest_cache',
+            '.hypothesis'}
     for path in REPO.rglob('*'):
         if path.is_file() and not skip & set(path.relative_to(REPO).parts) and \
                 path.suffix in TEXT_SUFFIXES:
