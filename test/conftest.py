@@ -2,10 +2,12 @@
 Shared fixtures and the test tiers.
 
 The folders are the layers of the package: core/ (the physics core's units), physics/ (the
-model against closed forms, invariants and independent references), cli/ and viz/ (the
-offline command line and the figures, as subprocesses or through ``main``), ros/ (the node,
-bags and the recorder: they need the ROS 2 packages, and most run the colcon-built node over
-DDS) and package/ (the package as colcon, catkin_pkg and the linters see it).
+model against closed forms, invariants and independent references), design/ (the design
+layer: design, fit, power, its batch), cli/ and viz/ (the offline command line and the
+figures, as subprocesses or through ``main``), ros/ (the node, bags and the recorder: they
+need the ROS 2 packages, and most run the colcon-built node over DDS) and package/ (the
+package as colcon, catkin_pkg and the linters see it). Constants and helpers they share are
+in helpers.py, the node tests' own in node_harness.py.
 
 Markers: every test under ros/ is marked ``ros``; tests that take more than a few seconds
 are marked ``slow``. ``pytest -m "not ros"`` does not even collect ros/, so the ROS-free

@@ -26,7 +26,8 @@ import sys
 import tempfile
 import time
 
-REPO = pathlib.Path(__file__).resolve().parents[1]
+from helpers import REPO, run_cli, source_env  # noqa: F401 (the node tests' names for them)
+
 PACKAGE = 'helicoid_sim'
 EXECUTABLE = 'sim_node'
 
@@ -81,21 +82,6 @@ def build_install_base() -> pathlib.Path:
 def install_base() -> pathlib.Path:
     """Return the install base for this test session (built at most once)."""
     return build_install_base()
-
-
-def source_env() -> dict:
-    """Return this environment with the source tree first on PYTHONPATH."""
-    env = dict(os.environ)
-    env['PYTHONPATH'] = os.pathsep.join(
-        [str(REPO)] + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
-    return env
-
-
-def run_cli(*args, cwd, timeout: float = 120.0):
-    """Run ``python -m helicoid_sim.cli`` from the source tree in cwd; the CompletedProcess."""
-    return subprocess.run([sys.executable, '-m', 'helicoid_sim.cli', *map(str, args)],
-                          cwd=cwd, env=source_env(), capture_output=True, text=True,
-                          timeout=timeout)
 
 
 def closed_unbounded() -> dict:

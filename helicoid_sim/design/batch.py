@@ -3,7 +3,7 @@ The steady state and design figures of many members at once: numpy over the memb
 
 The same answers as steady.steady_state and design.figures, member by member, for a sweep's
 thousands of members without a Python step per member. Those single-member functions stay
-the readable reference; a test holds these to them (test/physics/test_design_batch.py).
+the readable reference; a test holds these to them (test/design/test_design_batch.py).
 
 ``Designs`` holds the members' parameters as arrays, shaped as Params is (``blade``,
 ``particle``, ``bulk``, ``omega``, ``shaft_radius``), so that the functions of power.py and

@@ -21,11 +21,11 @@ import sys
 import tempfile
 
 import fuzz_cases as cases
+from helpers import REPO
 from hypothesis import given, HealthCheck, Phase, settings, strategies as st
 import node_harness as harness
 import pytest
 
-REPO = pathlib.Path(__file__).resolve().parents[2]
 FUZZ = int(os.environ.get('HELICOID_SIM_FUZZ', '0') or 0)
 COUNTS = os.environ.get('HELICOID_SIM_FUZZ_COUNTS')
 LIMIT = 60.0  # s on an idle machine: the longest one case may take before it is a hang

@@ -20,12 +20,12 @@ from helicoid_sim.cli.plot import read_csv
 from helicoid_sim.core import CSV_COLUMNS, Params, Simulator
 from helicoid_sim.ros.params_file import load_params_file
 from helicoid_sim.viz import plotting, report
+from helpers import REPO
 from matplotlib.image import imread
 import node_harness as harness
 import numpy as np
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
 OPEN = str(REPO / 'config' / 'open.yaml')
 
 

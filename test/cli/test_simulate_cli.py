@@ -13,7 +13,6 @@ import glob
 import json
 import math
 import os
-from pathlib import Path
 import shutil
 import signal
 import subprocess
@@ -24,11 +23,10 @@ from helicoid_sim.cli import main
 from helicoid_sim.cli.simulate import csv_header
 from helicoid_sim.core import CSV_COLUMNS, MOVING_PHASES, Sample, TERMINAL_PHASES
 from helicoid_sim.ros.params_file import load_params_file, NODE_ONLY_PARAMETERS
+from helpers import CONFIG, REPO
 import node_harness as harness
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
-CONFIG = REPO / 'config'
 SAMPLE_FIELDS = [f.name for f in fields(Sample)]
 UNDEFINED_WHERE_NO_LIFT = ('specific_energy', 'lift_efficiency', 'volumetric_efficiency')
 

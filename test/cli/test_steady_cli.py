@@ -9,25 +9,14 @@ Run in a subprocess (``python -m helicoid_sim.cli`` from this tree) and in-proce
 import json
 import math
 import os
-from pathlib import Path
-import subprocess
-import sys
 
 from helicoid_sim.cli import main
 from helicoid_sim.core import CSV_COLUMNS, Params
 from helicoid_sim.design import steady
 from helicoid_sim.design.power import POWER_COLUMNS
+from helpers import CONFIG, REPO, run_cli as cli
 import numpy as np
 import pytest
-
-REPO = Path(__file__).resolve().parents[2]
-CONFIG = REPO / 'config'
-
-
-def cli(*args, cwd=None):
-    env = dict(os.environ, PYTHONPATH=str(REPO))
-    return subprocess.run([sys.executable, '-m', 'helicoid_sim.cli'] + [str(a) for a in args],
-                          cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
 
 
 def test_steady_json_matches_the_core_for_both_blades():

@@ -25,10 +25,9 @@ from helicoid_sim.cli.sweep import (_backend, grid, parameter_values, parse_axis
 from helicoid_sim.core import Params, Simulator
 from helicoid_sim.design.design import figures
 from helicoid_sim.design.power import rad_per_s
+from helpers import REPO
 import numpy as np
 import pytest
-
-REPO = Path(__file__).resolve().parents[2]
 
 
 def read_rows(path):

@@ -8,19 +8,18 @@ by the tests; the sweeps run as a user runs them, ``helicoid-sim`` in a process 
 
 import json
 import os
-from pathlib import Path
 import signal
 import socket
 import subprocess
 import sys
 
+from helpers import REPO
 import pytest
 
 distributed = pytest.importorskip('distributed')
 import dask  # noqa: E402, I100 (there if distributed is)
 from test_sweep_cli import rows_written, wait_for  # noqa: E402, I100
 
-REPO = Path(__file__).resolve().parents[2]
 ENV = dict(os.environ, PYTHONPATH=os.pathsep.join(
     [str(REPO)] + [p for p in os.environ.get('PYTHONPATH', '').split(os.pathsep) if p]))
 # Many short chunks: whenever the sweep runs, each worker has one in hand.

@@ -5,11 +5,9 @@ import subprocess
 import sys
 
 from helicoid_sim.core import MOVING_PHASES, Params, Simulator, TERMINAL_PHASES
+from helpers import PAPER, TIGHT
 import numpy as np
 import pytest
-
-PAPER = {'inner_radius': 0.03, 'outer_radius': 0.1, 'helix_angle_deg': 15.0, 'friction': 0.3}
-TIGHT = {'rtol': 1e-12, 'atol': 1e-14}
 
 
 def jacobi(trajectory, omega, g=9.81):

@@ -4,29 +4,20 @@ from contextlib import redirect_stderr, redirect_stdout
 import io
 import json
 import math
-import os
-from pathlib import Path
 import random
-import subprocess
-import sys
 import warnings
 
 from helicoid_sim.core import Params
 from helicoid_sim.design import design, steady
+import helpers
+from helpers import REPO, run_cli as cli
 import numpy as np
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
-PAPER = {'outer_radius': 0.1, 'helix_angle_deg': 15.0, 'friction': 0.3, 'casing_friction': 0.3,
-         'bulk_density': 750.0, 'fill_factor': 0.3, 'shaft_diameter': 0.06}
+PAPER = dict(helpers.PAPER, casing_friction=0.3, bulk_density=750.0, fill_factor=0.3,
+             shaft_diameter=0.06)
 CASES = [dict(PAPER), dict(PAPER, helicoid_type='open', casing_friction=0.5),
          dict(PAPER, friction=0.45, helix_angle_deg=20.0, shaft_diameter=0.0)]
-
-
-def cli(*args, cwd=None):
-    env = dict(os.environ, PYTHONPATH=str(REPO))
-    return subprocess.run([sys.executable, '-m', 'helicoid_sim.cli'] + [str(a) for a in args],
-                          cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
 
 
 def scan(params, low, high, count):

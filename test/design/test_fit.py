@@ -8,28 +8,18 @@ refused.
 """
 
 import json
-import os
-from pathlib import Path
-import subprocess
-import sys
 import warnings
 
 from helicoid_sim.core import Params, Simulator
 from helicoid_sim.design import fit, steady
+from helpers import run_cli as cli
 import numpy as np
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
 TRUE = {'friction': 0.35, 'casing_friction': 0.25}
 GUESS = {'friction': 0.3, 'casing_friction': 0.3}
 OMEGAS = np.array([16.0, 20.0, 25.0, 30.0, 40.0, 50.0])  # rad/s, above omega_cr (~14)
 OPEN = {'helicoid_type': 'open', 'inner_radius': 0.03, 'start_radius': 0.03, 'omega': 20.0}
-
-
-def cli(*args, cwd=None):
-    env = dict(os.environ, PYTHONPATH=str(REPO))
-    return subprocess.run([sys.executable, '-m', 'helicoid_sim.cli'] + [str(a) for a in args],
-                          cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
 
 
 def engine_positions(flat, t):

@@ -14,13 +14,12 @@ from helicoid_sim.core.phases import STOP_SPEED
 from helicoid_sim.design import design, steady
 from helicoid_sim.design.power import add_power_columns, POWER_COLUMNS, rad_per_s, rpm
 from helicoid_sim.design.work import quadrature_times, run_work
+import helpers
+from helpers import G, MASS, TIGHT
 import numpy as np
 import pytest
 
-G = 9.81
-TIGHT = {'rtol': 1e-12, 'atol': 1e-14}
-PAPER = {'outer_radius': 0.1, 'helix_angle_deg': 15.0, 'friction': 0.3,
-         'casing_friction': 0.3, 'gravity': G, 'mass': 2.0}
+PAPER = dict(helpers.PAPER, casing_friction=0.3, mass=MASS)
 
 
 def test_power_split_at_the_steady_state_matches_the_hand_calculation():

@@ -6,15 +6,14 @@ parameter reference, the node's topics), and nothing that points outside the rep
 
 """
 
-import pathlib
 import re
 
 from helicoid_sim.cli.params import parameters_page
 from helicoid_sim.core import PARAMETERS
 from helicoid_sim.ros.node_params import NODE_PARAMETERS
 from helicoid_sim.ros.topics import CLOCK, DIAGNOSTICS, OMEGA_CMD, TOPICS
+from helpers import REPO
 
-REPO = pathlib.Path(__file__).resolve().parents[2]
 README = REPO / 'README.md'
 DOCS = REPO / 'docs'
 TEXT_SUFFIXES = ('.py', '.md', '.yaml', '.cfg', '.xml', '.txt', '.rviz', '')

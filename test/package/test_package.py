@@ -13,11 +13,11 @@ import pathlib
 import subprocess
 import sys
 
+from helpers import REPO
 import node_harness as harness
 import pytest
 from test_layers import external_imports
 
-REPO = harness.REPO
 LINTED = ['setup.py', 'scripts/sim_node', 'scripts/record', 'helicoid_sim', 'test',
           'benchmarks', 'launch']
 """What the ament linters check: all the Python of the package, its tests and benchmarks."""

@@ -13,16 +13,14 @@ Simulator trajectories against independent formulations integrated here with sol
 import math
 
 from helicoid_sim.core import Params, Simulator
+import helpers
+from helpers import G, MASS, TIGHT
 import numpy as np
 import pytest
 from reference_models import CartesianModel, disk_rhs
 from scipy.integrate import solve_ivp
 
-G = 9.81
-MASS = 2.0
-TIGHT = {'rtol': 1e-12, 'atol': 1e-14}
-PAPER = {'inner_radius': 0.03, 'outer_radius': 0.1, 'helix_angle_deg': 15.0, 'gravity': G,
-         'mass': MASS, 'casing': False, **TIGHT}
+PAPER = dict(helpers.PAPER, mass=MASS, casing=False, **TIGHT)
 # Starts where N stays positive all along (checked on the reference path below).
 START = {'closed': {'start_radius': 0.05, 'start_u_dot': 0.05, 'start_alpha_dot': 2.0},
          'open': {'start_radius': 0.06, 'start_u_dot': 0.05, 'start_alpha_dot': 2.0}}

@@ -15,14 +15,14 @@ import functools
 import math
 
 from helicoid_sim.core import Params, Simulator
+import helpers
+from helpers import G, TIGHT
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 import sympy as sp
 
-G = 9.81
-PAPER = {'inner_radius': 0.03, 'outer_radius': 0.1, 'helix_angle_deg': 15.0, 'friction': 0.3,
-         'rtol': 1e-12, 'atol': 1e-14}
+PAPER = dict(helpers.PAPER, **TIGHT)
 
 
 @functools.lru_cache(maxsize=None)

@@ -13,11 +13,10 @@ import math
 
 from helicoid_sim.core import casing, Params
 from helicoid_sim.design import steady
+from helpers import G
 import numpy as np
 import pytest
 import sympy as sp
-
-G = 9.81
 
 
 @functools.lru_cache(maxsize=None)

@@ -10,15 +10,12 @@ import math
 
 from helicoid_sim.core import ParameterError, Params, Simulator
 from helicoid_sim.design import steady
+import helpers
+from helpers import G, MASS, P_SCREW, TIGHT
 import numpy as np
 import pytest
 
-G = 9.81
-MASS = 2.0
-PAPER = {'inner_radius': 0.03, 'outer_radius': 0.1, 'helix_angle_deg': 15.0, 'gravity': G,
-         'mass': MASS, 'friction': 0.3}
-TIGHT = {'rtol': 1e-12, 'atol': 1e-14}
-P_SCREW = 0.1 * math.tan(math.radians(15.0))
+PAPER = dict(helpers.PAPER, mass=MASS)
 KINDS = ('closed', 'open')
 
 

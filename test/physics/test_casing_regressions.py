@@ -9,7 +9,6 @@ closed forms.
 
 import math
 import os
-from pathlib import Path
 import signal
 import subprocess
 import sys
@@ -17,12 +16,10 @@ import sys
 from helicoid_sim.core import ParameterError, Params, Simulator
 from helicoid_sim.core.params import SPECS
 from helicoid_sim.design import steady
+from helpers import G, REPO
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-
-G = 9.81
-REPO = Path(__file__).resolve().parents[2]
 
 
 def wall_reference(sample, big_r, f2, t0, times):

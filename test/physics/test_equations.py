@@ -11,11 +11,11 @@ with eq. (16) in the disk limit; and with the core's right-hand side.
 import math
 
 from helicoid_sim.core import Params
+from helpers import G
 import numpy as np
 import pytest
 from reference_models import CartesianModel, disk_rhs, sympy_sliding
 
-G = 9.81
 R_OUT = 0.1
 BETA = math.radians(15.0)
 INNER = 0.03

@@ -11,18 +11,17 @@ state it slides on with, and the sliding that follows (the Cartesian model) to t
 import math
 
 from helicoid_sim.core import Params, Simulator
+from helpers import G, MASS, TIGHT
 import numpy as np
 import pytest
 from reference_models import CartesianModel
 from scipy.optimize import brentq
 
-G = 9.81
-MASS = 2.0
 R_HOLE, R_OUT, OMEGA = 0.03, 0.1, 10.0
 P_SCREW = R_OUT * math.tan(math.radians(15.0))
 FLAT = {'helicoid_type': 'open', 'inner_radius': R_HOLE, 'outer_radius': R_OUT,
         'helix_angle_deg': 15.0, 'friction': 0.3, 'omega': OMEGA, 'gravity': G, 'mass': MASS,
-        'start_radius': R_HOLE, 'start_angle': 0.0, 'rtol': 1e-12, 'atol': 1e-14}
+        'start_radius': R_HOLE, 'start_angle': 0.0, **TIGHT}
 
 
 def rot(phi):

@@ -9,18 +9,15 @@ stops at the first event.
 
 """
 
-import math
 
 from helicoid_sim.core import Params, Simulator
+import helpers
+from helpers import G, MASS, P_SCREW, TIGHT
 import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline
 
-G = 9.81
-MASS = 2.0
-PAPER = {'inner_radius': 0.03, 'outer_radius': 0.1, 'helix_angle_deg': 15.0, 'gravity': G,
-         'mass': MASS, 'casing': False, 'rtol': 1e-12, 'atol': 1e-14}
-P_SCREW = 0.1 * math.tan(math.radians(15.0))     # p = R tan(beta), m/rad
+PAPER = dict(helpers.PAPER, mass=MASS, casing=False, **TIGHT)
 START = {'closed': {'start_radius': 0.05, 'start_alpha_dot': -1.0},
          'open': {'start_radius': 0.06, 'start_alpha_dot': -1.0}}
 KINDS = ('closed', 'open')

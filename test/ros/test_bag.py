@@ -8,12 +8,11 @@ from helicoid_sim.cli import main
 from helicoid_sim.core import CSV_COLUMNS
 from helicoid_sim.ros.bag import node_topics, read_columns
 from helicoid_sim.ros.topics import TOPICS
+from helpers import CONFIG
 import node_harness as harness
 import numpy as np
 import pytest
 import yaml
-
-CONFIG = harness.REPO / 'config'
 
 
 def read_csv(path):

@@ -10,17 +10,16 @@ back as hypot(x, y), to the last bits of the core's value; no figure draws it).
 
 """
 
-from pathlib import Path
 
 from helicoid_sim.cli.plot import NEEDED, read_input
 from helicoid_sim.core import Params
 from helicoid_sim.ros.params_file import load_params_file
 from helicoid_sim.viz import plotting
+from helpers import REPO
 import node_harness as harness
 import numpy as np
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
 OPEN = str(REPO / 'config' / 'open.yaml')
 STAMP_ROUNDING = 0.5e-9 * (1.0 + 1e-6)  # s: a stamp is the time to the nearest nanosecond
 

@@ -4,11 +4,11 @@ from helicoid_sim.core import Params, Simulator
 from helicoid_sim.core.results import LIFTING
 from helicoid_sim.design import design
 from helicoid_sim.ros.messages import state_messages
+import helpers
+from helpers import MASS
 import pytest
 
-G = 9.81
-PAPER = {'outer_radius': 0.1, 'helix_angle_deg': 15.0, 'friction': 0.3,
-         'casing_friction': 0.3, 'gravity': G, 'mass': 2.0}
+PAPER = dict(helpers.PAPER, casing_friction=0.3, mass=MASS)
 
 
 def test_the_node_messages_carry_the_power_in_watts_and_the_specific_energy():

@@ -9,7 +9,6 @@ the committed docs/report/report.md is checked to hold the numbers the core give
 
 from io import BytesIO
 import os
-from pathlib import Path
 import re
 import subprocess
 import sys
@@ -18,11 +17,11 @@ from helicoid_sim.core import Params, Simulator
 from helicoid_sim.design import steady
 from helicoid_sim.ros.params_file import load_params_file
 from helicoid_sim.viz import plotting, report
+from helpers import REPO
 from matplotlib.image import imread
 import numpy as np
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
 DOCS = REPO / 'docs' / 'report'
 NUMBER = re.compile(r'[−-]?\d+(?:\.\d+)?')
 
