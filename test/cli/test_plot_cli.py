@@ -189,26 +189,33 @@ def test_figures_bad_output_writes_nothing(tmp_path, monkeypatch, capsys):
     assert sorted(os.listdir(tmp_path)) == ['afile', 'figs']
 
 
+# figures with the paper's runs held until a signal comes: the temporary files exist then,
+# and the run cannot end before the signal arrives, however fast or loaded the machine.
+HELD_FIGURES = """
+import sys, time
+from helicoid_sim.cli import main
+from helicoid_sim.viz import report
+report.PaperRuns.compute = classmethod(lambda cls: time.sleep(3600))
+sys.exit(main(['figures', '--output', 'figs']))
+"""
+
+
 @pytest.mark.parametrize('signum, code', [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_figures_interrupted_leaves_nothing(tmp_path, signum, code):
-    """Stopped while drawing: exit 143 / 130, no figure, no temporary file, no new directory."""
-    env = dict(os.environ)
-    env['PYTHONPATH'] = os.pathsep.join(
-        [str(REPO)] + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
-    process = subprocess.Popen([sys.executable, '-m', 'helicoid_sim.cli', 'figures',
-                                '--output', 'figs'], cwd=tmp_path, env=env,
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    """Stopped while computing: exit 143 / 130, no figure, no temporary file, no new directory."""
+    process = subprocess.Popen([sys.executable, '-c', HELD_FIGURES], cwd=tmp_path,
+                               env=harness.source_env(), stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
     figs = tmp_path / 'figs'
-    deadline = time.monotonic() + 60.0
-    # The temporary files exist from before the cases run until the renames at the end.
+    deadline = time.monotonic() + harness.deadline(60.0)
+    # The temporary files exist from before the runs until the renames at the end.
     while not (figs.is_dir() and len(os.listdir(figs)) == len(report.FIGURE_FILES)):
-        assert process.poll() is None, 'figures ended before it could be interrupted'
-        assert time.monotonic() < deadline, 'no temporary files within 60 s'
+        assert process.poll() is None, process.communicate()
+        assert time.monotonic() < deadline, 'no temporary files within the deadline'
         time.sleep(0.005)
+    assert all(name.endswith('.tmp') for name in os.listdir(figs)), os.listdir(figs)
     process.send_signal(signum)
-    _, err = process.communicate(timeout=60)
-    if process.returncode == 0:
-        pytest.skip('figures finished before the signal arrived')
+    _, err = process.communicate(timeout=harness.deadline(60.0))
     assert process.returncode == code, err
     assert 'Traceback' not in err
     assert not figs.exists(), os.listdir(figs)

@@ -10,7 +10,7 @@ with eq. (16) in the disk limit; and with the core's right-hand side.
 
 import math
 
-from helicoid_sim.core import Params
+from helicoid_sim.core import dynamics, Params
 from helpers import G
 import numpy as np
 import pytest
@@ -151,7 +151,6 @@ def test_disk_limit_is_eq16_with_n_equal_mg(omega, f):
 
 @pytest.mark.parametrize('kind, omega, f', CASES)
 def test_core_rhs_equals_sympy_derivation(kind, omega, f):
-    dynamics = pytest.importorskip('helicoid_sim.core.dynamics')
     blade = Params.from_flat({'helicoid_type': kind, 'inner_radius': INNER,
                               'outer_radius': R_OUT, 'helix_angle_deg': 15.0,
                               'casing': False}).blade
