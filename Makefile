@@ -28,8 +28,8 @@ PARAMS ?= config/closed.yaml
 PYTEST_ARGS ?=
 # No test may hang the run (a lost DDS peer, say): pytest-timeout ends it, in seconds.
 PYTEST_TIMEOUT ?= 600
-# Workers of pytest-xdist: the tests under test/ros on one, in order; the other
-# modules, whole, on whichever worker is free (test/conftest.py makes test/ros one scope).
+# Workers of pytest-xdist: the tests under test/ros on one, in order, test/package on the other;
+# the other modules, each whole, the longest first, on whichever is free (test/scheduling.py).
 # PYTEST_WORKERS=0 runs every test in pytest's own process, in order.
 PYTEST_WORKERS ?= 2
 SOURCES := package.xml setup.py setup.cfg resource/helicoid_sim $(wildcard scripts/*) \

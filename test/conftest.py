@@ -15,6 +15,9 @@ suite runs without importing rclpy or any ROS message package.
 
 """
 
+import ast
+import collections
+import itertools
 import os
 import pathlib
 import sys
@@ -31,13 +34,33 @@ if str(HERE) not in sys.path:
     sys.path.insert(0, str(HERE))
 
 
+# The parts of a -m expression (pytest's grammar is a subset of Python's) that _selects_ros
+# evaluates; anything else (keyword arguments of marks, say) is left to pytest.
+MARK_EXPRESSION_NODES = (ast.Expression, ast.BoolOp, ast.And, ast.Or, ast.UnaryOp, ast.Not,
+                         ast.Name, ast.Load)
+
+
 def _selects_ros(config) -> bool:
-    """Tell whether the -m expression can select a test marked ros (and nothing else)."""
+    """
+    Tell whether the -m expression can select a test marked ros (with any other marks).
+
+    An expression this cannot read is taken to select one: ros/ is then collected and
+    pytest's own -m deselects what it must.
+
+    """
     expression = config.getoption('markexpr')
     if not expression:
         return True
-    from _pytest.mark.expression import Expression  # the parser -m itself uses
-    return Expression.compile(expression).evaluate(lambda name, **kwargs: name == 'ros')
+    try:
+        tree = ast.parse(expression, mode='eval')
+    except SyntaxError:
+        return True
+    if not all(isinstance(node, MARK_EXPRESSION_NODES) for node in ast.walk(tree)):
+        return True
+    code = compile(tree, '<-m>', 'eval')
+    others = sorted({node.id for node in ast.walk(tree) if isinstance(node, ast.Name)} - {'ros'})
+    return any(eval(code, {'__builtins__': {}}, dict(zip(others, values), ros=True))
+               for values in itertools.product((False, True), repeat=len(others)))
 
 
 def pytest_ignore_collect(collection_path, config):
@@ -47,56 +70,40 @@ def pytest_ignore_collect(collection_path, config):
     return None
 
 
+@pytest.hookimpl(tryfirst=True)  # before the -m deselection, which reads the marks
 def pytest_collection_modifyitems(config, items):
     """Mark every test under ros/ with ``ros``."""
     for item in items:
-        if ROS_DIR in pathlib.Path(item.fspath).parents:
+        if ROS_DIR in item.path.parents:
             item.add_marker(pytest.mark.ros)
 
 
 @pytest.hookimpl(optionalhook=True)  # xdist's hook: unknown without it (-p no:xdist)
 def pytest_xdist_make_scheduler(config, log):
-    """
-    Under ``pytest -n N --dist loadscope`` (``make test``), make ros/ and package/ scopes.
-
-    A scope runs on one worker, in order; xdist starts the scopes with the most tests first.
-    The tests under ros/ are one, so that one node test runs at a time, as alone (on the one
-    ROS_DOMAIN_ID of that worker), and it starts first. So is package/: its modules hold few
-    tests, but long ones (the pip install, the linters), which would otherwise start last
-    and keep one worker busy alone at the end. Any other module is a scope of its own, so that
-    its module fixtures (the Dask cluster, say) are set up once. (xdist's own groups, the
-    loadgroup marks, do not work with pytest 9: xdist renames nodeid, read-only there.)
-
-    """
+    """Under ``pytest -n N --dist loadscope`` (``make test``), run units (scheduling.py)."""
     if config.getvalue('dist') != 'loadscope':
         return None
-    from xdist.scheduler import LoadScopeScheduling
+    from scheduling import UnitScheduling
+    from xdist.workermanage import parse_tx_spec_config
     folders = [folder.relative_to(config.rootpath).as_posix() + '/'
                for folder in (ROS_DIR, HERE / 'package')]
+    return UnitScheduling(config, folders, len(parse_tx_spec_config(config)))
 
-    class FoldersAsScopes(LoadScopeScheduling):
-        def _split_scope(self, nodeid):
-            module = nodeid.split('::', 1)[0]
-            return next((f for f in folders if module.startswith(f)), module)
 
-        def remove_node(self, node):
-            # As xdist's, but the test a crashed worker was running is reported (returned)
-            # and not run again: xdist's queues it with the rest of its scope, where it ran
-            # after the crash without the module state its earlier tests had made.
-            workload = self.assigned_work.pop(node)
-            pending = [(unit, nodeid) for unit in workload.values()
-                       for nodeid, done in unit.items() if not done]
-            if not pending:
-                return None
-            unit, crashed = pending[0]
-            unit[crashed] = True
-            self.workqueue.update({scope: unit for scope, unit in workload.items()
-                                   if not all(unit.values())})
-            for other in self.assigned_work:
-                self._reschedule(other)
-            return crashed
+_DURATIONS = collections.Counter()
 
-    return FoldersAsScopes(config, log)
+
+def pytest_runtest_logreport(report):
+    """In the process that schedules (xdist's controller, or the only one), add up times."""
+    if 'PYTEST_XDIST_WORKER' not in os.environ:
+        _DURATIONS[report.nodeid] += report.duration
+
+
+def pytest_sessionfinish(session):
+    """Record each test's time (set-up, call and teardown) for the next run's order."""
+    if 'PYTEST_XDIST_WORKER' not in os.environ:
+        from scheduling import record_durations
+        record_durations(session.config, {k: round(v, 3) for k, v in _DURATIONS.items()})
 
 
 _WORKER = {'ran_ros': False, 'niced': False}
