@@ -9,9 +9,10 @@ need the ROS 2 packages, and most run the colcon-built node over DDS) and packag
 package as colcon, catkin_pkg and the linters see it). Constants and helpers they share are
 in helpers.py, the node tests' own in node_harness.py.
 
-Markers: every test under ros/ is marked ``ros``; tests that take more than a few seconds
-are marked ``slow``. ``pytest -m "not ros"`` does not even collect ros/, so the ROS-free
-suite runs without importing rclpy or any ROS message package.
+Markers: every test under ros/ is marked ``ros``; tests that take a second or more of CPU
+(most start a process) are marked ``slow``, so that ``pytest -m "not slow"`` is a quick
+loop. ``pytest -m "not ros"`` does not even collect ros/, so the ROS-free suite runs
+without importing rclpy or any ROS message package.
 
 """
 

@@ -97,12 +97,14 @@ def run_case(name: str, build, check=cases.check):
     return run
 
 
+@pytest.mark.slow
 @profile(8)
 @given(st.data())
 def test_simulate(data):
     run_case('simulate', cases.simulate_args)(data)
 
 
+@pytest.mark.slow
 @profile(5)
 @given(st.data())
 def test_sweep(data):
@@ -128,6 +130,7 @@ def test_fit(inputs, data):
     run_case('fit', lambda d: cases.fit_args(d, trajectory, bag))(data)
 
 
+@pytest.mark.slow
 @profile(6)
 @given(data=st.data())
 def test_plot(inputs, data):
@@ -143,6 +146,7 @@ def check_repair(result, directory):
         cases.check_bag(target, result)
 
 
+@pytest.mark.slow
 @profile(6)
 @given(data=st.data())
 def test_bag_repair(inputs, data):
@@ -168,6 +172,7 @@ def test_figures_and_report(command):
     fuzz()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('argv', [
     ['simulate', '--duration', 'nan', '--output', 'out.csv'],
     ['design', '--lift-speed', '1e-17'],

@@ -67,6 +67,7 @@ def open_run(tmp_path_factory):
     return where / 'run.csv', Simulator(params).run(0.3, t_eval=t_eval).columns
 
 
+@pytest.mark.slow
 def test_read_csv_gives_the_simulation(open_run):
     path, columns = open_run
     read = read_csv(str(path))
@@ -78,6 +79,7 @@ def test_read_csv_gives_the_simulation(open_run):
             np.testing.assert_array_equal(read[name], columns[name], err_msg=name)
 
 
+@pytest.mark.slow
 def test_plot_draws_the_run(open_run, tmp_path):
     path, columns = open_run
     result = cli('plot', path, '--params-file', OPEN, '--output', 'run.png', cwd=tmp_path)
@@ -96,6 +98,7 @@ def test_plot_draws_the_run(open_run, tmp_path):
     np.testing.assert_allclose(y, r * np.sin(a) + u * np.cos(a), rtol=0, atol=1e-15)
 
 
+@pytest.mark.slow
 def test_a_title_is_drawn_as_typed_or_refused_in_one_line(open_run, tmp_path, capsys):
     # A $ is a character, not mathtext; a glyph the font lacks is refused before anything
     # is drawn (matplotlib drew a box and warned once per use, on stderr).
@@ -166,6 +169,7 @@ def test_plot_bad_input(case, open_run, tmp_path, monkeypatch, capsys):
     assert set(os.listdir(tmp_path)) == before, 'plot left a file behind'
 
 
+@pytest.mark.slow
 def test_figures_writes_every_png(tmp_path):
     result = cli('figures', '--output', 'figs', cwd=tmp_path)
     assert result.returncode == 0, result.stderr

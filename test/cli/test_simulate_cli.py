@@ -112,6 +112,7 @@ def assert_quiet_stderr(result):
     assert result.stderr == '', f'stderr not empty:\n{result.stderr}'
 
 
+@pytest.mark.slow
 def test_closed_run_writes_csv_and_summary(cli, tmp_path):
     result = cli('simulate', '--params-file', CONFIG / 'closed.yaml', '--duration', 1,
                  '--output', 'traj.csv', '--summary', 'summary.json')
@@ -127,6 +128,7 @@ def test_closed_run_writes_csv_and_summary(cli, tmp_path):
     assert sorted(os.listdir(tmp_path)) == ['summary.json', 'traj.csv']  # no temporary left
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('name', ['open', 'disk', 'unbounded'])
 def test_every_config_runs(cli, tmp_path, name):
     result = cli('simulate', '--params-file', CONFIG / f'{name}.yaml', '--duration', 2,
@@ -139,6 +141,7 @@ def test_every_config_runs(cli, tmp_path, name):
         assert summary['status'] == 1
 
 
+@pytest.mark.slow
 def test_full_run_to_duration_ends_at_duration(cli, tmp_path):
     # At rest on the unbounded blade, stationary: the particle slides out and sticks, a run
     # that no terminal event ends; the last row is at --duration even when dt does not divide it.
@@ -153,6 +156,7 @@ def test_full_run_to_duration_ends_at_duration(cli, tmp_path):
         assert [float(row[0]) for row in rows] == [0.0, 0.1, 0.2, 0.25]
 
 
+@pytest.mark.slow
 def test_overrides_apply_after_the_file(cli, tmp_path):
     result = cli('simulate', '--params-file', CONFIG / 'closed.yaml', '-p', 'omega:=20',
                  '-p', 'friction:=0', '-p', 'end_time:=0.05', '-p', 'rtol:=1e-9',
@@ -166,6 +170,7 @@ def test_overrides_apply_after_the_file(cli, tmp_path):
     assert float(rows[-1][0]) <= 0.05
 
 
+@pytest.mark.slow
 def test_omega_rpm_is_the_run_at_that_speed_in_rad_s(cli, tmp_path):
     # 191 rpm replaces the file's omega (10 rad/s): the rows are those of -p omega:= typed
     # at the converted speed, byte for byte.
@@ -190,6 +195,7 @@ def test_omega_rpm_is_the_run_at_that_speed_in_rad_s(cli, tmp_path):
     assert {row[header.index('phase')] for row in rows} >= {'sliding', 'on_edge'}
 
 
+@pytest.mark.slow
 def test_later_params_files_win(cli, tmp_path):
     (tmp_path / 'faster.yaml').write_text('/**:\n  ros__parameters:\n    omega: 12.5\n')
     result = cli('simulate', '--params-file', CONFIG / 'open.yaml', '--params-file',
@@ -201,6 +207,7 @@ def test_later_params_files_win(cli, tmp_path):
     assert summary['parameters']['helicoid_type'] == 'open'
 
 
+@pytest.mark.slow
 def test_one_file_configures_node_and_cli(cli, tmp_path):
     (tmp_path / 'both.yaml').write_text(
         '/**:\n'
@@ -225,6 +232,7 @@ def test_one_file_configures_node_and_cli(cli, tmp_path):
         'use_sim_time', 'rate_hz', 'real_time_factor', 'frame_id', 'publish_clock', 'on_end'}
 
 
+@pytest.mark.slow
 def test_existing_output_is_replaced_whole(cli, tmp_path):
     (tmp_path / 'traj.csv').write_text('old\n' * 100000)
     result = cli('simulate', '--duration', 0.01, '--output', 'traj.csv', '-q')
@@ -299,6 +307,7 @@ BAD_INPUTS = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('what, extra, changed, words', BAD_INPUTS,
                          ids=[case[0] for case in BAD_INPUTS])
 def test_bad_input_exits_2_with_one_line(cli, tmp_path, what, extra, changed, words):
@@ -323,6 +332,7 @@ def test_bad_input_exits_2_with_one_line(cli, tmp_path, what, extra, changed, wo
     assert sorted(os.listdir(tmp_path)) == before, f'{what}: an output file was left'
 
 
+@pytest.mark.slow
 def test_bad_input_leaves_an_existing_output_alone(cli, tmp_path):
     (tmp_path / 'traj.csv').write_text('old\n')
     result = cli('simulate', '-p', 'omega:=fast', '--duration', 1, '--output', 'traj.csv')
@@ -331,6 +341,7 @@ def test_bad_input_leaves_an_existing_output_alone(cli, tmp_path):
     assert os.listdir(tmp_path) == ['traj.csv']
 
 
+@pytest.mark.slow
 def test_params_lists_every_name(cli):
     result = cli('params')
     assert result.returncode == 0
@@ -340,6 +351,7 @@ def test_params_lists_every_name(cli):
     assert set(NODE_ONLY_PARAMETERS) <= listed
 
 
+@pytest.mark.slow
 def test_help(cli):
     for argv in (['--help'], ['simulate', '--help']):
         result = cli(*argv)
@@ -375,6 +387,7 @@ def test_cli_module_imports_no_numpy_or_core():
     assert result.stdout.strip() == '[]'
 
 
+@pytest.mark.slow
 def test_special_and_linked_targets(cli, tmp_path):
     # /dev/null is written, not replaced; a symbolic link is followed, not replaced.
     (tmp_path / 'real.csv').write_text('old\n')
@@ -408,6 +421,7 @@ def test_sigterm_leaves_no_temporary_file(tmp_path):
     assert os.listdir(tmp_path) == []
 
 
+@pytest.mark.slow
 def test_a_reader_going_away_is_a_quiet_exit():
     # `helicoid-sim steady --json | head`: the pipe closes while the command still writes.
     env = harness.source_env()
@@ -422,6 +436,7 @@ def test_a_reader_going_away_is_a_quiet_exit():
 
 # --- Size guard and progress: the rows are the core's, however they are cut -----------------
 
+@pytest.mark.slow
 def test_the_size_guard_is_refused_at_once_and_its_flag_lets_a_run_through(cli, tmp_path):
     start = time.monotonic()
     refused = cli('simulate', '--duration', 10, '--dt', '1e-6', '--output', 'traj.csv')
@@ -434,6 +449,7 @@ def test_the_size_guard_is_refused_at_once_and_its_flag_lets_a_run_through(cli, 
     assert len(read_csv(tmp_path / 'traj.csv')[1]) == 1001
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('name, duration', [('closed', 1.0), ('open', 0.5)])
 def test_rows_run_in_chunks_are_those_of_one_core_call(monkeypatch, name, duration):
     # The closed blade reaches the casing and the open one its hole within the run: events

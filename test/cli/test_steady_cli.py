@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 
+@pytest.mark.slow
 def test_steady_json_matches_the_core_for_both_blades():
     for kind in ('closed', 'open'):
         result = cli('steady', '--params-file', CONFIG / f'{kind}.yaml', '--omega', 10,
@@ -72,6 +73,7 @@ def test_steady_takes_a_compartment_whose_default_start_is_off_the_blade():
         refused.stderr
 
 
+@pytest.mark.slow
 def test_simulate_summary_reports_the_casing_the_steady_lift_and_the_discharge(tmp_path):
     result = cli('simulate', '--params-file', CONFIG / 'closed.yaml', '-p', 'omega:=20',
                  '-p', 'conveyor_height:=0.5', '--duration', 10, '--dt', 0.01,
@@ -96,6 +98,7 @@ def test_simulate_summary_reports_the_casing_the_steady_lift_and_the_discharge(t
     assert header[len(CSV_COLUMNS):] == list(POWER_COLUMNS)
 
 
+@pytest.mark.slow
 def test_simulate_summary_without_a_casing_has_no_stage2_values(tmp_path):
     result = cli('simulate', '--params-file', CONFIG / 'unbounded.yaml', '--duration', 0.1,
                  '--output', 'traj.csv', '--summary', 'summary.json', cwd=tmp_path)
@@ -105,6 +108,7 @@ def test_simulate_summary_without_a_casing_has_no_stage2_values(tmp_path):
     assert stage2['steady_lift_speed'] is None
 
 
+@pytest.mark.slow
 def test_steady_plot_writes_a_png_and_nothing_else(tmp_path):
     result = cli('steady', '--plot', 'lift.png', '--omega-max', 30, cwd=tmp_path)
     assert result.returncode == 0, result.stderr

@@ -126,6 +126,7 @@ def test_heatmap_is_written_for_a_two_axis_grid(tmp_path):
     assert fig.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('argv, message', [
     (['-s', 'omega=0:30'], 'expected NAME=START:STOP:COUNT'),
     (['-s', 'omegaa=1,2'], "unknown parameter 'omegaa'"),
@@ -222,6 +223,7 @@ def _cmdline(pid):
         return b''
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('jobs', ['1', '2'])
 @pytest.mark.parametrize('sig, code, last', [(signal.SIGINT, 130, 'interrupted'),
                                              (signal.SIGTERM, 143, 'terminated')])
@@ -251,6 +253,7 @@ def test_an_interrupt_keeps_the_finished_chunks_in_a_complete_file(tmp_path, sig
     wait_for(lambda: all(ended(pid) for pid in started), 30, 'the workers to end')
 
 
+@pytest.mark.slow
 def test_the_workers_ignore_sigint_and_sigterm_of_their_own(tmp_path):
     process = start_sweep(tmp_path, LONG + ['--jobs', '2'])
     try:
@@ -274,6 +277,7 @@ def test_the_workers_ignore_sigint_and_sigterm_of_their_own(tmp_path):
     assert len(read_rows(tmp_path / 'out.csv')) == 1000
 
 
+@pytest.mark.slow
 def test_a_worker_killed_mid_sweep_loses_nothing(tmp_path):
     process = start_sweep(tmp_path, LONG + ['--jobs', '2'], 'pool.csv')
     try:
@@ -294,6 +298,7 @@ def test_a_worker_killed_mid_sweep_loses_nothing(tmp_path):
     assert (tmp_path / 'pool.csv').read_bytes() == (tmp_path / 'here.csv').read_bytes()
 
 
+@pytest.mark.slow
 def test_a_chunk_lost_with_two_pools_is_one_line_exit_1_and_the_rows_are_kept(tmp_path):
     process = start_sweep(tmp_path, LONG + ['--jobs', '2'])
     try:
@@ -335,6 +340,7 @@ def test_a_chunk_that_ends_its_worker_runs_once_more_in_a_fresh_pool_then_fails(
         backend.close()
 
 
+@pytest.mark.slow
 def test_the_pool_s_rows_are_byte_identical_to_this_process_s(tmp_path):
     # Through both stages, with the steady-state columns, in chunks of 7 finishing in
     # whatever order the two workers finish them; and the heat map, and Parquet if pyarrow.
@@ -415,6 +421,7 @@ def test_more_jobs_than_cores_are_capped_at_the_cores_with_a_line(tmp_path, monk
     assert code == 0 and capsys.readouterr().err == ''
 
 
+@pytest.mark.slow
 def test_progress_bar_on_a_terminal_only(tmp_path):
     import pty
     env = dict(os.environ, PYTHONPATH=str(REPO))

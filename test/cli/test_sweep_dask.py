@@ -63,6 +63,7 @@ def rerun(scheduler):
     return [key for key, count in starts.items() if count > 1]
 
 
+@pytest.mark.slow
 def test_the_csv_on_the_cluster_is_byte_identical_to_the_local_one(tmp_path, cluster):
     grid = ['--params-file', str(REPO / 'config/closed.yaml'), '-s', 'omega=0:30:16', '-s',
             'helix_angle_deg=5:30:8', '--duration', '1', '--chunk-size', '7']
@@ -76,6 +77,7 @@ def test_the_csv_on_the_cluster_is_byte_identical_to_the_local_one(tmp_path, clu
     assert data.count(b'\n') == 1 + 128 and b',on_edge,' in data
 
 
+@pytest.mark.slow
 def test_a_worker_killed_mid_sweep_loses_nothing(tmp_path, cluster):
     local, client = cluster
     process = sweep(tmp_path, 'dask.csv', LONG + ['--scheduler', local.scheduler_address])
@@ -99,6 +101,7 @@ def test_a_worker_killed_mid_sweep_loses_nothing(tmp_path, cluster):
     wait_for(lambda: len(client.nthreads()) == 2, 120, 'the nanny to restart the worker')
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('sig, code, last', [(signal.SIGINT, 130, 'interrupted'),
                                              (signal.SIGTERM, 143, 'terminated')])
 def test_an_interrupt_keeps_the_finished_chunks_and_cancels_the_rest(tmp_path, cluster, sig,
@@ -118,6 +121,7 @@ def test_an_interrupt_keeps_the_finished_chunks_and_cancels_the_rest(tmp_path, c
     wait_for(lambda: not local.scheduler.tasks, 60, 'the cancelled chunks to go')
 
 
+@pytest.mark.slow
 def test_an_unreachable_scheduler_or_no_dask_is_one_line_and_writes_nothing(tmp_path):
     with socket.socket() as probe:  # a port nothing listens on
         probe.bind(('127.0.0.1', 0))
@@ -141,6 +145,7 @@ def test_an_unreachable_scheduler_or_no_dask_is_one_line_and_writes_nothing(tmp_
     assert os.listdir(tmp_path) == []
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('address, why', [
     ('notaurl', "missing port number in address 'notaurl'"),
     ('tcp://127.0.0.1', "missing port number in address '127.0.0.1'"),
@@ -203,6 +208,7 @@ def listener():
         sock.close()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('reply, message', [
     (None, 'cannot connect within 1 s: no answer (--connect-timeout)'),
     (b'HTTP/1.1 400 Bad Request\r\n\r\n' * 20, 'what answers there is not a Dask scheduler')])
@@ -219,6 +225,7 @@ def test_a_server_that_is_no_scheduler_is_given_up_within_the_connect_timeout(
     assert os.listdir(tmp_path) == []
 
 
+@pytest.mark.slow
 def test_a_cluster_of_dask_scheduler_and_dask_worker_and_its_scheduler_lost(tmp_path):
     """The README's cluster: then its scheduler killed mid-sweep is one line, rows kept."""
     file = str(tmp_path / 'scheduler.json')

@@ -192,6 +192,7 @@ def test_refeed_restarts_a_member_like_a_fresh_simulator_later():
     assert np.isclose(np.hypot(*batch.positions()[:2, 1]), fresh.rho, rtol=0, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_ticks_fed_again_are_the_simulators_positions_exactly():
     # As the node's cloud uses a Batch: advance_to a tick, feed the ended runs again at new
     # angles, positions(); each member as a Simulator restarted with that angle at the tick.

@@ -10,6 +10,7 @@ import subprocess
 import sys
 
 import node_harness as harness
+import pytest
 
 TINY = """\
 from numba import types
@@ -39,6 +40,7 @@ def use_tiny(tmp_path, before: str = '') -> subprocess.CompletedProcess:
                   'ready(tiny.twice); print(tiny.twice(1.5), tiny.twice(2))', tmp_path)
 
 
+@pytest.mark.slow
 def test_a_compile_says_so_first_and_a_cached_entry_does_not(tmp_path):
     first = use_tiny(tmp_path)
     assert (first.stderr, first.stdout) == (LINE, '3.0 4.0\n')  # an int is converted
@@ -49,6 +51,7 @@ def test_a_compile_says_so_first_and_a_cached_entry_does_not(tmp_path):
     assert use_tiny(tmp_path).stderr == LINE
 
 
+@pytest.mark.slow
 def test_the_cache_is_keyed_on_the_whole_core_not_only_the_entry_points_file(tmp_path):
     use_tiny(tmp_path)
     assert use_tiny(tmp_path).stderr == ''

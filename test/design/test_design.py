@@ -54,6 +54,7 @@ def test_steady_lift_speed_rises_with_omega_above_omega_cr(flat):
     assert np.all(np.diff(lift) > 0.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('flat', CASES)
 def test_the_throughput_speed_lies_where_a_fine_scan_crosses_the_target(flat):
     params = Params.from_flat(flat)
@@ -67,6 +68,7 @@ def test_the_throughput_speed_lies_where_a_fine_scan_crosses_the_target(flat):
     assert omegas[i - 1] < omega <= omegas[i]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('flat', CASES)
 def test_the_least_energy_speed_is_the_minimum_of_a_fine_scan(flat):
     params = Params.from_flat(flat)
@@ -93,6 +95,7 @@ def test_no_speed_below_omega_cr_or_above_the_range():
         design.speed_for_lift_speed(params.with_values(casing_friction=0.0), 0.1)
 
 
+@pytest.mark.slow
 def test_design_cli_finds_the_throughput_speed_and_writes_the_plot(tmp_path):
     result = cli('design', '--throughput', 5, '--json', '--plot', 'design.png', cwd=tmp_path)
     assert result.returncode == 0 and result.stderr == ''
@@ -105,6 +108,7 @@ def test_design_cli_finds_the_throughput_speed_and_writes_the_plot(tmp_path):
     assert (tmp_path / 'design.png').read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
 
 
+@pytest.mark.slow
 def test_design_cli_in_rpm_and_its_errors(tmp_path):
     result = cli('design', '--min-energy', '--rpm', '--omega-range', 0, 955, '--json')
     assert result.returncode == 0
@@ -226,6 +230,7 @@ FUZZED = {'gravity': [0.0, 1e-300, 0.01, 9.81, 100.0], 'friction': [0.0, 1e-9, 0
           'shaft_diameter': [-1.0, 0.0, 0.06, 0.19], 'mass': [1e-12, 1.0, 1e6]}
 
 
+@pytest.mark.slow
 def test_design_is_total_over_its_options():
     """Seeded random option lists: exit 0 with finite figures, or exit 2 with one line."""
     rng = random.Random(21)

@@ -111,6 +111,7 @@ def test_too_few_data_are_refused():
         fit.fit_lift_speeds(Params.from_flat(GUESS), [20.0, 30.0], [0.1, 0.3])
 
 
+@pytest.mark.slow
 def test_fit_cli_from_a_lift_speed_table_and_a_simulate_csv(tmp_path):
     data = fit.lift_speed_model(Params.from_flat(TRUE), OMEGAS)
     rows = ['omega,v_z'] + [f'{float(w)!r},{float(v)!r}'
@@ -133,6 +134,7 @@ def test_fit_cli_from_a_lift_speed_table_and_a_simulate_csv(tmp_path):
     assert result.stdout.startswith('friction = 0.35')
 
 
+@pytest.mark.slow
 def test_fit_cli_refuses_undetermined_data_in_one_line(tmp_path):
     (tmp_path / 'slow.csv').write_text('omega,v_z\n5,0\n8,0\n10,0\n')
     (tmp_path / 'bad.csv').write_text('omega,speed\n5,0\n')
@@ -204,6 +206,7 @@ def test_overflowing_lift_speeds_are_refused_without_a_warning():
                 fit.fit_lift_speeds(Params.from_flat({}), [20.0, 25.0, 30.0, 40.0], speeds)
 
 
+@pytest.mark.slow
 def test_fit_cli_refuses_lift_speeds_no_friction_gives_in_one_line(tmp_path):
     (tmp_path / 'beyond.csv').write_text(BEYOND)
     (tmp_path / 'huge.csv').write_text(BEYOND.replace('100\n', '1e300\n'))
@@ -230,6 +233,7 @@ def test_fit_cli_refuses_a_trajectory_with_z_times_100_in_one_line(tmp_path, cap
     assert 'no friction in the range gives these positions' in out.err
 
 
+@pytest.mark.slow
 def test_fit_cli_refuses_more_rows_than_max_rows_while_reading(tmp_path):
     from helicoid_sim.cli import fit as fit_cli
     # A default-sized table and one row more, then a row that is no number: reading it all

@@ -13,6 +13,8 @@ import ast
 import pathlib
 import sys
 
+import pytest
+
 PACKAGE = pathlib.Path(__file__).resolve().parents[2] / 'helicoid_sim'
 ALLOWED = {'core': {'core'}, 'design': {'core', 'design'},
            'ros': {'core', 'design', 'ros'}, 'viz': {'core', 'design', 'viz'},
@@ -123,6 +125,7 @@ def test_the_graph_is_read_from_the_sources():
     assert 'helicoid_sim.viz.plotting' in graph['helicoid_sim.viz.report']
 
 
+@pytest.mark.slow
 def test_the_ros_free_suite_imports_no_ros_package():
     # pytest -m "not ros" collects every test module outside test/ros (importing the core,
     # the CLI and the figures) and none under it: rclpy and the message packages stay out.

@@ -168,12 +168,14 @@ def test_the_oldest_versions_are_setup_pys_floors_and_below_the_pins(tmp_path):
     assert declared == {f'{name}>={version}' for name, version in oldest.items()}
 
 
+@pytest.mark.slow
 def test_flake8():
     from ament_flake8.main import main_with_errors
     rc, errors = main_with_errors(argv=[str(REPO / f) for f in LINTED])
     assert rc == 0, f'{len(errors)} flake8 errors: {errors}'
 
 
+@pytest.mark.slow
 def test_pep257():
     from ament_pep257.main import main
     assert main(argv=[str(REPO / f) for f in LINTED]) == 0

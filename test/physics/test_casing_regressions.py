@@ -250,6 +250,7 @@ def test_still_blade_held_by_the_casing_friction_comes_to_rest_not_a_stall():
     assert trajectory.column('friction_force')[stuck][0] == 0.0
 
 
+@pytest.mark.slow
 def test_simulate_says_why_a_run_at_the_casing_failed(tmp_path):
     env = dict(os.environ, PYTHONPATH=str(REPO))
     args = ['-p', 'helicoid_type:=open', '-p', 'inner_radius:=0.06', '-p', 'helix_angle_deg:=45',
@@ -284,6 +285,7 @@ def random_flat_params(rng) -> dict:
     return values
 
 
+@pytest.mark.slow
 def test_random_runs_keep_the_stage2_invariants():
     # Seeded: rho = R on the casing, N1, N2 >= 0 in contact, above the edge on the wall,
     # events in order, and the timer path (advance_to at uneven times) equal to one run.

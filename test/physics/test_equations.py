@@ -87,6 +87,7 @@ def assert_close(actual, desired, what):
     assert err < RTOL, f'{what}: relative difference {err:.2e}'
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('kind, omega, f', CASES)
 def test_sympy_derivation_equals_corrected_eq14(kind, omega, f):
     u, ud, ad = random_states(kind)

@@ -111,6 +111,7 @@ CASES = [(kind, omega, omega_dot, f) for kind in ('closed', 'open')
          for f in (0.0, 0.3)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('kind, omega, omega_dot, f', CASES)
 def test_the_euler_terms_equal_the_sympy_derivation_with_any_phi_of_t(
         kind, omega, omega_dot, f):

@@ -60,6 +60,7 @@ def same_angle(a, b):
     return abs(math.remainder(a - b, 2.0 * math.pi)) < 1e-12
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('name', sorted(RUNS))
 def test_the_engine_through_a_ramp_matches_newton_in_the_absolute_frame(name):
     kind, omega0, target, limit, t_cmd, y0 = RUNS[name]
@@ -105,6 +106,7 @@ def test_the_blade_speed_follows_the_ramp_and_a_new_command_ramps_from_where_it_
     assert same_angle(sim.blade_angle, down.phi(0.6))
 
 
+@pytest.mark.slow
 def test_a_reset_mid_ramp_keeps_the_blade_ramping_and_the_particle_follows_newton():
     # The motor does not care that the particle restarted: the blade goes on from its angle
     # and speed, reaches the target when it would have without the reset, and the particle
@@ -225,6 +227,7 @@ def test_a_stuck_particle_stays_stuck_through_a_gentle_ramp():
 # -- Reaching the casing during a ramp (stage 2 on the edge) ----------------------------------
 
 
+@pytest.mark.slow
 def test_on_the_edge_during_a_ramp_the_engine_matches_newton_with_both_contacts():
     # The engine's state just after the impact with the casing, then Newton's law in the
     # absolute frame with both contacts (test_ramp.two_contacts) turning at phi(t).

@@ -28,6 +28,7 @@ def simulate(tmp_path, *args):
     return code, tmp_path / 'run.csv', tmp_path / 'bag'
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('args', [
     ['--params-file', str(CONFIG / 'closed.yaml'), '--duration', '1'],  # ends at the casing
     ['--params-file', str(CONFIG / 'open.yaml'), '-p', 'omega:=20', '--duration', '0.3',
@@ -52,6 +53,7 @@ def test_the_bag_reads_back_as_the_csv_columns(tmp_path, args):
     assert sorted(p.name for p in tmp_path.iterdir()) == ['bag', 'run.csv']
 
 
+@pytest.mark.slow
 def test_the_bag_is_a_jazzy_rosbag2_bag_of_the_node_topics_in_simulated_time(tmp_path):
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import get_typestore, Stores
@@ -134,6 +136,7 @@ def test_the_blade_state_is_the_blade_angle_and_its_rate_at_the_pose_stamp(tmp_p
     assert {b.velocity[0] for b in blades} == {-7.5}
 
 
+@pytest.mark.slow
 def test_simulate_without_bag_never_imports_rclpy(tmp_path):
     code = ('import sys\nfrom helicoid_sim.cli import main\n'
             f'assert main(["simulate", "--duration", "0.01", "-q", "--output", '
@@ -175,6 +178,7 @@ def test_rosbags_serializes_every_topic_as_rclpy_does(params_file, overrides):
     assert {topic for topic, _, _ in ours} == set(types)
 
 
+@pytest.mark.slow
 def test_simulate_bag_needs_no_rclpy_and_without_rosbags_refuses_before_the_run(tmp_path):
     bag = tmp_path / 'bag'
     code = ('import sys\nfrom helicoid_sim.cli import main\n'

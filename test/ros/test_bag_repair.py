@@ -49,6 +49,7 @@ def repair(capsys, bag):
     return code, out, err
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('cut', [1, 20, 5000, 15000, 100000])
 def test_a_cut_end_is_rebuilt_and_says_what_it_kept_and_lost(recorded, tmp_path, capsys, cut):
     from mcap.reader import make_reader

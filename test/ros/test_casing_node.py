@@ -70,6 +70,7 @@ def test_lift_height_keeps_growing_through_stage_2_with_casing_force(node, teste
     assert on.sum() >= 50 and np.all(received[on] > 5.0) and np.any(received == 0.0)
 
 
+@pytest.mark.slow
 def test_power_and_specific_energy_are_the_core_figures_of_the_ticks(node, tester):
     # After the test above (paused): sliding up to the casing, then on its edge. As for
     # casing_force, the k-th message of each Float64 topic belongs to the k-th pose.

@@ -105,6 +105,7 @@ def test_particle_0_is_exactly_the_single_simulator(run):
     harness.assert_poses_match_offline(tester.received['/pose'], closed_values())
 
 
+@pytest.mark.slow
 def test_grains_lie_on_the_blade_between_shaft_and_casing(run):
     _, clouds = run
     values = Params.from_flat(closed_values())

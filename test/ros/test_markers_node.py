@@ -100,6 +100,7 @@ def test_path_length_applies_at_once(running):
     assert not refused[0].successful and 'path_length' in refused[0].reason
 
 
+@pytest.mark.slow
 def test_the_rviz_config_is_installed_and_shows_markers_path_and_pose_in_world():
     base = harness.install_base()
     installed = base / 'helicoid_sim' / 'share' / 'helicoid_sim' / 'rviz' / 'helicoid_sim.rviz'

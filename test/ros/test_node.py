@@ -310,5 +310,6 @@ def test_received_messages_round_trip_through_a_rosbag2_mcap_bag(node, tester, t
     assert decoded[-1][1].pose.position.x == tester.received['/pose'][-1].pose.position.x
 
 
+@pytest.mark.slow
 def test_sigint_ends_it_with_exit_0_within_2_s(node):
     node.assert_stops(signal.SIGINT, within=2.0)

@@ -24,6 +24,7 @@ def node(env, tester, tmp_path_factory):
     yield from harness.running_node(env, ARGS, tmp_path_factory)
 
 
+@pytest.mark.slow
 def test_a_reset_at_1e3_s_slides_and_sticks_again(node, tester):
     from std_srvs.srv import Trigger
     assert tester.spin_until(lambda: len(tester.clock) > 0 and harness.stamp_ns(

@@ -92,6 +92,7 @@ def tester(nodes):
     t.close()
 
 
+@pytest.mark.slow
 def test_a_bad_start_value_exits_2_naming_the_problem(nodes):
     bad = nodes['bad']
     assert bad.process.wait(timeout=harness.deadline(harness.START_TIMEOUT)) == 2
@@ -115,10 +116,12 @@ def test_params_files_with_integers_for_doubles_take_effect(nodes, tester):
     assert all(m.header.frame_id == 'world' for m in poses)
 
 
+@pytest.mark.slow
 def test_sigterm_ends_it_with_exit_0_within_2_s(nodes, tester):
     nodes['open_file'].assert_stops(signal.SIGTERM, within=2.0)
 
 
+@pytest.mark.slow
 def test_an_integer_on_the_command_line_and_remapping(nodes, tester):
     got = tester.get_parameters('/int_arg/helicoid_sim', ['omega', 'helicoid_type'])
     assert got == {'omega': (ParameterType.PARAMETER_DOUBLE, 20.0),
@@ -141,6 +144,7 @@ def test_an_integer_on_the_command_line_and_remapping(nodes, tester):
     assert '[int_arg.helicoid_sim]: stopped after ' in node.output().splitlines()[-1]
 
 
+@pytest.mark.slow
 def test_on_end_restart_starts_the_particle_again(nodes, tester):
     node = nodes['restart']
     got = tester.get_parameters('/restart/helicoid_sim', ['omega', 'on_end'])
@@ -177,6 +181,7 @@ def test_end_time_with_on_end_restart_repeats_the_run(nodes, tester):
     assert 'integration failed' not in nodes['loop'].output()
 
 
+@pytest.mark.slow
 def test_an_unreadable_params_file_exits_2_in_one_line(env, tmp_path):
     result = subprocess.run(
         [harness.find_executable(env), '--ros-args', '--params-file', str(tmp_path / 'no.yaml')],
@@ -186,6 +191,7 @@ def test_an_unreadable_params_file_exits_2_in_one_line(env, tmp_path):
     assert 'sim_node: cannot start: ' in result.stderr and 'no.yaml' in result.stderr
 
 
+@pytest.mark.slow
 def test_start_up_input_the_cli_refuses_is_refused_by_the_node_in_one_line(env, tmp_path):
     # Each exits 2 with one line naming the problem, before any topic: a file with no
     # section for the node (a typo), the alias bomb, a bad QoS override, an empty frame.

@@ -432,6 +432,7 @@ def test_a_failed_restart_ends_the_run_once_in_error(context, monkeypatch, ends)
         node.destroy_node()
 
 
+@pytest.mark.slow
 def test_memory_stays_flat_over_1000_restarts(context, monkeypatch):
     # The real core, ending every 10 us (end_time) and restarted (on_end restart) at every
     # tick, on a clock of the test's own: what 1,000 more restarts leave allocated (the

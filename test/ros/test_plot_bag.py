@@ -36,6 +36,7 @@ def both(tmp_path_factory):
     return where
 
 
+@pytest.mark.slow
 def test_bag_reads_as_the_csv(both):
     from_csv = read_input(str(both / 'run.csv'))
     from_bag = read_input(str(both / 'run_bag'))
@@ -51,6 +52,7 @@ def test_bag_reads_as_the_csv(both):
             np.testing.assert_array_equal(from_bag[name], from_csv[name], err_msg=name)
 
 
+@pytest.mark.slow
 def test_bag_plots_as_the_csv(both, tmp_path):
     blade = Params.from_flat(load_params_file(OPEN)).blade
     drawn = [plotting.plotted_lines(plotting.overview(read_input(str(both / source)), blade))

@@ -92,6 +92,7 @@ def bags(env, tmp_path_factory):
         tester.close()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
 def test_a_signal_stops_record_with_exit_0_and_a_finished_bag(bags, sig):
     code, output, bag = bags[sig]
@@ -119,6 +120,7 @@ def read_bag(bag):
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
 def test_every_topic_with_its_type_increasing_stamps_and_the_offline_values(bags, sig):
     from rclpy.serialization import deserialize_message
@@ -185,6 +187,7 @@ def test_every_topic_with_its_type_increasing_stamps_and_the_offline_values(bags
     assert [t for t, _ in decoded['/pose']] == [t for t, *_ in messages['/pose']]
 
 
+@pytest.mark.slow
 def test_bad_input_is_one_line_exit_2_and_no_bag(env, tmp_path):
     existing = tmp_path / 'taken'
     existing.mkdir()
@@ -215,6 +218,7 @@ def test_topics_and_namespace_resolve_like_ros_names():
         resolve_topics('/conveyor1', ['/other/pose'])
 
 
+@pytest.mark.slow
 def test_a_namespaced_node_and_a_choice_of_topics(env, tmp_path):
     from helicoid_sim.ros.bag import BagError
     node = harness.NodeProcess(harness.find_executable(env), env,
@@ -279,6 +283,7 @@ def test_the_requested_qos_adapts_to_the_offers_as_rosbag2_does():
     assert subscription_qos(STATE).depth == 1000 and subscription_qos(LATCHED).depth == 1000
 
 
+@pytest.mark.slow
 def test_a_recorder_started_first_waits_for_the_node_and_adapts_to_a_best_effort_pose(
         env, tmp_path):
     # As ros2 bag record: topics are subscribed as they appear, with the offered QoS. In a

@@ -56,6 +56,7 @@ def recording(env, bag, work, node, namespace=NAMESPACE):
     return recorder
 
 
+@pytest.mark.slow
 def test_invalid_namespaces_are_refused_in_one_line_before_anything_is_created(env, tmp_path):
     exe = harness.find_executable(env, executable='record')
     cases = {'/a b': "not contain characters other than alphanumerics, '_', or '/'",
@@ -75,6 +76,7 @@ def test_invalid_namespaces_are_refused_in_one_line_before_anything_is_created(e
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_kill_9_then_bag_repair_then_rosbags_and_read_columns_open_it(env, tmp_path):
     # A node of its own: its publishers go on sending to the killed recorder's readers until
     # discovery declares that participant gone, which the other tests should not wait out.
@@ -119,6 +121,7 @@ def small_disk(tmp_path):
         subprocess.run(['umount', '-l', str(disk)], capture_output=True)
 
 
+@pytest.mark.slow
 def test_a_full_disk_stops_record_in_one_line_exit_1_keeping_a_readable_bag(
         env, fast_node, small_disk):
     bag = small_disk / 'full'
@@ -216,6 +219,7 @@ print('returned', flush=True)
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('sleep, code, said', [(0.0, 0, 'shut down\nreturned'),
                                                (60.0, 1, 'in destroy_node')])
 def test_a_teardown_that_never_returns_prints_every_stack_and_exits_1(sleep, code, said):

@@ -118,6 +118,7 @@ def gone(pid: int) -> bool:
         return True
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith('linux'), reason='PR_SET_PDEATHSIG is Linux')
 def test_the_node_stops_when_its_parent_is_killed_not_when_the_parents_thread_ends(
         env, tmp_path):

@@ -219,6 +219,7 @@ def test_with_a_limit_omega_cmd_ramps_the_blade_speed_and_the_poses_follow_offli
                                        node.changes)
 
 
+@pytest.mark.slow
 def test_a_reset_mid_ramp_keeps_the_blade_on_its_ramp_and_the_poses_follow_offline(
         node, tester):
     # The motor does not restart with the particle: the blade goes on from its angle and

@@ -110,6 +110,7 @@ def test_figure_data_is_the_simulation(figures):
         np.testing.assert_allclose(lines[('plan', kind)][1], run['y'], rtol=0, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_figures_render(figures):
     assert sorted(figures) == sorted(report.FIGURE_FILES)
     for name, fig in figures.items():
@@ -150,6 +151,7 @@ def test_report_numbers_are_the_core(runs):
     assert abs(number(paper[1]) - (free - 0.056)) <= 0.5e-4
 
 
+@pytest.mark.slow
 def test_regenerated_report_has_the_committed_numbers(tmp_path):
     """`helicoid-sim report` into a temp dir gives the numbers of docs/report/report.md."""
     env = dict(os.environ)
