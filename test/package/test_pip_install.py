@@ -5,7 +5,9 @@ The package's files are copied to a temporary directory first (an in-tree build 
 build/ and *.egg-info in the checkout), and installed into a new venv of this Python without
 --system-site-packages, so that a dependency setup.py does not declare is missing there as
 it is for a user. Wheels come from pip's index and cache as configured on the machine.
-The same venv then gets the extras ``[plot,bag]``, and the bag commands run without ROS.
+The package's own wheel is built once, as ``pip install .`` builds it; the same venv then
+gets the extras ``[plot,bag]`` from that wheel, and the bag commands run without ROS. The
+venv is made without pip of its own: this Python's pip installs into it (``--python``).
 
 """
 
@@ -52,16 +54,19 @@ def test_pip_install_in_a_fresh_venv_gives_a_cli_that_runs_without_ros(tmp_path)
             shutil.copytree(path, source / name, ignore=shutil.ignore_patterns('__pycache__'))
         else:
             shutil.copy2(path, source / name)
+    run(sys.executable, '-m', 'pip', 'wheel', '--quiet', '--no-deps', '--wheel-dir',
+        tmp_path / 'wheels', source, timeout=600, cwd=tmp_path)
+    wheel, = (tmp_path / 'wheels').glob('helicoid_sim-*.whl')
     venv = tmp_path / 'venv'
-    run(sys.executable, '-m', 'venv', venv)
+    run(sys.executable, '-m', 'venv', '--without-pip', venv)
     python, cli = venv / 'bin' / 'python', venv / 'bin' / 'helicoid-sim'
-    install(python, source, tmp_path)
+    install(python, wheel, tmp_path)
 
-    # A wheel carries no numba cache: the first use compiles the engine, and says so first.
+    # A wheel carries no numba cache: the first use compiles the engine, and says so first
+    # (the later runs, in bags_without_ros, say nothing: the cache is used).
     out = tmp_path / 'run.csv'
     done = run(cli, 'simulate', '--duration', '0.2', '--output', out, cwd=tmp_path)
     assert done.stderr == engine.one.compile_line + '\n'
-    assert run(cli, 'simulate', '--duration', '0.2', '--output', out, cwd=tmp_path).stderr == ''
     with open(out, newline='') as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 201 and float(rows[-1]['t']) == 0.2
@@ -80,21 +85,21 @@ def test_pip_install_in_a_fresh_venv_gives_a_cli_that_runs_without_ros(tmp_path)
     assert refused.returncode == 2 and refused.stdout == ''
     assert refused.stderr.count('\n') == 1 and "pip install '.[bag]'" in refused.stderr
     assert not bag.exists() and not (tmp_path / 'b.csv').exists()
-    bags_without_ros(python, cli, source, tmp_path)
+    bags_without_ros(python, cli, wheel, tmp_path)
 
 
-def install(python, source, cwd, extras=''):
+def install(python, wheel, cwd, extras=''):
     # --no-compile: pip's byte-compiling of every module of scipy and numba (11 s here) is no
     # part of the check; the modules the CLI imports are compiled as it imports them.
-    run(python, '-m', 'pip', 'install', '--quiet', '--no-compile', f'{source}{extras}',
-        timeout=600, cwd=cwd)
+    run(sys.executable, '-m', 'pip', '--python', python, 'install', '--quiet', '--no-compile',
+        f'{wheel}{extras}', timeout=600, cwd=cwd)
 
 
-def bags_without_ros(python, cli, source, tmp_path):
+def bags_without_ros(python, cli, wheel, tmp_path):
     """With [plot,bag]: simulate --bag, then bag-repair, plot, fit --bag on it, no ROS."""
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
-    install(python, source, tmp_path, '[plot,bag]')
+    install(python, wheel, tmp_path, '[plot,bag]')
     out, bag = tmp_path / 'p.csv', tmp_path / 'pbag'
     done = run(cli, 'simulate', '-p', 'omega:=20', '--duration', '0.5', '--output', out,
                '--bag', bag, cwd=tmp_path)
