@@ -43,6 +43,12 @@ def _installed_script():
     return (script, os.environ.get('PYTHONPATH', '')) if script else None
 
 
+# The installed script runs the same code as the module: the tests of one behaviour of the
+# code run the module alone; those of the script as a whole (it runs, its configs, its help
+# and its usage errors) run both.
+MODULE_ONLY = pytest.mark.parametrize('cli', ['module'], indirect=True)
+
+
 @pytest.fixture(params=['module', 'script'])
 def cli(request, tmp_path):
     """Return run(*args) -> CompletedProcess, running the CLI in tmp_path."""
@@ -141,6 +147,7 @@ def test_every_config_runs(cli, tmp_path, name):
         assert summary['status'] == 1
 
 
+@MODULE_ONLY
 @pytest.mark.slow
 def test_full_run_to_duration_ends_at_duration(cli, tmp_path):
     # At rest on the unbounded blade, stationary: the particle slides out and sticks, a run
@@ -156,6 +163,7 @@ def test_full_run_to_duration_ends_at_duration(cli, tmp_path):
         assert [float(row[0]) for row in rows] == [0.0, 0.1, 0.2, 0.25]
 
 
+@MODULE_ONLY
 @pytest.mark.slow
 def test_overrides_apply_after_the_file(cli, tmp_path):
     result = cli('simulate', '--params-file', CONFIG / 'closed.yaml', '-p', 'omega:=20',
@@ -170,6 +178,7 @@ def test_overrides_apply_after_the_file(cli, tmp_path):
     assert float(rows[-1][0]) <= 0.05
 
 
+@MODULE_ONLY
 @pytest.mark.slow
 def test_omega_rpm_is_the_run_at_that_speed_in_rad_s(cli, tmp_path):
     # 191 rpm replaces the file's omega (10 rad/s): the rows are those of -p omega:= typed
@@ -195,6 +204,7 @@ def test_omega_rpm_is_the_run_at_that_speed_in_rad_s(cli, tmp_path):
     assert {row[header.index('phase')] for row in rows} >= {'sliding', 'on_edge'}
 
 
+@MODULE_ONLY
 @pytest.mark.slow
 def test_later_params_files_win(cli, tmp_path):
     (tmp_path / 'faster.yaml').write_text('/**:\n  ros__parameters:\n    omega: 12.5\n')
@@ -207,6 +217,7 @@ def test_later_params_files_win(cli, tmp_path):
     assert summary['parameters']['helicoid_type'] == 'open'
 
 
+@MODULE_ONLY
 @pytest.mark.slow
 def test_one_file_configures_node_and_cli(cli, tmp_path):
     (tmp_path / 'both.yaml').write_text(
@@ -232,6 +243,7 @@ def test_one_file_configures_node_and_cli(cli, tmp_path):
         'use_sim_time', 'rate_hz', 'real_time_factor', 'frame_id', 'publish_clock', 'on_end'}
 
 
+@MODULE_ONLY
 @pytest.mark.slow
 def test_existing_output_is_replaced_whole(cli, tmp_path):
     (tmp_path / 'traj.csv').write_text('old\n' * 100000)
@@ -307,6 +319,7 @@ BAD_INPUTS = [
 ]
 
 
+@MODULE_ONLY
 @pytest.mark.slow
 @pytest.mark.parametrize('what, extra, changed, words', BAD_INPUTS,
                          ids=[case[0] for case in BAD_INPUTS])
@@ -332,6 +345,7 @@ def test_bad_input_exits_2_with_one_line(cli, tmp_path, what, extra, changed, wo
     assert sorted(os.listdir(tmp_path)) == before, f'{what}: an output file was left'
 
 
+@MODULE_ONLY
 @pytest.mark.slow
 def test_bad_input_leaves_an_existing_output_alone(cli, tmp_path):
     (tmp_path / 'traj.csv').write_text('old\n')
@@ -387,6 +401,7 @@ def test_cli_module_imports_no_numpy_or_core():
     assert result.stdout.strip() == '[]'
 
 
+@MODULE_ONLY
 @pytest.mark.slow
 def test_special_and_linked_targets(cli, tmp_path):
     # /dev/null is written, not replaced; a symbolic link is followed, not replaced.
@@ -436,6 +451,7 @@ def test_a_reader_going_away_is_a_quiet_exit():
 
 # --- Size guard and progress: the rows are the core's, however they are cut -----------------
 
+@MODULE_ONLY
 @pytest.mark.slow
 def test_the_size_guard_is_refused_at_once_and_its_flag_lets_a_run_through(cli, tmp_path):
     start = time.monotonic()
