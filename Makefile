@@ -138,8 +138,8 @@ bench: build
 	set +u && source install/setup.bash && set -u && HELICOID_SIM_INSTALL=$(CURDIR)/install \
 		PATH=$(CURDIR)/$(PREFIX)/lib/helicoid_sim:$$PATH $(VENV)/bin/python benchmarks/bench_start.py
 
-# The comparison report and its figures, from this checkout (test/test_report.py checks that
-# the committed numbers are the ones the core gives).
+# The generated pages and figures, from this checkout. test/viz/test_report.py checks that the
+# committed report's numbers are the ones the core gives.
 docs: $(STAMP)
 	$(VENV)/bin/python -m helicoid_sim.cli params --markdown > docs/parameters.md.tmp
 	mv docs/parameters.md.tmp docs/parameters.md

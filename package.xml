@@ -2,7 +2,7 @@
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
   <name>helicoid_sim</name>
-  <version>0.1.0</version>
+  <version>0.2.0</version>
   <description>
     A particle sliding on the blade of a rotating vertical straight helicoid (a screw conveyor):
     a hybrid physics core (sliding, stuck, flight), an offline CLI, and a ROS 2 node that

@@ -44,6 +44,12 @@ def floors(names):
     return [f'{name}>={oldest[name]}' for name in names]
 
 
+def version():
+    """Return the package's version, from package.xml, the one place it is written."""
+    text = (pathlib.Path(__file__).resolve().parent / 'package.xml').read_text()
+    return re.search(r'<version>([^<]+)</version>', text).group(1)
+
+
 def compile_engine(path: str) -> None:
     """Compile the engine of the helicoid_sim found at path into its cache, in a new Python."""
     if importlib.util.find_spec('numba') is None:
@@ -80,7 +86,7 @@ class DevelopCompiled(develop):
 
 setup(
     name=package_name,
-    version='0.1.0',
+    version=version(),
     # The layers: core (physics, no ROS), design (the designer's answers over it), ros (the
     # node), viz (figures), cli (on top).
     packages=[package_name] + [f'{package_name}.{layer}'
