@@ -46,10 +46,20 @@ def test_the_readme_is_short_and_links_every_page():
     pages = {str(p.relative_to(REPO)) for p in DOCS.rglob('*.md')}
     assert pages - linked == set(), 'pages the README does not link'
     assert '(CHANGELOG.md)' in readme
-    for command in ('make test', 'make run', 'colcon build', 'source install/setup.bash',
-                    'ros2 run helicoid_sim sim_node --ros-args --params-file',
-                    'ros2 bag record', 'pytest -m "not ros"'):
+    for command in ('make test', 'make run', 'pytest -m "not ros"', 'helicoid-sim',
+                    '(docs/node.md#set-up-with-a-system-ros)'):
         assert command in readme, command
+
+
+def test_the_readme_repeats_no_block_of_a_page():
+    # The README links the page that owns a block; a copy would drift from it.
+    readme = README.read_text(encoding='utf-8')
+    blocks = re.findall(r'```\w*\n(.*?)```', readme, flags=re.DOTALL)
+    assert blocks, 'the README shows the two commands'
+    pages = {p: p.read_text(encoding='utf-8') for p in DOCS.rglob('*.md')}
+    repeated = [f'{p.relative_to(REPO)}: {block.splitlines()[0]}' for block in blocks
+                for p, text in pages.items() if block.strip() in text]
+    assert repeated == []
 
 
 def test_every_link_between_pages_leads_to_a_file():
@@ -66,6 +76,9 @@ def test_the_node_page_has_a_row_for_every_topic():
     for topic in TOPICS + (CLOCK, DIAGNOSTICS, OMEGA_CMD):  # published, and the command
         assert f'| `{topic.name}` | {topic.type} |' in node, topic.name
     assert 'ros2 launch helicoid_sim helicoid_sim.launch.py' in node
+    for command in ('colcon build', 'source install/setup.bash', 'ros2 bag record',
+                    'ros2 run helicoid_sim sim_node --ros-args --params-file'):
+        assert command in node, command
 
 
 def test_nothing_cites_a_file_outside_the_repository():
