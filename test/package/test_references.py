@@ -99,6 +99,9 @@ def test_the_scan_finds_paths_and_leaves_units_alone():
     assert not _exists('test/test_report.py', 'Makefile', names)
     assert not _exists('_kernel.py', 'README.md', names)
     assert _exists('core/engine.py', 'README.md', names)
+    anchors = _anchors(REPO / 'docs' / 'model.md')
+    assert '10-a-blade-whose-speed-changes-the-ramp' in anchors
+    assert '10-a-blade-whose-speed-changes' not in anchors
 
 
 def _released_version():
@@ -111,3 +114,24 @@ def test_the_versions_agree():
     setup_py = subprocess.run([sys.executable, 'setup.py', '--version'], cwd=REPO,
                               capture_output=True, text=True, check=True)
     assert (package_xml, setup_py.stdout.split()[-1]) == (_released_version(),) * 2
+
+
+def _anchors(page):
+    """Return the anchors of a page's headings, as GitHub makes them."""
+    anchors = set()
+    for heading in re.findall(r'^#+ (.+)$', page.read_text(encoding='utf-8'), re.MULTILINE):
+        slug = re.sub(r'[^\w\- ]', '', heading.strip().lower()).replace(' ', '-')
+        anchors.add(slug)
+    return anchors
+
+
+def test_every_link_to_a_heading_finds_it():
+    pages = [REPO / 'README.md', REPO / 'CHANGELOG.md', *(REPO / 'docs').rglob('*.md')]
+    broken = []
+    for page in pages:
+        text = re.sub(r'```.*?```', '', page.read_text(encoding='utf-8'), flags=re.DOTALL)
+        for target, anchor in re.findall(r'\]\(([^)#\s]*)#([^)\s]+)\)', text):
+            linked = (page.parent / target).resolve() if target else page
+            if '://' not in target and anchor not in _anchors(linked):
+                broken.append(f'{page.relative_to(REPO)}: {target}#{anchor}')
+    assert broken == []
