@@ -178,8 +178,8 @@ def _edge_speed(d: Designs, s1: float, f1) -> np.ndarray:
     """Return steady._edge_speed of each member (rad/s): inf, nan, 0 or the root of omega^2."""
     a1, a2, k = steady._coefficients(d, s1, f1)
     f2, g = d.particle.f_casing, d.particle.gravity
-    with np.errstate(divide='ignore', invalid='ignore'):
-        square = g * (a1 - f2 * k) / (f2 * d.blade.outer_radius * a2)
+    with np.errstate(divide='ignore', invalid='ignore', over='ignore'):  # inf as in Python
+        square = g * (a1 - f2 * k) / (d.blade.outer_radius * a2) / f2
         root = np.sqrt(np.where(square > 0.0, square, 0.0))
     below = 0.0 if s1 > 0.0 else math.nan
     never = math.inf if s1 > 0.0 else math.nan
@@ -260,8 +260,9 @@ def steady_states(d: Designs) -> dict:
         high, low = critical_speed(d), _edge_speed(d, -1.0, part.friction)
         lifting = free & (omega >= high)
         flat = lifting & (d.blade.p == 0.0)
-        _, n1, n2 = casing.contact_forces(omega - high, d.blade, omega, part.friction, f2,
-                                          part.gravity, 1.0)
+        with np.errstate(invalid='ignore', over='ignore'):  # used where high is finite
+            _, n1, n2 = casing.contact_forces(omega - high, d.blade, omega, part.friction, f2,
+                                              part.gravity, 1.0)
         _put(out, regime, flat, steady.LIFTING,
              (high, omega - high, 0.0, 0.0, part.mass * n1, part.mass * n2))
     weightless = lifting & ~flat & (part.gravity == 0.0)
@@ -310,8 +311,10 @@ def _sliding(d: Designs, where, s1: float, name: str, out, regime):
     still = (m.omega == 0.0) & (s1 < 0.0)
     every = np.arange(index.size)
     with np.errstate(invalid='ignore', over='ignore'):
-        apart = ~still & (np.sign(mismatch(lo, every)) * np.sign(mismatch(hi, every)) > 0.0)
-    solve = np.flatnonzero(~still & ~apart)
+        at_lo, at_hi = mismatch(lo, every), mismatch(hi, every)
+    unbounded = ~still & ~(np.isfinite(at_lo) & np.isfinite(at_hi))  # steady.TOO_FAST
+    apart = ~still & ~unbounded & (np.sign(at_lo) * np.sign(at_hi) > 0.0)
+    solve = np.flatnonzero(~still & ~apart & ~unbounded)
     gamma = np.where(still, lo, math.nan)
     gamma[solve] = brentq_many(lambda x, i: mismatch(x, solve[i]), lo[solve], hi[solve],
                                xtol=1e-15, rtol=4 * sys.float_info.epsilon, maxiter=200)
@@ -320,7 +323,8 @@ def _sliding(d: Designs, where, s1: float, name: str, out, regime):
     a_dot = m.omega - big_omega
     mass = m.particle.mass
     found = np.zeros(len(d), dtype=bool)
-    found[index] = ~apart
+    floats = np.isfinite(big_omega) & np.isfinite(n1) & np.isfinite(n2)
+    found[index] = ~apart & ~unbounded & floats
     values = (big_omega, a_dot, m.blade.p * a_dot, gamma, mass * n1, mass * n2)
     full = [np.zeros(len(d)) for _ in values]
     for column, value in zip(full, values):

@@ -89,7 +89,8 @@ def _edge_speed(params: Params, s1: float, f1: float) -> float:
     f2, g = params.particle.f_casing, params.particle.gravity
     if f2 <= 0.0 or a2 <= 0.0:
         return math.inf if s1 > 0.0 else math.nan
-    square = g * (a1 - f2 * k) / (f2 * params.blade.outer_radius * a2)
+    # Divided by f2 last: f2 R of a denormal f2 would round to 0 (omega_cr is then inf).
+    square = g * (a1 - f2 * k) / (params.blade.outer_radius * a2) / f2
     if square > 0.0:
         return math.sqrt(square)
     return 0.0 if s1 > 0.0 else math.nan
@@ -241,9 +242,14 @@ def _sliding(params: Params, omega: float, s1: float, regime: str, message: str)
     def mismatch(x):
         return _state_of_gamma(params, x, s1)[0] - omega
 
+    ends = (mismatch(lo), mismatch(hi))
     if omega == 0.0 and s1 < 0.0:
         gamma = lo
-    elif np.sign(mismatch(lo)) * np.sign(mismatch(hi)) > 0.0:  # (the product underflows)
+    elif not all(map(math.isfinite, ends)):
+        # A casing friction near zero (f2 of 1e-308) puts N2 = N1 A1 / (f2 cos gamma) past
+        # the largest float: the speed that would balance gravity has no float.
+        return _none(omega, TOO_FAST)
+    elif np.sign(ends[0]) * np.sign(ends[1]) > 0.0:  # (the product underflows)
         # R Omega^2 = N2 - k N1 < 0 over the whole range (A1 < f2 k cos gamma: an open
         # blade, a large f2): no steady sliding has this blade speed.
         return _none(omega, 'no steady sliding at this blade speed (large casing friction)')
@@ -251,10 +257,16 @@ def _sliding(params: Params, omega: float, s1: float, regime: str, message: str)
         gamma = brentq(mismatch, lo, hi, xtol=1e-15, rtol=4 * sys.float_info.epsilon,
                        maxiter=200)
     _, big_omega, n1, n2 = _state_of_gamma(params, gamma, s1)
+    if not all(map(math.isfinite, (big_omega, n1, n2))):
+        return _none(omega, TOO_FAST)
     a_dot = omega - big_omega
     mass = params.particle.mass
     return SteadyState(omega, regime, big_omega, a_dot, params.blade.p * a_dot, gamma,
                        mass * n1, mass * n2, message)
+
+
+TOO_FAST = ('no steady sliding: the casing friction is too small for any float speed to '
+            'balance gravity')
 
 
 def _none(omega: float, message: str) -> SteadyState:

@@ -96,6 +96,7 @@ def repair_bag(bag_dir) -> Salvage:
         found = ', '.join(f.name for f in files) or 'none'
         raise RepairError(f'{path}: expected one .mcap file, found {found}')
     mcap, old_metadata = files[0], _old_metadata(path)
+    cut_tail = None
     with open(mcap, 'r+b') as stream:
         size = os.fstat(stream.fileno()).st_size
         salvage = walk(stream, size)
@@ -105,10 +106,13 @@ def repair_bag(bag_dir) -> Salvage:
         if salvage.complete:
             salvage.complete = _ends_whole(stream, size, salvage)
         if not salvage.complete:
-            _close(stream, salvage)
+            cut_tail = _close(stream, salvage)
     _count_lost(salvage, old_metadata)
     write_metadata(path, mcap.name, salvage)
-    _read_back(path, salvage, old_metadata)
+    problem = _read_back(path, salvage)
+    if problem is not None:
+        _put_back(path, mcap, cut_tail, old_metadata)
+        raise RepairError(f'{path}: not readable after the repair: {problem}')
     return salvage
 
 
@@ -226,8 +230,14 @@ def _ends_whole(stream: BinaryIO, size: int, salvage: Salvage) -> bool:
             and (summary_start == 0 or salvage.data_end < summary_start < size))
 
 
-def _close(stream: BinaryIO, salvage: Salvage) -> None:
-    """Cut the file after its last whole chunk and end it: indexes, summary, footer."""
+def _close(stream: BinaryIO, salvage: Salvage) -> Tuple[int, bytes]:
+    """
+    Cut the file after its last whole chunk and end it: indexes, summary, footer.
+
+    Return where it was cut and the bytes cut off, which put the file back as it was. They
+    are at most a chunk and its records, and keeping them in memory needs no disk space.
+
+    """
     chunk = salvage.chunks[-1] if salvage.chunks else None
     cut = salvage.data_end if salvage.data_end is not None else salvage.end
     records = b''
@@ -238,6 +248,8 @@ def _close(stream: BinaryIO, salvage: Salvage) -> None:
     salvage.metadata = [m for m in salvage.metadata if m[0] + m[1] <= cut]
     salvage.end = cut + len(records)
     ending = records + _data_end()
+    stream.seek(cut)
+    tail = stream.read()
     try:
         stream.seek(cut)
         stream.truncate()
@@ -248,6 +260,7 @@ def _close(stream: BinaryIO, salvage: Salvage) -> None:
         stream.truncate()
         stream.write(ending + _footer(0, 0, b'') + MAGIC)
         stream.flush()
+    return cut, tail
 
 
 def _record(op: int, body: bytes) -> bytes:
@@ -355,22 +368,30 @@ def _count_lost(salvage: Salvage, old_metadata: Optional[str]) -> None:
         salvage.lost, salvage.lost_exact = total - salvage.message_count, True
 
 
-def _read_back(path: pathlib.Path, salvage: Salvage, old_metadata: Optional[str]) -> None:
-    """Read every message back (bag_reader.py); RepairError, metadata.yaml put back, if not."""
+def _read_back(path: pathlib.Path, salvage: Salvage) -> Optional[str]:
+    """Read every message back (bag_reader.py); return what is wrong, or None."""
     from helicoid_sim.ros.bag_reader import BagError, count_messages
     try:
         count = count_messages(path)
-        problem = None if count == salvage.message_count else (
-            f'{count} of its {salvage.message_count} messages read back')
     except BagError as error:
-        problem = str(error)
-    if problem is None:
-        return
+        return str(error)
+    if count != salvage.message_count:
+        return f'{count} of its {salvage.message_count} messages read back'
+    return None
+
+
+def _put_back(path: pathlib.Path, mcap: pathlib.Path, cut_tail, old_metadata) -> None:
+    """Put the MCAP file and metadata.yaml back as they were before the repair."""
+    if cut_tail is not None:
+        cut, tail = cut_tail
+        with open(mcap, 'r+b') as stream:
+            stream.seek(cut)
+            stream.truncate()
+            stream.write(tail)
     if old_metadata is None:
         (path / 'metadata.yaml').unlink()
     else:
         (path / 'metadata.yaml').write_text(old_metadata, encoding='utf-8')
-    raise RepairError(f'{path}: not readable after the repair: {problem}')
 
 
 def write_metadata(bag_dir: pathlib.Path, mcap_name: str, salvage: Salvage) -> None:

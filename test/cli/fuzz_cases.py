@@ -254,8 +254,7 @@ def sweep_args(directory: pathlib.Path):
             args += ['-s', draw(axis())]
         if CLEAN[0] or draw(st.integers(0, 5)) > 0:
             args += ['--duration', draw(st.one_of(number_text(0.0, 0.3),
-                                                  st.sampled_from(['0.05', '0.1'])).filter(
-                                                      runs_to_an_end))]
+                                                  st.sampled_from(['0.05', '0.1'])))]
         if CLEAN[0] or draw(st.integers(0, 5)) > 0:
             args += ['--output', draw(output_path(directory, '.csv'))]
         if draw(st.integers(0, 4)) == 0:
@@ -279,22 +278,6 @@ def sweep_args(directory: pathlib.Path):
             args += ['--max-members', draw(count_text(1, 10))]
         return args + ['-q'] * draw(st.integers(0, 1))
     return junk(argv())
-
-
-def runs_to_an_end(text: str) -> bool:
-    """
-    Tell whether a sweep --duration is not a finite one beyond 1e9 s.
-
-    Found here and left to the sweep's owner (2026-12-23): sweep takes --duration 1e300 and
-    runs for ever (simulate refuses more than the longest end_time, 1e9 s). Leaving such
-    values out keeps the long runs going; remove this filter once sweep refuses them.
-
-    """
-    try:
-        value = float(text)
-    except ValueError:
-        return True
-    return not (value > 1e9 and value != float('inf'))
 
 
 # --jobs values: more than the cores is capped at them (issue 21 part 4).

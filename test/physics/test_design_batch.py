@@ -123,6 +123,25 @@ def test_figures_equal_design_figures_member_by_member(members):
         assert close.all(), (name, np.flatnonzero(~close)[:5])
 
 
+def test_a_casing_friction_near_zero_has_no_steady_state_and_no_warning():
+    # f2 = 3.45e-308 with f1 = 0 puts N2 past the largest float (a fuzz finding: a NaN in
+    # brentq); 1e-300 still has a float answer, a descent at 1e149 m/s.
+    members = [Params().with_values(helicoid_type=kind, friction=f1, casing_friction=f2,
+                                    omega=omega)
+               for kind in ('closed', 'open') for f1 in (0.0, 0.3)
+               for f2 in (5e-324, 3.45e-308, 1e-300, 1e-30) for omega in (0.0, 10.0, 1000.0)]
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        got = batch.figures(batch.designs_from_params(members))
+        expected = [design.figures(p) for p in members]
+    assert list(got['regime']) == [e['regime'] for e in expected]
+    assert steady.steady_state(members[4]).message == steady.TOO_FAST
+    for name in expected[0]:
+        if name != 'regime':
+            want = np.array([e[name] for e in expected])
+            assert _close(want, got[name]).all(), name
+
+
 def test_designs_from_values_equal_designs_from_params():
     base = Params()
     values = {'omega': [1.0, 20.0, 30.0], 'helicoid_type': ['closed', 'open', 'open'],

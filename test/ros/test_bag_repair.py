@@ -130,3 +130,18 @@ def test_a_damaged_qos_profile_is_refused_and_the_file_left_as_it_was(recorded, 
     assert code == 2 and out == '' and err.count('\n') == 1, err
     assert 'QoS profiles of /' in err and 'not repairable' in err
     assert mcap.read_bytes() == damaged
+
+
+def test_a_repair_that_does_not_read_back_puts_the_files_back(recorded, tmp_path, capsys,
+                                                              monkeypatch):
+    # A fuzz finding: a mutated bag read back 346 of its 377 messages, and the refusal left
+    # the file cut and closed. The reader is made to disagree here, as it did there.
+    from helicoid_sim.ros import bag_reader
+    copy, mcap = cut_copy(recorded[0], tmp_path, cut=5000)
+    before, metadata = mcap.read_bytes(), (copy / 'metadata.yaml').read_bytes()
+    monkeypatch.setattr(bag_reader, 'count_messages', lambda path: 346)
+    code, out, err = repair(capsys, copy)
+    assert code == 2 and out == '' and err.count('\n') == 1, err
+    assert 'not readable after the repair: 346 of its' in err
+    assert mcap.read_bytes() == before
+    assert (copy / 'metadata.yaml').read_bytes() == metadata
