@@ -1,7 +1,7 @@
-# helicoid_sim: `make test` and `make run` set everything up from PyPI if needed (.venv),
-# colcon-build the package into install/, then run every test or the node.
+# helicoid_sim. `make test` and `make run` set everything up from PyPI into .venv if needed.
+# They colcon-build the package into install/, then run every test or the node.
 #
-# Set-up is keyed on the content of requirements.txt: once done it costs a hash and a stat.
+# Set-up is keyed on the content of requirements.txt. Once done, it costs a hash and a stat.
 
 SHELL := /bin/bash
 .SHELLFLAGS := -euo pipefail -c
@@ -9,7 +9,7 @@ SHELL := /bin/bash
 
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
-# What the venv installs and where colcon builds: test-noble gives its own (build/noble/).
+# What the venv installs, and where colcon builds. test-noble gives its own, under build/noble/.
 REQUIREMENTS := requirements.txt
 INSTALL := install
 COLCON_BASES :=
@@ -17,8 +17,8 @@ REQ_HASH := $(shell sha256sum $(REQUIREMENTS) | cut -c1-16)
 STAMP := $(VENV)/.installed-$(REQ_HASH)
 PREFIX := $(INSTALL)/helicoid_sim
 NODE := $(PREFIX)/lib/helicoid_sim/sim_node
-# In the shell, when the recipe runs: make expands a whole recipe before its first line, so a
-# $(wildcard) would not see the install that colcon makes in it (on a fresh clone).
+# Expanded by the shell when the recipe runs. make expands a whole recipe before its first
+# line, so a $(wildcard) would miss the install that colcon makes in it on a fresh clone.
 INSTALL_CORE := $$(echo $(PREFIX)/lib/python3*/site-packages/helicoid_sim/core)
 SOURCE_CACHE := helicoid_sim/core/__pycache__
 # Compile (or load) the engine of the helicoid_sim first on sys.path, caching it beside it.
@@ -26,11 +26,12 @@ COMPILE_ENGINE := $(CURDIR)/$(VENV)/bin/python -c \
 	'from helicoid_sim.core.engine import compile_engine; compile_engine()'
 PARAMS ?= config/closed.yaml
 PYTEST_ARGS ?=
-# No test may hang the run (a lost DDS peer, say): pytest-timeout ends it, in seconds.
+# No test may hang the run, on a lost DDS peer say. pytest-timeout ends it after this many
+# seconds.
 PYTEST_TIMEOUT ?= 600
-# Workers of pytest-xdist: the tests under test/ros on one, in order; the other
-# modules, whole, on whichever worker is free (test/conftest.py makes test/ros one scope).
-# PYTEST_WORKERS=0 runs every test in pytest's own process, in order.
+# The number of pytest-xdist workers. The tests under test/ros run on one, in order. The
+# other modules run whole on whichever worker is free. test/conftest.py makes test/ros one
+# scope. PYTEST_WORKERS=0 runs every test in pytest's own process, in order.
 PYTEST_WORKERS ?= 2
 SOURCES := package.xml setup.py setup.cfg resource/helicoid_sim $(wildcard scripts/*) \
 	$(shell find helicoid_sim -name '*.py' 2>/dev/null) $(wildcard config/*.yaml) $(wildcard rviz/*.rviz)
@@ -57,7 +58,7 @@ $(STAMP): $(REQUIREMENTS)
 	@if [ ! -x $(VENV)/bin/python ]; then $(PYTHON) -m venv $(VENV); fi
 	rm -f $(VENV)/.installed-*
 	$(VENV)/bin/python -m pip install --quiet -r $(REQUIREMENTS)
-	@# colcon crawls the tree for packages: keep it out of the venv's share/*/package.xml.
+	@# colcon crawls the tree for packages. Keep it out of the venv's share/*/package.xml.
 	touch $(VENV)/COLCON_IGNORE
 	touch $@
 
@@ -67,12 +68,13 @@ $(NODE): $(STAMP) $(SOURCES)
 	colcon build --paths . $(COLCON_BASES) --event-handlers console_direct- 2>&1 | tail -n 3
 	@test -x $@
 	@# colcon's install step compiled the engine (numba) into the install's cache (setup.py).
-	@# The in-process tests run the source tree's core (python -m pytest puts it first on
-	@# sys.path), with a cache of its own in helicoid_sim/core/__pycache__. numba keys the
-	@# cache on the core's sources (core/jit.py), which colcon's copy keeps: when the core's
-	@# files equal the install's, the install's cache is the source tree's too (copied, not
-	@# compiled a second time: the same code, only the file names it carries for error
-	@# locations are the install's); otherwise the source tree's is compiled (or loaded).
+	@# The in-process tests run the source tree's core, since python -m pytest puts it first
+	@# on sys.path. That core has a cache of its own in helicoid_sim/core/__pycache__.
+	@# numba keys the cache on the core's sources (core/jit.py), and colcon's copy keeps
+	@# them. So when the core's files equal the install's, the install's cache serves the
+	@# source tree too, and is copied rather than compiled again. It is the same code; only
+	@# the file names it carries for error locations are the install's. Otherwise the
+	@# source tree's cache is compiled, or loaded.
 	if diff -rq -x __pycache__ helicoid_sim/core $(INSTALL_CORE) > /dev/null; then \
 		mkdir -p $(SOURCE_CACHE) && cp -p $(INSTALL_CORE)/__pycache__/*.nb[ic] $(SOURCE_CACHE)/; \
 	else \
@@ -81,7 +83,7 @@ $(NODE): $(STAMP) $(SOURCES)
 	@touch $@
 
 # The tests see the build as a user does after `source install/setup.bash`, with the
-# package's executables (sim_node, helicoid-sim) on PATH; `python -m pytest` puts the
+# package's executables (sim_node, helicoid-sim) on PATH. `python -m pytest` puts the
 # source tree first on sys.path, so in-process tests import the sources.
 test: build
 	set +u && source $(INSTALL)/setup.bash && set -u && \
@@ -89,11 +91,11 @@ test: build
 	$(VENV)/bin/python -m pytest test/ --timeout=$(PYTEST_TIMEOUT) \
 		-n $(PYTEST_WORKERS) --dist loadscope $(PYTEST_ARGS)
 
-# Every test with the oldest versions supported, Ubuntu 24.04's (requirements-noble.txt in
-# place of requirements.txt's pins of the same packages), in a venv and a colcon build of
-# their own under build/noble/, on Python 3.11 (numba 0.58.1's wheels end there; Ubuntu
-# builds it for its 3.12). numba keeps one engine cache in the source tree for either
-# numba (in-process tests): a run of the one after the other compiles it again.
+# Every test with the oldest versions supported, Ubuntu 24.04's. requirements-noble.txt
+# replaces requirements.txt's pins of the same packages. The venv and the colcon build are
+# their own, under build/noble/, on Python 3.11: numba 0.58.1's wheels end there, and Ubuntu
+# builds it for its 3.12. The in-process tests keep one engine cache in the source tree for
+# either numba, so a run of the one after the other compiles it again.
 NOBLE := build/noble
 test-noble: $(NOBLE)/requirements.txt
 	$(MAKE) test VENV=$(NOBLE)/venv REQUIREMENTS=$(NOBLE)/requirements.txt \
@@ -107,9 +109,9 @@ $(NOBLE)/requirements.txt: requirements.txt requirements-noble.txt
 		> $@.tmp
 	mv $@.tmp $@
 
-# The fuzz harness (test/cli/test_fuzz.py) on random cases: rounds of FUZZ_EXAMPLES cases per
-# test until FUZZ_MINUTES have passed (the last round finishes), stopping at the first failure;
-# then the number of cases by test and exit code.
+# The fuzz harness (test/cli/test_fuzz.py) on random cases. It runs rounds of FUZZ_EXAMPLES
+# cases per test until FUZZ_MINUTES have passed, and lets the last round finish. It stops at
+# the first failure. Then it prints the number of cases by test and exit code.
 FUZZ_MINUTES ?= 30
 FUZZ_EXAMPLES ?= 25
 fuzz: build
