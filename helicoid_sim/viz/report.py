@@ -366,8 +366,8 @@ open: at the hole's edge, u0 = 0), m = 1 kg (forces in N are per kg). Where the 
 printed statements and this model part, the reasons are misprints in the paper (its eq. 14
 for α″, eqs. 3, 9 and 12, which this model corrects; Table 1's second row is labelled
 "closed" but is the open helicoid), the kinematic bound p ω t on the lift, and lift-off
-(N < 0), which the paper integrates through as if the blade could pull. The README's "Model
-and validation" gives the corrected equations and the checks that back them.
+(N < 0), which the paper integrates through as if the blade could pull. docs/model.md gives
+the corrected equations, and docs/validation.md the checks that back them.
 """
 
 _MODEL_INTRO = """

@@ -143,10 +143,9 @@ def test_speeds_in_rpm_on_the_command_line(capsys):
     assert json.loads(capsys.readouterr().out)['omega_range'] == plain['omega_range']
 
 
-@pytest.mark.parametrize('page', ['docs/design.md', 'README.md'])
-def test_the_worked_example_in_docs_is_what_the_command_prints(capsys, page):
+def test_the_worked_example_in_docs_is_what_the_command_prints(capsys):
     from helicoid_sim.cli import main
-    text = (REPO / page).read_text()
+    text = (REPO / 'docs' / 'design.md').read_text()
     command = '--params-file config/closed.yaml --throughput 5'
     assert main(['design', '--params-file', str(REPO / 'config' / 'closed.yaml'),
                  '--throughput', '5']) == 0
