@@ -14,9 +14,9 @@ First the pool's start-up: a 2-member sweep in N one-member chunks with ``--jobs
 the same with ``--jobs 1`` (spawn, imports, the engine's cache loaded in each worker), which
 a pool has to pay back (the default is ``--jobs 1``).
 
-Grids: the README's (config/closed.yaml, omega 0 to 30 rad/s by 61, helix angle 5 to 30 deg
-by 26, 2 s, both stages), the same at 201 x 100 for 1 s, and a stage-1 one (no casing,
-20 000 members, 0.1 s).
+Grids: config/closed.yaml with omega 0 to 30 rad/s by 61 and helix angle 5 to 30 deg by 26,
+for 2 s, both stages; the same at 201 x 100 for 1 s; and a stage-1 one (no casing, 20 000
+members, 0.1 s).
 
 Run after ``make build`` (needs dask and distributed, as the tests do)::
 

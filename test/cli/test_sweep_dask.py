@@ -221,7 +221,7 @@ def test_a_server_that_is_no_scheduler_is_given_up_within_the_connect_timeout(
 
 
 def test_a_cluster_of_dask_scheduler_and_dask_worker_and_its_scheduler_lost(tmp_path):
-    """The README's cluster: then its scheduler killed mid-sweep is one line, rows kept."""
+    """The cluster of docs/cli.md; its scheduler killed mid-sweep is one line, rows kept."""
     file = str(tmp_path / 'scheduler.json')
     dask = [sys.executable, '-m']
     quiet = {'env': ENV, 'stdout': subprocess.DEVNULL, 'stderr': subprocess.DEVNULL}
