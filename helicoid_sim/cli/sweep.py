@@ -364,7 +364,7 @@ def _run_chunks(outputs, figure, backend, members, grid_values, args, base):
                 with _signals_held():  # a chunk is written and counted, or neither
                     _write_rows(stream, header, chunk)
                     for name in kept:
-                        rows[name].extend(chunk[name])
+                        rows[name].extend(_as_list(chunk[name]))
                     phases.update(chunk['end_phase'])
                 progress.update(phases.total())
     except OSError as error:
@@ -379,6 +379,11 @@ def _run_chunks(outputs, figure, backend, members, grid_values, args, base):
     progress.close()
     _finish(outputs, figure, rows, header, args)
     return phases
+
+
+def _as_list(column) -> list:
+    """Return a chunk's column as a list of Python values (a float array's tolist)."""
+    return column.tolist() if hasattr(column, 'tolist') else list(column)
 
 
 @contextlib.contextmanager
@@ -422,7 +427,7 @@ def _part(members, start, stop):
 
 def _run_chunk(members, start, stop, duration, base=None, settings=None, steady=()):
     """
-    Run members[start:stop] to duration (s); return their result columns as lists.
+    Run members[start:stop] to duration (s); return their result columns (float arrays).
 
     The batch engine runs them through both stages, as the Simulator would one by one. With
     ``steady`` column names, also their steady-state figures (design.batch.sweep_figures:
@@ -439,9 +444,8 @@ def _run_chunk(members, start, stop, duration, base=None, settings=None, steady=
     casing_height = result.first_event_z('at_casing') - part.z0
     with np.errstate(divide='ignore', invalid='ignore'):
         speed = np.where(end_time > 0.0, lift / end_time, np.nan)
-    columns = {'lift_height': lift.tolist(), 'casing_time': casing_time.tolist(),
-               'casing_height': casing_height.tolist(), 'end_phase': phase.tolist(),
-               'end_time': end_time.tolist(), 'mean_lift_speed': speed.tolist()}
+    columns = {'lift_height': lift, 'casing_time': casing_time, 'casing_height': casing_height,
+               'end_phase': phase.tolist(), 'end_time': end_time, 'mean_lift_speed': speed}
     if steady:
         from ..design.batch import designs_from_values, sweep_figures
         columns.update(sweep_figures(designs_from_values(base, settings), steady))
@@ -458,17 +462,29 @@ def _cell(value) -> str:
     return str(value)
 
 
-def _cells(column) -> list:
-    """Return the CSV cells of a column as _cell writes them, a column at once where it can."""
+def _cells(column, distinct: bool = False) -> list:
+    """
+    Return the CSV cells of a column (a list, or a float array) as _cell writes them.
+
+    A column of floats is written at once. Unless it is known to be distinct, each of its
+    distinct values is written once: most columns repeat (the swept values, the design
+    columns of a member's omega).
+
+    """
     import numpy as np
-    kinds = set(map(type, column))
-    if kinds == {str}:
-        return column
-    if kinds != {float}:
-        return list(map(_cell, column))
-    # Each distinct value written once (most columns repeat: the swept values, the design
-    # columns of a member's omega): distinct by their bits, so that -0.0 stays apart from 0.0.
-    bits, inverse = np.unique(np.array(column, dtype=float).view(np.int64), return_inverse=True)
+    if isinstance(column, np.ndarray) and column.dtype != float:
+        column = column.tolist()  # Python's bool, int and str, as _cell writes them
+    if not isinstance(column, np.ndarray):
+        kinds = set(map(type, column))
+        if kinds == {str}:
+            return column
+        if kinds != {float}:
+            return list(map(_cell, column))
+        column = np.array(column, dtype=float)
+    if distinct:
+        return _float_cells(column.tolist())
+    # Distinct by their bits, so that -0.0 stays apart from 0.0.
+    bits, inverse = np.unique(column.view(np.int64), return_inverse=True)
     return np.array(_float_cells(bits.view(float).tolist()), dtype=object)[inverse].tolist()
 
 
@@ -478,8 +494,12 @@ def _float_cells(values) -> list:
     return repr(values)[1:-1].replace('nan', '').split(', ')
 
 
+# Result columns that differ from member to member: their cells are written one by one.
+DISTINCT = ('lift_height', 'mean_lift_speed')
+
+
 def _write_rows(stream, header, chunk):
-    columns = [_cells(list(chunk[name])) for name in header]
+    columns = [_cells(chunk[name], name in DISTINCT) for name in header]
     # One write per chunk: an interrupt comes between chunks, never inside a row.
     stream.write('\n'.join(map(','.join, zip(*columns))) + '\n')
     stream.flush()

@@ -384,7 +384,7 @@ def figures(d: Designs) -> dict:
 
 def sweep_figures(d: Designs, columns) -> dict:
     """
-    Return the figures named by columns ('steady_' prefix allowed), as lists, for a sweep.
+    Return the figures named by columns ('steady_' prefix allowed), as arrays, for a sweep.
 
     Members of the same parameters (to the bit) have the same figures: each is computed once
     (a sweep over the start, or over omega and anything the steady state does not depend on,
@@ -397,4 +397,4 @@ def sweep_figures(d: Designs, columns) -> dict:
     keys = rows.view(np.dtype((np.void, rows.itemsize * rows.shape[1]))).ravel()
     _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
     found = figures(d.take(first))
-    return {name: found[name.replace('steady_', '', 1)][inverse].tolist() for name in columns}
+    return {name: found[name.replace('steady_', '', 1)][inverse] for name in columns}
