@@ -118,7 +118,14 @@ def _print_table(params, result) -> None:
     widths = [max(len(row[i]) for row in rows) for i in range(len(COLUMNS))]
     for row in rows:
         print('  '.join(cell.rjust(width) for cell, width in zip(row, widths)))
+    if any(UNDEFINED in row for row in rows[1:]):
+        print(f'{UNDEFINED}: not defined there (no lift, or no steady state); null in --json')
+
+
+UNDEFINED = '-'
 
 
 def _cell(value) -> str:
-    return value if isinstance(value, str) else f'{value:.9g}'
+    if isinstance(value, str):
+        return value
+    return UNDEFINED if value != value else f'{value:.9g}'  # NaN: a figure with no value

@@ -53,7 +53,7 @@ def test_steady_table_prints_omega_cr_and_one_row_per_speed(capsys):
     expected = math.sqrt(9.81 * math.tan(math.radians(15.0) + math.atan(0.3)) / (0.5 * 0.1))
     assert f'omega_cr = {expected:.9g} rad/s' in out[1]
     assert out[2].split()[:2] == ['omega', 'rad/s']
-    assert [line.split()[1] for line in out[3:]] == ['carried', 'lifting']
+    assert [line.split()[1] for line in out[3:5]] == ['carried', 'lifting']
 
 
 @pytest.mark.parametrize('args,words', [
@@ -154,3 +154,13 @@ def test_steady_curves_of_a_flat_disk_have_the_closed_blade_alone():
     from helicoid_sim.design.steady import lift_speed_curves
     disk = Params().with_values(helix_angle_deg=0.0, helicoid_type='closed')
     assert list(lift_speed_curves(disk, np.linspace(0.0, 40.0, 5))) == ['closed']
+
+
+def test_a_figure_with_no_value_is_a_dash_and_said_so(capsys):
+    # A flat disk does not lift: e = P / v_z and eta_vol = v_z / (p omega) have no value.
+    assert main(['steady', '-p', 'helix_angle_deg:=0', '--omega', '10']) == 0
+    out = capsys.readouterr().out
+    assert 'nan' not in out
+    row = out.splitlines()[3].split()
+    assert row[9] == '-' and row[11] == '-'
+    assert out.splitlines()[-1].startswith('-: not defined there')
