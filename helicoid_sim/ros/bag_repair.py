@@ -130,7 +130,12 @@ def walk(stream: BinaryIO, size: int) -> Salvage:
         if op in (_DATA_END, _FOOTER):
             salvage.complete, salvage.data_end = True, salvage.end
             break
-        _read_top(op, stream.read(length), salvage)
+        try:
+            _read_top(op, stream.read(length), salvage)
+        except (UnicodeDecodeError, struct.error):  # a text not UTF-8, a length past its body
+            raise RepairError(f'{getattr(stream, "name", "file")}: the record at byte '
+                              f'{salvage.end} is damaged, not cut short: not repairable'
+                              ) from None
         salvage.end += _OPEN_END.size + length
     return salvage
 

@@ -145,3 +145,15 @@ def test_a_repair_that_does_not_read_back_puts_the_files_back(recorded, tmp_path
     assert 'not readable after the repair: 346 of its' in err
     assert mcap.read_bytes() == before
     assert (copy / 'metadata.yaml').read_bytes() == metadata
+
+
+def test_a_damaged_record_is_refused_and_the_file_left_as_it_was(recorded, tmp_path, capsys):
+    # A fuzz finding: a byte of a schema's name that is not UTF-8 was a traceback.
+    copy, mcap = cut_copy(recorded[0], tmp_path, cut=20)
+    name = b'geometry_msgs/msg/PoseStamped'
+    damaged = mcap.read_bytes().replace(name, b'\xd3' + name[1:], 1)
+    mcap.write_bytes(damaged)
+    code, out, err = repair(capsys, copy)
+    assert code == 2 and out == '' and err.count('\n') == 1, err
+    assert 'is damaged, not cut short: not repairable' in err
+    assert mcap.read_bytes() == damaged
