@@ -81,12 +81,15 @@ def entry(signature: tuple, label: str, seconds: float, parallel: bool = False):
     """
     def decorate(func):
         dispatcher = numba.njit(parallel=parallel, **ENTRY_OPTIONS)(func)
-        # numba keys the cache on the entry point's file alone (its content here; its mtime
-        # and size in older numba): an edit of phases.py would load a stale engine. The
-        # stamp that the cache's index holds and is checked against gets the whole core's.
+        # numba keys the cache on the entry point's file alone, so an edit of phases.py would
+        # load a stale engine. Its key is the file's content in numba 0.68 but its mtime and
+        # size in 0.58 (Ubuntu 24.04's), and an install's copy of the file keeps only whole
+        # seconds of the mtime. The stamp that the cache's index holds and is checked
+        # against is made of contents alone: the entry point's file and the whole core.
         # `_cache_file._source_stamp` is numba's own, not documented API (numba is pinned).
         index = dispatcher._cache._cache_file
-        index._source_stamp = (index._source_stamp, CORE_STAMP)
+        source = pathlib.Path(inspect.getsourcefile(func)).read_bytes()
+        index._source_stamp = (hashlib.sha256(source).hexdigest(), CORE_STAMP)
         dispatcher.entry_signature = tuple(signature)
         dispatcher.compile_line = (f'compiling the physics engine (numba, {label}) for this '
                                    f'install: about {seconds:.0f} s, once')

@@ -6,6 +6,8 @@ minute); the engine's own are asked only whether they would compile, which compi
 
 """
 
+import os
+import shutil
 import subprocess
 import sys
 
@@ -34,7 +36,10 @@ def python(code: str, cwd, **env) -> subprocess.CompletedProcess:
 
 
 def use_tiny(tmp_path, before: str = '') -> subprocess.CompletedProcess:
-    (tmp_path / 'tiny.py').write_text(TINY)
+    # Written once: numba's cache is stamped with the file's mtime, and numba 0.58 (Ubuntu
+    # 24.04's) takes a file written again, even the same text, for a changed one.
+    if not (tmp_path / 'tiny.py').exists():
+        (tmp_path / 'tiny.py').write_text(TINY)
     return python(f'{before}import tiny; from helicoid_sim.core.jit import ready; '
                   'ready(tiny.twice); print(tiny.twice(1.5), tiny.twice(2))', tmp_path)
 
@@ -54,6 +59,16 @@ def test_the_cache_is_keyed_on_the_whole_core_not_only_the_entry_points_file(tmp
     assert use_tiny(tmp_path).stderr == ''
     other = use_tiny(tmp_path, "import helicoid_sim.core.jit as jit; jit.CORE_STAMP = 'x'; ")
     assert other.stderr == LINE
+
+
+def test_a_copy_with_another_mtime_loads_the_cache(tmp_path):
+    # The Makefile copies the install's cache beside the sources; the install's copy of a
+    # file keeps whole seconds of its mtime, which numba 0.58 keyed the cache on.
+    (tmp_path / 'a').mkdir()
+    use_tiny(tmp_path / 'a')
+    shutil.copytree(tmp_path / 'a', tmp_path / 'b')
+    os.utime(tmp_path / 'b' / 'tiny.py', (1e9, 1e9))
+    assert use_tiny(tmp_path / 'b').stderr == ''
 
 
 def test_an_entry_point_ready_compiles_no_other_signature(tmp_path):

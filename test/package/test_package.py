@@ -154,9 +154,16 @@ def _versions(name):
     return dict(line.split('==') for line in lines if line)
 
 
+# Ubuntu 24.04's versions of what our dependencies depend on: pinned in the noble venv as the
+# system has them, but no floor of ours (requirements-noble.txt says why each is there).
+TRANSITIVE = {'pyparsing'}
+
+
 def test_the_oldest_versions_are_setup_pys_floors_and_below_the_pins(tmp_path):
     oldest, pinned = _versions('requirements-noble.txt'), _versions('requirements.txt')
     assert {'numpy', 'scipy', 'numba', 'llvmlite', 'matplotlib'} <= set(oldest)
+    for name in TRANSITIVE:
+        del oldest[name]
     for name, version in oldest.items():  # make test-noble swaps the one for the other
         assert name in pinned and _release(version) <= _release(pinned[name]), name
     done = subprocess.run([sys.executable, 'setup.py', '-q', 'egg_info', '--egg-base',
