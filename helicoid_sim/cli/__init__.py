@@ -49,6 +49,12 @@ def build_parser():
     return parser
 
 
+def one_line(text: str) -> str:
+    """Return text with what a terminal would not print escaped (a form feed, a newline)."""
+    # A message quotes the user's input, which may hold line breaks of any kind.
+    return ''.join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def main(argv=None) -> int:
     """
     Run the command line with argv (default: sys.argv[1:]) and return the exit code.
@@ -61,10 +67,10 @@ def main(argv=None) -> int:
         args = build_parser().parse_args(argv)
         return args.run(args)
     except UsageError as error:
-        print(f'{PROG}: error: {error}', file=sys.stderr)
+        print(f'{PROG}: error: {one_line(str(error))}', file=sys.stderr)
         return 2
     except RunError as error:
-        print(f'{PROG}: error: {error}', file=sys.stderr)
+        print(f'{PROG}: error: {one_line(str(error))}', file=sys.stderr)
         return 1
     except Terminated:
         print(f'{PROG}: terminated', file=sys.stderr)

@@ -467,3 +467,11 @@ def test_the_progress_bar_draws_on_a_terminal_only(capsys):
     quiet.update(100)
     quiet.close()
     assert capsys.readouterr().err == ''
+
+
+def test_an_error_quoting_a_line_break_stays_one_line(capsys):
+    # A fuzz finding: an unknown argument with a form feed in it split the message in two.
+    from helicoid_sim.cli import main
+    assert main(['steady', 'a\x0cb\nc']) == 2
+    err = capsys.readouterr().err
+    assert err.splitlines() == [err[:-1]] and 'a\\x0cb\\nc' in err
