@@ -38,8 +38,10 @@ def venv_env() -> dict:
 
 
 def run(*args, timeout=300, **kwargs):
+    # The timeouts (s) stop a hang, scaled to the machine: the engine's compile alone took
+    # more than 300 s at a load of 14 on 2 cores (2026-12-24).
     done = subprocess.run([str(a) for a in args], capture_output=True, text=True,
-                          timeout=timeout, env=venv_env(), **kwargs)
+                          timeout=harness.deadline(timeout), env=venv_env(), **kwargs)
     assert done.returncode == 0, f'{args}:\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}'
     return done
 
@@ -72,7 +74,8 @@ def test_pip_install_in_a_fresh_venv_gives_a_cli_that_runs_without_ros(tmp_path)
     assert len(rows) == 201 and float(rows[-1]['t']) == 0.2
     assert 'lift height' in done.stdout
     # The venv has no ROS: the CLI ran without it.
-    probe = subprocess.run([python, '-c', 'import rclpy'], capture_output=True, timeout=60,
+    probe = subprocess.run([python, '-c', 'import rclpy'], capture_output=True,
+                           timeout=harness.deadline(60),
                            env=venv_env())
     assert probe.returncode != 0
 
@@ -80,8 +83,8 @@ def test_pip_install_in_a_fresh_venv_gives_a_cli_that_runs_without_ros(tmp_path)
     bag = tmp_path / 'bag'
     refused = subprocess.run([cli, 'simulate', '--duration', '0.1', '--output',
                               tmp_path / 'b.csv', '--bag', bag],
-                             capture_output=True, text=True, timeout=120, cwd=tmp_path,
-                             env=venv_env())
+                             capture_output=True, text=True, timeout=harness.deadline(120),
+                             cwd=tmp_path, env=venv_env())
     assert refused.returncode == 2 and refused.stdout == ''
     assert refused.stderr.count('\n') == 1 and "pip install '.[bag]'" in refused.stderr
     assert not bag.exists() and not (tmp_path / 'b.csv').exists()
@@ -120,6 +123,7 @@ def bags_without_ros(python, cli, wheel, tmp_path):
     fitted = run(cli, 'fit', '-p', 'omega:=20', '--bag', bag, '--fit', 'friction',
                  cwd=tmp_path)
     assert fitted.stdout.startswith('friction = '), fitted.stdout
-    probe = subprocess.run([python, '-c', 'import rclpy'], capture_output=True, timeout=60,
+    probe = subprocess.run([python, '-c', 'import rclpy'], capture_output=True,
+                           timeout=harness.deadline(60),
                            env=venv_env())
     assert probe.returncode != 0
