@@ -40,7 +40,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))  # run from
 from helicoid_sim.core import casing, dynamics, geometry, jit, Params  # noqa: E402, I100
 from helicoid_sim.core.batch import Batch, members_from_values  # noqa: E402, I100
 from helicoid_sim.core.events import values  # noqa: E402, I100
-from helicoid_sim.core.layout import S_TAU_NEW, S_TAU_OLD, S_Y  # noqa: E402, I100
+from helicoid_sim.core.layout import S  # noqa: E402, I100
 from helicoid_sim.core.rhs import rhs  # noqa: E402, I100
 import numba  # noqa: E402, I100
 import numpy as np  # noqa: E402, I100
@@ -138,7 +138,7 @@ def _rhs_loop(count, prm, st, chained):
     Independent: states that need no earlier result (the core may overlap evaluations).
 
     """
-    y0 = (st[S_Y], st[S_Y + 1], st[S_Y + 2], st[S_Y + 3])
+    y0 = (st[S.Y], st[S.Y + 1], st[S.Y + 2], st[S.Y + 3])
     y, acc = y0, 0.0
     for i in range(count):
         d = rhs(prm, st, 1e-6, y)
@@ -154,7 +154,7 @@ def _rhs_loop(count, prm, st, chained):
 @numba.njit(**{**jit.ENTRY_OPTIONS, 'cache': False})  # as the engine is compiled
 def _look_loop(count, prm, st):
     """Look at the events count times inside the member's last step; return a checksum."""
-    acc, t_old, t_new = 0.0, st[S_TAU_OLD], st[S_TAU_NEW]
+    acc, t_old, t_new = 0.0, st[S.TAU_OLD], st[S.TAU_NEW]
     for i in range(count):
         acc += values(prm, st, t_old + (t_new - t_old) * ((i % 4 + 1) / 5.0), 0.0)[0][1]
     return acc

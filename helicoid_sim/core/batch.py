@@ -16,9 +16,8 @@ import numba
 import numpy as np
 
 from . import engine, rhs
-from .layout import E_LOST, E_SNAP, ENDED, EVENT_NAMES, EVENT_WIDTH, NOT_FINISHED, P_A0, \
-    P_OMEGA, P_P, P_TOP, P_Z0, Q_T, Q_X, Q_Z, S_CHAIN, S_EVENTS, S_HELD, S_PHASE, \
-    S_T0, S_TERM, SNAP_WIDTH, STATE_WIDTH, T_Z, TOP_WIDTH
+from .layout import E, EVENT_NAMES, EVENT_WIDTH, NOT_FINISHED, P, PHASE, Q, S, SNAP_WIDTH, \
+    STATE_WIDTH, T, TOP_WIDTH
 from .members import Members, members_from_params, members_from_values  # noqa: F401
 from .output import phase_names
 
@@ -83,7 +82,7 @@ class Batch:
     ``advance_to(t)`` repeatedly and ``positions()``, or ``run(t_end, t_eval)``. ``refeed``
     restarts some members from a new start angle at the current time, ``add`` makes room for
     more (the node's stream). ``tops`` (rows, default none) holds chains of tops: a member
-    refed with one stands for several grains, its screw images (stream.py, layout.T_*).
+    refed with one stands for several grains, its screw images (stream.py, layout.T).
     The blades start at phi0 (rad) turning at each member's omega, or at omega0 (rad/s), from
     which they ramp to omega at omega_accel_limit.
 
@@ -102,7 +101,7 @@ class Batch:
         self._prm = members.rows()  # refeed changes the start angles
         # The blade speed at t = 0 (rad/s): each member's omega, or omega0 (a blade mid-ramp,
         # the node's cloud) from which it ramps to omega at omega_accel_limit.
-        omega = self._prm[:, P_OMEGA] if omega0 is None else np.full(n, float(omega0))
+        omega = self._prm[:, P.OMEGA] if omega0 is None else np.full(n, float(omega0))
         self._st = np.zeros((n, STATE_WIDTH))
         self._ev = np.zeros((n, EVENT_BUFFER if keep_events else 0, EVENT_WIDTH))
         self._log = []  # (members, event records) arrays, in order
@@ -114,16 +113,16 @@ class Batch:
     @property
     def z0(self) -> np.ndarray:
         """Return each member's start height z0 = p alpha0 (m): lift is counted from it."""
-        return self._prm[:, P_Z0]
+        return self._prm[:, P.Z0]
 
     @property
     def finished(self) -> np.ndarray:
         """Tell, per member, whether a terminal event has ended its run."""
-        return self._st[:, S_TERM] != NOT_FINISHED
+        return self._st[:, S.TERM] != NOT_FINISHED
 
     def phase_names(self) -> np.ndarray:
         """Return each member's current phase name (object array)."""
-        return phase_names(self._st[:, S_PHASE], self._st[:, S_TERM])
+        return phase_names(self._st[:, S.PHASE], self._st[:, S.TERM])
 
     def advance_to(self, t: float) -> None:
         """Advance every member to simulated time t (s), not earlier than ``self.t``."""
@@ -131,14 +130,14 @@ class Batch:
             raise ValueError(f'cannot advance to t = {t} s: the batch is at {self.t} s')
         # The snapshots at t taken on the way, for positions(): one pass over the members a
         # tick of the node, not two (a member that ends before t has none: its held one).
-        self._fresh = self._call(engine.ADVANCE, t, times=np.array([float(t)]),
+        self._fresh = self._call(engine.OP.ADVANCE, t, times=np.array([float(t)]),
                                  out=self._where) > 0
         self.t = t
 
     def _call(self, op, t, which=None, phi=None, omega=None, times=np.zeros(0), out=None):
         """Do an engine operation on members which (default all) until done (engine.many)."""
-        status = np.full(self.n, engine.REACHED, dtype=np.int64)
-        status[slice(None) if which is None else which] = engine.FULL
+        status = np.full(self.n, engine.STATUS.REACHED, dtype=np.int64)
+        status[slice(None) if which is None else which] = engine.STATUS.FULL
         k = np.zeros(self.n, dtype=np.int64)
         # The engine's signature (engine.MANY): floats, contiguous arrays (a column of _prm is
         # not one), or it would refuse the call.
@@ -149,7 +148,7 @@ class Batch:
         # equal shares beforehand: members' costs differ, and a shared machine slows a thread.
         previous = numba.set_parallel_chunksize(1)
         try:
-            while (status == engine.FULL).any():
+            while (status == engine.STATUS.FULL).any():
                 self._engine(op, self._prm, self._st, float(t), phi, omega, times, k, out,
                              self._ev, self.tops, status)
                 self._drain()
@@ -169,35 +168,35 @@ class Batch:
     def finish(self, t: float) -> None:
         """Handle the events due at or before t (s), the end of a run (as Simulator.run)."""
         self._fresh[:] = False
-        self._call(engine.FINISH, t)
+        self._call(engine.OP.FINISH, t)
 
     def positions(self, t: float = None) -> np.ndarray:
         """Return the absolute position (m) of every member, shape (3, n), at t (s; now)."""
         t = self.t if t is None else t
         if t == self.t:  # those whose snapshot advance_to took are there already
-            self._call(engine.CURRENT, t, which=~self._fresh, out=self._where)
+            self._call(engine.OP.CURRENT, t, which=~self._fresh, out=self._where)
             self._fresh[:] = True
         else:
-            self._call(engine.CURRENT, t, out=self._where)
+            self._call(engine.OP.CURRENT, t, out=self._where)
             self._fresh[:] = False
-        return self._where[:, 0, Q_X:Q_Z + 1].T.copy()
+        return self._where[:, 0, Q.X:Q.Z + 1].T.copy()
 
     def run(self, t_end: float, t_eval: Sequence[float] = None) -> BatchResult:
         """Advance to t_end (s), sampling at t_eval (default: only t_end); return the result."""
         t_eval = np.array([t_end] if t_eval is None else t_eval, dtype=float)
         snaps = np.zeros((self.n, len(t_eval), SNAP_WIDTH))
         self._fresh[:] = False
-        k = self._call(engine.ADVANCE, t_end, times=t_eval, out=snaps)
+        k = self._call(engine.OP.ADVANCE, t_end, times=t_eval, out=snaps)
         self.t = t_end
         self.finish(t_end)
-        held = self._st[:, S_HELD:S_HELD + SNAP_WIDTH]
+        held = self._st[:, S.HELD:S.HELD + SNAP_WIDTH]
         done = self.finished
         # After a terminal event, and at its time, the state is held.
         late = (np.arange(len(t_eval))[None, :] >= k[:, None]) | (
-            done[:, None] & (held[:, None, Q_T] <= t_eval[None, :]))
+            done[:, None] & (held[:, None, Q.T] <= t_eval[None, :]))
         snaps[late] = np.broadcast_to(held[:, None, :], snaps.shape)[late]
-        pos = snaps[:, :, Q_X:Q_Z + 1].transpose(1, 2, 0)  # (time, xyz, member)
-        t_final = np.where(done, held[:, Q_T], t_end)
+        pos = snaps[:, :, Q.X:Q.Z + 1].transpose(1, 2, 0)  # (time, xyz, member)
+        t_final = np.where(done, held[:, Q.T], t_end)
         return BatchResult(t_eval, pos[:, 0], pos[:, 1], pos[:, 2], pos[:, 2] - self.z0,
                            self.phase_names(), t_final, self.events())
 
@@ -210,11 +209,11 @@ class Batch:
             member, records = np.zeros(0, dtype=int), np.zeros((0, EVENT_WIDTH))
         order = np.argsort(member, kind='stable')
         member, records = member[order], records[order]
-        snap = records[:, E_SNAP:]
+        snap = records[:, E.SNAP:]
         return {'member': member,
                 'type': np.array(EVENT_NAMES, dtype=object)[records[:, 0].astype(int)],
-                't': snap[:, Q_T], 'x': snap[:, Q_X], 'y': snap[:, Q_X + 1],
-                'z': snap[:, Q_Z], 'energy_lost': records[:, E_LOST]}
+                't': snap[:, Q.T], 'x': snap[:, Q.X], 'y': snap[:, Q.X + 1],
+                'z': snap[:, Q.Z], 'energy_lost': records[:, E.LOST]}
 
     def refeed(self, idx: np.ndarray, start_angle: np.ndarray, chain: np.ndarray = None) -> None:
         """
@@ -224,18 +223,18 @@ class Batch:
         not restart with the particle).
 
         ``chain``: per member, the first row of its chain of tops, linked in ``tops``
-        beforehand (layout.T_*), or -1: its own conveyor_height (the default for all).
+        beforehand (layout.T), or -1: its own conveyor_height (the default for all).
 
         """
         idx = np.asarray(idx, dtype=np.int64)
-        self._prm[idx, P_A0] = start_angle
-        self._prm[idx, P_Z0] = self._prm[idx, P_P] * self._prm[idx, P_A0]
+        self._prm[idx, P.A0] = start_angle
+        self._prm[idx, P.Z0] = self._prm[idx, P.P] * self._prm[idx, P.A0]
         first = np.full(idx.size, -1) if chain is None else np.asarray(chain, dtype=np.int64)
         top, linked = self._top[idx], first >= 0
-        top[linked] = self.tops[first[linked], T_Z]
-        self._prm[idx, P_TOP] = top
+        top[linked] = self.tops[first[linked], T.Z]
+        self._prm[idx, P.CONVEYOR_HEIGHT] = top
         st = self._st
-        st[idx, S_CHAIN] = first + 1
+        st[idx, S.CHAIN] = first + 1
         phi, omega = np.zeros(self.n), np.zeros(self.n)
         phi[idx], omega[idx] = self.blades(idx)
         self._start(idx, phi, omega)
@@ -243,7 +242,7 @@ class Batch:
     def blades(self, idx: np.ndarray) -> tuple:
         """Return the blade angles (rad) and speeds (rad/s) of members idx at ``self.t``."""
         st = self._st
-        taus = self.t - st[idx, S_T0]  # s into each member's segment
+        taus = self.t - st[idx, S.T0]  # s into each member's segment
         return (np.array([rhs.phi_at(st[i], tau) for i, tau in zip(idx, taus)]),
                 np.array([rhs.omega_at(st[i], tau) for i, tau in zip(idx, taus)]))
 
@@ -253,8 +252,8 @@ class Batch:
         self._prm = np.concatenate([self._prm, np.repeat(self._prm[:1], more, axis=0)])
         self._top = np.concatenate([self._top, np.repeat(self._top[:1], more)])
         st = np.repeat(self._st[:1], more, axis=0)
-        st[:, S_CHAIN] = 0.0
-        st[:, S_TERM] = ENDED
+        st[:, S.CHAIN] = 0.0
+        st[:, S.TERM] = PHASE.ENDED
         self._st = np.concatenate([self._st, st])
         self._ev = np.concatenate([self._ev, np.zeros((more,) + self._ev.shape[1:])])
         self._where = np.concatenate([self._where, np.zeros((more, 1, SNAP_WIDTH))])
@@ -265,14 +264,14 @@ class Batch:
     def _start(self, idx, phi, omega):
         """Start members idx at self.t, their blades at phi (rad), omega (rad/s), per member."""
         self._fresh[idx] = False
-        self._call(engine.START, self.t, which=idx, phi=phi, omega=omega)
+        self._call(engine.OP.START, self.t, which=idx, phi=phi, omega=omega)
 
     def _drain(self) -> None:
         """Move the events the engine wrote to the log."""
-        counts = self._st[:, S_EVENTS].astype(np.int64)
+        counts = self._st[:, S.EVENTS].astype(np.int64)
         if self.keep_events and counts.any():
             cap = self._ev.shape[1]
             counts = np.minimum(counts, cap)
             rows = np.arange(cap)[None, :] < counts[:, None]
             self._log.append((np.repeat(np.arange(self.n), counts), self._ev[rows].copy()))
-        self._st[:, S_EVENTS] = 0.0
+        self._st[:, S.EVENTS] = 0.0

@@ -3,7 +3,7 @@ One DOP853 step with dense output, for one member of the compiled engine.
 
 Dormand and Prince's order 8(5,3) with scipy's tables, step-size control and 7th-order
 interpolant (scipy.integrate.DOP853; Hairer, Norsett, Wanner, Solving ODEs I, Sec. II.10),
-the stages summed in scipy's order: its steps to rounding. On the member's row (layout.S_*):
+the stages summed in scipy's order: its steps to rounding. On the member's row (layout.S):
 tau from the segment's start, y, f = y', the next step size, the last step's interpolant.
 Steps are taken on several members at once (lanes, below).
 
@@ -15,8 +15,7 @@ import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _c
 
 from .jit import jitable
-from .layout import P_ATOL, P_RTOL, S_COEFFS, S_F, S_H, S_HAS_STEP, S_TAU, S_TAU_BOUND, \
-    S_TAU_NEW, S_TAU_OLD, S_Y, S_Y_OLD
+from .layout import P, S
 from .rhs import rhs
 
 N_STAGES = _c.N_STAGES                 # 12; stage 12 is f(y_new)
@@ -86,25 +85,25 @@ def _rms(v, scale):
 @jitable
 def initial_step(prm, st):
     """Set the first step size (s): Hairer's rule, as scipy's select_initial_step."""
-    y, f = _row(st, S_Y), _row(st, S_F)
-    interval = st[S_TAU_BOUND] - st[S_TAU]
+    y, f = _row(st, S.Y), _row(st, S.F)
+    interval = st[S.TAU_BOUND] - st[S.TAU]
     if interval <= 0.0:
-        st[S_H] = 0.0
+        st[S.H] = 0.0
         return
-    rtol, atol = prm[P_RTOL], prm[P_ATOL]
+    rtol, atol = prm[P.RTOL], prm[P.ATOL]
     scale = (atol + abs(y[0]) * rtol, atol + abs(y[1]) * rtol, atol + abs(y[2]) * rtol,
              atol + abs(y[3]) * rtol)
     d0, d1 = _rms(y, scale), _rms(f, scale)
     h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
     h0 = min(h0, interval)
-    f1 = rhs(prm, st, st[S_TAU] + h0, (y[0] + h0 * f[0], y[1] + h0 * f[1],
+    f1 = rhs(prm, st, st[S.TAU] + h0, (y[0] + h0 * f[0], y[1] + h0 * f[1],
                                        y[2] + h0 * f[2], y[3] + h0 * f[3]))
     d2 = _rms((f1[0] - f[0], f1[1] - f[1], f1[2] - f[2], f1[3] - f[3]), scale) / h0
     if d1 <= 1e-15 and d2 <= 1e-15:
         h1 = max(1e-6, h0 * 1e-3)
     else:
         h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
-    st[S_H] = min(min(100.0 * h0, h1), interval)
+    st[S.H] = min(min(100.0 * h0, h1), interval)
 
 
 # Lanes: members whose steps are taken together, their stages interleaved. One member's
@@ -123,20 +122,20 @@ def _attempts(prm, st, idx, n, K, W):
     """Try the step W[lane, W_H] (s) on each trying lane < n: its stages, its error norm."""
     for lane in range(n):
         if W[lane, W_TRYING] != 0.0:
-            _put(K[lane], 0, _row(st[idx[lane]], S_F))
+            _put(K[lane], 0, _row(st[idx[lane]], S.F))
     for s in range(1, N_STAGES):
         for lane in range(n):  # the lanes' stage s: independent of one another
             if W[lane, W_TRYING] != 0.0:
                 i, h = idx[lane], W[lane, W_H]
-                y = _combine(_row(st[i], S_Y), h, A[s], A_COLS[s], A_COUNT[s], K[lane])
-                _put(K[lane], s, rhs(prm[i], st[i], st[i, S_TAU] + C[s] * h, y))
+                y = _combine(_row(st[i], S.Y), h, A[s], A_COLS[s], A_COUNT[s], K[lane])
+                _put(K[lane], s, rhs(prm[i], st[i], st[i, S.TAU] + C[s] * h, y))
     for lane in range(n):
         if W[lane, W_TRYING] != 0.0:
             i, h = idx[lane], W[lane, W_H]
-            y_new = _combine(_row(st[i], S_Y), h, B, B_COLS[0], B_COUNT[0], K[lane])
+            y_new = _combine(_row(st[i], S.Y), h, B, B_COLS[0], B_COUNT[0], K[lane])
             _put(K[lane], Y_NEW, y_new)
-            _put(K[lane], N_STAGES, rhs(prm[i], st[i], st[i, S_TAU] + h, y_new))
-            W[lane, W_ERR] = _error(prm[i], _row(st[i], S_Y), y_new, h, K[lane])
+            _put(K[lane], N_STAGES, rhs(prm[i], st[i], st[i, S.TAU] + h, y_new))
+            W[lane, W_ERR] = _error(prm[i], _row(st[i], S.Y), y_new, h, K[lane])
 
 
 @jitable
@@ -147,7 +146,7 @@ def _error(prm, y, y_new, h, K):
     e5 = 0.0
     e3 = 0.0
     for i in range(4):
-        scale = prm[P_ATOL] + max(abs(y[i]), abs(y_new[i])) * prm[P_RTOL]
+        scale = prm[P.ATOL] + max(abs(y[i]), abs(y_new[i])) * prm[P.RTOL]
         e5 += (err5[i] / scale) ** 2
         e3 += (err3[i] / scale) ** 2
     if e5 == 0.0 and e3 == 0.0:
@@ -165,9 +164,9 @@ def steps(prm, st, idx, n, K, W):
 
     """
     for lane in range(n):
-        tau = st[idx[lane], S_TAU]
+        tau = st[idx[lane], S.TAU]
         W[lane, W_MIN] = 10.0 * abs(np.nextafter(tau, np.inf) - tau)
-        W[lane, W_H_ABS] = max(st[idx[lane], S_H], W[lane, W_MIN])
+        W[lane, W_H_ABS] = max(st[idx[lane], S.H], W[lane, W_MIN])
         W[lane, W_REJECTED], W[lane, W_TRYING], W[lane, W_FLOOR] = 0.0, 1.0, 0.0
     trying = n
     while trying > 0:
@@ -189,8 +188,8 @@ def _size(st, w):
     if w[W_H_ABS] < w[W_MIN]:
         w[W_FLOOR], w[W_TRYING] = w[W_MIN], 0.0
         return
-    tau = st[S_TAU]
-    w[W_T_NEW] = min(tau + w[W_H_ABS], st[S_TAU_BOUND])
+    tau = st[S.TAU]
+    w[W_T_NEW] = min(tau + w[W_H_ABS], st[S.TAU_BOUND])
     w[W_H] = w[W_T_NEW] - tau
 
 
@@ -205,7 +204,7 @@ def _control(st, w):
             factor = grow
         if w[W_REJECTED] != 0.0 and factor > 1.0:
             factor = 1.0
-        st[S_H] = h * factor
+        st[S.H] = h * factor
         w[W_TRYING] = 0.0
         return
     # A NaN error (a state no longer finite) shrinks the step to the floor.
@@ -220,8 +219,8 @@ def _keeps(prm, st, idx, n, K, W):
         for lane in range(n):
             if W[lane, W_FLOOR] == 0.0:
                 i, h = idx[lane], W[lane, W_H]
-                y = _combine(_row(st[i], S_Y), h, A[s], A_COLS[s], A_COUNT[s], K[lane])
-                _put(K[lane], s, rhs(prm[i], st[i], st[i, S_TAU] + C[s] * h, y))
+                y = _combine(_row(st[i], S.Y), h, A[s], A_COLS[s], A_COUNT[s], K[lane])
+                _put(K[lane], s, rhs(prm[i], st[i], st[i, S.TAU] + C[s] * h, y))
     for lane in range(n):
         if W[lane, W_FLOOR] == 0.0:
             _keep(st[idx[lane]], K[lane], W[lane, W_H], W[lane, W_T_NEW])
@@ -230,9 +229,9 @@ def _keeps(prm, st, idx, n, K, W):
 @jitable
 def _keep(st, K, h, t_new):
     """Store the accepted step h to t_new (s; its stages in K) as the last, its interpolant."""
-    tau = st[S_TAU]
-    y_old, y_new = _row(st, S_Y), _row(K[Y_NEW], 0)
-    c = S_COEFFS + 12  # the rows 3..6: h D K, summed over the stages in order
+    tau = st[S.TAU]
+    y_old, y_new = _row(st, S.Y), _row(K[Y_NEW], 0)
+    c = S.COEFFS + 12  # the rows 3..6: h D K, summed over the stages in order
     for j in range(16):
         st[c + j] = 0.0
     for s in range(N_ALL):  # the stage outermost: 16 independent sums in flight at once
@@ -245,23 +244,23 @@ def _keep(st, K, h, t_new):
     for i in range(4):
         f_old, f_new = K[0, i], K[N_STAGES, i]
         dy = y_new[i] - y_old[i]
-        st[S_COEFFS + i] = dy
-        st[S_COEFFS + 4 + i] = h * f_old - dy
-        st[S_COEFFS + 8 + i] = 2.0 * dy - h * (f_new + f_old)
-        st[S_Y_OLD + i] = y_old[i]
-        st[S_Y + i] = y_new[i]
-        st[S_F + i] = f_new
-    st[S_TAU_OLD], st[S_TAU_NEW], st[S_HAS_STEP] = tau, t_new, 1.0
+        st[S.COEFFS + i] = dy
+        st[S.COEFFS + 4 + i] = h * f_old - dy
+        st[S.COEFFS + 8 + i] = 2.0 * dy - h * (f_new + f_old)
+        st[S.Y_OLD + i] = y_old[i]
+        st[S.Y + i] = y_new[i]
+        st[S.F + i] = f_new
+    st[S.TAU_OLD], st[S.TAU_NEW], st[S.HAS_STEP] = tau, t_new, 1.0
 
 
 @jitable
 def evaluate(st, tau):
     """Return the state (4-tuple) at tau (s from T0) on the last step's interpolant."""
-    if st[S_HAS_STEP] == 0.0 or tau == st[S_TAU_NEW]:
-        return (st[S_Y], st[S_Y + 1], st[S_Y + 2], st[S_Y + 3])
-    if tau == st[S_TAU_OLD]:
-        return (st[S_Y_OLD], st[S_Y_OLD + 1], st[S_Y_OLD + 2], st[S_Y_OLD + 3])
-    x = (tau - st[S_TAU_OLD]) / (st[S_TAU_NEW] - st[S_TAU_OLD])
+    if st[S.HAS_STEP] == 0.0 or tau == st[S.TAU_NEW]:
+        return (st[S.Y], st[S.Y + 1], st[S.Y + 2], st[S.Y + 3])
+    if tau == st[S.TAU_OLD]:
+        return (st[S.Y_OLD], st[S.Y_OLD + 1], st[S.Y_OLD + 2], st[S.Y_OLD + 3])
+    x = (tau - st[S.TAU_OLD]) / (st[S.TAU_NEW] - st[S.TAU_OLD])
     return (_interpolate(st, x, 0), _interpolate(st, x, 1), _interpolate(st, x, 2),
             _interpolate(st, x, 3))
 
@@ -272,5 +271,5 @@ def _interpolate(st, x, i):
     acc = 0.0
     for k in range(6, -1, -1):  # b_k = x (1-x) x (1-x) ... (k + 1 factors, the last x)
         factor = x if (6 - k) % 2 == 0 else 1.0 - x
-        acc = (acc + st[S_COEFFS + 4 * k + i]) * factor
-    return acc + st[S_Y_OLD + i]
+        acc = (acc + st[S.COEFFS + 4 * k + i]) * factor
+    return acc + st[S.Y_OLD + i]

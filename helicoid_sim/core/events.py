@@ -1,15 +1,18 @@
 """
 Events: the zero crossings that end a segment, one table per phase, found by one root finder.
 
-Each phase has its events (``TABLE``, in the order ties are broken): a function of the state
-whose zero it is, a direction (+1 rising, -1 falling), strict or not (a start exactly at zero
-left out). An event absent in a member (no top, casing, hole) is -inf (rising) or +inf
-(falling): it never crosses. A root is located by Brent's method (scipy's brentq, with its
-tolerances). At rest (stuck, carried) the one event is the slip, f_s N - F falling through
-zero, looked at only while the blade's speed ramps (otherwise the holding force is constant).
+The events that end a segment are declared once, in ``PENDING``: each with its direction
+(rising or falling) and whether it is strict (a start exactly at zero left out). Each moving
+phase has a value function that returns the values of its events; ``events_of`` writes the
+events' codes beside it, into the phase's row of ``TABLE``, in the order ties are broken.
+An event absent in a member (no top, casing, hole) is -inf (rising) or +inf (falling): it
+never crosses. A root is located by Brent's method (scipy's brentq, with its tolerances).
+At rest (stuck, carried) the one event is the slip, f_s N - F falling through zero. It is
+looked at only while the blade's speed ramps; otherwise the holding force is constant.
 
 """
 
+from collections import namedtuple
 import math
 
 import numpy as np
@@ -17,10 +20,9 @@ import numpy as np
 from . import casing, dynamics, geometry
 from .dop853 import evaluate
 from .jit import jitable
-from .layout import CARRIED, CASING, DISCHARGE, FLIGHT, INNER, LANDING, LEAVE, LIFT_OFF, \
-    LIFTING, N_EVENTS, NONE, P_F2, P_P, P_RHO_MAX, P_RIN, P_TOP, P_U_INNER, P_U_MAX, PAINLEVE, \
-    S_G, S_PHASE, S_S1, S_TURNS, S_Y, SLIDING, SLIP, STOP, STUCK, UNDER
+from .layout import codes, N_EVENTS, P, PHASE, S
 from .motion import edge_angle, flight_position
+from .results import MOVING_PHASES
 from .rhs import blade_at, blade_of, carried_margin, edge_forces, omega_at, phi_at, \
     sliding_forces, stuck_margin
 
@@ -37,18 +39,46 @@ TIME_TOL = 1e-14
 TIME_RTOL = 4.0 * np.finfo(float).eps
 MAX_ITERATIONS = 100
 
-# The events of each phase (rows: layout's phase codes; NONE pads).
-TABLE = np.array((
-    (DISCHARGE, LIFT_OFF, STOP, INNER, CASING),   # sliding
-    (SLIP, NONE, NONE, NONE, NONE),               # stuck (looked at while ramping)
-    (LANDING, DISCHARGE, UNDER, INNER, CASING),   # flight
-    (DISCHARGE, STOP, LIFT_OFF, LEAVE, PAINLEVE),  # lifting
-    (SLIP, NONE, NONE, NONE, NONE),               # carried (looked at while ramping)
-    (LANDING, DISCHARGE, UNDER, NONE, NONE),      # on_casing
-))
-# Per event code (layout): rising (+1) or falling; strict.
-RISING = np.isin(np.arange(SLIP + 1), (CASING, UNDER, DISCHARGE))
-STRICT = np.isin(np.arange(SLIP + 1), (STOP, LANDING))
+Pending = namedtuple('Pending', 'name rising strict meaning')
+Pending.__doc__ = ('An event that ends a segment: its name, whether its value crosses zero '
+                   'rising, whether strictly (a start at zero left out), its meaning.')
+# The events that end a segment, by code (PEND). The ends of the segment's bound (end,
+# ramp_end) cross nothing: they are pended at the bound.
+PENDING = (
+    Pending('lift_off', False, False, 'N falls through 0 (N1 on the edge): off the blade'),
+    Pending('stop', False, True, "the relative speed falls to STOP_SPEED (on the edge, alpha')"),
+    Pending('inner', False, False, 'the inner edge is reached: the hole, or the shaft'),
+    Pending('casing', True, False, 'the casing is reached'),
+    Pending('end', False, False, "the run's end time"),
+    Pending('landing', False, True, 'the gap to the blade below falls to 0'),
+    Pending('under', True, False, 'the gap reaches the next turn above: under the blade'),
+    Pending('leave', False, False, 'N2 falls through 0: off the casing'),
+    Pending('painleve', False, False, "the edge's contact forces have no solution"),
+    Pending('discharge', True, False, 'z reaches the top, conveyor_height'),
+    Pending('ramp_end', False, False, "the blade's ramp reaches its target speed"),
+    Pending('slip', False, False, 'at rest, f_s N - F falls through 0 (while ramping)'),
+)
+PEND = codes('Pend', [event.name for event in PENDING])
+NO_EVENT = -1  # no event pending; in TABLE, no event
+RISING = np.array([event.rising for event in PENDING])
+STRICT = np.array([event.strict for event in PENDING])
+# The events of each moving phase (rows: PHASE codes), in the order of the values that the
+# phase's value function returns, which is the order ties are broken in; NO_EVENT pads.
+TABLE = np.full((len(MOVING_PHASES), N_EVENTS), NO_EVENT)
+
+
+def events_of(phase: int, *events: int):
+    """
+    Return a decorator: func gives the values of the phase's events, in this order.
+
+    It writes the phase's row of TABLE, so that each event's code sits beside the function
+    of its value. func(prm, st, tau, a_near) returns (N_EVENTS values, alpha below).
+
+    """
+    def decorate(func):
+        TABLE[phase, :len(events)] = events
+        return jitable(func)
+    return decorate
 
 
 @jitable
@@ -63,54 +93,99 @@ def crossed(code, g_old, g_new):
 @jitable
 def _top(prm, z):
     """Return z - conveyor_height (m) of the discharge event; -inf without a top."""
-    return z - prm[P_TOP] if prm[P_TOP] > 0.0 else -np.inf
+    return z - prm[P.CONVEYOR_HEIGHT] if prm[P.CONVEYOR_HEIGHT] > 0.0 else -np.inf
 
 
 @jitable
 def _under(prm, gap):
     """Return gap - 2 pi p (m) of the under_blade event; -inf on a flat blade."""
-    return gap - 2.0 * math.pi * prm[P_P] if prm[P_P] > 0.0 else -np.inf
+    return gap - 2.0 * math.pi * prm[P.P] if prm[P.P] > 0.0 else -np.inf
+
+
+@events_of(PHASE.SLIDING, PEND.DISCHARGE, PEND.LIFT_OFF, PEND.STOP, PEND.INNER, PEND.CASING)
+def _sliding(prm, st, tau, a_near):
+    """Return z - top (m), N (eq. 14), V - STOP_SPEED (m/s), u - inner edge, u - u_max (m)."""
+    blade, y = blade_of(prm), evaluate(st, tau)
+    return (_top(prm, prm[P.P] * y[1]),
+            sliding_forces(prm, y, *blade_at(st, tau)[1:])[2],
+            dynamics.relative_speed(blade, y) - STOP_SPEED,
+            y[0] - (prm[P.U_INNER_EDGE] - EDGE_TOL), y[0] - prm[P.U_MAX]), a_near
+
+
+@events_of(PHASE.STUCK, PEND.SLIP)
+def _stuck(prm, st, tau, a_near):
+    """Return f_s N - F, the holding margin at rest (looked at while the blade ramps)."""
+    return (stuck_margin(prm, st, tau, (st[S.Y], st[S.Y + 1])), np.inf, np.inf, np.inf,
+            np.inf), a_near
+
+
+@events_of(PHASE.FLIGHT, PEND.LANDING, PEND.DISCHARGE, PEND.UNDER, PEND.INNER, PEND.CASING)
+def _flight(prm, st, tau, a_near):
+    """
+    Return gap (m), z - top, gap - 2 pi p, rho - inner radius, rho - casing radius (m).
+
+    The gap is to the sheet below: the one near a_near (rad), that below the sub-step's
+    start. Also returns alpha of that sheet at tau.
+
+    """
+    blade = blade_of(prm)
+    x, y, z = flight_position(prm, st, tau)
+    u, a = geometry.blade_coordinates(blade, phi_at(st, tau), x, y, a_near)
+    gap, rho = z - prm[P.P] * a, math.hypot(x, y)
+    inner = rho - prm[P.INNER_RADIUS] if prm[P.INNER_RADIUS] > 0.0 else np.inf
+    return (gap, _top(prm, z), _under(prm, gap), inner, rho - prm[P.RHO_MAX]), a
+
+
+@events_of(PHASE.ON_EDGE, PEND.DISCHARGE, PEND.STOP, PEND.LIFT_OFF, PEND.LEAVE, PEND.PAINLEVE)
+def _on_edge(prm, st, tau, a_near):
+    """Return z - top (m), s1 alpha' (rad/s), N1, N2, the Painleve margin (casing.py)."""
+    blade, y = blade_of(prm), evaluate(st, tau)
+    _, n1, n2 = edge_forces(prm, y[3], st[S.S1], *blade_at(st, tau)[1:])
+    return (_top(prm, prm[P.P] * y[1]), st[S.S1] * y[3], n1, n2,
+            casing.painleve_margin(y[3], blade, omega_at(st, tau), prm[P.F_CASING])), a_near
+
+
+@events_of(PHASE.CARRIED, PEND.SLIP)
+def _carried(prm, st, tau, a_near):
+    """Return the holding margin on the edge (looked at while the blade ramps)."""
+    return (carried_margin(prm, st, tau), np.inf, np.inf, np.inf, np.inf), a_near
+
+
+@events_of(PHASE.ON_CASING, PEND.LANDING, PEND.DISCHARGE, PEND.UNDER)
+def _on_casing(prm, st, tau, a_near):
+    """Return the gap to the edge below (m), z - top, gap - 2 pi p: on the wall alone."""
+    y = evaluate(st, tau)
+    gap = y[1] - prm[P.P] * edge_angle(prm, st, tau, y[0], st[S.TURNS])
+    return (gap, _top(prm, y[1]), _under(prm, gap), np.inf, np.inf), a_near
 
 
 @jitable
 def values(prm, st, tau, a_near):
     """
-    Return (the values of the phase's events at tau (s), alpha below a flight there).
+    Return the values of the phase's events at tau (s), and alpha below a flight there.
 
-    a_near (rad) picks the sheet below a flight (the one at its last sub-step's start).
+    In the order of the phase's row of TABLE. a_near (rad) picks the sheet below a flight:
+    the one below its last sub-step's start.
 
     """
-    phase = st[S_PHASE]
-    blade = blade_of(prm)
-    if phase == STUCK:  # f_s N - F, at rest
-        return (stuck_margin(prm, st, tau, (st[S_Y], st[S_Y + 1])), np.inf, np.inf, np.inf,
-                np.inf), a_near
-    if phase == CARRIED:
-        return (carried_margin(prm, st, tau), np.inf, np.inf, np.inf, np.inf), a_near
-    if phase == FLIGHT:
-        x, y, z = flight_position(prm, st, tau)
-        u, a = geometry.blade_coordinates(blade, phi_at(st, tau), x, y, a_near)
-        gap, rho = z - prm[P_P] * a, math.hypot(x, y)
-        inner = rho - prm[P_RIN] if prm[P_RIN] > 0.0 else np.inf
-        return (gap, _top(prm, z), _under(prm, gap), inner, rho - prm[P_RHO_MAX]), a
-    y = evaluate(st, tau)
-    if phase == SLIDING:
-        return (_top(prm, prm[P_P] * y[1]),
-                sliding_forces(prm, y, *blade_at(st, tau)[1:])[2],
-                dynamics.relative_speed(blade, y) - STOP_SPEED,
-                y[0] - (prm[P_U_INNER] - EDGE_TOL), y[0] - prm[P_U_MAX]), a_near
-    if phase == LIFTING:
-        _, n1, n2 = edge_forces(prm, y[3], st[S_S1], *blade_at(st, tau)[1:])
-        return (_top(prm, prm[P_P] * y[1]), st[S_S1] * y[3], n1, n2,
-                casing.painleve_margin(y[3], blade, omega_at(st, tau), prm[P_F2])), a_near
-    gap = y[1] - prm[P_P] * edge_angle(prm, st, tau, y[0], st[S_TURNS])  # on the wall
-    return (gap, _top(prm, y[1]), _under(prm, gap), np.inf, np.inf), a_near
+    phase = st[S.PHASE]
+    if phase == PHASE.STUCK:
+        return _stuck(prm, st, tau, a_near)
+    if phase == PHASE.CARRIED:
+        return _carried(prm, st, tau, a_near)
+    if phase == PHASE.FLIGHT:
+        return _flight(prm, st, tau, a_near)
+    if phase == PHASE.SLIDING:
+        return _sliding(prm, st, tau, a_near)
+    if phase == PHASE.ON_EDGE:
+        return _on_edge(prm, st, tau, a_near)
+    return _on_casing(prm, st, tau, a_near)
 
 
 @jitable
 def keep_values(st, g):
     """Store the event values g (5-tuple) as those of the last look."""
-    st[S_G], st[S_G + 1], st[S_G + 2], st[S_G + 3], st[S_G + 4] = g
+    st[S.G], st[S.G + 1], st[S.G + 2], st[S.G + 3], st[S.G + 4] = g
 
 
 @jitable
@@ -179,7 +254,7 @@ def first_crossing(prm, st, times, a_near, g_old):
     from the values g_old (5-tuple) at times[0].
 
     """
-    table = TABLE[int(st[S_PHASE])]
+    table = TABLE[int(st[S.PHASE])]
     for k in range(1, times.size):
         g_new = values(prm, st, times[k], a_near)[0]
         best, t_best = _earliest(prm, st, table, a_near, times[k - 1], times[k], g_old, g_new,
@@ -208,7 +283,7 @@ def _earliest(prm, st, table, a_near, t_old, t_new, g_old, g_new, skip):
     """
     best, t_best = -1, t_new
     for e in range(N_EVENTS):
-        if e != skip and table[e] != NONE and crossed(table[e], g_old[e], g_new[e]):
+        if e != skip and table[e] != NO_EVENT and crossed(table[e], g_old[e], g_new[e]):
             t = root(prm, st, e, a_near, t_old, t_new)
             if t < t_best or (best < 0 and skip < 0):
                 best, t_best = e, t

@@ -1,97 +1,179 @@
 """
-The engine's data layout: one member's parameters and state as rows of float64.
+The engine's data: one member's rows of float64, and the integer codes stored in them.
 
-Parameters: a row in the order of ``PARAMS`` (SI, as members.Members); the state: a row at
-the ``S_*`` offsets. Phase and event codes are small integers stored as floats; all of it is
-read by the compiled engine as compile-time constants.
+Each row is declared as a list of fields (name, width, unit, meaning). The offsets are derived
+from that list, in a namespace per row: ``P`` (parameters), ``S`` (state), ``Q`` (a snapshot),
+``E`` (an event record), ``T`` (a top of a chain). ``S.TAU`` is the offset of the state's
+field ``tau``; a field of width 4 spans ``S.Y`` to ``S.Y + 4``. Each set of codes is a
+namespace too, made from one list of names: ``PHASE`` (from results.py), ``EV`` (the
+logged events, from results.py) and ``AUX`` (an event's variant). The pending events are
+declared in events.py, the engine's operations and return codes in engine.py.
+
+The namespaces are named tuples of plain ints: numba reads a global named tuple as a
+constant and folds ``S.TAU`` to 3, as it folds an int global. docs/engine.md describes the
+rows and the codes; test/core/test_engine_doc.py checks it against these lists.
 
 """
 
+from collections import namedtuple
+from typing import Sequence
+
 from .results import EVENT_TYPES, MOVING_PHASES, TERMINAL_PHASES
 
-# Parameters of one member, in row order (members.Members has a field of each name).
-PARAMS = ('r', 'p', 'inner_radius', 'outer_radius', 'u_inner_edge', 'u_max', 'rho_max',
-          'closed', 'conveyor_height', 'friction', 'f_static', 'f_casing', 'gravity', 'mass',
-          'omega', 'omega_accel_limit', 'end_time', 'rtol', 'atol', 'u0', 'a0', 'ud0', 'ad0', 'z0')
-(P_R, P_P, P_RIN, P_ROUT, P_U_INNER, P_U_MAX, P_RHO_MAX, P_CLOSED, P_TOP, P_F1, P_FS, P_F2,
- P_G, P_MASS, P_OMEGA, P_ACCEL, P_END, P_RTOL, P_ATOL, P_U0, P_A0, P_UD0, P_AD0,
- P_Z0) = range(24)
-PARAM_WIDTH = len(PARAMS)
+Field = namedtuple('Field', 'name width unit meaning')
+Field.__doc__ = 'One field of a row: its name, width (floats), unit and meaning.'
 
-# Phases. The moving ones first; a finished member keeps its last moving phase (whose rules
-# give the forces of its held sample) and a terminal code.
-SLIDING, STUCK, FLIGHT, LIFTING, CARRIED, ON_CASING = range(6)
-DISCHARGED, IN_HOLE, AT_SHAFT, UNDER_BLADE, ENDED, ERROR = range(6, 12)
-PHASE_NAMES = MOVING_PHASES + TERMINAL_PHASES  # the names of the codes above, in order
-NOT_FINISHED = -1.0
 
-# Events that end a segment (pending); NONE: no event pending. RAMP_END: the blade's ramp
-# has reached its target (a segment boundary, not logged); SLIP: static friction stops
-# holding a particle at rest while the blade's speed ramps.
-NONE = -1
-LIFT_OFF, STOP, INNER, CASING, END, LANDING, UNDER, LEAVE, PAINLEVE, DISCHARGE, RAMP_END, \
-    SLIP = range(12)
+def offsets(kind: str, fields: Sequence[Field]):
+    """Return a named tuple of the fields' offsets in a row, by upper-case name."""
+    starts, at = [], 0
+    for field in fields:
+        starts.append(at)
+        at += field.width
+    return namedtuple(kind, [field.name.upper() for field in fields])(*starts)
 
-# Events of the log (results.EVENT_TYPES but the restart, which the Simulator logs), as
-# codes: EVENT_NAMES[code].
+
+def width(fields: Sequence[Field]) -> int:
+    """Return the width of a row of fields (floats)."""
+    return sum(field.width for field in fields)
+
+
+def codes(kind: str, names: Sequence[str]):
+    """Return a named tuple of the codes 0, 1, ... of names, by upper-case name."""
+    return namedtuple(kind, [name.upper() for name in names])(*range(len(names)))
+
+
+# The phases, by code: the moving ones first. A finished member keeps its last moving phase
+# (whose rules give the forces of its held sample) and a terminal one.
+PHASE_NAMES = MOVING_PHASES + TERMINAL_PHASES
+PHASE = codes('Phase', PHASE_NAMES)
+NOT_FINISHED = -1.0  # the terminal phase of a member still moving
+
+# The events of the log, by code: results.EVENT_TYPES but the restart, which the Simulator
+# logs itself.
 EVENT_NAMES = tuple(name for name in EVENT_TYPES if name != 'restart')
-(EV_LIFT_OFF, EV_LANDING, EV_STICK, EV_SLIP, EV_AT_CASING, EV_DISCHARGE, EV_IN_HOLE,
- EV_AT_SHAFT, EV_UNDER_BLADE, EV_END_TIME, EV_LEAVE_CASING, EV_ERROR) = range(12)
-# What an event's variant (E_AUX) says: which of the texts of output.event_detail.
-AUX_NONE, AUX_ONTO_WALL, AUX_ON_EDGE, AUX_UNDERFLOW, AUX_PAINLEVE = range(5)
+EV = codes('Event', EVENT_NAMES)
+# An event's variant: which text output.event_detail gives it.
+AUX = codes('Aux', ('none', 'onto_wall', 'on_edge', 'underflow', 'painleve'))
 
-# A snapshot: the state of a member at one time, what output.py turns into samples.
-# Q_PHASE is the moving phase (its force rules), Q_TERM the terminal phase or NOT_FINISHED;
-# u, a, u', a' the blade state (below the particle off the blade); the absolute position
-# and velocity; the blade angle phi (rad), speed omega (rad/s) and angular acceleration
-# omega' (rad/s^2, while it ramps); s1 (lifting).
-(Q_T, Q_PHASE, Q_TERM, Q_U, Q_A, Q_UD, Q_AD, Q_X, Q_Y, Q_Z, Q_VX, Q_VY, Q_VZ, Q_PHI,
- Q_OMEGA, Q_S1, Q_OMEGA_DOT) = range(17)
-SNAP_WIDTH = 17
+# The parameters of one member, in row order: members.Members has an array of each.
+PARAM_FIELDS = (
+    Field('r', 1, 'm', 'the offset r of the generatrix from the axis, eq. (1); 0: closed'),
+    Field('p', 1, 'm/rad', "the screw's parameter p = R tan(beta)"),
+    Field('inner_radius', 1, 'm', 'the shaft radius (closed) or the hole radius (open)'),
+    Field('outer_radius', 1, 'm', "the blade's outer radius R"),
+    Field('u_inner_edge', 1, 'm', 'u at the inner edge'),
+    Field('u_max', 1, 'm', 'u at the casing (inf without a casing)'),
+    Field('rho_max', 1, 'm', 'the casing radius (inf without a casing)'),
+    Field('closed', 1, '', '1 for a closed blade, 0 for an open one'),
+    Field('conveyor_height', 1, 'm', 'the top, where a grain is discharged (0: none)'),
+    Field('friction', 1, '', 'the blade friction coefficient f'),
+    Field('f_static', 1, '', 'the static friction coefficient'),
+    Field('f_casing', 1, '', 'the casing friction coefficient'),
+    Field('gravity', 1, 'm/s^2', 'the acceleration of gravity'),
+    Field('mass', 1, 'kg', "the particle's mass"),
+    Field('omega', 1, 'rad/s', "the blade's target speed"),
+    Field('omega_accel_limit', 1, 'rad/s^2', 'the ramp toward the target (0: at once)'),
+    Field('end_time', 1, 's', "the run's length (0: none)"),
+    Field('rtol', 1, '', "the solver's relative tolerance"),
+    Field('atol', 1, '', "the solver's absolute tolerance"),
+    Field('u0', 1, 'm', 'the start u'),
+    Field('a0', 1, 'rad', 'the start alpha'),
+    Field('ud0', 1, 'm/s', "the start u'"),
+    Field('ad0', 1, 'rad/s', "the start alpha'"),
+    Field('z0', 1, 'm', 'the start height p a0: lift is counted from it'),
+)
+PARAMS = tuple(field.name for field in PARAM_FIELDS)
+P = offsets('Param', PARAM_FIELDS)
+PARAM_WIDTH = width(PARAM_FIELDS)
 
-# An event record: its code, the energy it took (J), its variant and a number the text
-# quotes, then the snapshot just after it (its time is the event's).
-E_CODE, E_LOST, E_AUX, E_VALUE = range(4)
-E_SNAP = 4
-EVENT_WIDTH = E_SNAP + SNAP_WIDTH
+# A snapshot: the state of a member at one time, what output.py turns into samples. Off the
+# blade (a flight, the wall alone) u, a, u', a' are those of the sheet below.
+SNAP_FIELDS = (
+    Field('t', 1, 's', 'the absolute time'),
+    Field('phase', 1, '', 'the moving phase, a PHASE code: its rules give the forces'),
+    Field('term', 1, '', 'the terminal phase, a PHASE code, or NOT_FINISHED'),
+    Field('u', 1, 'm', 'the blade coordinate u'),
+    Field('a', 1, 'rad', 'the blade coordinate alpha'),
+    Field('ud', 1, 'm/s', "u'"),
+    Field('ad', 1, 'rad/s', "alpha'"),
+    Field('x', 1, 'm', 'the absolute position x'),
+    Field('y', 1, 'm', 'the absolute position y'),
+    Field('z', 1, 'm', 'the absolute position z'),
+    Field('vx', 1, 'm/s', 'the absolute velocity x'),
+    Field('vy', 1, 'm/s', 'the absolute velocity y'),
+    Field('vz', 1, 'm/s', 'the absolute velocity z'),
+    Field('phi', 1, 'rad', 'the blade angle'),
+    Field('omega', 1, 'rad/s', "the blade's speed"),
+    Field('s1', 1, '', "on the edge: the sign of alpha' that the blade friction opposes"),
+    Field('omega_dot', 1, 'rad/s^2', "the blade's angular acceleration"),
+)
+Q = offsets('Snapshot', SNAP_FIELDS)
+SNAP_WIDTH = width(SNAP_FIELDS)
 
-# The state of a member. Time inside the engine is tau = t - T0, from the segment's start
-# (absolute time t = T0 + tau); the blade angle is phi = PHI0 - OMEGA tau - OMEGA_DOT tau^2 / 2
-# in a segment while its speed ramps (tau < RAMP_TAU), then it turns at TARGET (ramp.profile).
-S_PHASE, S_TERM = 0, 1  # the moving phase and the terminal one (or NOT_FINISHED)
-S_T0 = 2            # the segment's start, absolute s
-S_TAU = 3           # how far the segment has got (its end at an event), s from T0
-S_TAU_BOUND, S_T_RUN, S_T_BOUND = 4, 5, 6  # end time (s from T0), last (re)start, end (abs)
-S_PHI0 = 7          # blade angle at T0, rad (within [-pi, pi])
-S_OMEGA = 8         # blade speed at the segment's start, rad/s
-S_S1 = 9            # lifting: the sign of alpha' that the blade friction opposes
-S_Y = 10            # the solver's state (4) at the end of its last step
-S_F = 14            # its derivative (4)
-S_H = 18            # the next step size, s
-S_HAS_STEP = 19     # 1 when a step was taken in the segment
-S_TAU_OLD, S_TAU_NEW = 20, 21  # the last step: from TAU_OLD to TAU_NEW (s from T0)
-S_Y_OLD = 22        # the state (4) at TAU_OLD
-S_COEFFS = 26       # its interpolant, 7 x 4
-S_G = 54            # the values of the segment's events at the last look (5)
-S_PEND, S_PEND_TAU, S_PEND_Y = 59, 60, 61  # the pending event (code, NONE), tau, state (4)
-S_POS0, S_VEL0 = 65, 68  # flight: position (3, m) and velocity (3, m/s) at T0
-S_A_PREV = 71       # flight: alpha of the sheet below at the last sub-step's start
-S_A_END = 72        # ... and at its end
-S_H_FLIGHT = 73     # flight, or at rest while the blade ramps: the sub-step, s
-S_TURNS = 74        # on the wall: the turn count of the edge below
-S_EVENTS = 75       # events written to the event buffer since it was emptied
-S_OMEGA_DOT = 76    # the blade's angular acceleration in the segment's ramp, rad/s^2
-S_RAMP_TAU = 77     # when the ramp reaches the target, s from T0 (0: no ramp)
-S_TARGET = 78       # the speed after the ramp, rad/s
-S_CHAIN = 79        # 1 + the row of its current top in a chain of tops (below); 0: none
-S_HELD = 80         # the held snapshot of a finished member
-STATE_WIDTH = S_HELD + SNAP_WIDTH
-N_EVENTS = 5        # events looked for per phase, at most
+# An event record: what happened, then the snapshot just after it (its time is the event's).
+EVENT_FIELDS = (
+    Field('code', 1, '', 'the event, an EV code'),
+    Field('lost', 1, 'J', 'the kinetic energy an impact took'),
+    Field('aux', 1, '', 'its variant, an AUX code'),
+    Field('value', 1, '', 'a number its text quotes (the step floor of an underflow, s)'),
+    Field('snap', SNAP_WIDTH, '', 'the snapshot just after it'),
+)
+E = offsets('EventRecord', EVENT_FIELDS)
+EVENT_WIDTH = width(EVENT_FIELDS)
 
-# A chain of tops: a member that stands for several grains (the node's cloud, stream.py),
-# each its own screw image of the member, has one top per grain, in the rows of a tops
-# array linked in the order the member meets them. Row j: the member's top for grain j (m,
-# its P_TOP while it is the current one), the row of the next (-1: the last, whose crossing
-# ends the run), and when the member crossed it (s, absolute; NaN before).
-T_Z, T_NEXT, T_T = range(3)
-TOP_WIDTH = 3
+N_EVENTS = 5  # the events of one phase, at most (events.TABLE)
+# The state of a member. Time in a segment is tau = t - T0, from the segment's start. The
+# blade angle is phi = PHI0 - OMEGA tau - OMEGA_DOT tau^2 / 2 while the speed ramps (tau <
+# RAMP_TAU); then it turns at TARGET (ramp.profile). The solver's state y is (u, alpha, u',
+# alpha') in m, rad, m/s, rad/s; on the casing wall alone it is (psi, z, psi', z').
+STATE_FIELDS = (
+    Field('phase', 1, '', 'the moving phase, a PHASE code'),
+    Field('term', 1, '', 'the terminal phase, a PHASE code, or NOT_FINISHED'),
+    Field('t0', 1, 's', "the segment's start, absolute"),
+    Field('tau', 1, 's', 'how far the segment has got, from T0; at a pending event, its time'),
+    Field('tau_bound', 1, 's', "the segment's bound, from T0: the ramp's end or the run's"),
+    Field('t_run', 1, 's', "the run's last start, absolute"),
+    Field('t_bound', 1, 's', "the run's end, absolute (inf: none)"),
+    Field('phi0', 1, 'rad', 'the blade angle at T0, within [-pi, pi]'),
+    Field('omega', 1, 'rad/s', "the blade's speed at T0"),
+    Field('s1', 1, '', "on the edge: the sign of alpha' that the blade friction opposes"),
+    Field('y', 4, 'y', "the solver's state at the end of its last step"),
+    Field('f', 4, 'y/s', 'its derivative'),
+    Field('h', 1, 's', 'the next step size'),
+    Field('has_step', 1, '', '1 once a step was taken in the segment'),
+    Field('tau_old', 1, 's', "the last step's start, from T0"),
+    Field('tau_new', 1, 's', "the last step's end, from T0"),
+    Field('y_old', 4, 'y', 'the state at TAU_OLD'),
+    Field('coeffs', 28, 'y', "the last step's interpolant, 7 x 4 (dop853.evaluate)"),
+    Field('g', N_EVENTS, '', "the values of the phase's events at the last look"),
+    Field('pend', 1, '', 'the pending event, a PEND code, or NO_EVENT'),
+    Field('pend_tau', 1, 's', 'its time, from T0'),
+    Field('pend_y', 4, 'y', 'the state there'),
+    Field('pos0', 3, 'm', 'in flight: the absolute position at T0'),
+    Field('vel0', 3, 'm/s', 'in flight: the absolute velocity at T0'),
+    Field('a_prev', 1, 'rad', "in flight: alpha of the sheet below at the sub-step's start"),
+    Field('a_end', 1, 'rad', "in flight: alpha of the sheet below at the sub-step's end"),
+    Field('h_flight', 1, 's', 'the sub-step in flight, or at rest while the blade ramps'),
+    Field('turns', 1, '', 'on the wall alone: the turn count of the edge below'),
+    Field('events', 1, '', 'the events written to the buffer since it was emptied'),
+    Field('omega_dot', 1, 'rad/s^2', "the blade's angular acceleration in the segment's ramp"),
+    Field('ramp_tau', 1, 's', 'when the ramp reaches its target, from T0 (0: no ramp)'),
+    Field('target', 1, 'rad/s', "the blade's speed after the ramp"),
+    Field('chain', 1, '', '1 + the row of the current top in the chain of tops (0: none)'),
+    Field('held', SNAP_WIDTH, '', 'the held snapshot of a finished member (Q fields)'),
+)
+S = offsets('State', STATE_FIELDS)
+STATE_WIDTH = width(STATE_FIELDS)
+
+# A chain of tops: a member that stands for several grains (the node's cloud, stream.py) has
+# one top per grain, each grain a screw image of the member. The tops are rows of an array,
+# linked in the order the member meets them. The current one is the member's
+# conveyor_height.
+TOP_FIELDS = (
+    Field('z', 1, 'm', "this grain's top, as the member's height"),
+    Field('next', 1, '', 'the row of the next top (-1: the last, whose crossing ends the run)'),
+    Field('t', 1, 's', 'when the member crossed it, absolute (NaN before)'),
+)
+T = offsets('Top', TOP_FIELDS)
+TOP_WIDTH = width(TOP_FIELDS)

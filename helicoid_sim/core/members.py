@@ -38,15 +38,11 @@ class _Rows:
         return Members(**{f.name: getattr(self, f.name)[start:stop] for f in fields(self)})
 
 
-# One array of length n per name of layout.PARAMS (SI units, as in Params). Blade: r (m),
-# p = R tan(beta) (m/rad), inner_radius, outer_radius (m), u_inner_edge (m), u_max (m, inf
-# without a casing), rho_max (m, inf without a casing), closed (bool); conveyor_height (m,
-# 0 = none); particle: friction, f_static, f_casing, gravity (m/s^2), mass (kg); omega
-# (rad/s), omega_accel_limit (rad/s^2), end_time (s), rtol, atol; start: u0 (m), a0 (rad),
-# ud0 (m/s), ad0 (rad/s), z0 = p a0 (m).
+# One array of length n per field of the parameter row, layout.PARAM_FIELDS, which gives
+# each its unit and meaning (SI, as in Params).
 Members = make_dataclass('Members', [(name, np.ndarray) for name in PARAMS], bases=(_Rows,),
                          frozen=True)
-Members.__doc__ = 'The parameters of n members as arrays of length n (see layout.PARAMS).'
+Members.__doc__ = 'The parameters of n members as arrays of length n (layout.PARAM_FIELDS).'
 Members.__module__ = __name__  # where pickle finds it (make_dataclass names 'types')
 
 

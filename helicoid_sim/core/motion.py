@@ -13,30 +13,28 @@ import math
 from . import casing, geometry
 from .dop853 import evaluate
 from .jit import jitable
-from .layout import CARRIED, FLIGHT, LIFTING, NOT_FINISHED, ON_CASING, P_G, P_P, P_R, P_ROUT, \
-    Q_A, Q_AD, Q_OMEGA, Q_OMEGA_DOT, Q_PHASE, Q_PHI, Q_S1, Q_T, Q_TERM, Q_U, Q_UD, Q_VX, Q_VY, \
-    Q_VZ, Q_X, Q_Y, Q_Z, S_A_PREV, S_PHASE, S_POS0, S_S1, S_T0, S_TURNS, S_VEL0, S_Y, STUCK
+from .layout import NOT_FINISHED, P, PHASE, Q, S
 from .rhs import blade_at, blade_of, omega_at, phi_at
 
 
 @jitable
 def flight_position(prm, st, tau):
     """Return the absolute (x, y, z), m, of a flight at tau (s)."""
-    g = prm[P_G]
-    return (st[S_POS0] + st[S_VEL0] * tau, st[S_POS0 + 1] + st[S_VEL0 + 1] * tau,
-            st[S_POS0 + 2] + st[S_VEL0 + 2] * tau - 0.5 * g * tau * tau)
+    g = prm[P.GRAVITY]
+    return (st[S.POS0] + st[S.VEL0] * tau, st[S.POS0 + 1] + st[S.VEL0 + 1] * tau,
+            st[S.POS0 + 2] + st[S.VEL0 + 2] * tau - 0.5 * g * tau * tau)
 
 
 @jitable
 def flight_velocity(prm, st, tau):
     """Return the absolute (vx, vy, vz), m/s, of a flight at tau (s)."""
-    return (st[S_VEL0], st[S_VEL0 + 1], st[S_VEL0 + 2] - prm[P_G] * tau)
+    return (st[S.VEL0], st[S.VEL0 + 1], st[S.VEL0 + 2] - prm[P.GRAVITY] * tau)
 
 
 @jitable
 def wall_kinematics(prm, w):
     """Return the absolute position (m) and velocity (m/s) of wall state w."""
-    radius = prm[P_ROUT]
+    radius = prm[P.OUTER_RADIUS]
     s, c = math.sin(w[0]), math.cos(w[0])
     return ((radius * s, radius * c, w[1]),
             (radius * w[2] * c, -radius * w[2] * s, w[3]))
@@ -55,7 +53,7 @@ def wall_state_of(pos, vel):
 def edge_angle(prm, st, tau, psi, turns):
     """Return alpha_e = eps - phi - psi + 2 pi turns (rad) of the edge at psi (eq. 5)."""
     u_c = casing.edge_terms(blade_of(prm))[0]
-    return math.atan2(prm[P_R], u_c) - phi_at(st, tau) - psi + 2.0 * math.pi * turns
+    return math.atan2(prm[P.R], u_c) - phi_at(st, tau) - psi + 2.0 * math.pi * turns
 
 
 @jitable
@@ -68,8 +66,8 @@ def edge_below(prm, st, tau, w):
 
     """
     u_c, _, length, _ = casing.edge_terms(blade_of(prm))
-    along = -prm[P_ROUT] ** 2 * (w[2] - omega_at(st, tau)) + prm[P_P] * w[3]
-    return (u_c, edge_angle(prm, st, tau, w[0], st[S_TURNS]), 0.0, along / length ** 2)
+    along = -prm[P.OUTER_RADIUS] ** 2 * (w[2] - omega_at(st, tau)) + prm[P.P] * w[3]
+    return (u_c, edge_angle(prm, st, tau, w[0], st[S.TURNS]), 0.0, along / length ** 2)
 
 
 @jitable
@@ -88,12 +86,12 @@ def below_flight(prm, st, tau, a_near):
 @jitable
 def state_at(prm, st, tau):
     """Return the blade state (u, alpha, u', alpha') at tau (s) in any phase."""
-    phase = st[S_PHASE]
-    if phase == STUCK or phase == CARRIED:  # at rest, also while the blade ramps
-        return (st[S_Y], st[S_Y + 1], st[S_Y + 2], st[S_Y + 3])
-    if phase == FLIGHT:
-        return below_flight(prm, st, tau, st[S_A_PREV])
-    if phase == ON_CASING:
+    phase = st[S.PHASE]
+    if phase == PHASE.STUCK or phase == PHASE.CARRIED:  # at rest, also while the blade ramps
+        return (st[S.Y], st[S.Y + 1], st[S.Y + 2], st[S.Y + 3])
+    if phase == PHASE.FLIGHT:
+        return below_flight(prm, st, tau, st[S.A_PREV])
+    if phase == PHASE.ON_CASING:
         return edge_below(prm, st, tau, evaluate(st, tau))
     return evaluate(st, tau)
 
@@ -101,10 +99,10 @@ def state_at(prm, st, tau):
 @jitable
 def kinematics(prm, st, tau, y):
     """Return the absolute position (m) and velocity (m/s) at tau, blade state y there."""
-    phase = st[S_PHASE]
-    if phase == FLIGHT:
+    phase = st[S.PHASE]
+    if phase == PHASE.FLIGHT:
         return flight_position(prm, st, tau), flight_velocity(prm, st, tau)
-    if phase == ON_CASING:
+    if phase == PHASE.ON_CASING:
         return wall_kinematics(prm, evaluate(st, tau))
     blade, phi = blade_of(prm), phi_at(st, tau)
     return (geometry.absolute_position(blade, phi, y[0], y[1]),
@@ -113,15 +111,15 @@ def kinematics(prm, st, tau, y):
 
 @jitable
 def snapshot(prm, st, tau, out):
-    """Write into out the state of the member at tau (s from T0), laid out as layout.Q_*."""
+    """Write into out the state of the member at tau (s from T0), laid out as layout.Q."""
     y = state_at(prm, st, tau)
     pos, vel = kinematics(prm, st, tau, y)
-    out[Q_T] = st[S_T0] + tau
-    out[Q_PHASE] = st[S_PHASE]
-    out[Q_TERM] = NOT_FINISHED
-    out[Q_U], out[Q_A], out[Q_UD], out[Q_AD] = y
-    out[Q_X], out[Q_Y], out[Q_Z] = pos
-    out[Q_VX], out[Q_VY], out[Q_VZ] = vel
-    out[Q_PHI] = phi_at(st, tau)
-    _, out[Q_OMEGA], out[Q_OMEGA_DOT] = blade_at(st, tau)
-    out[Q_S1] = st[S_S1] if st[S_PHASE] == LIFTING else 0.0
+    out[Q.T] = st[S.T0] + tau
+    out[Q.PHASE] = st[S.PHASE]
+    out[Q.TERM] = NOT_FINISHED
+    out[Q.U], out[Q.A], out[Q.UD], out[Q.AD] = y
+    out[Q.X], out[Q.Y], out[Q.Z] = pos
+    out[Q.VX], out[Q.VY], out[Q.VZ] = vel
+    out[Q.PHI] = phi_at(st, tau)
+    _, out[Q.OMEGA], out[Q.OMEGA_DOT] = blade_at(st, tau)
+    out[Q.S1] = st[S.S1] if st[S.PHASE] == PHASE.ON_EDGE else 0.0

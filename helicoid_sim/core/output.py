@@ -11,10 +11,7 @@ import math
 import numpy as np
 
 from . import dynamics, geometry
-from .layout import AUX_ON_EDGE, AUX_ONTO_WALL, AUX_PAINLEVE, AUX_UNDERFLOW, CARRIED, E_AUX, \
-    E_CODE, E_LOST, E_SNAP, E_VALUE, EVENT_NAMES, FLIGHT, LIFTING, NOT_FINISHED, ON_CASING, \
-    P_F1, P_F2, P_MASS, P_ROUT, P_Z0, PHASE_NAMES, Q_A, Q_AD, Q_OMEGA, Q_OMEGA_DOT, Q_PHASE, \
-    Q_PHI, Q_S1, Q_T, Q_TERM, Q_U, Q_UD, Q_VX, Q_VY, Q_VZ, Q_X, Q_Y, Q_Z, STUCK
+from .layout import AUX, E, EVENT_NAMES, NOT_FINISHED, P, PHASE, PHASE_NAMES, Q
 from .results import Event, Trajectory
 from .rhs import blade_of, edge_forces, edge_holding, rest_forces, sliding_forces
 
@@ -34,10 +31,10 @@ def columns(snaps: np.ndarray, prm: np.ndarray) -> dict:
 
     """
     blade = blade_of(prm)
-    t, phase, omega, u, a, phi = (snaps[:, q] for q in (Q_T, Q_PHASE, Q_OMEGA, Q_U, Q_A, Q_PHI))
-    x, yy, z, vx, vy, vz = (snaps[:, q] for q in (Q_X, Q_Y, Q_Z, Q_VX, Q_VY, Q_VZ))
-    y = snaps[:, Q_U:Q_U + 4].T
-    off = (phase == FLIGHT) | (phase == ON_CASING)
+    t, phase, omega, u, a, phi = (snaps[:, q] for q in (Q.T, Q.PHASE, Q.OMEGA, Q.U, Q.A, Q.PHI))
+    x, yy, z, vx, vy, vz = (snaps[:, q] for q in (Q.X, Q.Y, Q.Z, Q.VX, Q.VY, Q.VZ))
+    y = snaps[:, Q.U:Q.U + 4].T
+    off = (phase == PHASE.FLIGHT) | (phase == PHASE.ON_CASING)
     # Relative to the blade's material point at the same place (off the blade), eq. (3) on it.
     bx, by, _ = geometry.blade_velocity(omega, x, yy)
     off_speed = np.sqrt((vx - bx) ** 2 + (vy - by) ** 2 + vz ** 2)
@@ -45,11 +42,11 @@ def columns(snaps: np.ndarray, prm: np.ndarray) -> dict:
     normal, friction, on_casing = forces(snaps, prm)
     rho = np.where(off, np.hypot(x, yy), np.hypot(blade.r, u))
     out = {'t': t, 'x': x, 'y': yy, 'z': z, 'vx': vx, 'vy': vy, 'vz': vz, 'u': u, 'alpha': a,
-           'u_dot': snaps[:, Q_UD], 'alpha_dot': snaps[:, Q_AD], 'rho': rho,
-           'lift_height': z - prm[P_Z0], 'normal_force': normal, 'friction_force': friction,
+           'u_dot': snaps[:, Q.UD], 'alpha_dot': snaps[:, Q.AD], 'rho': rho,
+           'lift_height': z - prm[P.Z0], 'normal_force': normal, 'friction_force': friction,
            'relative_speed': speed, 'casing_force': on_casing}
     out['quaternion'] = np.column_stack(geometry.surface_quaternion(blade, phi, u, a))
-    out['phase'] = phase_names(phase, snaps[:, Q_TERM])
+    out['phase'] = phase_names(phase, snaps[:, Q.TERM])
     return out
 
 
@@ -62,35 +59,35 @@ def forces(snaps: np.ndarray, prm: np.ndarray):
     (C1)-(C3) or, carried, the holding forces; on the wall N2 = m R psi'^2.
 
     """
-    mass, f1 = prm[P_MASS], prm[P_F1]
-    phase, omega, omega_dot = snaps[:, Q_PHASE], snaps[:, Q_OMEGA], snaps[:, Q_OMEGA_DOT]
-    y = snaps[:, Q_U:Q_U + 4].T
+    mass, f1 = prm[P.MASS], prm[P.FRICTION]
+    phase, omega, omega_dot = snaps[:, Q.PHASE], snaps[:, Q.OMEGA], snaps[:, Q.OMEGA_DOT]
+    y = snaps[:, Q.U:Q.U + 4].T
     normal = mass * sliding_forces(prm, y, omega, omega_dot)[2]
     friction = f1 * normal
     on_casing = np.zeros(len(phase))
     # Each phase's rule on its rows alone, if any: on numpy, even an empty row set costs
     # microseconds a call, and the node takes one snapshot a tick.
-    stuck = phase == STUCK
+    stuck = phase == PHASE.STUCK
     if stuck.any():
         held = rest_forces(prm, y[0, stuck], y[1, stuck], omega[stuck], omega_dot[stuck])[1]
         friction[stuck] = mass * held
-    lifting = phase == LIFTING
+    lifting = phase == PHASE.ON_EDGE
     if lifting.any():
-        _, n1, n2 = edge_forces(prm, y[3, lifting], snaps[lifting, Q_S1], omega[lifting],
+        _, n1, n2 = edge_forces(prm, y[3, lifting], snaps[lifting, Q.S1], omega[lifting],
                                 omega_dot[lifting])
         normal[lifting], friction[lifting], on_casing[lifting] = \
             mass * n1, f1 * mass * n1, mass * n2
-    carried = phase == CARRIED
+    carried = phase == PHASE.CARRIED
     if carried.any():
         n1, n2, hold = edge_holding(prm, omega[carried], omega_dot[carried])
         normal[carried], friction[carried], on_casing[carried] = \
             mass * n1, mass * np.abs(hold), mass * n2
-    off = (phase == FLIGHT) | (phase == ON_CASING)
+    off = (phase == PHASE.FLIGHT) | (phase == PHASE.ON_CASING)
     normal[off] = friction[off] = 0.0
-    wall = phase == ON_CASING
+    wall = phase == PHASE.ON_CASING
     if wall.any():  # N2 = m R psi'^2, the tangential speed squared over R
-        tangential = snaps[wall, Q_VX] ** 2 + snaps[wall, Q_VY] ** 2
-        on_casing[wall] = mass * tangential / prm[P_ROUT]
+        tangential = snaps[wall, Q.VX] ** 2 + snaps[wall, Q.VY] ** 2
+        on_casing[wall] = mass * tangential / prm[P.OUTER_RADIUS]
     return normal, friction, on_casing
 
 
@@ -104,31 +101,31 @@ def events(records: np.ndarray, prm: np.ndarray) -> list:
     """Return event records (n, EVENT_WIDTH) as results.Event objects, with their texts."""
     if not len(records):
         return []
-    found = samples(np.ascontiguousarray(records[:, E_SNAP:]), prm)
-    return [Event(EVENT_NAMES[int(r[E_CODE])], s.t, s, event_detail(r, s, prm),
-                  float(r[E_LOST])) for r, s in zip(records, found)]
+    found = samples(np.ascontiguousarray(records[:, E.SNAP:]), prm)
+    return [Event(EVENT_NAMES[int(r[E.CODE])], s.t, s, event_detail(r, s, prm),
+                  float(r[E.LOST])) for r, s in zip(records, found)]
 
 
 def event_detail(record: np.ndarray, sample, prm: np.ndarray) -> str:
     """Return the text of an event record whose sample (just after it) is given."""
-    name, aux, lost = EVENT_NAMES[int(record[E_CODE])], int(record[E_AUX]), record[E_LOST]
+    name, aux, lost = EVENT_NAMES[int(record[E.CODE])], int(record[E.AUX]), record[E.LOST]
     if name == 'slip':
         return 'the holding force exceeds static friction'
     if name == 'lift_off':
-        return 'onto the casing wall alone' if aux == AUX_ONTO_WALL else ''
+        return 'onto the casing wall alone' if aux == AUX.ONTO_WALL else ''
     if name == 'at_casing':
         return f'lost {lost:.6g} J at the casing'
     if name == 'landing':
-        where = 'landing on the edge' if aux == AUX_ON_EDGE else 'of normal impact'
+        where = 'landing on the edge' if aux == AUX.ON_EDGE else 'of normal impact'
         return f'lost {lost:.6g} J {where}'
     if name == 'discharge':
         speed = math.sqrt(sample.vx ** 2 + sample.vy ** 2 + sample.vz ** 2)
         return f'absolute speed {speed:.9g} m/s'
-    if name == 'error' and aux == AUX_PAINLEVE:
+    if name == 'error' and aux == AUX.PAINLEVE:
         return (f'no consistent contact forces on the edge at t = {sample.t:.9g} s (Painleve: '
-                f'casing_friction {prm[P_F2]:g} is too large for this '
+                f'casing_friction {prm[P.F_CASING]:g} is too large for this '
                 'blade)')
-    if name == 'error' and aux == AUX_UNDERFLOW:
-        return (f'integration failed: step size fell below {record[E_VALUE]:.3g} s at '
+    if name == 'error' and aux == AUX.UNDERFLOW:
+        return (f'integration failed: step size fell below {record[E.VALUE]:.3g} s at '
                 f't = {sample.t} s')
     return ''

@@ -15,18 +15,9 @@ import numpy as np
 
 from . import casing, dynamics, geometry
 from .dop853 import evaluate, initial_step
-from .events import EDGE_TOL, keep_values, STOP_SPEED, values
+from .events import EDGE_TOL, keep_values, NO_EVENT, PEND, STOP_SPEED, values
 from .jit import copy, jitable
-from .layout import AT_SHAFT, AUX_NONE, AUX_ON_EDGE, AUX_ONTO_WALL, AUX_PAINLEVE, AUX_UNDERFLOW, \
-    CARRIED, CASING, DISCHARGE, DISCHARGED, E_AUX, E_CODE, E_LOST, E_SNAP, E_VALUE, END, ENDED, \
-    ERROR, EV_AT_CASING, EV_AT_SHAFT, EV_DISCHARGE, EV_END_TIME, EV_ERROR, EV_IN_HOLE, \
-    EV_LANDING, EV_LEAVE_CASING, EV_LIFT_OFF, EV_SLIP, EV_STICK, EV_UNDER_BLADE, FLIGHT, IN_HOLE, \
-    INNER, LANDING, LEAVE, LIFT_OFF, LIFTING, NONE, NOT_FINISHED, ON_CASING, P_A0, P_ACCEL, \
-    P_AD0, P_CLOSED, P_END, P_F1, P_F2, P_MASS, P_OMEGA, P_RIN, P_U0, P_U_MAX, P_UD0, PAINLEVE, \
-    Q_TERM, RAMP_END, S_A_END, S_A_PREV, S_EVENTS, S_F, S_G, S_H_FLIGHT, S_HAS_STEP, S_HELD, \
-    S_OMEGA, S_OMEGA_DOT, S_PEND, S_PEND_TAU, S_PEND_Y, S_PHASE, S_PHI0, S_POS0, S_RAMP_TAU, \
-    S_S1, S_T0, S_T_BOUND, S_T_RUN, S_TARGET, S_TAU, S_TAU_BOUND, S_TERM, S_TURNS, S_VEL0, S_Y, \
-    SLIDING, SLIP, SNAP_WIDTH, STOP, STUCK, UNDER, UNDER_BLADE
+from .layout import AUX, E, EV, NOT_FINISHED, P, PHASE, Q, S, SNAP_WIDTH
 from .motion import below_flight, edge_angle, edge_below, flight_position, flight_velocity, \
     snapshot, state_at, wall_kinematics, wall_state_of
 from .rhs import blade_at, blade_of, carried_at, edge_forces, edge_slip_sign, omega_at, \
@@ -40,33 +31,36 @@ JUST_POSITIVE = 5e-324
 # At rest while the blade ramps: the holding condition is looked at every this many s (it is
 # a quadratic in omega: a sub-step this short steps over no slip that matters).
 REST_STEP = 1e-3
-# The events that end the run (by pending code): the phase then, and the event logged.
-TERMINAL = np.full(SLIP + 1, -1)
-TERMINAL_EVENT = np.full(SLIP + 1, -1)
-for _code, _phase, _event in ((DISCHARGE, DISCHARGED, EV_DISCHARGE), (INNER, IN_HOLE, EV_IN_HOLE),
-                              (UNDER, UNDER_BLADE, EV_UNDER_BLADE), (END, ENDED, EV_END_TIME)):
+# The events that end the run, by PEND code: the terminal phase, and the event logged. At
+# the inner edge of a closed blade the phase is at_shaft (handle).
+TERMINAL = np.full(len(PEND), -1)
+TERMINAL_EVENT = np.full(len(PEND), -1)
+for _code, _phase, _event in ((PEND.DISCHARGE, PHASE.DISCHARGED, EV.DISCHARGE),
+                              (PEND.INNER, PHASE.IN_HOLE, EV.IN_HOLE),
+                              (PEND.UNDER, PHASE.UNDER_BLADE, EV.UNDER_BLADE),
+                              (PEND.END, PHASE.ENDED, EV.END_TIME)):
     TERMINAL[_code], TERMINAL_EVENT[_code] = _phase, _event
 
 
 @jitable
 def record(prm, st, ev, code, lost, aux, value):
     """Log an event with the snapshot of the segment just begun (or the held one)."""
-    n = int(st[S_EVENTS])
-    st[S_EVENTS] = n + 1
+    n = int(st[S.EVENTS])
+    st[S.EVENTS] = n + 1
     if n >= ev.shape[0]:
         return
     row = ev[n]
-    row[E_CODE], row[E_LOST], row[E_AUX], row[E_VALUE] = code, lost, aux, value
-    if st[S_TERM] != NOT_FINISHED:
-        copy(row[E_SNAP:], st[S_HELD:S_HELD + SNAP_WIDTH])
+    row[E.CODE], row[E.LOST], row[E.AUX], row[E.VALUE] = code, lost, aux, value
+    if st[S.TERM] != NOT_FINISHED:
+        copy(row[E.SNAP:], st[S.HELD:S.HELD + SNAP_WIDTH])
     else:
-        snapshot(prm, st, 0.0, row[E_SNAP:])  # at the start of the segment just begun
+        snapshot(prm, st, 0.0, row[E.SNAP:])  # at the start of the segment just begun
 
 
 @jitable
 def insert(prm, st, ev, first, code, lost, aux):
     """Log an event before those logged since ``first`` (it caused them), state now."""
-    n = int(st[S_EVENTS])
+    n = int(st[S.EVENTS])
     record(prm, st, ev, code, lost, aux, 0.0)
     if n < ev.shape[0]:
         for j in range(ev.shape[1]):  # rows first..n turned by one, in place
@@ -79,7 +73,7 @@ def insert(prm, st, ev, first, code, lost, aux):
 @jitable
 def begin(prm, st, tau, phase):
     """Start a new segment at tau (s) of the current one (begin_at, at T0 + tau)."""
-    begin_at(prm, st, tau, phase, st[S_T0] + tau)
+    begin_at(prm, st, tau, phase, st[S.T0] + tau)
 
 
 @jitable
@@ -96,35 +90,35 @@ def begin_at(prm, st, tau, phase, t0):
 
     """
     phi, omega = phi_at(st, tau), omega_at(st, tau)
-    st[S_PHI0] = phi - 2.0 * math.pi * math.floor(phi / (2.0 * math.pi) + 0.5)
-    st[S_T0] = t0
-    target, limit = prm[P_OMEGA], prm[P_ACCEL]
-    st[S_TARGET] = target
-    st[S_TAU] = 0.0
-    st[S_TAU_BOUND] = st[S_T_BOUND] - st[S_T0]
+    st[S.PHI0] = phi - 2.0 * math.pi * math.floor(phi / (2.0 * math.pi) + 0.5)
+    st[S.T0] = t0
+    target, limit = prm[P.OMEGA], prm[P.OMEGA_ACCEL_LIMIT]
+    st[S.TARGET] = target
+    st[S.TAU] = 0.0
+    st[S.TAU_BOUND] = st[S.T_BOUND] - st[S.T0]
     if limit > 0.0 and omega != target:
-        st[S_OMEGA], st[S_OMEGA_DOT] = omega, math.copysign(limit, target - omega)
-        st[S_RAMP_TAU] = abs(target - omega) / limit
-        st[S_TAU_BOUND] = min(st[S_TAU_BOUND], st[S_RAMP_TAU])
+        st[S.OMEGA], st[S.OMEGA_DOT] = omega, math.copysign(limit, target - omega)
+        st[S.RAMP_TAU] = abs(target - omega) / limit
+        st[S.TAU_BOUND] = min(st[S.TAU_BOUND], st[S.RAMP_TAU])
     else:
-        st[S_OMEGA], st[S_OMEGA_DOT], st[S_RAMP_TAU] = target, 0.0, 0.0
-    st[S_PHASE] = phase
-    st[S_PEND] = NONE
-    st[S_HAS_STEP] = 0.0
+        st[S.OMEGA], st[S.OMEGA_DOT], st[S.RAMP_TAU] = target, 0.0, 0.0
+    st[S.PHASE] = phase
+    st[S.PEND] = NO_EVENT
+    st[S.HAS_STEP] = 0.0
 
 
 @jitable
 def _integrated(prm, st, y, phase):
     """Start an integrated phase (sliding, lifting, the wall) from state y."""
-    st[S_PHASE] = phase
-    st[S_Y:S_Y + 4] = y
-    st[S_F], st[S_F + 1], st[S_F + 2], st[S_F + 3] = rhs(prm, st, st[S_TAU], y)
+    st[S.PHASE] = phase
+    st[S.Y:S.Y + 4] = y
+    st[S.F], st[S.F + 1], st[S.F + 2], st[S.F + 3] = rhs(prm, st, st[S.TAU], y)
     initial_step(prm, st)
     keep_values(st, values(prm, st, 0.0, 0.0)[0])
 
 
 @jitable
-def _rest(prm, st, y, phase):
+def _at_rest(prm, st, y, phase):
     """
     Start a phase at rest (stuck, carried): it lasts until the run's end time.
 
@@ -132,54 +126,55 @@ def _rest(prm, st, y, phase):
     is looked at in sub-steps (the slip event, events.py) up to the ramp's end.
 
     """
-    st[S_PHASE] = phase
-    st[S_Y:S_Y + 4] = y
-    if st[S_OMEGA_DOT] != 0.0:
-        st[S_H_FLIGHT] = REST_STEP
+    st[S.PHASE] = phase
+    st[S.Y:S.Y + 4] = y
+    if st[S.OMEGA_DOT] != 0.0:
+        st[S.H_FLIGHT] = REST_STEP
         keep_values(st, values(prm, st, 0.0, 0.0)[0])
         return
-    st[S_TAU] = st[S_TAU_BOUND]
-    if np.isfinite(st[S_TAU_BOUND]):
-        _pend(st, END, st[S_TAU_BOUND], y)
+    st[S.TAU] = st[S.TAU_BOUND]
+    if np.isfinite(st[S.TAU_BOUND]):
+        pend(st, PEND.END, st[S.TAU_BOUND], y)
 
 
 @jitable
 def bound_code(st):
     """Return the pending code at the segment's bound: the ramp's end or the run's."""
-    if st[S_OMEGA_DOT] != 0.0 and st[S_RAMP_TAU] < st[S_T_BOUND] - st[S_T0]:
-        return RAMP_END
-    return END
+    if st[S.OMEGA_DOT] != 0.0 and st[S.RAMP_TAU] < st[S.T_BOUND] - st[S.T0]:
+        return PEND.RAMP_END
+    return PEND.END
 
 
 @jitable
-def _pend(st, code, tau, y):
-    st[S_PEND], st[S_PEND_TAU] = code, tau
-    st[S_PEND_Y:S_PEND_Y + 4] = y
+def pend(st, code, tau, y):
+    """Make code the pending event, at tau (s from T0) in state y: the segment ends there."""
+    st[S.PEND], st[S.PEND_TAU] = code, tau
+    st[S.PEND_Y:S.PEND_Y + 4] = y
 
 
 @jitable
 def start_flight(prm, st, pos, vel, a0):
     """Start a flight from an absolute position (m) and velocity (m/s), over alpha a0."""
-    st[S_PHASE] = FLIGHT
-    st[S_POS0:S_POS0 + 3] = pos
-    st[S_VEL0:S_VEL0 + 3] = vel
-    st[S_A_PREV] = st[S_A_END] = a0
+    st[S.PHASE] = PHASE.FLIGHT
+    st[S.POS0:S.POS0 + 3] = pos
+    st[S.VEL0:S.VEL0 + 3] = vel
+    st[S.A_PREV] = st[S.A_END] = a0
     # Sub-steps short enough that the blade turns little under the particle: the sheet below
     # (a continuous alpha) is tracked and no short hop is stepped over.
-    turn_rate = max(abs(st[S_OMEGA]), abs(st[S_TARGET])) + \
-        math.hypot(vel[0], vel[1]) / max(prm[P_RIN], 1e-3)
-    st[S_H_FLIGHT] = min(1e-3, 0.05 / (turn_rate + 1e-12))
+    turn_rate = max(abs(st[S.OMEGA]), abs(st[S.TARGET])) + \
+        math.hypot(vel[0], vel[1]) / max(prm[P.INNER_RADIUS], 1e-3)
+    st[S.H_FLIGHT] = min(1e-3, 0.05 / (turn_rate + 1e-12))
     keep_values(st, values(prm, st, 0.0, a0)[0])
-    st[S_G] = max(st[S_G], JUST_POSITIVE)
+    st[S.G] = max(st[S.G], JUST_POSITIVE)
 
 
 @jitable
 def start_wall(prm, st, pos, vel, a_near):
     """Start on the casing wall alone from a position and velocity; edge below near a_near."""
     w = wall_state_of(pos, vel)
-    st[S_TURNS] = round((a_near - edge_angle(prm, st, 0.0, w[0], 0.0)) / (2.0 * math.pi))
-    _integrated(prm, st, w, ON_CASING)
-    st[S_G] = max(st[S_G], JUST_POSITIVE)  # leaving the blade with zero gap, opening
+    st[S.TURNS] = round((a_near - edge_angle(prm, st, 0.0, w[0], 0.0)) / (2.0 * math.pi))
+    _integrated(prm, st, w, PHASE.ON_CASING)
+    st[S.G] = max(st[S.G], JUST_POSITIVE)  # leaving the blade with zero gap, opening
 
 
 @jitable
@@ -191,11 +186,11 @@ def leaves_blade(prm, st, y):
     inner edge of an open blade at rest N = 0, yet the blade curves away under it.
 
     """
-    tau = st[S_TAU]
+    tau = st[S.TAU]
     u_dd, a_dd, n = sliding_forces(prm, y, *blade_at(st, tau)[1:])
     if n != 0.0:
         return n < 0.0
-    d = dynamics.with_friction(y, blade_of(prm), u_dd, a_dd, n, prm[P_F1])
+    d = dynamics.with_friction(y, blade_of(prm), u_dd, a_dd, n, prm[P.FRICTION])
     ahead = (y[0] + LOOK_AHEAD * d[0], y[1] + LOOK_AHEAD * d[1], y[2] + LOOK_AHEAD * d[2],
              y[3] + LOOK_AHEAD * d[3])
     return sliding_forces(prm, ahead, *blade_at(st, tau + LOOK_AHEAD)[1:])[2] < 0.0
@@ -205,28 +200,28 @@ def leaves_blade(prm, st, y):
 def enter_contact(prm, st, ev, y, prev):
     """Start the phase that a particle on the blade in state y is in; prev: the last one."""
     blade = blade_of(prm)
-    if prev == LIFTING or prev == CARRIED or y[0] >= prm[P_U_MAX] - EDGE_TOL:
+    if prev == PHASE.ON_EDGE or prev == PHASE.CARRIED or y[0] >= prm[P.U_MAX] - EDGE_TOL:
         enter_edge(prm, st, ev, y[1], y[3], prev)
     elif leaves_blade(prm, st, y):
         fly(prm, st, ev, y)
     elif dynamics.relative_speed(blade, y) > STOP_SPEED:
-        _integrated(prm, st, y, SLIDING)
-    elif sticks_at(prm, st, st[S_TAU], y):
-        _rest(prm, st, (y[0], y[1], 0.0, 0.0), STUCK)
-        if prev != STUCK:
-            record(prm, st, ev, EV_STICK, 0.0, AUX_NONE, 0.0)
+        _integrated(prm, st, y, PHASE.SLIDING)
+    elif sticks_at(prm, st, st[S.TAU], y):
+        _at_rest(prm, st, (y[0], y[1], 0.0, 0.0), PHASE.STUCK)
+        if prev != PHASE.STUCK:
+            record(prm, st, ev, EV.STICK, 0.0, AUX.NONE, 0.0)
     else:
-        _integrated(prm, st, (y[0], y[1], 0.0, 0.0), SLIDING)
-        if prev == STUCK:
-            record(prm, st, ev, EV_SLIP, 0.0, AUX_NONE, 0.0)
+        _integrated(prm, st, (y[0], y[1], 0.0, 0.0), PHASE.SLIDING)
+        if prev == PHASE.STUCK:
+            record(prm, st, ev, EV.SLIP, 0.0, AUX.NONE, 0.0)
 
 
 @jitable
 def enter_edge(prm, st, ev, a, a_dot, prev):
     """Start the stage-2 phase of a particle on the edge at alpha a, rate a_dot (rad/s)."""
-    blade, tau = blade_of(prm), st[S_TAU]
+    blade, tau = blade_of(prm), st[S.TAU]
     y = (casing.edge_terms(blade)[0], a, 0.0, a_dot)
-    if casing.painleve_margin(a_dot, blade, omega_at(st, tau), prm[P_F2]) <= 0.0:
+    if casing.painleve_margin(a_dot, blade, omega_at(st, tau), prm[P.F_CASING]) <= 0.0:
         painleve(prm, st, ev)
         return
     if a_dot == 0.0 and carried_at(prm, st, tau):
@@ -242,17 +237,17 @@ def enter_edge(prm, st, ev, a, a_dot, prev):
         # would creep the wrong way with friction pushing it, the stop event unseen.
         _carried(prm, st, ev, y, prev)
     else:
-        st[S_S1] = s1
-        _integrated(prm, st, y, LIFTING)
-        if prev == CARRIED:
-            record(prm, st, ev, EV_SLIP, 0.0, AUX_NONE, 0.0)
+        st[S.S1] = s1
+        _integrated(prm, st, y, PHASE.ON_EDGE)
+        if prev == PHASE.CARRIED:
+            record(prm, st, ev, EV.SLIP, 0.0, AUX.NONE, 0.0)
 
 
 @jitable
 def _carried(prm, st, ev, y, prev):
-    _rest(prm, st, y, CARRIED)
-    if prev != CARRIED:
-        record(prm, st, ev, EV_STICK, 0.0, AUX_NONE, 0.0)
+    _at_rest(prm, st, y, PHASE.CARRIED)
+    if prev != PHASE.CARRIED:
+        record(prm, st, ev, EV.STICK, 0.0, AUX.NONE, 0.0)
 
 
 @jitable
@@ -265,14 +260,14 @@ def painleve(prm, st, ev):
     time, for ever. Held: the segment that led here (``handle`` put it in the held snapshot).
 
     """
-    hold(prm, st, ev, ERROR, EV_ERROR, AUX_PAINLEVE, 0.0)
+    hold(prm, st, ev, PHASE.ERROR, EV.ERROR, AUX.PAINLEVE, 0.0)
 
 
 @jitable
 def hold(prm, st, ev, term, code, aux, value):
     """End the run in terminal phase term with the held snapshot; log event code, value."""
-    st[S_TERM] = term
-    st[S_HELD + Q_TERM] = term
+    st[S.TERM] = term
+    st[S.HELD + Q.TERM] = term
     record(prm, st, ev, code, 0.0, aux, value)
 
 
@@ -281,7 +276,7 @@ def fly(prm, st, ev, y):
     """Leave the blade in state y for a free flight."""
     pos, vel = _on_blade(prm, st, y)
     start_flight(prm, st, pos, vel, y[1])
-    record(prm, st, ev, EV_LIFT_OFF, 0.0, AUX_NONE, 0.0)
+    record(prm, st, ev, EV.LIFT_OFF, 0.0, AUX.NONE, 0.0)
 
 
 @jitable
@@ -289,13 +284,13 @@ def to_wall(prm, st, ev, y):
     """Leave the blade's edge (N1 < 0) for the casing wall alone."""
     pos, vel = _on_blade(prm, st, y)
     start_wall(prm, st, pos, vel, y[1])
-    record(prm, st, ev, EV_LIFT_OFF, 0.0, AUX_ONTO_WALL, 0.0)
+    record(prm, st, ev, EV.LIFT_OFF, 0.0, AUX.ONTO_WALL, 0.0)
 
 
 @jitable
 def _on_blade(prm, st, y):
     """Return the absolute position and velocity of blade state y now."""
-    blade, phi, omega = blade_of(prm), phi_at(st, st[S_TAU]), omega_at(st, st[S_TAU])
+    blade, phi, omega = blade_of(prm), phi_at(st, st[S.TAU]), omega_at(st, st[S.TAU])
     return (geometry.absolute_position(blade, phi, y[0], y[1]),
             geometry.absolute_velocity(blade, omega, phi, y[0], y[1], y[2], y[3]))
 
@@ -310,47 +305,47 @@ def start(prm, st, ev, t, phi, omega):
     mid-ramp goes on ramping (the Simulator passes its blade's actual angle and speed).
 
     """
-    y0 = (prm[P_U0], prm[P_A0], prm[P_UD0], prm[P_AD0])
-    st[S_T0], st[S_PHI0], st[S_TAU] = t, phi, 0.0
-    st[S_OMEGA] = st[S_TARGET] = omega
-    st[S_OMEGA_DOT] = st[S_RAMP_TAU] = 0.0
-    st[S_T_RUN] = t
-    st[S_T_BOUND] = t + prm[P_END] if prm[P_END] > 0.0 else np.inf
-    st[S_TERM] = NOT_FINISHED
+    y0 = (prm[P.U0], prm[P.A0], prm[P.UD0], prm[P.AD0])
+    st[S.T0], st[S.PHI0], st[S.TAU] = t, phi, 0.0
+    st[S.OMEGA] = st[S.TARGET] = omega
+    st[S.OMEGA_DOT] = st[S.RAMP_TAU] = 0.0
+    st[S.T_RUN] = t
+    st[S.T_BOUND] = t + prm[P.END_TIME] if prm[P.END_TIME] > 0.0 else np.inf
+    st[S.TERM] = NOT_FINISHED
     # A phase passed on is a float, as st holds it: an int would compile a second version
     # of each function it reaches (begin, enter_contact, ...: seconds of the engine's compile).
-    begin(prm, st, 0.0, float(STUCK))
-    st[S_Y:S_Y + 4] = y0  # held, at rest, if the start has no consistent contact forces
-    snapshot(prm, st, 0.0, st[S_HELD:S_HELD + SNAP_WIDTH])
-    enter_contact(prm, st, ev, y0, float(NONE))
+    begin(prm, st, 0.0, float(PHASE.STUCK))
+    st[S.Y:S.Y + 4] = y0  # held, at rest, if the start has no consistent contact forces
+    snapshot(prm, st, 0.0, st[S.HELD:S.HELD + SNAP_WIDTH])
+    enter_contact(prm, st, ev, y0, float(NO_EVENT))
 
 
 @jitable
 def carry_on(prm, st, ev, t):
     """Apply new parameters prm at time t (s): the member carries on from where it is."""
-    if st[S_TERM] != NOT_FINISHED:  # only the blade's turning changes
-        begin_at(prm, st, t - st[S_T0], st[S_PHASE], t)
+    if st[S.TERM] != NOT_FINISHED:  # only the blade's turning changes
+        begin_at(prm, st, t - st[S.T0], st[S.PHASE], t)
         return
-    st[S_T_BOUND] = st[S_T_RUN] + prm[P_END] if prm[P_END] > 0.0 else np.inf
-    tau = t - st[S_T0]
+    st[S.T_BOUND] = st[S.T_RUN] + prm[P.END_TIME] if prm[P.END_TIME] > 0.0 else np.inf
+    tau = t - st[S.T0]
     y = state_at(prm, st, tau)
-    if t >= st[S_T_BOUND]:
-        _pend(st, END, tau, y)
+    if t >= st[S.T_BOUND]:
+        pend(st, PEND.END, tau, y)
         handle(prm, st, ev)
     else:
-        _go_on(prm, st, ev, tau, y, st[S_PHASE], t)
+        _go_on(prm, st, ev, tau, y, st[S.PHASE], t)
 
 
 @jitable
 def _go_on(prm, st, ev, tau, y, prev, t0):
     """Start a new segment at tau, time t0 (s), in which the member goes on (state y there)."""
-    if prev == FLIGHT:
+    if prev == PHASE.FLIGHT:
         pos, vel = flight_position(prm, st, tau), flight_velocity(prm, st, tau)
-        begin_at(prm, st, tau, prev, t0)  # FLIGHT
+        begin_at(prm, st, tau, prev, t0)  # PHASE.FLIGHT
         start_flight(prm, st, pos, vel, y[1])
-    elif prev == ON_CASING:
+    elif prev == PHASE.ON_CASING:
         pos, vel = wall_kinematics(prm, evaluate(st, tau))
-        begin_at(prm, st, tau, prev, t0)  # ON_CASING
+        begin_at(prm, st, tau, prev, t0)  # PHASE.ON_CASING
         start_wall(prm, st, pos, vel, y[1])
     else:
         begin_at(prm, st, tau, prev, t0)
@@ -361,58 +356,58 @@ def _go_on(prm, st, ev, tau, y, prev, t0):
 def _slip(prm, st, ev, tau, y, prev):
     """Start sliding where static friction stops holding a particle at rest (a ramp)."""
     begin(prm, st, tau, prev)
-    if prev == CARRIED:
+    if prev == PHASE.CARRIED:
         s1 = edge_slip_sign(prm, st, 0.0)
         if edge_forces(prm, 0.0, s1, *blade_at(st, 0.0)[1:])[1] < 0.0:
             to_wall(prm, st, ev, y)
             return
-        st[S_S1] = s1
-        _integrated(prm, st, y, LIFTING)
+        st[S.S1] = s1
+        _integrated(prm, st, y, PHASE.ON_EDGE)
     elif leaves_blade(prm, st, y):
         fly(prm, st, ev, y)
         return
     else:
-        _integrated(prm, st, y, SLIDING)
-    record(prm, st, ev, EV_SLIP, 0.0, AUX_NONE, 0.0)
+        _integrated(prm, st, y, PHASE.SLIDING)
+    record(prm, st, ev, EV.SLIP, 0.0, AUX.NONE, 0.0)
 
 
 @jitable
 def handle(prm, st, ev):
     """End the current segment at its pending event and start what follows."""
-    code, tau = int(st[S_PEND]), st[S_PEND_TAU]
-    p = st[S_PEND_Y:S_PEND_Y + 4]
+    code, tau = int(st[S.PEND]), st[S.PEND_TAU]
+    p = st[S.PEND_Y:S.PEND_Y + 4]
     y = (p[0], p[1], p[2], p[3])
-    prev = st[S_PHASE]
-    st[S_TAU] = tau
-    snapshot(prm, st, tau, st[S_HELD:S_HELD + SNAP_WIDTH])  # held if the run ends here
-    first = int(st[S_EVENTS])
+    prev = st[S.PHASE]
+    st[S.TAU] = tau
+    snapshot(prm, st, tau, st[S.HELD:S.HELD + SNAP_WIDTH])  # held if the run ends here
+    first = int(st[S.EVENTS])
     if TERMINAL[code] >= 0:
-        inner = code == INNER and prm[P_CLOSED] != 0.0  # the shaft, not the hole
-        hold(prm, st, ev, AT_SHAFT if inner else TERMINAL[code],
-             EV_AT_SHAFT if inner else TERMINAL_EVENT[code], AUX_NONE, 0.0)
-    elif code == PAINLEVE:
+        inner = code == PEND.INNER and prm[P.CLOSED] != 0.0  # the shaft, not the hole
+        hold(prm, st, ev, PHASE.AT_SHAFT if inner else TERMINAL[code],
+             EV.AT_SHAFT if inner else TERMINAL_EVENT[code], AUX.NONE, 0.0)
+    elif code == PEND.PAINLEVE:
         painleve(prm, st, ev)
-    elif code == CASING:
+    elif code == PEND.CASING:
         _reach_casing(prm, st, ev, tau, y, prev, first)
-    elif code == LANDING:
+    elif code == PEND.LANDING:
         _land(prm, st, ev, tau, prev, first)
-    elif code == LIFT_OFF:
+    elif code == PEND.LIFT_OFF:
         begin(prm, st, tau, prev)
-        if prev == LIFTING:
+        if prev == PHASE.ON_EDGE:
             to_wall(prm, st, ev, y)
         else:
             fly(prm, st, ev, y)
-    elif code == STOP:
+    elif code == PEND.STOP:
         begin(prm, st, tau, prev)
         enter_contact(prm, st, ev, (y[0], y[1], 0.0, 0.0), prev)
-    elif code == RAMP_END:  # the blade at its target speed: a segment boundary only
-        _go_on(prm, st, ev, tau, y, prev, st[S_T0] + tau)
-    elif code == SLIP:
+    elif code == PEND.RAMP_END:  # the blade at its target speed: a segment boundary only
+        _go_on(prm, st, ev, tau, y, prev, st[S.T0] + tau)
+    elif code == PEND.SLIP:
         _slip(prm, st, ev, tau, y, prev)
-    elif code == LEAVE:  # the guard: N2 < 0 cannot come first (casing.py)
+    elif code == PEND.LEAVE:  # the guard: N2 < 0 cannot come first (casing.py)
         begin(prm, st, tau, prev)
-        _integrated(prm, st, y, SLIDING)
-        record(prm, st, ev, EV_LEAVE_CASING, 0.0, AUX_NONE, 0.0)
+        _integrated(prm, st, y, PHASE.SLIDING)
+        record(prm, st, ev, EV.LEAVE_CASING, 0.0, AUX.NONE, 0.0)
 
 
 @jitable
@@ -424,8 +419,8 @@ def _reach_casing(prm, st, ev, tau, y, prev, first):
     (casing.entry_alpha_dot); from a flight: onto the wall, the radial velocity lost.
 
     """
-    blade, mass = blade_of(prm), prm[P_MASS]
-    if prev == FLIGHT:
+    blade, mass = blade_of(prm), prm[P.MASS]
+    if prev == PHASE.FLIGHT:
         pos, vel = flight_position(prm, st, tau), flight_velocity(prm, st, tau)
         radial = (pos[0] * vel[0] + pos[1] * vel[1]) / math.hypot(pos[0], pos[1])
         lost = 0.5 * mass * radial * radial
@@ -435,14 +430,14 @@ def _reach_casing(prm, st, ev, tau, y, prev, first):
         lost = mass * casing.entry_energy_lost(blade, y[2])
         begin(prm, st, tau, prev)
         enter_edge(prm, st, ev, y[1], casing.entry_alpha_dot(blade, y[2], y[3]), prev)
-    insert(prm, st, ev, first, EV_AT_CASING, lost, AUX_NONE)
+    insert(prm, st, ev, first, EV.AT_CASING, lost, AUX.NONE)
 
 
 @jitable
 def _land(prm, st, ev, tau, prev, first):
     """Inelastic landing (from a flight or the wall): the normal part of w is lost."""
-    blade, mass, omega = blade_of(prm), prm[P_MASS], omega_at(st, tau)
-    if prev == ON_CASING:  # on the edge: all but the part along it is lost, |w|^2 - w_a^2
+    blade, mass, omega = blade_of(prm), prm[P.MASS], omega_at(st, tau)
+    if prev == PHASE.ON_CASING:  # on the edge: all but the part along it is lost, |w|^2 - w_a^2
         w = evaluate(st, tau)
         edge = edge_below(prm, st, tau, w)
         w_psi = blade.outer_radius * (w[2] - omega)
@@ -450,21 +445,21 @@ def _land(prm, st, ev, tau, prev, first):
         lost = mass * 0.5 * (w_psi * w_psi + w[3] * w[3] - along * along)
         begin(prm, st, tau, prev)
         enter_edge(prm, st, ev, edge[1], edge[3], prev)
-        insert(prm, st, ev, first, EV_LANDING, lost, AUX_ON_EDGE)
+        insert(prm, st, ev, first, EV.LANDING, lost, AUX.ON_EDGE)
         return
     x, y_, _ = flight_position(prm, st, tau)
     vel = flight_velocity(prm, st, tau)
-    state = below_flight(prm, st, tau, st[S_A_PREV])
+    state = below_flight(prm, st, tau, st[S.A_PREV])
     bx, by, _ = geometry.blade_velocity(omega, x, y_)
     n = geometry.unit_normal(blade, phi_at(st, tau), state[0], state[1])
     v_n = (vel[0] - bx) * n[0] + (vel[1] - by) * n[1] + vel[2] * n[2]
     begin(prm, st, tau, prev)
     enter_contact(prm, st, ev, state, prev)
-    insert(prm, st, ev, first, EV_LANDING, 0.5 * mass * v_n * v_n, AUX_NONE)
+    insert(prm, st, ev, first, EV.LANDING, 0.5 * mass * v_n * v_n, AUX.NONE)
 
 
 @jitable
 def fail(prm, st, ev, floor):
     """End the run in error: the step size fell below its floor (s) at the time reached."""
-    snapshot(prm, st, st[S_TAU], st[S_HELD:S_HELD + SNAP_WIDTH])
-    hold(prm, st, ev, ERROR, EV_ERROR, AUX_UNDERFLOW, floor)
+    snapshot(prm, st, st[S.TAU], st[S.HELD:S.HELD + SNAP_WIDTH])
+    hold(prm, st, ev, PHASE.ERROR, EV.ERROR, AUX.UNDERFLOW, floor)

@@ -17,26 +17,25 @@ import numpy as np
 
 from . import casing, dynamics, ramp
 from .jit import BladeRow, jitable, OPTIONS
-from .layout import LIFTING, P_F1, P_F2, P_FS, P_G, P_P, P_R, P_ROUT, S_OMEGA, \
-    S_OMEGA_DOT, S_PHASE, S_PHI0, S_RAMP_TAU, S_S1, S_TARGET, SLIDING
+from .layout import P, PHASE, S
 
 
 @jitable
 def blade_of(prm):
     """Return the BladeRow (r, p, outer_radius in m) of a parameter row."""
-    return BladeRow(prm[P_R], prm[P_P], prm[P_ROUT])
+    return BladeRow(prm[P.R], prm[P.P], prm[P.OUTER_RADIUS])
 
 
 @jitable
 def blade_at(st, tau):
     """Return (the angle turned since T0, rad; omega, rad/s; omega', rad/s^2) at tau (s)."""
-    return ramp.profile(st[S_OMEGA], st[S_TARGET], st[S_OMEGA_DOT], st[S_RAMP_TAU], tau)
+    return ramp.profile(st[S.OMEGA], st[S.TARGET], st[S.OMEGA_DOT], st[S.RAMP_TAU], tau)
 
 
 @jitable
 def phi_at(st, tau):
     """Return the blade angle (rad) at tau (s from the segment's start): phi0 - turned."""
-    return st[S_PHI0] - blade_at(st, tau)[0]
+    return st[S.PHI0] - blade_at(st, tau)[0]
 
 
 @jitable
@@ -68,7 +67,7 @@ def _compiled_ramping(omega_dot):
 @jitable
 def sliding_forces(prm, y, omega, omega_dot):
     """Return (u'', alpha'') without friction and N/m on the blade: eq. (14) + the Euler terms."""
-    blade, g = blade_of(prm), prm[P_G]
+    blade, g = blade_of(prm), prm[P.GRAVITY]
     u_dd, a_dd = dynamics.free_acceleration(y, blade, omega, g)
     n = dynamics.normal_force_per_mass(y, blade, omega, g)
     if ramping(omega_dot):
@@ -94,8 +93,8 @@ def rest_forces(prm, u, a, omega, omega_dot):
 @jitable
 def edge_forces(prm, a_dot, s1, omega, omega_dot):
     """Return (alpha'', N1/m, N2/m) on the edge, rate a_dot, s1: eqs. (C1)-(C3) + Euler."""
-    blade, f1, f2 = blade_of(prm), prm[P_F1], prm[P_F2]
-    a_dd, n1, n2 = casing.contact_forces(a_dot, blade, omega, f1, f2, prm[P_G], s1)
+    blade, f1, f2 = blade_of(prm), prm[P.FRICTION], prm[P.F_CASING]
+    a_dd, n1, n2 = casing.contact_forces(a_dot, blade, omega, f1, f2, prm[P.GRAVITY], s1)
     if ramping(omega_dot):
         da, dn1, dn2 = ramp.edge_euler_terms(a_dot, blade.r, blade.p, blade.outer_radius,
                                              omega, omega_dot, f1, f2, s1)
@@ -106,8 +105,8 @@ def edge_forces(prm, a_dot, s1, omega, omega_dot):
 @jitable
 def edge_holding(prm, omega, omega_dot):
     """Return (N1/m, N2/m, F/m) at rest on the edge: casing.holding_forces + Euler."""
-    blade, f2 = blade_of(prm), prm[P_F2]
-    n1, n2, hold = casing.holding_forces(blade, omega, f2, prm[P_G])
+    blade, f2 = blade_of(prm), prm[P.F_CASING]
+    n1, n2, hold = casing.holding_forces(blade, omega, f2, prm[P.GRAVITY])
     if ramping(omega_dot):
         dn1, dn2, d_hold = ramp.carried_euler_terms(blade.r, blade.p, blade.outer_radius,
                                                     omega, omega_dot, f2)
@@ -119,14 +118,14 @@ def edge_holding(prm, omega, omega_dot):
 def stuck_margin(prm, st, tau, y):
     """Return f_s N - F (m/s^2) of a particle at rest at y on the blade at tau: >= 0 holds."""
     n, hold = rest_forces(prm, y[0], y[1], *blade_at(st, tau)[1:])
-    return prm[P_FS] * n - hold
+    return prm[P.F_STATIC] * n - hold
 
 
 @jitable
 def carried_margin(prm, st, tau):
     """Return f_s N1 - |F| (m/s^2) of a particle at rest on the edge at tau: >= 0 holds."""
     n1, _, hold = edge_holding(prm, *blade_at(st, tau)[1:])
-    return prm[P_FS] * n1 - abs(hold)
+    return prm[P.F_STATIC] * n1 - abs(hold)
 
 
 @jitable
@@ -138,13 +137,13 @@ def edge_slip_sign(prm, st, tau):
 @jitable
 def rhs(prm, st, tau, y):
     """Return y' (a 4-tuple) at tau (s from T0), state y (4-tuple), in the member's phase."""
-    phase = st[S_PHASE]
-    if phase == SLIDING:
+    phase = st[S.PHASE]
+    if phase == PHASE.SLIDING:
         u_dd, a_dd, n = sliding_forces(prm, y, *blade_at(st, tau)[1:])
-        return dynamics.with_friction(y, blade_of(prm), u_dd, a_dd, n, prm[P_F1])
-    if phase == LIFTING:
-        return (0.0, y[3], 0.0, edge_forces(prm, y[3], st[S_S1], *blade_at(st, tau)[1:])[0])
-    return casing.wall_rhs(0.0, y, prm[P_ROUT], prm[P_F2], prm[P_G])
+        return dynamics.with_friction(y, blade_of(prm), u_dd, a_dd, n, prm[P.FRICTION])
+    if phase == PHASE.ON_EDGE:
+        return (0.0, y[3], 0.0, edge_forces(prm, y[3], st[S.S1], *blade_at(st, tau)[1:])[0])
+    return casing.wall_rhs(0.0, y, prm[P.OUTER_RADIUS], prm[P.F_CASING], prm[P.GRAVITY])
 
 
 @jitable

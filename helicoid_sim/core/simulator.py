@@ -7,8 +7,8 @@ from typing import Optional, Sequence
 import numpy as np
 
 from . import engine, output, results
-from .layout import ERROR, EVENT_WIDTH, NOT_FINISHED, P_OMEGA, PHASE_NAMES, S_EVENTS, \
-    S_PHASE, S_T0, S_TERM, SNAP_WIDTH, STATE_WIDTH, TOP_WIDTH
+from .layout import EVENT_WIDTH, NOT_FINISHED, P, PHASE, PHASE_NAMES, S, SNAP_WIDTH, \
+    STATE_WIDTH, TOP_WIDTH
 from .members import members_from_params
 from .params import Params
 from .results import Event, Sample, Trajectory
@@ -43,7 +43,7 @@ class Simulator:
         self._one = np.zeros((1, SNAP_WIDTH))
         engine.ready(engine.one)
         self._use(params)
-        self._call(engine.START, 0.0, 0.0, self._row[P_OMEGA])  # at the target speed at once
+        self._call(engine.OP.START, 0.0, 0.0, self._row[P.OMEGA])  # at the target speed at once
 
     def _use(self, params: Params) -> None:
         self._params = params
@@ -64,7 +64,7 @@ class Simulator:
         """Return the current phase: one of MOVING_PHASES or TERMINAL_PHASES."""
         if self._held is not None:
             return self._held.phase
-        return PHASE_NAMES[int(self._state[S_PHASE])]
+        return PHASE_NAMES[int(self._state[S.PHASE])]
 
     @property
     def finished(self) -> bool:
@@ -74,12 +74,12 @@ class Simulator:
     @property
     def blade_angle(self) -> float:
         """Return the blade's actual angle phi (rad) at the current time: it turns at -omega."""
-        return float(phi_at(self._state, self._t - self._state[S_T0]))
+        return float(phi_at(self._state, self._t - self._state[S.T0]))
 
     @property
     def blade_speed(self) -> float:
         """Return the blade's actual speed omega (rad/s) now: the target once a ramp is over."""
-        return float(omega_at(self._state, self._t - self._state[S_T0]))
+        return float(omega_at(self._state, self._t - self._state[S.T0]))
 
     @property
     def events(self) -> tuple:
@@ -98,7 +98,7 @@ class Simulator:
         """Advance to simulated time t (s), not earlier than ``self.t``; return the state."""
         if not t >= self._t:
             raise ValueError(f'cannot advance to t = {t} s: the simulation is at {self._t} s')
-        self._call(engine.ADVANCE, t, times=np.array([float(t)]))
+        self._call(engine.OP.ADVANCE, t, times=np.array([float(t)]))
         self._t = t
         if self._held is not None:
             return self._frozen(t)
@@ -119,9 +119,9 @@ class Simulator:
         call, and a call that filled the event buffer is made again, until it is done.
 
         """
-        counts, status = np.array([0]), np.array([engine.FULL])
+        counts, status = np.array([0]), np.array([engine.STATUS.FULL])
         out = self._one if out is None else out
-        while status[0] == engine.FULL:
+        while status[0] == engine.STATUS.FULL:
             engine.one(op, self._row[None], self._state[None], float(t), np.array([float(phi)]),
                        np.array([float(omega)]), times, counts, out[None], self._buffer[None],
                        _NO_TOPS, status, *self._work)
@@ -131,15 +131,15 @@ class Simulator:
     def _drain(self) -> None:
         """Turn the engine's new events into Event objects; note a run that has ended."""
         st = self._state
-        n = min(int(st[S_EVENTS]), len(self._buffer))
-        st[S_EVENTS] = 0.0
+        n = min(int(st[S.EVENTS]), len(self._buffer))
+        st[S.EVENTS] = 0.0
         for event in output.events(self._buffer[:n], self._row):
             if event.type == 'error' and event.detail.startswith('integration failed'):
                 # The state held is the last one given out, as for a state gone non-finite.
                 held = replace(self._last_good or event.sample, phase=results.ERROR)
                 event = replace(event, t=self._t, sample=held)
             self._events.append(event)
-        if self._held is None and st[S_TERM] != NOT_FINISHED:
+        if self._held is None and st[S.TERM] != NOT_FINISHED:
             self._held = self._events[-1].sample
 
     def _frozen(self, t: float) -> Sample:
@@ -153,7 +153,7 @@ class Simulator:
     def _sample_at(self, t: float) -> Sample:
         """Return the engine's current state at t (s) as a Sample."""
         out = np.zeros((1, SNAP_WIDTH))
-        self._call(engine.CURRENT, t, out=out)
+        self._call(engine.OP.CURRENT, t, out=out)
         return output.samples(out, self._row)[0]
 
     def run(self, t_end: float, t_eval: Sequence[float] = None) -> Trajectory:
@@ -168,10 +168,10 @@ class Simulator:
         # Events at the start time belong to this run too (those of the construction).
         first_event = sum(1 for e in self._events if e.t < self._t)
         snaps = np.zeros((len(t_eval), SNAP_WIDTH))
-        k = self._call(engine.ADVANCE, t_end, times=t_eval, out=snaps) if self._held is None \
+        k = self._call(engine.OP.ADVANCE, t_end, times=t_eval, out=snaps) if self._held is None \
             else 0
         self._t = t_end
-        self._call(engine.FINISH, t_end)  # an event exactly at t_end belongs to this run
+        self._call(engine.OP.FINISH, t_end)  # an event exactly at t_end belongs to this run
         columns = output.columns(snaps[:k], self._row)
         held = self._held
         if held is not None:  # the held state replaces a row at the event's own time
@@ -214,7 +214,7 @@ class Simulator:
         if restart:
             self._restart('parameters changed the blade or the start')
         else:
-            self._call(engine.CARRY_ON, self._t)
+            self._call(engine.OP.CARRY_ON, self._t)
         return restart
 
     def reset(self) -> None:
@@ -231,11 +231,11 @@ class Simulator:
         t, phi, omega = self._t, self.blade_angle, self.blade_speed
         self._held = None
         first = len(self._events)
-        self._call(engine.START, t, phi, omega)
+        self._call(engine.OP.START, t, phi, omega)
         self._events.insert(first, Event('restart', t, self._sample_at(t), why))
 
     def _fail(self, why: str) -> None:
         good = self._last_good or self._sample_at(self._t)
         self._held = replace(good, phase=results.ERROR)
-        self._state[S_TERM] = ERROR
+        self._state[S.TERM] = PHASE.ERROR
         self._events.append(Event('error', self._t, self._held, why))

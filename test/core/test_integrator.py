@@ -23,11 +23,11 @@ def both():
     params = Params().with_values(casing=False, rtol=1e-10, atol=1e-12)
     prm = members_from_params([params]).rows()[0]
     st = np.zeros(layout.STATE_WIDTH)
-    st[layout.S_PHASE], st[layout.S_OMEGA] = layout.SLIDING, params.omega
-    st[layout.S_TARGET] = params.omega  # no ramp
-    st[layout.S_TAU_BOUND] = T_BOUND
-    st[layout.S_Y:layout.S_Y + 4] = Y0
-    st[layout.S_F:layout.S_F + 4] = rhs(prm, st, 0.0, Y0)
+    st[layout.S.PHASE], st[layout.S.OMEGA] = layout.PHASE.SLIDING, params.omega
+    st[layout.S.TARGET] = params.omega  # no ramp
+    st[layout.S.TAU_BOUND] = T_BOUND
+    st[layout.S.Y:layout.S.Y + 4] = Y0
+    st[layout.S.F:layout.S.F + 4] = rhs(prm, st, 0.0, Y0)
     dop853.initial_step(prm, st)  # the compiled code's source, run by Python here
     blade, part = params.blade, params.particle
     ref = DOP853(lambda t, y: np.array(dynamics.sliding_rhs(
@@ -39,16 +39,16 @@ def both():
 def test_first_step_and_its_interpolant_equal_scipys():
     # To rounding: scipy's norms are numpy's (np.linalg.norm), summed in another order.
     st, prm, ref = both()
-    assert st[layout.S_H] == pytest.approx(ref.h_abs, rel=1e-15)
+    assert st[layout.S.H] == pytest.approx(ref.h_abs, rel=1e-15)
     # That step is rejected, and the next size depends on the rounding of the error norm:
     # start both from a step that is accepted.
-    st[layout.S_H] = ref.h_abs = 1e-3
+    st[layout.S.H] = ref.h_abs = 1e-3
     assert step(prm, st) == 0.0
     ref.step()
-    assert st[layout.S_TAU_NEW] == ref.t
-    assert np.allclose(st[layout.S_Y:layout.S_Y + 4], ref.y, rtol=1e-12, atol=1e-16)
+    assert st[layout.S.TAU_NEW] == ref.t
+    assert np.allclose(st[layout.S.Y:layout.S.Y + 4], ref.y, rtol=1e-12, atol=1e-16)
     dense = ref.dense_output()
-    for t in np.linspace(st[layout.S_TAU_OLD], st[layout.S_TAU_NEW], 7):
+    for t in np.linspace(st[layout.S.TAU_OLD], st[layout.S.TAU_NEW], 7):
         assert np.allclose(dop853.evaluate(st, t), dense(t), rtol=1e-11, atol=1e-16)
 
 
@@ -57,16 +57,16 @@ def test_whole_run_takes_the_same_steps_to_rounding():
     # relative; the step count and the solution must not move beyond that.
     st, prm, ref = both()
     count = 0
-    while st[layout.S_TAU] < T_BOUND:
+    while st[layout.S.TAU] < T_BOUND:
         assert step(prm, st) == 0.0
-        st[layout.S_TAU] = st[layout.S_TAU_NEW]
+        st[layout.S.TAU] = st[layout.S.TAU_NEW]
         count += 1
     ref_count = 0
     while ref.status == 'running':
         ref.step()
         ref_count += 1
     assert abs(count - ref_count) <= 1
-    assert np.allclose(st[layout.S_Y:layout.S_Y + 4], ref.y, rtol=0.0, atol=1e-9)
+    assert np.allclose(st[layout.S.Y:layout.S.Y + 4], ref.y, rtol=0.0, atol=1e-9)
     assert count > 15
 
 
@@ -74,5 +74,5 @@ def test_the_step_floor_is_relative_to_the_segments_start():
     # Time inside the engine counts from the segment's start: the floor (10 ulp of tau) is
     # that of t = 0 however long the run has been, not 10 ulp of the absolute time.
     st, prm, _ = both()
-    st[layout.S_H] = 1e-15  # below 10 ulp of 32 s (7.1e-14 s), far above 10 ulp of 0
+    st[layout.S.H] = 1e-15  # below 10 ulp of 32 s (7.1e-14 s), far above 10 ulp of 0
     assert step(prm, st) == 0.0
