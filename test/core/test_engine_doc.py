@@ -71,6 +71,14 @@ def test_the_diagram_lists_every_phase_with_its_events_and_nothing_else():
         assert leads <= set(MOVING_PHASES + TERMINAL_PHASES), leads
 
 
+def test_the_events_table_is_events_pending():
+    rows = table('| event | crosses | strict | meaning |')
+    declared = [(e.name, 'rising' if e.rising else 'falling', 'yes' if e.strict else 'no')
+                for e in events.PENDING]
+    bounds = [(name, '-', '-') if name in BOUNDS else (name, c, s) for name, c, s in declared]
+    assert [(name, crosses, strict) for name, crosses, strict, _ in rows] == bounds
+
+
 def test_the_operations_and_statuses_are_the_engines():
     operations = table('| operation | what it does | the status it leaves |')
     assert [row[0] for row in operations] == list(engine.OP._fields)
