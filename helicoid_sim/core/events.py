@@ -19,7 +19,7 @@ import numpy as np
 
 from . import casing, dynamics, geometry
 from .dop853 import evaluate
-from .jit import jitable
+from .jit import inlined, jitable
 from .layout import codes, N_EVENTS, P, PHASE, S
 from .motion import edge_angle, flight_position
 from .results import MOVING_PHASES
@@ -77,7 +77,7 @@ def events_of(phase: int, *events: int):
     """
     def decorate(func):
         TABLE[phase, :len(events)] = events
-        return jitable(func)
+        return inlined(func)
     return decorate
 
 

@@ -52,6 +52,17 @@ def jitable(func):
     return register_jitable(**OPTIONS)(func)
 
 
+def inlined(func):
+    """
+    Return func compiled into the code of each function that calls it, as numba's IR.
+
+    For a small function under one that dispatches to it: LLVM then sees one body, as if
+    it were written there (events.values and each phase's value function).
+
+    """
+    return register_jitable(inline='always', **OPTIONS)(func)
+
+
 @jitable
 def copy(dst, src):
     """Copy the 1-d array src into dst (an array assignment would need the runtime, NRT)."""
