@@ -1,7 +1,7 @@
 """
 Where a member is at a time in its segment: the state of each phase, for the compiled engine.
 
-On the blade (sliding, lifting): the last step's interpolant; at rest (stuck, carried):
+On the blade (sliding, on_edge): the last step's interpolant; at rest (stuck, carried):
 constant (also while the blade ramps); in flight: closed form (gravity only) from the start's
 position and velocity; on the casing wall alone: the interpolated wall state [psi, z, psi',
 z'] (x = R sin psi, y = R cos psi). Off the blade the blade state is that of the point below.

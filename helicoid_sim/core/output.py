@@ -71,11 +71,11 @@ def forces(snaps: np.ndarray, prm: np.ndarray):
     if stuck.any():
         held = rest_forces(prm, y[0, stuck], y[1, stuck], omega[stuck], omega_dot[stuck])[1]
         friction[stuck] = mass * held
-    lifting = phase == PHASE.ON_EDGE
-    if lifting.any():
-        _, n1, n2 = edge_forces(prm, y[3, lifting], snaps[lifting, Q.S1], omega[lifting],
-                                omega_dot[lifting])
-        normal[lifting], friction[lifting], on_casing[lifting] = \
+    on_edge = phase == PHASE.ON_EDGE
+    if on_edge.any():
+        _, n1, n2 = edge_forces(prm, y[3, on_edge], snaps[on_edge, Q.S1], omega[on_edge],
+                                omega_dot[on_edge])
+        normal[on_edge], friction[on_edge], on_casing[on_edge] = \
             mass * n1, f1 * mass * n1, mass * n2
     carried = phase == PHASE.CARRIED
     if carried.any():

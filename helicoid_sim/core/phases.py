@@ -2,10 +2,11 @@
 The phase rules: which phase a member enters, and what each event does (compiled).
 
 Stage 1: sliding (eq. 14 corrected), stuck, flight; stage 2 at the casing (casing.py):
-lifting (sliding on edge and casing), carried (at rest on the edge), on_casing (the wall
+on_edge (sliding on edge and casing), carried (at rest on the edge), on_casing (the wall
 alone). ``handle`` ends a segment at its event (events.py) and starts a new one, whose time
 counts from its start (``begin``), or ends the run (the state held). Events are logged
-(``record``) with the snapshot just after them.
+(``record``) with the snapshot just after them. The phase diagram, every phase with the
+events that leave it and where they lead, is in docs/engine.md.
 
 """
 
@@ -109,7 +110,7 @@ def begin_at(prm, st, tau, phase, t0):
 
 @jitable
 def _integrated(prm, st, y, phase):
-    """Start an integrated phase (sliding, lifting, the wall) from state y."""
+    """Start an integrated phase (sliding, on_edge, the wall) from state y."""
     st[S.PHASE] = phase
     st[S.Y:S.Y + 4] = y
     st[S.F], st[S.F + 1], st[S.F + 2], st[S.F + 3] = rhs(prm, st, st[S.TAU], y)

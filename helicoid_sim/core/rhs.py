@@ -3,7 +3,7 @@ The blade's motion and the right-hand side y' = f(tau, y) of each phase, for the
 
 The blade's speed in a segment: omega(tau) = OMEGA + OMEGA_DOT tau up to the ramp's end, then
 TARGET (ramp.profile). Sliding: eq. (14) corrected at omega(tau), with the Euler terms of
-ramp.py while the speed ramps, y = [u, alpha, u', alpha']; lifting: eq. (C1) on the edge with
+ramp.py while the speed ramps, y = [u, alpha, u', alpha']; on_edge: eq. (C1) on the edge with
 the edge's Euler terms, the same layout; on the casing wall alone: y = [psi, z, psi', z']
 (absolute, no blade term). The forces that decide contact and holding are here too, once
 for both front ends: the force rules take omega (rad/s) and omega' (rad/s^2), floats in the
