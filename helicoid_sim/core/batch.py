@@ -17,7 +17,7 @@ import numpy as np
 
 from . import engine, rhs
 from .layout import E, EVENT_NAMES, EVENT_WIDTH, NOT_FINISHED, P, PHASE, Q, S, SNAP_WIDTH, \
-    STATE_WIDTH, T, TOP_WIDTH
+    STATE_WIDTH, TOP, TOP_WIDTH
 from .members import Members, members_from_params, members_from_values  # noqa: F401
 from .output import phase_names
 
@@ -82,7 +82,7 @@ class Batch:
     ``advance_to(t)`` repeatedly and ``positions()``, or ``run(t_end, t_eval)``. ``refeed``
     restarts some members from a new start angle at the current time, ``add`` makes room for
     more (the node's stream). ``tops`` (rows, default none) holds chains of tops: a member
-    refed with one stands for several grains, its screw images (stream.py, layout.T).
+    refed with one stands for several grains, its screw images (stream.py, layout.TOP).
     The blades start at phi0 (rad) turning at each member's omega, or at omega0 (rad/s), from
     which they ramp to omega at omega_accel_limit.
 
@@ -223,7 +223,7 @@ class Batch:
         not restart with the particle).
 
         ``chain``: per member, the first row of its chain of tops, linked in ``tops``
-        beforehand (layout.T), or -1: its own conveyor_height (the default for all).
+        beforehand (layout.TOP), or -1: its own conveyor_height (the default for all).
 
         """
         idx = np.asarray(idx, dtype=np.int64)
@@ -231,7 +231,7 @@ class Batch:
         self._prm[idx, P.Z0] = self._prm[idx, P.P] * self._prm[idx, P.A0]
         first = np.full(idx.size, -1) if chain is None else np.asarray(chain, dtype=np.int64)
         top, linked = self._top[idx], first >= 0
-        top[linked] = self.tops[first[linked], T.Z]
+        top[linked] = self.tops[first[linked], TOP.Z]
         self._prm[idx, P.CONVEYOR_HEIGHT] = top
         st = self._st
         st[idx, S.CHAIN] = first + 1

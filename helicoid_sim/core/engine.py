@@ -12,7 +12,7 @@ taken together, their stages interleaved (a member's stages are a chain; the lan
 overlap on one core). ``one`` calls it for one member (the Simulator), ``many`` on chunks of
 members in a parallel loop (the Batch). Arguments: ``prm``, ``st`` parameter and state rows
 (layout.P, layout.S); ``ev`` the event buffers (no rows: none kept); ``tops`` the chains of
-tops (layout.T; no rows: none); ``out_t`` absolute output times (s, increasing) and ``out``
+tops (layout.TOP; no rows: none); ``out_t`` absolute output times (s, increasing) and ``out``
 their snapshots (layout.Q).
 
 """
@@ -24,7 +24,7 @@ import numpy as np
 from . import dop853
 from .events import first_crossing, INTERIOR, keep_values, NO_EVENT, PEND, TABLE, values
 from .jit import copy, entry, jitable, ready
-from .layout import codes, NOT_FINISHED, P, PHASE, Q, S, SNAP_WIDTH, T
+from .layout import codes, NOT_FINISHED, P, PHASE, Q, S, SNAP_WIDTH, TOP
 from .motion import snapshot, state_at
 from .phases import bound_code, carry_on, fail, handle, pend, start
 
@@ -112,18 +112,18 @@ def _look(prm, st, looks, a_near, tops):
 
 @jitable
 def _chained(st, tops):
-    """Tell whether the member's current top has a next in its chain (layout.T)."""
-    return st[S.CHAIN] > 0.0 and tops[int(st[S.CHAIN]) - 1, T.NEXT] >= 0.0
+    """Tell whether the member's current top has a next in its chain (layout.TOP)."""
+    return st[S.CHAIN] > 0.0 and tops[int(st[S.CHAIN]) - 1, TOP.NEXT] >= 0.0
 
 
 @jitable
 def _raise_top(prm, st, tops, tau, a_near):
     """Mark the current top crossed at tau (s), make the next current; its event values."""
     row = int(st[S.CHAIN]) - 1
-    tops[row, T.T] = st[S.T0] + tau
-    row = int(tops[row, T.NEXT])
+    tops[row, TOP.T] = st[S.T0] + tau
+    row = int(tops[row, TOP.NEXT])
     st[S.CHAIN] = row + 1
-    prm[P.CONVEYOR_HEIGHT] = tops[row, T.Z]
+    prm[P.CONVEYOR_HEIGHT] = tops[row, TOP.Z]
     return values(prm, st, tau, a_near)[0]
 
 

@@ -3,7 +3,7 @@ The engine's data: one member's rows of float64, and the integer codes stored in
 
 Each row is declared as a list of fields (name, width, unit, meaning). The offsets are derived
 from that list, in a namespace per row: ``P`` (parameters), ``S`` (state), ``Q`` (a snapshot),
-``E`` (an event record), ``T`` (a top of a chain). ``S.TAU`` is the offset of the state's
+``E`` (an event record), ``TOP`` (a top of a chain). ``S.TAU`` is the offset of the state's
 field ``tau``; a field of width 4 spans ``S.Y`` to ``S.Y + 4``. Each set of codes is a
 namespace too, made from one list of names: ``PHASE`` (from results.py), ``EV`` (the
 logged events, from results.py) and ``AUX`` (an event's variant). The pending events are
@@ -175,5 +175,5 @@ TOP_FIELDS = (
     Field('next', 1, '', 'the row of the next top (-1: the last, whose crossing ends the run)'),
     Field('t', 1, 's', 'when the member crossed it, absolute (NaN before)'),
 )
-T = offsets('Top', TOP_FIELDS)
+TOP = offsets('Top', TOP_FIELDS)
 TOP_WIDTH = width(TOP_FIELDS)

@@ -25,7 +25,7 @@ ramping blade, ramp.py, take neither alpha nor z: docs/model.md §10) but the di
 angle's screw image of the others (geometry.screw): the Batch runs one member for them and
 the grains are placed from it. The member starts as the cohort's lowest grain (z0 = p
 alpha0 least). With a top, grain g reaches it when the member reaches conveyor_height -
-(z0_g - z0_member): the member has a chain of tops (layout.T), one per grain, highest z0
+(z0_g - z0_member): the member has a chain of tops (layout.TOP), one per grain, highest z0
 first; at each but the last the engine marks that grain discharged (the first crossing,
 by its event finder) and goes on to the next top within the same step (engine._look), and
 the grain is fed again at the next tick, in the cohort of that tick; the last one, and any
@@ -43,7 +43,7 @@ import numpy as np
 from . import engine
 from .batch import Batch, members_from_values
 from .geometry import screw, screw_motion
-from .layout import T
+from .layout import TOP
 from .params import Params
 
 SEED = 20260
@@ -97,7 +97,7 @@ class Cloud:
         if self.batch.tops.size:
             # Discharged from a chain by now (a step that the engine looked at may end after t:
             # a crossing in it is marked already, and counts at the tick after it).
-            done |= self.batch.tops[:, T.T] <= self.batch.t
+            done |= self.batch.tops[:, TOP.T] <= self.batch.t
         grains = np.flatnonzero(done)
         if grains.size:
             self._start_angle[grains] = self._angles(grains.size)
@@ -143,8 +143,8 @@ class Cloud:
         """Chain the tops of the grains order (highest z0 first) for the member of lead."""
         tops, p = self.batch.tops, self.params.blade.p
         rise = p * (self._start_angle[order] - self._start_angle[lead])  # m above the member
-        tops[order, T.Z] = self.params.blade.conveyor_height - rise
-        tops[order[:-1], T.NEXT] = order[1:]
+        tops[order, TOP.Z] = self.params.blade.conveyor_height - rise
+        tops[order[:-1], TOP.NEXT] = order[1:]
         return int(order[0])
 
     def _angles(self, n: int) -> np.ndarray:
