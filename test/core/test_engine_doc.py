@@ -96,13 +96,12 @@ def test_the_files_table_covers_every_core_file():
 
 
 def seeded_members(seed: int, count: int) -> list:
-    """Return seeded flat parameters that meet both stages, a top, holes and ramps."""
+    """Return seeded flat parameters that meet both stages, a top and holes."""
     rng = np.random.default_rng(seed)
     return [{
         'helicoid_type': str(rng.choice(['closed', 'open'])),
         'inner_radius': float(rng.choice([0.0, 0.02, 0.03])),
         'helix_angle_deg': float(rng.uniform(3, 35)), 'omega': float(rng.uniform(-40, 40)),
-        'omega_accel_limit': float(rng.choice([0.0, 0.0, 80.0])),
         'friction': float(rng.uniform(0.05, 0.8)),
         'casing_friction': float(rng.uniform(0.0, 0.8)),
         'casing': bool(rng.random() < 0.8),
@@ -133,13 +132,27 @@ def transitions(params: Params) -> set:
     return pairs
 
 
+# Runs that meet the phases at rest, which random starts seldom do.
+AT_REST = [
+    # Thrown outward on a turning blade: friction stops the particle, and it sticks.
+    {'omega': 5.0, 'start_radius': 0.05, 'helix_angle_deg': 10.0, 'casing': False,
+     'friction': 0.6, 'start_alpha_dot': 3.0},
+    # Onto the casing carried at once, on the edge.
+    {'helicoid_type': 'closed', 'inner_radius': 0.02, 'helix_angle_deg': 20.687476600715776,
+     'omega': 6.384720713909857, 'friction': 0.08500964095900576,
+     'casing_friction': 0.8643755631011325, 'start_radius': 0.1,
+     'start_alpha_dot': -35.40858895451008, 'end_time': 0.3},
+]
+
+
 @pytest.mark.parametrize('seed', [1, 2])
 def test_every_change_of_phase_in_seeded_runs_is_in_the_diagram(seed):
     allowed = {}
-    for (phase, _), leads in diagram().items():
-        allowed.setdefault(phase, set()).update(leads)
+    for (phase, event), leads in diagram().items():
+        if event != 'ramp_end':  # a fresh Simulator starts at its target speed: no ramp
+            allowed.setdefault(phase, set()).update(leads)
     seen = set()
-    for flat in seeded_members(seed, 60):
+    for flat in AT_REST + seeded_members(seed, 60):
         try:
             params = Params.from_flat(flat)
         except ParameterError:  # a combination Params refuses
