@@ -81,10 +81,10 @@ class DevelopCompiled(develop):
 setup(
     name=package_name,
     version='0.1.0',
-    # The layers: core (physics, no ROS), design (the designer's answers over it), ros (the
-    # node), viz (figures), cli (on top).
-    packages=[package_name] + [f'{package_name}.{layer}'
-                               for layer in ('core', 'design', 'ros', 'viz', 'cli')],
+    # The layers: parameters (the one table, params files), core (physics, no ROS), design
+    # (the designer's answers over it), ros (the node), viz (figures), cli (on top).
+    packages=[package_name] + [f'{package_name}.{layer}' for layer in
+                               ('parameters', 'core', 'design', 'ros', 'viz', 'cli')],
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),

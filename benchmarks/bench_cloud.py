@@ -26,7 +26,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))  # run from
 from helicoid_sim.core import Params  # noqa: E402, I100
 from helicoid_sim.core.stream import Cloud  # noqa: E402, I100
 from helicoid_sim.ros.messages import PoseArrayEncoder  # noqa: E402, I100
-from helicoid_sim.ros.params_file import load_params_file, read_override  # noqa: E402, I100
+from helicoid_sim.parameters.files import load_params_file, read_override  # noqa: E402, I100
 import numpy as np  # noqa: E402, I100
 
 

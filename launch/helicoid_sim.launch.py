@@ -27,7 +27,6 @@ from launch_ros.actions import Node
 
 PACKAGE = 'helicoid_sim'
 EXECUTABLE = 'sim_node'
-NODE_NAME = 'helicoid_sim'
 DEFAULT_PARAMS = ('config', 'closed.yaml')
 RVIZ = 'rviz2'  # the package and its executable
 RVIZ_CONFIG = ('rviz', 'helicoid_sim.rviz')
@@ -55,7 +54,7 @@ def _rviz(namespace):
 
 def _nodes(context):
     """Return sim_node, its parameters read from the params file, and RViz if asked for."""
-    from helicoid_sim.ros.params_file import load_params_file
+    from helicoid_sim.parameters.files import load_params_file, NODE_NAME
     path = LaunchConfiguration('params_file').perform(context)
     namespace = LaunchConfiguration('namespace').perform(context).strip('/')
     # The file is read before any process starts: a bad one fails the launch with no node.

@@ -111,7 +111,7 @@ def resolve_params(files, overrides, check_start: bool = True, omega_rpm=None):
 
     """
     from ..core import ParameterError, Params
-    from ..ros.params_file import load_params_file, parse_override, split_node_only
+    from ..parameters.files import load_params_file, parse_override, split_node_only
     try:
         values = {}
         for path in files:

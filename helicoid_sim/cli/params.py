@@ -1,10 +1,9 @@
 """
 ``helicoid-sim params``: every parameter with type, default, range, unit and meaning.
 
-The one parameter table (core.params.PARAMETERS, and the node's own in
-ros.node_params.NODE_PARAMETERS) is the source; ``--markdown`` renders it as the page
-docs/parameters.md, which ``make docs`` writes and a test checks, so the reference cannot
-drift from what the code declares.
+The one parameter table (helicoid_sim/parameters/table.py) is the source. ``--markdown``
+renders it as the page docs/parameters.md, which ``make docs`` writes and a test checks, so
+the reference cannot drift from what the code declares.
 
 """
 
@@ -44,17 +43,17 @@ def run(args) -> int:
 
 
 def _lines() -> str:
-    from ..core import PARAMETERS
-    from ..ros.params_file import NODE_ONLY_PARAMETERS
+    from ..parameters.table import MODEL, TABLE
     from .common import yaml_scalar
     out = []
-    for spec in PARAMETERS:
+    for spec in TABLE:
+        if spec.applies != MODEL:
+            out.append(f'{spec.name} (node only, ignored here): {spec.description}\n')
+            continue
         unit = f' {spec.unit}' if spec.unit else ''
         domain = _domain(spec)
         out.append(f'{spec.name} ({spec.type.__name__}, default {yaml_scalar(spec.default)}'
                    f'{unit}{", " + domain if domain else ""}): {spec.description}\n')
-    out.extend(f'{name} (node only, ignored here): {description}\n'
-               for name, description in NODE_ONLY_PARAMETERS.items())
     return ''.join(out)
 
 
@@ -66,20 +65,21 @@ def _domain(spec) -> str:
     return ''
 
 
+# What a change does while the node runs, as the page says it.
+_CHANGES = {'live': 'applies at once', 'restart': 'restarts the particle',
+            'read_only': 'read only'}
+
+
 def parameters_page() -> str:
     """Return docs/parameters.md: the model's, the node's and the standard parameters."""
-    from ..core import PARAMETERS
-    from ..ros.node_params import NODE_PARAMETERS, READ_ONLY, STANDARD_ROS_PARAMETERS
-    model = [_row(spec, 'applies at once' if spec.live else 'restarts the particle')
-             for spec in PARAMETERS]
-    node = [_row(spec, 'read only' if spec.name in READ_ONLY else 'applies at once')
-            for spec in NODE_PARAMETERS]
-    standard = [f'| `{name}` | {text} |' for name, text in STANDARD_ROS_PARAMETERS.items()]
+    from ..parameters.table import NODE_PARAMETERS, PARAMETERS, ROS_PARAMETERS
+    standard = [f'| `{spec.name}` | {spec.description} |' for spec in ROS_PARAMETERS]
     sections = [
         ('The model', 'The node, `simulate`, `steady`, `sweep` and the other commands.',
-         TABLE_HEAD + model),
+         TABLE_HEAD + [_row(spec) for spec in PARAMETERS]),
         ("The node's own", '`sim_node` only; the offline commands accept them in a params '
-         'file and ignore them, so one file configures both.', TABLE_HEAD + node),
+         'file and ignore them, so one file configures both.',
+         TABLE_HEAD + [_row(spec) for spec in NODE_PARAMETERS]),
         ('Standard ROS parameters', 'Every rclpy node has these; a params file may set '
          'them.', ['| name | meaning |', '|---|---|'] + standard)]
     body = ''.join(f'\n## {title}\n\n{text}\n\n' + '\n'.join(rows) + '\n'
@@ -89,11 +89,11 @@ def parameters_page() -> str:
             'best_effort`).\n')
 
 
-def _row(spec, change: str) -> str:
+def _row(spec) -> str:
     """Return the Markdown table row of one ParameterSpec."""
     type_name = {float: 'double', str: 'string', bool: 'bool', int: 'integer'}[spec.type]
     default = ('true' if spec.default else 'false') if isinstance(spec.default, bool) else \
         repr(spec.default) if isinstance(spec.default, float) else str(spec.default)
     domain = _domain(spec).replace('|', ' \\| ')
     return (f'| `{spec.name}` | {type_name} | `{default}` | {spec.unit or "-"} | {domain} | '
-            f'{spec.description} | {change} |')
+            f'{spec.description} | {_CHANGES[spec.change]} |')

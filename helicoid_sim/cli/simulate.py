@@ -126,10 +126,10 @@ def _new_bag(path):
 def _write_bag(bag, params, trajectory) -> None:
     """Write the run's ticks into bag, as the node publishes them (bag.run_messages)."""
     from ..ros.bag import node_topics, serialized_run_messages
-    from ..ros.node_params import NODE_DEFAULTS
+    from ..parameters.table import DEFAULTS
     try:
         bag.write(node_topics(), serialized_run_messages(params, trajectory,
-                                                         NODE_DEFAULTS['frame_id']))
+                                                         DEFAULTS['frame_id']))
     except OSError as error:
         raise RunError(f'--bag {bag.target}: cannot write: {error.strerror or error}') from None
 

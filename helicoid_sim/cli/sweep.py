@@ -160,7 +160,7 @@ def _typed_values(text: str, name: str, spec: str, max_members):
     import numpy as np
     from ..core import ParameterError
     from ..core.params import SPECS
-    from ..ros.params_file import parse_override
+    from ..parameters.files import parse_override
     parts = spec.split(':')
     if len(parts) == 3:
         try:

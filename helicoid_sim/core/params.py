@@ -1,169 +1,26 @@
 """
-Parameters of a helicoid simulation: one table of names, and frozen dataclasses built from it.
+The parameters of a helicoid simulation as frozen dataclasses, built from the one table.
 
-The flat names in ``PARAMETERS`` are the ones a user types, in the CLI (``-p name:=value``), in
-a params file (``helicoid_sim: ros__parameters: ...``) and as ROS parameters of the node. Every
-value is SI (m, s, rad, kg, N) except ``helix_angle_deg``, whose unit is in its name.
+The flat names, types, defaults, units and ranges are the table's
+(helicoid_sim/parameters/table.py, rendered as docs/parameters.md). Here they are grouped
+into the blade, the particle, the start and the bulk grain, validated on construction, and
+checked together (a start on the blade, a shaft inside the casing).
 
 """
 
 from dataclasses import dataclass, field, fields, replace
 from functools import cached_property
 import math
-from typing import Any, Mapping, Optional, Tuple
+from typing import Any, Mapping
 
+from ..parameters.table import (checked, coerce, DEFAULTS, HELICOID_TYPES, ParameterError,
+                                PARAMETERS, ParameterSpec, SPECS)
 
-class ParameterError(ValueError):
-    """
-    A parameter value, or a combination of values, that the model cannot use.
+__all__ = ['AXIS_TOL', 'Blade', 'Bulk', 'checked', 'coerce', 'HELICOID_TYPES',
+           'ParameterError', 'PARAMETERS', 'Params', 'ParameterSpec', 'Particle', 'SPECS',
+           'Start']
 
-    The message names the parameter and the problem, in one line.
-
-    """
-
-
-HELICOID_TYPES = ('closed', 'open')
 AXIS_TOL = 1e-9  # m: a closed blade without a shaft ends this close to its axis
-
-
-@dataclass(frozen=True)
-class ParameterSpec:
-    """
-    One user-facing parameter: its name, type, default, unit, range and meaning.
-
-    ``live`` is True when a change applies to the running particle where it is; False when the
-    change alters the blade or the start, so the particle restarts from its start.
-
-    """
-
-    name: str
-    type: type  # noqa: A003 (the parameter's type, as in ROS)
-    default: Any
-    description: str
-    unit: str = ''
-    low: Optional[float] = None
-    high: Optional[float] = None
-    live: bool = False
-    choices: Tuple[str, ...] = ()
-
-
-PARAMETERS = (
-    ParameterSpec('helicoid_type', str, 'closed',
-                  'closed: the blade reaches the axis (eq. 1 with r = 0), inner_radius is the '
-                  'shaft; open: a hole of radius inner_radius around the axis',
-                  choices=HELICOID_TYPES),
-    ParameterSpec('inner_radius', float, 0.03,
-                  'shaft radius (closed) or hole radius r (open)', 'm', 0.0, 10.0),
-    ParameterSpec('outer_radius', float, 0.1,
-                  'outer radius R of the blade, where the casing is', 'm', 1e-6, 10.0),
-    ParameterSpec('helix_angle_deg', float, 15.0,
-                  'helix (lift) angle beta of the outer edge, at R', 'deg', 0.0, 89.9),
-    ParameterSpec('omega', float, 10.0,
-                  'angular speed of the blade (turning clockwise seen from above, which lifts)',
-                  'rad/s', -1000.0, 1000.0, live=True),
-    ParameterSpec('omega_accel_limit', float, 0.0,
-                  'largest angular acceleration of the blade when omega changes (the motor '
-                  'ramps the actual speed to the target omega); 0 means at once',
-                  'rad/s^2', 0.0, 1e6, live=True),
-    ParameterSpec('friction', float, 0.3,
-                  'coefficient of sliding friction f between particle and blade', '',
-                  0.0, 10.0, live=True),
-    ParameterSpec('static_friction', float, -1.0,
-                  'coefficient of static friction; -1 (any negative) means equal to friction',
-                  '', -1.0, 10.0, live=True),
-    ParameterSpec('mass', float, 1.0,
-                  'mass of the particle (scales the forces, not the motion)', 'kg',
-                  1e-12, 1e6, live=True),
-    ParameterSpec('gravity', float, 9.81,
-                  'gravitational acceleration, downwards along -z', 'm/s^2', 0.0, 100.0,
-                  live=True),
-    ParameterSpec('start_radius', float, 0.03,
-                  'distance of the start point from the axis', 'm', 0.0, 10.0),
-    ParameterSpec('start_angle', float, 0.0,
-                  'start angle alpha of the generatrix (eq. 1)', 'rad', -1000.0, 1000.0),
-    ParameterSpec('start_u_dot', float, 0.0,
-                  'start speed along the generatrix, relative to the blade', 'm/s',
-                  -100.0, 100.0),
-    ParameterSpec('start_alpha_dot', float, 0.0,
-                  'start rate of alpha, relative to the blade', 'rad/s', -1000.0, 1000.0),
-    ParameterSpec('casing', bool, True,
-                  'true: a fixed cylinder at R; the particle reaching it slides on blade and '
-                  'casing at once (stage 2); false: the blade runs on past R without bound '
-                  '(the paper, Fig. 5)'),
-    ParameterSpec('casing_friction', float, -1.0,
-                  'coefficient of sliding friction f2 between particle and casing; -1 (any '
-                  'negative) means equal to friction', '', -1.0, 10.0, live=True),
-    ParameterSpec('conveyor_height', float, 0.0,
-                  'absolute height z of the discharge at the top: reaching it ends the run '
-                  '(phase discharged); 0 means no top', 'm', 0.0, 1e6),
-    ParameterSpec('end_time', float, 0.0,
-                  'the run ends this long after the start or the last restart (phase ended; '
-                  'it then stays ended until a reset); 0 means no end',
-                  's', 0.0, 1e9, live=True),
-    ParameterSpec('bulk_density', float, 750.0,
-                  'bulk density of the grain in the screw, for the throughput (not the '
-                  'motion); wheat is about 750', 'kg/m^3', 1e-3, 2e4, live=True),
-    ParameterSpec('fill_factor', float, 0.3,
-                  'share of the annulus between shaft and casing that the grain fills, for '
-                  'the throughput (not the motion)', '', 0.0, 1.0, live=True),
-    ParameterSpec('shaft_diameter', float, -1.0,
-                  'diameter of the shaft, the inner edge of the conveyed annulus, for the '
-                  'throughput (not the motion); -1 (any negative) means 2 inner_radius',
-                  'm', -1.0, 20.0, live=True),
-    ParameterSpec('rtol', float, 1e-10,
-                  'relative tolerance of the integrator', '', 1e-14, 1e-3, live=True),
-    ParameterSpec('atol', float, 1e-12,
-                  'absolute tolerance of the integrator (m, rad, m/s, rad/s)', '',
-                  1e-16, 1e-3, live=True),
-)
-
-SPECS = {spec.name: spec for spec in PARAMETERS}
-
-
-def coerce(name: str, value: Any) -> Any:
-    """
-    Return ``value`` converted to the type of parameter ``name``, or raise ParameterError.
-
-    Integers are accepted where a float is expected (``3`` for ``3.0``); booleans are not
-    numbers here, and strings are not converted to numbers.
-
-    """
-    spec = SPECS.get(name)
-    if spec is None:
-        raise ParameterError(f'unknown parameter {name!r}; known: {", ".join(SPECS)}')
-    return _coerce(spec, value)
-
-
-def checked(spec: ParameterSpec, value: Any) -> Any:
-    """Return ``value`` converted to the spec's type and checked against its range or choices."""
-    value = _coerce(spec, value)
-    _check_range(spec, value)
-    return value
-
-
-def _coerce(spec: ParameterSpec, value: Any) -> Any:
-    if spec.type is int and isinstance(value, bool):
-        raise ParameterError(f'{spec.name} must be an integer, got {value!r}')
-    if spec.type is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ParameterError(f'{spec.name} must be a number, got {value!r}')
-        return float(value)
-    if not isinstance(value, spec.type):
-        raise ParameterError(
-            f'{spec.name} must be a {spec.type.__name__}, got {type(value).__name__} {value!r}')
-    return value
-
-
-def _check_range(spec: ParameterSpec, value: Any) -> None:
-    if spec.type is float and not math.isfinite(value):
-        raise ParameterError(f'{spec.name} must be finite, got {value}')
-    if spec.type in (int, float) and ((spec.low is not None and value < spec.low) or (
-            spec.high is not None and value > spec.high)):
-        raise ParameterError(
-            f'{spec.name} = {value} is outside [{spec.low}, {spec.high}] {spec.unit}'.strip())
-    if spec.choices and value not in spec.choices:
-        raise ParameterError(
-            f'{spec.name} must be one of {", ".join(spec.choices)}, got {value!r}')
 
 
 @dataclass(frozen=True)
@@ -171,19 +28,18 @@ class Blade:
     """
     The helicoid of eq. (1): X = r cos a - u sin a, Y = r sin a + u cos a, Z = R a tan(beta).
 
-    Attributes: helicoid_type ('closed' | 'open'); inner_radius (m): the shaft of a closed
-    blade or the hole r of an open one, so switching type keeps the compartment;
-    outer_radius R (m); helix_angle_deg beta (deg); casing: whether the blade ends at R, in
-    a fixed cylinder; conveyor_height (m): the absolute z of the discharge, 0 for none.
+    Its fields are the table's rows of the same names (units, ranges, meaning). inner_radius
+    is the shaft of a closed blade or the hole r of an open one, so switching type keeps the
+    compartment.
 
     """
 
-    helicoid_type: str = 'closed'
-    inner_radius: float = 0.03
-    outer_radius: float = 0.1
-    helix_angle_deg: float = 15.0
-    casing: bool = True
-    conveyor_height: float = 0.0
+    helicoid_type: str = DEFAULTS['helicoid_type']
+    inner_radius: float = DEFAULTS['inner_radius']
+    outer_radius: float = DEFAULTS['outer_radius']
+    helix_angle_deg: float = DEFAULTS['helix_angle_deg']
+    casing: bool = DEFAULTS['casing']
+    conveyor_height: float = DEFAULTS['conveyor_height']
 
     def __post_init__(self):
         _validate(self)
@@ -247,16 +103,15 @@ class Particle:
     """
     The particle and its contact with the blade.
 
-    Attributes: mass (kg), friction f, static_friction (negative: equal to f), gravity g
-    (m/s^2), casing_friction f2 with the casing (negative: equal to f).
+    Its fields are the table's rows of the same names (units, ranges, meaning).
 
     """
 
-    mass: float = 1.0
-    friction: float = 0.3
-    static_friction: float = -1.0
-    gravity: float = 9.81
-    casing_friction: float = -1.0
+    mass: float = DEFAULTS['mass']
+    friction: float = DEFAULTS['friction']
+    static_friction: float = DEFAULTS['static_friction']
+    gravity: float = DEFAULTS['gravity']
+    casing_friction: float = DEFAULTS['casing_friction']
 
     def __post_init__(self):
         _validate(self)
@@ -281,15 +136,14 @@ class Start:
     """
     The start state, relative to the blade.
 
-    Attributes: start_radius (m from the axis), start_angle alpha0 (rad), start_u_dot (m/s),
-    start_alpha_dot (rad/s).
+    Its fields are the table's rows of the same names (units, ranges, meaning).
 
     """
 
-    start_radius: float = 0.03
-    start_angle: float = 0.0
-    start_u_dot: float = 0.0
-    start_alpha_dot: float = 0.0
+    start_radius: float = DEFAULTS['start_radius']
+    start_angle: float = DEFAULTS['start_angle']
+    start_u_dot: float = DEFAULTS['start_u_dot']
+    start_alpha_dot: float = DEFAULTS['start_alpha_dot']
 
     def __post_init__(self):
         _validate(self)
@@ -300,14 +154,13 @@ class Bulk:
     """
     The grain in bulk, for the throughput only: it does not change the particle's motion.
 
-    Attributes: bulk_density (kg/m^3), fill_factor (share of the annulus filled, 0 to 1),
-    shaft_diameter (m; negative: twice the blade's inner_radius).
+    Its fields are the table's rows of the same names (units, ranges, meaning).
 
     """
 
-    bulk_density: float = 750.0
-    fill_factor: float = 0.3
-    shaft_diameter: float = -1.0
+    bulk_density: float = DEFAULTS['bulk_density']
+    fill_factor: float = DEFAULTS['fill_factor']
+    shaft_diameter: float = DEFAULTS['shaft_diameter']
 
     def __post_init__(self):
         _validate(self)
@@ -318,10 +171,8 @@ class Params:
     """
     Everything a simulation needs.
 
-    The blade, the particle, the start, the blade's angular speed omega (rad/s), the largest
-    angular acceleration omega_accel_limit (rad/s^2, 0 = a change of omega at once; see
-    core/ramp.py), end_time (s, 0 = none), the integrator's rtol and atol, and the bulk grain
-    (throughput only).
+    The blade, the particle, the start, the bulk grain (throughput only), and the table's
+    rows omega, omega_accel_limit (see core/ramp.py), end_time, rtol and atol.
 
     Build one from flat names with ``Params.from_flat``; change it with ``with_values``.
     ``check_start`` False leaves the start state unchecked (a start off the blade is kept as
@@ -332,11 +183,11 @@ class Params:
     blade: Blade = field(default_factory=Blade)
     particle: Particle = field(default_factory=Particle)
     start: Start = field(default_factory=Start)
-    omega: float = 10.0
-    omega_accel_limit: float = 0.0
-    end_time: float = 0.0
-    rtol: float = 1e-10
-    atol: float = 1e-12
+    omega: float = DEFAULTS['omega']
+    omega_accel_limit: float = DEFAULTS['omega_accel_limit']
+    end_time: float = DEFAULTS['end_time']
+    rtol: float = DEFAULTS['rtol']
+    atol: float = DEFAULTS['atol']
     bulk: Bulk = field(default_factory=Bulk)
     check_start: bool = field(default=True, compare=False, repr=False)
 

@@ -293,10 +293,10 @@ def run_messages(params, trajectory, frame_id: str = 'world', namespace: str = '
     from helicoid_sim.ros.markers import Views
     from helicoid_sim.ros.messages import tick_messages
     from helicoid_sim.ros.msgtypes import rosbags_types
-    from helicoid_sim.ros.node_params import NODE_DEFAULTS
+    from helicoid_sim.parameters.table import DEFAULTS
     if views is None:
-        views = Views(NODE_DEFAULTS['blade_turns'], NODE_DEFAULTS['path_length'],
-                      NODE_DEFAULTS['markers_rate_hz'], NODE_DEFAULTS['path_rate_hz'],
+        views = Views(DEFAULTS['blade_turns'], DEFAULTS['path_length'],
+                      DEFAULTS['markers_rate_hz'], DEFAULTS['path_rate_hz'],
                       rosbags_types())
     prefix = namespace.rstrip('/') + '/'
     for sample in trajectory.samples:
@@ -317,9 +317,9 @@ def serialized_run_messages(params, trajectory, frame_id: str = 'world', types=N
     """
     from helicoid_sim.ros.markers import Views
     from helicoid_sim.ros.msgtypes import rosbags_types
-    from helicoid_sim.ros.node_params import NODE_DEFAULTS
+    from helicoid_sim.parameters.table import DEFAULTS
     types = types or rosbags_types()
-    views = Views(NODE_DEFAULTS['blade_turns'], NODE_DEFAULTS['path_length'],
-                  NODE_DEFAULTS['markers_rate_hz'], NODE_DEFAULTS['path_rate_hz'], types)
+    views = Views(DEFAULTS['blade_turns'], DEFAULTS['path_length'],
+                  DEFAULTS['markers_rate_hz'], DEFAULTS['path_rate_hz'], types)
     for topic, t_ns, msg in run_messages(params, trajectory, frame_id, views=views):
         yield topic, t_ns, types.serialize(msg)

@@ -2,56 +2,36 @@
 The ROS 2 node ``helicoid_sim``: the live simulation on topics, switched through parameters.
 
 Run it with ``ros2 run helicoid_sim sim_node --ros-args --params-file config/closed.yaml``.
-A fixed-rate loop on the steady clock advances the physics core (helicoid_sim.core) to the
-simulated time ``t = t0 + (steady - steady0) * real_time_factor`` and publishes, every tick,
-with one stamp (the simulated time) and one frame (``frame_id``):
-
-- ``pose`` (geometry_msgs/PoseStamped): absolute position, m; orientation: the blade's
-  surface frame at the particle (x along the generatrix, z along the upward normal);
-- ``velocity`` (geometry_msgs/TwistStamped): absolute linear velocity, m/s;
-- ``normal_force`` (std_msgs/Float64, N), ``lift_height`` (std_msgs/Float64, m, z - z0);
-- ``phase`` (std_msgs/String): sliding, stuck, flight, on_edge, carried, on_casing while it
-  moves; discharged, in_hole, ..., error once a terminal event ended the run;
-- ``casing_force`` (std_msgs/Float64, N): the casing's normal reaction N2 (stage 2);
-- ``blade_coordinates`` (sensor_msgs/JointState): u (m), alpha (rad) and their rates;
-- ``path`` (nav_msgs/Path): the recent poses, every 1 / path_rate_hz simulated seconds;
-- ``markers`` (visualization_msgs/MarkerArray, transient local): the blade turned to its
-  angle, the casing, the shaft or hole, the particle, every 1 / markers_rate_hz s;
-- ``cloud`` (geometry_msgs/PoseArray): the positions of all ``particles`` grains, particle 0
-  (the one above) first, the others a stream fed at the inner edge (helicoid_sim/core/stream.py);
-- ``blade_state`` (sensor_msgs/JointState): the blade as joint ``blade_joint``, its actual
-  angle phi (rad) and dphi/dt = -omega (rad/s, the actual speed, also while it ramps), with
-  the stamp of ``pose``;
-- ``/clock`` (rosgraph_msgs/Clock) with the same simulated time, when ``publish_clock``.
-
-Also ``/diagnostics`` (diagnostic_msgs/DiagnosticArray) once a second: whether the ticks keep
-``rate_hz`` (ros/diagnostics.py). It subscribes to ``omega_cmd`` (std_msgs/Float64, rad/s):
-the target blade speed, set as the ``omega`` parameter is; with ``omega_accel_limit`` > 0 the
-blade ramps to it at that angular acceleration (core/ramp.py).
-
-Services: ``reset`` (std_srvs/Trigger) and ``pause`` (std_srvs/SetBool). The node computes no
-physics itself.
+Every tick advances the physics core (helicoid_sim.core) to the simulated time
+``t = t0 + (steady - steady0) * real_time_factor`` (ros/realtime.py), converts the state
+there to messages (ros/messages.py) and publishes them, all with that stamp and
+``frame_id``. The topics, their types, QoS and meanings are the table in ros/topics.py:
+``TOPICS`` once per tick, ``CLOCK`` with ``publish_clock``, ``DIAGNOSTICS`` once a second
+(ros/diagnostics.py), and ``OMEGA_CMD``, the one it subscribes to. The parameters are the
+table in helicoid_sim/parameters/table.py. Services: ``reset`` (std_srvs/Trigger) and
+``pause`` (std_srvs/SetBool). The node computes no physics itself.
 
 """
 
 import sys
 import threading
 import time
-from typing import Dict, List, Optional
+from typing import Dict, List, Optional, Sequence
 
 from diagnostic_msgs.msg import DiagnosticArray
 from helicoid_sim.core import jit, ParameterError, Params, Sample, Simulator
-from helicoid_sim.core.params import checked, SPECS
 from helicoid_sim.core.results import ERROR
 from helicoid_sim.core.stream import Cloud
+from helicoid_sim.parameters.files import ParamsFileError
+from helicoid_sim.parameters.node_arguments import check_node_arguments
+from helicoid_sim.parameters.table import checked, NODE_NAME, SPECS
 from helicoid_sim.ros.diagnostics import (diagnostic_array, PERIOD_S as DIAGNOSTICS_PERIOD_S,
                                           simulation_status, TickCount, Window)
 from helicoid_sim.ros.markers import Views
 from helicoid_sim.ros.messages import clock_message, PoseArrayEncoder, tick_messages
-from helicoid_sim.ros.node_parameters import (as_doubles, declare_parameters,
-                                              parameter_changes, StartupArgs, StartupError,
-                                              validation)
-from helicoid_sim.ros.node_params import NODE_NAME
+from helicoid_sim.ros.rclpy_parameters import (as_doubles, declare_parameters,
+                                               parameter_changes, StartupError, validation,
+                                               warn_unknown)
 from helicoid_sim.ros.realtime import RealTimeClock, Ticker
 from helicoid_sim.ros.spinning import spin_until_shutdown
 from helicoid_sim.ros.startup_signals import disarm
@@ -70,23 +50,21 @@ from std_msgs.msg import Float64
 from std_srvs.srv import SetBool, Trigger
 
 
-ERROR_PHASE = ERROR  # the core's phase name for a state that stopped being finite
-
-
 class SimNode(Node):
     """
     The live helicoid simulation: a fixed-rate tick advances the core and publishes.
 
-    Parameters are declared from the core's table (``helicoid_sim.core.PARAMETERS``) and
-    ``NODE_PARAMETERS``, and changes checked as a whole, by node_parameters.py; a refused
-    change names the reason (the core's ``ParameterError``).
+    Parameters are declared from the parameter table, and changes checked as a whole, by
+    ros/rclpy_parameters.py; a refused change names the reason (a ``ParameterError``).
+    ``names`` are the parameter names the command line gave (check_node_arguments), to warn
+    about those the node does not have.
 
     """
 
-    def __init__(self, startup: Optional[StartupArgs] = None, **kwargs):
+    def __init__(self, names: Sequence[str] = (), **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         self._params, values = declare_parameters(self)
-        (startup or StartupArgs()).warn_unknown(self)
+        warn_unknown(self, names)
 
         self._frame_id = values['frame_id']
         self._on_end = values['on_end']
@@ -131,9 +109,8 @@ class SimNode(Node):
         self.add_post_set_parameters_callback(self._apply)
 
         self._rt_clock = RealTimeClock(time.monotonic_ns(), values['real_time_factor'])
-        # The tick runs on a thread of its own against absolute deadlines (see Ticker): an
-        # rclpy timer costs an executor round per call and skips late calls, which loses
-        # rate at 1 kHz. The lock keeps the tick apart from service and parameter callbacks.
+        # The tick runs on a thread of its own (Ticker says why); the lock keeps it apart
+        # from the service and parameter callbacks, which the executor runs.
         self._lock = threading.Lock()
         period_ns = round(1e9 / self._rate_hz)
         # Catch up after a stall of up to 0.1 s (or 10 ticks); skip what is older than that.
@@ -280,7 +257,7 @@ class SimNode(Node):
         """Return what failed while the run is held in phase error ('' otherwise)."""
         if self._failure is not None:
             return self._failure
-        if self._phase == ERROR_PHASE:
+        if self._phase == ERROR:
             event = self._last_event
             return event.detail if event is not None and event.detail else 'the run failed'
         return ''
@@ -336,7 +313,7 @@ class SimNode(Node):
         self._last_ns = t_ns
         self._publish(t_ns, sample)
         self._published, self._changed = True, False
-        self._phase = ERROR_PHASE if sample is None else sample.phase
+        self._phase = ERROR if sample is None else sample.phase
         if self._sim.finished and self._failure is None and self._on_end == 'restart':
             self._restart_at_end(sample, t_ns)
 
@@ -351,9 +328,9 @@ class SimNode(Node):
         """
         ended = self._last_event
         when = f' at t = {ended.t:.6f} s' if ended is not None else ''
-        if sample.phase == ERROR_PHASE:
+        if sample.phase == ERROR:
             reason = ended.detail if ended is not None and ended.detail else 'the run failed'
-            self._fail(f'run ended in {ERROR_PHASE}{when} ({reason}); on_end restart is not '
+            self._fail(f'run ended in {ERROR}{when} ({reason}); on_end restart is not '
                        'tried after a failure')
             return
         self._sim.reset()
@@ -398,7 +375,7 @@ class SimNode(Node):
             detail = f': {event.detail}' if event.detail else ''
             text = f'{event.type} at t = {event.t:.6f} s{detail}'
             # One severity per call site: rclpy refuses a second one from the same line.
-            if event.type == ERROR_PHASE:
+            if event.type == ERROR:
                 self.get_logger().error(text)
             else:
                 self.get_logger().info(text)
@@ -417,7 +394,7 @@ class SimNode(Node):
                  if sample is not None and self._cloud.count else None)
         for topic, msg in tick_messages(
                 t_ns, sample, self._sim.blade_angle, self._sim.blade_speed, self._views,
-                self._params, self._frame_id, ERROR_PHASE if sample is None else None,
+                self._params, self._frame_id, ERROR if sample is None else None,
                 clock=self._pub_clock is not None, cloud=cloud):
             (self._pub_clock if topic == CLOCK.name else self._pubs[topic]).publish(msg)
 
@@ -453,37 +430,38 @@ def main(args=None) -> int:
 
     """
     try:
-        startup = StartupArgs(sys.argv if args is None else args, NODE_NAME)
+        names = check_node_arguments(sys.argv if args is None else args, NODE_NAME)
         rclpy.init(args=args)
         disarm()
-    except StartupError as err:  # a params file or -p the CLI refuses too
-        print(f'sim_node: cannot start: {err}', file=sys.stderr)
-        return 2
-    except RuntimeError as err:  # rclpy's RCLError: an unreadable file, bad --ros-args
+    except (ParamsFileError, RuntimeError) as err:  # RuntimeError: rclpy's RCLError
         print(f'sim_node: cannot start: {str(err).splitlines()[0]}', file=sys.stderr)
         return 2
     node = None
-    status = 0
     try:
-        node = SimNode(startup)
+        node = SimNode(names)
         node.start_ticking()
         spin_until_shutdown(node)
-    except (KeyboardInterrupt, ExternalShutdownException):  # during construction
-        pass
     except StartupError as err:
         rclpy.logging.get_logger(NODE_NAME).fatal(f'cannot start: {err}')
-        status = 2
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):  # during construction
+        pass
     except Exception:  # noqa: B902 -- rclpy on a context shut down by a signal: a stop
         if rclpy.ok():
             raise
     finally:
-        if node is not None:
-            summary = node.stop_ticking()
-            logger = node.get_logger().name  # conveyor1.helicoid_sim in a namespace
-            node.destroy_node()  # then log without /rosout, whose context may be gone
-            rclpy.logging.get_logger(logger).info(summary)
-        rclpy.try_shutdown()
-    return status
+        _shut_down(node)
+    return 0
+
+
+def _shut_down(node: Optional[SimNode]) -> None:
+    """Stop the ticks, destroy the node, log the summary and shut rclpy down."""
+    if node is not None:
+        summary = node.stop_ticking()
+        logger = node.get_logger().name  # conveyor1.helicoid_sim in a namespace
+        node.destroy_node()  # then log without /rosout, whose context may be gone
+        rclpy.logging.get_logger(logger).info(summary)
+    rclpy.try_shutdown()
 
 
 if __name__ == '__main__':

@@ -18,7 +18,7 @@ import time
 from helicoid_sim.cli import main
 from helicoid_sim.cli.plot import read_csv
 from helicoid_sim.core import CSV_COLUMNS, Params, Simulator
-from helicoid_sim.ros.params_file import load_params_file
+from helicoid_sim.parameters.files import load_params_file
 from helicoid_sim.viz import plotting, report
 from matplotlib.image import imread
 import node_harness as harness

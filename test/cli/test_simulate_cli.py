@@ -23,7 +23,7 @@ import time
 from helicoid_sim.cli import main
 from helicoid_sim.cli.simulate import csv_header
 from helicoid_sim.core import CSV_COLUMNS, MOVING_PHASES, Sample, TERMINAL_PHASES
-from helicoid_sim.ros.params_file import load_params_file, NODE_ONLY_PARAMETERS
+from helicoid_sim.parameters.files import load_params_file, NODE_ONLY_PARAMETERS
 import node_harness as harness
 import pytest
 

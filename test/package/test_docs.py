@@ -11,7 +11,7 @@ import re
 
 from helicoid_sim.cli.params import parameters_page
 from helicoid_sim.core import PARAMETERS
-from helicoid_sim.ros.node_params import NODE_PARAMETERS
+from helicoid_sim.parameters.table import NODE_PARAMETERS
 from helicoid_sim.ros.topics import CLOCK, DIAGNOSTICS, OMEGA_CMD, TOPICS
 
 REPO = pathlib.Path(__file__).resolve().parents[2]

@@ -16,7 +16,7 @@ import os
 import sys
 import types
 
-from helicoid_sim.ros.params_file import load_params_file
+from helicoid_sim.parameters.files import load_params_file
 import node_harness as harness
 import pytest
 

@@ -1,11 +1,13 @@
 """
 The package's layers, read from its sources: which module imports which.
 
-core (physics, numpy/scipy/numba) <- design (the designer's answers: steady state, power,
+parameters (the one parameter table and the params-file reader; PyYAML) <- core (physics,
+numpy/scipy/numba) <- design (the designer's answers: steady state, power,
 work, design speeds, fit; numpy/scipy) <- ros (the node, bags, the recorder) and viz
 (figures, the report) <- cli (on top). A module may import its own layer and those below,
-never one above or beside it; no chain of imports comes back to where it started. core and
-design import nothing but the standard library, numpy, scipy and (core only) numba.
+never one above or beside it; no chain of imports comes back to where it started. parameters
+imports nothing but the standard library and PyYAML; core and design nothing but the standard
+library, numpy, scipy and (core only) numba.
 
 """
 
@@ -14,11 +16,13 @@ import pathlib
 import sys
 
 PACKAGE = pathlib.Path(__file__).resolve().parents[2] / 'helicoid_sim'
-ALLOWED = {'core': {'core'}, 'design': {'core', 'design'},
-           'ros': {'core', 'design', 'ros'}, 'viz': {'core', 'design', 'viz'},
-           'cli': {'core', 'design', 'ros', 'viz', 'cli'}}
+BELOW_ROS = {'parameters', 'core', 'design'}
+ALLOWED = {'parameters': {'parameters'}, 'core': {'parameters', 'core'},
+           'design': {'parameters', 'core', 'design'}, 'ros': BELOW_ROS | {'ros'},
+           'viz': BELOW_ROS | {'viz'}, 'cli': BELOW_ROS | {'ros', 'viz', 'cli'}}
 # The packages outside the standard library each ROS-free layer may import.
-THIRD_PARTY = {'core': {'numpy', 'scipy', 'numba'}, 'design': {'numpy', 'scipy'}}
+THIRD_PARTY = {'parameters': {'yaml'}, 'core': {'numpy', 'scipy', 'numba'},
+               'design': {'numpy', 'scipy'}}
 
 
 def _module_name(path: pathlib.Path) -> str:
@@ -79,7 +83,7 @@ def external_imports(path: pathlib.Path):
             yield node.module.split('.')[0]
 
 
-def test_core_and_design_import_only_numpy_scipy_numba_and_the_standard_library():
+def test_the_ros_free_layers_import_only_what_they_may():
     wrong = [(str(path.relative_to(PACKAGE)), name)
              for layer, allowed in THIRD_PARTY.items()
              for path in sorted((PACKAGE / layer).glob('*.py'))
@@ -118,7 +122,8 @@ def test_the_import_graph_has_no_cycle():
 def test_the_graph_is_read_from_the_sources():
     # The reader must see the imports it is meant to judge, or the tests above pass empty.
     graph = _graph()
-    assert 'helicoid_sim.core.params' in graph['helicoid_sim.ros.node_params']
+    assert 'helicoid_sim.parameters.table' in graph['helicoid_sim.core.params']
+    assert 'helicoid_sim.parameters.files' in graph['helicoid_sim.ros.rclpy_parameters']
     assert 'helicoid_sim.ros.bag' in graph['helicoid_sim.cli.simulate']
     assert 'helicoid_sim.viz.plotting' in graph['helicoid_sim.viz.report']
 

@@ -552,19 +552,3 @@ def test_standing_time_repeats_only_the_clock_until_something_changes(context, m
         assert harness.stamp_ns(node.recorders['clock'].messages[-1].clock) == t_pause
     finally:
         node.destroy_node()
-
-
-def test_start_up_arguments_are_read_as_rcl_reads_them(tmp_path):
-    from helicoid_sim.ros.node_parameters import _node_fqn, StartupArgs, StartupError
-    assert _node_fqn('helicoid_sim', []) == '/helicoid_sim'
-    assert _node_fqn('helicoid_sim', ['__ns:=/a/', 'pose:=p']) == '/a/helicoid_sim'
-    assert _node_fqn('helicoid_sim', ['helicoid_sim:__node:=b', '__ns:=/c']) == '/c/b'
-    assert _node_fqn('helicoid_sim', ['other:__ns:=/d']) == '/helicoid_sim'
-    ns_file = tmp_path / 'ns.yaml'
-    ns_file.write_text('/a/helicoid_sim:\n  ros__parameters:\n    omega: 2.0\n    omgea: 1\n')
-    args = StartupArgs(['sim_node', '-p', 'omega:=1', '--ros-args', '-r', '__ns:=/a',
-                        '--params-file', str(ns_file), '-p', 'rate_hz:=50', '--',
-                        '-p', 'not_ros:=1'], 'helicoid_sim')
-    assert args.names == ['omega', 'omgea', 'rate_hz']  # only what follows --ros-args
-    with pytest.raises(StartupError, match="no section for /helicoid_sim .found '/a/heli"):
-        StartupArgs(['sim_node', '--ros-args', '--params-file', str(ns_file)], 'helicoid_sim')

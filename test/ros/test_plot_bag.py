@@ -14,7 +14,7 @@ from pathlib import Path
 
 from helicoid_sim.cli.plot import NEEDED, read_input
 from helicoid_sim.core import Params
-from helicoid_sim.ros.params_file import load_params_file
+from helicoid_sim.parameters.files import load_params_file
 from helicoid_sim.viz import plotting
 import node_harness as harness
 import numpy as np

@@ -16,7 +16,7 @@ import sys
 
 from helicoid_sim.core import Params, Simulator
 from helicoid_sim.design import steady
-from helicoid_sim.ros.params_file import load_params_file
+from helicoid_sim.parameters.files import load_params_file
 from helicoid_sim.viz import plotting, report
 from matplotlib.image import imread
 import numpy as np

@@ -1,12 +1,12 @@
-"""Unit tests of helicoid_sim.ros.params_file: params files and -p overrides, read as ROS does."""
+"""Unit tests of helicoid_sim.parameters.files: params files and -p overrides, read as rcl does."""
 
 import math
 from pathlib import Path
 
 from helicoid_sim.core import ParameterError, PARAMETERS, Params
-from helicoid_sim.ros.params_file import (check_name, is_node_only, load_params_file,
-                                          NODE_NAME, NODE_ONLY_PARAMETERS, ParamsFileError,
-                                          parse_override, parse_value, split_node_only)
+from helicoid_sim.parameters.files import (check_name, is_node_only, load_params_file,
+                                           NODE_NAME, NODE_ONLY_PARAMETERS, ParamsFileError,
+                                           parse_override, parse_value, split_node_only)
 import node_harness as harness
 import pytest
 
@@ -66,7 +66,7 @@ def test_int64_overflow_becomes_a_double():
     ('casing:=off', 'casing', False),
     ('helicoid_type:=open', 'helicoid_type', 'open'),
     ("helicoid_type:='open'", 'helicoid_type', 'open'),
-    ('rate_hz:=50', 'rate_hz', 50),         # node only: accepted as read
+    ('rate_hz:=50', 'rate_hz', 50.0),       # node only: typed by the table, then ignored
     ('frame_id:=world', 'frame_id', 'world'),
     ('qos_overrides./pose.publisher.depth:=5', 'qos_overrides./pose.publisher.depth', 5),
 ])
@@ -182,9 +182,9 @@ def test_values_are_converted_and_typed_like_ros(tmp_path):
             '    qos_overrides:\n      /pose:\n        publisher:\n          depth: 5\n')
     values = load_params_file(write(tmp_path, text))
     assert values == {'omega': 20.0, 'rtol': 1e-9, 'casing': False, 'helicoid_type': 'open',
-                      'rate_hz': 50, 'frame_id': 'world', 'use_sim_time': False,
+                      'rate_hz': 50.0, 'frame_id': 'world', 'use_sim_time': False,
                       'qos_overrides./pose.publisher.depth': 5}
-    assert isinstance(values['omega'], float)
+    assert isinstance(values['omega'], float) and isinstance(values['rate_hz'], float)
 
 
 def test_empty_ros_parameters_is_no_parameters(tmp_path):
@@ -249,9 +249,15 @@ def test_range_and_consistency_are_left_to_the_core(tmp_path):
         Params.from_flat(values)
 
 
+def test_a_node_parameter_of_the_wrong_type_is_refused(tmp_path):
+    text = 'helicoid_sim:\n  ros__parameters:\n    particles: 2.5\n'
+    with pytest.raises(ParamsFileError, match='line 3: particles must be an integer, got 2.5'):
+        load_params_file(write(tmp_path, text))
+
+
 def test_node_only_names_are_the_nodes_table_and_the_standard_ones():
-    from helicoid_sim.ros.node_params import NODE_PARAMETERS, STANDARD_ROS_PARAMETERS
-    declared = {spec.name for spec in NODE_PARAMETERS} | set(STANDARD_ROS_PARAMETERS)
+    from helicoid_sim.parameters.table import NODE_PARAMETERS, ROS_PARAMETERS
+    declared = {spec.name for spec in NODE_PARAMETERS + ROS_PARAMETERS}
     assert declared == set(NODE_ONLY_PARAMETERS)
 
 
@@ -288,7 +294,7 @@ def test_an_alias_alone_is_refused_naming_its_line(tmp_path):
 
 def test_a_file_over_the_size_limit_is_refused_unparsed(tmp_path):
     import time
-    from helicoid_sim.ros.params_file import MAX_FILE_BYTES
+    from helicoid_sim.parameters.files import MAX_FILE_BYTES
     path = tmp_path / 'big.yaml'
     line = '    qos_overrides./p.publisher.depth: 5\n'
     path.write_text('helicoid_sim:\n  ros__parameters:\n' + line * (MAX_FILE_BYTES // len(line)))
@@ -307,12 +313,12 @@ def test_a_file_over_the_size_limit_is_refused_unparsed(tmp_path):
     ('helicoid-sim', '/helicoid_sim', False), ('/a/*', '/a/helicoid_sim', True),
 ])
 def test_sections_match_the_full_node_name_as_in_rclcpp(key, fqn, applies):
-    from helicoid_sim.ros.params_file import section_matches
+    from helicoid_sim.parameters.files import section_matches
     assert section_matches(key, fqn) is applies
 
 
 def test_a_namespace_section_holds_its_nodes_sections(tmp_path):
-    from helicoid_sim.ros.params_file import node_section_values
+    from helicoid_sim.parameters.files import node_section_values
     text = ('conveyor1:\n  helicoid_sim:\n    ros__parameters:\n      omega: 3.0\n'
             '/**:\n  ros__parameters:\n    omega: 1.0\n    friction: 0.1\n')
     path = write(tmp_path, text)

@@ -11,9 +11,9 @@ A params file has the shape that ``ros2 run ... --ros-args --params-file FILE`` 
 so one file configures both the node and the offline CLI. Values are typed as rcl types them
 (rcl_yaml_param_parser): an unquoted ``10`` is an integer, ``1e-10`` and ``.inf`` are doubles,
 ``true``/``yes``/``on`` are booleans, anything quoted is a string. Names are checked against the
-core's PARAMETERS table and the node-only names in ``NODE_ONLY_PARAMETERS``; a mistake raises
-``ParamsFileError`` (a core ``ParameterError``) with a one-line message naming the file, the line
-and the problem. Ranges and consistency are the core's business (``Params.from_flat``).
+parameter table (table.py); a mistake raises ``ParamsFileError`` (a ``ParameterError``) with a
+one-line message naming the file, the line and the problem. Ranges and consistency are the
+core's business (``Params.from_flat``) and the node's.
 
 The file is read as rcl reads it, bounded: anchors and aliases are refused (rcl: "Will not
 support aliasing"; here also because nine aliases nested nine deep expand a 600-byte file to
@@ -24,7 +24,7 @@ qualified name; a file with no section for the node is refused, naming the secti
 Every ``qos_overrides.*`` value is checked here too (``check_qos_override``), as rclpy would
 check it when the node creates the publisher.
 
-This module imports PyYAML and the core's parameter table only, never rclpy.
+This module imports PyYAML and the parameter table only, never rclpy.
 
 """
 
@@ -35,14 +35,10 @@ from typing import Any, Dict, Iterable, List, Mapping, Optional, Tuple
 
 import yaml
 
-from .node_params import (check_frame_id, NODE_NAME, NODE_PARAMETERS,
-                          STANDARD_ROS_PARAMETERS)
-from ..core.params import coerce, ParameterError, SPECS
+from .table import (ALL_SPECS, as_type, coerce, MODEL, NODE_NAME, ParameterError, SPECS,
+                    TABLE)
 
-"""The node's default name, and the params-file section the CLI reads."""
-
-NODE_ONLY_PARAMETERS = {spec.name: spec.description for spec in NODE_PARAMETERS}
-NODE_ONLY_PARAMETERS.update(STANDARD_ROS_PARAMETERS)
+NODE_ONLY_PARAMETERS = {spec.name: spec.description for spec in TABLE if spec.applies != MODEL}
 """
 Names that configure the ROS node only, with what they mean: the CLI accepts them in a
 params file or a ``-p`` and ignores them, so the same file configures both.
@@ -89,8 +85,8 @@ class ParamsFileError(ParameterError):
     """
     A params file or override that cannot be read: its message names the file and the problem.
 
-    A subclass of the core's ParameterError, so one ``except ParameterError`` catches both
-    this and the core's own validation errors.
+    A subclass of ParameterError, so one ``except ParameterError`` catches both this and the
+    core's own validation errors.
 
     """
 
@@ -160,8 +156,8 @@ def load_params_file(path: str, node_name: str = NODE_NAME) -> Dict[str, Any]:
     Read a params file and return the node's parameters as a dict of flat names to values.
 
     The sections for the node ``/<node_name>`` are merged (see ``node_section_values``);
-    core parameter values are converted to their types, node-only ones returned as read
-    (``qos_overrides.*`` checked). Raises ParamsFileError (one line: file, line, problem)
+    every value is converted to its parameter's type (``qos_overrides.*`` checked as rclpy
+    would). Raises ParamsFileError (one line: file, line, problem)
     when the file is missing, unreadable, too large, malformed, uses anchors or aliases, is
     of the wrong shape, has no section for the node, or names an unknown parameter or gives
     a value of the wrong type.
@@ -316,9 +312,15 @@ def _checked(name: str, value: Any, where: str) -> Any:
     try:
         if name.startswith(QOS_PREFIX):
             check_qos_override(name, value)
-        elif name == 'frame_id':
-            check_frame_id(value)
-        return value if is_node_only(name) else coerce(name, value)
+            return value
+        if name in SPECS:
+            return coerce(name, value)
+        # A node parameter: its type and its own rule; its range is the node's business.
+        spec = ALL_SPECS[name]
+        value = as_type(spec, value)
+        if spec.check is not None:
+            spec.check(value)
+        return value
     except ParameterError as error:
         raise ParamsFileError(f'{where}: {error}') from None
 
