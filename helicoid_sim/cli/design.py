@@ -5,7 +5,7 @@
     helicoid-sim design -p friction:=0.4 --min-energy --omega-range 0 100 --plot design.png
 
 One target: a steady lift speed (m/s), a throughput (t/h), or the least specific energy
-over --omega-range, all from the closed-form steady state at the casing (design/design.py:
+over --omega-range, all from the closed-form steady state at the casing (design/throughput.py:
 every grain is taken to move as the one at the casing, which overestimates the flow).
 
 """
@@ -66,7 +66,7 @@ def add_parser(commands, formatter):
 def run(args) -> int:
     """Find the speed, print the figures there, write the plot; return 0."""
     from ..core import ParameterError
-    from ..design.design import DesignError, figures
+    from ..design.throughput import DesignError, figures
     # The design answers come from the steady state, which does not use the start.
     params, _ = resolve_params(args.params_file, args.overrides, check_start=False)
     low, high = (DEFAULT_RANGE if args.omega_range is None else
@@ -89,19 +89,19 @@ def run(args) -> int:
 
 def _solve(params, args, low: float, high: float):
     """Return (omega (rad/s), the target in words) for the target of args."""
-    from ..design import design
+    from ..design import throughput
     if args.min_energy:
-        return design.least_energy_speed(params, low, high), 'least specific energy'
+        return throughput.least_energy_speed(params, low, high), 'least specific energy'
     if args.throughput is None:
-        omega = design.speed_for_lift_speed(params, args.lift_speed, low, high)
+        omega = throughput.speed_for_lift_speed(params, args.lift_speed, low, high)
         note = _resolved(params, omega, args.lift_speed)
         return omega, f'lift speed {args.lift_speed:g} m/s{note}'
-    lift = design.lift_speed_for_throughput(params, args.throughput)
+    lift = throughput.lift_speed_for_throughput(params, args.throughput)
     try:
-        omega = design.speed_for_lift_speed(params, lift, low, high)
-    except design.DesignError as error:
-        raise design.DesignError(f'throughput {args.throughput:g} t/h (lift speed '
-                                 f'{lift:.6g} m/s): {error}') from None
+        omega = throughput.speed_for_lift_speed(params, lift, low, high)
+    except throughput.DesignError as error:
+        raise throughput.DesignError(f'throughput {args.throughput:g} t/h (lift speed '
+                                     f'{lift:.6g} m/s): {error}') from None
     return omega, f'throughput {args.throughput:g} t/h' + _resolved(params, omega, lift)
 
 
@@ -116,7 +116,7 @@ def _resolved(params, omega: float, lift: float) -> str:
 
 def _print(params, result) -> None:
     import math
-    from ..design.design import FIGURE_UNITS
+    from ..design.throughput import FIGURE_UNITS
     blade, part, bulk = params.blade, params.particle, params.bulk
     print(f'{blade.helicoid_type} blade, R = {blade.outer_radius:g} m, beta = '
           f'{blade.helix_angle_deg:g} deg; f1 = {part.friction:g}, f2 = {part.f_casing:g}; '
@@ -134,7 +134,7 @@ def _print(params, result) -> None:
 def _write_plot(params, path: str, low: float, high: float, omega: float, target: str):
     """Write the plot all-or-nothing (a temporary file beside path, renamed at the end)."""
     import numpy as np
-    from ..design.design import figures
+    from ..design.throughput import figures
     from ..viz.plotting import design_curves, figure_bytes
     omegas = np.linspace(low, high, PLOT_POINTS)
     rows = [figures(params, w) for w in omegas]

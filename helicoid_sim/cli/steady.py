@@ -6,8 +6,8 @@
 
 The critical blade speed omega_cr, the co-rotation band, and for each blade speed the
 steady regime, the particle's angular velocity, its lift speed, N1 and N2 (design/steady.py),
-with the design figures there (design/design.py): speed in rpm, R omega^2 / g, torque and power
-per unit mass and their split, specific energy, efficiencies, and the throughput.
+with the design figures there (design/throughput.py): speed in rpm, R omega^2 / g, torque and
+power per unit mass and their split, specific energy, efficiencies, and the throughput.
 
 """
 
@@ -55,7 +55,7 @@ def run(args) -> int:
     import math
     from ..design import steady
     from ..core.params import SPECS
-    from ..design.design import figures
+    from ..design.throughput import figures
     from ..design.power import rpm
     # The steady state does not use the start: a start off this blade is no error here.
     params, _ = resolve_params(args.params_file, args.overrides, check_start=False)

@@ -19,7 +19,7 @@ come from --params-file and -p as for ``simulate``. One CSV row per member: the 
 - ``mean_lift_speed``: lift_height / end_time (m/s);
 - ``omega_rpm``, ``froude`` (R omega^2 / g), and the closed-form steady state at the casing:
   ``steady_lift_speed`` (m/s), ``steady_blade_power`` (W/kg), ``steady_specific_energy``
-  (J/(kg m)), ``steady_lift_efficiency``, ``steady_mass_flow`` (t/h) (design/design.py,
+  (J/(kg m)), ``steady_lift_efficiency``, ``steady_mass_flow`` (t/h) (design/throughput.py,
   computed for all the members of a chunk at once by design/batch.py).
 
 Members run in chunks (``--chunk-size``): in this process one after the other, the engine

@@ -22,7 +22,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from . import steady
-from .design import SECONDS_PER_HOUR
+from .throughput import SECONDS_PER_HOUR
 from .power import add_power_columns, POWER_COLUMNS
 from ..core import casing
 from ..core.params import Params

@@ -310,7 +310,7 @@ def design_curves(params: Params, curves: Mapping[str, np.ndarray], target: floa
     """
     Return power, efficiency and throughput at the steady state against omega (rad/s).
 
-    ``curves`` maps 'omega' (rad/s) and names of design.design.figures to arrays over it;
+    ``curves`` maps 'omega' (rad/s) and names of design.throughput.figures to arrays over it;
     three panels (labels 'power', 'efficiency', 'throughput'), lines with gids of those
     names, and the target speed as a vertical line in each (gid 'target').
 

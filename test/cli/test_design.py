@@ -1,4 +1,4 @@
-"""Design answers (design/design.py, ``helicoid-sim design``) against fine scans."""
+"""Design answers (design/throughput.py, ``helicoid-sim design``) against fine scans."""
 
 from contextlib import redirect_stderr, redirect_stdout
 import io
@@ -12,7 +12,7 @@ import sys
 import warnings
 
 from helicoid_sim.core import Params
-from helicoid_sim.design import design, steady
+from helicoid_sim.design import steady, throughput
 import numpy as np
 import pytest
 
@@ -31,12 +31,12 @@ def cli(*args, cwd=None):
 
 def scan(params, low, high, count):
     omegas = np.linspace(low, high, count)
-    return omegas, [design.figures(params, w) for w in omegas]
+    return omegas, [throughput.figures(params, w) for w in omegas]
 
 
 def test_throughput_is_the_fill_of_the_annulus_at_the_lift_speed():
     params = Params.from_flat(dict(PAPER, omega=25.0))
-    found = design.figures(params)
+    found = throughput.figures(params)
     area = math.pi * (0.1 ** 2 - 0.03 ** 2)
     volume = 0.3 * area * found['lift_speed'] * 3600.0
     assert found['volume_flow'] == pytest.approx(volume, rel=1e-14)
@@ -69,9 +69,9 @@ def test_the_throughput_speed_lies_where_a_fine_scan_crosses_the_target(flat):
     omegas, rows = scan(params, 0.0, 100.0, 1001)
     flows = np.array([row['mass_flow'] for row in rows])
     target = 0.5 * flows[-1]
-    omega = design.speed_for_lift_speed(params, design.lift_speed_for_throughput(params,
-                                                                                 target))
-    assert design.figures(params, omega)['mass_flow'] == pytest.approx(target, rel=1e-9)
+    lift = throughput.lift_speed_for_throughput(params, target)
+    omega = throughput.speed_for_lift_speed(params, lift)
+    assert throughput.figures(params, omega)['mass_flow'] == pytest.approx(target, rel=1e-9)
     i = np.nonzero(flows >= target)[0][0]
     assert omegas[i - 1] < omega <= omegas[i]
 
@@ -80,26 +80,26 @@ def test_the_throughput_speed_lies_where_a_fine_scan_crosses_the_target(flat):
 def test_the_least_energy_speed_is_the_minimum_of_a_fine_scan(flat):
     params = Params.from_flat(flat)
     critical = steady.critical_speed(params)
-    omega = design.least_energy_speed(params, 0.0, 200.0)
+    omega = throughput.least_energy_speed(params, 0.0, 200.0)
     omegas, rows = scan(params, critical * 1.0001, 200.0, 1201)
     energy = np.array([row['specific_energy'] for row in rows])
     best = int(np.argmin(energy))
     assert 0 < best < len(omegas) - 1          # an interior minimum
     assert abs(omega - omegas[best]) <= omegas[1] - omegas[0]
-    assert design.figures(params, omega)['specific_energy'] <= energy[best] * (1 + 1e-12)
+    assert throughput.figures(params, omega)['specific_energy'] <= energy[best] * (1 + 1e-12)
 
 
 def test_no_speed_below_omega_cr_or_above_the_range():
     params = Params.from_flat(PAPER)
     critical = steady.critical_speed(params)
-    with pytest.raises(design.DesignError, match='omega_cr'):
-        design.speed_for_lift_speed(params, 0.1, 0.0, 0.9 * critical)
-    with pytest.raises(design.DesignError, match='omega_cr'):
-        design.least_energy_speed(params, 0.0, 0.9 * critical)
-    with pytest.raises(design.DesignError, match='needs more than 30'):
-        design.speed_for_lift_speed(params, 5.0, 0.0, 30.0)
-    with pytest.raises(design.DesignError, match='infinite'):
-        design.speed_for_lift_speed(params.with_values(casing_friction=0.0), 0.1)
+    with pytest.raises(throughput.DesignError, match='omega_cr'):
+        throughput.speed_for_lift_speed(params, 0.1, 0.0, 0.9 * critical)
+    with pytest.raises(throughput.DesignError, match='omega_cr'):
+        throughput.least_energy_speed(params, 0.0, 0.9 * critical)
+    with pytest.raises(throughput.DesignError, match='needs more than 30'):
+        throughput.speed_for_lift_speed(params, 5.0, 0.0, 30.0)
+    with pytest.raises(throughput.DesignError, match='infinite'):
+        throughput.speed_for_lift_speed(params.with_values(casing_friction=0.0), 0.1)
 
 
 def test_design_cli_finds_the_throughput_speed_and_writes_the_plot(tmp_path):
@@ -108,8 +108,8 @@ def test_design_cli_finds_the_throughput_speed_and_writes_the_plot(tmp_path):
     out = json.loads(result.stdout)
     params = Params.from_flat({})
     assert out['omega'] == pytest.approx(
-        design.speed_for_lift_speed(params, design.lift_speed_for_throughput(params, 5.0)),
-        rel=1e-12)
+        throughput.speed_for_lift_speed(
+            params, throughput.lift_speed_for_throughput(params, 5.0)), rel=1e-12)
     assert out['figures']['mass_flow'] == pytest.approx(5.0, rel=1e-9)
     assert (tmp_path / 'design.png').read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
 
@@ -183,13 +183,13 @@ def test_a_target_below_the_resolved_lift_is_answered_with_omega_cr(target):
 def test_a_small_target_the_root_finder_resolves_is_met():
     params = Params.from_flat({})
     for lift in (1e-15, 1e-13, 1e-9):
-        omega = design.speed_for_lift_speed(params, lift)
+        omega = throughput.speed_for_lift_speed(params, lift)
         reached = steady.steady_state(params, omega).lift_speed
         assert reached == pytest.approx(lift, rel=0.1, abs=0.0)
     # omega_cr = 0 (an open blade, f2 = 10): 1e-240 m/s lies 800 halvings below 100 rad/s.
     params = Params.from_flat({'helicoid_type': 'open', 'casing_friction': 10.0})
     assert steady.critical_speed(params) == 0.0
-    omega = design.speed_for_lift_speed(params, 1e-240)
+    omega = throughput.speed_for_lift_speed(params, 1e-240)
     reached = steady.steady_state(params, omega).lift_speed
     assert reached == pytest.approx(1e-240, rel=1e-12, abs=0.0)
 

@@ -11,7 +11,7 @@ import math
 
 from helicoid_sim.core import Params, Simulator
 from helicoid_sim.core.phases import STOP_SPEED
-from helicoid_sim.design import design, steady
+from helicoid_sim.design import steady, throughput
 from helicoid_sim.design.power import add_power_columns, POWER_COLUMNS, rad_per_s, rpm
 from helicoid_sim.design.work import quadrature_times, run_work
 import numpy as np
@@ -39,7 +39,7 @@ def test_power_split_at_the_steady_state_matches_the_hand_calculation():
     on_blade = f1 * n1 * a_dot * length
     on_casing = f2 * n2 * math.hypot(big_r * big_omega, p * a_dot)
     assert blade == pytest.approx(lift + on_blade + on_casing, rel=1e-12)
-    got = design.figures(params)
+    got = throughput.figures(params)
     expected = {'blade_power': blade, 'lift_power': lift, 'blade_friction_power': on_blade,
                 'casing_friction_power': on_casing, 'shaft_torque': blade / omega,
                 'specific_energy': blade / (p * a_dot), 'lift_efficiency': lift / blade,
@@ -54,7 +54,7 @@ def test_the_simulated_steady_state_has_the_closed_form_power():
     params = Params.from_flat(dict(PAPER, omega=20.0, **TIGHT))
     run = Simulator(params).run(10.0, [0.0, 10.0])
     columns = add_power_columns(run.columns, params)
-    expected = design.figures(params)
+    expected = throughput.figures(params)
     assert columns['phase'][-1] == 'on_edge'
     for name in POWER_COLUMNS:
         assert columns[name][-1] == pytest.approx(expected[name], rel=1e-8,
