@@ -2,7 +2,7 @@
 ``record``: a rosbag2 bag of the node's topics where ``ros2 bag record`` is not installed.
 
 Run it with ``ros2 run helicoid_sim record -o run1`` (or install/.../lib/helicoid_sim/record);
-its command line is helicoid_sim/cli/record.py.
+its options are ``build_parser``'s, and ``main`` runs it.
 It subscribes to every topic of sim_node (helicoid_sim/ros/topics.py) and /clock once it is
 advertised, with the QoS its publishers offer (as ros2 bag record adapts its requests to
 them), and writes each message as received, serialized, with its receive time, into a new
@@ -15,6 +15,7 @@ on stderr and exit code 2, before anything is written.
 
 """
 
+import argparse
 import datetime
 import faulthandler
 import signal
@@ -27,6 +28,59 @@ TEARDOWN = 10.0  # s: the longest the node's destruction and rclpy's shutdown ma
 
 class RecordError(ValueError):
     """A namespace or topic the node does not have, or a bag that cannot be created."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line (no usage block), for main to report."""
+
+    def error(self, message):
+        raise RecordError(f'{message} (see {self.prog} --help)')
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the argument parser of ``record`` (its ROS arguments are removed first)."""
+    from helicoid_sim.ros.topics import CLOCK, TOPICS
+    parser = _Parser(
+        prog=PROG,
+        description="Record helicoid_sim's topics into a rosbag2 bag (MCAP, metadata version "
+                    '9) until Ctrl-C or SIGTERM, as ros2 bag record does.',
+        epilog='Topics: ' + ', '.join(topic.name for topic in TOPICS + (CLOCK,))
+               + '. Timestamps in the bag are receive times; the header stamps are the '
+               'simulated time.')
+    parser.add_argument('-o', '--output', metavar='DIR', default=None,
+                        help='bag directory to create; it must not exist (default: '
+                             'rosbag2_YYYY_MM_DD-HH_MM_SS, as ros2 bag record names it)')
+    parser.add_argument('--namespace', metavar='NS', default=None,
+                        help="the node's namespace (sim_node --ros-args -r __ns:=NS), e.g. "
+                             '/conveyor1')
+    parser.add_argument('--topics', metavar='TOPIC', nargs='+', default=None,
+                        help='record only these topics: names of the node (pose, markers, '
+                             '...) relative to the namespace, or /clock; default: all')
+    parser.add_argument('-q', '--quiet', action='store_true',
+                        help='print nothing but errors')
+    return parser
+
+
+def main(args=None) -> int:
+    """
+    Record until SIGINT or SIGTERM; return 0 then, 2 for bad input (one line, no bag).
+
+    The options are checked before anything is created.
+
+    """
+    from rclpy.utilities import remove_ros_args
+    from helicoid_sim.ros.bag import BagError, check_new_bag_dir
+    argv = remove_ros_args(sys.argv if args is None else args)[1:]
+    try:
+        options = build_parser().parse_args(argv)
+        topics = resolve_topics(options.namespace or '', options.topics)
+        path = check_new_bag_dir(options.output or default_output())
+    except (RecordError, BagError) as error:
+        print(f'{PROG}: error: {error}', file=sys.stderr)
+        return 2
+    except SystemExit as done:  # --help
+        return done.code if isinstance(done.code, int) else 0
+    return record(args, path, topics, options.quiet)
 
 
 def resolve_topics(namespace: str, names=None) -> Dict[str, Tuple[str, str]]:
@@ -241,3 +295,7 @@ def _report(path, writer, failure, quiet: bool) -> int:
         print(f'{PROG}: {sum(writer.counts.values())} messages in {path} ({counts})',
               file=sys.stderr)
     return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
