@@ -86,7 +86,7 @@ SHORTEST_DURATION = 1e-9  # s: a stamp's resolution (ns)
 
 def checked_duration(duration: float, option: str = '--duration') -> float:
     """
-    Return a simulated duration, s: from 1 ns up to the longest end_time (1e9 s).
+    Return a simulated duration, s: from 1 ns up to the longest end_time (its range's top).
 
     UsageError in one line otherwise: a longer run would not finish (1e300 s ran for ever),
     and a shorter one is no run (5e-324 s overflowed the specific energy's division).

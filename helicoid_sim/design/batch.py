@@ -22,8 +22,8 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from . import steady
-from .throughput import SECONDS_PER_HOUR
 from .power import add_power_columns, POWER_COLUMNS
+from .throughput import SECONDS_PER_HOUR
 from ..core import casing
 from ..core.params import Params
 from ..core.results import CARRIED, LIFTING

@@ -17,6 +17,7 @@ import shutil
 import tempfile
 from typing import Dict, Iterable, Mapping, Tuple
 
+from helicoid_sim.parameters.table import DEFAULTS
 from helicoid_sim.ros.bag_reader import BagError, need_rosbags, read_messages, topic_base
 import numpy as np
 
@@ -278,8 +279,8 @@ def _columns(rows) -> Dict[str, np.ndarray]:
     return out
 
 
-def run_messages(params, trajectory, frame_id: str = 'world', namespace: str = '',
-                 views=None):
+def run_messages(params, trajectory, frame_id: str = DEFAULTS['frame_id'],
+                 namespace: str = '', views=None):
     """
     Yield (topic, t_ns, message) of an offline run as the node publishes them, in order.
 
@@ -293,7 +294,6 @@ def run_messages(params, trajectory, frame_id: str = 'world', namespace: str = '
     from helicoid_sim.ros.markers import Views
     from helicoid_sim.ros.messages import tick_messages
     from helicoid_sim.ros.msgtypes import rosbags_types
-    from helicoid_sim.parameters.table import DEFAULTS
     if views is None:
         views = Views(DEFAULTS['blade_turns'], DEFAULTS['path_length'],
                       DEFAULTS['markers_rate_hz'], DEFAULTS['path_rate_hz'],
@@ -306,7 +306,8 @@ def run_messages(params, trajectory, frame_id: str = 'world', namespace: str = '
             yield (topic if topic.startswith('/') else prefix + topic), t_ns, msg
 
 
-def serialized_run_messages(params, trajectory, frame_id: str = 'world', types=None):
+def serialized_run_messages(params, trajectory, frame_id: str = DEFAULTS['frame_id'],
+                            types=None):
     """
     Yield (topic, t_ns, CDR bytes) of an offline run (see ``run_messages``).
 
@@ -317,7 +318,6 @@ def serialized_run_messages(params, trajectory, frame_id: str = 'world', types=N
     """
     from helicoid_sim.ros.markers import Views
     from helicoid_sim.ros.msgtypes import rosbags_types
-    from helicoid_sim.parameters.table import DEFAULTS
     types = types or rosbags_types()
     views = Views(DEFAULTS['blade_turns'], DEFAULTS['path_length'],
                   DEFAULTS['markers_rate_hz'], DEFAULTS['path_rate_hz'], types)

@@ -116,6 +116,12 @@ class Ticker:
     counts them in ``skipped`` rather than calling ``tick`` in a burst. ``tick`` returns False
     to end the loop.
 
+    Why the node ticks on this thread and not on an rclpy timer: measured, an rclpy timer
+    reached only 902 Hz at ``rate_hz`` 1000, at 75 % of a core, where this loop keeps 1000 Hz
+    at 52 to 56 % (docs/performance.md, the node in real time). rcl skips a timer's late
+    periods, and each call costs an executor round. The executor's thread stays free for
+    the parameter and service callbacks, which the node keeps apart from a tick by one lock.
+
     """
 
     def __init__(self, period_ns: int, tick, max_lag_periods: int = 10, name: str = 'ticker',

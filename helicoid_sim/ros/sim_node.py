@@ -151,9 +151,10 @@ class SimNode(Node):
     def _apply(self, parameters: List[Parameter]) -> None:
         """Apply accepted changes to the clock and the simulator (post-set callback)."""
         with self._lock:
-            self._apply_locked(*parameter_changes(self._params, parameters))
+            self._apply_changes(*parameter_changes(self._params, parameters))
 
-    def _apply_locked(self, new_params: Optional[Params], node: Dict) -> None:
+    def _apply_changes(self, new_params: Optional[Params], node: Dict) -> None:
+        """Apply checked changes: the node's own values, then the core's (under the lock)."""
         if 'real_time_factor' in node:
             now = time.monotonic_ns()
             self._rt_clock.set_factor(node['real_time_factor'], now)
@@ -217,17 +218,14 @@ class SimNode(Node):
     def _on_pause(self, request: SetBool.Request, response: SetBool.Response):
         """Pause (data true) or resume (data false) simulated time."""
         with self._lock:
-            return self._pause_locked(request, response)
-
-    def _pause_locked(self, request: SetBool.Request, response: SetBool.Response):
-        if request.data == self._rt_clock.paused:
-            response.message = 'already ' + ('paused' if request.data else 'running')
-        elif request.data:
-            self._rt_clock.pause(self._last_ns)
-            response.message = f'paused at t = {self._rt_clock.sim_ns(0) / 1e9:.9f} s'
-        else:
-            self._rt_clock.resume(time.monotonic_ns())
-            response.message = f'resumed at t = {self._rt_clock.sim_ns(0) / 1e9:.9f} s'
+            if request.data == self._rt_clock.paused:
+                response.message = 'already ' + ('paused' if request.data else 'running')
+            elif request.data:
+                self._rt_clock.pause(self._last_ns)
+                response.message = f'paused at t = {self._rt_clock.sim_ns(0) / 1e9:.9f} s'
+            else:
+                self._rt_clock.resume(time.monotonic_ns())
+                response.message = f'resumed at t = {self._rt_clock.sim_ns(0) / 1e9:.9f} s'
         response.success = True
         self.get_logger().info(response.message)
         return response

@@ -23,8 +23,8 @@ from helicoid_sim.cli.chunks import ChunkFailed, in_order, Local, Pool
 from helicoid_sim.cli.sweep import (_backend, grid, parameter_values, parse_axis,
                                     RESULT_COLUMNS, STEADY_COLUMNS)
 from helicoid_sim.core import Params, Simulator
-from helicoid_sim.design.throughput import figures
 from helicoid_sim.design.power import rad_per_s
+from helicoid_sim.design.throughput import figures
 import numpy as np
 import pytest
 

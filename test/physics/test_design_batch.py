@@ -4,7 +4,7 @@ design/batch.py against the single-member functions it stands for, over many mem
 A seeded random set of members: both blades, below and above omega_cr, at the edges of the
 parameter ranges (a flat and a nearly vertical blade, no friction, no casing friction, no
 gravity, omega 0 and +-1000 rad/s, omega at omega_cr exactly). Every figure within 1e-12 of
-design.figures (sums whose terms cancel: of the terms' size), every field of the steady
+throughput.figures (sums whose terms cancel: of the terms' size), every field of the steady
 state within 1e-12 of steady.steady_state.
 
 """
@@ -14,7 +14,7 @@ import sys
 import warnings
 
 from helicoid_sim.core.params import Params
-from helicoid_sim.design import batch, design, steady
+from helicoid_sim.design import batch, steady, throughput
 import numpy as np
 import pytest
 from scipy.optimize import brentq
@@ -105,11 +105,11 @@ def test_figures_equal_design_figures_member_by_member(members):
     with warnings.catch_warnings():
         warnings.simplefilter('error')  # nan and inf where there is no steady state: quietly
         got = batch.figures(batch.designs_from_params(members))
-    expected = [design.figures(p) for p in members]
+    expected = [throughput.figures(p) for p in members]
     assert list(got['regime']) == [e['regime'] for e in expected]
     torque = np.array([_torque_scale(p) for p in members])
     omega = np.abs([p.omega for p in members])
-    height = np.array([design.mass_per_height(p) for p in members])
+    height = np.array([throughput.mass_per_height(p) for p in members])
     for name in expected[0]:
         if name == 'regime':
             continue
