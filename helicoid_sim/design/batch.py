@@ -1,7 +1,7 @@
 """
 The steady state and design figures of many members at once: numpy over the members.
 
-The same answers as steady.steady_state and design.figures, member by member, for a sweep's
+The same answers as steady.steady_state and throughput.figures, member by member, for a sweep's
 thousands of members without a Python step per member. Those single-member functions stay
 the readable reference; a test holds these to them (test/physics/test_design_batch.py).
 
@@ -354,7 +354,7 @@ def steady_columns(d: Designs, states: dict) -> dict:
 
 def figures(d: Designs) -> dict:
     """
-    Return the design figures of each member at its steady state (design.figures), as arrays.
+    Return the design figures of each member at its steady state (throughput.figures), as arrays.
 
     omega, regime, the POWER_COLUMNS and FLOW_COLUMNS: nan without a steady state.
 
