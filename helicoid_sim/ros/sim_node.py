@@ -2,14 +2,14 @@
 The ROS 2 node ``helicoid_sim``: the live simulation on topics, switched through parameters.
 
 Run it with ``ros2 run helicoid_sim sim_node --ros-args --params-file config/closed.yaml``.
-Every tick advances the physics core (helicoid_sim.core) to the simulated time
-``t = t0 + (steady - steady0) * real_time_factor`` (ros/realtime.py), converts the state
-there to messages (ros/messages.py) and publishes them, all with that stamp and
-``frame_id``. The topics, their types, QoS and meanings are the table in ros/topics.py:
-``TOPICS`` once per tick, ``CLOCK`` with ``publish_clock``, ``DIAGNOSTICS`` once a second
-(ros/diagnostics.py), and ``OMEGA_CMD``, the one it subscribes to. The parameters are the
-table in helicoid_sim/parameters/table.py. Services: ``reset`` (std_srvs/Trigger) and
-``pause`` (std_srvs/SetBool). The node computes no physics itself.
+Every tick advances the run (ros/live_run.py: the physics core's particle 0 and the cloud)
+to the simulated time ``t = t0 + (steady - steady0) * real_time_factor`` (ros/realtime.py),
+converts the state there to messages (ros/messages.py) and publishes them, all with that
+stamp and ``frame_id``. The topics, their types, QoS and meanings are the table in
+ros/topics.py: ``TOPICS`` once per tick, ``CLOCK`` with ``publish_clock``, ``DIAGNOSTICS``
+once a second (ros/diagnostics.py), and ``OMEGA_CMD``, the one it subscribes to. The
+parameters are the table in helicoid_sim/parameters/table.py. Services: ``reset``
+(std_srvs/Trigger) and ``pause`` (std_srvs/SetBool). The node computes no physics itself.
 
 """
 
@@ -21,12 +21,12 @@ from typing import Dict, List, Optional, Sequence
 from diagnostic_msgs.msg import DiagnosticArray
 from helicoid_sim.core import jit, ParameterError, Params, Sample, Simulator
 from helicoid_sim.core.results import ERROR
-from helicoid_sim.core.stream import Cloud
 from helicoid_sim.parameters.files import ParamsFileError
 from helicoid_sim.parameters.node_arguments import check_node_arguments
 from helicoid_sim.parameters.table import checked, NODE_NAME, SPECS
 from helicoid_sim.ros.diagnostics import (diagnostic_array, PERIOD_S as DIAGNOSTICS_PERIOD_S,
                                           simulation_status, TickCount, Window)
+from helicoid_sim.ros.live_run import LiveRun
 from helicoid_sim.ros.markers import Views
 from helicoid_sim.ros.messages import clock_message, PoseArrayEncoder, tick_messages
 from helicoid_sim.ros.rclpy_parameters import (as_doubles, declare_parameters,
@@ -67,18 +67,13 @@ class SimNode(Node):
         warn_unknown(self, names)
 
         self._frame_id = values['frame_id']
-        self._on_end = values['on_end']
         self._rate_hz = values['rate_hz']
         # A start that must compile the engine (no cache for this install) says so first.
         jit.report_compiles_to(self.get_logger().info)
-        self._sim = Simulator(self._params)
-        # Grains 1 .. particles - 1 of the cloud (particle 0 is self._sim): see stream.py.
-        self._cloud = Cloud(self._params, values['particles'] - 1)
-        self._cloud_positions = None
+        # Particle 0 and grains 1 .. particles - 1 of the cloud (live_run.py, stream.py).
+        self._run = LiveRun(Simulator(self._params), values['particles'] - 1,
+                            values['on_end'], lambda: self.get_logger())
         self._cloud_encoder = PoseArrayEncoder(self._frame_id, values['particles'])
-        # Why the run stopped for good until a reset: the core raised, or a restart failed.
-        self._failure: Optional[str] = None
-        self._last_event = None  # the last event logged (the one that ended a run)
         self._phase = ''  # the phase published last (diagnostics)
         self._last_ns = 0
         self._published = False  # whether a state went out at _last_ns
@@ -122,6 +117,11 @@ class SimNode(Node):
             f'{self._frame_id!r}, stamps = simulated time'
             + (' (also on /clock)' if self._pub_clock else ''))
 
+    @property
+    def _sim(self):
+        """Return particle 0's Simulator."""
+        return self._run.sim
+
     def start_ticking(self) -> None:
         """Start the simulation: simulated time 0 is now; a tick every 1 / rate_hz s."""
         with self._lock:
@@ -163,19 +163,17 @@ class SimNode(Node):
             self.get_logger().info(f'real_time_factor = {self._rt_clock.factor:g} from t = '
                                    f'{self._rt_clock.sim_ns(now) / 1e9:.9f} s')
         if 'on_end' in node:
-            self._on_end = node['on_end']
+            self._run.on_end = node['on_end']
         self._apply_views(node)
         if new_params is None or new_params == self._params:
             return
         old = self._params.flat()
         changed = ', '.join(f'{n} = {v!r}' for n, v in new_params.flat().items()
                             if old[n] != v)
-        restarted = self._sim.set_params(new_params)
+        restarted = self._run.set_params(new_params)
         self._params = new_params
-        self._restart_cloud()
         self._changed = True
         if restarted:
-            self._clear_failure()
             self._views.restart()
             self.get_logger().info(
                 f'{changed}: the blade or the start changed, the particle restarts from its '
@@ -205,9 +203,7 @@ class SimNode(Node):
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response):
         """Put the particle back at its start state, at the current simulated time."""
         with self._lock:
-            self._sim.reset()
-            self._restart_cloud()
-            self._clear_failure()
+            self._run.reset()
             self._views.restart()
             self._changed = True
         response.success = True
@@ -251,15 +247,6 @@ class SimNode(Node):
         if not result.successful:
             self.get_logger().warning(f'omega_cmd {value} refused: {result.reason}')
 
-    def _problem(self) -> str:
-        """Return what failed while the run is held in phase error ('' otherwise)."""
-        if self._failure is not None:
-            return self._failure
-        if self._phase == ERROR:
-            event = self._last_event
-            return event.detail if event is not None and event.detail else 'the run failed'
-        return ''
-
     def _tick_count(self) -> TickCount:
         return TickCount(time.monotonic_ns(), self._ticker.calls, self._ticker.skipped,
                          self._last_ns)
@@ -271,7 +258,7 @@ class SimNode(Node):
         status = simulation_status(
             self.get_name(), self.get_fully_qualified_name(),
             Window.between(before, now, self._rate_hz), self._rate_hz, self._rt_clock.factor,
-            self._rt_clock.paused, self._phase, now.skipped, self._problem())
+            self._rt_clock.paused, self._phase, now.skipped, self._run.problem(self._phase))
         self._pub_diagnostics.publish(diagnostic_array(status, now.sim_ns))
 
     # The timer -----------------------------------------------------------------------------
@@ -306,105 +293,28 @@ class SimNode(Node):
                 return
             self._rt_clock.step_forward(1, now)
             t_ns = self._rt_clock.sim_ns(now)
-        sample = self._advance(t_ns / 1e9)
-        self._cloud_positions = self._cloud.advance_to(t_ns / 1e9)
+        sample = self._run.advance_to(t_ns / 1e9)
         self._last_ns = t_ns
         self._publish(t_ns, sample)
         self._published, self._changed = True, False
         self._phase = ERROR if sample is None else sample.phase
-        if self._sim.finished and self._failure is None and self._on_end == 'restart':
-            self._restart_at_end(sample, t_ns)
-
-    def _restart_at_end(self, sample: Sample, t_ns: int) -> None:
-        """
-        Start the particle again after a terminal event (on_end restart), unless that fails.
-
-        A run that failed (phase error: the core's integration or its state broke down) is
-        not restarted; nor, once, a restart whose new run ends where it starts: either would
-        fail again on every tick. The run then stays ended, logged once at ERROR.
-
-        """
-        ended = self._last_event
-        when = f' at t = {ended.t:.6f} s' if ended is not None else ''
-        if sample.phase == ERROR:
-            reason = ended.detail if ended is not None and ended.detail else 'the run failed'
-            self._fail(f'run ended in {ERROR}{when} ({reason}); on_end restart is not '
-                       'tried after a failure')
-            return
-        self._sim.reset()
-        self._sim.drop_events()  # the restart is logged here
-        self._views.restart()
-        self._changed = True
-        if self._sim.finished:
-            self._fail(f'on_end restart failed: the new run ended at its start '
-                       f'({self._sim.phase}); not restarting again')
-            return
-        self.get_logger().info(
-            f'run ended ({sample.phase}{when}); on_end restart: the particle restarts from '
-            f'its start at t = {t_ns / 1e9:.9f} s')
-
-    def _fail(self, reason: str) -> None:
-        """End the run for good until a reset or a parameter change: logged once, at ERROR."""
-        self._failure = reason
-        self.get_logger().error(f'{reason}; call reset or change a parameter to restart')
-
-    def _advance(self, t: float) -> Optional[Sample]:
-        """
-        Advance the core to t (s); return the state to publish, or None after a failure.
-
-        The core holds its last good state itself (phase error) when its integration fails
-        or its state stops being finite; should it raise instead, the run ends here, and only
-        the phase (error) is published until a reset.
-
-        """
-        if self._failure is not None:  # a held end (the core's), or nothing if it raised
-            return self._sim.advance_to(t) if self._sim.finished else None
-        try:
-            sample = self._sim.advance_to(t)
-        except Exception as err:  # noqa: B902 -- the core failed: report it, keep the node up
-            self._fail(f'the simulator failed at t = {t:.6f} s: {type(err).__name__}: {err}')
-            return None
-        self._log_events()
-        return sample
-
-    def _log_events(self) -> None:
-        """Log the core's new events (a failure at ERROR) and let the core forget them."""
-        for event in self._sim.events:
-            detail = f': {event.detail}' if event.detail else ''
-            text = f'{event.type} at t = {event.t:.6f} s{detail}'
-            # One severity per call site: rclpy refuses a second one from the same line.
-            if event.type == ERROR:
-                self.get_logger().error(text)
-            else:
-                self.get_logger().info(text)
-            self._last_event = event
-        # Nothing grows with restarts: the events, once logged, are not kept.
-        self._sim.drop_events()
-
-    def _clear_failure(self) -> None:
-        """Forget a failure and the events of a restart (a reset or a new start logs itself)."""
-        self._failure = None
-        self._sim.drop_events()
+        if self._run.restart_if_ended(sample, t_ns / 1e9):
+            self._views.restart()
+            self._changed = True
 
     def _publish(self, t_ns: int, sample: Optional[Sample]) -> None:
         """Publish one tick's messages (messages.tick_messages), every one stamped t_ns."""
         cloud = (self._cloud_bytes(t_ns, sample)
-                 if sample is not None and self._cloud.count else None)
+                 if sample is not None and self._run.cloud.count else None)
         for topic, msg in tick_messages(
                 t_ns, sample, self._sim.blade_angle, self._sim.blade_speed, self._views,
                 self._params, self._frame_id, ERROR if sample is None else None,
                 clock=self._pub_clock is not None, cloud=cloud):
             (self._pub_clock if topic == CLOCK.name else self._pubs[topic]).publish(msg)
 
-    def _restart_cloud(self) -> None:
-        """Feed every grain of the cloud again now, with the parameters in force."""
-        # On particle 0's blade as it turns now: one blade, one motor (a ramp goes on).
-        self._cloud.restart(self._params, self._sim.t, self._sim.blade_angle,
-                            self._sim.blade_speed)
-
     def _cloud_bytes(self, t_ns: int, sample: Sample) -> bytes:
         """Return the cloud, particle 0 (the single Simulator's) first, serialized."""
-        grains = self._cloud_positions
+        grains = self._run.cloud_positions
         positions = np.empty((3, 1 + grains.shape[1]))
         positions[:, 0] = (sample.x, sample.y, sample.z)
         positions[:, 1:] = grains

@@ -133,7 +133,7 @@ def test_a_casing_friction_near_zero_has_no_steady_state_and_no_warning():
     with warnings.catch_warnings():
         warnings.simplefilter('error')
         got = batch.figures(batch.designs_from_params(members))
-        expected = [design.figures(p) for p in members]
+        expected = [throughput.figures(p) for p in members]
     assert list(got['regime']) == [e['regime'] for e in expected]
     assert steady.steady_state(members[4]).message == steady.TOO_FAST
     for name in expected[0]:
