@@ -1,7 +1,7 @@
 """
 The steady state and design figures of many members at once: numpy over the members.
 
-The same answers as steady.steady_state and design.figures, member by member, for a sweep's
+The same answers as steady.steady_state and throughput.figures, member by member, for a sweep's
 thousands of members without a Python step per member. Those single-member functions stay
 the readable reference; a test holds these to them (test/design/test_design_batch.py).
 
@@ -22,8 +22,8 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from . import steady
-from .design import SECONDS_PER_HOUR
 from .power import add_power_columns, POWER_COLUMNS
+from .throughput import SECONDS_PER_HOUR
 from ..core import casing
 from ..core.params import Params
 from ..core.results import CARRIED, LIFTING
@@ -358,7 +358,7 @@ def steady_columns(d: Designs, states: dict) -> dict:
 
 def figures(d: Designs) -> dict:
     """
-    Return the design figures of each member at its steady state (design.figures), as arrays.
+    Return the design figures of each member at its steady state (throughput.figures), as arrays.
 
     omega, regime, the POWER_COLUMNS and FLOW_COLUMNS: nan without a steady state.
 

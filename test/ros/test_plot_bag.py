@@ -13,7 +13,7 @@ back as hypot(x, y), to the last bits of the core's value; no figure draws it).
 
 from helicoid_sim.cli.plot import NEEDED, read_input
 from helicoid_sim.core import Params
-from helicoid_sim.ros.params_file import load_params_file
+from helicoid_sim.parameters.files import load_params_file
 from helicoid_sim.viz import plotting
 from helpers import REPO
 import node_harness as harness
