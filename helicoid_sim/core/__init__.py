@@ -25,7 +25,7 @@ __all__ = [
 # What needs the engine (numba and scipy.integrate: 0.5 s to import, measured 2026-12-15)
 # is imported on first use (PEP 562), so that a command refusing its input, or anything
 # needing only the parameters, starts without them: name -> (module, attribute or None).
-_ON_FIRST_USE = {'Simulator': ('simulator', 'Simulator'), 'casing': ('casing', None)}
+_ON_FIRST_USE = {'Simulator': ('one_particle', 'Simulator'), 'casing': ('casing', None)}
 
 
 def __getattr__(name):

@@ -176,7 +176,7 @@ def _finite(values):
 
 def _edge_speed(d: Designs, s1: float, f1) -> np.ndarray:
     """Return steady._edge_speed of each member (rad/s): inf, nan, 0 or the root of omega^2."""
-    a1, a2, k = steady._coefficients(d, s1, f1)
+    a1, a2, k = steady.edge_coefficients(d, s1, f1)
     f2, g = d.particle.f_casing, d.particle.gravity
     with np.errstate(divide='ignore', invalid='ignore', over='ignore'):  # inf as in Python
         square = g * (a1 - f2 * k) / (d.blade.outer_radius * a2) / f2
@@ -217,7 +217,7 @@ def co_rotation_band(d: Designs):
 
 def _state_of_gamma(d: Designs, gamma, s1: float):
     """Return (omega, Omega, N1/m, N2/m) of each member at climb angle gamma (rad)."""
-    a1, a2, k = steady._coefficients(d, s1, d.particle.friction)
+    a1, a2, k = steady.edge_coefficients(d, s1, d.particle.friction)
     g, f2 = d.particle.gravity, d.particle.f_casing
     big_r, p = d.blade.outer_radius, d.blade.p
     cos = np.cos(gamma)
@@ -233,7 +233,7 @@ def climb_range(d: Designs, s1: float):
     """Return the arrays (lo, hi) of steady.climb_range of each member (rad)."""
     if s1 < 0.0:
         return -d.blade.beta, np.zeros(len(d))
-    a1, a2, _ = steady._coefficients(d, 1.0, d.particle.friction)
+    a1, a2, _ = steady.edge_coefficients(d, 1.0, d.particle.friction)
     return np.zeros(len(d)), np.where(a1 > 0.0, np.arctan2(a2, a1), 0.5 * math.pi)
 
 
@@ -284,7 +284,7 @@ def _put(out, regime, where, name, values):
 def _weightless(d: Designs, where, out, regime):
     """Put the steady lift without gravity of the members where (steady._weightless)."""
     part, blade, omega = d.particle, d.blade, d.omega
-    a1, _, k = steady._coefficients(d, 1.0, part.friction)
+    a1, _, k = steady.edge_coefficients(d, 1.0, part.friction)
     gamma, f2 = climb_range(d, 1.0)[1], part.f_casing
     with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
         grip = a1 / (f2 * np.cos(gamma)) - k  # R Omega^2 / N1

@@ -39,7 +39,7 @@ from scipy.optimize import least_squares
 
 from . import steady
 from ..core.params import ParameterError, Params, SPECS
-from ..core.simulator import Simulator
+from ..core.one_particle import Simulator
 
 FITTABLE = ('friction', 'casing_friction')
 # J^T J with a reciprocal condition number below this is taken for singular: the data

@@ -62,7 +62,7 @@ class SteadyState:
         return asdict(self)
 
 
-def _coefficients(params: Params, s1: float, f1: float):
+def edge_coefficients(params: Params, s1: float, f1: float):
     """
     Return (A1, A2, k) for blade friction f1 opposing s1 = sign(alpha').
 
@@ -85,7 +85,7 @@ def _edge_speed(params: Params, s1: float, f1: float) -> float:
     casing's friction pushes the particle up the edge at any positive speed).
 
     """
-    a1, a2, k = _coefficients(params, s1, f1)
+    a1, a2, k = edge_coefficients(params, s1, f1)
     f2, g = params.particle.f_casing, params.particle.gravity
     if f2 <= 0.0 or a2 <= 0.0:
         return math.inf if s1 > 0.0 else math.nan
@@ -142,7 +142,7 @@ def _state_of_gamma(params: Params, gamma: float, s1: float):
     R Omega^2 = N2 - k N1, omega = Omega (1 + R tan(gamma) / p); rad/s and m/s^2.
 
     """
-    a1, a2, k = _coefficients(params, s1, params.particle.friction)
+    a1, a2, k = edge_coefficients(params, s1, params.particle.friction)
     g, f2 = params.particle.gravity, params.particle.f_casing
     big_r, p = params.blade.outer_radius, params.blade.p
     n1 = g * math.cos(gamma) / (a2 * math.cos(gamma) - a1 * math.sin(gamma))
@@ -160,7 +160,7 @@ def climb_range(params: Params, s1: float):
     """Return the open interval of climb angles (rad) with s1 = sign(alpha') and N1 > 0."""
     if s1 < 0.0:
         return -params.blade.beta, 0.0
-    a1, a2, _ = _coefficients(params, 1.0, params.particle.friction)
+    a1, a2, _ = edge_coefficients(params, 1.0, params.particle.friction)
     return 0.0, (math.atan2(a2, a1) if a1 > 0.0 else 0.5 * math.pi)
 
 
@@ -220,7 +220,7 @@ def _weightless(params: Params, omega: float) -> SteadyState:
     gives N1: everything scales with omega, so the lift speed is proportional to it.
 
     """
-    a1, _, k = _coefficients(params, 1.0, params.particle.friction)
+    a1, _, k = edge_coefficients(params, 1.0, params.particle.friction)
     gamma, f2 = climb_range(params, 1.0)[1], params.particle.f_casing
     big_r, p, mass = params.blade.outer_radius, params.blade.p, params.particle.mass
     grip = a1 / (f2 * math.cos(gamma)) - k  # R Omega^2 / N1

@@ -7,11 +7,13 @@ work, design speeds, fit; numpy/scipy) <- ros (the node, bags, the recorder) and
 (figures, the report) <- cli (on top). A module may import its own layer and those below,
 never one above or beside it; no chain of imports comes back to where it started. parameters
 imports nothing but the standard library and PyYAML; core and design nothing but the standard
-library, numpy, scipy and (core only) numba.
+library, numpy, scipy and (core only) numba. No module takes a private name of another, and
+no two module names differ by a letter or two.
 
 """
 
 import ast
+import os
 import pathlib
 import sys
 
@@ -148,3 +150,80 @@ def test_the_ros_free_suite_imports_no_ros_package():
     assert result == ['RESULT 0 []'], done.stdout[-2000:] + done.stderr[-2000:]
     collected = [line for line in done.stdout.splitlines() if '::' in line]
     assert len(collected) > 300 and not any(line.startswith('test/ros/') for line in collected)
+
+
+def _private_imports(path: pathlib.Path, modules):
+    """Yield 'module.name' for each private name path takes from another of our modules."""
+    name = _module_name(path)
+    bound = {}  # local name -> one of our modules, as an import binds it
+    tree = ast.parse(path.read_text(encoding='utf-8'))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            base = next(iter(_imports_of(node, path, modules)), None)
+            for alias in node.names:
+                target = f'{base}.{alias.name}' if base else ''
+                if target in modules:
+                    bound[alias.asname or alias.name] = target
+                elif base and base != name and _private(alias.name):
+                    yield f'{base}.{alias.name}'
+        elif isinstance(node, ast.Import):
+            bound.update({a.asname: a.name for a in node.names if a.asname and a.name in modules})
+    for node in ast.walk(tree):
+        if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+                and bound.get(node.value.id, name) != name and _private(node.attr)):
+            yield f'{bound[node.value.id]}.{node.attr}'
+
+
+def _imports_of(node: ast.ImportFrom, path: pathlib.Path, modules):
+    """Yield the module an ImportFrom node of path names, resolved as _imports resolves it."""
+    name = _module_name(path)
+    package = name if path.name == '__init__.py' else name.rsplit('.', 1)[0]
+    base = node.module or ''
+    if node.level:
+        parent = package.split('.')[:len(package.split('.')) - node.level + 1]
+        base = '.'.join(parent + ([base] if base else []))
+    yield base
+
+
+def _private(name: str) -> bool:
+    return name.startswith('_') and not name.startswith('__')
+
+
+def test_no_module_takes_a_private_name_of_another():
+    modules = {_module_name(p): p for p in PACKAGE.rglob('*.py')}
+    found = sorted(f'{_module_name(p)}: {hit}' for p in modules.values()
+                   for hit in _private_imports(p, modules))
+    assert not found, found
+
+
+def _distance(a: str, b: str) -> int:
+    """Return the edit distance of a and b (Levenshtein)."""
+    row = list(range(len(b) + 1))
+    for i, x in enumerate(a, 1):
+        last, row[0] = row[:], i
+        for j, y in enumerate(b, 1):
+            row[j] = min(last[j] + 1, row[j - 1] + 1, last[j - 1] + (x != y))
+    return row[-1]
+
+
+def _alike(a: str, b: str) -> bool:
+    """Tell whether two module names differ by a letter or two, or one abbreviates the other."""
+    if a == b:  # cli/steady.py is the steady subcommand of design/steady.py: a convention
+        return False
+    if min(len(a), len(b)) >= 7 and _distance(a, b) <= 2:  # simulate, simulator
+        return True
+    stem = len(os.path.commonprefix([a, b]))
+    short, long = sorted((a[stem:], b[stem:]), key=len)
+    return stem >= 5 and long.endswith(short)  # node_params, node_parameters
+
+
+def test_no_two_module_names_differ_by_a_letter_or_two():
+    stems = sorted({p.stem for p in PACKAGE.rglob('*.py')} - {'__init__', '__main__'})
+    alike = [(a, b) for i, a in enumerate(stems) for b in stems[i + 1:] if _alike(a, b)]
+    assert not alike, alike
+
+
+def test_the_name_rules_catch_what_they_are_for():
+    assert _alike('node_params', 'node_parameters') and _alike('simulate', 'simulator')
+    assert not _alike('fit', 'jit') and not _alike('bag_reader', 'bag_repair')
+    assert not _alike('record', 'report')
