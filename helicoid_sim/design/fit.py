@@ -38,8 +38,8 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from . import steady
-from ..core.params import ParameterError, Params, SPECS
 from ..core.one_particle import Simulator
+from ..core.params import ParameterError, Params, SPECS
 
 FITTABLE = ('friction', 'casing_friction')
 # J^T J with a reciprocal condition number below this is taken for singular: the data

@@ -42,9 +42,9 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .power import add_power_columns
+from ..core.one_particle import Simulator
 from ..core.params import Params
 from ..core.results import CARRIED, LIFTING, ON_CASING, SLIDING
-from ..core.one_particle import Simulator
 
 GAUSS_NODES = 8  # per sub-interval: exact for polynomials up to degree 15
 MAX_INTERVAL = 1e-3  # s, the longest sub-interval of a segment
