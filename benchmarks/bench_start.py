@@ -35,7 +35,8 @@ from geometry_msgs.msg import PoseStamped  # noqa: E402, I100
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402, I100
 
 # What a fresh clone holds of the package (test/package/test_pip_install.py copies the same).
-PACKAGE_FILES = ('setup.py', 'setup.cfg', 'package.xml', 'requirements.txt', 'MANIFEST.in',
+PACKAGE_FILES = ('setup.py', 'setup.cfg', 'package.xml', 'requirements.txt',
+                 'requirements-noble.txt', 'MANIFEST.in',
                  'resource', 'config', 'rviz', 'launch', 'scripts', 'helicoid_sim')
 COMPILE_LINE = 'compiling the physics engine (numba'
 
