@@ -242,18 +242,19 @@ def _sliding(params: Params, omega: float, s1: float, regime: str, message: str)
     def mismatch(x):
         return _state_of_gamma(params, x, s1)[0] - omega
 
-    ends = (mismatch(lo), mismatch(hi))
     if omega == 0.0 and s1 < 0.0:
         gamma = lo
-    elif not all(map(math.isfinite, ends)):
-        # A casing friction near zero (f2 of 1e-308) puts N2 = N1 A1 / (f2 cos gamma) past
-        # the largest float: the speed that would balance gravity has no float.
-        return _none(omega, TOO_FAST)
-    elif np.sign(ends[0]) * np.sign(ends[1]) > 0.0:  # (the product underflows)
-        # R Omega^2 = N2 - k N1 < 0 over the whole range (A1 < f2 k cos gamma: an open
-        # blade, a large f2): no steady sliding has this blade speed.
-        return _none(omega, 'no steady sliding at this blade speed (large casing friction)')
     else:
+        ends = (mismatch(lo), mismatch(hi))
+        if not all(map(math.isfinite, ends)):
+            # A casing friction near zero (f2 of 1e-308) puts N2 = N1 A1 / (f2 cos gamma)
+            # past the largest float: the speed that would balance gravity has no float.
+            return _none(omega, TOO_FAST)
+        if np.sign(ends[0]) * np.sign(ends[1]) > 0.0:  # (the product underflows)
+            # R Omega^2 = N2 - k N1 < 0 over the whole range (A1 < f2 k cos gamma: an open
+            # blade, a large f2): no steady sliding has this blade speed.
+            return _none(omega, 'no steady sliding at this blade speed (large casing '
+                                'friction)')
         gamma = brentq(mismatch, lo, hi, xtol=1e-15, rtol=4 * sys.float_info.epsilon,
                        maxiter=200)
     _, big_omega, n1, n2 = _state_of_gamma(params, gamma, s1)
