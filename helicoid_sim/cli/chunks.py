@@ -29,6 +29,29 @@ from .common import RunError, Terminated, UsageError
 PR_SET_PDEATHSIG = 1  # prctl(2): the signal a process gets when its parent ends (Linux)
 
 
+@contextmanager
+def signals_held():
+    """
+    Hold SIGINT and SIGTERM back until the block is done; they take effect just after it.
+
+    Their handlers raise where the program is: between writing a chunk's rows and counting
+    them, the message would say fewer members were kept than the file holds; inside a Dask
+    Future's construction, the half-made Future fails in its __del__. (Masking them would not
+    do: another thread, Dask's or numba's, would take them.) Call it in the main thread.
+
+    """
+    caught = []
+    held = (signal.SIGINT, signal.SIGTERM)
+    previous = [signal.signal(number, lambda n, _: caught.append(n)) for number in held]
+    try:
+        yield
+    finally:
+        for number, handler in zip(held, previous):
+            signal.signal(number, handler)
+        if caught:
+            signal.raise_signal(caught[0])
+
+
 class ChunkFailed(RunError):
     """A chunk that could not be run (its workers kept dying, the cluster went, it raised)."""
 
@@ -272,7 +295,7 @@ class Dask:
 
     def submit(self, index, fn, args):
         """Send chunk number index, the call ``fn(*args)``, to the cluster."""
-        with self._reaching(f'chunk {index}'):
+        with self._reaching(f'chunk {index}'), signals_held():  # no half-made Future
             future = self._client.submit(fn, *args, key=f'{self._prefix}-{index}')
         self._futures[future.key] = index
         self._completed.add(future)

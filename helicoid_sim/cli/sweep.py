@@ -33,10 +33,8 @@ more than ``--max-members`` is refused before it is built.
 
 """
 
-import contextlib
 import math
 import os
-import signal
 import sys
 
 from .common import (add_params_arguments, checked_duration, omega_from_rpm, Outputs, plural,
@@ -336,7 +334,7 @@ def _run_chunks(outputs, figure, backend, members, grid_values, args, base):
 
     """
     from collections import Counter
-    from .chunks import ChunkFailed, in_order
+    from .chunks import ChunkFailed, in_order, signals_held
     from .progress import Progress
     values, settings = grid_values
     names = list(values)
@@ -361,7 +359,7 @@ def _run_chunks(outputs, figure, backend, members, grid_values, args, base):
             for (start, stop), chunk in zip(bounds, in_order(backend, calls)):
                 for name in names:
                     chunk[name] = values[name][start:stop]
-                with _signals_held():  # a chunk is written and counted, or neither
+                with signals_held():  # a chunk is written and counted, or neither
                     _write_rows(stream, header, chunk)
                     for name in kept:
                         rows[name].extend(_as_list(chunk[name]))
@@ -384,28 +382,6 @@ def _run_chunks(outputs, figure, backend, members, grid_values, args, base):
 def _as_list(column) -> list:
     """Return a chunk's column as a list of Python values (a float array's tolist)."""
     return column.tolist() if hasattr(column, 'tolist') else list(column)
-
-
-@contextlib.contextmanager
-def _signals_held():
-    """
-    Hold SIGINT and SIGTERM back until the block is done; they take effect just after it.
-
-    Their handlers raise where the program is: between writing a chunk's rows and counting
-    them, the message would say fewer members were kept than the file holds. (Masking them
-    would not do: another thread, Dask's or numba's, would take them.)
-
-    """
-    caught = []
-    held = (signal.SIGINT, signal.SIGTERM)
-    previous = [signal.signal(number, lambda n, _: caught.append(n)) for number in held]
-    try:
-        yield
-    finally:
-        for number, handler in zip(held, previous):
-            signal.signal(number, handler)
-        if caught:
-            signal.raise_signal(caught[0])
 
 
 def _finish(outputs, figure, rows, header, args):
