@@ -301,15 +301,21 @@ def test_a_worker_killed_mid_sweep_loses_nothing(tmp_path):
 @pytest.mark.slow
 def test_a_chunk_lost_with_two_pools_is_one_line_exit_1_and_the_rows_are_kept(tmp_path):
     process = start_sweep(tmp_path, LONG + ['--jobs', '2'])
+    started, killed = set(), set()
+
+    def killed_until_the_end():
+        # Every worker of every pool killed as soon as it is seen, so some chunk is lost twice
+        # whichever chunks the fresh pools had time to finish.
+        started.update(children(process.pid))
+        for pid in set(workers(process.pid)) - killed:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+            killed.add(pid)
+        return process.poll() is not None
+
     try:
         wait_for(lambda: rows_written(tmp_path), 120, 'a finished chunk')
-        first = workers(process.pid)
-        os.kill(first[0], signal.SIGKILL)
-        # The fresh pool's workers, killed as they start: before they can have finished the
-        # chunks outstanding in the first pool (a worker loads the engine first).
-        wait_for(lambda: set(workers(process.pid)) - set(first), 60, 'a fresh pool')
-        os.kill(sorted(set(workers(process.pid)) - set(first))[0], signal.SIGKILL)
-        started = children(process.pid)
+        wait_for(killed_until_the_end, 120, 'the sweep to end')
         _, stderr = process.communicate(timeout=120)
     finally:
         process.kill()
