@@ -7,9 +7,9 @@ many chunks it runs at once) and ``close()`` (cancel what is outstanding). ``in_
 drives one over a sequence of chunks and yields their results in the order of the sequence,
 whatever the order they finish in, so the output does not depend on the back end.
 
-``Local`` runs the chunks here, one after the other: the engine is parallel over the members
-of a chunk, on every core, and the design figures each chunk computes after it are numpy
-over its members (design/batch.py). ``Pool`` runs them in spawned processes of this
+``Local`` runs the chunks here, one after the other, in a thread beside the one that writes
+the rows: the engine is parallel over the members of a chunk, on every core, and the design
+figures each chunk computes after it are numpy over its members (design/batch.py). ``Pool`` runs them in spawned processes of this
 machine, one per core, the engine on one thread in each: it costs its start (about 1 s) and
 shares the same work, so on 2 cores it ran slower than ``Local`` (docs/performance.md has
 the figures). ``Dask`` sends them to a dask.distributed scheduler, imported only then.
@@ -20,7 +20,9 @@ from concurrent.futures import CancelledError
 from contextlib import contextmanager
 import logging
 import os
+import queue
 import signal
+import threading
 import uuid
 
 from .common import RunError, Terminated, UsageError
@@ -87,10 +89,20 @@ def in_order(backend, chunks, window=None):
 
 
 class Local:
-    """Run each chunk in this process, when its result is asked for (one slot)."""
+    """
+    Run the chunks in this process, one at a time, in a thread of their own (one slot).
+
+    The engine releases the GIL (core/jit.py), so the next chunk runs while the caller writes
+    the rows of the last one. The thread is a daemon: an interrupted sweep ends without
+    waiting for the chunk it was running. An exception a chunk raises is raised again by
+    ``next_done``.
+
+    """
 
     def __init__(self):
-        self._queue = []
+        self._todo = queue.SimpleQueue()  # (index, fn, args), then None to end
+        self._done = queue.SimpleQueue()  # (index, result, exception)
+        self._thread = None
 
     def slots(self) -> int:
         """Return 1: one chunk at a time (the engine itself may use every core)."""
@@ -98,16 +110,34 @@ class Local:
 
     def submit(self, index, fn, args):
         """Queue chunk number index: the call ``fn(*args)``."""
-        self._queue.append((index, fn, args))
+        if self._thread is None:
+            self._thread = threading.Thread(target=_run_queued, args=(self._todo, self._done),
+                                            name='sweep chunks', daemon=True)
+            self._thread.start()
+        self._todo.put((index, fn, args))
 
     def next_done(self):
-        """Run the oldest queued chunk; return (index, result)."""
-        index, fn, args = self._queue.pop(0)
-        return index, fn(*args)
+        """Return (index, result) of the oldest chunk queued, when it is done."""
+        index, result, error = self._done.get()
+        if error is not None:
+            raise error
+        return index, result
 
     def close(self):
-        """Forget the queued chunks."""
-        self._queue.clear()
+        """Forget the queued chunks; the thread ends after the one it runs, if any."""
+        while not self._todo.empty():
+            self._todo.get_nowait()
+        self._todo.put(None)
+        self._todo, self._done, self._thread = queue.SimpleQueue(), queue.SimpleQueue(), None
+
+
+def _run_queued(todo, done):
+    """Run the calls queued in todo until None; put (index, result, exception) in done."""
+    for index, fn, args in iter(todo.get, None):
+        try:
+            done.put((index, fn(*args), None))
+        except Exception as error:  # raised again in the caller's thread by next_done
+            done.put((index, None, error))
 
 
 class Pool:

@@ -36,7 +36,9 @@ OPTIONS = {'error_model': 'numpy', 'fastmath': {'contract'}}
 # compiled code allocates nothing: its callers pass its work arrays (engine.work).
 # `_nrt` is numba's own flag, not documented API: numba is pinned (requirements.txt), and a
 # numba that drops it fails at the first compile (make build), not later.
-ENTRY_OPTIONS = {'cache': True, '_nrt': False, **OPTIONS}
+# They release the GIL while they run, so that other Python threads go on beside them. The
+# sweep writes the rows of one chunk while the engine runs the next.
+ENTRY_OPTIONS = {'cache': True, '_nrt': False, 'nogil': True, **OPTIONS}
 
 # Every function of theirs (compiled when called).
 for _module in (casing, dynamics, geometry, ramp):

@@ -16,6 +16,7 @@ from pathlib import Path
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 from helicoid_sim.cli import main
@@ -506,6 +507,44 @@ def test_chunks_finishing_in_any_order_are_given_back_in_order_as_soon_as_they_c
     assert backend.most_ahead == 6
     assert list(in_order(Local(), chunks)) == results
     assert list(in_order(backend, [])) == []
+
+
+def test_here_the_next_chunk_runs_while_the_last_one_s_rows_are_written():
+    backend = Local()
+    second = threading.Event()
+    try:
+        backend.submit(0, threading.get_ident, ())
+        backend.submit(1, second.set, ())
+        index, ident = backend.next_done()
+        # Chunk 1 runs before its result is asked for, in a thread of its own.
+        assert index == 0 and ident != threading.get_ident()
+        assert second.wait(60)
+        assert backend.next_done() == (1, None)
+    finally:
+        backend.close()
+
+
+def test_a_chunk_that_raises_here_raises_in_the_caller_and_close_drops_the_queue():
+    backend = Local()
+    started, release = threading.Event(), threading.Event()
+    ran = []
+
+    def blocked():
+        started.set()
+        release.wait(60)
+
+    backend.submit(0, math.sqrt, (-1.0,))
+    with pytest.raises(ValueError, match='math domain error'):
+        backend.next_done()
+    backend.submit(1, blocked, ())
+    backend.submit(2, ran.append, (2,))
+    assert started.wait(60)
+    backend.close()
+    release.set()
+    backend.submit(3, math.sqrt, (4.0,))  # a fresh thread and queue after close
+    assert backend.next_done() == (3, 2.0)
+    backend.close()
+    assert ran == []
 
 
 def test_a_grid_within_max_members_runs(tmp_path):
