@@ -378,7 +378,8 @@ class Tester:
         import importlib
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
-        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        # Deep enough for a loaded tester: a reliable reader keeps only its last depth.
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         for topic, type_name in self.TOPICS.items():
             module, name = type_name.rsplit('.', 1)
             msg_type = getattr(importlib.import_module(module), name)

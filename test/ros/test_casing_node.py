@@ -16,8 +16,13 @@ import pytest
 from std_srvs.srv import SetBool
 import yaml
 
+# The tests pair the k-th message of each topic with the k-th pose, so none may be lost. A
+# reliable writer keeps its last 10 messages by default, and drops the oldest unacknowledged
+# one when a loaded tester falls behind: here each keeps 1000.
+PAIRED = ('pose', 'phase', 'casing_force', 'power', 'specific_energy')
 START_ARGS = ['--params-file', 'config/closed.yaml', '-p', 'omega:=20.0',
-              '-p', 'real_time_factor:=0.0']
+              '-p', 'real_time_factor:=0.0'] + [
+    arg for topic in PAIRED for arg in ('-p', f'qos_overrides./{topic}.publisher.depth:=1000')]
 
 
 def values() -> dict:
