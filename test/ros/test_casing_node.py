@@ -25,6 +25,40 @@ START_ARGS = ['--params-file', 'config/closed.yaml', '-p', 'omega:=20.0',
     arg for topic in PAIRED for arg in ('-p', f'qos_overrides./{topic}.publisher.depth:=1000')]
 
 
+def matched_in_order(tester, topic, poses, expected_at):
+    """
+    Return (received, expected) arrays: the Float64 messages of topic, each with the offline
+    value at the stamp of the pose it belongs to (after a pause).
+
+    These topics carry no stamp, and the streams need not pair one to one: under load, before
+    every subscription matched or at the pause, one topic's reader may get a tick that
+    another's does not. So each message is matched to the first offline value after the
+    last one matched that equals it to 1e-9: the received values must be a subsequence of
+    the offline ones, in order. expected_at(samples) gives the offline values at the stamps.
+
+    """
+    received = tester.received[topic]
+    # Most of the messages in first; some may never come.
+    tester.spin_until(lambda: len(received) >= len(poses), 5.0)
+    offline = harness.assert_poses_match_offline(poses, values())
+    # The tick at t = 0 too: a reader may have it while /pose's has not.
+    candidates = expected_at(harness.replay(values(), (), [0])) + expected_at(offline)
+    got, want, j = [m.data for m in received], [], 0
+    for value in got:
+        while j < len(candidates) and not _same(value, candidates[j]):
+            j += 1
+        assert j < len(candidates), (f'{topic}: {value} is none of the offline values after '
+                                     f'the {len(want)} matched ({len(got)} messages)')
+        want.append(candidates[j])
+        j += 1
+    assert len(got) >= 0.9 * len(poses), f'{len(got)} {topic} messages for {len(poses)} poses'
+    return np.array(got), np.array(want)
+
+
+def _same(a: float, b: float) -> bool:
+    return abs(a - b) <= 1e-9 * max(1.0, abs(b)) or (np.isnan(a) and np.isnan(b))
+
+
 def values() -> dict:
     with open(harness.REPO / 'config' / 'closed.yaml') as f:
         flat = yaml.safe_load(f)['helicoid_sim']['ros__parameters']
@@ -59,17 +93,10 @@ def test_lift_height_keeps_growing_through_stage_2_with_casing_force(node, teste
     assert len(on_edge) >= 50
     heights = np.array([s.lift_height for s in on_edge])
     assert np.all(np.diff(heights) > 0.0) and heights[-1] > heights[0] + 0.01
-    # Every N2 is the offline one at its pose's stamp. casing_force is a Float64 (no stamp);
-    # the node publishes one of each topic per tick, and with time standing still until all
-    # subscriptions matched every subscriber saw the same ticks: so the k-th casing_force
-    # belongs to the k-th pose. Pause, let both streams finish the last tick, and pair them.
+    # Every N2 is the offline one at its pose's stamp. Pause, and match the two streams.
     assert tester.call(SetBool, '/pause', SetBool.Request(data=True)).success
-    forces = tester.received['/casing_force']
-    assert tester.spin_until(lambda: len(forces) == len(poses) and len(poses) > 0, 10.0), \
-        f'{len(forces)} casing forces for {len(poses)} poses'
-    offline = harness.assert_poses_match_offline(poses, values())
-    expected = np.array([s.casing_force for s in offline])
-    received = np.array([m.data for m in forces])
+    received, expected = matched_in_order(
+        tester, '/casing_force', poses, lambda samples: [s.casing_force for s in samples])
     assert np.all(np.abs(received - expected) <= 1e-9 * np.maximum(1.0, np.abs(expected)))
     on = expected > 0.0
     assert on.sum() >= 50 and np.all(received[on] > 5.0) and np.any(received == 0.0)
@@ -78,21 +105,20 @@ def test_lift_height_keeps_growing_through_stage_2_with_casing_force(node, teste
 @pytest.mark.slow
 def test_power_and_specific_energy_are_the_core_figures_of_the_ticks(node, tester):
     # After the test above (paused): sliding up to the casing, then on its edge. As for
-    # casing_force, the k-th message of each Float64 topic belongs to the k-th pose.
+    # casing_force, each Float64 topic is matched to the offline values at the poses.
     poses = tester.received['/pose']
-    power, energy = tester.received['/power'], tester.received['/specific_energy']
-    assert tester.spin_until(lambda: len(power) == len(energy) == len(poses), 10.0), \
-        f'{len(power)} power and {len(energy)} specific energy for {len(poses)} poses'
-    offline = harness.assert_poses_match_offline(poses, values())
     params = Params.from_flat(values())
-    figures = [sample_figures(s, params) for s in offline]
-    expected = np.array([params.particle.mass * f['blade_power'] for f in figures])
-    received = np.array([m.data for m in power])
+
+    def figure(name, scale=1.0):
+        return lambda samples: [scale * sample_figures(s, params)[name] for s in samples]
+
+    received, expected = matched_in_order(
+        tester, '/power', poses, figure('blade_power', params.particle.mass))
     assert received.size > 50
     assert np.all(np.abs(received - expected) <= 1e-9 * np.max(np.abs(expected)))
     assert np.max(expected) > 1.0          # the blade drives it: W for 1 kg
-    want = np.array([f['specific_energy'] for f in figures])
-    got = np.array([m.data for m in energy])
+    got, want = matched_in_order(tester, '/specific_energy', poses,
+                                    figure('specific_energy'))
     finite = np.isfinite(want)
     assert finite.sum() > 20 and np.array_equal(np.isfinite(got), finite)
     assert np.all(np.abs(got[finite] - want[finite]) <= 1e-9 * np.max(np.abs(want[finite])))
