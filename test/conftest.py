@@ -21,6 +21,7 @@ import collections
 import itertools
 import os
 import pathlib
+import signal
 import sys
 
 import pytest
@@ -62,6 +63,15 @@ def _selects_ros(config) -> bool:
     others = sorted({node.id for node in ast.walk(tree) if isinstance(node, ast.Name)} - {'ros'})
     return any(eval(code, {'__builtins__': {}}, dict(zip(others, values), ros=True))
                for values in itertools.product((False, True), repeat=len(others)))
+
+
+def pytest_configure(config):
+    """Give SIGINT its default handler when the suite was started with it ignored."""
+    # A shell that starts a command in the background (`make test &` in a script) starts it
+    # with SIGINT ignored, and so are the processes it starts, which then never see the
+    # interrupts that the tests send them. The tests are of a command started in a terminal.
+    if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def pytest_ignore_collect(collection_path, config):
