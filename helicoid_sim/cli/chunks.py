@@ -8,11 +8,11 @@ drives one over a sequence of chunks and yields their results in the order of th
 whatever the order they finish in, so the output does not depend on the back end.
 
 ``Local`` runs the chunks here, one after the other, in a thread beside the one that writes
-the rows: the engine is parallel over the members of a chunk, on every core, and the design
-figures each chunk computes after it are numpy over its members (design/batch.py). ``Pool`` runs them in spawned processes of this
-machine, one per core, the engine on one thread in each: it costs its start (about 1 s) and
-shares the same work, so on 2 cores it ran slower than ``Local`` (docs/performance.md has
-the figures). ``Dask`` sends them to a dask.distributed scheduler, imported only then.
+the rows. The engine is parallel over the members of a chunk, on every core, and the design
+figures each chunk computes after it are numpy over its members (design/batch.py). ``Pool``
+runs them in spawned processes of this machine, one per core, the engine on one thread in
+each. It costs its start (about 1 s) and shares the same work, so on 2 cores it ran slower
+than ``Local`` (docs/performance.md has the figures). ``Dask`` sends them to a dask.distributed scheduler, imported only then.
 
 """
 

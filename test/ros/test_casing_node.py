@@ -27,8 +27,10 @@ START_ARGS = ['--params-file', 'config/closed.yaml', '-p', 'omega:=20.0',
 
 def matched_in_order(tester, topic, poses, expected_at):
     """
-    Return (received, expected) arrays: the Float64 messages of topic, each with the offline
-    value at the stamp of the pose it belongs to (after a pause).
+    Return (received, expected): topic's Float64 values and the offline ones they match.
+
+    The values received after a pause, each with the offline value at the stamp of the pose
+    it belongs to.
 
     These topics carry no stamp, and the streams need not pair one to one: under load, before
     every subscription matched or at the pause, one topic's reader may get a tick that
@@ -117,8 +119,7 @@ def test_power_and_specific_energy_are_the_core_figures_of_the_ticks(node, teste
     assert received.size > 50
     assert np.all(np.abs(received - expected) <= 1e-9 * np.max(np.abs(expected)))
     assert np.max(expected) > 1.0          # the blade drives it: W for 1 kg
-    got, want = matched_in_order(tester, '/specific_energy', poses,
-                                    figure('specific_energy'))
+    got, want = matched_in_order(tester, '/specific_energy', poses, figure('specific_energy'))
     finite = np.isfinite(want)
     assert finite.sum() > 20 and np.array_equal(np.isfinite(got), finite)
     assert np.all(np.abs(got[finite] - want[finite]) <= 1e-9 * np.max(np.abs(want[finite])))
