@@ -12,7 +12,8 @@ the rows. The engine is parallel over the members of a chunk, on every core, and
 figures each chunk computes after it are numpy over its members (design/batch.py). ``Pool``
 runs them in spawned processes of this machine, one per core, the engine on one thread in
 each. It costs its start (about 1 s) and shares the same work, so on 2 cores it ran slower
-than ``Local`` (docs/performance.md has the figures). ``Dask`` sends them to a dask.distributed scheduler, imported only then.
+than ``Local`` (docs/performance.md has the figures). ``Dask`` sends them to a
+dask.distributed scheduler, imported only then.
 
 """
 
