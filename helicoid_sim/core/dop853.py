@@ -9,15 +9,40 @@ Steps are taken on several members at once (lanes, below).
 
 """
 
+import importlib.util
 import math
+import pathlib
+import sys
 
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients as _c
+import scipy
 
 from .jit import jitable
 from .layout import P, S
 from .rhs import rhs
 
+
+def _scipy_tables():
+    """
+    Return scipy's module of DOP853 coefficients, scipy.integrate._ivp.dop853_coefficients.
+
+    Loaded from its file unless scipy.integrate is imported already. Importing it as a
+    module runs scipy.integrate's __init__ first, which imports scipy.special and most of
+    scipy.integrate: 0.5 to 0.7 s of every start of the CLI or the node, for 12 tables. The
+    file itself imports numpy alone.
+
+    """
+    name = 'scipy.integrate._ivp.dop853_coefficients'
+    if name in sys.modules:
+        return sys.modules[name]
+    path = pathlib.Path(scipy.__file__).parent / 'integrate' / '_ivp' / 'dop853_coefficients.py'
+    spec = importlib.util.spec_from_file_location(f'{__name__}._scipy_tables', path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+_c = _scipy_tables()
 N_STAGES = _c.N_STAGES                 # 12; stage 12 is f(y_new)
 N_ALL = _c.N_STAGES_EXTENDED           # 16, with the interpolant's 3 extra stages
 A = np.array(_c.A, dtype=float)
