@@ -30,6 +30,11 @@ from .common import RunError, Terminated, UsageError
 
 
 PR_SET_PDEATHSIG = 1  # prctl(2): the signal a process gets when its parent ends (Linux)
+# s: the longest a wait for a chunk lasts before SIGINT and SIGTERM are let through. The wait
+# holds them: KeyboardInterrupt raised inside a threading.Condition's wait can leave its lock
+# released, and the wait's exit then raised "RuntimeError: release unlocked lock" in place of
+# the interrupt (seen with --jobs 2, make test-noble).
+WAIT = 0.1
 
 
 @contextmanager
@@ -119,7 +124,13 @@ class Local:
 
     def next_done(self):
         """Return (index, result) of the oldest chunk queued, when it is done."""
-        index, result, error = self._done.get()
+        while True:
+            try:
+                with signals_held():  # see WAIT
+                    index, result, error = self._done.get(timeout=WAIT)
+                break
+            except queue.Empty:
+                continue
         if error is not None:
             raise error
         return index, result
@@ -178,7 +189,10 @@ class Pool:
         from concurrent.futures import FIRST_COMPLETED, wait
         from concurrent.futures.process import BrokenProcessPool
         while True:
-            done, _ = wait(self._outstanding, return_when=FIRST_COMPLETED)
+            with signals_held():  # see WAIT
+                done, _ = wait(self._outstanding, timeout=WAIT, return_when=FIRST_COMPLETED)
+            if not done:
+                continue
             future = min(done, key=lambda f: self._outstanding[f][0])
             if not isinstance(future.exception(), BrokenProcessPool):
                 return self._outstanding.pop(future)[0], future.result()

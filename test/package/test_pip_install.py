@@ -64,11 +64,21 @@ def test_pip_install_in_a_fresh_venv_gives_a_cli_that_runs_without_ros(tmp_path)
     python, cli = venv / 'bin' / 'python', venv / 'bin' / 'helicoid-sim'
     install(python, wheel, tmp_path)
 
-    # A wheel carries no numba cache: the first use compiles the engine, and says so first
-    # (the later runs, in bags_without_ros, say nothing: the cache is used).
+    # A wheel carries no numba cache: a user's first run compiles the engine, and says so
+    # first (test/core/test_compile.py). The compile itself, 46 s of CPU, is not repeated
+    # here: the source tree's cache, for the same sources, is copied into the venv.
+    would = run(python, '-c', 'from helicoid_sim.core import engine, jit; '
+                'print(jit.will_compile(engine.one), jit.will_compile(engine.many))',
+                cwd=tmp_path)
+    assert would.stdout == 'True True\n'
+    engine.compile_engine()  # the source tree's cache, compiled or loaded
+    cache, = venv.glob('lib/python3*/site-packages/helicoid_sim/core')
+    (cache / '__pycache__').mkdir(exist_ok=True)
+    for path in (harness.REPO / 'helicoid_sim' / 'core' / '__pycache__').glob('engine.*.nb[ic]'):
+        shutil.copy2(path, cache / '__pycache__' / path.name)
     out = tmp_path / 'run.csv'
     done = run(cli, 'simulate', '--duration', '0.2', '--output', out, cwd=tmp_path)
-    assert done.stderr == engine.one.compile_line + '\n'
+    assert done.stderr == ''
     with open(out, newline='') as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 201 and float(rows[-1]['t']) == 0.2

@@ -104,7 +104,10 @@ def test_a_signal_stops_record_with_exit_0_and_a_finished_bag(bags, sig):
               for t in info['topics_with_message_count']}
     assert sum(counts.values()) == info['message_count']
     assert f'{info["message_count"]} messages in {bag}' in output
-    assert counts['/pose'] >= 150, counts  # of the 300 published while both recorded
+    # Of the 300 published while both recorded. A recorder that a loaded machine slows falls
+    # behind the node, and a reliable writer that keeps its last 10 messages drops those it
+    # missed (125 seen with Ubuntu 24.04's versions).
+    assert counts['/pose'] >= 100, counts
 
 
 def read_bag(bag):
