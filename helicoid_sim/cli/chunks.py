@@ -26,7 +26,7 @@ import signal
 import threading
 import uuid
 
-from .common import RunError, Terminated, UsageError
+from .common import RunError, signals_held, Terminated, UsageError
 
 
 PR_SET_PDEATHSIG = 1  # prctl(2): the signal a process gets when its parent ends (Linux)
@@ -35,29 +35,6 @@ PR_SET_PDEATHSIG = 1  # prctl(2): the signal a process gets when its parent ends
 # released, and the wait's exit then raised "RuntimeError: release unlocked lock" in place of
 # the interrupt (seen with --jobs 2, make test-noble).
 WAIT = 0.1
-
-
-@contextmanager
-def signals_held():
-    """
-    Hold SIGINT and SIGTERM back until the block is done; they take effect just after it.
-
-    Their handlers raise where the program is: between writing a chunk's rows and counting
-    them, the message would say fewer members were kept than the file holds; inside a Dask
-    Future's construction, the half-made Future fails in its __del__. (Masking them would not
-    do: another thread, Dask's or numba's, would take them.) Call it in the main thread.
-
-    """
-    caught = []
-    held = (signal.SIGINT, signal.SIGTERM)
-    previous = [signal.signal(number, lambda n, _: caught.append(n)) for number in held]
-    try:
-        yield
-    finally:
-        for number, handler in zip(held, previous):
-            signal.signal(number, handler)
-        if caught:
-            signal.raise_signal(caught[0])
 
 
 class ChunkFailed(RunError):

@@ -130,6 +130,34 @@ def resolve_params(files, overrides, check_start: bool = True, omega_rpm=None):
         raise UsageError(str(error)) from None
 
 
+@contextmanager
+def signals_held():
+    """
+    Hold SIGINT and SIGTERM back until the block is done; they take effect just after it.
+
+    Their handlers raise where the program is: between a temporary file's creation and its
+    record, the file would be left behind; between writing a chunk's rows and counting them,
+    the message would say fewer members were kept than the file holds; inside a Dask Future's
+    construction, the half-made Future fails in its __del__. (Masking them would not do:
+    another thread, Dask's or numba's, would take them.) Outside the main thread, where no
+    handler can be set, it holds nothing.
+
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught = []
+    held = (signal.SIGINT, signal.SIGTERM)
+    previous = [signal.signal(number, lambda n, _: caught.append(n)) for number in held]
+    try:
+        yield
+    finally:
+        for number, handler in zip(held, previous):
+            signal.signal(number, handler)
+        if caught:
+            signal.raise_signal(caught[0])
+
+
 def _raise_terminated(signum, frame):
     raise Terminated()
 
@@ -161,9 +189,10 @@ class Outputs:
         self._temps, self._targets, self._options = [], [], []
         seen = {}
         try:
-            for option, path in targets:
-                self._add(option, path, seen)
-        except UsageError:
+            with signals_held():  # a signal now would come between a file and its record
+                for option, path in targets:
+                    self._add(option, path, seen)
+        except BaseException:  # a UsageError, or a signal held until the files were listed
             self.discard()
             raise
 

@@ -223,3 +223,23 @@ def test_figures_interrupted_leaves_nothing(tmp_path, signum, code):
     assert process.returncode == code, err
     assert 'Traceback' not in err
     assert not figs.exists(), os.listdir(figs)
+
+
+def test_a_signal_while_the_temporary_files_are_made_leaves_none(tmp_path, monkeypatch):
+    # SIGTERM right after the last temporary file is made, before Outputs has listed it:
+    # held until the list is whole, then raised, and every file is removed.
+    import tempfile
+    from helicoid_sim.cli.common import Outputs, sigterm_unwinds, Terminated
+    made = []
+
+    def mkstemp(**kwargs):
+        made.append(real_mkstemp(**kwargs))
+        if len(made) == 3:
+            os.kill(os.getpid(), signal.SIGTERM)
+        return made[-1]
+
+    real_mkstemp = tempfile.mkstemp
+    monkeypatch.setattr(tempfile, 'mkstemp', mkstemp)
+    with pytest.raises(Terminated), sigterm_unwinds():
+        Outputs([('--output', str(tmp_path / f'{name}.png')) for name in 'abc'])
+    assert len(made) == 3 and os.listdir(tmp_path) == []

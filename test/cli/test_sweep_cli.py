@@ -557,7 +557,7 @@ def test_a_grid_within_max_members_runs(tmp_path):
 def test_a_signal_while_a_chunk_is_written_takes_effect_after_it():
     # Between writing a chunk's rows and counting them, an interrupt would make the message
     # say fewer members were kept than the file holds (seen on the Dask path): it waits.
-    from helicoid_sim.cli.chunks import signals_held
+    from helicoid_sim.cli.common import signals_held
     done = []
     with pytest.raises(KeyboardInterrupt):
         with signals_held():

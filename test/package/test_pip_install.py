@@ -19,6 +19,7 @@ import sys
 
 from helicoid_sim.core import engine
 import node_harness as harness
+import numba
 import pytest
 
 PACKAGE_FILES = ('setup.py', 'setup.cfg', 'package.xml', 'requirements.txt',
@@ -66,19 +67,22 @@ def test_pip_install_in_a_fresh_venv_gives_a_cli_that_runs_without_ros(tmp_path)
 
     # A wheel carries no numba cache: a user's first run compiles the engine, and says so
     # first (test/core/test_compile.py). The compile itself, 46 s of CPU, is not repeated
-    # here: the source tree's cache, for the same sources, is copied into the venv.
-    would = run(python, '-c', 'from helicoid_sim.core import engine, jit; '
-                'print(jit.will_compile(engine.one), jit.will_compile(engine.many))',
-                cwd=tmp_path)
-    assert would.stdout == 'True True\n'
-    engine.compile_engine()  # the source tree's cache, compiled or loaded
-    cache, = venv.glob('lib/python3*/site-packages/helicoid_sim/core')
-    (cache / '__pycache__').mkdir(exist_ok=True)
-    for path in (harness.REPO / 'helicoid_sim' / 'core' / '__pycache__').glob('engine.*.nb[ic]'):
-        shutil.copy2(path, cache / '__pycache__' / path.name)
+    # here when the venv's numba is this one: the source tree's cache, of the same sources,
+    # is copied into the venv. (make test-noble's venv gets the newest numba from pip.)
+    would = run(python, '-c', 'import numba; from helicoid_sim.core import engine, jit; '
+                'print(jit.will_compile(engine.one), jit.will_compile(engine.many), '
+                'numba.__version__)', cwd=tmp_path)
+    assert would.stdout.split()[:2] == ['True', 'True']
+    copied = would.stdout.split()[2] == numba.__version__
+    if copied:
+        engine.compile_engine()  # the source tree's cache, compiled or loaded
+        cache, = venv.glob('lib/python3*/site-packages/helicoid_sim/core')
+        (cache / '__pycache__').mkdir(exist_ok=True)
+        for path in (harness.REPO / 'helicoid_sim/core/__pycache__').glob('engine.*.nb[ic]'):
+            shutil.copy2(path, cache / '__pycache__' / path.name)
     out = tmp_path / 'run.csv'
     done = run(cli, 'simulate', '--duration', '0.2', '--output', out, cwd=tmp_path)
-    assert done.stderr == ''
+    assert done.stderr == ('' if copied else engine.one.compile_line + '\n')
     with open(out, newline='') as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 201 and float(rows[-1]['t']) == 0.2
