@@ -1,0 +1,89 @@
+"""
+A vertical screw (axis_tilt_deg 0) gives today's outputs byte for byte.
+
+The README's example commands (and ``simulate`` of every config file) were run once before
+the inclined screw was added, and the SHA-256 of each of their outputs was kept in
+data/vertical_outputs.json: of every CSV column by name (the new ``axial_advance`` column
+aside), of the summary JSON and of what each command printed. The test runs them again and
+compares, so the vertical model is unchanged by the terms for gamma > 0.
+
+"""
+
+import csv
+import hashlib
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+CONFIG = REPO / 'config'
+GOLDEN = Path(__file__).resolve().parent / 'data' / 'vertical_outputs.json'
+NEW_COLUMNS = ('axial_advance',)
+# name: (arguments, the files it writes). Run in a temporary directory.
+COMMANDS = {
+    'simulate': (['simulate', '--params-file', str(CONFIG / 'closed.yaml'), '-p', 'omega:=20',
+                  '--duration', '2', '--output', 'traj.csv', '--summary', 'summary.json'],
+                 ('traj.csv', 'summary.json')),
+    'steady': (['steady', '--params-file', str(CONFIG / 'closed.yaml'), '--omega', '10',
+                '--omega', '20'], ()),
+    'sweep': (['sweep', '--params-file', str(CONFIG / 'closed.yaml'), '-s', 'omega=0:30:61',
+               '-s', 'helix_angle_deg=5:30:26', '--duration', '1', '--output', 'sweep.csv'],
+              ('sweep.csv',)),
+    'design': (['design', '--params-file', str(CONFIG / 'closed.yaml'), '--throughput', '5'],
+               ()),
+}
+for _name in ('open', 'unbounded', 'disk'):
+    COMMANDS[f'simulate_{_name}'] = (
+        ['simulate', '--params-file', str(CONFIG / f'{_name}.yaml'), '--duration', '1',
+         '--output', f'traj_{_name}.csv'], (f'traj_{_name}.csv',))
+
+
+def _sha(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def digest(path: Path) -> dict:
+    """
+    Return the SHA-256 of a file, or of each CSV column by name (the new columns aside).
+
+    A column is hashed as its cells joined by newlines, as the CSV holds them.
+
+    """
+    if path.suffix != '.csv':
+        return {'file': _sha(path.read_bytes())}
+    with open(path, newline='') as stream:
+        rows = list(csv.reader(stream))
+    header, body = rows[0], rows[1:]
+    return {name: _sha('\n'.join(row[j] for row in body).encode())
+            for j, name in enumerate(header) if name not in NEW_COLUMNS}
+
+
+def run_command(name: str, where: Path) -> dict:
+    """Run one example command in ``where``; return the digests of what it printed and wrote."""
+    args, files = COMMANDS[name]
+    env = dict(os.environ)
+    env['PYTHONPATH'] = os.pathsep.join(
+        [str(REPO)] + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
+    done = subprocess.run([sys.executable, '-m', 'helicoid_sim.cli', *args], cwd=where,
+                          env=env, capture_output=True, timeout=600)
+    assert done.returncode == 0, done.stderr.decode()
+    out = {'stdout': _sha(done.stdout)}
+    out.update({f: digest(where / f) for f in files})
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('name', sorted(COMMANDS))
+def test_vertical_outputs_are_todays_byte_for_byte(name, tmp_path):
+    golden = json.loads(GOLDEN.read_text())[name]
+    assert run_command(name, tmp_path) == golden
+
+
+def write_golden(where: Path) -> None:
+    """Write data/vertical_outputs.json from the outputs of the commands run in ``where``."""
+    GOLDEN.write_text(json.dumps({name: run_command(name, where) for name in sorted(COMMANDS)},
+                                 indent=1, sort_keys=True) + '\n')
