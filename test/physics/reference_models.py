@@ -44,17 +44,20 @@ def blade_constants(flat):
 
 
 @functools.lru_cache(maxsize=None)
-def derive_sliding_equations(ramped: bool = False):
+def derive_sliding_equations(ramped: bool = False, tilted: bool = False):
     """
     Derive the sliding equations with sympy; return them as sympy expressions.
 
     With ``ramped`` the blade turns by phi(t), any function of time, instead of -omega t; the
-    result is written with omega = -phi'(t) and omega_dot = -phi''(t) at the instant.
+    result is written with omega = -phi'(t) and omega_dot = -phi''(t) at the instant. With
+    ``tilted`` the screw's axis leans by gamma from the vertical (docs/model.md §11): gravity
+    in the screw's frame is (g sin gamma, 0, -g cos gamma), and the result depends on alpha
+    and on the blade angle phi at the instant too (the blade turns by phi(t), as ramped).
 
     Returns
     -------
     symbols : tuple of sympy symbols (u, ud, ad, r, R, beta, omega, f, g), and omega_dot
-        last when ramped
+        next when ramped or tilted, then (a, phi, gamma) when tilted
     udd, add, n_per_m : sympy expressions of u'', alpha'' and N/m in those symbols.
 
     Notes
@@ -77,6 +80,10 @@ def derive_sliding_equations(ramped: bool = False):
     a_t = sp.Function('alpha', real=True)(t)
     u, ud, ad, udd, add, a = sp.symbols('u ud ad udd add a', real=True)
     omega_dot = sp.symbols('omega_dot', real=True)
+    phi_now, gamma = sp.symbols('phi gamma', real=True)
+    ramped = ramped or tilted
+    gravity = sp.Matrix([g * sp.sin(gamma), 0, -g * sp.cos(gamma)]) if tilted else \
+        sp.Matrix([0, 0, -g])
 
     p = R * sp.tan(beta)
     surface = sp.Matrix([r * sp.cos(a_t) - u_t * sp.sin(a_t),
@@ -92,6 +99,7 @@ def derive_sliding_equations(ramped: bool = False):
         """Replace u(t), alpha(t), phi(t) and their derivatives by plain symbols."""
         if ramped:
             expr = expr.subs({phi.diff(t, 2): -omega_dot}).subs({phi.diff(t): -omega})
+            expr = expr.subs({phi: phi_now})
         expr = expr.subs({u_t.diff(t, 2): udd, a_t.diff(t, 2): add})
         expr = expr.subs({u_t.diff(t): ud, a_t.diff(t): ad})
         return expr.subs({u_t: u, a_t: a})
@@ -99,13 +107,13 @@ def derive_sliding_equations(ramped: bool = False):
     # Absolute kinetic energy per unit mass; the trigonometry of omega t cancels.
     velocity = position.diff(t)
     kinetic = sp.trigsimp(sp.expand(velocity.dot(velocity) / 2))
-    lagrangian = kinetic - g * position[2]
+    lagrangian = kinetic + gravity.dot(position)
 
     s_u, s_a = surface.diff(u_t), surface.diff(a_t)
     normal_raw = s_u.cross(s_a)            # (p cos a, p sin a, u): z component u >= 0
     # Normal reaction from the normal component of Newton's law, in blade axes.
     accel_blade = sp.trigsimp(sp.expand(rot.T * position.diff(t, 2)))
-    n_per_m = plain(sp.simplify((accel_blade - sp.Matrix([0, 0, -g])).dot(normal_raw)))
+    n_per_m = plain(sp.simplify((accel_blade - rot.T * gravity).dot(normal_raw)))
     n_per_m = n_per_m / sp.sqrt(plain(normal_raw.dot(normal_raw)))
     if sp.simplify(n_per_m.diff(udd)) != 0 or sp.simplify(n_per_m.diff(add)) != 0:
         raise AssertionError('N depends on the tangential accelerations: derivation error')
@@ -122,7 +130,8 @@ def derive_sliding_equations(ramped: bool = False):
     mass_matrix = sp.simplify(equations.jacobian([udd, add]))
     forcing = -equations.subs({udd: 0, add: 0})
     solution = mass_matrix.LUsolve(forcing)
-    symbols = (u, ud, ad, r, R, beta, omega, f, g) + ((omega_dot,) if ramped else ())
+    symbols = (u, ud, ad, r, R, beta, omega, f, g) + ((omega_dot,) if ramped else ()) + (
+        (a, phi_now, gamma) if tilted else ())
     leftover = set().union(*(e.free_symbols for e in (*solution, n_per_m))) - set(symbols)
     if leftover:
         raise AssertionError(f'the sliding equations depend on {leftover}: derivation error')
@@ -173,6 +182,34 @@ def sympy_sliding_ramped(u, u_dot, alpha_dot, *, r, R, beta, omega, omega_dot, f
     return np.asarray(udd, float), np.asarray(add, float), np.asarray(n_per_m, float)
 
 
+@functools.lru_cache(maxsize=None)
+def _lambdified_tilted():
+    import sympy as sp
+
+    symbols, udd, add, n_per_m = derive_sliding_equations(tilted=True)
+    return sp.lambdify(symbols, [udd, add, n_per_m], modules='numpy')
+
+
+def sympy_sliding_tilted(u, alpha, u_dot, alpha_dot, *, r, R, beta, omega, omega_dot, phi,
+                         gamma, f, g):
+    """
+    Return (u'', alpha'', N/m) of the sympy derivation on a screw tilted by gamma (rad).
+
+    alpha (rad) and the blade angle phi (rad) at the instant enter through gravity, which
+    turns in the blade's frame; otherwise as ``sympy_sliding_ramped``.
+
+    """
+    udd, add, n_per_m = _lambdified_tilted()(u, u_dot, alpha_dot, r, R, beta, omega, f, g,
+                                             omega_dot, alpha, phi, gamma)
+    return np.asarray(udd, float), np.asarray(add, float), np.asarray(n_per_m, float)
+
+
+def tilt_rotation(gamma):
+    """Return R_y(gamma) (rad): frame_id from the screw's frame, (0, 0, 1) to the axis."""
+    c, s = math.cos(gamma), math.sin(gamma)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
 def _rot(phi):
     c, s = math.cos(phi), math.sin(phi)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -191,22 +228,27 @@ class CartesianModel:
 
     Parameters: r, R (m), beta (rad), omega (rad/s), f, g (m/s^2); ``turning``, if given,
     a function of t (s) returning the blade angle and its first two derivatives (phi, phi',
-    phi'') (rad, rad/s, rad/s^2) for a blade that does not turn uniformly (omega unused).
+    phi'') (rad, rad/s, rad/s^2) for a blade that does not turn uniformly (omega unused);
+    ``tilt`` (rad), the screw's axis leaning from the vertical in the x-z plane: the whole
+    model is then in frame_id, p = R_y(tilt) Rz(phi) S(u, alpha), gravity still (0, 0, -g)
+    there (docs/model.md §11).
 
     """
 
-    def __init__(self, *, r, R, beta, omega, f, g, turning=None):
+    def __init__(self, *, r, R, beta, omega, f, g, turning=None, tilt=0.0):
         self.r, self.R, self.beta = float(r), float(R), float(beta)
         self.p = self.R * math.tan(self.beta)
         self.omega, self.f, self.g = float(omega), float(f), float(g)
         self.turning = turning or (lambda t: (-self.omega * t, -self.omega, 0.0))
+        self.tilt = tilt_rotation(float(tilt))
 
     @classmethod
     def from_flat(cls, flat):
         """Build from flat parameter values (missing ones take the core's documented defaults)."""
         r, R, beta, _ = blade_constants(flat)
         return cls(r=r, R=R, beta=beta, omega=float(flat.get('omega', 10.0)),
-                   f=float(flat.get('friction', 0.3)), g=float(flat.get('gravity', 9.81)))
+                   f=float(flat.get('friction', 0.3)), g=float(flat.get('gravity', 9.81)),
+                   tilt=math.radians(float(flat.get('axis_tilt_deg', 0.0))))
 
     def _surface(self, u, a):
         r, p = self.r, self.p
@@ -226,7 +268,7 @@ class CartesianModel:
         rot_d = dphi * d_rot
         rot_dd = dphi ** 2 * np.array([[-c, s, 0.0], [-s, -c, 0.0], [0.0, 0.0, 0.0]]) \
             + ddphi * d_rot
-        return rot, rot_d, rot_dd
+        return self.tilt @ rot, self.tilt @ rot_d, self.tilt @ rot_dd
 
     def position(self, t, y):
         """Absolute position p (m) of state y at time t (s)."""
@@ -261,7 +303,7 @@ class CartesianModel:
         n = np.cross(S_u, S_a)
         n = rot @ (n / np.linalg.norm(n))
         friction_dir = np.zeros(3)
-        if self.f != 0.0:
+        if self.f != 0.0 and (ud != 0.0 or ad != 0.0):  # at rest: N alone is meaningful
             v_rel = rot @ v_blade
             friction_dir = v_rel / np.linalg.norm(v_rel)
         known = rot @ (2.0 * S_ua * ud * ad + S_aa * ad * ad) + 2.0 * rot_d @ v_blade \
@@ -269,6 +311,39 @@ class CartesianModel:
         matrix = np.column_stack([rot @ S_u, rot @ S_a, -(n - self.f * friction_dir)])
         rhs = np.array([0.0, 0.0, -self.g]) - known
         return np.linalg.solve(matrix, rhs)
+
+    def at_rest(self, t, u, a):
+        """
+        Return (N/m, |F|/m) of a particle held at rest on the blade at (u, a) at t (m/s^2).
+
+        Held, it moves with the blade's point, p'' = Rz'' S; the contact gives p'' - g_vec:
+        its normal part is N/m, the rest the friction F/m that must hold it.
+
+        """
+        S, _, _, _, _ = self._surface(u, a)
+        needed = self._rotations(t)[2] @ S - np.array([0.0, 0.0, -self.g])
+        n = self.normal(t, (u, a, 0.0, 0.0))
+        normal = needed @ n
+        return normal, np.linalg.norm(needed - normal * n)
+
+    def blade_point_velocity(self, t, x):
+        """Return the velocity (m/s) of the blade's material point at x (m) at t."""
+        rot, rot_d, _ = self._rotations(t)
+        return rot_d @ (rot.T @ x)
+
+    def sheet_coordinates(self, t, x, a_near):
+        """
+        Return (u, alpha, gap) of the blade sheet under x (m) at t: alpha nearest a_near.
+
+        gap (m) is the height of x above that sheet along the axis, in the blade's frame.
+
+        """
+        X, Y, Z = self._rotations(t)[0].T @ x
+        u = math.sqrt(max(X * X + Y * Y - self.r ** 2, 0.0))
+        # X + iY = (r + iu) e^(i alpha), eq. (1).
+        a = math.atan2(Y, X) - math.atan2(u, self.r)
+        a += 2.0 * math.pi * round((a_near - a) / (2.0 * math.pi))
+        return u, a, Z - self.p * a
 
     def rhs(self, t, y):
         """Return the first-order right-hand side [u', alpha', u'', alpha'']."""
@@ -306,6 +381,85 @@ class CartesianModel:
         if result.status == 1:
             result.t_stop = min(float(te[0]) for te in result.t_events if len(te))
         return result
+
+
+class HybridReference:
+    """
+    Sliding (the Cartesian model), flight and landing, written here from the parametrisation.
+
+    Sliding follows ``CartesianModel.solve`` until N falls to 0 (then a flight), u reaches an
+    edge or the relative speed falls to v_min (the reference then ends). A flight is the
+    parabola of gravity (0, 0, -g) in the model's frame, until its height above the sheet
+    below (tracked in 1e-4 s steps, the root by brentq) is 0: a landing, which keeps the
+    tangential part of the velocity relative to the blade (the normal part is lost), and
+    sliding goes on (or a flight at once, if N < 0 there). ``run`` returns the segments
+    [(kind, t0, t1, data)]: data is the solve_ivp result of a sliding segment, (x0, v0) of a
+    flight; and the events [(type, t)] (lift_off, landing).
+
+    """
+
+    FLIGHT_STEP = 1e-4  # s
+
+    def __init__(self, model, u_min, u_max=None):
+        self.model, self.u_min, self.u_max = model, u_min, u_max
+
+    def position(self, segment, t):
+        """Return where the particle is (m) at t (s) within a segment of ``run``."""
+        kind, t0, _, data = segment
+        if kind == 'sliding':
+            return self.model.position(t, data.sol(t))
+        return self._ballistic(data, t - t0)[0]
+
+    def _ballistic(self, data, tau):
+        x0, v0 = data
+        gravity = np.array([0.0, 0.0, -self.model.g])
+        return x0 + v0 * tau + 0.5 * gravity * tau * tau, v0 + gravity * tau
+
+    def _normal_per_mass(self, t, y):
+        return self.model.accelerations(t, y)[2]
+
+    def run(self, y0, t_end):
+        """Run from the blade state y0 at t = 0 to t_end (s) or the first end of sliding."""
+        from scipy.optimize import brentq
+
+        segments, events, t, y = [], [], 0.0, np.asarray(y0, float)
+        while t < t_end:
+            if self._normal_per_mass(t, y) > 0.0:
+                sol = self.model.solve(y, t_end, t0=t, u_min=self.u_min, u_max=self.u_max)
+                segments.append(('sliding', t, sol.t_stop, sol))
+                if sol.status != 1 or len(sol.t_events[0]) == 0:
+                    return segments, events  # the end, an edge, or at rest
+                t, y = sol.t_stop, sol.sol(sol.t_stop)
+            data = (self.model.position(t, y), self.model.velocity(t, y))
+            events.append(('lift_off', t))
+            a_near, tau, h = y[1], 0.0, self.FLIGHT_STEP
+
+            def gap(tau_, a_ref):
+                return self.model.sheet_coordinates(t + tau_, self._ballistic(data, tau_)[0],
+                                                    a_ref)
+
+            while True:
+                if t + tau + h > t_end:
+                    segments.append(('flight', t, t_end, data))
+                    return segments, events
+                u, a, g_new = gap(tau + h, a_near)
+                if g_new <= 0.0 and tau + h > 1e-9:
+                    break
+                tau, a_near = tau + h, a
+            hit = brentq(lambda s: gap(s, a_near)[2], tau, tau + h, xtol=1e-15, rtol=1e-15)
+            segments.append(('flight', t, t + hit, data))
+            t = t + hit
+            x, v = self._ballistic(data, hit)
+            u, a, _ = gap(hit, a_near)
+            v_rel = v - self.model.blade_point_velocity(t, x)
+            n = self.model.normal(t, (u, a, 0.0, 0.0))
+            v_t = v_rel - (v_rel @ n) * n
+            rot = self.model._rotations(t)[0]
+            _, S_u, S_a, _, _ = self.model._surface(u, a)
+            rates = np.linalg.lstsq(np.column_stack([rot @ S_u, rot @ S_a]), v_t, rcond=None)[0]
+            events.append(('landing', t))
+            y = np.array([u, a, rates[0], rates[1]])
+        return segments, events
 
 
 def disk_rhs(t, y, *, omega, f, g):
