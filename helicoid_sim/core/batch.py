@@ -17,10 +17,10 @@ import numpy as np
 
 from . import engine, rhs
 from .layout import E_LOST, E_SNAP, ENDED, EVENT_NAMES, EVENT_WIDTH, NOT_FINISHED, P_A0, \
-    P_OMEGA, P_P, P_TOP, P_Z0, Q_T, Q_X, Q_Z, S_CHAIN, S_EVENTS, S_HELD, S_PHASE, \
+    P_OMEGA, P_P, P_TOP, P_Z0, Q_T, S_CHAIN, S_EVENTS, S_HELD, S_PHASE, \
     S_T0, S_TERM, SNAP_WIDTH, STATE_WIDTH, T_Z, TOP_WIDTH
 from .members import Members, members_from_params, members_from_values  # noqa: F401
-from .output import phase_names
+from .output import frame_id_positions, phase_names
 
 __all__ = ['Batch', 'BatchResult', 'Members', 'members_from_params', 'members_from_values']
 
@@ -34,8 +34,9 @@ class BatchResult:
     """
     What a batch run gives: positions at the output times, the end, and the events.
 
-    ``t`` (s, shape (k,)); ``x``, ``y``, ``z``, ``lift_height`` (m, shape (k, n)): absolute
-    position of each member at each time (held at a terminal event, as the Simulator does);
+    ``t`` (s, shape (k,)); ``x``, ``y``, ``z``, ``lift_height``, ``axial_advance`` (m, shape
+    (k, n)): absolute position of each member at each time in frame_id, its vertical rise
+    and its advance along the screw's axis (held at a terminal event, as the Simulator does);
     ``phase`` (n,): each member's phase at the end (results.MOVING_PHASES or
     TERMINAL_PHASES); ``t_final`` (n,): when it ended (its terminal event, or t_end);
     ``events``: a dict of equal-length arrays ``member``, ``type`` (names), ``t`` (s), ``x``,
@@ -52,6 +53,7 @@ class BatchResult:
     phase: np.ndarray
     t_final: np.ndarray
     events: dict
+    axial_advance: np.ndarray = None
 
     def member_events(self, i: int) -> list:
         """Return member i's events as (type, t) pairs, in order."""
@@ -159,12 +161,13 @@ class Batch:
 
     def _engine(self, *args) -> None:
         """Call engine.many, or engine.one for a single member (no parallel code to load)."""
+        one, many = engine.entry_points(self._prm)  # a tilted screw has its own
         if self.n == 1:
-            engine.ready(engine.one)
-            engine.one(*args, *self._work)
+            engine.ready(one)
+            one(*args, *self._work)
         else:
-            engine.ready(engine.many)
-            engine.many(*args, CHUNK, *self._work)
+            engine.ready(many)
+            many(*args, CHUNK, *self._work)
 
     def finish(self, t: float) -> None:
         """Handle the events due at or before t (s), the end of a run (as Simulator.run)."""
@@ -180,7 +183,7 @@ class Batch:
         else:
             self._call(engine.CURRENT, t, out=self._where)
             self._fresh[:] = False
-        return self._where[:, 0, Q_X:Q_Z + 1].T.copy()
+        return np.array(frame_id_positions(self._where, self._prm)[:3])[:, :, 0]
 
     def run(self, t_end: float, t_eval: Sequence[float] = None) -> BatchResult:
         """Advance to t_end (s), sampling at t_eval (default: only t_end); return the result."""
@@ -196,10 +199,10 @@ class Batch:
         late = (np.arange(len(t_eval))[None, :] >= k[:, None]) | (
             done[:, None] & (held[:, None, Q_T] <= t_eval[None, :]))
         snaps[late] = np.broadcast_to(held[:, None, :], snaps.shape)[late]
-        pos = snaps[:, :, Q_X:Q_Z + 1].transpose(1, 2, 0)  # (time, xyz, member)
+        x, y, z, lift, axial = (a.T for a in frame_id_positions(snaps, self._prm))
         t_final = np.where(done, held[:, Q_T], t_end)
-        return BatchResult(t_eval, pos[:, 0], pos[:, 1], pos[:, 2], pos[:, 2] - self.z0,
-                           self.phase_names(), t_final, self.events())
+        return BatchResult(t_eval, x, y, z, lift, self.phase_names(), t_final, self.events(),
+                           axial)
 
     def events(self) -> dict:
         """Return every event so far, grouped by member in order (see BatchResult)."""
@@ -211,10 +214,10 @@ class Batch:
         order = np.argsort(member, kind='stable')
         member, records = member[order], records[order]
         snap = records[:, E_SNAP:]
+        x, y, z = frame_id_positions(snap, self._prm[member])[:3]
         return {'member': member,
                 'type': np.array(EVENT_NAMES, dtype=object)[records[:, 0].astype(int)],
-                't': snap[:, Q_T], 'x': snap[:, Q_X], 'y': snap[:, Q_X + 1],
-                'z': snap[:, Q_Z], 'energy_lost': records[:, E_LOST]}
+                't': snap[:, Q_T], 'x': x, 'y': y, 'z': z, 'energy_lost': records[:, E_LOST]}
 
     def refeed(self, idx: np.ndarray, start_angle: np.ndarray, chain: np.ndarray = None) -> None:
         """

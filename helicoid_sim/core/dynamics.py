@@ -15,9 +15,15 @@ and w = omega - alpha':
     N/m     = [u g + p w (2u' - r w)] / sqrt(p^2 + u^2)
     V       = sqrt((u' + r alpha')^2 + alpha'^2 (u^2 + p^2))            (eq. 3, corrected)
 
+On a tilted screw (docs/model.md §11) gravity's part along the axis, g cos(gamma), takes the
+place of g in these, and its part across the axis, h = g sin(gamma), adds the terms of
+``cross_gravity``.
+
 """
 
 from typing import Sequence, Tuple
+
+import numpy as np
 
 from .params import Blade
 
@@ -45,6 +51,24 @@ def free_acceleration(y: Sequence[float], blade: Blade, omega: float,
     a_dd = (u * w * (2.0 * ud - r * w) - gravity * p) / d
     u_dd = ((r * r + u * u + p * p) * u * w * w - 2.0 * r * u * ud * w + r * gravity * p) / d
     return u_dd, a_dd
+
+
+def cross_gravity(u: float, chi: float, blade: Blade, cross: float) -> Tuple[float, ...]:
+    """
+    Return the (u'', alpha'', N/m) that gravity's part across the axis adds (docs/model.md §11).
+
+    cross is that part, h = g sin(gamma) (m/s^2), along the screw frame's x; chi = alpha +
+    phi (rad) is the generatrix's angle there. h turns at -omega in the blade's frame:
+
+        u''     += h r u cos(chi) / (p^2 + u^2) - h sin(chi)
+        alpha'' += -h u cos(chi) / (p^2 + u^2)
+        N/m     += -h p cos(chi) / sqrt(p^2 + u^2)
+
+    """
+    r, p = blade.r, blade.p
+    c, s = np.cos(chi), np.sin(chi)
+    d = p * p + u * u
+    return (cross * (r * u * c / d - s), -cross * u * c / d, -cross * p * c / d ** 0.5)
 
 
 def metric_norm(blade: Blade, u: float, du: float, da: float) -> float:

@@ -21,8 +21,8 @@ from .layout import CARRIED, CASING, DISCHARGE, FLIGHT, INNER, LANDING, LEAVE, L
     LIFTING, N_EVENTS, NONE, P_F2, P_P, P_RHO_MAX, P_RIN, P_TOP, P_U_INNER, P_U_MAX, PAINLEVE, \
     S_G, S_PHASE, S_S1, S_TURNS, S_Y, SLIDING, SLIP, STOP, STUCK, UNDER
 from .motion import edge_angle, flight_position
-from .rhs import blade_at, blade_of, carried_margin, edge_forces, omega_at, phi_at, \
-    sliding_forces, stuck_margin
+from .rhs import blade_at, blade_now, blade_of, carried_margin, edge_forces, omega_at, \
+    phi_at, sliding_forces, stuck_margin
 
 # A particle whose relative speed falls to this (m/s) has stopped: friction brings V to zero
 # in finite time, and what is cut off is below 1e-14 m of travel. Not a regularisation: the
@@ -96,7 +96,7 @@ def values(prm, st, tau, a_near):
     y = evaluate(st, tau)
     if phase == SLIDING:
         return (_top(prm, prm[P_P] * y[1]),
-                sliding_forces(prm, y, *blade_at(st, tau)[1:])[2],
+                sliding_forces(prm, y, *blade_now(st, tau))[2],
                 dynamics.relative_speed(blade, y) - STOP_SPEED,
                 y[0] - (prm[P_U_INNER] - EDGE_TOL), y[0] - prm[P_U_MAX]), a_near
     if phase == LIFTING:

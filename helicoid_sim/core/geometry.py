@@ -120,6 +120,30 @@ def blade_rates(blade: Blade, u: float, a: float, v_rel: Vec3, phi: float) -> Tu
     return along_u - blade.r * a_dot, a_dot
 
 
+def to_frame_id(tilt: float, x: float, y: float, z: float) -> Vec3:
+    """
+    Return the vector (x, y, z) of the screw's frame in frame_id: R_y(tilt) (tilt in rad).
+
+    The screw's axis leans by tilt from the vertical in the x-z plane (docs/model.md §11):
+    R_y takes (0, 0, 1) to (sin tilt, 0, cos tilt). At tilt 0 the vector is returned as it is.
+
+    """
+    if tilt == 0.0:
+        return x, y, z
+    c, s = np.cos(tilt), np.sin(tilt)
+    return c * x + s * z, y, c * z - s * x
+
+
+def quaternion_to_frame_id(tilt: float, q: Tuple[float, ...]) -> Tuple[float, ...]:
+    """Return the orientation q (qx, qy, qz, qw) of the screw's frame in frame_id: q_y(tilt) q."""
+    if tilt == 0.0:
+        return q
+    qx, qy, qz, qw = q
+    s, c = np.sin(0.5 * tilt), np.cos(0.5 * tilt)
+    # The Hamilton product (0, s, 0, c) q.
+    return (c * qx + s * qz, c * qy + s * qw, c * qz - s * qx, c * qw - s * qy)
+
+
 def blade_velocity(omega: float, x: float, y: float) -> Vec3:
     """Return the velocity (m/s) of the blade's material point at (x, y): (-omega z) x r."""
     return (omega * y, -omega * x, 0.0)

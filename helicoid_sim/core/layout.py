@@ -12,10 +12,11 @@ from .results import EVENT_TYPES, MOVING_PHASES, TERMINAL_PHASES
 # Parameters of one member, in row order (members.Members has a field of each name).
 PARAMS = ('r', 'p', 'inner_radius', 'outer_radius', 'u_inner_edge', 'u_max', 'rho_max',
           'closed', 'conveyor_height', 'friction', 'f_static', 'f_casing', 'gravity', 'mass',
-          'omega', 'omega_accel_limit', 'end_time', 'rtol', 'atol', 'u0', 'a0', 'ud0', 'ad0', 'z0')
+          'omega', 'omega_accel_limit', 'end_time', 'rtol', 'atol', 'u0', 'a0', 'ud0', 'ad0', 'z0',
+          'tilt', 'g_axial', 'g_cross')
 (P_R, P_P, P_RIN, P_ROUT, P_U_INNER, P_U_MAX, P_RHO_MAX, P_CLOSED, P_TOP, P_F1, P_FS, P_F2,
  P_G, P_MASS, P_OMEGA, P_ACCEL, P_END, P_RTOL, P_ATOL, P_U0, P_A0, P_UD0, P_AD0,
- P_Z0) = range(24)
+ P_Z0, P_TILT, P_G_AXIAL, P_G_CROSS) = range(27)
 PARAM_WIDTH = len(PARAMS)
 
 # Phases. The moving ones first; a finished member keeps its last moving phase (whose rules
@@ -44,10 +45,11 @@ AUX_NONE, AUX_ONTO_WALL, AUX_ON_EDGE, AUX_UNDERFLOW, AUX_PAINLEVE = range(5)
 # Q_PHASE is the moving phase (its force rules), Q_TERM the terminal phase or NOT_FINISHED;
 # u, a, u', a' the blade state (below the particle off the blade); the absolute position
 # and velocity; the blade angle phi (rad), speed omega (rad/s) and angular acceleration
-# omega' (rad/s^2, while it ramps); s1 (lifting).
+# omega' (rad/s^2, while it ramps); s1 (lifting); the x (m) of the run's start point (for
+# the start's height in frame_id on a tilted screw). Positions are in the screw's frame.
 (Q_T, Q_PHASE, Q_TERM, Q_U, Q_A, Q_UD, Q_AD, Q_X, Q_Y, Q_Z, Q_VX, Q_VY, Q_VZ, Q_PHI,
- Q_OMEGA, Q_S1, Q_OMEGA_DOT) = range(17)
-SNAP_WIDTH = 17
+ Q_OMEGA, Q_S1, Q_OMEGA_DOT, Q_X0) = range(18)
+SNAP_WIDTH = 18
 
 # An event record: its code, the energy it took (J), its variant and a number the text
 # quotes, then the snapshot just after it (its time is the event's).
@@ -84,7 +86,8 @@ S_OMEGA_DOT = 76    # the blade's angular acceleration in the segment's ramp, ra
 S_RAMP_TAU = 77     # when the ramp reaches the target, s from T0 (0: no ramp)
 S_TARGET = 78       # the speed after the ramp, rad/s
 S_CHAIN = 79        # 1 + the row of its current top in a chain of tops (below); 0: none
-S_HELD = 80         # the held snapshot of a finished member
+S_X0 = 80           # x (m, the screw's frame) of the run's start point
+S_HELD = 81         # the held snapshot of a finished member
 STATE_WIDTH = S_HELD + SNAP_WIDTH
 N_EVENTS = 5        # events looked for per phase, at most
 

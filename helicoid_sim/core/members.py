@@ -18,7 +18,7 @@ from .params import ParameterError, Params, SPECS
 # Parameters whose validity depends on others (checked by building a Params per distinct
 # combination); the rest are checked by range alone, vectorized.
 _COUPLED = ('helicoid_type', 'inner_radius', 'outer_radius', 'helix_angle_deg', 'casing',
-            'friction', 'static_friction', 'start_radius', 'casing_friction')
+            'friction', 'static_friction', 'start_radius', 'casing_friction', 'axis_tilt_deg')
 
 
 class _Rows:
@@ -43,7 +43,9 @@ class _Rows:
 # without a casing), rho_max (m, inf without a casing), closed (bool); conveyor_height (m,
 # 0 = none); particle: friction, f_static, f_casing, gravity (m/s^2), mass (kg); omega
 # (rad/s), omega_accel_limit (rad/s^2), end_time (s), rtol, atol; start: u0 (m), a0 (rad),
-# ud0 (m/s), ad0 (rad/s), z0 = p a0 (m).
+# ud0 (m/s), ad0 (rad/s), z0 = p a0 (m); the axis's tilt (rad) and gravity's parts in
+# the screw's frame, g_axial = g cos(tilt) along -z and g_cross = g sin(tilt) along +x
+# (docs/model.md §11).
 Members = make_dataclass('Members', [(name, np.ndarray) for name in PARAMS], bases=(_Rows,),
                          frozen=True)
 Members.__doc__ = 'The parameters of n members as arrays of length n (see layout.PARAMS).'
@@ -134,6 +136,7 @@ def _members(cols: dict, blades, n: int) -> Members:
     r = per_blade(lambda q: q.blade.r)
     p = per_blade(lambda q: q.blade.p)
     rho0 = cols['start_radius']
+    tilt = np.radians(cols['axis_tilt_deg'])
     return Members(
         r=r, p=p, inner_radius=cols['inner_radius'], outer_radius=cols['outer_radius'],
         u_inner_edge=per_blade(lambda q: q.blade.u_inner_edge),
@@ -147,4 +150,5 @@ def _members(cols: dict, blades, n: int) -> Members:
         rtol=cols['rtol'], atol=cols['atol'],
         u0=np.sqrt(np.maximum(rho0 * rho0 - r * r, 0.0)),  # Blade.u_of_rho
         a0=cols['start_angle'], ud0=cols['start_u_dot'], ad0=cols['start_alpha_dot'],
-        z0=p * cols['start_angle'])
+        z0=p * cols['start_angle'], tilt=tilt, g_axial=cols['gravity'] * np.cos(tilt),
+        g_cross=cols['gravity'] * np.sin(tilt))

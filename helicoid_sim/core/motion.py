@@ -13,24 +13,31 @@ import math
 from . import casing, geometry
 from .dop853 import evaluate
 from .jit import jitable
-from .layout import CARRIED, FLIGHT, LIFTING, NOT_FINISHED, ON_CASING, P_G, P_P, P_R, P_ROUT, \
-    Q_A, Q_AD, Q_OMEGA, Q_OMEGA_DOT, Q_PHASE, Q_PHI, Q_S1, Q_T, Q_TERM, Q_U, Q_UD, Q_VX, Q_VY, \
-    Q_VZ, Q_X, Q_Y, Q_Z, S_A_PREV, S_PHASE, S_POS0, S_S1, S_T0, S_TURNS, S_VEL0, S_Y, STUCK
+from .layout import CARRIED, FLIGHT, LIFTING, NOT_FINISHED, ON_CASING, P_G_AXIAL, P_G_CROSS, \
+    P_P, P_R, P_ROUT, Q_A, Q_AD, Q_OMEGA, Q_OMEGA_DOT, Q_PHASE, Q_PHI, Q_S1, Q_T, Q_TERM, Q_U, \
+    Q_UD, Q_VX, Q_VY, Q_VZ, Q_X, Q_X0, Q_Y, Q_Z, S_A_PREV, S_PHASE, S_POS0, S_S1, S_T0, \
+    S_TURNS, S_VEL0, S_X0, S_Y, STUCK
 from .rhs import blade_at, blade_of, omega_at, phi_at
 
 
 @jitable
 def flight_position(prm, st, tau):
-    """Return the absolute (x, y, z), m, of a flight at tau (s)."""
-    g = prm[P_G]
-    return (st[S_POS0] + st[S_VEL0] * tau, st[S_POS0 + 1] + st[S_VEL0 + 1] * tau,
+    """
+    Return the absolute (x, y, z), m, of a flight at tau (s), in the screw's frame.
+
+    Gravity there is (g_cross, 0, -g_axial) (docs/model.md §11; g_cross = 0 when vertical).
+
+    """
+    g, drift = prm[P_G_AXIAL], 0.5 * prm[P_G_CROSS] * tau * tau
+    return (st[S_POS0] + st[S_VEL0] * tau + drift, st[S_POS0 + 1] + st[S_VEL0 + 1] * tau,
             st[S_POS0 + 2] + st[S_VEL0 + 2] * tau - 0.5 * g * tau * tau)
 
 
 @jitable
 def flight_velocity(prm, st, tau):
-    """Return the absolute (vx, vy, vz), m/s, of a flight at tau (s)."""
-    return (st[S_VEL0], st[S_VEL0 + 1], st[S_VEL0 + 2] - prm[P_G] * tau)
+    """Return the absolute (vx, vy, vz), m/s, of a flight at tau (s), in the screw's frame."""
+    return (st[S_VEL0] + prm[P_G_CROSS] * tau, st[S_VEL0 + 1],
+            st[S_VEL0 + 2] - prm[P_G_AXIAL] * tau)
 
 
 @jitable
@@ -125,3 +132,4 @@ def snapshot(prm, st, tau, out):
     out[Q_PHI] = phi_at(st, tau)
     _, out[Q_OMEGA], out[Q_OMEGA_DOT] = blade_at(st, tau)
     out[Q_S1] = st[S_S1] if st[S_PHASE] == LIFTING else 0.0
+    out[Q_X0] = st[S_X0]

@@ -13,8 +13,8 @@ import numpy as np
 from . import dynamics, geometry
 from .layout import AUX_ON_EDGE, AUX_ONTO_WALL, AUX_PAINLEVE, AUX_UNDERFLOW, CARRIED, E_AUX, \
     E_CODE, E_LOST, E_SNAP, E_VALUE, EVENT_NAMES, FLIGHT, LIFTING, NOT_FINISHED, ON_CASING, \
-    P_F1, P_F2, P_MASS, P_ROUT, P_Z0, PHASE_NAMES, Q_A, Q_AD, Q_OMEGA, Q_OMEGA_DOT, Q_PHASE, \
-    Q_PHI, Q_S1, Q_T, Q_TERM, Q_U, Q_UD, Q_VX, Q_VY, Q_VZ, Q_X, Q_Y, Q_Z, STUCK
+    P_F1, P_F2, P_MASS, P_ROUT, P_TILT, P_Z0, PHASE_NAMES, Q_A, Q_AD, Q_OMEGA, Q_OMEGA_DOT, \
+    Q_PHASE, Q_PHI, Q_S1, Q_T, Q_TERM, Q_U, Q_UD, Q_VX, Q_VY, Q_VZ, Q_X, Q_X0, Q_Y, Q_Z, STUCK
 from .results import Event, Trajectory
 from .rhs import blade_of, edge_forces, edge_holding, rest_forces, sliding_forces
 
@@ -30,7 +30,10 @@ def columns(snaps: np.ndarray, prm: np.ndarray) -> dict:
     """
     Return each Sample field (results.SAMPLE_FIELDS) over snapshots (n, layout.SNAP_WIDTH).
 
-    prm is the member's parameter row (layout.PARAMS); the lift height is from its z0.
+    prm is the member's parameter row (layout.PARAMS); the lift height is from its z0. The
+    engine's positions, velocities and orientations are in the screw's frame: they are
+    turned into frame_id (geometry.to_frame_id; the same on a vertical screw), the lift
+    height is the vertical rise there and axial_advance the rise along the axis.
 
     """
     blade = blade_of(prm)
@@ -44,13 +47,38 @@ def columns(snaps: np.ndarray, prm: np.ndarray) -> dict:
     speed = np.where(off, off_speed, dynamics.relative_speed(blade, y))
     normal, friction, on_casing = forces(snaps, prm)
     rho = np.where(off, np.hypot(x, yy), np.hypot(blade.r, u))
+    tilt, axial = prm[P_TILT], z - prm[P_Z0]
+    x, yy, z = geometry.to_frame_id(tilt, x, yy, z)
+    vx, vy, vz = geometry.to_frame_id(tilt, vx, vy, vz)
+    z0 = geometry.to_frame_id(tilt, snaps[:, Q_X0], 0.0, prm[P_Z0])[2]
     out = {'t': t, 'x': x, 'y': yy, 'z': z, 'vx': vx, 'vy': vy, 'vz': vz, 'u': u, 'alpha': a,
            'u_dot': snaps[:, Q_UD], 'alpha_dot': snaps[:, Q_AD], 'rho': rho,
-           'lift_height': z - prm[P_Z0], 'normal_force': normal, 'friction_force': friction,
-           'relative_speed': speed, 'casing_force': on_casing}
-    out['quaternion'] = np.column_stack(geometry.surface_quaternion(blade, phi, u, a))
+           'lift_height': z - z0, 'normal_force': normal, 'friction_force': friction,
+           'relative_speed': speed, 'casing_force': on_casing, 'axial_advance': axial}
+    out['quaternion'] = np.column_stack(geometry.quaternion_to_frame_id(
+        tilt, geometry.surface_quaternion(blade, phi, u, a)))
     out['phase'] = phase_names(phase, snaps[:, Q_TERM])
     return out
+
+
+def frame_id_positions(snaps: np.ndarray, prm: np.ndarray) -> tuple:
+    """
+    Return (x, y, z, lift_height, axial_advance), m, of members' snapshots in frame_id.
+
+    snaps (n, ..., SNAP_WIDTH) of n members whose parameter rows are prm (n, PARAM_WIDTH);
+    each result has the shape of snaps[..., 0]. Turned by each member's tilt as
+    geometry.to_frame_id turns them (left as they are on a vertical screw); the lift height
+    is the rise of frame_id's z, axial_advance that of the screw's z, from the start point.
+
+    """
+    shape = (len(prm),) + (1,) * (snaps.ndim - 2)
+    tilt, z0 = prm[:, P_TILT].reshape(shape), prm[:, P_Z0].reshape(shape)
+    x, y, z = snaps[..., Q_X], snaps[..., Q_Y], snaps[..., Q_Z]
+    c, s, vertical = np.cos(tilt), np.sin(tilt), tilt == 0.0
+    x_w = np.where(vertical, x, c * x + s * z)
+    z_w = np.where(vertical, z, c * z - s * x)
+    z0_w = np.where(vertical, z0, c * z0 - s * snaps[..., Q_X0])
+    return x_w, y, z_w, z_w - z0_w, z - z0
 
 
 def forces(snaps: np.ndarray, prm: np.ndarray):
@@ -65,14 +93,16 @@ def forces(snaps: np.ndarray, prm: np.ndarray):
     mass, f1 = prm[P_MASS], prm[P_F1]
     phase, omega, omega_dot = snaps[:, Q_PHASE], snaps[:, Q_OMEGA], snaps[:, Q_OMEGA_DOT]
     y = snaps[:, Q_U:Q_U + 4].T
-    normal = mass * sliding_forces(prm, y, omega, omega_dot)[2]
+    phi = snaps[:, Q_PHI]
+    normal = mass * sliding_forces(prm, y, phi, omega, omega_dot)[2]
     friction = f1 * normal
     on_casing = np.zeros(len(phase))
     # Each phase's rule on its rows alone, if any: on numpy, even an empty row set costs
     # microseconds a call, and the node takes one snapshot a tick.
     stuck = phase == STUCK
     if stuck.any():
-        held = rest_forces(prm, y[0, stuck], y[1, stuck], omega[stuck], omega_dot[stuck])[1]
+        held = rest_forces(prm, y[0, stuck], y[1, stuck], phi[stuck], omega[stuck],
+                           omega_dot[stuck])[1]
         friction[stuck] = mass * held
     lifting = phase == LIFTING
     if lifting.any():

@@ -58,6 +58,11 @@ PARAMETERS = (
                   'outer radius R of the blade, where the casing is', 'm', 1e-6, 10.0),
     ParameterSpec('helix_angle_deg', float, 15.0,
                   'helix (lift) angle beta of the outer edge, at R', 'deg', 0.0, 89.9),
+    ParameterSpec('axis_tilt_deg', float, 0.0,
+                  "tilt gamma of the screw's axis from the vertical, in the x-z plane of "
+                  'frame_id: the axis points along (sin gamma, 0, cos gamma); 0 is a vertical '
+                  'screw, 90 a horizontal one (docs/model.md §11; above 0 it needs casing '
+                  'false for now)', 'deg', 0.0, 90.0),
     ParameterSpec('omega', float, 10.0,
                   'angular speed of the blade (turning clockwise seen from above, which lifts)',
                   'rad/s', -1000.0, 1000.0, live=True),
@@ -94,8 +99,9 @@ PARAMETERS = (
                   'coefficient of sliding friction f2 between particle and casing; -1 (any '
                   'negative) means equal to friction', '', -1.0, 10.0, live=True),
     ParameterSpec('conveyor_height', float, 0.0,
-                  'absolute height z of the discharge at the top: reaching it ends the run '
-                  '(phase discharged); 0 means no top', 'm', 0.0, 1e6),
+                  "height z of the discharge at the top, along the screw's axis (the "
+                  'absolute height of a vertical screw): reaching it ends the run (phase '
+                  'discharged); 0 means no top', 'm', 0.0, 1e6),
     ParameterSpec('end_time', float, 0.0,
                   'the run ends this long after the start or the last restart (phase ended; '
                   'it then stays ended until a reset); 0 means no end',
@@ -174,7 +180,8 @@ class Blade:
     Attributes: helicoid_type ('closed' | 'open'); inner_radius (m): the shaft of a closed
     blade or the hole r of an open one, so switching type keeps the compartment;
     outer_radius R (m); helix_angle_deg beta (deg); casing: whether the blade ends at R, in
-    a fixed cylinder; conveyor_height (m): the absolute z of the discharge, 0 for none.
+    a fixed cylinder; conveyor_height (m): the z of the discharge along the axis, 0 for
+    none; axis_tilt_deg gamma (deg): the axis's tilt from the vertical (docs/model.md §11).
 
     """
 
@@ -184,9 +191,14 @@ class Blade:
     helix_angle_deg: float = 15.0
     casing: bool = True
     conveyor_height: float = 0.0
+    axis_tilt_deg: float = 0.0
 
     def __post_init__(self):
         _validate(self)
+        if self.axis_tilt_deg > 0.0 and self.casing:
+            raise ParameterError(
+                f'axis_tilt_deg ({self.axis_tilt_deg} deg) above 0 needs casing false: the '
+                'casing (stage 2) of a tilted screw is not in the model yet')
         if self.inner_radius >= self.outer_radius:
             raise ParameterError(
                 f'inner_radius ({self.inner_radius} m) must be less than outer_radius '
@@ -202,6 +214,11 @@ class Blade:
     def r(self) -> float:
         """Offset r of the generatrix from the axis in eq. (1), m: 0 for a closed blade."""
         return self.inner_radius if self.helicoid_type == 'open' else 0.0
+
+    @cached_property
+    def tilt(self) -> float:
+        """Tilt gamma of the screw's axis from the vertical, rad."""
+        return math.radians(self.axis_tilt_deg)
 
     @cached_property
     def beta(self) -> float:

@@ -25,12 +25,12 @@ from .layout import AT_SHAFT, AUX_NONE, AUX_ON_EDGE, AUX_ONTO_WALL, AUX_PAINLEVE
     P_AD0, P_CLOSED, P_END, P_F1, P_F2, P_MASS, P_OMEGA, P_RIN, P_U0, P_U_MAX, P_UD0, PAINLEVE, \
     Q_TERM, RAMP_END, S_A_END, S_A_PREV, S_EVENTS, S_F, S_G, S_H_FLIGHT, S_HAS_STEP, S_HELD, \
     S_OMEGA, S_OMEGA_DOT, S_PEND, S_PEND_TAU, S_PEND_Y, S_PHASE, S_PHI0, S_POS0, S_RAMP_TAU, \
-    S_S1, S_T0, S_T_BOUND, S_T_RUN, S_TARGET, S_TAU, S_TAU_BOUND, S_TERM, S_TURNS, S_VEL0, S_Y, \
-    SLIDING, SLIP, SNAP_WIDTH, STOP, STUCK, UNDER, UNDER_BLADE
+    S_S1, S_T0, S_T_BOUND, S_T_RUN, S_TARGET, S_TAU, S_TAU_BOUND, S_TERM, S_TURNS, S_VEL0, \
+    S_X0, S_Y, SLIDING, SLIP, SNAP_WIDTH, STOP, STUCK, UNDER, UNDER_BLADE
 from .motion import below_flight, edge_angle, edge_below, flight_position, flight_velocity, \
     snapshot, state_at, wall_kinematics, wall_state_of
-from .rhs import blade_at, blade_of, carried_at, edge_forces, edge_slip_sign, omega_at, \
-    phi_at, rhs, sliding_forces, sticks_at
+from .rhs import blade_at, blade_now, blade_of, carried_at, edge_forces, edge_slip_sign, \
+    omega_at, phi_at, rest_step, rhs, sliding_forces, sticks_at
 
 # Look-ahead (s) of the first-order test for leaving the blade where N = 0.
 LOOK_AHEAD = 1e-6
@@ -128,14 +128,16 @@ def _rest(prm, st, y, phase):
     """
     Start a phase at rest (stuck, carried): it lasts until the run's end time.
 
-    While the blade's speed ramps the holding force changes with omega and omega': the phase
-    is looked at in sub-steps (the slip event, events.py) up to the ramp's end.
+    While the blade's speed ramps the holding force changes with omega and omega', and on a
+    tilted screw with the blade's angle: the phase is looked at in sub-steps (the slip event,
+    events.py) up to the segment's end (rhs.rest_step).
 
     """
     st[S_PHASE] = phase
     st[S_Y:S_Y + 4] = y
-    if st[S_OMEGA_DOT] != 0.0:
-        st[S_H_FLIGHT] = REST_STEP
+    step = rest_step(prm, st, REST_STEP)
+    if step > 0.0:
+        st[S_H_FLIGHT] = step
         keep_values(st, values(prm, st, 0.0, 0.0)[0])
         return
     st[S_TAU] = st[S_TAU_BOUND]
@@ -192,13 +194,13 @@ def leaves_blade(prm, st, y):
 
     """
     tau = st[S_TAU]
-    u_dd, a_dd, n = sliding_forces(prm, y, *blade_at(st, tau)[1:])
+    u_dd, a_dd, n = sliding_forces(prm, y, *blade_now(st, tau))
     if n != 0.0:
         return n < 0.0
     d = dynamics.with_friction(y, blade_of(prm), u_dd, a_dd, n, prm[P_F1])
     ahead = (y[0] + LOOK_AHEAD * d[0], y[1] + LOOK_AHEAD * d[1], y[2] + LOOK_AHEAD * d[2],
              y[3] + LOOK_AHEAD * d[3])
-    return sliding_forces(prm, ahead, *blade_at(st, tau + LOOK_AHEAD)[1:])[2] < 0.0
+    return sliding_forces(prm, ahead, *blade_now(st, tau + LOOK_AHEAD))[2] < 0.0
 
 
 @jitable
@@ -317,6 +319,7 @@ def start(prm, st, ev, t, phi, omega):
     st[S_T_RUN] = t
     st[S_T_BOUND] = t + prm[P_END] if prm[P_END] > 0.0 else np.inf
     st[S_TERM] = NOT_FINISHED
+    st[S_X0] = geometry.absolute_position(blade_of(prm), phi, y0[0], y0[1])[0]
     # A phase passed on is a float, as st holds it: an int would compile a second version
     # of each function it reaches (begin, enter_contact, ...: seconds of the engine's compile).
     begin(prm, st, 0.0, float(STUCK))

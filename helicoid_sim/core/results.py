@@ -47,15 +47,16 @@ class Sample:
     ----------
     t : simulated time, s.
     phase : one of MOVING_PHASES or TERMINAL_PHASES.
-    x, y, z : absolute position, m (eq. 5; z up, the axis of the blade is the z axis).
-    vx, vy, vz : absolute velocity, m/s.
+    x, y, z : absolute position in frame_id, m (eq. 5; z up; the screw's axis is the z axis,
+        or leans from it by axis_tilt_deg in the x-z plane, docs/model.md §11).
+    vx, vy, vz : absolute velocity in frame_id, m/s.
     u, alpha : blade coordinates of eq. (1), m and rad. In flight and on the casing wall
         alone: those of the point of the blade sheet directly below the particle.
     u_dot, alpha_dot : their rates, relative to the blade, m/s and rad/s. At the casing
         u = sqrt(R^2 - r^2) and u_dot = 0; on the wall alone alpha_dot is the part of the
         relative velocity along the blade's edge (what a landing keeps).
     rho : distance from the axis, m.
-    lift_height : z - z0, m, from the start point.
+    lift_height : z - z0, m, the vertical rise from the start point (frame_id's z).
     normal_force : normal reaction N (N1) of the blade, N (0 in flight and on the wall alone).
     friction_force : magnitude of the friction force, N (at most f N).
     relative_speed : speed V relative to the blade, m/s.
@@ -63,6 +64,8 @@ class Sample:
         particle in the absolute frame: x along the generatrix (increasing u), z along the
         blade's upward unit normal, y = z cross x.
     casing_force : normal reaction N2 of the casing, N, radially inward (0 off the casing).
+    axial_advance : the advance along the screw's axis from the start point, m (equal to
+        lift_height on a vertical screw).
 
     """
 
@@ -85,6 +88,7 @@ class Sample:
     relative_speed: float
     quaternion: Tuple[float, float, float, float]
     casing_force: float = 0.0
+    axial_advance: float = 0.0
 
     def is_finite(self) -> bool:
         """Tell whether every number of the sample is finite."""
@@ -198,4 +202,4 @@ def sample_columns(sample: Sample) -> dict:
 
 
 CSV_COLUMNS = ('t', 'x', 'y', 'z', 'u', 'alpha', 'u_dot', 'alpha_dot', 'rho', 'lift_height',
-               'normal_force', 'phase', 'casing_force')
+               'axial_advance', 'normal_force', 'phase', 'casing_force')

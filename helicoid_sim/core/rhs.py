@@ -6,8 +6,10 @@ TARGET (ramp.profile). Sliding: eq. (14) corrected at omega(tau), with the Euler
 ramp.py while the speed ramps, y = [u, alpha, u', alpha']; lifting: eq. (C1) on the edge with
 the edge's Euler terms, the same layout; on the casing wall alone: y = [psi, z, psi', z']
 (absolute, no blade term). The forces that decide contact and holding are here too, once
-for both front ends: the force rules take omega (rad/s) and omega' (rad/s^2), floats in the
-engine (``blade_at(st, tau)[1:]``), columns of snapshots in output.forces.
+for both front ends: the force rules take omega (rad/s) and omega' (rad/s^2), and on the
+blade the blade angle phi (rad) before them (gravity turns in the blade's frame on a tilted
+screw, docs/model.md §11), floats in the engine (``blade_now(st, tau)``, or
+``blade_at(st, tau)[1:]`` on the edge), columns of snapshots in output.forces.
 
 """
 
@@ -17,8 +19,8 @@ import numpy as np
 
 from . import casing, dynamics, ramp
 from .jit import BladeRow, jitable, OPTIONS
-from .layout import LIFTING, P_F1, P_F2, P_FS, P_G, P_P, P_R, P_ROUT, S_OMEGA, \
-    S_OMEGA_DOT, S_PHASE, S_PHI0, S_RAMP_TAU, S_S1, S_TARGET, SLIDING
+from .layout import LIFTING, P_F1, P_F2, P_FS, P_G, P_G_AXIAL, P_G_CROSS, P_P, P_R, P_ROUT, \
+    S_OMEGA, S_OMEGA_DOT, S_PHASE, S_PHI0, S_RAMP_TAU, S_S1, S_TARGET, SLIDING
 
 
 @jitable
@@ -31,6 +33,29 @@ def blade_of(prm):
 def blade_at(st, tau):
     """Return (the angle turned since T0, rad; omega, rad/s; omega', rad/s^2) at tau (s)."""
     return ramp.profile(st[S_OMEGA], st[S_TARGET], st[S_OMEGA_DOT], st[S_RAMP_TAU], tau)
+
+
+@jitable
+def blade_now(st, tau):
+    """Return (the blade angle phi, rad; omega, rad/s; omega', rad/s^2) at tau (s)."""
+    turned, omega, omega_dot = blade_at(st, tau)
+    return st[S_PHI0] - turned, omega, omega_dot
+
+
+@jitable
+def rest_step(prm, st, step):
+    """
+    Return the sub-step (s) at which a phase at rest is looked at; 0: its forces stay.
+
+    While the blade's speed ramps, ``step``; on a tilted screw whose blade turns (gravity's
+    part across the axis turns with it, docs/model.md §11) at most 0.05 rad of a turn.
+
+    """
+    if st[S_OMEGA_DOT] != 0.0:
+        return step
+    if prm[P_G_CROSS] != 0.0 and st[S_OMEGA] != 0.0:
+        return min(step, 0.05 / abs(st[S_OMEGA]))
+    return 0.0
 
 
 @jitable
@@ -66,20 +91,52 @@ def _compiled_ramping(omega_dot):
 
 
 @jitable
-def sliding_forces(prm, y, omega, omega_dot):
-    """Return (u'', alpha'') without friction and N/m on the blade: eq. (14) + the Euler terms."""
-    blade, g = blade_of(prm), prm[P_G]
+def sliding_forces(prm, y, phi, omega, omega_dot):
+    """
+    Return (u'', alpha'') without friction and N/m on the blade at the blade angle phi.
+
+    Eq. (14) with gravity's part along the axis, the Euler terms and, on a tilted screw,
+    gravity's part across it (docs/model.md §11).
+
+    """
+    blade, g = blade_of(prm), prm[P_G_AXIAL]
     u_dd, a_dd = dynamics.free_acceleration(y, blade, omega, g)
     n = dynamics.normal_force_per_mass(y, blade, omega, g)
     if ramping(omega_dot):
         du, da = ramp.euler_acceleration(y[0], blade.r, blade.p, omega_dot)
         u_dd, a_dd = u_dd + du, a_dd + da
         n = n + ramp.euler_normal_force_per_mass(y[0], blade.p, omega_dot)
-    return u_dd, a_dd, n
+    return with_cross_gravity(prm, y, phi, u_dd, a_dd, n)
+
+
+def with_cross_gravity(prm, y, phi, u_dd, a_dd, n):
+    """
+    Return (u'', alpha'', N/m) with the terms of gravity's part across the axis added (§11).
+
+    On arrays and floats alike; nothing is added on a vertical screw (g_cross 0). Compiled,
+    it is chosen by the type of the parameter row (the overload below).
+
+    """
+    cross = prm[P_G_CROSS]
+    if cross == 0.0:
+        return u_dd, a_dd, n
+    du, da, dn = dynamics.cross_gravity(y[0], y[1] + phi, blade_of(prm), cross)
+    return u_dd + du, a_dd + da, n + dn
+
+
+@overload(with_cross_gravity, jit_options=OPTIONS)
+def _compiled_cross_gravity(prm, y, phi, u_dd, a_dd, n):
+    # The vertical screw's engine has C-contiguous parameter rows, the tilted screw's engine
+    # rows of any layout (engine.entry_points). The vertical one compiles without the terms:
+    # any code of theirs, even a branch not taken, changed how the compiler fuses the
+    # vertical model's multiply-adds, and its results in the last bit.
+    if isinstance(prm, types.Array) and prm.layout == 'C':
+        return lambda prm, y, phi, u_dd, a_dd, n: (u_dd, a_dd, n)
+    return with_cross_gravity
 
 
 @jitable
-def rest_forces(prm, u, a, omega, omega_dot):
+def rest_forces(prm, u, a, phi, omega, omega_dot):
     """
     Return (N/m, F/m) of a particle at rest at (u, alpha) on the blade (m/s^2).
 
@@ -87,7 +144,7 @@ def rest_forces(prm, u, a, omega, omega_dot):
     with the Euler terms (dynamics.metric_norm).
 
     """
-    u_dd, a_dd, n = sliding_forces(prm, (u, a, 0.0, 0.0), omega, omega_dot)
+    u_dd, a_dd, n = sliding_forces(prm, (u, a, 0.0, 0.0), phi, omega, omega_dot)
     return n, dynamics.metric_norm(blade_of(prm), u, u_dd, a_dd)
 
 
@@ -118,7 +175,7 @@ def edge_holding(prm, omega, omega_dot):
 @jitable
 def stuck_margin(prm, st, tau, y):
     """Return f_s N - F (m/s^2) of a particle at rest at y on the blade at tau: >= 0 holds."""
-    n, hold = rest_forces(prm, y[0], y[1], *blade_at(st, tau)[1:])
+    n, hold = rest_forces(prm, y[0], y[1], *blade_now(st, tau))
     return prm[P_FS] * n - hold
 
 
@@ -140,7 +197,7 @@ def rhs(prm, st, tau, y):
     """Return y' (a 4-tuple) at tau (s from T0), state y (4-tuple), in the member's phase."""
     phase = st[S_PHASE]
     if phase == SLIDING:
-        u_dd, a_dd, n = sliding_forces(prm, y, *blade_at(st, tau)[1:])
+        u_dd, a_dd, n = sliding_forces(prm, y, *blade_now(st, tau))
         return dynamics.with_friction(y, blade_of(prm), u_dd, a_dd, n, prm[P_F1])
     if phase == LIFTING:
         return (0.0, y[3], 0.0, edge_forces(prm, y[3], st[S_S1], *blade_at(st, tau)[1:])[0])
@@ -150,7 +207,7 @@ def rhs(prm, st, tau, y):
 @jitable
 def sticks_at(prm, st, tau, y):
     """Tell whether a particle at rest at y on the blade stays at rest at tau (N > 0)."""
-    n = rest_forces(prm, y[0], y[1], *blade_at(st, tau)[1:])[0]
+    n = rest_forces(prm, y[0], y[1], *blade_now(st, tau))[0]
     return n > 0.0 and stuck_margin(prm, st, tau, y) >= 0.0
 
 

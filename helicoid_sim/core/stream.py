@@ -44,7 +44,7 @@ from . import engine
 from .batch import Batch, members_from_values
 from .geometry import screw, screw_motion
 from .layout import T_NEXT, T_T, T_Z
-from .params import Params
+from .params import ParameterError, Params
 
 SEED = 20260
 
@@ -71,6 +71,12 @@ class Cloud:
         particle 0's does (phases.begin): the grains see its motion.
 
         """
+        if self.count > 0 and params.blade.axis_tilt_deg > 0.0:
+            # Gravity's part across a tilted axis turns with the blade (docs/model.md §11):
+            # the grains fed together are no screw images of one another there.
+            raise ParameterError(
+                f'particles above 1 need axis_tilt_deg 0 (got {params.blade.axis_tilt_deg} '
+                "deg): the stream of grains rests on the vertical screw's symmetry")
         self.params, self.t0 = params, t
         self.batch = None
         if self.count > 0:

@@ -346,7 +346,7 @@ def steady_columns(d: Designs, states: dict) -> dict:
                'lift_height': zeros, 'normal_force': states['normal_force'],
                'friction_force': friction,
                'relative_speed': np.abs(states['alpha_dot']) * length,
-               'casing_force': states['casing_force']}
+               'casing_force': states['casing_force'], 'axial_advance': zeros}
     columns = {name: np.asarray(value, dtype=float) for name, value in columns.items()}
     columns['phase'] = np.where(carried, CARRIED, LIFTING).astype(object)
     return columns

@@ -78,7 +78,7 @@ def steady_columns(params: Params, state: steady.SteadyState) -> dict:
               'alpha_dot': state.alpha_dot, 'rho': blade.outer_radius, 'lift_height': 0.0,
               'normal_force': state.normal_force, 'friction_force': friction,
               'relative_speed': abs(state.alpha_dot) * length,
-              'casing_force': state.casing_force}
+              'casing_force': state.casing_force, 'axial_advance': 0.0}
     columns = {name: np.array([value], dtype=float) for name, value in values.items()}
     columns['phase'] = np.array([phase], dtype=object)
     return columns

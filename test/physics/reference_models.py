@@ -295,7 +295,13 @@ class CartesianModel:
         return self._rotations(t)[0] @ (n / np.linalg.norm(n))
 
     def accelerations(self, t, y):
-        """Return (u'', alpha'', N/m) from the 3x3 system (sliding; needs V > 0 if f > 0)."""
+        """
+        Return (u'', alpha'', N/m) from the 3x3 system (sliding).
+
+        From rest (V = 0) friction opposes the frictionless acceleration, the way the
+        particle starts to slide.
+
+        """
         u, a, ud, ad = y
         S, S_u, S_a, S_ua, S_aa = self._surface(u, a)
         rot, rot_d, rot_dd = self._rotations(t)
@@ -303,9 +309,16 @@ class CartesianModel:
         n = np.cross(S_u, S_a)
         n = rot @ (n / np.linalg.norm(n))
         friction_dir = np.zeros(3)
-        if self.f != 0.0 and (ud != 0.0 or ad != 0.0):  # at rest: N alone is meaningful
+        if self.f != 0.0 and (ud != 0.0 or ad != 0.0):
             v_rel = rot @ v_blade
             friction_dir = v_rel / np.linalg.norm(v_rel)
+        elif self.f != 0.0:
+            f, self.f = self.f, 0.0
+            udd, add, _ = self.accelerations(t, y)
+            self.f = f
+            start = rot @ (S_u * udd + S_a * add)
+            if np.linalg.norm(start) > 0.0:
+                friction_dir = start / np.linalg.norm(start)
         known = rot @ (2.0 * S_ua * ud * ad + S_aa * ad * ad) + 2.0 * rot_d @ v_blade \
             + rot_dd @ S
         matrix = np.column_stack([rot @ S_u, rot @ S_a, -(n - self.f * friction_dir)])
@@ -388,13 +401,16 @@ class HybridReference:
     Sliding (the Cartesian model), flight and landing, written here from the parametrisation.
 
     Sliding follows ``CartesianModel.solve`` until N falls to 0 (then a flight), u reaches an
-    edge or the relative speed falls to v_min (the reference then ends). A flight is the
+    edge (the reference then ends) or the relative speed falls to v_min: then at rest, held
+    while the blade's friction can hold it, f N >= |F| (``CartesianModel.at_rest``, looked
+    at in 1e-4 s steps, the root by brentq), sliding from rest after that. A flight is the
     parabola of gravity (0, 0, -g) in the model's frame, until its height above the sheet
     below (tracked in 1e-4 s steps, the root by brentq) is 0: a landing, which keeps the
     tangential part of the velocity relative to the blade (the normal part is lost), and
     sliding goes on (or a flight at once, if N < 0 there). ``run`` returns the segments
     [(kind, t0, t1, data)]: data is the solve_ivp result of a sliding segment, (x0, v0) of a
-    flight; and the events [(type, t)] (lift_off, landing).
+    flight, the state at rest when stuck; and the events [(type, t)] (lift_off, landing,
+    stick, slip).
 
     """
 
@@ -408,6 +424,8 @@ class HybridReference:
         kind, t0, _, data = segment
         if kind == 'sliding':
             return self.model.position(t, data.sol(t))
+        if kind == 'stuck':
+            return self.model.position(t, data)
         return self._ballistic(data, t - t0)[0]
 
     def _ballistic(self, data, tau):
@@ -418,6 +436,29 @@ class HybridReference:
     def _normal_per_mass(self, t, y):
         return self.model.accelerations(t, y)[2]
 
+    def _stuck(self, segments, events, t, y, t_end):
+        """Hold the particle at rest from t; return (t, state) where it slips, or t_end."""
+        from scipy.optimize import brentq
+
+        def margin(t_):
+            normal, hold = self.model.at_rest(t_, y[0], y[1])
+            return self.model.f * normal - hold
+
+        rest = np.array([y[0], y[1], 0.0, 0.0])
+        if margin(t) < 0.0:  # not held: it slides on from rest
+            return t, rest
+        events.append(('stick', t))
+        t1, h = t, self.FLIGHT_STEP
+        while margin(t1 + h) >= 0.0:
+            t1 += h
+            if t1 >= t_end:
+                segments.append(('stuck', t, t_end, rest))
+                return t_end, rest
+        slip = brentq(margin, t1, t1 + h, xtol=1e-15, rtol=1e-15)
+        segments.append(('stuck', t, slip, rest))
+        events.append(('slip', slip))
+        return slip, rest
+
     def run(self, y0, t_end):
         """Run from the blade state y0 at t = 0 to t_end (s) or the first end of sliding."""
         from scipy.optimize import brentq
@@ -427,8 +468,13 @@ class HybridReference:
             if self._normal_per_mass(t, y) > 0.0:
                 sol = self.model.solve(y, t_end, t0=t, u_min=self.u_min, u_max=self.u_max)
                 segments.append(('sliding', t, sol.t_stop, sol))
+                if sol.status == 1 and len(sol.t_events[-1]) and self.model.f != 0.0:
+                    t, y = self._stuck(segments, events, sol.t_stop, sol.sol(sol.t_stop), t_end)
+                    if t >= t_end:
+                        return segments, events
+                    continue
                 if sol.status != 1 or len(sol.t_events[0]) == 0:
-                    return segments, events  # the end, an edge, or at rest
+                    return segments, events  # the end, or an edge
                 t, y = sol.t_stop, sol.sol(sol.t_stop)
             data = (self.model.position(t, y), self.model.velocity(t, y))
             events.append(('lift_off', t))
@@ -448,9 +494,9 @@ class HybridReference:
                 tau, a_near = tau + h, a
             hit = brentq(lambda s: gap(s, a_near)[2], tau, tau + h, xtol=1e-15, rtol=1e-15)
             segments.append(('flight', t, t + hit, data))
+            u, a, _ = gap(hit, a_near)
             t = t + hit
             x, v = self._ballistic(data, hit)
-            u, a, _ = gap(hit, a_near)
             v_rel = v - self.model.blade_point_velocity(t, x)
             n = self.model.normal(t, (u, a, 0.0, 0.0))
             v_t = v_rel - (v_rel @ n) * n

@@ -100,7 +100,7 @@ def test_newton_in_frame_id_is_the_sympy_derivation(kind, gamma, f):
 
 
 def test_frame_id_reference_puts_the_axis_and_gravity_as_the_issue_says():
-    """R_y(gamma) takes the screw's z to (sin g, 0, cos g); its gravity is (g sin g, 0, -g cos g)."""
+    """R_y(gamma) takes z to (sin g, 0, cos g); gravity there is (g sin g, 0, -g cos g)."""
     from reference_models import tilt_rotation
     gamma = math.radians(35.0)
     rot = tilt_rotation(gamma)

@@ -4,8 +4,10 @@ A vertical screw (axis_tilt_deg 0) gives today's outputs byte for byte.
 The README's example commands (and ``simulate`` of every config file) were run once before
 the inclined screw was added, and the SHA-256 of each of their outputs was kept in
 data/vertical_outputs.json: of every CSV column by name (the new ``axial_advance`` column
-aside), of the summary JSON and of what each command printed. The test runs them again and
-compares, so the vertical model is unchanged by the terms for gamma > 0.
+aside), of the summary JSON (its values, the new entries ``axial_advance`` and the echoed
+parameter ``axis_tilt_deg`` aside, each float as its shortest repr, which gives it back to
+the bit) and of what each command printed. The test runs them again and compares, so the
+vertical model is unchanged by the terms for gamma > 0.
 
 """
 
@@ -23,6 +25,7 @@ REPO = Path(__file__).resolve().parents[2]
 CONFIG = REPO / 'config'
 GOLDEN = Path(__file__).resolve().parent / 'data' / 'vertical_outputs.json'
 NEW_COLUMNS = ('axial_advance',)
+NEW_ENTRIES = NEW_COLUMNS + ('axis_tilt_deg',)  # in a JSON summary: the parameters echoed
 # name: (arguments, the files it writes). Run in a temporary directory.
 COMMANDS = {
     'simulate': (['simulate', '--params-file', str(CONFIG / 'closed.yaml'), '-p', 'omega:=20',
@@ -46,13 +49,25 @@ def _sha(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
+def _without_new(value):
+    """Return a JSON value with the entries named in NEW_ENTRIES left out, at any depth."""
+    if isinstance(value, dict):
+        return {k: _without_new(v) for k, v in value.items() if k not in NEW_ENTRIES}
+    if isinstance(value, list):
+        return [_without_new(v) for v in value]
+    return value
+
+
 def digest(path: Path) -> dict:
     """
-    Return the SHA-256 of a file, or of each CSV column by name (the new columns aside).
+    Return the SHA-256 of a file's content: by CSV column, or of JSON values (new ones aside).
 
-    A column is hashed as its cells joined by newlines, as the CSV holds them.
+    A column is hashed as its cells joined by newlines, as the CSV holds them; a JSON file as
+    the compact dump of its values, in their order.
 
     """
+    if path.suffix == '.json':
+        return {'values': _sha(json.dumps(_without_new(json.loads(path.read_text()))).encode())}
     if path.suffix != '.csv':
         return {'file': _sha(path.read_bytes())}
     with open(path, newline='') as stream:
