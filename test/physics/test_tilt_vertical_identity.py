@@ -7,7 +7,8 @@ data/vertical_outputs.json: of every CSV column by name (the new ``axial_advance
 aside), of the summary JSON (its values, the new entries ``axial_advance`` and the echoed
 parameter ``axis_tilt_deg`` aside, each float as its shortest repr, which gives it back to
 the bit) and of what each command printed. The test runs them again and compares, so the
-vertical model is unchanged by the terms for gamma > 0.
+vertical model is unchanged by the terms for gamma > 0. (The steady table's digest is of the
+code this was merged with, which prints '-' where it printed nan.)
 
 """
 
