@@ -17,6 +17,7 @@ import shutil
 import tempfile
 from typing import Dict, Iterable, Mapping, Tuple
 
+from helicoid_sim.parameters.table import DEFAULTS
 from helicoid_sim.ros.bag_reader import BagError, need_rosbags, read_messages, topic_base
 import numpy as np
 
@@ -278,8 +279,8 @@ def _columns(rows) -> Dict[str, np.ndarray]:
     return out
 
 
-def run_messages(params, trajectory, frame_id: str = 'world', namespace: str = '',
-                 views=None):
+def run_messages(params, trajectory, frame_id: str = DEFAULTS['frame_id'],
+                 namespace: str = '', views=None):
     """
     Yield (topic, t_ns, message) of an offline run as the node publishes them, in order.
 
@@ -293,10 +294,9 @@ def run_messages(params, trajectory, frame_id: str = 'world', namespace: str = '
     from helicoid_sim.ros.markers import Views
     from helicoid_sim.ros.messages import tick_messages
     from helicoid_sim.ros.msgtypes import rosbags_types
-    from helicoid_sim.ros.node_params import NODE_DEFAULTS
     if views is None:
-        views = Views(NODE_DEFAULTS['blade_turns'], NODE_DEFAULTS['path_length'],
-                      NODE_DEFAULTS['markers_rate_hz'], NODE_DEFAULTS['path_rate_hz'],
+        views = Views(DEFAULTS['blade_turns'], DEFAULTS['path_length'],
+                      DEFAULTS['markers_rate_hz'], DEFAULTS['path_rate_hz'],
                       rosbags_types())
     prefix = namespace.rstrip('/') + '/'
     for sample in trajectory.samples:
@@ -306,7 +306,8 @@ def run_messages(params, trajectory, frame_id: str = 'world', namespace: str = '
             yield (topic if topic.startswith('/') else prefix + topic), t_ns, msg
 
 
-def serialized_run_messages(params, trajectory, frame_id: str = 'world', types=None):
+def serialized_run_messages(params, trajectory, frame_id: str = DEFAULTS['frame_id'],
+                            types=None):
     """
     Yield (topic, t_ns, CDR bytes) of an offline run (see ``run_messages``).
 
@@ -317,9 +318,8 @@ def serialized_run_messages(params, trajectory, frame_id: str = 'world', types=N
     """
     from helicoid_sim.ros.markers import Views
     from helicoid_sim.ros.msgtypes import rosbags_types
-    from helicoid_sim.ros.node_params import NODE_DEFAULTS
     types = types or rosbags_types()
-    views = Views(NODE_DEFAULTS['blade_turns'], NODE_DEFAULTS['path_length'],
-                  NODE_DEFAULTS['markers_rate_hz'], NODE_DEFAULTS['path_rate_hz'], types)
+    views = Views(DEFAULTS['blade_turns'], DEFAULTS['path_length'],
+                  DEFAULTS['markers_rate_hz'], DEFAULTS['path_rate_hz'], types)
     for topic, t_ns, msg in run_messages(params, trajectory, frame_id, views=views):
         yield topic, t_ns, types.serialize(msg)
