@@ -29,9 +29,10 @@ PYTEST_ARGS ?=
 # No test may hang the run, on a lost DDS peer say. pytest-timeout ends it after this many
 # seconds.
 PYTEST_TIMEOUT ?= 600
-# The number of pytest-xdist workers. The tests under test/ros run on one, in order. The
-# other modules run whole on whichever worker is free. test/conftest.py makes test/ros one
-# scope. PYTEST_WORKERS=0 runs every test in pytest's own process, in order.
+# The number of pytest-xdist workers. The tests under test/ros run on one, in order, and
+# test/package on the other. The other modules run whole on whichever worker is free, the
+# longest first (test/scheduling.py). PYTEST_WORKERS=0 runs every test in pytest's own
+# process, in order.
 PYTEST_WORKERS ?= 2
 SOURCES := package.xml setup.py setup.cfg resource/helicoid_sim $(wildcard scripts/*) \
 	$(shell find helicoid_sim -name '*.py' 2>/dev/null) $(wildcard config/*.yaml) $(wildcard rviz/*.rviz)

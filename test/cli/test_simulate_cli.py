@@ -13,7 +13,6 @@ import glob
 import json
 import math
 import os
-from pathlib import Path
 import shutil
 import signal
 import subprocess
@@ -24,11 +23,10 @@ from helicoid_sim.cli import main
 from helicoid_sim.cli.simulate import csv_header
 from helicoid_sim.core import CSV_COLUMNS, MOVING_PHASES, Sample, TERMINAL_PHASES
 from helicoid_sim.parameters.files import load_params_file, NODE_ONLY_PARAMETERS
+from helpers import CONFIG, REPO
 import node_harness as harness
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
-CONFIG = REPO / 'config'
 SAMPLE_FIELDS = [f.name for f in fields(Sample)]
 UNDEFINED_WHERE_NO_LIFT = ('specific_energy', 'lift_efficiency', 'volumetric_efficiency')
 
@@ -43,6 +41,12 @@ def _installed_script():
             return script, os.pathsep.join(site)
     script = shutil.which('helicoid-sim')
     return (script, os.environ.get('PYTHONPATH', '')) if script else None
+
+
+# The installed script runs the same code as the module: the tests of one behaviour of the
+# code run the module alone; those of the script as a whole (it runs, its configs, its help
+# and its usage errors) run both.
+MODULE_ONLY = pytest.mark.parametrize('cli', ['module'], indirect=True)
 
 
 @pytest.fixture(params=['module', 'script'])
@@ -114,6 +118,7 @@ def assert_quiet_stderr(result):
     assert result.stderr == '', f'stderr not empty:\n{result.stderr}'
 
 
+@pytest.mark.slow
 def test_closed_run_writes_csv_and_summary(cli, tmp_path):
     result = cli('simulate', '--params-file', CONFIG / 'closed.yaml', '--duration', 1,
                  '--output', 'traj.csv', '--summary', 'summary.json')
@@ -129,6 +134,7 @@ def test_closed_run_writes_csv_and_summary(cli, tmp_path):
     assert sorted(os.listdir(tmp_path)) == ['summary.json', 'traj.csv']  # no temporary left
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('name', ['open', 'disk', 'unbounded'])
 def test_every_config_runs(cli, tmp_path, name):
     result = cli('simulate', '--params-file', CONFIG / f'{name}.yaml', '--duration', 2,
@@ -141,6 +147,8 @@ def test_every_config_runs(cli, tmp_path, name):
         assert summary['status'] == 1
 
 
+@MODULE_ONLY
+@pytest.mark.slow
 def test_full_run_to_duration_ends_at_duration(cli, tmp_path):
     # At rest on the unbounded blade, stationary: the particle slides out and sticks, a run
     # that no terminal event ends; the last row is at --duration even when dt does not divide it.
@@ -155,6 +163,8 @@ def test_full_run_to_duration_ends_at_duration(cli, tmp_path):
         assert [float(row[0]) for row in rows] == [0.0, 0.1, 0.2, 0.25]
 
 
+@MODULE_ONLY
+@pytest.mark.slow
 def test_overrides_apply_after_the_file(cli, tmp_path):
     result = cli('simulate', '--params-file', CONFIG / 'closed.yaml', '-p', 'omega:=20',
                  '-p', 'friction:=0', '-p', 'end_time:=0.05', '-p', 'rtol:=1e-9',
@@ -168,6 +178,8 @@ def test_overrides_apply_after_the_file(cli, tmp_path):
     assert float(rows[-1][0]) <= 0.05
 
 
+@MODULE_ONLY
+@pytest.mark.slow
 def test_omega_rpm_is_the_run_at_that_speed_in_rad_s(cli, tmp_path):
     # 191 rpm replaces the file's omega (10 rad/s): the rows are those of -p omega:= typed
     # at the converted speed, byte for byte.
@@ -192,6 +204,8 @@ def test_omega_rpm_is_the_run_at_that_speed_in_rad_s(cli, tmp_path):
     assert {row[header.index('phase')] for row in rows} >= {'sliding', 'on_edge'}
 
 
+@MODULE_ONLY
+@pytest.mark.slow
 def test_later_params_files_win(cli, tmp_path):
     (tmp_path / 'faster.yaml').write_text('/**:\n  ros__parameters:\n    omega: 12.5\n')
     result = cli('simulate', '--params-file', CONFIG / 'open.yaml', '--params-file',
@@ -203,6 +217,8 @@ def test_later_params_files_win(cli, tmp_path):
     assert summary['parameters']['helicoid_type'] == 'open'
 
 
+@MODULE_ONLY
+@pytest.mark.slow
 def test_one_file_configures_node_and_cli(cli, tmp_path):
     (tmp_path / 'both.yaml').write_text(
         '/**:\n'
@@ -227,6 +243,8 @@ def test_one_file_configures_node_and_cli(cli, tmp_path):
         'use_sim_time', 'rate_hz', 'real_time_factor', 'frame_id', 'publish_clock', 'on_end'}
 
 
+@MODULE_ONLY
+@pytest.mark.slow
 def test_existing_output_is_replaced_whole(cli, tmp_path):
     (tmp_path / 'traj.csv').write_text('old\n' * 100000)
     result = cli('simulate', '--duration', 0.01, '--output', 'traj.csv', '-q')
@@ -301,6 +319,8 @@ BAD_INPUTS = [
 ]
 
 
+@MODULE_ONLY
+@pytest.mark.slow
 @pytest.mark.parametrize('what, extra, changed, words', BAD_INPUTS,
                          ids=[case[0] for case in BAD_INPUTS])
 def test_bad_input_exits_2_with_one_line(cli, tmp_path, what, extra, changed, words):
@@ -325,6 +345,8 @@ def test_bad_input_exits_2_with_one_line(cli, tmp_path, what, extra, changed, wo
     assert sorted(os.listdir(tmp_path)) == before, f'{what}: an output file was left'
 
 
+@MODULE_ONLY
+@pytest.mark.slow
 def test_bad_input_leaves_an_existing_output_alone(cli, tmp_path):
     (tmp_path / 'traj.csv').write_text('old\n')
     result = cli('simulate', '-p', 'omega:=fast', '--duration', 1, '--output', 'traj.csv')
@@ -333,6 +355,7 @@ def test_bad_input_leaves_an_existing_output_alone(cli, tmp_path):
     assert os.listdir(tmp_path) == ['traj.csv']
 
 
+@pytest.mark.slow
 def test_params_lists_every_name(cli):
     result = cli('params')
     assert result.returncode == 0
@@ -342,6 +365,7 @@ def test_params_lists_every_name(cli):
     assert set(NODE_ONLY_PARAMETERS) <= listed
 
 
+@pytest.mark.slow
 def test_help(cli):
     for argv in (['--help'], ['simulate', '--help']):
         result = cli(*argv)
@@ -377,6 +401,8 @@ def test_cli_module_imports_no_numpy_or_core():
     assert result.stdout.strip() == '[]'
 
 
+@MODULE_ONLY
+@pytest.mark.slow
 def test_special_and_linked_targets(cli, tmp_path):
     # /dev/null is written, not replaced; a symbolic link is followed, not replaced.
     (tmp_path / 'real.csv').write_text('old\n')
@@ -410,6 +436,7 @@ def test_sigterm_leaves_no_temporary_file(tmp_path):
     assert os.listdir(tmp_path) == []
 
 
+@pytest.mark.slow
 def test_a_reader_going_away_is_a_quiet_exit():
     # `helicoid-sim steady --json | head`: the pipe closes while the command still writes.
     env = harness.source_env()
@@ -424,6 +451,8 @@ def test_a_reader_going_away_is_a_quiet_exit():
 
 # --- Size guard and progress: the rows are the core's, however they are cut -----------------
 
+@MODULE_ONLY
+@pytest.mark.slow
 def test_the_size_guard_is_refused_at_once_and_its_flag_lets_a_run_through(cli, tmp_path):
     start = time.monotonic()
     refused = cli('simulate', '--duration', 10, '--dt', '1e-6', '--output', 'traj.csv')
@@ -436,6 +465,7 @@ def test_the_size_guard_is_refused_at_once_and_its_flag_lets_a_run_through(cli, 
     assert len(read_csv(tmp_path / 'traj.csv')[1]) == 1001
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('name, duration', [('closed', 1.0), ('open', 0.5)])
 def test_rows_run_in_chunks_are_those_of_one_core_call(monkeypatch, name, duration):
     # The closed blade reaches the casing and the open one its hole within the run: events

@@ -25,10 +25,9 @@ from helicoid_sim.cli.sweep import (_backend, grid, parameter_values, parse_axis
 from helicoid_sim.core import Params, Simulator
 from helicoid_sim.design.power import rad_per_s
 from helicoid_sim.design.throughput import figures
+from helpers import REPO
 import numpy as np
 import pytest
-
-REPO = Path(__file__).resolve().parents[2]
 
 
 def read_rows(path):
@@ -127,6 +126,7 @@ def test_heatmap_is_written_for_a_two_axis_grid(tmp_path):
     assert fig.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('argv, message', [
     (['-s', 'omega=0:30'], 'expected NAME=START:STOP:COUNT'),
     (['-s', 'omegaa=1,2'], "unknown parameter 'omegaa'"),
@@ -223,6 +223,7 @@ def _cmdline(pid):
         return b''
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('jobs', ['1', '2'])
 @pytest.mark.parametrize('sig, code, last', [(signal.SIGINT, 130, 'interrupted'),
                                              (signal.SIGTERM, 143, 'terminated')])
@@ -252,6 +253,7 @@ def test_an_interrupt_keeps_the_finished_chunks_in_a_complete_file(tmp_path, sig
     wait_for(lambda: all(ended(pid) for pid in started), 30, 'the workers to end')
 
 
+@pytest.mark.slow
 def test_the_workers_ignore_sigint_and_sigterm_of_their_own(tmp_path):
     process = start_sweep(tmp_path, LONG + ['--jobs', '2'])
     try:
@@ -275,6 +277,7 @@ def test_the_workers_ignore_sigint_and_sigterm_of_their_own(tmp_path):
     assert len(read_rows(tmp_path / 'out.csv')) == 1000
 
 
+@pytest.mark.slow
 def test_a_worker_killed_mid_sweep_loses_nothing(tmp_path):
     process = start_sweep(tmp_path, LONG + ['--jobs', '2'], 'pool.csv')
     try:
@@ -295,17 +298,24 @@ def test_a_worker_killed_mid_sweep_loses_nothing(tmp_path):
     assert (tmp_path / 'pool.csv').read_bytes() == (tmp_path / 'here.csv').read_bytes()
 
 
+@pytest.mark.slow
 def test_a_chunk_lost_with_two_pools_is_one_line_exit_1_and_the_rows_are_kept(tmp_path):
     process = start_sweep(tmp_path, LONG + ['--jobs', '2'])
+    started, killed = set(), set()
+
+    def killed_until_the_end():
+        # Every worker of every pool killed as soon as it is seen, so some chunk is lost twice
+        # whichever chunks the fresh pools had time to finish.
+        started.update(children(process.pid))
+        for pid in set(workers(process.pid)) - killed:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+            killed.add(pid)
+        return process.poll() is not None
+
     try:
         wait_for(lambda: rows_written(tmp_path), 120, 'a finished chunk')
-        first = workers(process.pid)
-        os.kill(first[0], signal.SIGKILL)
-        # The fresh pool's workers, killed as they start: before they can have finished the
-        # chunks outstanding in the first pool (a worker loads the engine first).
-        wait_for(lambda: set(workers(process.pid)) - set(first), 60, 'a fresh pool')
-        os.kill(sorted(set(workers(process.pid)) - set(first))[0], signal.SIGKILL)
-        started = children(process.pid)
+        wait_for(killed_until_the_end, 120, 'the sweep to end')
         _, stderr = process.communicate(timeout=120)
     finally:
         process.kill()
@@ -336,6 +346,7 @@ def test_a_chunk_that_ends_its_worker_runs_once_more_in_a_fresh_pool_then_fails(
         backend.close()
 
 
+@pytest.mark.slow
 def test_the_pool_s_rows_are_byte_identical_to_this_process_s(tmp_path):
     # Through both stages, with the steady-state columns, in chunks of 7 finishing in
     # whatever order the two workers finish them; and the heat map, and Parquet if pyarrow.
@@ -416,6 +427,7 @@ def test_more_jobs_than_cores_are_capped_at_the_cores_with_a_line(tmp_path, monk
     assert code == 0 and capsys.readouterr().err == ''
 
 
+@pytest.mark.slow
 def test_progress_bar_on_a_terminal_only(tmp_path):
     import pty
     env = dict(os.environ, PYTHONPATH=str(REPO))
@@ -506,10 +518,10 @@ def test_a_grid_within_max_members_runs(tmp_path):
 def test_a_signal_while_a_chunk_is_written_takes_effect_after_it():
     # Between writing a chunk's rows and counting them, an interrupt would make the message
     # say fewer members were kept than the file holds (seen on the Dask path): it waits.
-    from helicoid_sim.cli import sweep as sweep_cli
+    from helicoid_sim.cli.chunks import signals_held
     done = []
     with pytest.raises(KeyboardInterrupt):
-        with sweep_cli._signals_held():
+        with signals_held():
             signal.raise_signal(signal.SIGINT)
             done.append('written and counted')
     assert done == ['written and counted']

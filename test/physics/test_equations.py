@@ -10,12 +10,12 @@ with eq. (16) in the disk limit; and with the core's right-hand side.
 
 import math
 
-from helicoid_sim.core import Params
+from helicoid_sim.core import dynamics, Params
+from helpers import G
 import numpy as np
 import pytest
 from reference_models import CartesianModel, disk_rhs, sympy_sliding
 
-G = 9.81
 R_OUT = 0.1
 BETA = math.radians(15.0)
 INNER = 0.03
@@ -87,6 +87,7 @@ def assert_close(actual, desired, what):
     assert err < RTOL, f'{what}: relative difference {err:.2e}'
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('kind, omega, f', CASES)
 def test_sympy_derivation_equals_corrected_eq14(kind, omega, f):
     u, ud, ad = random_states(kind)
@@ -151,7 +152,6 @@ def test_disk_limit_is_eq16_with_n_equal_mg(omega, f):
 
 @pytest.mark.parametrize('kind, omega, f', CASES)
 def test_core_rhs_equals_sympy_derivation(kind, omega, f):
-    dynamics = pytest.importorskip('helicoid_sim.core.dynamics')
     blade = Params.from_flat({'helicoid_type': kind, 'inner_radius': INNER,
                               'outer_radius': R_OUT, 'helix_angle_deg': 15.0,
                               'casing': False}).blade

@@ -10,17 +10,16 @@ back as hypot(x, y), to the last bits of the core's value; no figure draws it).
 
 """
 
-from pathlib import Path
 
 from helicoid_sim.cli.plot import NEEDED, read_input
 from helicoid_sim.core import Params
 from helicoid_sim.parameters.files import load_params_file
 from helicoid_sim.viz import plotting
+from helpers import REPO
 import node_harness as harness
 import numpy as np
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
 OPEN = str(REPO / 'config' / 'open.yaml')
 STAMP_ROUNDING = 0.5e-9 * (1.0 + 1e-6)  # s: a stamp is the time to the nearest nanosecond
 
@@ -37,6 +36,7 @@ def both(tmp_path_factory):
     return where
 
 
+@pytest.mark.slow
 def test_bag_reads_as_the_csv(both):
     from_csv = read_input(str(both / 'run.csv'))
     from_bag = read_input(str(both / 'run_bag'))
@@ -52,6 +52,7 @@ def test_bag_reads_as_the_csv(both):
             np.testing.assert_array_equal(from_bag[name], from_csv[name], err_msg=name)
 
 
+@pytest.mark.slow
 def test_bag_plots_as_the_csv(both, tmp_path):
     blade = Params.from_flat(load_params_file(OPEN)).blade
     drawn = [plotting.plotted_lines(plotting.overview(read_input(str(both / source)), blade))

@@ -9,7 +9,6 @@ the committed docs/report/report.md is checked to hold the numbers the core give
 
 from io import BytesIO
 import os
-from pathlib import Path
 import re
 import subprocess
 import sys
@@ -18,11 +17,11 @@ from helicoid_sim.core import Params, Simulator
 from helicoid_sim.design import steady
 from helicoid_sim.parameters.files import load_params_file
 from helicoid_sim.viz import plotting, report
+from helpers import REPO
 from matplotlib.image import imread
 import numpy as np
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
 DOCS = REPO / 'docs' / 'report'
 NUMBER = re.compile(r'[−-]?\d+(?:\.\d+)?')
 
@@ -111,6 +110,7 @@ def test_figure_data_is_the_simulation(figures):
         np.testing.assert_allclose(lines[('plan', kind)][1], run['y'], rtol=0, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_figures_render(figures):
     assert sorted(figures) == sorted(report.FIGURE_FILES)
     for name, fig in figures.items():
@@ -151,6 +151,7 @@ def test_report_numbers_are_the_core(runs):
     assert abs(number(paper[1]) - (free - 0.056)) <= 0.5e-4
 
 
+@pytest.mark.slow
 def test_regenerated_report_has_the_committed_numbers(tmp_path):
     """`helicoid-sim report` into a temp dir gives the numbers of docs/report/report.md."""
     env = dict(os.environ)
