@@ -160,13 +160,12 @@ class Batch:
 
     def _engine(self, *args) -> None:
         """Call engine.many, or engine.one for a single member (no parallel code to load)."""
-        one, many = engine.entry_points(self._prm)  # a tilted screw has its own
         if self.n == 1:
-            engine.ready(one)
-            one(*args, *self._work)
+            engine.ready(engine.one)
+            engine.one(*args, *self._work)
         else:
-            engine.ready(many)
-            many(*args, CHUNK, *self._work)
+            engine.ready(engine.many)
+            engine.many(*args, CHUNK, *self._work)
 
     def finish(self, t: float) -> None:
         """Handle the events due at or before t (s), the end of a run (as Simulator.run)."""

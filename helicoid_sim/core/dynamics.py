@@ -66,9 +66,11 @@ def cross_gravity(u: float, chi: float, blade: Blade, cross: float) -> Tuple[flo
 
     """
     r, p = blade.r, blade.p
-    c, s = np.cos(chi), np.sin(chi)
     d = p * p + u * u
-    return (cross * (r * u * c / d - s), -cross * u * c / d, -cross * p * c / d ** 0.5)
+    # Few operations, on purpose: more made the compiler inline sliding_forces no longer,
+    # which changed the vertical model's results in the last bit (docs/engine.md).
+    k = cross * np.cos(chi) / d
+    return (k * r * u - cross * np.sin(chi), -k * u, -k * p * d ** 0.5)
 
 
 def metric_norm(blade: Blade, u: float, du: float, da: float) -> float:

@@ -296,24 +296,7 @@ def many(op, prm, st, t, phi, omega, out_t, k, out, ev, tops, status, chunk, K, 
                min(n, (c + 1) * chunk), (K[c], W[c], T[c], idx[c]))
 
 
-# The engine of a tilted screw: the same code compiled for parameter rows of any layout, for
-# which rhs.with_cross_gravity adds gravity's part across the axis (docs/model.md §11). The
-# vertical screw's rows are C-contiguous: its engine has none of that code, and its results
-# are those of the vertical model to the bit.
-_ANY_ROWS = types.float64[:, :]
-ONE_TILTED = (types.int64, _ANY_ROWS) + ONE[2:]
-MANY_TILTED = (types.int64, _ANY_ROWS) + MANY[2:]
-one_tilted = entry(ONE_TILTED, 'one particle, tilted screw', 25)(one.py_func)
-many_tilted = entry(MANY_TILTED, 'many particles, tilted screw', 25, parallel=True)(
-    many.py_func)
-
-
-def entry_points(prm: np.ndarray) -> tuple:
-    """Return the entry points (one, many) for members of parameter rows prm (n, width)."""
-    return (one_tilted, many_tilted) if np.any(prm[:, P.G_CROSS] != 0.0) else (one, many)
-
-
 def compile_engine() -> None:
     """Compile the entry points (or load them from the cache): what an install step runs."""
-    for dispatcher in (one, many, one_tilted, many_tilted):
+    for dispatcher in (one, many):
         ready(dispatcher)

@@ -41,14 +41,13 @@ class Simulator:
         self._buffer = np.zeros((EVENT_BUFFER, EVENT_WIDTH))
         self._work = engine.work(1)
         self._one = np.zeros((1, SNAP_WIDTH))
+        engine.ready(engine.one)
         self._use(params)
         self._call(engine.OP.START, 0.0, 0.0, self._row[P.OMEGA])  # at the target speed at once
 
     def _use(self, params: Params) -> None:
         self._params = params
         self._row = members_from_params([params]).rows()[0].copy()
-        self._engine = engine.entry_points(self._row[None])[0]  # a tilted screw has its own
-        engine.ready(self._engine)
 
     @property
     def params(self) -> Params:
@@ -123,9 +122,9 @@ class Simulator:
         counts, status = np.array([0]), np.array([engine.STATUS.FULL])
         out = self._one if out is None else out
         while status[0] == engine.STATUS.FULL:
-            self._engine(op, self._row[None], self._state[None], float(t),
-                         np.array([float(phi)]), np.array([float(omega)]), times, counts,
-                         out[None], self._buffer[None], _NO_TOPS, status, *self._work)
+            engine.one(op, self._row[None], self._state[None], float(t), np.array([float(phi)]),
+                       np.array([float(omega)]), times, counts, out[None], self._buffer[None],
+                       _NO_TOPS, status, *self._work)
             self._drain()
         return int(counts[0])
 

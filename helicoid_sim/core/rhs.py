@@ -108,12 +108,14 @@ def sliding_forces(prm, y, phi, omega, omega_dot):
     return with_cross_gravity(prm, y, phi, u_dd, a_dd, n)
 
 
+@jitable
 def with_cross_gravity(prm, y, phi, u_dd, a_dd, n):
     """
     Return (u'', alpha'', N/m) with the terms of gravity's part across the axis added (§11).
 
-    On arrays and floats alike; nothing is added on a vertical screw (g_cross 0). Compiled,
-    it is chosen by the type of the parameter row (the overload below).
+    On arrays and floats alike; nothing is added on a vertical screw (g_cross 0), whose
+    results stay those of the vertical model to the bit (docs/engine.md, "One engine for
+    every tilt").
 
     """
     cross = prm[P.G_CROSS]
@@ -121,17 +123,6 @@ def with_cross_gravity(prm, y, phi, u_dd, a_dd, n):
         return u_dd, a_dd, n
     du, da, dn = dynamics.cross_gravity(y[0], y[1] + phi, blade_of(prm), cross)
     return u_dd + du, a_dd + da, n + dn
-
-
-@overload(with_cross_gravity, jit_options=OPTIONS)
-def _compiled_cross_gravity(prm, y, phi, u_dd, a_dd, n):
-    # The vertical screw's engine has C-contiguous parameter rows, the tilted screw's engine
-    # rows of any layout (engine.entry_points). The vertical one compiles without the terms:
-    # any code of theirs, even a branch not taken, changed how the compiler fuses the
-    # vertical model's multiply-adds, and its results in the last bit.
-    if isinstance(prm, types.Array) and prm.layout == 'C':
-        return lambda prm, y, phi, u_dd, a_dd, n: (u_dd, a_dd, n)
-    return with_cross_gravity
 
 
 @jitable

@@ -336,11 +336,12 @@ def test_at_rest_on_a_still_edge_the_edge_terms_are_the_limit_of_starting_along_
     assert carried_euler_terms(r, p, big_r, 1e-3, 50.0, 0.4)[0] != 0.0
 
 
-@pytest.mark.parametrize('kind', ['closed', 'open'])
-def test_the_forces_of_each_phase_on_arrays_are_those_on_each_rows_floats(kind):
+@pytest.mark.parametrize('kind, tilt', [('closed', 0.0), ('open', 0.0), ('open', 30.0)])
+def test_the_forces_of_each_phase_on_arrays_are_those_on_each_rows_floats(kind, tilt):
     # rhs.py's rules serve the engine (floats) and output.forces (columns of snapshots, some
-    # rows ramping, some not, some at rest on a still blade).
-    params = Params().with_values(helicoid_type=kind, casing_friction=0.4)
+    # rows ramping, some not, some at rest on a still blade; on a tilted screw at any angle).
+    params = Params().with_values(helicoid_type=kind, casing_friction=0.4,
+                                  axis_tilt_deg=tilt, casing=tilt == 0.0)
     prm = members_from_params([params]).rows()[0]
     rng = np.random.default_rng(11)
     n = 40
@@ -349,13 +350,16 @@ def test_the_forces_of_each_phase_on_arrays_are_those_on_each_rows_floats(kind):
     y = np.array([rng.uniform(0.0, 0.07, n), rng.uniform(-3.0, 3.0, n),
                   rng.uniform(-1.0, 1.0, n), rng.uniform(-20.0, 20.0, n)])
     s1 = np.copysign(1.0, y[3])
+    phi = rng.uniform(-7.0, 7.0, n)
     omega[:4], y[3, :4] = 0.0, 0.0                # v = 0 on the edge, ramping or not
     omega_dot[:2], omega_dot[2:4] = 50.0, 0.0
     rules = {
-        'sliding': (rhs.sliding_forces, lambda i: (prm, y[:, i], omega[i], omega_dot[i]),
-                    (prm, y, omega, omega_dot)),
-        'at rest': (rhs.rest_forces, lambda i: (prm, y[0, i], y[1, i], omega[i], omega_dot[i]),
-                    (prm, y[0], y[1], omega, omega_dot)),
+        'sliding': (rhs.sliding_forces,
+                    lambda i: (prm, y[:, i], phi[i], omega[i], omega_dot[i]),
+                    (prm, y, phi, omega, omega_dot)),
+        'at rest': (rhs.rest_forces,
+                    lambda i: (prm, y[0, i], y[1, i], phi[i], omega[i], omega_dot[i]),
+                    (prm, y[0], y[1], phi, omega, omega_dot)),
         'edge': (rhs.edge_forces, lambda i: (prm, y[3, i], s1[i], omega[i], omega_dot[i]),
                  (prm, y[3], s1, omega, omega_dot)),
         'carried': (rhs.edge_holding, lambda i: (prm, omega[i], omega_dot[i]),
