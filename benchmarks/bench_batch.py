@@ -8,6 +8,10 @@ In one process and on the same members (seeded), for each case:
 - stage 2: on the blade's edge at the casing (start_radius = R, start_alpha_dot 20 rad/s,
   casing_friction 0.2), omega uniform in [20, 40] rad/s, 0.1 s of lifting (no event).
 
+Beside them, the stage-1 members on a screw tilted by TILTS degrees (axis_tilt_deg): the CPU
+time per member on one core, best of ``--repeats``, and how their runs end (some stick,
+slip and end at the shaft; no solve_ivp loop for these).
+
 The engine (``Batch(members).run(0.1)``, members built and validated, timed best of
 ``--repeats``) runs on one core and on all (numba.set_num_threads); a loop of
 ``scipy.integrate.solve_ivp`` (DOP853, the same tolerances, the core's own right-hand side
@@ -50,6 +54,7 @@ T_END = 0.1
 AGREEMENT = 1e-8  # m
 TARGET_RATE = 150_000  # members/s on the stage-1 case with every core
 TARGET_SPEEDUP = 1.8
+TILTS = (1e-9, 30.0, 90.0)  # deg: the tilted screw's code at a vertical screw's physics, two tilts
 CASES = {
     'stage 1': ({'helicoid_type': 'closed', 'casing': False, 'rtol': 1e-9}, (5.0, 30.0)),
     'stage 2': ({'helicoid_type': 'closed', 'casing': True, 'rtol': 1e-9, 'start_radius': 0.1,
@@ -230,6 +235,25 @@ def bench(case: str, n: int, sample: int, repeats: int) -> bool:
     return worst <= AGREEMENT
 
 
+def bench_tilted(n: int, repeats: int) -> None:
+    """Print the CPU time per member (one core) of the stage-1 members at each of TILTS."""
+    numba.set_num_threads(1)
+    base, omega, angle = members('stage 1', n)
+    for tilt in TILTS:
+        tilted = base.with_values(axis_tilt_deg=tilt)
+        best, result = np.inf, None
+        for _ in range(repeats):
+            cpu = time.process_time()
+            result = Batch(members_from_values(tilted, {'omega': omega, 'start_angle': angle}))\
+                .run(T_END)
+            best = min(best, time.process_time() - cpu)
+        ends = ', '.join(f'{count} {name}' for name, count in
+                         zip(*np.unique(result.phase, return_counts=True)))
+        print(f'stage 1 tilted {tilt:g} deg: {n} members, 1 core, CPU time per member '
+              f'{1e6 * best / n:.2f} us (built, started and run); at the end {ends}',
+              flush=True)
+
+
 def main(argv=None) -> int:
     """Run both cases; exit 1 only if a result is wrong."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
@@ -245,6 +269,7 @@ def main(argv=None) -> int:
           f'{os.getloadavg()[0]:.1f} (a shared machine slows every figure)', flush=True)
     Batch(members_from_values(Params(), {'omega': [10.0]})).run(1e-3)  # load the cache
     ok = [bench(case, args.members, args.sample, args.repeats) for case in CASES]
+    bench_tilted(args.members, args.repeats)
     return 0 if all(ok) else 1
 
 

@@ -94,18 +94,19 @@ def sliding_rhs(t: float, y: Sequence[float], blade: Blade, omega: float, fricti
 
 
 def with_friction(y: Sequence[float], blade: Blade, u_dd: float, a_dd: float, n: float,
-                  friction: float) -> tuple:
+                  friction: float, creep: float = 0.0) -> tuple:
     """
     Return y' while sliding: the frictionless (u'', alpha'') less friction f N/m = f n.
 
-    Friction acts against the relative velocity; from rest (V = 0) against the frictionless
-    acceleration (see sliding_rhs). The ramp's Euler terms enter through u_dd, a_dd and n.
+    Friction acts against the relative velocity; from rest (V = 0), and up to the relative
+    speed creep (m/s), against the frictionless acceleration (see sliding_rhs). The ramp's
+    Euler terms enter through u_dd, a_dd and n.
 
     """
     u, _, ud, ad = y
     k = friction * n
     speed = relative_speed(blade, y)
-    if speed > 0.0:
+    if speed > creep:
         du, da = ud / speed, ad / speed
     else:
         size = metric_norm(blade, u, u_dd, a_dd)

@@ -24,12 +24,8 @@ from .layout import codes, N_EVENTS, P, PHASE, S
 from .motion import edge_angle, flight_position
 from .results import MOVING_PHASES
 from .rhs import blade_at, blade_now, blade_of, carried_margin, edge_forces, omega_at, \
-    phi_at, sliding_forces, stuck_margin
+    phi_at, sliding_forces, STOP_SPEED, stuck_margin
 
-# A particle whose relative speed falls to this (m/s) has stopped: friction brings V to zero
-# in finite time, and what is cut off is below 1e-14 m of travel. Not a regularisation: the
-# particle then sticks, or restarts from rest along the force if static friction cannot hold.
-STOP_SPEED = 1e-7
 # Starts are often exactly on an inner edge: rounding must not count as crossing it, m.
 EDGE_TOL = 1e-12
 # Where events are also looked for inside each step, as fractions of the step.

@@ -21,8 +21,8 @@ from .jit import copy, jitable
 from .layout import AUX, E, EV, NOT_FINISHED, P, PHASE, Q, S, SNAP_WIDTH
 from .motion import below_flight, edge_angle, edge_below, flight_position, flight_velocity, \
     snapshot, state_at, wall_kinematics, wall_state_of
-from .rhs import blade_at, blade_now, blade_of, carried_at, edge_forces, edge_slip_sign, \
-    omega_at, phi_at, rest_step, rhs, sliding_forces, sticks_at
+from .rhs import blade_at, blade_now, blade_of, carried_at, creep_speed, edge_forces, \
+    edge_slip_sign, omega_at, phi_at, rest_step, rhs, sliding_forces, sticks_at
 
 # Look-ahead (s) of the first-order test for leaving the blade where N = 0.
 LOOK_AHEAD = 1e-6
@@ -193,7 +193,8 @@ def leaves_blade(prm, st, y):
     u_dd, a_dd, n = sliding_forces(prm, y, *blade_now(st, tau))
     if n != 0.0:
         return n < 0.0
-    d = dynamics.with_friction(y, blade_of(prm), u_dd, a_dd, n, prm[P.FRICTION])
+    d = dynamics.with_friction(y, blade_of(prm), u_dd, a_dd, n, prm[P.FRICTION],
+                               creep_speed(prm))
     ahead = (y[0] + LOOK_AHEAD * d[0], y[1] + LOOK_AHEAD * d[1], y[2] + LOOK_AHEAD * d[2],
              y[3] + LOOK_AHEAD * d[3])
     return sliding_forces(prm, ahead, *blade_now(st, tau + LOOK_AHEAD))[2] < 0.0

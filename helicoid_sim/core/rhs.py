@@ -21,6 +21,11 @@ from . import casing, dynamics, ramp
 from .jit import BladeRow, jitable, OPTIONS
 from .layout import P, PHASE, S
 
+# A particle whose relative speed falls to this (m/s) has stopped: friction brings V to zero
+# in finite time, and what is cut off is below 1e-14 m of travel. Not a regularisation: the
+# particle then sticks, or restarts from rest along the force if static friction cannot hold.
+STOP_SPEED = 1e-7
+
 
 @jitable
 def blade_of(prm):
@@ -188,10 +193,26 @@ def rhs(prm, st, tau, y):
     phase = st[S.PHASE]
     if phase == PHASE.SLIDING:
         u_dd, a_dd, n = sliding_forces(prm, y, *blade_now(st, tau))
-        return dynamics.with_friction(y, blade_of(prm), u_dd, a_dd, n, prm[P.FRICTION])
+        return dynamics.with_friction(y, blade_of(prm), u_dd, a_dd, n, prm[P.FRICTION],
+                                      creep_speed(prm))
     if phase == PHASE.ON_EDGE:
         return (0.0, y[3], 0.0, edge_forces(prm, y[3], st[S.S1], *blade_at(st, tau)[1:])[0])
     return casing.wall_rhs(0.0, y, prm[P.OUTER_RADIUS], prm[P.F_CASING], prm[P.GRAVITY])
+
+
+@jitable
+def creep_speed(prm):
+    """
+    Return the relative speed (m/s) up to which friction opposes the frictionless acceleration.
+
+    Above it friction opposes the relative velocity (eq. 14). On a vertical screw it is 0:
+    only a start from rest takes the frictionless acceleration's direction. On a tilted
+    screw it is STOP_SPEED: a grain that slips from rest there starts with no net force, and
+    the direction of its velocity, below STOP_SPEED, is a stiff mode that the steps would
+    follow at a billionth of a second (docs/model.md §11).
+
+    """
+    return STOP_SPEED if prm[P.G_CROSS] != 0.0 else 0.0
 
 
 @jitable

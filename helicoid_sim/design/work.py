@@ -28,7 +28,7 @@ quadrature on sub-intervals of each segment reaches the integrator's tolerance; 
 event it would not (the power jumps). The reversals of alpha' on the edge are breaks too
 (reversal_times).
 
-A stick is no impact, but the engine stops a relative speed below phases.STOP_SPEED
+A stick is no impact, but the engine stops a relative speed below rhs.STOP_SPEED
 (1e-7 m/s) there, which changes the absolute kinetic energy by up to rho omega STOP_SPEED
 (J/kg) unreported: the residual of a run with a stick at a turning blade is of that size.
 
