@@ -1,6 +1,8 @@
 """
 ``helicoid-sim steady``: the closed-form steady state at the casing (stage 2), as a table.
 
+On a tilted screw (axis_tilt_deg > 0) the periodic state instead (design/periodic.py).
+
     helicoid-sim steady --params-file config/closed.yaml
     helicoid-sim steady -p helicoid_type:=open --omega 10 --omega 20 --json
 
@@ -70,6 +72,8 @@ def run(args) -> int:
     if args.plot and not (math.isfinite(omega_max) and 0.0 < omega_max <= top):
         raise UsageError(f'--omega-max must be a positive number of rad/s up to {top:g}, got '
                          f'{omega_max}')
+    if params.blade.axis_tilt_deg > 0.0:
+        return _periodic(params, omegas, args)
     low, high = steady.co_rotation_band(params)
     critical = steady.critical_speed(params)
     result = {
@@ -86,6 +90,43 @@ def run(args) -> int:
         print(json.dumps(json_safe(dict(result, parameters=params.flat())), indent=2))
         return 0
     _print_table(params, result)
+    return 0
+
+
+PERIODIC_COLUMNS = (('omega', 'omega rad/s'), ('regime', 'regime'), ('period', 'T s'),
+                    ('mean_angular_velocity', 'Omega rad/s'), ('mean_axial_speed', 'axial m/s'),
+                    ('mean_lift_speed', 'lift m/s'), ('blade_power', 'P W/kg'),
+                    ('blade_friction_power', 'P_f1 W/kg'),
+                    ('casing_friction_power', 'P_f2 W/kg'), ('lift_power', 'P_lift W/kg'),
+                    ('lift_efficiency', 'eta_lift'), ('volumetric_efficiency', 'eta_vol'))
+
+
+def _periodic(params, omegas, args) -> int:
+    """Print the periodic states of a tilted screw (design/periodic.py); return 0."""
+    from ..design.periodic import periodic_state
+    if args.plot:
+        raise UsageError('--plot draws the steady lift of a vertical screw: it needs '
+                         'axis_tilt_deg 0')
+    states = [periodic_state(params, omega).as_dict() for omega in omegas]
+    if args.json:
+        import json
+        print(json.dumps(json_safe({'periodic_states': states, 'parameters': params.flat()}),
+                         indent=2))
+        return 0
+    blade, part = params.blade, params.particle
+    print(f'{blade.helicoid_type} blade, R = {blade.outer_radius:g} m, beta = '
+          f'{blade.helix_angle_deg:g} deg, r = {blade.r:g} m, axis tilted '
+          f'{blade.axis_tilt_deg:g} deg; f1 = {part.friction:g}, f2 = {part.f_casing:g}')
+    print('the periodic state at the casing: one revolution of the grain round it, means '
+          'over it per unit mass (docs/model.md §11)')
+    rows = [[name for _, name in PERIODIC_COLUMNS]]
+    rows += [[_cell(state[key]) for key, _ in PERIODIC_COLUMNS] for state in states]
+    widths = [max(len(row[i]) for row in rows) for i in range(len(PERIODIC_COLUMNS))]
+    for row in rows:
+        print('  '.join(cell.rjust(width) for cell, width in zip(row, widths)))
+    for state in states:
+        if state['regime'] == 'none':
+            print(f'omega {state["omega"]:g} rad/s: no periodic state: {state["message"]}')
     return 0
 
 

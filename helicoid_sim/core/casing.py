@@ -17,6 +17,11 @@ s = p a' / |v|, s1 = sign a':
 
 so N1 = R (g + f2 Omega^2 q) / (u_c L^2 / (R D) - f2 k q).
 
+On a tilted screw (docs/model.md §11) g is gravity's part along the axis, and its part across
+the axis adds, at the particle, ``radial`` along e_r and ``along`` along e_psi (m/s^2):
+-R along to the right of (C1), -p along to that of (C2), radial to that of (C3). On the
+wall alone N2 = R psi'^2 + radial.
+
 """
 
 import numpy as np
@@ -74,7 +79,8 @@ def _casing_terms(a_dot, blade, omega):
     return big_omega, at_rest, safe, big_r * p * omega / safe
 
 
-def contact_forces(a_dot, blade, omega, friction, casing_friction, gravity, s1):
+def contact_forces(a_dot, blade, omega, friction, casing_friction, gravity, s1, radial=0.0,
+                   along=0.0):
     """
     Return (a'', N1/m, N2/m) while sliding on blade and casing: eqs. (C1)-(C3).
 
@@ -82,19 +88,21 @@ def contact_forces(a_dot, blade, omega, friction, casing_friction, gravity, s1):
     alpha' that the blade friction opposes (fixed for a phase; it matters at alpha' = 0).
     Returns rad/s^2, m/s^2, m/s^2. At v = 0 (omega = alpha' = 0, sliding starts from rest on
     a still blade) the casing friction takes the direction the particle starts in, s1 P_a / L:
-    the limits q -> 0 and R c - p s -> -s1 L.
+    the limits q -> 0 and R c - p s -> -s1 L. radial, along: gravity across a tilted axis.
 
     """
     _, _, length, k = edge_terms(blade)
     big_r, p = blade.outer_radius, blade.p
     big_omega, at_rest, safe, q = _casing_terms(a_dot, blade, omega)
     f2 = casing_friction
-    n1 = big_r * (gravity + f2 * big_omega * big_omega * q) / _denominator(blade, f2, q)
-    n2 = big_r * big_omega * big_omega + k * n1
+    # The tilt's terms are added whole (0 on a vertical screw: its results to the bit).
+    n1 = (big_r * (gravity + f2 * big_omega * big_omega * q) + (f2 * q * radial - p * along)) \
+        / _denominator(blade, f2, q)
+    n2 = big_r * big_omega * big_omega + k * n1 + radial
     # R c - p s, the casing friction's share along P_a per unit f2 N2.
     tangential = (big_r * big_r * big_omega - p * p * a_dot) / safe - s1 * length * at_rest
-    a_dd = (-gravity * p - friction * s1 * length * n1 + f2 * n2 * tangential) / (
-        length * length)
+    a_dd = (-gravity * p - friction * s1 * length * n1 + f2 * n2 * tangential - big_r * along) \
+        / (length * length)
     return a_dd, n1, n2
 
 
@@ -110,7 +118,7 @@ def edge_rhs(t, y, blade, omega, friction, casing_friction, gravity, s1):
     return (0.0, y[3], 0.0, a_dd)
 
 
-def holding_forces(blade, omega, casing_friction, gravity):
+def holding_forces(blade, omega, casing_friction, gravity, radial=0.0, along=0.0):
     """
     Return (N1/m, N2/m, F/m) for a particle carried at rest on the edge (alpha' = 0).
 
@@ -121,44 +129,59 @@ def holding_forces(blade, omega, casing_friction, gravity):
     what it can, up to f2 N2 along the edge, and the blade the rest. So a particle is held
     exactly when the two together can hold it, and one that is not held slides down
     consistently: gravity beats f1 N1 + f2 N2 (f1 <= f_s), the friction of sliding down.
+    radial, along: gravity across a tilted axis, which pulls along the edge either way.
 
     """
     _, _, length, k = edge_terms(blade)
     big_r, p, f2 = blade.outer_radius, blade.p, casing_friction
     c = np.sign(omega)
     q = c * p
-    n1 = big_r * (gravity + f2 * omega * omega * q) / _denominator(blade, f2, q)
-    n2 = big_r * omega * omega + k * n1
+    n1 = (big_r * (gravity + f2 * omega * omega * q) + (f2 * q * radial - p * along)) \
+        / _denominator(blade, f2, q)
+    n2 = big_r * omega * omega + k * n1 + radial
+    # Gravity's pull down the edge (its part along -P_a / L); the tilt's part added whole.
+    pull = gravity * p / length + big_r * along / length
     # Both branches by arithmetic (exact: the other is finite, times 0), floats and arrays.
     still = 1.0 * (c == 0.0)
-    hold = still * np.maximum(gravity * p / length - f2 * n2, 0.0) + (1.0 - still) * (
-        gravity * p - f2 * n2 * big_r * c) / length
+    hold = still * np.sign(pull) * np.maximum(np.abs(pull) - f2 * n2, 0.0) + (1.0 - still) * (
+        (gravity * p - f2 * n2 * big_r * c) / length + big_r * along / length)
     return n1, n2, hold
 
 
-def carried(blade, omega, casing_friction, gravity, static_friction):
+def carried(blade, omega, casing_friction, gravity, static_friction, radial=0.0, along=0.0):
     """Tell whether a particle at rest on the edge stays there: N1 > 0, |F| <= f_s N1."""
-    n1, _, hold = holding_forces(blade, omega, casing_friction, gravity)
+    n1, _, hold = holding_forces(blade, omega, casing_friction, gravity, radial, along)
     return n1 > 0.0 and abs(hold) <= static_friction * n1
 
 
-def slip_sign(blade, omega, casing_friction, gravity):
+def slip_sign(blade, omega, casing_friction, gravity, radial=0.0, along=0.0):
     """Return the sign of alpha' with which a particle that cannot be held starts to slide."""
-    return -1.0 if holding_forces(blade, omega, casing_friction, gravity)[2] > 0.0 else 1.0
+    return -1.0 if holding_forces(blade, omega, casing_friction, gravity, radial,
+                                  along)[2] > 0.0 else 1.0
 
 
-def wall_rhs(t, y, radius, casing_friction, gravity):
+def wall_rhs(t, y, radius, casing_friction, gravity, cross=0.0):
     """
     Return y' on the casing wall alone, y = [psi, z, psi', z'] (rad, m, rad/s, m/s).
 
     psi is the absolute polar angle of the particle (x = R sin psi, y = R cos psi). The wall
     pushes inward with N2/m = R psi'^2 and rubs with f2 N2 against v (zero when v = 0).
+    gravity is its part along the axis; cross, its part across a tilted axis (along +x),
+    adds cross sin psi to N2 and cross cos psi / R to psi'' (docs/model.md §11).
 
     """
     psi_d, z_d = y[2], y[3]
     speed = (radius * radius * psi_d * psi_d + z_d * z_d) ** 0.5
-    drag = casing_friction * radius * psi_d * psi_d / (speed + (speed == 0.0))
-    return (psi_d, z_d, -drag * psi_d, -gravity - drag * z_d)
+    if cross == 0.0:
+        drag = casing_friction * radius * psi_d * psi_d / (speed + (speed == 0.0))
+        return (psi_d, z_d, -drag * psi_d, -gravity - drag * z_d)
+    drag = casing_friction * wall_normal(y, radius, cross) / (speed + (speed == 0.0))
+    return (psi_d, z_d, -drag * psi_d + cross * np.cos(y[0]) / radius, -gravity - drag * z_d)
+
+
+def wall_normal(y, radius, cross):
+    """Return N2/m (m/s^2) on the wall alone at y = [psi, z, psi', z']: R psi'^2 + radial."""
+    return radius * y[2] * y[2] + cross * np.sin(y[0])
 
 
 def entry_alpha_dot(blade, u_dot, a_dot):

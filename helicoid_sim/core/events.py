@@ -23,7 +23,7 @@ from .jit import inlined, jitable
 from .layout import codes, N_EVENTS, P, PHASE, S
 from .motion import edge_angle, flight_position
 from .results import MOVING_PHASES
-from .rhs import blade_at, blade_now, blade_of, carried_margin, edge_forces, omega_at, \
+from .rhs import blade_now, blade_of, carried_margin, edge_forces_at, omega_at, \
     phi_at, sliding_forces, STOP_SPEED, stuck_margin
 
 # Starts are often exactly on an inner edge: rounding must not count as crossing it, m.
@@ -136,7 +136,7 @@ def _flight(prm, st, tau, a_near):
 def _on_edge(prm, st, tau, a_near):
     """Return z - top (m), s1 alpha' (rad/s), N1, N2, the Painleve margin (casing.py)."""
     blade, y = blade_of(prm), evaluate(st, tau)
-    _, n1, n2 = edge_forces(prm, y[3], st[S.S1], *blade_at(st, tau)[1:])
+    _, n1, n2 = edge_forces_at(prm, st, tau, y[1], y[3], st[S.S1])
     return (_top(prm, prm[P.P] * y[1]), st[S.S1] * y[3], n1, n2,
             casing.painleve_margin(y[3], blade, omega_at(st, tau), prm[P.F_CASING])), a_near
 
@@ -147,12 +147,20 @@ def _carried(prm, st, tau, a_near):
     return (carried_margin(prm, st, tau), np.inf, np.inf, np.inf, np.inf), a_near
 
 
-@events_of(PHASE.ON_CASING, PEND.LANDING, PEND.DISCHARGE, PEND.UNDER)
+@events_of(PHASE.ON_CASING, PEND.LANDING, PEND.DISCHARGE, PEND.UNDER, PEND.LEAVE)
 def _on_casing(prm, st, tau, a_near):
-    """Return the gap to the edge below (m), z - top, gap - 2 pi p: on the wall alone."""
+    """
+    Return the gap to the edge below (m), z - top, gap - 2 pi p, N2: on the wall alone.
+
+    N2 = R psi'^2 >= 0 on a vertical screw (inf there: no event); on a tilted one gravity
+    across the axis can pull the particle off the wall (docs/model.md §11).
+
+    """
     y = evaluate(st, tau)
     gap = y[1] - prm[P.P] * edge_angle(prm, st, tau, y[0], st[S.TURNS])
-    return (gap, _top(prm, y[1]), _under(prm, gap), np.inf, np.inf), a_near
+    n2 = np.inf if prm[P.G_CROSS] == 0.0 else \
+        casing.wall_normal(y, prm[P.OUTER_RADIUS], prm[P.G_CROSS])
+    return (gap, _top(prm, y[1]), _under(prm, gap), n2, np.inf), a_near
 
 
 @jitable

@@ -13,7 +13,7 @@ import numpy as np
 from . import dynamics, geometry
 from .layout import AUX, E, EVENT_NAMES, NOT_FINISHED, P, PHASE, PHASE_NAMES, Q
 from .results import Event, Trajectory
-from .rhs import blade_of, edge_forces, edge_holding, rest_forces, sliding_forces
+from .rhs import blade_of, edge_forces, edge_gravity, edge_holding, rest_forces, sliding_forces
 
 _NAMES = np.array(PHASE_NAMES, dtype=object)
 
@@ -104,12 +104,14 @@ def forces(snaps: np.ndarray, prm: np.ndarray):
     on_edge = phase == PHASE.ON_EDGE
     if on_edge.any():
         _, n1, n2 = edge_forces(prm, y[3, on_edge], snaps[on_edge, Q.S1], omega[on_edge],
-                                omega_dot[on_edge])
+                                omega_dot[on_edge], *edge_gravity(prm, y[1, on_edge],
+                                                                  phi[on_edge]))
         normal[on_edge], friction[on_edge], on_casing[on_edge] = \
             mass * n1, f1 * mass * n1, mass * n2
     carried = phase == PHASE.CARRIED
     if carried.any():
-        n1, n2, hold = edge_holding(prm, omega[carried], omega_dot[carried])
+        n1, n2, hold = edge_holding(prm, omega[carried], omega_dot[carried],
+                                    *edge_gravity(prm, y[1, carried], phi[carried]))
         normal[carried], friction[carried], on_casing[carried] = \
             mass * n1, mass * np.abs(hold), mass * n2
     off = (phase == PHASE.FLIGHT) | (phase == PHASE.ON_CASING)
@@ -118,6 +120,8 @@ def forces(snaps: np.ndarray, prm: np.ndarray):
     if wall.any():  # N2 = m R psi'^2, the tangential speed squared over R
         tangential = snaps[wall, Q.VX] ** 2 + snaps[wall, Q.VY] ** 2
         on_casing[wall] = mass * tangential / prm[P.OUTER_RADIUS]
+        if prm[P.G_CROSS] != 0.0:  # gravity across a tilted axis, radial sin psi = x / R
+            on_casing[wall] += mass * prm[P.G_CROSS] * snaps[wall, Q.X] / prm[P.OUTER_RADIUS]
     return normal, friction, on_casing
 
 

@@ -44,10 +44,6 @@ class Blade:
 
     def __post_init__(self):
         _validate(self)
-        if self.axis_tilt_deg > 0.0 and self.casing:
-            raise ParameterError(
-                f'axis_tilt_deg ({self.axis_tilt_deg} deg) above 0 needs casing false: the '
-                'casing (stage 2) of a tilted screw is not in the model yet')
         if self.inner_radius >= self.outer_radius:
             raise ParameterError(
                 f'inner_radius ({self.inner_radius} m) must be less than outer_radius '

@@ -21,7 +21,7 @@ from .jit import copy, jitable
 from .layout import AUX, E, EV, NOT_FINISHED, P, PHASE, Q, S, SNAP_WIDTH
 from .motion import below_flight, edge_angle, edge_below, flight_position, flight_velocity, \
     snapshot, state_at, wall_kinematics, wall_state_of
-from .rhs import blade_at, blade_now, blade_of, carried_at, creep_speed, edge_forces, \
+from .rhs import blade_now, blade_of, carried_at, creep_speed, edge_forces_at, \
     edge_slip_sign, omega_at, phi_at, rest_step, rhs, sliding_forces, sticks_at
 
 # Look-ahead (s) of the first-order test for leaving the blade where N = 0.
@@ -232,7 +232,7 @@ def enter_edge(prm, st, ev, a, a_dot, prev):
         _carried(prm, st, ev, y, prev)
         return
     s1 = math.copysign(1.0, a_dot) if a_dot != 0.0 else edge_slip_sign(prm, st, tau)
-    a_dd, n1, _ = edge_forces(prm, a_dot, s1, *blade_at(st, tau)[1:])
+    a_dd, n1, _ = edge_forces_at(prm, st, tau, a, a_dot, s1)
     if n1 < 0.0:
         to_wall(prm, st, ev, y)
     elif a_dot == 0.0 and s1 * a_dd <= 0.0:
@@ -363,7 +363,7 @@ def _slip(prm, st, ev, tau, y, prev):
     begin(prm, st, tau, prev)
     if prev == PHASE.CARRIED:
         s1 = edge_slip_sign(prm, st, 0.0)
-        if edge_forces(prm, 0.0, s1, *blade_at(st, 0.0)[1:])[1] < 0.0:
+        if edge_forces_at(prm, st, 0.0, y[1], 0.0, s1)[1] < 0.0:
             to_wall(prm, st, ev, y)
             return
         st[S.S1] = s1
@@ -409,9 +409,13 @@ def handle(prm, st, ev):
         _go_on(prm, st, ev, tau, y, prev, st[S.T0] + tau)
     elif code == PEND.SLIP:
         _slip(prm, st, ev, tau, y, prev)
-    elif code == PEND.LEAVE:  # the guard: N2 < 0 cannot come first (casing.py)
+    elif code == PEND.LEAVE:  # a guard on a vertical screw: N2 < 0 cannot come first there
         begin(prm, st, tau, prev)
-        _integrated(prm, st, y, PHASE.SLIDING)
+        if prev == PHASE.ON_CASING:  # off the wall alone: a flight over the edge below
+            pos, vel = wall_kinematics(prm, y)
+            start_flight(prm, st, pos, vel, edge_angle(prm, st, 0.0, y[0], st[S.TURNS]))
+        else:
+            _integrated(prm, st, y, PHASE.SLIDING)
         record(prm, st, ev, EV.LEAVE_CASING, 0.0, AUX.NONE, 0.0)
 
 

@@ -132,8 +132,9 @@ EVENT_TYPES = {
     'at_shaft': 'the particle meets the shaft of a closed helicoid',
     'under_blade': 'in flight the particle meets the underside of the next turn',
     'end_time': 'the optional end time is reached',
-    'leave_casing': 'N2 would turn negative: the particle leaves the casing for the blade '
-                    '(a guard: N2 >= 0 while N1 >= 0, so lift_off comes first)',
+    'leave_casing': 'N2 would turn negative: the particle leaves the casing for the blade, '
+                    'or from the wall alone for a flight (on a vertical screw a guard: N2 >= 0 '
+                    'while N1 >= 0, so lift_off comes first)',
     'error': 'the state stopped being finite',
     'restart': 'the particle restarts from its start state',
 }

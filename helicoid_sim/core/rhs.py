@@ -17,7 +17,7 @@ from numba import types
 from numba.extending import overload
 import numpy as np
 
-from . import casing, dynamics, ramp
+from . import casing, dynamics, geometry, ramp
 from .jit import BladeRow, jitable, OPTIONS
 from .layout import P, PHASE, S
 
@@ -144,10 +144,33 @@ def rest_forces(prm, u, a, phi, omega, omega_dot):
 
 
 @jitable
-def edge_forces(prm, a_dot, s1, omega, omega_dot):
-    """Return (alpha'', N1/m, N2/m) on the edge, rate a_dot, s1: eqs. (C1)-(C3) + Euler."""
+def edge_gravity(prm, a, phi):
+    """
+    Return (radial, along), m/s^2: gravity across a tilted axis at the edge point alpha a (rad).
+
+    Its parts along e_r and e_psi at the particle (casing.py) when the blade angle is phi
+    (rad); (0, 0) on a vertical screw (docs/model.md §11). On arrays and floats alike.
+
+    """
+    cross = prm[P.G_CROSS]
+    if cross == 0.0:
+        return 0.0, 0.0
+    blade = blade_of(prm)
+    x, y, _ = geometry.absolute_position(blade, phi, casing.edge_terms(blade)[0], a)
+    return cross * x / blade.outer_radius, cross * y / blade.outer_radius
+
+
+@jitable
+def edge_forces(prm, a_dot, s1, omega, omega_dot, radial=0.0, along=0.0):
+    """
+    Return (alpha'', N1/m, N2/m) on the edge, rate a_dot, s1: eqs. (C1)-(C3) + Euler.
+
+    radial, along: gravity across a tilted axis at the particle (edge_gravity).
+
+    """
     blade, f1, f2 = blade_of(prm), prm[P.FRICTION], prm[P.F_CASING]
-    a_dd, n1, n2 = casing.contact_forces(a_dot, blade, omega, f1, f2, prm[P.GRAVITY], s1)
+    a_dd, n1, n2 = casing.contact_forces(a_dot, blade, omega, f1, f2, prm[P.G_AXIAL], s1,
+                                         radial, along)
     if ramping(omega_dot):
         da, dn1, dn2 = ramp.edge_euler_terms(a_dot, blade.r, blade.p, blade.outer_radius,
                                              omega, omega_dot, f1, f2, s1)
@@ -156,15 +179,31 @@ def edge_forces(prm, a_dot, s1, omega, omega_dot):
 
 
 @jitable
-def edge_holding(prm, omega, omega_dot):
+def edge_forces_at(prm, st, tau, a, a_dot, s1):
+    """Return edge_forces of the member at alpha a (rad), rate a_dot, at tau (s)."""
+    _, omega, omega_dot = blade_at(st, tau)
+    radial, along = edge_gravity(prm, a, phi_at(st, tau))
+    return edge_forces(prm, a_dot, s1, omega, omega_dot, radial, along)
+
+
+@jitable
+def edge_holding(prm, omega, omega_dot, radial=0.0, along=0.0):
     """Return (N1/m, N2/m, F/m) at rest on the edge: casing.holding_forces + Euler."""
     blade, f2 = blade_of(prm), prm[P.F_CASING]
-    n1, n2, hold = casing.holding_forces(blade, omega, f2, prm[P.GRAVITY])
+    n1, n2, hold = casing.holding_forces(blade, omega, f2, prm[P.G_AXIAL], radial, along)
     if ramping(omega_dot):
         dn1, dn2, d_hold = ramp.carried_euler_terms(blade.r, blade.p, blade.outer_radius,
                                                     omega, omega_dot, f2)
         n1, n2, hold = n1 + dn1, n2 + dn2, hold + d_hold
     return n1, n2, hold
+
+
+@jitable
+def edge_holding_at(prm, st, tau):
+    """Return edge_holding of the member carried at rest at its alpha (S.Y + 1), at tau (s)."""
+    _, omega, omega_dot = blade_at(st, tau)
+    radial, along = edge_gravity(prm, st[S.Y + 1], phi_at(st, tau))
+    return edge_holding(prm, omega, omega_dot, radial, along)
 
 
 @jitable
@@ -177,14 +216,14 @@ def stuck_margin(prm, st, tau, y):
 @jitable
 def carried_margin(prm, st, tau):
     """Return f_s N1 - |F| (m/s^2) of a particle at rest on the edge at tau: >= 0 holds."""
-    n1, _, hold = edge_holding(prm, *blade_at(st, tau)[1:])
+    n1, _, hold = edge_holding_at(prm, st, tau)
     return prm[P.F_STATIC] * n1 - abs(hold)
 
 
 @jitable
 def edge_slip_sign(prm, st, tau):
     """Return the sign of alpha' with which a particle not held on the edge starts to slide."""
-    return -1.0 if edge_holding(prm, *blade_at(st, tau)[1:])[2] > 0.0 else 1.0
+    return -1.0 if edge_holding_at(prm, st, tau)[2] > 0.0 else 1.0
 
 
 @jitable
@@ -196,8 +235,9 @@ def rhs(prm, st, tau, y):
         return dynamics.with_friction(y, blade_of(prm), u_dd, a_dd, n, prm[P.FRICTION],
                                       creep_speed(prm))
     if phase == PHASE.ON_EDGE:
-        return (0.0, y[3], 0.0, edge_forces(prm, y[3], st[S.S1], *blade_at(st, tau)[1:])[0])
-    return casing.wall_rhs(0.0, y, prm[P.OUTER_RADIUS], prm[P.F_CASING], prm[P.GRAVITY])
+        return (0.0, y[3], 0.0, edge_forces_at(prm, st, tau, y[1], y[3], st[S.S1])[0])
+    return casing.wall_rhs(0.0, y, prm[P.OUTER_RADIUS], prm[P.F_CASING], prm[P.G_AXIAL],
+                           prm[P.G_CROSS])
 
 
 @jitable
@@ -225,5 +265,5 @@ def sticks_at(prm, st, tau, y):
 @jitable
 def carried_at(prm, st, tau):
     """Tell whether a particle at rest on the edge stays there at tau: N1 > 0, |F| <= f_s N1."""
-    n1 = edge_holding(prm, *blade_at(st, tau)[1:])[0]
+    n1 = edge_holding_at(prm, st, tau)[0]
     return n1 > 0.0 and carried_margin(prm, st, tau) >= 0.0

@@ -80,6 +80,9 @@ def designs_from_values(base: Params, values: Mapping[str, Sequence] = None) -> 
     """
     values = dict(values or {})
     flat = base.flat()
+    tilt = float(np.max(values.get('axis_tilt_deg', flat['axis_tilt_deg'])))
+    if tilt > 0.0:
+        steady.require_vertical(base.with_values(axis_tilt_deg=tilt), 'a design sweep')
     n = max([np.size(v) for v in values.values()] + [1])
     cols = {name: np.broadcast_to(np.asarray(values.get(name, flat[name])), (n,))
             for name in NAMES}

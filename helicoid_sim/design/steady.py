@@ -96,6 +96,16 @@ def _edge_speed(params: Params, s1: float, f1: float) -> float:
     return 0.0 if s1 > 0.0 else math.nan
 
 
+def require_vertical(params: Params, what: str) -> None:
+    """Raise ParameterError unless the screw is vertical: ``what`` has no tilted form yet."""
+    tilt = params.blade.axis_tilt_deg
+    if tilt > 0.0:
+        raise ParameterError(
+            f'{what} needs axis_tilt_deg 0 (got {tilt} deg): on a tilted screw gravity turns '
+            'round the casing, and the motion there is periodic, not steady (docs/model.md '
+            '§11; design/periodic.py, which helicoid-sim steady prints, gives it)')
+
+
 def critical_speed(params: Params) -> float:
     """
     Return omega_cr (rad/s): above it a sliding particle rises at a steady speed.
@@ -103,8 +113,10 @@ def critical_speed(params: Params) -> float:
     Sliding friction f1 (``friction``). Infinite without casing friction (f2 = 0) or when the
     blade is too steep for friction to let it slide up (A2 <= 0); 0 when the casing's
     friction drives it up at any positive speed (A1 < f2 k: an open blade, large f2).
+    A vertical screw's (require_vertical).
 
     """
+    require_vertical(params, 'the critical speed')
     return _edge_speed(params, 1.0, params.particle.friction)
 
 
@@ -168,9 +180,11 @@ def steady_state(params: Params, omega: float = None) -> SteadyState:
     """
     Return the steady state at blade speed omega (rad/s; default params.omega).
 
-    omega must be within the range of the ``omega`` parameter (ParameterError otherwise).
+    omega must be within the range of the ``omega`` parameter (ParameterError otherwise), and
+    the screw vertical (require_vertical).
 
     """
+    require_vertical(params, 'the steady state')
     omega = params.omega if omega is None else checked(SPECS['omega'], omega)
     blade, part = params.blade, params.particle
     mass, f2, g = part.mass, part.f_casing, part.gravity

@@ -25,9 +25,13 @@ def test_tilt_outside_0_to_90_degrees_is_refused(value):
         Params.from_flat({'axis_tilt_deg': value, 'casing': False})
 
 
-def test_a_tilted_screw_needs_casing_false_for_now():
-    with pytest.raises(ParameterError, match='axis_tilt_deg .* needs casing false'):
-        Params.from_flat({'axis_tilt_deg': 10.0})
+def test_the_steady_state_refuses_a_tilted_screw():
+    from helicoid_sim.design import steady
+    params = Params.from_flat({'axis_tilt_deg': 10.0})          # the casing: stage 2
+    with pytest.raises(ParameterError, match='steady state needs axis_tilt_deg 0'):
+        steady.steady_state(params)
+    with pytest.raises(ParameterError, match='critical speed needs axis_tilt_deg 0'):
+        steady.critical_speed(params)
 
 
 def test_the_stream_of_grains_refuses_a_tilted_screw():

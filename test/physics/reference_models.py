@@ -530,3 +530,71 @@ def disk_rhs(t, y, *, omega, f, g):
     speed = math.hypot(rho_d, rho * a_d)
     drag = f * g / speed if f else 0.0
     return [rho_d, a_d, rho * w * w - drag * rho_d, 2.0 * rho_d * w / rho - drag * a_d]
+
+
+@functools.lru_cache(maxsize=None)
+def blade_level_set(r, p, omega):
+    """Return numeric (grad G, Hessian of G, d(grad G)/dt, G_tt) for the turning blade."""
+    import sympy as sp
+
+    x, y, z, t = sp.symbols('x y z t', real=True)
+    phi = -omega * t
+    bx = sp.cos(phi) * x + sp.sin(phi) * y
+    by = -sp.sin(phi) * x + sp.cos(phi) * y
+    u = sp.sqrt(bx ** 2 + by ** 2 - r ** 2)
+    alpha = sp.atan2(by, bx) - sp.atan2(u, r)
+    level = z - p * alpha
+    coords = (x, y, z)
+    grad = [sp.diff(level, c) for c in coords]
+    hess = [[sp.diff(g, c) for c in coords] for g in grad]
+    grad_t = [sp.diff(g, t) for g in grad]
+    level_tt = sp.diff(level, t, 2)
+    args = (x, y, z, t)
+    return tuple(sp.lambdify(args, e, 'math') for e in (grad, hess, grad_t, level_tt))
+
+
+class TwoContactModel:
+    """
+    Newton's law with the blade and the casing as constraints, in the absolute frame.
+
+    The state is the absolute position and velocity (x, y, z, vx, vy, vz); the blade is the
+    level set G(x, y, z, t) = 0 of G = z - p alpha(x, y, t), the casing x^2 + y^2 = R^2. At
+    each step a 5x5 linear system gives the acceleration and both normal forces from m a = F
+    and the second time derivatives of both constraints. gravity (m/s^2) is the vector in
+    the screw's frame: (0, 0, -g) on a vertical screw, (g sin gamma, 0, -g cos gamma) tilted.
+
+    """
+
+    def __init__(self, r, p, big_r, omega, f1, f2, gravity):
+        self.big_r, self.omega, self.f1, self.f2 = big_r, omega, f1, f2
+        self.gravity = np.array(gravity, dtype=float)
+        self.funcs = blade_level_set(r, p, omega)
+
+    def rhs(self, t, state):
+        """Return the state's derivative at t (s)."""
+        return np.concatenate([state[3:], self._solve(t, state)[:3]])
+
+    def normal_forces(self, t, state):
+        """Return (N1/m, N2/m), m/s^2: the blade's and the casing's reactions at t (s)."""
+        return tuple(self._solve(t, state)[3:])
+
+    def _solve(self, t, state):
+        """Return (the acceleration, N1/m, N2/m) of the 5x5 system at t (s)."""
+        pos, vel = np.array(state[:3]), np.array(state[3:])
+        grad, hess, grad_t, level_tt = (f(*pos, t) for f in self.funcs)
+        grad, hess, grad_t = np.array(grad), np.array(hess), np.array(grad_t)
+        n1 = grad / np.linalg.norm(grad)                      # upward: dG/dz = 1
+        w = vel - np.array([self.omega * pos[1], -self.omega * pos[0], 0.0])
+        e_r = np.array([pos[0], pos[1], 0.0]) / math.hypot(pos[0], pos[1])
+        blade = n1 - self.f1 * w / np.linalg.norm(w)          # per unit N1
+        wall = -e_r - self.f2 * vel / np.linalg.norm(vel)      # per unit N2
+        matrix = np.zeros((5, 5))
+        rhs = np.zeros(5)
+        matrix[:3, :3] = np.eye(3)
+        matrix[:3, 3], matrix[:3, 4] = -blade, -wall
+        rhs[:3] = self.gravity
+        matrix[3, :3] = grad                                  # d^2 G / dt^2 = 0
+        rhs[3] = -(vel @ hess @ vel + 2.0 * grad_t @ vel + level_tt)
+        matrix[4, :3] = [pos[0], pos[1], 0.0]                 # d^2 (rho^2) / dt^2 = 0
+        rhs[4] = -(vel[0] ** 2 + vel[1] ** 2)
+        return np.linalg.solve(matrix, rhs)

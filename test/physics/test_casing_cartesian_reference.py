@@ -11,66 +11,15 @@ the two agree over 1 s to 1e-8 m.
 
 """
 
-import functools
-import math
-
 from helicoid_sim.core import Params, Simulator
 import helpers
 from helpers import G, TIGHT
 import numpy as np
 import pytest
+from reference_models import TwoContactModel
 from scipy.integrate import solve_ivp
-import sympy as sp
 
 PAPER = dict(helpers.PAPER, **TIGHT)
-
-
-@functools.lru_cache(maxsize=None)
-def blade_level_set(r, p, omega):
-    """Return numeric (grad G, Hessian of G, d(grad G)/dt, G_tt) for the turning blade."""
-    x, y, z, t = sp.symbols('x y z t', real=True)
-    phi = -omega * t
-    bx = sp.cos(phi) * x + sp.sin(phi) * y
-    by = -sp.sin(phi) * x + sp.cos(phi) * y
-    u = sp.sqrt(bx ** 2 + by ** 2 - r ** 2)
-    alpha = sp.atan2(by, bx) - sp.atan2(u, r)
-    level = z - p * alpha
-    coords = (x, y, z)
-    grad = [sp.diff(level, c) for c in coords]
-    hess = [[sp.diff(g, c) for c in coords] for g in grad]
-    grad_t = [sp.diff(g, t) for g in grad]
-    level_tt = sp.diff(level, t, 2)
-    args = (x, y, z, t)
-    return tuple(sp.lambdify(args, e, 'math') for e in (grad, hess, grad_t, level_tt))
-
-
-class TwoContactModel:
-    """Newton's law with the blade and the casing as constraints, in the absolute frame."""
-
-    def __init__(self, r, p, big_r, omega, f1, f2):
-        self.big_r, self.omega, self.f1, self.f2 = big_r, omega, f1, f2
-        self.funcs = blade_level_set(r, p, omega)
-
-    def rhs(self, t, state):
-        pos, vel = np.array(state[:3]), np.array(state[3:])
-        grad, hess, grad_t, level_tt = (f(*pos, t) for f in self.funcs)
-        grad, hess, grad_t = np.array(grad), np.array(hess), np.array(grad_t)
-        n1 = grad / np.linalg.norm(grad)                      # upward: dG/dz = 1
-        w = vel - np.array([self.omega * pos[1], -self.omega * pos[0], 0.0])
-        e_r = np.array([pos[0], pos[1], 0.0]) / math.hypot(pos[0], pos[1])
-        blade = n1 - self.f1 * w / np.linalg.norm(w)          # per unit N1
-        wall = -e_r - self.f2 * vel / np.linalg.norm(vel)      # per unit N2
-        matrix = np.zeros((5, 5))
-        rhs = np.zeros(5)
-        matrix[:3, :3] = np.eye(3)
-        matrix[:3, 3], matrix[:3, 4] = -blade, -wall
-        rhs[:3] = [0.0, 0.0, -G]
-        matrix[3, :3] = grad                                  # d^2 G / dt^2 = 0
-        rhs[3] = -(vel @ hess @ vel + 2.0 * grad_t @ vel + level_tt)
-        matrix[4, :3] = [pos[0], pos[1], 0.0]                 # d^2 (rho^2) / dt^2 = 0
-        rhs[4] = -(vel[0] ** 2 + vel[1] ** 2)
-        solution = np.linalg.solve(matrix, rhs)
-        return np.concatenate([vel, solution[:3]])
 
 
 @pytest.mark.parametrize('kind', ['closed', 'open'])
@@ -87,7 +36,8 @@ def test_stage2_matches_the_cartesian_two_contact_model(kind, omega, f2):
     assert set(phase) == {'on_edge'}, set(phase)
     s = entry.sample
     blade = params.blade
-    model = TwoContactModel(blade.r, blade.p, blade.outer_radius, omega, 0.3, f2)
+    model = TwoContactModel(blade.r, blade.p, blade.outer_radius, omega, 0.3, f2,
+                            (0.0, 0.0, -G))
     reference = solve_ivp(model.rhs, (times[0], times[-1]),
                           [s.x, s.y, s.z, s.vx, s.vy, s.vz], method='DOP853', t_eval=times,
                           rtol=1e-12, atol=1e-14)

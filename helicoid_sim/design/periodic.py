@@ -1,0 +1,176 @@
+"""
+The periodic state at the casing of a tilted screw (docs/model.md §11, "The periodic state").
+
+On the edge at a constant blade speed omega the forces depend on where the grain is round
+the casing, its polar angle psi in the screw's frame (gravity's parts g_r = h sin psi and
+g_psi = h cos psi), and on its absolute angular velocity Omega = omega - alpha' (§6). So its
+motion there is autonomous in (psi, Omega): psi' = Omega, Omega' = -alpha'' of (C1). The
+periodic state is the grain going round the casing once a period T with the same Omega
+where it started. It is found by shooting on one revolution: from psi = 0 with Omega0, the
+revolution's end Omega(2 pi) is a map of Omega0, and its fixed point is found by the secant
+method, started from the vertical screw's steady Omega. Over that revolution, per unit mass:
+the mean axial speed p (omega - 2 pi / T), the mean lift speed cos(gamma) times it (the
+radial oscillation of frame_id's z averages to 0 over a revolution), the blade's mean power
+as the mean of what the two frictions dissipate plus g times the mean lift speed (the kinetic
+energy is periodic), its split, and the efficiencies of design/power.py.
+
+There is none when the grain rides round with the blade (alpha' reaches 0 and is held there:
+carried), leaves the edge or the casing (N1 or N2 falls through 0), stops going round
+(Omega falls to 0), or no fixed point is found.
+
+"""
+
+from dataclasses import asdict, dataclass
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from . import steady
+from ..core import casing
+from ..core.params import Params
+
+RTOL, ATOL = 1e-11, 1e-13
+FIXED_POINT_TOL = 1e-10  # rad/s, the shooting's tolerance on Omega
+MAX_SHOTS = 40
+
+
+@dataclass(frozen=True)
+class PeriodicState:
+    """
+    The periodic motion round the casing at one blade speed, or why there is none.
+
+    Attributes
+    ----------
+    omega : blade speed, rad/s.
+    regime : 'periodic' or 'none' (see ``message``).
+    period : T, s, of one revolution of the grain round the casing.
+    mean_angular_velocity : 2 pi / T, rad/s.
+    mean_axial_speed : along the screw's axis, m/s.
+    mean_lift_speed : vertical, m/s (frame_id's z).
+    blade_power, blade_friction_power, casing_friction_power, lift_power : means, W/kg.
+    lift_efficiency : g v_lift / P; volumetric_efficiency : v_axial / (p omega).
+    message : what the regime means here, in words.
+
+    """
+
+    omega: float
+    regime: str
+    period: float = math.nan
+    mean_angular_velocity: float = math.nan
+    mean_axial_speed: float = math.nan
+    mean_lift_speed: float = math.nan
+    blade_power: float = math.nan
+    blade_friction_power: float = math.nan
+    casing_friction_power: float = math.nan
+    lift_power: float = math.nan
+    lift_efficiency: float = math.nan
+    volumetric_efficiency: float = math.nan
+    message: str = ''
+
+    def as_dict(self) -> dict:
+        """Return the fields as a dict (for JSON)."""
+        return asdict(self)
+
+
+class _Stop(Exception):
+    """The revolution cannot be completed: the reason, in words."""
+
+
+def _edge(params: Params, omega: float):
+    """Return f(psi, Omega) -> (Omega', N1/m, N2/m, alpha') on the edge at blade speed omega."""
+    blade, part = params.blade, params.particle
+    h, g_a = part.gravity * math.sin(blade.tilt), part.gravity * math.cos(blade.tilt)
+
+    def forces(psi, big_omega):
+        a_dot = omega - big_omega
+        s1 = 1.0 if a_dot >= 0.0 else -1.0
+        a_dd, n1, n2 = casing.contact_forces(a_dot, blade, omega, part.friction, part.f_casing,
+                                             g_a, s1, h * math.sin(psi), h * math.cos(psi))
+        return -a_dd, n1, n2, a_dot
+    return forces
+
+
+def _revolution(params: Params, omega: float, big_omega0: float):
+    """
+    Return (Omega at the revolution's end, T s, the means of (P_blade_friction, P_casing)).
+
+    Integrates in psi: dOmega/dpsi = Omega'/Omega, dt/dpsi = 1/Omega, and the two frictions'
+    dissipation over time. Raises _Stop where there is no revolution.
+
+    """
+    blade, part = params.blade, params.particle
+    length = math.hypot(blade.outer_radius, blade.p)
+    forces = _edge(params, omega)
+
+    def rhs(psi, y):
+        big_omega = y[0]
+        if big_omega <= 0.0:
+            raise _Stop('the grain stops going round the casing (Omega falls to 0)')
+        acc, n1, n2, a_dot = forces(psi, big_omega)
+        if a_dot * (omega - big_omega0) <= 0.0:
+            raise _Stop("alpha' reaches 0 on the way round: the grain rides with the blade "
+                        'over part of the revolution (carried; not computed)')
+        if n1 < 0.0:
+            raise _Stop('N1 falls through 0 on the way round: the grain leaves the edge')
+        if n2 < 0.0:
+            raise _Stop('N2 falls through 0 on the way round: gravity pulls the grain off the '
+                        'casing')
+        speed = math.hypot(blade.outer_radius * big_omega, blade.p * a_dot)
+        return (acc / big_omega, 1.0 / big_omega,
+                part.friction * n1 * length * abs(a_dot) / big_omega,
+                part.f_casing * n2 * speed / big_omega)
+
+    sol = solve_ivp(rhs, (0.0, 2.0 * math.pi), (big_omega0, 0.0, 0.0, 0.0), method='DOP853',
+                    rtol=RTOL, atol=ATOL)
+    if not sol.success:
+        raise _Stop(f'the revolution could not be integrated ({sol.message})')
+    end, period, blade_loss, casing_loss = sol.y[:, -1]
+    return end, period, blade_loss / period, casing_loss / period
+
+
+def periodic_state(params: Params, omega: float = None) -> PeriodicState:
+    """Return the periodic state at blade speed omega (rad/s; default params.omega)."""
+    omega = params.omega if omega is None else float(omega)
+    if omega <= 0.0:
+        return PeriodicState(omega, 'none', message='omega <= 0: no lift to compute')
+    try:
+        big_omega = _fixed_point(params, omega)
+        _, period, blade_loss, casing_loss = _revolution(params, omega, big_omega)
+    except _Stop as stop:
+        return PeriodicState(omega, 'none', message=str(stop))
+    blade, part = params.blade, params.particle
+    axial = blade.p * (omega - 2.0 * math.pi / period)
+    lift = axial * math.cos(blade.tilt)
+    lift_power = part.gravity * lift
+    power = blade_loss + casing_loss + lift_power
+    return PeriodicState(
+        omega, 'periodic', period, 2.0 * math.pi / period, axial, lift, power, blade_loss,
+        casing_loss, lift_power, lift_power / power if power > 0.0 else math.nan,
+        axial / (blade.p * omega) if blade.p > 0.0 else math.nan,
+        'the grain slides round the casing once a period, the same each revolution')
+
+
+def _fixed_point(params: Params, omega: float) -> float:
+    """Return Omega0 (rad/s) at psi = 0 whose revolution ends with it: the secant method."""
+    x0 = _start(params, omega)
+    f0 = _revolution(params, omega, x0)[0] - x0
+    x1 = x0 + f0
+    for _ in range(MAX_SHOTS):
+        f1 = _revolution(params, omega, x1)[0] - x1
+        if abs(f1) < FIXED_POINT_TOL:
+            return x1
+        if f1 == f0:
+            break
+        x0, f0, x1 = x1, f1, x1 - f1 * (x1 - x0) / (f1 - f0)
+        if not x1 > 0.0:
+            break
+    raise _Stop(f'no periodic state found in {MAX_SHOTS} revolutions of the shooting')
+
+
+def _start(params: Params, omega: float) -> float:
+    """Return the vertical screw's steady Omega (rad/s) at omega, or omega / 2 where none."""
+    state = steady.steady_state(params.with_values(axis_tilt_deg=0.0), omega)
+    value = state.angular_velocity
+    lifting = state.regime == 'lifting' and np.isfinite(value) and 0.0 < value < omega
+    return value if lifting else 0.5 * omega

@@ -1,0 +1,52 @@
+"""
+The periodic state at the casing of a tilted screw (design/periodic.py).
+
+Its means over one revolution are the Simulator's over whole periods once the motion has
+settled; at gamma -> 0 they tend to the vertical screw's steady state; where the grain
+cannot go round the casing on the edge it says so.
+
+"""
+
+from helicoid_sim.core import Params, Simulator
+from helicoid_sim.design import periodic, steady
+import numpy as np
+import pytest
+
+BASE = {'helicoid_type': 'closed', 'omega': 20.0, 'rtol': 1e-11, 'atol': 1e-13}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('kind', ['closed', 'open'])
+def test_the_means_are_the_simulators_over_whole_periods(kind):
+    params = Params.from_flat(dict(BASE, helicoid_type=kind, axis_tilt_deg=30.0))
+    state = periodic.periodic_state(params)
+    assert state.regime == 'periodic'
+    t1, k = 6.0, 8
+    run = Simulator(params).run(t1 + k * state.period, [t1, t1 + k * state.period])
+    assert set(run.column('phase')) == {'on_edge'}
+    axial, lift = (np.diff(run.column(name))[0] / (k * state.period)
+                   for name in ('axial_advance', 'lift_height'))
+    assert axial == pytest.approx(state.mean_axial_speed, abs=1e-9)
+    assert lift == pytest.approx(state.mean_lift_speed, abs=1e-9)
+    assert state.blade_power == pytest.approx(
+        state.blade_friction_power + state.casing_friction_power + state.lift_power)
+
+
+def test_at_small_tilts_the_means_tend_to_the_steady_state():
+    params = Params.from_flat(BASE, check_start=False)
+    vertical = steady.steady_state(params)
+    gaps = []
+    for gamma in (1.0, 0.1, 0.01, 0.001):
+        state = periodic.periodic_state(params.with_values(axis_tilt_deg=gamma))
+        gaps.append((abs(state.mean_lift_speed - vertical.lift_speed),
+                     abs(state.mean_angular_velocity - vertical.angular_velocity)))
+    gaps = np.array(gaps)
+    assert np.all(np.diff(gaps, axis=0) < 0.0)
+    assert gaps[-1, 0] < 1e-9 and gaps[-1, 1] < 1e-6
+
+
+def test_a_grain_that_cannot_go_round_has_no_periodic_state():
+    params = Params.from_flat(dict(BASE, axis_tilt_deg=90.0), check_start=False)
+    state = periodic.periodic_state(params)
+    assert state.regime == 'none' and 'falls through 0' in state.message
+    assert np.isnan(state.mean_axial_speed)
