@@ -157,3 +157,24 @@ def test_a_figure_with_no_value_is_a_dash_and_said_so(capsys):
     row = out.splitlines()[3].split()
     assert row[9] == '-' and row[11] == '-'
     assert out.splitlines()[-1].startswith('-: not defined there')
+
+
+def test_steady_prints_the_periodic_state_of_a_tilted_screw(capsys):
+    from helicoid_sim.design.periodic import periodic_state
+    code = main(['steady', '-p', 'axis_tilt_deg:=30', '--omega', '20', '--omega', '1'])
+    out = capsys.readouterr().out
+    assert code == 0
+    state = periodic_state(Params.from_flat({'axis_tilt_deg': 30.0}, check_start=False), 20.0)
+    row = next(line.split() for line in out.splitlines() if line.split()[:2] == ['20',
+                                                                                'periodic'])
+    assert float(row[2]) == pytest.approx(state.period, rel=1e-8)
+    assert float(row[4]) == pytest.approx(state.mean_axial_speed, rel=1e-8)
+    assert 'omega 1 rad/s: no periodic state: ' in out
+
+
+def test_steady_json_of_a_tilted_screw_and_no_plot(capsys):
+    assert main(['steady', '-p', 'axis_tilt_deg:=90', '--omega', '20', '--json']) == 0
+    states = json.loads(capsys.readouterr().out)['periodic_states']
+    assert states[0]['regime'] == 'none' and states[0]['period'] is None
+    assert main(['steady', '-p', 'axis_tilt_deg:=30', '--plot', 'x.png']) == 2
+    assert 'needs axis_tilt_deg 0' in capsys.readouterr().err
