@@ -125,8 +125,8 @@ def _periodic(params, omegas, args) -> int:
     for row in rows:
         print('  '.join(cell.rjust(width) for cell, width in zip(row, widths)))
     for state in states:
-        if state['regime'] == 'none':
-            print(f'omega {state["omega"]:g} rad/s: no periodic state: {state["message"]}')
+        if state['regime'] != 'periodic':
+            print(f'omega {state["omega"]:g} rad/s, {state["regime"]}: {state["message"]}')
     return 0
 
 

@@ -14,9 +14,12 @@ radial oscillation of frame_id's z averages to 0 over a revolution), the blade's
 as the mean of what the two frictions dissipate plus g times the mean lift speed (the kinetic
 energy is periodic), its split, and the efficiencies of design/power.py.
 
-There is none when the grain rides round with the blade (alpha' reaches 0 and is held there:
-carried), leaves the edge or the casing (N1 or N2 falls through 0), stops going round
-(Omega falls to 0), or no fixed point is found.
+Where the grain cannot go round (Omega falls to 0, or N1 or N2 falls through 0 on the way)
+it may rest in the casing's frame instead: Omega = 0 at a psi* where Omega' = 0 and falls
+with psi (a stable rest), N1 and N2 positive. The blade then slides under it at alpha' =
+omega and it advances p omega along the axis (regime 'resting': a nut on a turning screw,
+the grain at the bottom of a tilted casing). There is none when neither is found, or the
+grain rides with the blade over part of the revolution (alpha' reaches 0: carried).
 
 """
 
@@ -25,6 +28,7 @@ import math
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
 from . import steady
 from ..core import casing
@@ -43,8 +47,8 @@ class PeriodicState:
     Attributes
     ----------
     omega : blade speed, rad/s.
-    regime : 'periodic' or 'none' (see ``message``).
-    period : T, s, of one revolution of the grain round the casing.
+    regime : 'periodic', 'resting' or 'none' (see ``message``).
+    period : T, s, of one revolution of the grain round the casing (inf when resting).
     mean_angular_velocity : 2 pi / T, rad/s.
     mean_axial_speed : along the screw's axis, m/s.
     mean_lift_speed : vertical, m/s (frame_id's z).
@@ -138,17 +142,40 @@ def periodic_state(params: Params, omega: float = None) -> PeriodicState:
         big_omega = _fixed_point(params, omega)
         _, period, blade_loss, casing_loss = _revolution(params, omega, big_omega)
     except _Stop as stop:
-        return PeriodicState(omega, 'none', message=str(stop))
+        return _resting(params, omega, str(stop))
+    return _state(params, omega, 'periodic', period, blade_loss, casing_loss,
+                  'the grain slides round the casing once a period, the same each revolution')
+
+
+def _state(params, omega, regime, period, blade_loss, casing_loss, message) -> PeriodicState:
+    """Return the PeriodicState of a revolution of period T (s) and its mean losses (W/kg)."""
     blade, part = params.blade, params.particle
     axial = blade.p * (omega - 2.0 * math.pi / period)
     lift = axial * math.cos(blade.tilt)
     lift_power = part.gravity * lift
     power = blade_loss + casing_loss + lift_power
     return PeriodicState(
-        omega, 'periodic', period, 2.0 * math.pi / period, axial, lift, power, blade_loss,
+        omega, regime, period, 2.0 * math.pi / period, axial, lift, power, blade_loss,
         casing_loss, lift_power, lift_power / power if power > 0.0 else math.nan,
-        axial / (blade.p * omega) if blade.p > 0.0 else math.nan,
-        'the grain slides round the casing once a period, the same each revolution')
+        axial / (blade.p * omega) if blade.p > 0.0 else math.nan, message)
+
+
+def _resting(params: Params, omega: float, why: str) -> PeriodicState:
+    """Return the resting state at blade speed omega (rad/s), or 'none' with why it has none."""
+    forces = _edge(params, omega)
+    psi = np.linspace(0.0, 2.0 * math.pi, 721)
+    acc = np.array([forces(x, 0.0)[0] for x in psi])
+    for i in np.flatnonzero((acc[:-1] > 0.0) & (acc[1:] <= 0.0)):  # Omega' falls: stable
+        rest = brentq(lambda x: forces(x, 0.0)[0], psi[i], psi[i + 1], xtol=1e-14)
+        _, n1, n2, _ = forces(rest, 0.0)
+        if n1 > 0.0 and n2 > 0.0:
+            blade, part = params.blade, params.particle
+            length = math.hypot(blade.outer_radius, blade.p)
+            losses = (part.friction * n1 * length * omega, part.f_casing * n2 * blade.p * omega)
+            return _state(params, omega, 'resting', math.inf, *losses,
+                          f'{why}; it rests at psi = {rest:.6g} rad in the casing, the blade '
+                          'sliding under it (it advances p omega)')
+    return PeriodicState(omega, 'none', message=why)
 
 
 def _fixed_point(params: Params, omega: float) -> float:

@@ -169,11 +169,11 @@ def test_steady_prints_the_periodic_state_of_a_tilted_screw(capsys):
                                                                                 'periodic'])
     assert float(row[2]) == pytest.approx(state.period, rel=1e-8)
     assert float(row[4]) == pytest.approx(state.mean_axial_speed, rel=1e-8)
-    assert 'omega 1 rad/s: no periodic state: ' in out
+    assert 'omega 1 rad/s, ' in out   # resting or none, and why
 
 
 def test_steady_json_of_a_tilted_screw_and_no_plot(capsys):
-    assert main(['steady', '-p', 'axis_tilt_deg:=90', '--omega', '20', '--json']) == 0
+    assert main(['steady', '-p', 'axis_tilt_deg:=30', '--omega', '0', '--json']) == 0
     states = json.loads(capsys.readouterr().out)['periodic_states']
     assert states[0]['regime'] == 'none' and states[0]['period'] is None
     assert main(['steady', '-p', 'axis_tilt_deg:=30', '--plot', 'x.png']) == 2

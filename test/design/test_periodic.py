@@ -45,8 +45,26 @@ def test_at_small_tilts_the_means_tend_to_the_steady_state():
     assert gaps[-1, 0] < 1e-9 and gaps[-1, 1] < 1e-6
 
 
-def test_a_grain_that_cannot_go_round_has_no_periodic_state():
+@pytest.mark.parametrize('omega', [0.5, 2.0, 5.0, 20.0])
+def test_a_horizontal_screw_conveys_a_grain_resting_at_the_bottom_at_any_speed(omega):
     params = Params.from_flat(dict(BASE, axis_tilt_deg=90.0), check_start=False)
+    state = periodic.periodic_state(params, omega)
+    assert state.regime == 'resting' and 'falls through 0' in state.message
+    assert state.mean_axial_speed == pytest.approx(params.blade.p * omega, rel=1e-12)
+    assert state.mean_angular_velocity == 0.0 and state.blade_power > 0.0
+
+
+@pytest.mark.slow
+def test_the_resting_grain_is_the_simulators_at_the_bottom_of_a_horizontal_casing():
+    params = Params.from_flat(dict(BASE, axis_tilt_deg=90.0, omega=5.0, start_radius=0.1))
     state = periodic.periodic_state(params)
-    assert state.regime == 'none' and 'falls through 0' in state.message
-    assert np.isnan(state.mean_axial_speed)
+    run = Simulator(params).run(6.0, [4.0, 6.0])
+    assert [e.type for e in run.events] == ['lift_off', 'landing']
+    assert np.diff(run.column('axial_advance'))[0] / 2.0 == pytest.approx(
+        state.mean_axial_speed, abs=1e-9)
+
+
+def test_no_lift_to_compute_at_a_still_blade():
+    params = Params.from_flat(dict(BASE, axis_tilt_deg=30.0), check_start=False)
+    state = periodic.periodic_state(params, 0.0)
+    assert state.regime == 'none' and np.isnan(state.mean_axial_speed)
