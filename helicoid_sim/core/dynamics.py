@@ -15,9 +15,15 @@ and w = omega - alpha':
     N/m     = [u g + p w (2u' - r w)] / sqrt(p^2 + u^2)
     V       = sqrt((u' + r alpha')^2 + alpha'^2 (u^2 + p^2))            (eq. 3, corrected)
 
+On a tilted screw (docs/model.md §11) gravity's part along the axis, g cos(gamma), takes the
+place of g in these, and its part across the axis, h = g sin(gamma), adds the terms of
+``cross_gravity``.
+
 """
 
 from typing import Sequence, Tuple
+
+import numpy as np
 
 from .params import Blade
 
@@ -47,6 +53,26 @@ def free_acceleration(y: Sequence[float], blade: Blade, omega: float,
     return u_dd, a_dd
 
 
+def cross_gravity(u: float, chi: float, blade: Blade, cross: float) -> Tuple[float, ...]:
+    """
+    Return the (u'', alpha'', N/m) that gravity's part across the axis adds (docs/model.md §11).
+
+    cross is that part, h = g sin(gamma) (m/s^2), along the screw frame's x; chi = alpha +
+    phi (rad) is the generatrix's angle there. h turns at -omega in the blade's frame:
+
+        u''     += h r u cos(chi) / (p^2 + u^2) - h sin(chi)
+        alpha'' += -h u cos(chi) / (p^2 + u^2)
+        N/m     += -h p cos(chi) / sqrt(p^2 + u^2)
+
+    """
+    r, p = blade.r, blade.p
+    d = p * p + u * u
+    # Few operations, on purpose: more made the compiler inline sliding_forces no longer,
+    # which changed the vertical model's results in the last bit (docs/engine.md).
+    k = cross * np.cos(chi) / d
+    return (k * r * u - cross * np.sin(chi), -k * u, -k * p * d ** 0.5)
+
+
 def metric_norm(blade: Blade, u: float, du: float, da: float) -> float:
     """Return the length of the tangent vector e_u du + P_a da at u (the metric of eq. 3)."""
     return ((du + blade.r * da) ** 2 + da * da * (u * u + blade.p ** 2)) ** 0.5
@@ -68,18 +94,19 @@ def sliding_rhs(t: float, y: Sequence[float], blade: Blade, omega: float, fricti
 
 
 def with_friction(y: Sequence[float], blade: Blade, u_dd: float, a_dd: float, n: float,
-                  friction: float) -> tuple:
+                  friction: float, creep: float = 0.0) -> tuple:
     """
     Return y' while sliding: the frictionless (u'', alpha'') less friction f N/m = f n.
 
-    Friction acts against the relative velocity; from rest (V = 0) against the frictionless
-    acceleration (see sliding_rhs). The ramp's Euler terms enter through u_dd, a_dd and n.
+    Friction acts against the relative velocity; from rest (V = 0), and up to the relative
+    speed creep (m/s), against the frictionless acceleration (see sliding_rhs). The ramp's
+    Euler terms enter through u_dd, a_dd and n.
 
     """
     u, _, ud, ad = y
     k = friction * n
     speed = relative_speed(blade, y)
-    if speed > 0.0:
+    if speed > creep:
         du, da = ud / speed, ad / speed
     else:
         size = metric_norm(blade, u, u_dd, a_dd)

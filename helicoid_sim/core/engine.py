@@ -297,6 +297,6 @@ def many(op, prm, st, t, phi, omega, out_t, k, out, ev, tops, status, chunk, K, 
 
 
 def compile_engine() -> None:
-    """Compile both entry points (or load them from the cache): what an install step runs."""
+    """Compile the entry points (or load them from the cache): what an install step runs."""
     for dispatcher in (one, many):
         ready(dispatcher)

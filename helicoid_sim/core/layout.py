@@ -82,6 +82,9 @@ PARAM_FIELDS = (
     Field('ud0', 1, 'm/s', "the start u'"),
     Field('ad0', 1, 'rad/s', "the start alpha'"),
     Field('z0', 1, 'm', 'the start height p a0: lift is counted from it'),
+    Field('tilt', 1, 'rad', "the tilt of the screw's axis from the vertical (model.md §11)"),
+    Field('g_axial', 1, 'm/s^2', "gravity's part along the axis, g cos(tilt), along -z"),
+    Field('g_cross', 1, 'm/s^2', "gravity's part across the axis, g sin(tilt), along +x"),
 )
 PARAMS = tuple(field.name for field in PARAM_FIELDS)
 P = offsets('Param', PARAM_FIELDS)
@@ -107,6 +110,7 @@ SNAP_FIELDS = (
     Field('omega', 1, 'rad/s', "the blade's speed"),
     Field('s1', 1, '', "on the edge: the sign of alpha' that the blade friction opposes"),
     Field('omega_dot', 1, 'rad/s^2', "the blade's angular acceleration"),
+    Field('x0', 1, 'm', "the x of the run's start point, in the screw's frame"),
 )
 Q = offsets('Snapshot', SNAP_FIELDS)
 SNAP_WIDTH = width(SNAP_FIELDS)
@@ -161,6 +165,7 @@ STATE_FIELDS = (
     Field('ramp_tau', 1, 's', 'when the ramp reaches its target, from T0 (0: no ramp)'),
     Field('target', 1, 'rad/s', "the blade's speed after the ramp"),
     Field('chain', 1, '', '1 + the row of the current top in the chain of tops (0: none)'),
+    Field('x0', 1, 'm', "the x of the run's start point, in the screw's frame"),
     Field('held', SNAP_WIDTH, '', 'the held snapshot of a finished member (Q fields)'),
 )
 S = offsets('State', STATE_FIELDS)

@@ -18,7 +18,7 @@ from .params import ParameterError, Params, SPECS
 # Parameters whose validity depends on others (checked by building a Params per distinct
 # combination); the rest are checked by range alone, vectorized.
 _COUPLED = ('helicoid_type', 'inner_radius', 'outer_radius', 'helix_angle_deg', 'casing',
-            'friction', 'static_friction', 'start_radius', 'casing_friction')
+            'friction', 'static_friction', 'start_radius', 'casing_friction', 'axis_tilt_deg')
 
 
 class _Rows:
@@ -130,6 +130,7 @@ def _members(cols: dict, blades, n: int) -> Members:
     r = per_blade(lambda q: q.blade.r)
     p = per_blade(lambda q: q.blade.p)
     rho0 = cols['start_radius']
+    tilt = np.radians(cols['axis_tilt_deg'])  # gravity's parts in the screw's frame, §11
     return Members(
         r=r, p=p, inner_radius=cols['inner_radius'], outer_radius=cols['outer_radius'],
         u_inner_edge=per_blade(lambda q: q.blade.u_inner_edge),
@@ -143,4 +144,5 @@ def _members(cols: dict, blades, n: int) -> Members:
         rtol=cols['rtol'], atol=cols['atol'],
         u0=np.sqrt(np.maximum(rho0 * rho0 - r * r, 0.0)),  # Blade.u_of_rho
         a0=cols['start_angle'], ud0=cols['start_u_dot'], ad0=cols['start_alpha_dot'],
-        z0=p * cols['start_angle'])
+        z0=p * cols['start_angle'], tilt=tilt, g_axial=cols['gravity'] * np.cos(tilt),
+        g_cross=cols['gravity'] * np.sin(tilt))

@@ -19,16 +19,22 @@ from .rhs import blade_at, blade_of, omega_at, phi_at
 
 @jitable
 def flight_position(prm, st, tau):
-    """Return the absolute (x, y, z), m, of a flight at tau (s)."""
-    g = prm[P.GRAVITY]
-    return (st[S.POS0] + st[S.VEL0] * tau, st[S.POS0 + 1] + st[S.VEL0 + 1] * tau,
+    """
+    Return the absolute (x, y, z), m, of a flight at tau (s), in the screw's frame.
+
+    Gravity there is (g_cross, 0, -g_axial) (docs/model.md §11; g_cross = 0 when vertical).
+
+    """
+    g, drift = prm[P.G_AXIAL], 0.5 * prm[P.G_CROSS] * tau * tau
+    return (st[S.POS0] + st[S.VEL0] * tau + drift, st[S.POS0 + 1] + st[S.VEL0 + 1] * tau,
             st[S.POS0 + 2] + st[S.VEL0 + 2] * tau - 0.5 * g * tau * tau)
 
 
 @jitable
 def flight_velocity(prm, st, tau):
-    """Return the absolute (vx, vy, vz), m/s, of a flight at tau (s)."""
-    return (st[S.VEL0], st[S.VEL0 + 1], st[S.VEL0 + 2] - prm[P.GRAVITY] * tau)
+    """Return the absolute (vx, vy, vz), m/s, of a flight at tau (s), in the screw's frame."""
+    return (st[S.VEL0] + prm[P.G_CROSS] * tau, st[S.VEL0 + 1],
+            st[S.VEL0 + 2] - prm[P.G_AXIAL] * tau)
 
 
 @jitable
@@ -123,3 +129,4 @@ def snapshot(prm, st, tau, out):
     out[Q.PHI] = phi_at(st, tau)
     _, out[Q.OMEGA], out[Q.OMEGA_DOT] = blade_at(st, tau)
     out[Q.S1] = st[S.S1] if st[S.PHASE] == PHASE.ON_EDGE else 0.0
+    out[Q.X0] = st[S.X0]

@@ -13,7 +13,7 @@ import numpy as np
 from . import dynamics, geometry
 from .layout import AUX, E, EVENT_NAMES, NOT_FINISHED, P, PHASE, PHASE_NAMES, Q
 from .results import Event, Trajectory
-from .rhs import blade_of, edge_forces, edge_holding, rest_forces, sliding_forces
+from .rhs import blade_of, edge_forces, edge_gravity, edge_holding, rest_forces, sliding_forces
 
 _NAMES = np.array(PHASE_NAMES, dtype=object)
 
@@ -27,7 +27,10 @@ def columns(snaps: np.ndarray, prm: np.ndarray) -> dict:
     """
     Return each Sample field (results.SAMPLE_FIELDS) over snapshots (n, layout.SNAP_WIDTH).
 
-    prm is the member's parameter row (layout.PARAMS); the lift height is from its z0.
+    prm is the member's parameter row (layout.PARAMS); the lift height is from its z0. The
+    engine's positions, velocities and orientations are in the screw's frame: they are
+    turned into frame_id (geometry.to_frame_id; the same on a vertical screw), the lift
+    height is the vertical rise there and axial_advance the rise along the axis.
 
     """
     blade = blade_of(prm)
@@ -41,13 +44,38 @@ def columns(snaps: np.ndarray, prm: np.ndarray) -> dict:
     speed = np.where(off, off_speed, dynamics.relative_speed(blade, y))
     normal, friction, on_casing = forces(snaps, prm)
     rho = np.where(off, np.hypot(x, yy), np.hypot(blade.r, u))
+    tilt, axial = prm[P.TILT], z - prm[P.Z0]
+    x, yy, z = geometry.to_frame_id(tilt, x, yy, z)
+    vx, vy, vz = geometry.to_frame_id(tilt, vx, vy, vz)
+    z0 = geometry.to_frame_id(tilt, snaps[:, Q.X0], 0.0, prm[P.Z0])[2]
     out = {'t': t, 'x': x, 'y': yy, 'z': z, 'vx': vx, 'vy': vy, 'vz': vz, 'u': u, 'alpha': a,
            'u_dot': snaps[:, Q.UD], 'alpha_dot': snaps[:, Q.AD], 'rho': rho,
-           'lift_height': z - prm[P.Z0], 'normal_force': normal, 'friction_force': friction,
-           'relative_speed': speed, 'casing_force': on_casing}
-    out['quaternion'] = np.column_stack(geometry.surface_quaternion(blade, phi, u, a))
+           'lift_height': z - z0, 'normal_force': normal, 'friction_force': friction,
+           'relative_speed': speed, 'casing_force': on_casing, 'axial_advance': axial}
+    out['quaternion'] = np.column_stack(geometry.quaternion_to_frame_id(
+        tilt, geometry.surface_quaternion(blade, phi, u, a)))
     out['phase'] = phase_names(phase, snaps[:, Q.TERM])
     return out
+
+
+def frame_id_positions(snaps: np.ndarray, prm: np.ndarray) -> tuple:
+    """
+    Return (x, y, z, lift_height, axial_advance), m, of members' snapshots in frame_id.
+
+    snaps (n, ..., SNAP_WIDTH) of n members whose parameter rows are prm (n, PARAM_WIDTH);
+    each result has the shape of snaps[..., 0]. Turned by each member's tilt as
+    geometry.to_frame_id turns them (left as they are on a vertical screw); the lift height
+    is the rise of frame_id's z, axial_advance that of the screw's z, from the start point.
+
+    """
+    shape = (len(prm),) + (1,) * (snaps.ndim - 2)
+    tilt, z0 = prm[:, P.TILT].reshape(shape), prm[:, P.Z0].reshape(shape)
+    x, y, z = snaps[..., Q.X], snaps[..., Q.Y], snaps[..., Q.Z]
+    c, s, vertical = np.cos(tilt), np.sin(tilt), tilt == 0.0
+    x_w = np.where(vertical, x, c * x + s * z)
+    z_w = np.where(vertical, z, c * z - s * x)
+    z0_w = np.where(vertical, z0, c * z0 - s * snaps[..., Q.X0])
+    return x_w, y, z_w, z_w - z0_w, z - z0
 
 
 def forces(snaps: np.ndarray, prm: np.ndarray):
@@ -62,24 +90,28 @@ def forces(snaps: np.ndarray, prm: np.ndarray):
     mass, f1 = prm[P.MASS], prm[P.FRICTION]
     phase, omega, omega_dot = snaps[:, Q.PHASE], snaps[:, Q.OMEGA], snaps[:, Q.OMEGA_DOT]
     y = snaps[:, Q.U:Q.U + 4].T
-    normal = mass * sliding_forces(prm, y, omega, omega_dot)[2]
+    phi = snaps[:, Q.PHI]
+    normal = mass * sliding_forces(prm, y, phi, omega, omega_dot)[2]
     friction = f1 * normal
     on_casing = np.zeros(len(phase))
     # Each phase's rule on its rows alone, if any: on numpy, even an empty row set costs
     # microseconds a call, and the node takes one snapshot a tick.
     stuck = phase == PHASE.STUCK
     if stuck.any():
-        held = rest_forces(prm, y[0, stuck], y[1, stuck], omega[stuck], omega_dot[stuck])[1]
+        held = rest_forces(prm, y[0, stuck], y[1, stuck], phi[stuck], omega[stuck],
+                           omega_dot[stuck])[1]
         friction[stuck] = mass * held
     on_edge = phase == PHASE.ON_EDGE
     if on_edge.any():
         _, n1, n2 = edge_forces(prm, y[3, on_edge], snaps[on_edge, Q.S1], omega[on_edge],
-                                omega_dot[on_edge])
+                                omega_dot[on_edge], *edge_gravity(prm, y[1, on_edge],
+                                                                  phi[on_edge]))
         normal[on_edge], friction[on_edge], on_casing[on_edge] = \
             mass * n1, f1 * mass * n1, mass * n2
     carried = phase == PHASE.CARRIED
     if carried.any():
-        n1, n2, hold = edge_holding(prm, omega[carried], omega_dot[carried])
+        n1, n2, hold = edge_holding(prm, omega[carried], omega_dot[carried],
+                                    *edge_gravity(prm, y[1, carried], phi[carried]))
         normal[carried], friction[carried], on_casing[carried] = \
             mass * n1, mass * np.abs(hold), mass * n2
     off = (phase == PHASE.FLIGHT) | (phase == PHASE.ON_CASING)
@@ -88,6 +120,8 @@ def forces(snaps: np.ndarray, prm: np.ndarray):
     if wall.any():  # N2 = m R psi'^2, the tangential speed squared over R
         tangential = snaps[wall, Q.VX] ** 2 + snaps[wall, Q.VY] ** 2
         on_casing[wall] = mass * tangential / prm[P.OUTER_RADIUS]
+        if prm[P.G_CROSS] != 0.0:  # gravity across a tilted axis, radial sin psi = x / R
+            on_casing[wall] += mass * prm[P.G_CROSS] * snaps[wall, Q.X] / prm[P.OUTER_RADIUS]
     return normal, friction, on_casing
 
 

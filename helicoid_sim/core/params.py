@@ -40,6 +40,7 @@ class Blade:
     helix_angle_deg: float = DEFAULTS['helix_angle_deg']
     casing: bool = DEFAULTS['casing']
     conveyor_height: float = DEFAULTS['conveyor_height']
+    axis_tilt_deg: float = DEFAULTS['axis_tilt_deg']  # the axis's tilt, docs/model.md §11
 
     def __post_init__(self):
         _validate(self)
@@ -58,6 +59,11 @@ class Blade:
     def r(self) -> float:
         """Offset r of the generatrix from the axis in eq. (1), m: 0 for a closed blade."""
         return self.inner_radius if self.helicoid_type == 'open' else 0.0
+
+    @cached_property
+    def tilt(self) -> float:
+        """Tilt gamma of the screw's axis from the vertical, rad."""
+        return math.radians(self.axis_tilt_deg)
 
     @cached_property
     def beta(self) -> float:

@@ -21,8 +21,8 @@ from .jit import copy, jitable
 from .layout import AUX, E, EV, NOT_FINISHED, P, PHASE, Q, S, SNAP_WIDTH
 from .motion import below_flight, edge_angle, edge_below, flight_position, flight_velocity, \
     snapshot, state_at, wall_kinematics, wall_state_of
-from .rhs import blade_at, blade_of, carried_at, edge_forces, edge_slip_sign, omega_at, \
-    phi_at, rhs, sliding_forces, sticks_at
+from .rhs import blade_now, blade_of, carried_at, creep_speed, edge_forces_at, \
+    edge_slip_sign, omega_at, phi_at, rest_step, rhs, sliding_forces, sticks_at
 
 # Look-ahead (s) of the first-order test for leaving the blade where N = 0.
 LOOK_AHEAD = 1e-6
@@ -123,14 +123,16 @@ def _at_rest(prm, st, y, phase):
     """
     Start a phase at rest (stuck, carried): it lasts until the run's end time.
 
-    While the blade's speed ramps the holding force changes with omega and omega': the phase
-    is looked at in sub-steps (the slip event, events.py) up to the ramp's end.
+    While the blade's speed ramps the holding force changes with omega and omega', and on a
+    tilted screw with the blade's angle: the phase is looked at in sub-steps (the slip event,
+    events.py) up to the segment's end (rhs.rest_step).
 
     """
     st[S.PHASE] = phase
     st[S.Y:S.Y + 4] = y
-    if st[S.OMEGA_DOT] != 0.0:
-        st[S.H_FLIGHT] = REST_STEP
+    step = rest_step(prm, st, REST_STEP)
+    if step > 0.0:
+        st[S.H_FLIGHT] = step
         keep_values(st, values(prm, st, 0.0, 0.0)[0])
         return
     st[S.TAU] = st[S.TAU_BOUND]
@@ -188,13 +190,14 @@ def leaves_blade(prm, st, y):
 
     """
     tau = st[S.TAU]
-    u_dd, a_dd, n = sliding_forces(prm, y, *blade_at(st, tau)[1:])
+    u_dd, a_dd, n = sliding_forces(prm, y, *blade_now(st, tau))
     if n != 0.0:
         return n < 0.0
-    d = dynamics.with_friction(y, blade_of(prm), u_dd, a_dd, n, prm[P.FRICTION])
+    d = dynamics.with_friction(y, blade_of(prm), u_dd, a_dd, n, prm[P.FRICTION],
+                               creep_speed(prm))
     ahead = (y[0] + LOOK_AHEAD * d[0], y[1] + LOOK_AHEAD * d[1], y[2] + LOOK_AHEAD * d[2],
              y[3] + LOOK_AHEAD * d[3])
-    return sliding_forces(prm, ahead, *blade_at(st, tau + LOOK_AHEAD)[1:])[2] < 0.0
+    return sliding_forces(prm, ahead, *blade_now(st, tau + LOOK_AHEAD))[2] < 0.0
 
 
 @jitable
@@ -229,7 +232,7 @@ def enter_edge(prm, st, ev, a, a_dot, prev):
         _carried(prm, st, ev, y, prev)
         return
     s1 = math.copysign(1.0, a_dot) if a_dot != 0.0 else edge_slip_sign(prm, st, tau)
-    a_dd, n1, _ = edge_forces(prm, a_dot, s1, *blade_at(st, tau)[1:])
+    a_dd, n1, _ = edge_forces_at(prm, st, tau, a, a_dot, s1)
     if n1 < 0.0:
         to_wall(prm, st, ev, y)
     elif a_dot == 0.0 and s1 * a_dd <= 0.0:
@@ -313,6 +316,7 @@ def start(prm, st, ev, t, phi, omega):
     st[S.T_RUN] = t
     st[S.T_BOUND] = t + prm[P.END_TIME] if prm[P.END_TIME] > 0.0 else np.inf
     st[S.TERM] = NOT_FINISHED
+    st[S.X0] = geometry.absolute_position(blade_of(prm), phi, y0[0], y0[1])[0]
     # A phase passed on is a float, as st holds it: an int would compile a second version
     # of each function it reaches (begin, enter_contact, ...: seconds of the engine's compile).
     begin(prm, st, 0.0, float(PHASE.STUCK))
@@ -359,7 +363,7 @@ def _slip(prm, st, ev, tau, y, prev):
     begin(prm, st, tau, prev)
     if prev == PHASE.CARRIED:
         s1 = edge_slip_sign(prm, st, 0.0)
-        if edge_forces(prm, 0.0, s1, *blade_at(st, 0.0)[1:])[1] < 0.0:
+        if edge_forces_at(prm, st, 0.0, y[1], 0.0, s1)[1] < 0.0:
             to_wall(prm, st, ev, y)
             return
         st[S.S1] = s1
@@ -405,9 +409,13 @@ def handle(prm, st, ev):
         _go_on(prm, st, ev, tau, y, prev, st[S.T0] + tau)
     elif code == PEND.SLIP:
         _slip(prm, st, ev, tau, y, prev)
-    elif code == PEND.LEAVE:  # the guard: N2 < 0 cannot come first (casing.py)
+    elif code == PEND.LEAVE:  # a guard on a vertical screw: N2 < 0 cannot come first there
         begin(prm, st, tau, prev)
-        _integrated(prm, st, y, PHASE.SLIDING)
+        if prev == PHASE.ON_CASING:  # off the wall alone: a flight over the edge below
+            pos, vel = wall_kinematics(prm, y)
+            start_flight(prm, st, pos, vel, edge_angle(prm, st, 0.0, y[0], st[S.TURNS]))
+        else:
+            _integrated(prm, st, y, PHASE.SLIDING)
         record(prm, st, ev, EV.LEAVE_CASING, 0.0, AUX.NONE, 0.0)
 
 

@@ -124,6 +124,10 @@ TABLE = (
            'outer radius R of the blade, where the casing is', 'm', 1e-6, 10.0),
     _model('helix_angle_deg', float, 15.0,
            'helix (lift) angle beta of the outer edge, at R', 'deg', 0.0, 89.9),
+    _model('axis_tilt_deg', float, 0.0,
+           "tilt gamma of the screw's axis from the vertical, in the x-z plane of "
+           'frame_id: the axis points along (sin gamma, 0, cos gamma); 0 is a vertical '
+           'screw, 90 a horizontal one (docs/model.md §11)', 'deg', 0.0, 90.0),
     _model('omega', float, 10.0,
            'angular speed of the blade (turning clockwise seen from above, which lifts)',
            'rad/s', -1000.0, 1000.0, LIVE),
@@ -158,8 +162,9 @@ TABLE = (
            'coefficient of sliding friction f2 between particle and casing; -1 (any '
            'negative) means equal to friction', '', -1.0, 10.0, LIVE),
     _model('conveyor_height', float, 0.0,
-           'absolute height z of the discharge at the top: reaching it ends the run '
-           '(phase discharged); 0 means no top', 'm', 0.0, 1e6),
+           "height z of the discharge at the top, along the screw's axis (the "
+           'absolute height of a vertical screw): reaching it ends the run (phase '
+           'discharged); 0 means no top', 'm', 0.0, 1e6),
     _model('end_time', float, 0.0,
            'the run ends this long after the start or the last restart (phase ended; '
            'it then stays ended until a reset); 0 means no end', 's', 0.0, 1e9, LIVE),
