@@ -343,16 +343,9 @@ class Tester:
 
     """
 
-    TOPICS = {
-        'pose': 'geometry_msgs.msg.PoseStamped',
-        'velocity': 'geometry_msgs.msg.TwistStamped',
-        'normal_force': 'std_msgs.msg.Float64',
-        'lift_height': 'std_msgs.msg.Float64',
-        'phase': 'std_msgs.msg.String',
-        'casing_force': 'std_msgs.msg.Float64',
-        'power': 'std_msgs.msg.Float64',
-        'specific_energy': 'std_msgs.msg.Float64',
-    }
+    TOPICS = ('pose', 'velocity', 'normal_force', 'lift_height', 'axial_advance', 'phase',
+              'casing_force', 'power', 'specific_energy')
+    """The state topics watched, of the node's table (ros/topics.py), which gives their types."""
 
     def __init__(self, namespace: str = '', watch: bool = True):
         import rclpy
@@ -375,13 +368,12 @@ class Tester:
 
     def watch(self, namespace: str = '') -> None:
         """Subscribe to every state topic of a node in ``namespace`` and to /clock."""
-        import importlib
+        from helicoid_sim.ros.topics import BY_NAME, message_class
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        for topic, type_name in self.TOPICS.items():
-            module, name = type_name.rsplit('.', 1)
-            msg_type = getattr(importlib.import_module(module), name)
+        for topic in self.TOPICS:
+            msg_type = message_class(BY_NAME[topic].type)
             full = f'{namespace}/{topic}'
             self.received[full], self.arrivals[full] = [], []
             self.subscriptions.append(self.node.create_subscription(

@@ -262,17 +262,18 @@ def plural(count: int, word: str) -> str:
     return f'{count} {word}' if count == 1 else f'{count} {word}s'
 
 
-def read_bag_columns(path: str, option: str = '') -> dict:
+def read_bag_columns(path: str, option: str = '', tilt: float = 0.0) -> dict:
     """
     Return the run in a rosbag2 bag as the CSV's columns (ros/bag.py read_columns).
 
     Every command that reads a bag reads it here: a bag that cannot be read (cut short, not
     a bag, no rosbags) is a UsageError in one line, starting with ``option`` ('--bag ').
+    tilt (rad) is the run's axis tilt, for rho.
 
     """
     from ..ros.bag import BagError, read_columns
     try:
-        return read_columns(path)
+        return read_columns(path, tilt)
     except BagError as error:  # its message names the directory and the problem
         raise UsageError(f'{option}{error}') from None
 

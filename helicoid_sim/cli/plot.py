@@ -51,7 +51,7 @@ def run(args) -> int:
     params, _ = resolve_params(args.params_file, args.overrides, check_start=False)
     if not args.output.lower().endswith('.png'):
         raise UsageError(f'--output {args.output}: must be a .png file')
-    columns = read_input(args.input)
+    columns = read_input(args.input, params.blade.tilt)
     check_blade(params.blade, columns, args.input)
     title = drawable(args.title if args.title is not None else os.path.basename(
         os.path.normpath(args.input)))
@@ -96,10 +96,15 @@ def drawable(title: str) -> str:
     return title.replace('$', r'\$')
 
 
-def read_input(path: str) -> dict:
-    """Return the columns of a trajectory CSV or a rosbag2 directory (UsageError if neither)."""
+def read_input(path: str, tilt: float = 0.0) -> dict:
+    """
+    Return the columns of a trajectory CSV or a rosbag2 directory (UsageError if neither).
+
+    tilt (rad), the run's axis tilt, gives a bag's rho, the distance from the screw's axis.
+
+    """
     if os.path.isdir(path):
-        columns = read_bag_columns(path)
+        columns = read_bag_columns(path, tilt=tilt)
     elif os.path.exists(path):
         columns = read_csv(path)
     else:

@@ -127,8 +127,8 @@ TABLE = (
     _model('axis_tilt_deg', float, 0.0,
            "tilt gamma of the screw's axis from the vertical, in the x-z plane of "
            'frame_id: the axis points along (sin gamma, 0, cos gamma); 0 is a vertical '
-           'screw, 90 a horizontal one (docs/model.md §11; above 0 it needs casing '
-           'false for now)', 'deg', 0.0, 90.0),
+           'screw, 90 a horizontal one (docs/model.md §11). Above 0 it needs casing '
+           'false for now, and in the node particles 1', 'deg', 0.0, 90.0),
     _model('omega', float, 10.0,
            'angular speed of the blade (turning clockwise seen from above, which lifts)',
            'rad/s', -1000.0, 1000.0, LIVE),

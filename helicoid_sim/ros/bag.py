@@ -185,27 +185,31 @@ def node_topics(namespace: str = '', clock: bool = True) -> Dict[str, Tuple[str,
 
 STAMPED = ('pose', 'velocity', 'blade_coordinates')
 UNSTAMPED = ('normal_force', 'casing_force', 'lift_height', 'phase')
+OPTIONAL = ('axial_advance',)
+"""Unstamped topics read when the bag has them: bags recorded before them do not."""
 
 
-def read_columns(bag_dir) -> Dict[str, np.ndarray]:
+def read_columns(bag_dir, tilt: float = 0.0) -> Dict[str, np.ndarray]:
     """
     Return the run in a bag as columns named as the CSV's (core CSV_COLUMNS), plus vx, vy, vz.
 
     One row per simulated time (header stamp, s) at which every state topic is in the bag:
-    ``pose`` (x, y, z; rho = hypot(x, y), which may differ from the core's sqrt(r^2 + u^2)
-    in the last bit), ``velocity`` (vx, vy, vz), ``blade_coordinates``
+    ``pose`` (x, y, z), ``velocity`` (vx, vy, vz), ``blade_coordinates``
     (u, alpha, u_dot, alpha_dot), and ``normal_force``, ``casing_force``, ``lift_height``,
-    ``phase``, which carry no stamp (see ``_align``). t is exact to the nanosecond of the
-    stamps. Topics in a namespace (/ns/pose) are read as well; a bag with more than one run
-    is refused.
+    ``phase`` and, when the bag has it, ``axial_advance``, which carry no stamp (see
+    ``_align``). rho, which no topic holds, is the distance from the screw's axis, tilted by
+    ``tilt`` (rad) as the run's was: hypot(x, y) on a vertical screw, which may differ from
+    the core's sqrt(r^2 + u^2) in the last bit. t is exact to the nanosecond of the stamps.
+    Topics in a namespace (/ns/pose) are read as well; a bag with more than one run is
+    refused.
 
     """
     stamped = {name: {} for name in STAMPED}  # name -> {stamp ns: message}
     poses = []  # (bag time ns, stamp ns) of each pose, in order
-    unstamped = {name: [] for name in UNSTAMPED}  # name -> [(bag time ns, message)]
+    unstamped = {name: [] for name in UNSTAMPED + OPTIONAL}  # name -> [(bag time ns, message)]
     seen_topics = {}
     from helicoid_sim.ros.topics import BY_NAME
-    for topic, msgtype, t_bag, msg in read_messages(bag_dir, STAMPED + UNSTAMPED):
+    for topic, msgtype, t_bag, msg in read_messages(bag_dir, STAMPED + UNSTAMPED + OPTIONAL):
         name = topic_base(topic)
         if msgtype != BY_NAME[name].type:
             raise BagError(f"{bag_dir}: {topic} holds {msgtype}, not the node's "
@@ -226,12 +230,13 @@ def read_columns(bag_dir) -> Dict[str, np.ndarray]:
     for name, messages in unstamped.items():
         for t_ns, msg in _align(poses, messages):
             rows[t_ns][name] = msg
+    needed = STAMPED + UNSTAMPED + tuple(name for name in OPTIONAL if unstamped[name])
     complete = [(t_ns, row) for t_ns, row in sorted(rows.items())
-                if all(row.get(name) is not None for name in STAMPED + UNSTAMPED)]
+                if all(row.get(name) is not None for name in needed)]
     if not complete:
         raise BagError(f'{bag_dir}: no complete state (every one of {", ".join(STAMPED)}, '
-                       f'{", ".join(UNSTAMPED)}) at any stamp')
-    return _columns(complete)
+                       f'{", ".join(needed[len(STAMPED):])}) at any stamp')
+    return _columns(complete, tilt)
 
 
 def _align(poses, messages):
@@ -259,7 +264,9 @@ def _align(poses, messages):
             yield poses[j + offset][1], msg
 
 
-def _columns(rows) -> Dict[str, np.ndarray]:
+def _columns(rows, tilt: float) -> Dict[str, np.ndarray]:
+    from helicoid_sim.core.geometry import to_frame_id
+
     def column(get):
         return np.array([get(row) for _, row in rows], dtype=float)
 
@@ -271,8 +278,12 @@ def _columns(rows) -> Dict[str, np.ndarray]:
     out['alpha'] = column(lambda row: row['blade_coordinates'].position[1])
     out['u_dot'] = column(lambda row: row['blade_coordinates'].velocity[0])
     out['alpha_dot'] = column(lambda row: row['blade_coordinates'].velocity[1])
-    out['rho'] = np.hypot(out['x'], out['y'])
+    # The position in the screw's frame: frame_id's turned back by the tilt (R_y(-tilt)).
+    x_screw, y_screw, _ = to_frame_id(-tilt, out['x'], out['y'], out['z'])
+    out['rho'] = np.hypot(x_screw, y_screw)
     out['lift_height'] = column(lambda row: row['lift_height'].data)
+    if 'axial_advance' in rows[0][1]:
+        out['axial_advance'] = column(lambda row: row['axial_advance'].data)
     out['normal_force'] = column(lambda row: row['normal_force'].data)
     out['casing_force'] = column(lambda row: row['casing_force'].data)
     out['phase'] = np.array([row['phase'].data for _, row in rows], dtype=object)

@@ -10,7 +10,7 @@ core's events logged and forgotten, a failure held until a reset, and ``on_end r
 
 from typing import Optional
 
-from helicoid_sim.core import Params, Sample
+from helicoid_sim.core import ParameterError, Params, Sample
 from helicoid_sim.core.results import ERROR
 from helicoid_sim.core.stream import Cloud
 
@@ -34,6 +34,7 @@ class LiveRun:
     """
 
     def __init__(self, sim, grains: int, on_end: str, logger):
+        check_grains(sim.params, grains)
         self.sim = sim
         self.cloud = Cloud(sim.params, grains)
         self.cloud_positions = None  # the grains' positions (3, grains), m, at the last time
@@ -92,6 +93,10 @@ class LiveRun:
         self.restart_cloud()
         self._clear_failure()
 
+    def check(self, params: Params) -> None:
+        """Raise ParameterError, naming the problem, when the run cannot take params."""
+        check_grains(params, self.cloud.count)
+
     def set_params(self, params: Params) -> bool:
         """Apply new parameters to every grain; return whether particle 0 restarted."""
         restarted = self.sim.set_params(params)
@@ -149,3 +154,19 @@ class LiveRun:
         """Forget a failure and the events of a restart (a reset or a new start logs itself)."""
         self.failure = None
         self.sim.drop_events()
+
+
+def check_grains(params: Params, grains: int) -> None:
+    """
+    Raise ParameterError when a cloud of ``grains`` more grains cannot run on params.
+
+    The stream of grains rests on the vertical screw's symmetry (core/stream.py): gravity's
+    part across a tilted axis turns with the blade, so the cloud refuses axis_tilt_deg above
+    0. Checked here, before a change is accepted, and not where the cloud restarts, after it.
+
+    """
+    tilt = params.blade.axis_tilt_deg
+    if grains > 0 and tilt > 0.0:
+        raise ParameterError(
+            f'axis_tilt_deg ({tilt} deg) above 0 needs particles 1 (the node runs '
+            f'{grains + 1}): the cloud of grains is for a vertical screw only')

@@ -4,7 +4,9 @@ RViz views of the simulation: the ``markers`` MarkerArray and the ``path`` of re
 The geometry comes from the core (core/mesh.py: the blade of eq. 1 in its own frame); this
 module only turns it into visualization_msgs and nav_msgs messages. The blade's mesh stays in
 the blade's own frame and the marker's pose carries the blade's turn, a rotation by the blade
-angle phi about z, so the mesh is built once per blade and each message only moves it.
+angle phi about the screw's axis, so the mesh is built once per blade and each message only
+moves it. On a tilted screw every part of the screw is turned into frame_id as the core's
+positions are (core/geometry.py, docs/model.md section 11): p_world = R_y(gamma) p_screw.
 Messages are of a msgtypes.MessageTypes, rclpy's by default (see messages.py).
 
 """
@@ -13,6 +15,7 @@ from collections import deque
 from typing import Optional
 
 from helicoid_sim.core import Params, Sample
+from helicoid_sim.core.geometry import quaternion_to_frame_id, to_frame_id
 from helicoid_sim.core.mesh import (blade_mesh, RADIAL_SEGMENTS, rotation_z_quaternion,
                                     triangle_points)
 from helicoid_sim.core.results import CARRIED, FLIGHT, LIFTING, ON_CASING, SLIDING, STUCK
@@ -43,8 +46,8 @@ class BladeMarkers:
     The MarkerArray of one blade: built once per (blade, start angle, turns), moved per call.
 
     ``turns`` (of alpha) of the blade are drawn, centred on the start angle, between the inner
-    edge and R; the casing and the shaft are cylinders over the same height. ``types``: the
-    message classes (default rclpy's).
+    edge and R; the casing and the shaft are cylinders over the same height, along the screw's
+    axis. ``types``: the message classes (default rclpy's).
 
     """
 
@@ -62,6 +65,7 @@ class BladeMarkers:
         self._z_low, self._z_high = float(z.min()), float(z.max())
         self._radius = blade.outer_radius
         self._blade = blade
+        self._tilt = blade.tilt  # rad: the screw's frame is frame_id turned by it about y
 
     def message(self, phi: float, sample: Optional[Sample], t_ns: int, frame_id: str,
                 phase: Optional[str] = None):
@@ -72,11 +76,12 @@ class BladeMarkers:
         markers = [self._mesh(header, phi)]
         height = max(self._z_high - self._z_low, big_r)
         middle = 0.5 * (self._z_high + self._z_low)
-        markers.append(_cylinder(types, header, 'casing', big_r, height, middle, CASING_COLOR)
+        markers.append(self._cylinder(header, 'casing', big_r, height, middle, CASING_COLOR)
                        if blade.casing else _delete(types, header, 'casing'))
         has_shaft = blade.helicoid_type == 'closed' and blade.inner_radius > 0.0
-        markers.append(_cylinder(types, header, 'shaft', blade.inner_radius, height, middle,
-                                 SHAFT_COLOR) if has_shaft else _delete(types, header, 'shaft'))
+        markers.append(self._cylinder(header, 'shaft', blade.inner_radius, height, middle,
+                                      SHAFT_COLOR)
+                       if has_shaft else _delete(types, header, 'shaft'))
         markers.append(self._hole(header, phi) if blade.helicoid_type == 'open'
                        else _delete(types, header, 'hole'))
         markers.append(_particle(types, header, sample, phase, big_r) if sample is not None
@@ -86,16 +91,27 @@ class BladeMarkers:
     def _mesh(self, header, phi: float):
         marker = _marker(self.types, header, 'blade', self.types.Marker.TRIANGLE_LIST,
                          BLADE_COLOR)
-        _turn(marker, phi)
+        _turn(marker, phi, self._tilt)
         marker.scale.x = marker.scale.y = marker.scale.z = 1.0  # RViz hides a mesh at 0
         marker.points = self._points
         return marker
 
     def _hole(self, header, phi: float):
         marker = _marker(self.types, header, 'hole', self.types.Marker.LINE_STRIP, HOLE_COLOR)
-        _turn(marker, phi)
+        _turn(marker, phi, self._tilt)
         marker.scale.x = HOLE_LINE_WIDTH * self._radius  # a line strip's width, m
         marker.points = self._edge
+        return marker
+
+    def _cylinder(self, header, ns: str, radius: float, height: float, z_middle: float, rgba):
+        """Return a cylinder about the screw's axis, its middle at z_middle (m) along it."""
+        marker = _marker(self.types, header, ns, self.types.Marker.CYLINDER, rgba)
+        # A CYLINDER's axis is its own z: the screw's axis once turned by the tilt.
+        _turn(marker, 0.0, self._tilt)
+        p = marker.pose.position
+        p.x, p.y, p.z = (float(c) for c in to_frame_id(self._tilt, 0.0, 0.0, z_middle))
+        marker.scale.x = marker.scale.y = 2.0 * radius  # a cylinder's scale is its diameter, m
+        marker.scale.z = height
         return marker
 
 
@@ -106,19 +122,17 @@ def _marker(types: MessageTypes, header, ns: str, kind: int, rgba):
     return marker
 
 
-def _turn(marker, phi: float) -> None:
-    """Give the marker the blade's turn: rotation by phi (rad) about z (core/mesh.py)."""
+def _turn(marker, phi: float, tilt: float) -> None:
+    """
+    Orient the marker as the blade at angle phi (rad) on a screw tilted by tilt (rad).
+
+    The blade's turn about the screw's axis (core/mesh.py), then the screw's tilt about y:
+    q_y(tilt) q_z(phi), as the core turns the surface frame (docs/model.md section 11).
+
+    """
     q = marker.pose.orientation
-    q.x, q.y, q.z, q.w = rotation_z_quaternion(phi)
-
-
-def _cylinder(types: MessageTypes, header, ns: str, radius: float, height: float,
-              z_middle: float, rgba):
-    marker = _marker(types, header, ns, types.Marker.CYLINDER, rgba)
-    marker.pose.position.z = z_middle
-    marker.scale.x = marker.scale.y = 2.0 * radius  # a cylinder's scale is its diameter, m
-    marker.scale.z = height
-    return marker
+    q.x, q.y, q.z, q.w = (float(c) for c in
+                          quaternion_to_frame_id(tilt, rotation_z_quaternion(phi)))
 
 
 def _particle(types: MessageTypes, header, sample: Sample, phase: Optional[str], big_r: float):

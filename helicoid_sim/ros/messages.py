@@ -88,6 +88,7 @@ def state_messages(sample: Optional[Sample], t_ns: int, frame_id: str,
             effort=[0.0, 0.0])
         out['normal_force'] = types.Float64(data=float(sample.normal_force))
         out['lift_height'] = types.Float64(data=float(sample.lift_height))
+        out['axial_advance'] = types.Float64(data=float(sample.axial_advance))
         out['casing_force'] = types.Float64(data=float(sample.casing_force))
         figures = sample_figures(sample, params)
         out['power'] = types.Float64(data=float(params.particle.mass * figures['blade_power']))

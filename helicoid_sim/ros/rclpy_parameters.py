@@ -15,7 +15,7 @@ Everything here needs rclpy; the table and its checks are helicoid_sim/parameter
 """
 
 import difflib
-from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence, Tuple
 
 from helicoid_sim.core import ParameterError, Params
 from helicoid_sim.parameters.files import QOS_PREFIX
@@ -139,10 +139,19 @@ def parameter_changes(params: Params,
     return (params.with_values(**core) if core else None), node
 
 
-def validation(params: Params, parameters: Iterable[Parameter]) -> SetParametersResult:
-    """Return the on-set callback's verdict on a set of changes (no side effects)."""
+def validation(params: Params, parameters: Iterable[Parameter],
+               check: Optional[Callable[[Params], None]] = None) -> SetParametersResult:
+    """
+    Return the on-set callback's verdict on a set of changes (no side effects).
+
+    ``check``, when given, is the node's own rule on the new core Params (raising
+    ParameterError), beyond the core's checks: the cloud's, say.
+
+    """
     try:
-        parameter_changes(params, parameters)
+        new_params, _ = parameter_changes(params, parameters)
+        if check is not None and new_params is not None:
+            check(new_params)
     except ParameterError as err:
         return SetParametersResult(successful=False, reason=str(err))
     return SetParametersResult(successful=True)

@@ -71,8 +71,11 @@ class SimNode(Node):
         # A start that must compile the engine (no cache for this install) says so first.
         jit.report_compiles_to(self.get_logger().info)
         # Particle 0 and grains 1 .. particles - 1 of the cloud (live_run.py, stream.py).
-        self._run = LiveRun(Simulator(self._params), values['particles'] - 1,
-                            values['on_end'], lambda: self.get_logger())
+        try:
+            self._run = LiveRun(Simulator(self._params), values['particles'] - 1,
+                                values['on_end'], lambda: self.get_logger())
+        except ParameterError as err:  # a combination the cloud cannot run
+            raise StartupError(str(err)) from None
         self._cloud_encoder = PoseArrayEncoder(self._frame_id, values['particles'])
         self._phase = ''  # the phase published last (diagnostics)
         self._last_ns = 0
@@ -143,7 +146,7 @@ class SimNode(Node):
 
     def _validate(self, parameters: List[Parameter]):
         """Accept or refuse a set of changes, without side effects (on-set callback)."""
-        result = validation(self._params, parameters)
+        result = validation(self._params, parameters, self._run.check)
         if not result.successful:
             self.get_logger().warning(f'refused: {result.reason}')
         return result

@@ -78,7 +78,10 @@ TOPICS = (
     Topic('normal_force', 'std_msgs/msg/Float64', STATE,
           'normal reaction N of the blade, N (0 in flight)'),
     Topic('lift_height', 'std_msgs/msg/Float64', STATE,
-          'z - z0 from the start point, m'),
+          'z - z0 from the start point, m: the vertical rise in frame_id'),
+    Topic('axial_advance', 'std_msgs/msg/Float64', STATE,
+          "the advance along the screw's axis from the start point, m (lift_height on a "
+          'vertical screw; docs/model.md section 11)'),
     Topic('phase', 'std_msgs/msg/String', LATCHED,
           'the phase: a contact phase while moving, or the terminal phase that ended the run; '
           'latched, so a subscriber joining while the node is paused gets it at once'),
@@ -96,13 +99,15 @@ TOPICS = (
     Topic('path', 'nav_msgs/msg/Path', STATE,
           'the last path_length poses, every 1 / path_rate_hz simulated seconds'),
     Topic('markers', 'visualization_msgs/msg/MarkerArray', LATCHED,
-          'RViz: the blade mesh turned to its angle, the casing, the shaft or hole, the '
-          'particle; every 1 / markers_rate_hz simulated seconds and when the blade changes'),
+          'RViz: the blade mesh turned to its angle, the casing, the shaft or hole (all '
+          "tilted with the screw's axis), the particle; every 1 / markers_rate_hz simulated "
+          'seconds and when the blade changes'),
     Topic('cloud', 'geometry_msgs/msg/PoseArray', STATE,
           'positions (m) of all `particles` grains, particle 0 first (orientation identity)'),
     Topic('blade_state', 'sensor_msgs/msg/JointState', STATE,
-          'the blade as the joint `blade_joint` (continuous, about +z): position the blade '
-          'angle phi (rad), velocity dphi/dt = -omega (rad/s); effort 0; the stamp of pose'),
+          "the blade as the joint `blade_joint` (continuous, about the screw's axis, +z of "
+          "the screw's frame): position the blade angle phi (rad), velocity dphi/dt = "
+          '-omega (rad/s); effort 0; the stamp of pose'),
 )
 
 BY_NAME = {topic.name: topic for topic in TOPICS}

@@ -116,3 +116,70 @@ def test_views_schedule_in_simulated_time_and_at_a_restart():
     other = params.with_values(helicoid_type='open')
     out = views.messages(1_010_000_000, other, sim.blade_angle, sample, pose, 'world')
     assert out['markers'].markers[3].action == Marker.ADD  # the hole
+
+
+def _matrix(q):
+    """Return the rotation matrix of a unit quaternion q (qx, qy, qz, qw)."""
+    x, y, z, w = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def _orientation(marker):
+    q = marker.pose.orientation
+    return _matrix((q.x, q.y, q.z, q.w))
+
+
+@pytest.mark.parametrize('gamma', [30.0, 60.0])
+@pytest.mark.parametrize('kind', ['closed', 'open'])
+def test_a_tilted_screw_is_drawn_along_its_axis_in_frame_id(gamma, kind):
+    # Issue 23's convention: the axis is (sin gamma, 0, cos gamma) in frame_id.
+    params = Params.from_flat({'casing': False, 'omega': 20.0, 'axis_tilt_deg': gamma,
+                               'helicoid_type': kind, 'start_angle': 2.0,
+                               'start_radius': 0.06})
+    sim = Simulator(params)
+    sample = sim.advance_to(0.01)
+    assert sample.phase in ('sliding', 'stuck')
+    array = BladeMarkers(params, 2.0).message(sim.blade_angle, sample, 1, 'world')
+    harness.assert_rviz_accepts(array)
+    by_ns = {m.ns: m for m in array.markers}
+    g = math.radians(gamma)
+    axis = np.array([math.sin(g), 0.0, math.cos(g)])
+    turned = _orientation(by_ns['blade'])
+    assert np.allclose(turned @ (0.0, 0.0, 1.0), axis, atol=1e-12)
+    points = np.array([(v.x, v.y, v.z) for v in by_ns['blade'].points]) @ turned.T
+    # Every point of the mesh within R of the axis, and the particle (frame_id) on it.
+    along = points @ axis
+    radial = np.linalg.norm(points - np.outer(along, axis), axis=1)
+    assert radial.max() <= params.blade.outer_radius * (1 + 1e-9)
+    assert radial.max() > 0.99 * params.blade.outer_radius
+    at = np.array([sample.x, sample.y, sample.z])
+    cell = 2 * math.pi * params.blade.outer_radius / 48 + params.blade.outer_radius / 6
+    assert np.min(np.linalg.norm(points - at, axis=1)) < cell
+    p = by_ns['particle'].pose.position
+    assert (p.x, p.y, p.z) == (sample.x, sample.y, sample.z)
+    part = 'shaft' if kind == 'closed' else 'hole'
+    assert by_ns[part].action == Marker.ADD
+    assert np.allclose(_orientation(by_ns[part]) @ (0.0, 0.0, 1.0), axis, atol=1e-12)
+    if kind == 'closed':
+        # The shaft's middle on the axis, halfway along the mesh (the start angle's height).
+        centre = by_ns['shaft'].pose.position
+        middle = 0.5 * (along.min() + along.max()) * axis
+        assert np.allclose((centre.x, centre.y, centre.z), middle, atol=1e-12)
+        assert np.linalg.norm(middle) > 0.01  # the start angle's height, along the axis
+
+
+def test_at_gamma_0_the_markers_are_those_of_the_vertical_screw():
+    params = Params.from_flat({'casing': True})
+    sim = Simulator(params)
+    sample = sim.advance_to(0.05)
+    array = BladeMarkers(params, 2.0).message(sim.blade_angle, sample, 1, 'world')
+    by_ns = {m.ns: m for m in array.markers}
+    for ns in ('casing', 'shaft'):
+        q, p = by_ns[ns].pose.orientation, by_ns[ns].pose.position
+        assert (q.x, q.y, q.z, q.w) == (0.0, 0.0, 0.0, 1.0)
+        assert (p.x, p.y) == (0.0, 0.0)
+    q = by_ns['blade'].pose.orientation
+    assert (q.x, q.y, q.z, q.w) == (0.0, 0.0, math.sin(0.5 * sim.blade_angle),
+                                    math.cos(0.5 * sim.blade_angle))
