@@ -15,15 +15,11 @@ import pytest
 import yaml
 
 
-# The node does not publish axial_advance yet (issue 23): the bag has no topic for it.
-IN_BAG = tuple(name for name in CSV_COLUMNS if name != 'axial_advance')
-
-
 def read_csv(path):
     with open(path, newline='') as f:
         rows = list(csv.DictReader(f))
     return {name: np.array([row[name] for row in rows],
-                           dtype=object if name == 'phase' else float) for name in IN_BAG}
+                           dtype=object if name == 'phase' else float) for name in CSV_COLUMNS}
 
 
 def simulate(tmp_path, *args):
@@ -32,25 +28,33 @@ def simulate(tmp_path, *args):
     return code, tmp_path / 'run.csv', tmp_path / 'bag'
 
 
+TILTED = ['--params-file', str(CONFIG / 'unbounded.yaml'), '-p', 'axis_tilt_deg:=30']
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize('args', [
-    ['--params-file', str(CONFIG / 'closed.yaml'), '--duration', '1'],  # ends at the casing
-    ['--params-file', str(CONFIG / 'open.yaml'), '-p', 'omega:=20', '--duration', '0.3',
-     '--dt', '0.0007'],  # flies off the inner edge first
-], ids=['closed-casing', 'open-flight'])
-def test_the_bag_reads_back_as_the_csv_columns(tmp_path, args):
+@pytest.mark.parametrize('args, tilt_deg', [
+    (['--params-file', str(CONFIG / 'closed.yaml'), '--duration', '1'], 0.0),  # the casing
+    (['--params-file', str(CONFIG / 'open.yaml'), '-p', 'omega:=20', '--duration', '0.3',
+      '--dt', '0.0007'], 0.0),  # flies off the inner edge first
+    (TILTED + ['--duration', '0.5'], 30.0),
+], ids=['closed-casing', 'open-flight', 'tilted'])
+def test_the_bag_reads_back_as_the_csv_columns(tmp_path, args, tilt_deg):
     code, csv_path, bag = simulate(tmp_path, *args)
     assert code == 0
-    expected, got = read_csv(csv_path), read_columns(bag)
+    expected, got = read_csv(csv_path), read_columns(bag, np.radians(tilt_deg))
     assert len(got['t']) == len(expected['t']) > 100
-    for name in IN_BAG:
+    if tilt_deg:
+        assert np.ptp(got['axial_advance'] - got['lift_height']) > 1e-3
+    for name in CSV_COLUMNS:
         if name == 't':  # stamps are integer nanoseconds; an event's time is not
             assert np.max(np.abs(got['t'] - expected['t'])) <= 0.5e-9
             on_grid = np.round(expected['t'] * 1e9) == expected['t'] * 1e9
             assert np.array_equal(got['t'][on_grid[:-1].nonzero()],
                                   expected['t'][on_grid[:-1].nonzero()])
         elif name == 'rho':  # hypot(x, y) of the pose; the core's sqrt(r^2 + u^2) on the blade
-            assert np.allclose(got['rho'], expected['rho'], rtol=4e-16, atol=0.0)
+            # (tilted: of the pose turned back into the screw's frame, a few more roundings)
+            assert np.allclose(got['rho'], expected['rho'], rtol=1e-14 if tilt_deg else 4e-16,
+                               atol=0.0)
         else:
             assert np.array_equal(got[name], expected[name]), name
     # Nothing but the bag was left beside it.
@@ -155,7 +159,8 @@ def test_simulate_without_bag_never_imports_rclpy(tmp_path):
 @pytest.mark.parametrize('params_file, overrides', [
     ('closed.yaml', []),  # a casing and a shaft: cylinders; hole deleted
     ('open.yaml', ['omega:=20']),  # a hole's line strip; casing and shaft deleted; flight
-], ids=['closed-casing', 'open'])
+    ('unbounded.yaml', ['axis_tilt_deg:=30']),  # tilted markers
+], ids=['closed-casing', 'open', 'tilted'])
 def test_rosbags_serializes_every_topic_as_rclpy_does(params_file, overrides):
     from helicoid_sim.cli.common import resolve_params
     from helicoid_sim.core import Simulator
@@ -209,3 +214,44 @@ def test_simulate_bag_needs_no_rclpy_and_without_rosbags_refuses_before_the_run(
                           text=True, timeout=60)
     assert done.returncode == 2 and done.stderr.count('\n') == 1
     assert "reading a bag needs the bag extra (rosbags): pip install '.[bag]'" in done.stderr
+
+
+def write_bag(path, params, trajectory, leave_out=()):
+    """Write the run's bag as simulate --bag does, without the topics named in leave_out."""
+    from helicoid_sim.ros.bag import NewBag, serialized_run_messages
+    topics = {t: kind for t, kind in node_topics().items() if t not in leave_out}
+    bag = NewBag(path)
+    try:
+        bag.write(topics, (m for m in serialized_run_messages(params, trajectory)
+                           if m[0] not in leave_out))
+        return bag.commit()
+    finally:
+        bag.discard()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('leave_out', [(), ('/axial_advance',)], ids=['with', 'without'])
+def test_plot_and_bag_repair_take_a_bag_with_or_without_axial_advance(tmp_path, capsys,
+                                                                      leave_out):
+    # Without: a bag recorded before the topic existed, or with record --topics.
+    from helicoid_sim.cli.common import resolve_params
+    from helicoid_sim.core import Simulator
+    params, _ = resolve_params([str(CONFIG / 'unbounded.yaml')], ['axis_tilt_deg:=30'])
+    trajectory = Simulator(params).run(0.5, t_eval=np.linspace(0.0, 0.5, 501))
+    bag = write_bag(tmp_path / 'bag', params, trajectory, leave_out)
+    columns = read_columns(bag, params.blade.tilt)
+    assert ('axial_advance' in columns) == (not leave_out)
+    assert np.allclose(columns['rho'], trajectory.column('rho'), rtol=1e-14, atol=0.0)
+    if not leave_out:
+        assert np.array_equal(columns['axial_advance'], trajectory.column('axial_advance'))
+    assert main(['plot', str(bag), '--params-file', str(CONFIG / 'unbounded.yaml'), '-p',
+                 'axis_tilt_deg:=30', '--output', str(tmp_path / 'run.png'), '-q']) == 0
+    assert (tmp_path / 'run.png').stat().st_size > 10_000
+    mcap = next(bag.glob('*.mcap'))
+    mcap.write_bytes(mcap.read_bytes()[:-5000])  # the summary and footer cut off
+    assert main(['bag-repair', str(bag)]) == 0
+    out, err = capsys.readouterr()
+    assert err == '' and 'Traceback' not in out
+    repaired = read_columns(bag, params.blade.tilt)
+    assert ('axial_advance' in repaired) == (not leave_out)
+    assert np.array_equal(repaired['x'], columns['x'][:len(repaired['x'])])

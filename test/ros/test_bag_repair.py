@@ -2,7 +2,7 @@
 ``bag-repair`` on a bag whose MCAP file was cut short, and every bag reader on one it did not.
 
 The bag is ``simulate --bag``'s (the recorder's writer, BagWriter, without DDS): 1 s of the
-node's 14 topics, about 1.6 MB in two chunks. A cut of 1 to about 12,000 bytes takes part of
+node's topics (15), about 1.7 MB in two chunks. A cut of 1 to about 12,000 bytes takes part of
 the summary or footer, 15,000 the metadata record before the DataEnd, 100,000 part of the
 last chunk; a cut into the header leaves nothing to keep.
 
@@ -12,11 +12,13 @@ import re
 import shutil
 
 from helicoid_sim.cli import main
-from helicoid_sim.ros.bag import read_columns
+from helicoid_sim.ros.bag import node_topics, read_columns
 from helicoid_sim.ros.bag_reader import read_raw
 import numpy as np
 import pytest
 import yaml
+
+TOPICS = len(node_topics())  # every one of the node's topics is in the bag
 
 
 @pytest.fixture(scope='module')
@@ -58,7 +60,7 @@ def test_a_cut_end_is_rebuilt_and_says_what_it_kept_and_lost(recorded, tmp_path,
     copy, mcap = cut_copy(bag, tmp_path, cut=cut)
     code, out, err = repair(capsys, copy)
     assert code == 0 and err == '', err
-    found = re.search(r'kept (\d+) messages on 14 topics, lost (\d+);', out)
+    found = re.search(rf'kept (\d+) messages on {TOPICS} topics, lost (\d+);', out)
     assert found, out
     kept, lost = int(found[1]), int(found[2])
     assert kept + lost == total and (lost > 0) == (cut == 100000), out
@@ -77,7 +79,7 @@ def test_a_cut_end_is_rebuilt_and_says_what_it_kept_and_lost(recorded, tmp_path,
     # Repaired, it is complete: a second repair changes nothing.
     before = mcap.read_bytes()
     code, out, _ = repair(capsys, copy)
-    assert code == 0 and f'{kept} messages on 14 topics (complete)' in out
+    assert code == 0 and f'{kept} messages on {TOPICS} topics (complete)' in out
     assert mcap.read_bytes() == before
 
 
@@ -85,7 +87,7 @@ def test_without_metadata_the_loss_is_a_lower_bound(recorded, tmp_path, capsys):
     bag, total, _ = recorded
     copy, _ = cut_copy(bag, tmp_path, cut=100000, metadata=False)
     code, out, _ = repair(capsys, copy)
-    found = re.search(r'kept (\d+) messages on 14 topics, lost at least (\d+) ', out)
+    found = re.search(rf'kept (\d+) messages on {TOPICS} topics, lost at least (\d+) ', out)
     assert code == 0 and found, out
     assert 0 < int(found[2]) <= total - int(found[1])
     assert sum(1 for _ in read_raw(copy)) == int(found[1])

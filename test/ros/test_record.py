@@ -158,6 +158,7 @@ def test_every_topic_with_its_type_increasing_stamps_and_the_offline_values(bags
     replayed = harness.replay(closed_unbounded(), (), [round(t * 1e9) for t in columns['t']])
     for i, s in enumerate(replayed):
         assert abs(columns['lift_height'][i] - s.lift_height) < TOL
+        assert abs(columns['axial_advance'][i] - s.axial_advance) < TOL
         assert abs(columns['normal_force'][i] - s.normal_force) < TOL * max(
             1.0, s.normal_force)
         assert columns['phase'][i] == s.phase
