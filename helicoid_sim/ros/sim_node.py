@@ -114,8 +114,11 @@ class SimNode(Node):
         # Catch up after a stall of up to 0.1 s (or 10 ticks); skip what is older than that.
         self._ticker = Ticker(period_ns, self._tick, max(10, round(0.1 * self._rate_hz)),
                               name='helicoid_sim_tick')
+        tilt = self._params.blade.axis_tilt_deg
         self.get_logger().info(
-            f'{self._params.blade.helicoid_type} helicoid, omega {self._params.omega} rad/s, '
+            f'{self._params.blade.helicoid_type} helicoid'
+            + (f' on an axis tilted {tilt:g} deg' if tilt > 0.0 else '')
+            + f', omega {self._params.omega} rad/s, '
             f'{self._rate_hz:g} Hz, real_time_factor {self._rt_clock.factor:g}, frame '
             f'{self._frame_id!r}, stamps = simulated time'
             + (' (also on /clock)' if self._pub_clock else ''))

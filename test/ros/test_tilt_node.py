@@ -162,18 +162,20 @@ def test_bad_tilts_and_the_casing_are_refused_with_their_reason(node, tester):
 
 
 @pytest.mark.slow
-def test_a_cloud_refuses_a_tilt_live_and_at_start_up(env, tester, tmp_path):
+def test_a_tilt_at_start_up_runs_and_a_cloud_refuses_any_tilt(env, tester, tmp_path):
     # Namespaced, so that none of them is the module's /helicoid_sim; the defaults, which
     # are config/closed.yaml's, as the file's section would not match the namespace.
     exe = harness.find_executable(env)
     unbounded = ['-p', 'casing:=false']
+    tilted = harness.NodeProcess(exe, env, unbounded + ['-p', 'axis_tilt_deg:=30', '-r',
+                                                        '__ns:=/tilted'], tmp_path)
     cloud = harness.NodeProcess(exe, env, unbounded + ['-p', 'particles:=5', '-r',
                                                        '__ns:=/cloud'], tmp_path)
     bad_starts = {
         'casing': (['-p', 'axis_tilt_deg:=30'],
                    'axis_tilt_deg (30.0 deg) above 0 needs casing false'),
-        'cloud': (unbounded + ['-p', 'particles:=5', '-p', 'axis_tilt_deg:=30'],
-                  'axis_tilt_deg (30.0 deg) above 0 needs particles 1 (the node runs 5)'),
+        'grains': (unbounded + ['-p', 'particles:=5', '-p', 'axis_tilt_deg:=30'],
+                   'axis_tilt_deg (30.0 deg) above 0 needs particles 1 (the node runs 5)'),
     }
     started = {name: harness.NodeProcess(exe, env, args + ['-r', f'__ns:=/{name}'], tmp_path)
                for name, (args, _) in bad_starts.items()}
@@ -184,6 +186,15 @@ def test_a_cloud_refuses_a_tilt_live_and_at_start_up(env, tester, tmp_path):
             assert process.process.returncode == 2, (name, out)
             assert 'Traceback' not in out
             assert f'cannot start: {bad_starts[name][1]}' in out, (name, out)
+
+        # -p axis_tilt_deg:=30, an integer as ros2 run passes it: the tilted run from t = 0.
+        tilted.wait_until_started()
+        assert 'closed helicoid on an axis tilted 30 deg, omega' in tilted.output()
+        tester.watch('/tilted')
+        tester.wait_for_messages('/tilted/pose', 20)
+        harness.assert_poses_match_offline(tester.received['/tilted/pose'],
+                                           {'casing': False, 'axis_tilt_deg': GAMMA})
+
         cloud.wait_until_started()
         results = tester.set_parameters('/cloud' + NODE, {'axis_tilt_deg': 30.0})
         assert not results[0].successful
@@ -195,5 +206,5 @@ def test_a_cloud_refuses_a_tilt_live_and_at_start_up(env, tester, tmp_path):
         tester.watch('/cloud')
         tester.wait_for_messages('/cloud/pose', 5)  # it goes on
     finally:
-        for process in (cloud, *started.values()):
+        for process in (tilted, cloud, *started.values()):
             process.kill()
