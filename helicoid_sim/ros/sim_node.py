@@ -71,8 +71,11 @@ class SimNode(Node):
         # A start that must compile the engine (no cache for this install) says so first.
         jit.report_compiles_to(self.get_logger().info)
         # Particle 0 and grains 1 .. particles - 1 of the cloud (live_run.py, stream.py).
-        self._run = LiveRun(Simulator(self._params), values['particles'] - 1,
-                            values['on_end'], lambda: self.get_logger())
+        try:
+            self._run = LiveRun(Simulator(self._params), values['particles'] - 1,
+                                values['on_end'], lambda: self.get_logger())
+        except ParameterError as err:  # a combination the cloud cannot run
+            raise StartupError(str(err)) from None
         self._cloud_encoder = PoseArrayEncoder(self._frame_id, values['particles'])
         self._phase = ''  # the phase published last (diagnostics)
         self._last_ns = 0
@@ -111,8 +114,11 @@ class SimNode(Node):
         # Catch up after a stall of up to 0.1 s (or 10 ticks); skip what is older than that.
         self._ticker = Ticker(period_ns, self._tick, max(10, round(0.1 * self._rate_hz)),
                               name='helicoid_sim_tick')
+        tilt = self._params.blade.axis_tilt_deg
         self.get_logger().info(
-            f'{self._params.blade.helicoid_type} helicoid, omega {self._params.omega} rad/s, '
+            f'{self._params.blade.helicoid_type} helicoid'
+            + (f' on an axis tilted {tilt:g} deg' if tilt > 0.0 else '')
+            + f', omega {self._params.omega} rad/s, '
             f'{self._rate_hz:g} Hz, real_time_factor {self._rt_clock.factor:g}, frame '
             f'{self._frame_id!r}, stamps = simulated time'
             + (' (also on /clock)' if self._pub_clock else ''))
@@ -143,7 +149,7 @@ class SimNode(Node):
 
     def _validate(self, parameters: List[Parameter]):
         """Accept or refuse a set of changes, without side effects (on-set callback)."""
-        result = validation(self._params, parameters)
+        result = validation(self._params, parameters, self._run.check)
         if not result.successful:
             self.get_logger().warning(f'refused: {result.reason}')
         return result
