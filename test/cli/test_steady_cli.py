@@ -165,8 +165,8 @@ def test_steady_prints_the_periodic_state_of_a_tilted_screw(capsys):
     out = capsys.readouterr().out
     assert code == 0
     state = periodic_state(Params.from_flat({'axis_tilt_deg': 30.0}, check_start=False), 20.0)
-    row = next(line.split() for line in out.splitlines() if line.split()[:2] == ['20',
-                                                                                'periodic'])
+    rows = [line.split() for line in out.splitlines()]
+    row = next(cells for cells in rows if cells[:2] == ['20', 'periodic'])
     assert float(row[2]) == pytest.approx(state.period, rel=1e-8)
     assert float(row[4]) == pytest.approx(state.mean_axial_speed, rel=1e-8)
     assert 'omega 1 rad/s, ' in out   # resting or none, and why

@@ -4,9 +4,10 @@ A vertical screw (axis_tilt_deg 0) gives today's outputs byte for byte.
 The README's example commands (and ``simulate`` of every config file) were run once before
 the inclined screw was added, and the SHA-256 of each of their outputs was kept in
 data/vertical_outputs.json: of every CSV column by name (the new ``axial_advance`` column
-aside), of the summary JSON (its values, the new entries ``axial_advance`` and the echoed
-parameter ``axis_tilt_deg`` aside, each float as its shortest repr, which gives it back to
-the bit) and of what each command printed. The test runs them again and compares, so the
+aside), of the summary JSON (its values, each float as its shortest repr, which gives it back
+to the bit; the new entries ``axial_advance`` and the echoed parameter ``axis_tilt_deg``
+aside, and the params files' paths, which name the checkout) and of what each command
+printed. The test runs them again and compares, so the
 vertical model is unchanged by the terms for gamma > 0. (The steady table's digest is of the
 code this was merged with, which prints '-' where it printed nan.)
 
@@ -27,6 +28,8 @@ CONFIG = REPO / 'config'
 GOLDEN = Path(__file__).resolve().parent / 'data' / 'vertical_outputs.json'
 NEW_COLUMNS = ('axial_advance',)
 NEW_ENTRIES = NEW_COLUMNS + ('axis_tilt_deg',)  # in a JSON summary: the parameters echoed
+# In a JSON summary, what names where the run was: the params files' absolute paths.
+LOCAL_ENTRIES = ('params_files',)
 # name: (arguments, the files it writes). Run in a temporary directory.
 COMMANDS = {
     'simulate': (['simulate', '--params-file', str(CONFIG / 'closed.yaml'), '-p', 'omega:=20',
@@ -53,7 +56,8 @@ def _sha(data: bytes) -> str:
 def _without_new(value):
     """Return a JSON value with the entries named in NEW_ENTRIES left out, at any depth."""
     if isinstance(value, dict):
-        return {k: _without_new(v) for k, v in value.items() if k not in NEW_ENTRIES}
+        return {k: _without_new(v) for k, v in value.items()
+                if k not in NEW_ENTRIES + LOCAL_ENTRIES}
     if isinstance(value, list):
         return [_without_new(v) for v in value]
     return value
