@@ -32,7 +32,7 @@ from scipy.optimize import brentq
 
 from . import steady
 from ..core import casing
-from ..core.params import Params
+from ..core.params import Params, SPECS
 
 RTOL, ATOL = 1e-11, 1e-13
 FIXED_POINT_TOL = 1e-10  # rad/s, the shooting's tolerance on Omega
@@ -201,3 +201,46 @@ def _start(params: Params, omega: float) -> float:
     value = state.angular_velocity
     lifting = state.regime == 'lifting' and np.isfinite(value) and 0.0 < value < omega
     return value if lifting else 0.5 * omega
+
+
+# The critical speed of a tilted screw: where the grain at the casing starts to convey.
+LOWEST_SPEED = 1e-3  # rad/s: a grain that conveys here conveys at any omega > 0 (omega_cr 0)
+SPEED_XTOL = 1e-12  # rad/s, with a relative tolerance of the same size
+
+
+class NoCriticalSpeed(ValueError):
+    """There is no critical speed in the range of the ``omega`` parameter: the reason."""
+
+
+def conveys(params: Params, omega: float) -> bool:
+    """Return whether the grain at the casing conveys at omega: a periodic or resting state."""
+    return periodic_state(params, omega).regime != 'none'
+
+
+def critical_speed(params: Params) -> float:
+    """
+    Return omega_cr (rad/s) of a screw at any tilt: above it the grain at the casing conveys.
+
+    The vertical screw's definition (steady.critical_speed) carried over: the lowest blade
+    speed from which the grain slides up the edge over the whole revolution round the casing
+    (the periodic state), or rests in the casing's frame while the blade slides under it
+    (resting). Below it the grain rides with the blade over part of each revolution at least.
+    Found by brentq on the sign of ``conveys`` between LOWEST_SPEED and the top of the
+    ``omega`` range, to SPEED_XTOL: at gamma = 0 it is steady.critical_speed to 1e-12
+    relative. 0 where the grain conveys at LOWEST_SPEED (it rests at the bottom of the
+    casing); NoCriticalSpeed where it conveys nowhere up to the top of the range, or where
+    it conveys from the bottom to the top with a gap between (brentq needs one change).
+
+    """
+    top = SPECS['omega'].high
+    if conveys(params, LOWEST_SPEED):
+        return 0.0
+    if not conveys(params, top):
+        raise NoCriticalSpeed(
+            f'the grain at the casing conveys at no blade speed up to {top:g} rad/s: '
+            f'{periodic_state(params, top).message}')
+
+    def side(omega):
+        return 1.0 if conveys(params, omega) else -1.0
+
+    return brentq(side, LOWEST_SPEED, top, xtol=SPEED_XTOL, rtol=SPEED_XTOL, maxiter=200)
