@@ -50,7 +50,7 @@ help:
 	@echo 'make run    set up if needed, colcon build, run the node with $(PARAMS)'
 	@echo 'make bench  the benchmarks: core and batch against solve_ivp, the node, start times'
 	@echo 'make docs   regenerate docs/parameters.md, docs/report/ (report.md, figures),'
-	@echo '            docs/steady_lift.png and docs/design.png'
+	@echo '            docs/steady_lift.png, docs/tilt.png and docs/design.png'
 	@echo 'make clean  remove build/, install/, log/ (keeps .venv)'
 
 setup: $(STAMP)
@@ -149,6 +149,8 @@ docs: $(STAMP)
 	$(VENV)/bin/python -m helicoid_sim.cli report --output docs/report
 	$(VENV)/bin/python -m helicoid_sim.cli steady --params-file config/closed.yaml \
 		--plot docs/steady_lift.png > /dev/null
+	$(VENV)/bin/python -m helicoid_sim.cli steady --params-file config/closed.yaml \
+		--omega 20 --tilt-plot docs/tilt.png > /dev/null
 	$(VENV)/bin/python -m helicoid_sim.cli design --params-file config/closed.yaml \
 		--throughput 5 --plot docs/design.png > /dev/null
 

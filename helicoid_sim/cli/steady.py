@@ -5,6 +5,7 @@ On a tilted screw (axis_tilt_deg > 0) the periodic state instead (design/periodi
 
     helicoid-sim steady --params-file config/closed.yaml
     helicoid-sim steady -p helicoid_type:=open --omega 10 --omega 20 --json
+    helicoid-sim steady --params-file config/closed.yaml --omega 20 --tilt-plot tilt.png
 
 The critical blade speed omega_cr, the co-rotation band, and for each blade speed the
 steady regime, the particle's angular velocity, its lift speed, N1 and N2 (design/steady.py),
@@ -17,6 +18,7 @@ from .common import (add_params_arguments, json_safe, resolve_params, speed_in_r
                      UsageError)
 
 OMEGA_MAX = 40.0  # rad/s, the plot's upper end by default
+TILT_POINTS = 19
 COLUMNS = (('omega', 'omega rad/s'), ('regime', 'regime'), ('omega_rpm', 'rpm'),
            ('angular_velocity', 'Omega rad/s'), ('lift_speed', 'lift m/s'),
            ('climb_angle', 'climb rad'), ('normal_force', 'N1 N'), ('casing_force', 'N2 N'),
@@ -46,6 +48,13 @@ def add_parser(commands, formatter):
     steady.add_argument('--plot', metavar='FILE.png', default=None,
                         help='also write a PNG of the steady lift speed against omega, for '
                              'the closed and the open blade of this compartment')
+    steady.add_argument('--tilt-plot', metavar='FILE.png', default=None,
+                        help='also write a PNG of omega_cr and of the mean axial speed at '
+                             'each --omega against the axis tilt, 0 to 90 deg, for this '
+                             'compartment at any axis_tilt_deg (design/periodic.py)')
+    steady.add_argument('--tilt-points', metavar='N', type=int, default=TILT_POINTS,
+                        help=f'number of tilts from 0 to 90 deg in --tilt-plot (default '
+                             f'{TILT_POINTS}: 5 deg apart)')
     steady.add_argument('--omega-max', metavar='W', type=float, default=None,
                         help=f'upper end of the plot, rad/s (rpm with --rpm); default '
                              f'{OMEGA_MAX:g} rad/s')
@@ -72,6 +81,11 @@ def run(args) -> int:
     if args.plot and not (math.isfinite(omega_max) and 0.0 < omega_max <= top):
         raise UsageError(f'--omega-max must be a positive number of rad/s up to {top:g}, got '
                          f'{omega_max}')
+    if args.tilt_plot and not 2 <= args.tilt_points <= 181:
+        raise UsageError(f'--tilt-points must be a whole number from 2 to 181, got '
+                         f'{args.tilt_points}')
+    if args.tilt_plot:
+        _write_tilt_plot(params, args.tilt_plot, args.tilt_points, omegas)
     if params.blade.axis_tilt_deg > 0.0:
         return _periodic(params, omegas, args)
     low, high = steady.co_rotation_band(params)
@@ -137,6 +151,22 @@ def _write_plot(params, path: str, omega_max: float) -> None:
     outputs = Outputs([('--plot', path)])
     try:
         png = figure_bytes(steady_lift(params, omega_max), 'png')
+        outputs.write(0, lambda stream: stream.write(png), mode='wb')
+        outputs.commit()
+    finally:
+        outputs.discard()
+
+
+def _write_tilt_plot(params, path: str, points: int, omegas) -> None:
+    """Write the figure against the tilt all-or-nothing (as _write_plot)."""
+    import numpy as np
+    from .common import Outputs
+    from ..design.periodic import tilt_curves as curves_of
+    from ..viz.plotting import figure_bytes, tilt_curves
+    outputs = Outputs([('--tilt-plot', path)])
+    try:
+        curves = curves_of(params, np.linspace(0.0, 90.0, points), omegas)
+        png = figure_bytes(tilt_curves(params, curves, omegas), 'png')
         outputs.write(0, lambda stream: stream.write(png), mode='wb')
         outputs.commit()
     finally:

@@ -203,8 +203,8 @@ def _start(params: Params, omega: float) -> float:
     return value if lifting else 0.5 * omega
 
 
-# The critical speed of a tilted screw: where the grain at the casing starts to convey.
-LOWEST_SPEED = 1e-3  # rad/s: a grain that conveys here conveys at any omega > 0 (omega_cr 0)
+# The critical speed of a tilted screw: where the grain slides round the casing's edge.
+LOWEST_SPEED = 1e-3  # rad/s: a grain that slides here slides at any omega > 0 (omega_cr 0)
 SPEED_XTOL = 1e-12  # rad/s, with a relative tolerance of the same size
 
 
@@ -212,35 +212,77 @@ class NoCriticalSpeed(ValueError):
     """There is no critical speed in the range of the ``omega`` parameter: the reason."""
 
 
-def conveys(params: Params, omega: float) -> bool:
-    """Return whether the grain at the casing conveys at omega: a periodic or resting state."""
+def slides(params: Params, omega: float) -> bool:
+    """Return whether the grain on the edge slides on the blade all the way round at omega."""
     return periodic_state(params, omega).regime != 'none'
 
 
 def critical_speed(params: Params) -> float:
     """
-    Return omega_cr (rad/s) of a screw at any tilt: above it the grain at the casing conveys.
+    Return omega_cr (rad/s) of a screw at any tilt: above it the grain slides up the edge.
 
     The vertical screw's definition (steady.critical_speed) carried over: the lowest blade
-    speed from which the grain slides up the edge over the whole revolution round the casing
-    (the periodic state), or rests in the casing's frame while the blade slides under it
-    (resting). Below it the grain rides with the blade over part of each revolution at least.
-    Found by brentq on the sign of ``conveys`` between LOWEST_SPEED and the top of the
-    ``omega`` range, to SPEED_XTOL: at gamma = 0 it is steady.critical_speed to 1e-12
-    relative. 0 where the grain conveys at LOWEST_SPEED (it rests at the bottom of the
-    casing); NoCriticalSpeed where it conveys nowhere up to the top of the range, or where
-    it conveys from the bottom to the top with a gap between (brentq needs one change).
+    speed from which the grain on the edge slides on the blade over the whole revolution,
+    going round the casing (the periodic state) or resting in the casing's frame (resting).
+    Below it the grain sticks to the blade over part of each revolution. At gamma = 0 it then
+    rides with the blade and does not rise; at gamma > 0 it sticks and slips once a
+    revolution and may still advance (not computed here). Found by brentq on the sign of
+    ``slides`` between LOWEST_SPEED and the top of the ``omega`` range, to SPEED_XTOL: at
+    gamma = 0 it is steady.critical_speed to 1e-12 relative. 0 where the grain slides at
+    LOWEST_SPEED (it rests near the bottom of the casing). NoCriticalSpeed where it slides at
+    no speed up to the top of the range.
 
     """
     top = SPECS['omega'].high
-    if conveys(params, LOWEST_SPEED):
+    if slides(params, LOWEST_SPEED):
         return 0.0
-    if not conveys(params, top):
+    if not slides(params, top):
         raise NoCriticalSpeed(
-            f'the grain at the casing conveys at no blade speed up to {top:g} rad/s: '
+            f'the grain on the edge slides round at no blade speed up to {top:g} rad/s: '
             f'{periodic_state(params, top).message}')
 
     def side(omega):
-        return 1.0 if conveys(params, omega) else -1.0
+        return 1.0 if slides(params, omega) else -1.0
 
     return brentq(side, LOWEST_SPEED, top, xtol=SPEED_XTOL, rtol=SPEED_XTOL, maxiter=200)
+
+
+def resting_tilt(params: Params) -> float:
+    """
+    Return the lowest tilt (deg) at which the grain slides at LOWEST_SPEED: omega_cr is 0 from it.
+
+    Found by brentq on the tilt to 1e-9 deg, between 0 and 90 deg; nan where it does not
+    slide at LOWEST_SPEED at 90 deg, or already at 0 deg.
+
+    """
+    def side(tilt):
+        return 1.0 if slides(params.with_values(axis_tilt_deg=tilt), LOWEST_SPEED) else -1.0
+
+    if side(0.0) > 0.0 or side(90.0) < 0.0:
+        return math.nan
+    return brentq(side, 0.0, 90.0, xtol=1e-9)
+
+
+def tilt_curves(params: Params, tilts_deg, omegas) -> dict:
+    """
+    Return omega_cr (rad/s) and the mean axial speeds (m/s) against the tilt, degrees.
+
+    {'tilt_deg': the tilts, 'critical_speed': omega_cr at each (nan where NoCriticalSpeed),
+    'mean_axial_speed': one row per blade speed of ``omegas`` (rad/s), nan where the
+    periodic state has none, 'resting_tilt': resting_tilt}, on the compartment of
+    ``params`` at each tilt.
+
+    """
+    tilts = np.asarray(tilts_deg, dtype=float)
+    critical = np.full(tilts.shape, math.nan)
+    axial = np.full((len(omegas), tilts.size), math.nan)
+    for j, tilt in enumerate(tilts):
+        tilted = params.with_values(axis_tilt_deg=float(tilt))
+        try:
+            critical[j] = critical_speed(tilted)
+        except NoCriticalSpeed:
+            pass
+        for i, omega in enumerate(omegas):
+            axial[i, j] = periodic_state(tilted, float(omega)).mean_axial_speed
+    return {'tilt_deg': tilts, 'critical_speed': critical, 'mean_axial_speed': axial,
+            'resting_tilt': resting_tilt(params)}

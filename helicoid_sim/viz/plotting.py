@@ -305,6 +305,46 @@ def steady_lift(params: Params, omega_max: float = 40.0,
 
 
 @matplotlib.rc_context(STYLE)
+def tilt_curves(params: Params, curves: Mapping[str, np.ndarray], omegas: Sequence[float]
+                ) -> Figure:
+    """
+    Return omega_cr and the mean axial speed against the axis tilt (design.periodic).
+
+    ``curves`` is design.periodic.tilt_curves of the blade speeds ``omegas`` (rad/s). Two
+    panels (labels 'critical speed', 'axial speed'): omega_cr, below and from the resting
+    tilt (gids 'critical speed', 'critical speed resting'), that tilt dotted (gid 'resting
+    tilt'), and one line of the periodic state's mean axial speed per blade speed (gids
+    'axial w rad/s').
+
+    """
+    blade, part = params.blade, params.particle
+    fig = _figure(1, 2, f'An inclined screw: {blade.helicoid_type} blade, R = '
+                        f'{blade.outer_radius:g} m, $\\beta$ = {blade.helix_angle_deg:g}°, '
+                        f'$f_1$ = {part.friction:g}, $f_2$ = {part.f_casing:g}')
+    tilts = curves['tilt_deg']
+    ax = fig.add_subplot(1, 2, 1, label='critical speed')
+    rest = curves['resting_tilt']
+    below = ~(tilts >= rest)  # the curve jumps to 0 at the resting tilt: not joined across
+    for part, gid in ((below, 'critical speed'), (~below, 'critical speed resting')):
+        ax.plot(tilts[part], curves['critical_speed'][part], 'o-', color='tab:blue',
+                markersize=3, gid=gid)
+    if np.isfinite(rest):
+        ax.axvline(rest, color='grey', linestyle=':', gid='resting tilt',
+                   label=f'rests at the bottom from {rest:.2f}°')
+        ax.legend(loc='upper right')
+    ax.set_xlabel('axis tilt from the vertical $\\gamma$, deg')
+    ax.set_ylabel('critical speed $\\omega_{cr}$, rad/s')
+    ax = fig.add_subplot(1, 2, 2, label='axial speed')
+    for omega, speeds in zip(omegas, curves['mean_axial_speed']):
+        ax.plot(tilts, speeds, 'o-', markersize=3, gid=f'axial {omega:g} rad/s',
+                label=f'$\\omega$ = {omega:g} rad/s')
+    ax.set_xlabel('axis tilt from the vertical $\\gamma$, deg')
+    ax.set_ylabel('mean axial speed at the casing, m/s')
+    ax.legend(loc='upper left')
+    return fig
+
+
+@matplotlib.rc_context(STYLE)
 def design_curves(params: Params, curves: Mapping[str, np.ndarray], target: float,
                   target_label: str) -> Figure:
     """
