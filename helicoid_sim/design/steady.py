@@ -113,7 +113,7 @@ def critical_speed(params: Params) -> float:
     Sliding friction f1 (``friction``). Infinite without casing friction (f2 = 0) or when the
     blade is too steep for friction to let it slide up (A2 <= 0); 0 when the casing's
     friction drives it up at any positive speed (A1 < f2 k: an open blade, large f2).
-    A vertical screw's (require_vertical).
+    A vertical screw's (require_vertical); periodic.critical_speed gives it at any tilt.
 
     """
     require_vertical(params, 'the critical speed')
