@@ -36,6 +36,28 @@ def test_it_rises_with_the_tilt_until_the_grain_rests_at_the_bottom():
         assert periodic.critical_speed(params.with_values(axis_tilt_deg=tilt)) == 0.0
 
 
+
+@pytest.mark.parametrize('tilt', [35.0, 90.0])
+def test_from_the_resting_tilt_the_grain_slides_at_every_speed(tilt):
+    params = Params.from_flat(dict(BASE, axis_tilt_deg=tilt), check_start=False)
+    assert periodic.critical_speed(params) == 0.0
+    for omega in (0.01, 0.5, 5.0, 15.0, 50.0, 500.0):
+        assert periodic.slides(params, omega)
+
+
+def test_the_figure_does_not_join_the_critical_speed_across_the_resting_tilt():
+    from helicoid_sim.viz.plotting import tilt_curves
+    params = Params.from_flat(BASE, check_start=False)
+    tilts = np.array([0.0, 30.0, 60.0, 90.0])
+    curves = {'tilt_deg': tilts, 'critical_speed': np.array([14.2, 16.0, 0.0, 0.0]),
+              'mean_axial_speed': np.array([[0.14, 0.18, 0.54, 0.54]]), 'resting_tilt': 31.7}
+    fig = tilt_curves(params, curves, [20.0])
+    lines = {line.get_gid(): line for ax in fig.axes for line in ax.lines}
+    assert list(lines['critical speed'].get_xdata()) == [0.0, 30.0]
+    assert list(lines['critical speed resting'].get_xdata()) == [60.0, 90.0]
+    assert list(lines['resting tilt'].get_xdata()) == [31.7, 31.7]
+    assert list(lines['axial 20 rad/s'].get_ydata()) == [0.14, 0.18, 0.54, 0.54]
+
 @pytest.mark.slow
 def test_at_30_deg_the_simulators_grain_slides_round_above_and_sticks_below():
     params = Params.from_flat(dict(BASE, axis_tilt_deg=30.0))
