@@ -36,7 +36,6 @@ def test_it_rises_with_the_tilt_until_the_grain_rests_at_the_bottom():
         assert periodic.critical_speed(params.with_values(axis_tilt_deg=tilt)) == 0.0
 
 
-
 @pytest.mark.parametrize('tilt', [35.0, 90.0])
 def test_from_the_resting_tilt_the_grain_slides_at_every_speed(tilt):
     params = Params.from_flat(dict(BASE, axis_tilt_deg=tilt), check_start=False)
@@ -57,6 +56,7 @@ def test_the_figure_does_not_join_the_critical_speed_across_the_resting_tilt():
     assert list(lines['critical speed resting'].get_xdata()) == [60.0, 90.0]
     assert list(lines['resting tilt'].get_xdata()) == [31.7, 31.7]
     assert list(lines['axial 20 rad/s'].get_ydata()) == [0.14, 0.18, 0.54, 0.54]
+
 
 @pytest.mark.slow
 def test_at_30_deg_the_simulators_grain_slides_round_above_and_sticks_below():
