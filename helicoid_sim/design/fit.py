@@ -201,7 +201,7 @@ def _least_squares(params: Params, names, model, data, what) -> Fit:
         except ParameterError as error:
             raise FitError(f'the fit left the parameters the model takes: {error}') from None
         r, jac = result.fun, np.atleast_2d(result.jac)
-        sigma2 = float(r @ r) / (r.size - len(names))
+        sigma2 = math.fsum(r * r) / (r.size - len(names))  # not r @ r: BLAS threads
         reach = _reach(model, bounds, model(result.x))
     edges = _on_bounds(names, result, bounds)
     found = _describe(names, result.x)

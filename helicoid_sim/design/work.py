@@ -174,6 +174,17 @@ def _alpha_dot_at(params: Params, t: float) -> float:
     return float(Simulator(params).run(t, [t]).column('alpha_dot')[-1])
 
 
+def quadrature_sum(weights, values) -> float:
+    """
+    Return sum(weights * values), correctly rounded.
+
+    Not weights @ values: BLAS splits a long dot product between its threads, so its last bit
+    depends on how many it has, and a summary would differ from one machine to the next.
+
+    """
+    return math.fsum(np.asarray(weights) * np.asarray(values))
+
+
 def _work(params: Params, run, weights) -> Work:
     """Return the Work of run, whose rows are t0, the quadrature nodes (weights, s), t1."""
     inner = add_power_columns({name: column[1:-1] for name, column in run.columns.items()},
@@ -185,10 +196,10 @@ def _work(params: Params, run, weights) -> Work:
     mass = params.particle.mass
     return Work(
         t_start=t0, t_end=t1,
-        blade=float(weights @ inner['blade_power']),
-        lift=float(weights @ inner['lift_power']),
-        blade_friction=float(weights @ inner['blade_friction_power']),
-        casing_friction=float(weights @ inner['casing_friction_power']),
+        blade=quadrature_sum(weights, inner['blade_power']),
+        lift=quadrature_sum(weights, inner['lift_power']),
+        blade_friction=quadrature_sum(weights, inner['blade_friction_power']),
+        casing_friction=quadrature_sum(weights, inner['casing_friction_power']),
         kinetic_change=float(0.5 * (speed2[-1] - speed2[0])),
         potential_change=float(params.particle.gravity * (cols['z'][-1] - cols['z'][0])),
         impact_losses=sum(e.energy_lost for e in impacts) / mass,

@@ -13,7 +13,7 @@ from helicoid_sim.core import Params, Simulator
 from helicoid_sim.core.phases import STOP_SPEED
 from helicoid_sim.design import steady, throughput
 from helicoid_sim.design.power import add_power_columns, POWER_COLUMNS, rad_per_s, rpm
-from helicoid_sim.design.work import quadrature_times, run_work
+from helicoid_sim.design.work import quadrature_sum, quadrature_times, run_work
 import helpers
 from helpers import G, MASS, TIGHT
 import numpy as np
@@ -106,6 +106,17 @@ def balance(flat, t_end):
     params = Params.from_flat(dict(PAPER, **flat, **TIGHT))
     events = Simulator(params).run(t_end, [0.0, t_end]).events
     return params, events, run_work(params, t_end)
+
+
+def test_the_quadrature_sum_does_not_depend_on_the_order_of_its_terms():
+    # BLAS threads split a dot product, which sums the terms in another order: the work's
+    # last bit must not follow (it did: a summary differed between two machines).
+    rng = np.random.default_rng(7)
+    weights, values = rng.random(20000), rng.standard_normal(20000) * 10.0 ** rng.integers(
+        -8, 8, 20000)
+    order = rng.permutation(weights.size)
+    assert weights @ values != weights[order] @ values[order]  # so the check can fail
+    assert quadrature_sum(weights, values) == quadrature_sum(weights[order], values[order])
 
 
 def test_energy_balance_closes_through_stage_1_flight_landing_and_stage_2():

@@ -9,7 +9,9 @@ to the bit; the new entries ``axial_advance`` and the echoed parameter ``axis_ti
 aside, and the params files' paths, which name the checkout) and of what each command
 printed. The test runs them again and compares, so the
 vertical model is unchanged by the terms for gamma > 0. (The steady table's digest is of the
-code this was merged with, which prints '-' where it printed nan.)
+code this was merged with, which prints '-' where it printed nan. The simulate summary's
+digest was taken again when its work block became a correctly rounded sum, which moved two of
+its values by one ulp and no other value.)
 
 """
 
