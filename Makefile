@@ -81,6 +81,10 @@ $(NODE): $(STAMP) $(SOURCES)
 	else \
 		PYTHONPATH=$(CURDIR) $(COMPILE_ENGINE); \
 	fi
+	@# Python writes the modules' bytecode as it first imports them, unless
+	@# PYTHONDONTWRITEBYTECODE is set, as it is on some CI runners. Then every start of the
+	@# CLI and the node compiled the package again (0.35 s of 1.3). Write it once, here.
+	$(VENV)/bin/python -m compileall -q helicoid_sim $(PREFIX)/lib
 	@touch $@
 
 # The tests see the build as a user does after `source install/setup.bash`, with the
