@@ -20,7 +20,8 @@ so N1 = R (g + f2 Omega^2 q) / (u_c L^2 / (R D) - f2 k q).
 On a tilted screw (docs/model.md §11) g is gravity's part along the axis, and its part across
 the axis adds, at the particle, ``radial`` along e_r and ``along`` along e_psi (m/s^2):
 -R along to the right of (C1), -p along to that of (C2), radial to that of (C3). On the
-wall alone N2 = R psi'^2 + radial.
+wall alone N2 = R psi'^2 + radial; at rest there the wall's friction holds the particle while
+gravity's pull along the wall is at most f2 N2 (wall_holds).
 
 """
 
@@ -160,14 +161,16 @@ def slip_sign(blade, omega, casing_friction, gravity, radial=0.0, along=0.0):
                                   along)[2] > 0.0 else 1.0
 
 
-def wall_rhs(t, y, radius, casing_friction, gravity, cross=0.0):
+def wall_rhs(t, y, radius, casing_friction, gravity, cross=0.0, creep=0.0):
     """
     Return y' on the casing wall alone, y = [psi, z, psi', z'] (rad, m, rad/s, m/s).
 
     psi is the absolute polar angle of the particle (x = R sin psi, y = R cos psi). The wall
     pushes inward with N2/m = R psi'^2 and rubs with f2 N2 against v (zero when v = 0).
     gravity is its part along the axis; cross, its part across a tilted axis (along +x),
-    adds cross sin psi to N2 and cross cos psi / R to psi'' (docs/model.md §11).
+    adds cross sin psi to N2 and cross cos psi / R to psi'' (docs/model.md §11). Up to the
+    speed creep (m/s; the engine's STOP_SPEED on a tilted screw) the friction opposes
+    gravity's pull along the wall instead, and holds what it can of it (wall_holding).
 
     """
     psi_d, z_d = y[2], y[3]
@@ -175,13 +178,42 @@ def wall_rhs(t, y, radius, casing_friction, gravity, cross=0.0):
     if cross == 0.0:
         drag = casing_friction * radius * psi_d * psi_d / (speed + (speed == 0.0))
         return (psi_d, z_d, -drag * psi_d, -gravity - drag * z_d)
+    if creep > 0.0 and speed <= creep:
+        psi_dd, z_dd = _creeping(y[0], radius, casing_friction, gravity, cross)
+        return (psi_d, z_d, psi_dd, z_dd)
     drag = casing_friction * wall_normal(y, radius, cross) / (speed + (speed == 0.0))
     return (psi_d, z_d, -drag * psi_d + cross * np.cos(y[0]) / radius, -gravity - drag * z_d)
+
+
+def _creeping(psi, radius, casing_friction, gravity, cross):
+    """Return (psi'', z'') near rest at psi: friction against the pull, at most the pull."""
+    n2, pull = wall_holding(psi, gravity, cross)
+    along, axial = cross * np.cos(psi), -gravity
+    share = 1.0 - min(casing_friction * n2, pull) / pull if pull > 0.0 else 0.0
+    return along * share / radius, axial * share
 
 
 def wall_normal(y, radius, cross):
     """Return N2/m (m/s^2) on the wall alone at y = [psi, z, psi', z']: R psi'^2 + radial."""
     return radius * y[2] * y[2] + cross * np.sin(y[0])
+
+
+def wall_holding(psi, gravity, cross):
+    """
+    Return (N2/m, F/m) of a particle at rest on the still wall at the polar angle psi (rad).
+
+    N2 = cross sin psi is gravity's push on the wall; F = |(cross cos psi, -gravity)| its pull
+    along the wall (m/s^2), which the wall's friction must hold (docs/model.md §11).
+
+    """
+    along = cross * np.cos(psi)
+    return cross * np.sin(psi), (along * along + gravity * gravity) ** 0.5
+
+
+def wall_holds(psi, casing_friction, gravity, cross):
+    """Tell whether the still wall holds a particle at rest at psi: N2 > 0, F <= f2 N2."""
+    n2, pull = wall_holding(psi, gravity, cross)
+    return n2 > 0.0 and pull <= casing_friction * n2
 
 
 def entry_alpha_dot(blade, u_dot, a_dot):

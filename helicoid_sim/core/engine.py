@@ -54,7 +54,7 @@ def work(chunks: int):
 @jitable
 def _substep(prm, st, T, tops):
     """
-    Take a flight's sub-step, or one at rest while the blade ramps; look for its events.
+    Take a flight's sub-step, or one at rest (the blade ramping, or on the wall); its events.
 
     A flight's events are looked at its end, over the sheet below at its start (a_near).
 
@@ -165,8 +165,9 @@ def _until_step(prm, st, t_target, out_t, k, out, ev, T, tops):
         phase = st[S.PHASE]
         if st[S.PEND] != NO_EVENT:
             handle(prm, st, ev)
-        elif phase == PHASE.FLIGHT or phase == PHASE.STUCK or phase == PHASE.CARRIED:
-            # A flight, or at rest while the blade ramps: closed-form sub-steps.
+        elif phase == PHASE.FLIGHT or phase == PHASE.STUCK or phase == PHASE.CARRIED or \
+                phase == PHASE.STUCK_ON_CASING:
+            # A flight, at rest while the blade ramps or on the wall: closed-form sub-steps.
             _substep(prm, st, T, tops)
         else:
             return k, STATUS.STEP

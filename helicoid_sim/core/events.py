@@ -8,7 +8,9 @@ events' codes beside it, into the phase's row of ``TABLE``, in the order ties ar
 An event absent in a member (no top, casing, hole) is -inf (rising) or +inf (falling): it
 never crosses. A root is located by Brent's method (scipy's brentq, with its tolerances).
 At rest (stuck, carried) the one event is the slip, f_s N - F falling through zero. It is
-looked at only while the blade's speed ramps; otherwise the holding force is constant.
+looked at only while the blade's speed ramps; otherwise the holding force is constant. At
+rest on the casing wall alone (stuck_on_casing) the wall is still and holds for good: the
+events are the edge below coming round to the particle (landing) and the blade above.
 
 """
 
@@ -24,7 +26,7 @@ from .layout import codes, N_EVENTS, P, PHASE, S
 from .motion import edge_angle, flight_position
 from .results import MOVING_PHASES
 from .rhs import blade_now, blade_of, carried_margin, edge_forces_at, omega_at, \
-    phi_at, sliding_forces, STOP_SPEED, stuck_margin
+    phi_at, sliding_forces, STOP_SPEED, stuck_margin, wall_speed
 
 # Starts are often exactly on an inner edge: rounding must not count as crossing it, m.
 EDGE_TOL = 1e-12
@@ -147,20 +149,30 @@ def _carried(prm, st, tau, a_near):
     return (carried_margin(prm, st, tau), np.inf, np.inf, np.inf, np.inf), a_near
 
 
-@events_of(PHASE.ON_CASING, PEND.LANDING, PEND.DISCHARGE, PEND.UNDER, PEND.LEAVE)
+@events_of(PHASE.ON_CASING, PEND.LANDING, PEND.DISCHARGE, PEND.UNDER, PEND.LEAVE, PEND.STOP)
 def _on_casing(prm, st, tau, a_near):
     """
-    Return the gap to the edge below (m), z - top, gap - 2 pi p, N2: on the wall alone.
+    Return the gap to the edge below (m), z - top, gap - 2 pi p, N2, v - STOP_SPEED.
 
-    N2 = R psi'^2 >= 0 on a vertical screw (inf there: no event); on a tilted one gravity
-    across the axis can pull the particle off the wall (docs/model.md §11).
+    On the wall alone. N2 = R psi'^2 >= 0 on a vertical screw (inf there: no event); on a
+    tilted one gravity across the axis can pull the particle off the wall, or press it on the
+    wall, whose friction then can stop it (docs/model.md §11; inf on a vertical screw).
 
     """
     y = evaluate(st, tau)
     gap = y[1] - prm[P.P] * edge_angle(prm, st, tau, y[0], st[S.TURNS])
-    n2 = np.inf if prm[P.G_CROSS] == 0.0 else \
-        casing.wall_normal(y, prm[P.OUTER_RADIUS], prm[P.G_CROSS])
-    return (gap, _top(prm, y[1]), _under(prm, gap), n2, np.inf), a_near
+    if prm[P.G_CROSS] == 0.0:
+        return (gap, _top(prm, y[1]), _under(prm, gap), np.inf, np.inf), a_near
+    n2 = casing.wall_normal(y, prm[P.OUTER_RADIUS], prm[P.G_CROSS])
+    return (gap, _top(prm, y[1]), _under(prm, gap), n2, wall_speed(prm, y) - STOP_SPEED), \
+        a_near
+
+
+@events_of(PHASE.STUCK_ON_CASING, PEND.LANDING, PEND.UNDER)
+def _stuck_on_casing(prm, st, tau, a_near):
+    """Return the gap to the edge below (m) and gap - 2 pi p: at rest on the wall alone."""
+    gap = st[S.Y + 1] - prm[P.P] * edge_angle(prm, st, tau, st[S.Y], st[S.TURNS])
+    return (gap, _under(prm, gap), np.inf, np.inf, np.inf), a_near
 
 
 @jitable
@@ -183,6 +195,8 @@ def values(prm, st, tau, a_near):
         return _sliding(prm, st, tau, a_near)
     if phase == PHASE.ON_EDGE:
         return _on_edge(prm, st, tau, a_near)
+    if phase == PHASE.STUCK_ON_CASING:
+        return _stuck_on_casing(prm, st, tau, a_near)
     return _on_casing(prm, st, tau, a_near)
 
 

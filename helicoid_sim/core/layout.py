@@ -54,7 +54,8 @@ NOT_FINISHED = -1.0  # the terminal phase of a member still moving
 EVENT_NAMES = tuple(name for name in EVENT_TYPES if name != 'restart')
 EV = codes('Event', EVENT_NAMES)
 # An event's variant: which text output.event_detail gives it.
-AUX = codes('Aux', ('none', 'onto_wall', 'on_edge', 'underflow', 'painleve'))
+AUX = codes('Aux', ('none', 'onto_wall', 'on_edge', 'underflow', 'painleve', 'on_wall',
+                    'edge_arrives'))
 
 # The parameters of one member, in row order: members.Members has an array of each.
 PARAM_FIELDS = (

@@ -56,6 +56,14 @@ def wall_state_of(pos, vel):
 
 
 @jitable
+def wall_at(st, tau):
+    """Return the wall state [psi, z, psi', z'] at tau (s): held at rest, or interpolated."""
+    if st[S.PHASE] == PHASE.STUCK_ON_CASING:
+        return (st[S.Y], st[S.Y + 1], st[S.Y + 2], st[S.Y + 3])
+    return evaluate(st, tau)
+
+
+@jitable
 def edge_angle(prm, st, tau, psi, turns):
     """Return alpha_e = eps - phi - psi + 2 pi turns (rad) of the edge at psi (eq. 5)."""
     u_c = casing.edge_terms(blade_of(prm))[0]
@@ -97,8 +105,8 @@ def state_at(prm, st, tau):
         return (st[S.Y], st[S.Y + 1], st[S.Y + 2], st[S.Y + 3])
     if phase == PHASE.FLIGHT:
         return below_flight(prm, st, tau, st[S.A_PREV])
-    if phase == PHASE.ON_CASING:
-        return edge_below(prm, st, tau, evaluate(st, tau))
+    if phase == PHASE.ON_CASING or phase == PHASE.STUCK_ON_CASING:
+        return edge_below(prm, st, tau, wall_at(st, tau))
     return evaluate(st, tau)
 
 
@@ -108,8 +116,8 @@ def kinematics(prm, st, tau, y):
     phase = st[S.PHASE]
     if phase == PHASE.FLIGHT:
         return flight_position(prm, st, tau), flight_velocity(prm, st, tau)
-    if phase == PHASE.ON_CASING:
-        return wall_kinematics(prm, evaluate(st, tau))
+    if phase == PHASE.ON_CASING or phase == PHASE.STUCK_ON_CASING:
+        return wall_kinematics(prm, wall_at(st, tau))
     blade, phi = blade_of(prm), phi_at(st, tau)
     return (geometry.absolute_position(blade, phi, y[0], y[1]),
             geometry.absolute_velocity(blade, omega_at(st, tau), phi, y[0], y[1], y[2], y[3]))

@@ -23,6 +23,11 @@ def phase_names(phase: np.ndarray, term: np.ndarray) -> np.ndarray:
     return _NAMES[np.where(term != NOT_FINISHED, term, phase).astype(int)]
 
 
+def on_wall(phase: np.ndarray) -> np.ndarray:
+    """Tell where phase codes are on the casing wall alone: sliding there, or at rest."""
+    return (phase == PHASE.ON_CASING) | (phase == PHASE.STUCK_ON_CASING)
+
+
 def columns(snaps: np.ndarray, prm: np.ndarray) -> dict:
     """
     Return each Sample field (results.SAMPLE_FIELDS) over snapshots (n, layout.SNAP_WIDTH).
@@ -37,7 +42,7 @@ def columns(snaps: np.ndarray, prm: np.ndarray) -> dict:
     t, phase, omega, u, a, phi = (snaps[:, q] for q in (Q.T, Q.PHASE, Q.OMEGA, Q.U, Q.A, Q.PHI))
     x, yy, z, vx, vy, vz = (snaps[:, q] for q in (Q.X, Q.Y, Q.Z, Q.VX, Q.VY, Q.VZ))
     y = snaps[:, Q.U:Q.U + 4].T
-    off = (phase == PHASE.FLIGHT) | (phase == PHASE.ON_CASING)
+    off = (phase == PHASE.FLIGHT) | on_wall(phase)
     # Relative to the blade's material point at the same place (off the blade), eq. (3) on it.
     bx, by, _ = geometry.blade_velocity(omega, x, yy)
     off_speed = np.sqrt((vx - bx) ** 2 + (vy - by) ** 2 + vz ** 2)
@@ -114,9 +119,9 @@ def forces(snaps: np.ndarray, prm: np.ndarray):
                                     *edge_gravity(prm, y[1, carried], phi[carried]))
         normal[carried], friction[carried], on_casing[carried] = \
             mass * n1, mass * np.abs(hold), mass * n2
-    off = (phase == PHASE.FLIGHT) | (phase == PHASE.ON_CASING)
+    off = (phase == PHASE.FLIGHT) | on_wall(phase)
     normal[off] = friction[off] = 0.0
-    wall = phase == PHASE.ON_CASING
+    wall = on_wall(phase)
     if wall.any():  # N2 = m R psi'^2, the tangential speed squared over R
         tangential = snaps[wall, Q.VX] ** 2 + snaps[wall, Q.VY] ** 2
         on_casing[wall] = mass * tangential / prm[P.OUTER_RADIUS]
@@ -145,12 +150,16 @@ def event_detail(record: np.ndarray, sample, prm: np.ndarray) -> str:
     name, aux, lost = EVENT_NAMES[int(record[E.CODE])], int(record[E.AUX]), record[E.LOST]
     if name == 'slip':
         return 'the holding force exceeds static friction'
+    if name == 'stick' and aux == AUX.ON_WALL:
+        return 'at rest on the casing wall alone, held by its friction'
     if name == 'lift_off':
         return 'onto the casing wall alone' if aux == AUX.ONTO_WALL else ''
     if name == 'at_casing':
         return f'lost {lost:.6g} J at the casing'
     if name == 'landing':
-        where = 'landing on the edge' if aux == AUX.ON_EDGE else 'of normal impact'
+        where = {AUX.ON_EDGE: 'landing on the edge',
+                 AUX.EDGE_ARRIVES: 'as the edge reaches it at rest on the wall'}.get(
+                     aux, 'of normal impact')
         return f'lost {lost:.6g} J {where}'
     if name == 'discharge':
         speed = math.sqrt(sample.vx ** 2 + sample.vy ** 2 + sample.vz ** 2)

@@ -3,7 +3,7 @@ The phase rules: which phase a member enters, and what each event does (compiled
 
 Stage 1: sliding (eq. 14 corrected), stuck, flight; stage 2 at the casing (casing.py):
 on_edge (sliding on edge and casing), carried (at rest on the edge), on_casing (the wall
-alone). ``handle`` ends a segment at its event (events.py) and starts a new one, whose time
+alone), stuck_on_casing (at rest on the wall alone, a tilted screw). ``handle`` ends a segment at its event (events.py) and starts a new one, whose time
 counts from its start (``begin``), or ends the run (the state held). Events are logged
 (``record``) with the snapshot just after them. The phase diagram, every phase with the
 events that leave it and where they lead, is in docs/engine.md.
@@ -20,7 +20,7 @@ from .events import EDGE_TOL, keep_values, NO_EVENT, PEND, STOP_SPEED, values
 from .jit import copy, jitable
 from .layout import AUX, E, EV, NOT_FINISHED, P, PHASE, Q, S, SNAP_WIDTH
 from .motion import below_flight, edge_angle, edge_below, flight_position, flight_velocity, \
-    snapshot, state_at, wall_kinematics, wall_state_of
+    snapshot, state_at, wall_at, wall_kinematics, wall_state_of
 from .rhs import blade_now, blade_of, carried_at, creep_speed, edge_forces_at, \
     edge_slip_sign, omega_at, phi_at, rest_step, rhs, sliding_forces, sticks_at
 
@@ -178,6 +178,52 @@ def start_wall(prm, st, pos, vel, a_near):
     st[S.TURNS] = round((a_near - edge_angle(prm, st, 0.0, w[0], 0.0)) / (2.0 * math.pi))
     _integrated(prm, st, w, PHASE.ON_CASING)
     st[S.G] = max(st[S.G], JUST_POSITIVE)  # leaving the blade with zero gap, opening
+
+
+@jitable
+def on_wall_from_rest(prm, st, ev, w, prev):
+    """
+    Start what a particle at rest on the wall alone, wall state w (psi' = z' = 0), does.
+
+    Gravity pulls it off the wall (N2 <= 0): a flight from rest. The still wall's friction
+    holds it (casing.wall_holds): at rest until the edge below comes round to it. Otherwise
+    it slides on from rest. docs/model.md §11, "At rest on the wall alone".
+
+    """
+    cross, f2, g = prm[P.G_CROSS], prm[P.F_CASING], prm[P.G_AXIAL]
+    if casing.wall_holding(w[0], g, cross)[0] <= 0.0:
+        pos, _ = wall_kinematics(prm, w)
+        start_flight(prm, st, pos, (0.0, 0.0, 0.0), edge_angle(prm, st, 0.0, w[0], st[S.TURNS]))
+        record(prm, st, ev, EV.LEAVE_CASING, 0.0, AUX.NONE, 0.0)
+    elif casing.wall_holds(w[0], f2, g, cross):
+        _wall_rest(prm, st, w)
+        if prev != PHASE.STUCK_ON_CASING:
+            record(prm, st, ev, EV.STICK, 0.0, AUX.ON_WALL, 0.0)
+    else:
+        _integrated(prm, st, w, PHASE.ON_CASING)
+        if prev == PHASE.STUCK_ON_CASING:
+            record(prm, st, ev, EV.SLIP, 0.0, AUX.NONE, 0.0)
+
+
+@jitable
+def _wall_rest(prm, st, w):
+    """
+    Start at rest on the still wall in state w: it lasts until the edge below reaches it.
+
+    The gap to the edge below falls as the blade turns: sub-steps of at most 0.05 rad of
+    its turn, or to the segment's end where the blade stands still.
+
+    """
+    st[S.PHASE] = PHASE.STUCK_ON_CASING
+    st[S.Y:S.Y + 4] = w
+    turning = max(abs(st[S.OMEGA]), abs(st[S.TARGET]))
+    if turning > 0.0:
+        st[S.H_FLIGHT] = min(REST_STEP, 0.05 / turning)
+        keep_values(st, values(prm, st, 0.0, 0.0)[0])
+        return
+    st[S.TAU] = st[S.TAU_BOUND]
+    if np.isfinite(st[S.TAU_BOUND]):
+        pend(st, PEND.END, st[S.TAU_BOUND], state_at(prm, st, st[S.TAU_BOUND]))
 
 
 @jitable
@@ -352,6 +398,10 @@ def _go_on(prm, st, ev, tau, y, prev, t0):
         pos, vel = wall_kinematics(prm, evaluate(st, tau))
         begin_at(prm, st, tau, prev, t0)  # PHASE.ON_CASING
         start_wall(prm, st, pos, vel, y[1])
+    elif prev == PHASE.STUCK_ON_CASING:
+        w = wall_at(st, tau)
+        begin_at(prm, st, tau, prev, t0)
+        on_wall_from_rest(prm, st, ev, w, prev)
     else:
         begin_at(prm, st, tau, prev, t0)
         enter_contact(prm, st, ev, y, prev)
@@ -402,6 +452,10 @@ def handle(prm, st, ev):
             to_wall(prm, st, ev, y)
         else:
             fly(prm, st, ev, y)
+    elif code == PEND.STOP and prev == PHASE.ON_CASING:  # on a tilted screw only
+        w = evaluate(st, tau)
+        begin(prm, st, tau, prev)
+        on_wall_from_rest(prm, st, ev, (w[0], w[1], 0.0, 0.0), prev)
     elif code == PEND.STOP:
         begin(prm, st, tau, prev)
         enter_contact(prm, st, ev, (y[0], y[1], 0.0, 0.0), prev)
@@ -410,10 +464,11 @@ def handle(prm, st, ev):
     elif code == PEND.SLIP:
         _slip(prm, st, ev, tau, y, prev)
     elif code == PEND.LEAVE:  # a guard on a vertical screw: N2 < 0 cannot come first there
+        w = evaluate(st, tau)  # on the wall alone, its state (y is the edge's below)
         begin(prm, st, tau, prev)
         if prev == PHASE.ON_CASING:  # off the wall alone: a flight over the edge below
-            pos, vel = wall_kinematics(prm, y)
-            start_flight(prm, st, pos, vel, edge_angle(prm, st, 0.0, y[0], st[S.TURNS]))
+            pos, vel = wall_kinematics(prm, w)
+            start_flight(prm, st, pos, vel, edge_angle(prm, st, 0.0, w[0], st[S.TURNS]))
         else:
             _integrated(prm, st, y, PHASE.SLIDING)
         record(prm, st, ev, EV.LEAVE_CASING, 0.0, AUX.NONE, 0.0)
@@ -446,15 +501,17 @@ def _reach_casing(prm, st, ev, tau, y, prev, first):
 def _land(prm, st, ev, tau, prev, first):
     """Inelastic landing (from a flight or the wall): the normal part of w is lost."""
     blade, mass, omega = blade_of(prm), prm[P.MASS], omega_at(st, tau)
-    if prev == PHASE.ON_CASING:  # on the edge: all but the part along it is lost, |w|^2 - w_a^2
-        w = evaluate(st, tau)
+    if prev == PHASE.ON_CASING or prev == PHASE.STUCK_ON_CASING:
+        # On the edge: all but the part along it is lost, |w|^2 - w_a^2.
+        w = wall_at(st, tau)
         edge = edge_below(prm, st, tau, w)
         w_psi = blade.outer_radius * (w[2] - omega)
         along = edge[3] * casing.edge_terms(blade)[2]
         lost = mass * 0.5 * (w_psi * w_psi + w[3] * w[3] - along * along)
         begin(prm, st, tau, prev)
         enter_edge(prm, st, ev, edge[1], edge[3], prev)
-        insert(prm, st, ev, first, EV.LANDING, lost, AUX.ON_EDGE)
+        insert(prm, st, ev, first, EV.LANDING, lost,
+               AUX.EDGE_ARRIVES if prev == PHASE.STUCK_ON_CASING else AUX.ON_EDGE)
         return
     x, y_, _ = flight_position(prm, st, tau)
     vel = flight_velocity(prm, st, tau)

@@ -20,10 +20,12 @@ FLIGHT = 'flight'
 # both (on_edge: the lift speed is negative when it slides down the edge, below the
 # co-rotation band; the steady regimes, design/steady.py, tell lifting from descending);
 # at rest on the blade, co-rotating and sliding on the casing only, no lift; off the blade, on
-# the casing wall alone until it lands on the blade's edge again.
+# the casing wall alone until it lands on the blade's edge again; at rest on the wall alone,
+# held by its friction on a tilted screw, until the blade's edge comes round to it.
 LIFTING = 'on_edge'  # where it is, not which way: the lift speed has either sign
 CARRIED = 'carried'
 ON_CASING = 'on_casing'
+STUCK_ON_CASING = 'stuck_on_casing'
 # The event of reaching the casing (no longer a phase: stage 2 follows).
 AT_CASING = 'at_casing'
 # Terminal phases: the run is over; the position and forces at the event are held, with the
@@ -34,7 +36,7 @@ AT_SHAFT = 'at_shaft'
 UNDER_BLADE = 'under_blade'
 ENDED = 'ended'
 ERROR = 'error'
-MOVING_PHASES = (SLIDING, STUCK, FLIGHT, LIFTING, CARRIED, ON_CASING)
+MOVING_PHASES = (SLIDING, STUCK, FLIGHT, LIFTING, CARRIED, ON_CASING, STUCK_ON_CASING)
 TERMINAL_PHASES = (DISCHARGED, IN_HOLE, AT_SHAFT, UNDER_BLADE, ENDED, ERROR)
 
 
@@ -122,8 +124,10 @@ EVENT_TYPES = {
     'lift_off': 'N would turn negative: the particle leaves the blade (at the casing: for the '
                 'casing wall alone)',
     'landing': 'the particle meets the blade again; the normal part of its relative velocity '
-               'is lost (energy_lost, J); at the casing, all but its part along the edge',
-    'stick': 'the particle comes to rest on the blade and co-rotates (at the casing: carried)',
+               'is lost (energy_lost, J); at the casing, all but its part along the edge (also '
+               "where the edge comes round to a particle at rest on the wall)",
+    'stick': 'the particle comes to rest on the blade and co-rotates (at the casing: carried; '
+             'on the casing wall alone: at rest there, stuck_on_casing)',
     'slip': 'the holding force exceeds the static friction: sliding starts',
     'at_casing': 'the particle reaches the casing at R and stays on it (stage 2); the normal '
                  'part of its velocity is lost (energy_lost, J)',

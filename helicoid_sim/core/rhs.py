@@ -13,6 +13,8 @@ screw, docs/model.md §11), floats in the engine (``blade_now(st, tau)``, or
 
 """
 
+import math
+
 from numba import types
 from numba.extending import overload
 import numpy as np
@@ -237,7 +239,7 @@ def rhs(prm, st, tau, y):
     if phase == PHASE.ON_EDGE:
         return (0.0, y[3], 0.0, edge_forces_at(prm, st, tau, y[1], y[3], st[S.S1])[0])
     return casing.wall_rhs(0.0, y, prm[P.OUTER_RADIUS], prm[P.F_CASING], prm[P.G_AXIAL],
-                           prm[P.G_CROSS])
+                           prm[P.G_CROSS], creep_speed(prm))
 
 
 @jitable
@@ -249,10 +251,16 @@ def creep_speed(prm):
     only a start from rest takes the frictionless acceleration's direction. On a tilted
     screw it is STOP_SPEED: a grain that slips from rest there starts with no net force, and
     the direction of its velocity, below STOP_SPEED, is a stiff mode that the steps would
-    follow at a billionth of a second (docs/model.md §11).
+    follow at a billionth of a second (docs/model.md §11). On the casing wall alone the same.
 
     """
     return STOP_SPEED if prm[P.G_CROSS] != 0.0 else 0.0
+
+
+@jitable
+def wall_speed(prm, w):
+    """Return the speed (m/s) of wall state w = [psi, z, psi', z'] on the still wall."""
+    return math.hypot(prm[P.OUTER_RADIUS] * w[2], w[3])
 
 
 @jitable
