@@ -10,7 +10,8 @@ with the Simulator's to 1e-8 m, the grain comes to rest where Newton's law says,
 wall's static friction holds it there (|gravity along the wall| <= f2 N2), in the phase
 stuck_on_casing. The blade's edge, turning at omega, reaches it at the time the blade's
 parametrisation gives (landing), and the grain goes on on the edge with the part of its
-relative velocity along it. At gamma 30, 60 and 90 degrees (docs/model.md §11).
+relative velocity along it. At gamma 30, 60 and 90 degrees, for both blades (docs/model.md
+§11). A grain flung over the top leaves the wall where Newton's N2 falls to 0.
 
 """
 
@@ -32,7 +33,8 @@ REST_SPEED = 1e-9
 F2 = 2.5              # casing friction: held on the wall from gamma = atan(1 / f2) = 21.8 deg
 OMEGA = 2.0           # rad/s
 # Flung off the blade (N < 0 at the start): it flies to the casing and lands on the wall.
-START = {'start_radius': 0.05, 'start_u_dot': 1.0, 'start_alpha_dot': 50.0, 'start_angle': 3.0}
+START = {'start_radius': 0.05, 'start_u_dot': 1.0, 'start_alpha_dot': 50.0}
+ANGLE = {'closed': 3.0, 'open': 4.5}   # rad, the start's alpha: it comes to rest on the wall
 
 
 def turned(gamma, v):
@@ -95,10 +97,11 @@ def newton_on_the_wall(start, t0, t_end, gravity, f2, times):
 
 @pytest.mark.slow
 @pytest.mark.parametrize('gamma_deg', [30.0, 60.0, 90.0])
-def test_the_wall_alone_follows_newtons_law_to_rest_and_the_edge_takes_it(gamma_deg):
+@pytest.mark.parametrize('kind', ['closed', 'open'])
+def test_the_wall_alone_follows_newtons_law_to_rest_and_the_edge_takes_it(kind, gamma_deg):
     omega = OMEGA
-    params = Params.from_flat(dict(PAPER, helicoid_type='closed', omega=omega,
-                                   casing_friction=F2, axis_tilt_deg=gamma_deg, **START))
+    params = Params.from_flat(dict(PAPER, helicoid_type=kind, omega=omega, casing_friction=F2,
+                                   axis_tilt_deg=gamma_deg, start_angle=ANGLE[kind], **START))
     gamma, blade = math.radians(gamma_deg), params.blade
     gravity = np.array([G * math.sin(gamma), 0.0, -G * math.cos(gamma)])
     events = Simulator(params).run(4.0).events
@@ -141,3 +144,38 @@ def test_the_wall_alone_follows_newtons_law_to_rest_and_the_edge_takes_it(gamma_
     assert l_.alpha_dot == pytest.approx(blade.outer_radius ** 2 * omega / length2, rel=1e-9)
     lost = 0.5 * params.particle.mass * (blade.outer_radius * omega * blade.p) ** 2 / length2
     assert landing.energy_lost == pytest.approx(lost, rel=1e-9)
+
+
+@pytest.mark.slow
+def test_gravity_pulls_a_grain_off_the_wall_alone_where_newtons_n2_falls_to_zero():
+    """
+    Flung over the top of the casing at 60 degrees, the grain leaves the wall for a flight.
+
+    It leaves where Newton's N2 on the cylinder falls through 0, with the wall's velocity there.
+
+    """
+    gamma = math.radians(60.0)
+    params = Params.from_flat(dict(PAPER, helicoid_type='closed', omega=OMEGA,
+                                   casing_friction=F2, axis_tilt_deg=60.0,
+                                   start_angle=0.0, **START))
+    gravity = np.array([G * math.sin(gamma), 0.0, -G * math.cos(gamma)])
+    events = Simulator(params).run(0.2).events
+    assert [(e.type, e.sample.phase) for e in events][:3] == [
+        ('lift_off', 'flight'), ('at_casing', 'on_casing'), ('leave_casing', 'flight')]
+    entry, leave = events[1:3]
+    s = entry.sample
+    start = np.concatenate([turned(gamma, (s.x, s.y, s.z)), turned(gamma, (s.vx, s.vy, s.vz))])
+
+    def off(t, state):
+        return wall_forces(state, gravity, F2)[1]
+    off.terminal, off.direction = True, -1.0
+
+    newton = solve_ivp(lambda t, state: np.concatenate(
+        [state[3:], wall_forces(state, gravity, F2)[0]]), (entry.t, leave.t + 0.1), start,
+        method='DOP853', events=off, rtol=1e-12, atol=1e-14)
+    assert newton.t_events[0].size == 1
+    assert abs(newton.t_events[0][0] - leave.t) < TIME_TOL
+    at = newton.y_events[0][0]
+    l_ = leave.sample
+    assert np.linalg.norm(unturned(gamma, at[:3]) - (l_.x, l_.y, l_.z)) < POSITION_TOL
+    assert np.linalg.norm(unturned(gamma, at[3:]) - (l_.vx, l_.vy, l_.vz)) < 1e-7   # m/s
