@@ -3,9 +3,10 @@ The phase rules: which phase a member enters, and what each event does (compiled
 
 Stage 1: sliding (eq. 14 corrected), stuck, flight; stage 2 at the casing (casing.py):
 on_edge (sliding on edge and casing), carried (at rest on the edge), on_casing (the wall
-alone), stuck_on_casing (at rest on the wall alone, a tilted screw). ``handle`` ends a segment at its event (events.py) and starts a new one, whose time
-counts from its start (``begin``), or ends the run (the state held). Events are logged
-(``record``) with the snapshot just after them. The phase diagram, every phase with the
+alone), stuck_on_casing (at rest on the wall alone, a tilted screw). ``handle`` ends a
+segment at its event (events.py) and starts a new one, whose time counts from its start
+(``begin``), or ends the run (the state held). Events are logged (``record``) with the
+snapshot just after them. The phase diagram, every phase with the
 events that leave it and where they lead, is in docs/engine.md.
 
 """

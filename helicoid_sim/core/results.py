@@ -125,7 +125,7 @@ EVENT_TYPES = {
                 'casing wall alone)',
     'landing': 'the particle meets the blade again; the normal part of its relative velocity '
                'is lost (energy_lost, J); at the casing, all but its part along the edge (also '
-               "where the edge comes round to a particle at rest on the wall)",
+               'where the edge comes round to a particle at rest on the wall)',
     'stick': 'the particle comes to rest on the blade and co-rotates (at the casing: carried; '
              'on the casing wall alone: at rest there, stuck_on_casing)',
     'slip': 'the holding force exceeds the static friction: sliding starts',
