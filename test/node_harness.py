@@ -26,7 +26,8 @@ import sys
 import tempfile
 import time
 
-from helpers import REPO, run_cli, source_env  # noqa: F401 (the node tests' names for them)
+# Names the node tests take from here.
+from helpers import REPO, run_cli, run_cli_process, source_env  # noqa: F401
 
 PACKAGE = 'helicoid_sim'
 EXECUTABLE = 'sim_node'

@@ -1,9 +1,13 @@
 """
-The offline CLI, run as a user runs it: ``helicoid-sim simulate`` in a subprocess.
+The offline CLI, run as a user runs it: ``helicoid-sim simulate``.
 
-Each test runs ``python -m helicoid_sim.cli`` from this source tree, and again the installed
-console script when there is one (on PATH, or under $HELICOID_SIM_PREFIX as ``make test`` sets
-it); the script's runs are skipped otherwise.
+The tests of one behaviour of the code run ``helicoid_sim.cli.main`` in this process
+(helpers.run_cli), as a subprocess would run it. Those of the program as a whole (it runs, its
+configs, its help and its usage errors) run the installed console script too, in a
+subprocess, when there is one (on PATH, or under $HELICOID_SIM_PREFIX as ``make test`` sets
+it); the script's runs are skipped otherwise. The entry point ``python -m helicoid_sim.cli``
+runs in a subprocess for the smoke test and a usage error of each command, and so do the
+tests of signals, exit codes and a reader going away.
 
 """
 
@@ -19,11 +23,11 @@ import subprocess
 import sys
 import time
 
-from helicoid_sim.cli import main
+from helicoid_sim.cli import COMMANDS, main
 from helicoid_sim.cli.simulate import csv_header
 from helicoid_sim.core import CSV_COLUMNS, MOVING_PHASES, Sample, TERMINAL_PHASES
 from helicoid_sim.parameters.files import load_params_file, NODE_ONLY_PARAMETERS
-from helpers import CONFIG, REPO
+from helpers import CONFIG, REPO, run_cli, run_cli_process
 import node_harness as harness
 import pytest
 
@@ -44,29 +48,25 @@ def _installed_script():
 
 
 # The installed script runs the same code as the module: the tests of one behaviour of the
-# code run the module alone; those of the script as a whole (it runs, its configs, its help
-# and its usage errors) run both.
-MODULE_ONLY = pytest.mark.parametrize('cli', ['module'], indirect=True)
+# code run main in this process alone; those of the script as a whole run both.
+IN_PROCESS = pytest.mark.parametrize('cli', ['in_process'], indirect=True)
 
 
-@pytest.fixture(params=['module', 'script'])
+@pytest.fixture(params=['in_process', 'script'])
 def cli(request, tmp_path):
     """Return run(*args) -> CompletedProcess, running the CLI in tmp_path."""
-    env = dict(os.environ)
+    if request.param == 'in_process':
+        return lambda *args: run_cli(*args, cwd=tmp_path)
     if request.param == 'module':
-        command = [sys.executable, '-m', 'helicoid_sim.cli']
-        env['PYTHONPATH'] = os.pathsep.join(
-            [str(REPO)] + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
-    else:
-        installed = _installed_script()
-        if installed is None:
-            pytest.skip('the helicoid-sim console script is not installed')
-        command = [installed[0]]
-        env['PYTHONPATH'] = installed[1]
+        return lambda *args: run_cli_process(*args, cwd=tmp_path, timeout=600)
+    installed = _installed_script()
+    if installed is None:
+        pytest.skip('the helicoid-sim console script is not installed')
+    env = dict(os.environ, PYTHONPATH=installed[1])
 
     def run(*args):
-        return subprocess.run(command + [str(arg) for arg in args], cwd=tmp_path, env=env,
-                              capture_output=True, text=True, timeout=600)
+        return subprocess.run([installed[0]] + [str(arg) for arg in args], cwd=tmp_path,
+                              env=env, capture_output=True, text=True, timeout=600)
     return run
 
 
@@ -119,6 +119,7 @@ def assert_quiet_stderr(result):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize('cli', ['in_process', 'module', 'script'], indirect=True)
 def test_closed_run_writes_csv_and_summary(cli, tmp_path):
     result = cli('simulate', '--params-file', CONFIG / 'closed.yaml', '--duration', 1,
                  '--output', 'traj.csv', '--summary', 'summary.json')
@@ -147,7 +148,7 @@ def test_every_config_runs(cli, tmp_path, name):
         assert summary['status'] == 1
 
 
-@MODULE_ONLY
+@IN_PROCESS
 @pytest.mark.slow
 def test_full_run_to_duration_ends_at_duration(cli, tmp_path):
     # At rest on the unbounded blade, stationary: the particle slides out and sticks, a run
@@ -163,7 +164,7 @@ def test_full_run_to_duration_ends_at_duration(cli, tmp_path):
         assert [float(row[0]) for row in rows] == [0.0, 0.1, 0.2, 0.25]
 
 
-@MODULE_ONLY
+@IN_PROCESS
 @pytest.mark.slow
 def test_overrides_apply_after_the_file(cli, tmp_path):
     result = cli('simulate', '--params-file', CONFIG / 'closed.yaml', '-p', 'omega:=20',
@@ -178,7 +179,7 @@ def test_overrides_apply_after_the_file(cli, tmp_path):
     assert float(rows[-1][0]) <= 0.05
 
 
-@MODULE_ONLY
+@IN_PROCESS
 @pytest.mark.slow
 def test_omega_rpm_is_the_run_at_that_speed_in_rad_s(cli, tmp_path):
     # 191 rpm replaces the file's omega (10 rad/s): the rows are those of -p omega:= typed
@@ -204,7 +205,7 @@ def test_omega_rpm_is_the_run_at_that_speed_in_rad_s(cli, tmp_path):
     assert {row[header.index('phase')] for row in rows} >= {'sliding', 'on_edge'}
 
 
-@MODULE_ONLY
+@IN_PROCESS
 @pytest.mark.slow
 def test_later_params_files_win(cli, tmp_path):
     (tmp_path / 'faster.yaml').write_text('/**:\n  ros__parameters:\n    omega: 12.5\n')
@@ -217,7 +218,7 @@ def test_later_params_files_win(cli, tmp_path):
     assert summary['parameters']['helicoid_type'] == 'open'
 
 
-@MODULE_ONLY
+@IN_PROCESS
 @pytest.mark.slow
 def test_one_file_configures_node_and_cli(cli, tmp_path):
     (tmp_path / 'both.yaml').write_text(
@@ -243,7 +244,7 @@ def test_one_file_configures_node_and_cli(cli, tmp_path):
         'use_sim_time', 'rate_hz', 'real_time_factor', 'frame_id', 'publish_clock', 'on_end'}
 
 
-@MODULE_ONLY
+@IN_PROCESS
 @pytest.mark.slow
 def test_existing_output_is_replaced_whole(cli, tmp_path):
     (tmp_path / 'traj.csv').write_text('old\n' * 100000)
@@ -319,7 +320,7 @@ BAD_INPUTS = [
 ]
 
 
-@MODULE_ONLY
+@IN_PROCESS
 @pytest.mark.slow
 @pytest.mark.parametrize('what, extra, changed, words', BAD_INPUTS,
                          ids=[case[0] for case in BAD_INPUTS])
@@ -345,7 +346,7 @@ def test_bad_input_exits_2_with_one_line(cli, tmp_path, what, extra, changed, wo
     assert sorted(os.listdir(tmp_path)) == before, f'{what}: an output file was left'
 
 
-@MODULE_ONLY
+@IN_PROCESS
 @pytest.mark.slow
 def test_bad_input_leaves_an_existing_output_alone(cli, tmp_path):
     (tmp_path / 'traj.csv').write_text('old\n')
@@ -381,6 +382,15 @@ def test_no_command_is_a_usage_error(cli):
     assert len(result.stderr.splitlines()) == 1
 
 
+@pytest.mark.parametrize('command', [name.replace('_', '-') for name in COMMANDS])
+def test_a_usage_error_of_each_command_through_the_entry_point(command):
+    # The other tests of the commands run main in this process: here the module runs.
+    result = run_cli_process(command, '--no-such-option')
+    assert result.returncode == 2 and result.stdout == ''
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith('helicoid-sim: error: '), result.stderr
+
+
 # --- In process: main(argv) returns the exit code, and the module imports light -----------
 
 def test_main_returns_exit_codes(tmp_path, capsys):
@@ -401,7 +411,7 @@ def test_cli_module_imports_no_numpy_or_core():
     assert result.stdout.strip() == '[]'
 
 
-@MODULE_ONLY
+@IN_PROCESS
 @pytest.mark.slow
 def test_special_and_linked_targets(cli, tmp_path):
     # /dev/null is written, not replaced; a symbolic link is followed, not replaced.
@@ -451,7 +461,7 @@ def test_a_reader_going_away_is_a_quiet_exit():
 
 # --- Size guard and progress: the rows are the core's, however they are cut -----------------
 
-@MODULE_ONLY
+@IN_PROCESS
 @pytest.mark.slow
 def test_the_size_guard_is_refused_at_once_and_its_flag_lets_a_run_through(cli, tmp_path):
     start = time.monotonic()
