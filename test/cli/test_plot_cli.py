@@ -1,5 +1,8 @@
 """
-``helicoid-sim plot`` and ``helicoid-sim figures`` as a user runs them, in a subprocess.
+``helicoid-sim plot`` and ``helicoid-sim figures`` as a user runs them.
+
+The runs go through ``main`` in this process (helpers.run_cli), as a subprocess would run
+them; the tests of an interrupt run a process of their own.
 
 The plotted data are read back from the figure (helicoid_sim.viz.plotting.plotted_lines) and
 compared with a Simulator run of the same parameters; bad input must give one line on
@@ -15,7 +18,6 @@ import subprocess
 import sys
 import time
 
-from helicoid_sim.cli import main
 from helicoid_sim.cli.plot import read_csv
 from helicoid_sim.core import CSV_COLUMNS, Params, Simulator
 from helicoid_sim.parameters.files import load_params_file
@@ -37,13 +39,6 @@ def assert_png(path, min_shape=(300, 500)):
     image = imread(BytesIO(Path(path).read_bytes()), format='png')
     assert image.shape[0] >= min_shape[0] and image.shape[1] >= min_shape[1], image.shape
     assert image[..., :3].mean(axis=2).std() > 0.03, f'{path} looks blank'
-
-
-def in_process(capsys, *args):
-    """Run the CLI's main in this process (bad input is refused before anything is drawn)."""
-    code = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return subprocess.CompletedProcess(args, code, out, err)
 
 
 def assert_usage_error(result, *words):
@@ -99,28 +94,22 @@ def test_plot_draws_the_run(open_run, tmp_path):
 
 
 @pytest.mark.slow
-def test_a_title_is_drawn_as_typed_or_refused_in_one_line(open_run, tmp_path, capsys):
+def test_a_title_is_drawn_as_typed_or_refused_in_one_line(open_run, tmp_path):
     # A $ is a character, not mathtext; a glyph the font lacks is refused before anything
     # is drawn (matplotlib drew a box and warned once per use, on stderr).
-    import warnings
     path, _ = open_run
-    with warnings.catch_warnings():
-        warnings.simplefilter('error')
-        done = in_process(capsys, 'plot', path, '--params-file', OPEN, '--output',
-                          tmp_path / 'a.png', '--title', 'cost $5 or $x$', '-q')
+    common = [path, '--params-file', OPEN, '--output']
+    done = cli('plot', *common, tmp_path / 'a.png', '--title', 'cost $5 or $x$', '-q')
     assert done.returncode == 0 and done.stderr == '', done
     assert_png(tmp_path / 'a.png')
-    refused = in_process(capsys, 'plot', path, '--params-file', OPEN, '--output',
-                         tmp_path / 'b.png', '--title', '\U0005e146x')
+    refused = cli('plot', *common, tmp_path / 'b.png', '--title', '\U0005e146x')
     assert_usage_error(refused, "--title '\\U0005e146x'", "has no '\\U0005e146'")
-    blank = in_process(capsys, 'plot', path, '--params-file', OPEN, '--output',
-                       tmp_path / 'b.png', '--title', ' ')
+    blank = cli('plot', *common, tmp_path / 'b.png', '--title', ' ')
     assert_usage_error(blank, "--title ' ': give a title that is not blank")
     assert not (tmp_path / 'b.png').exists()
-    with warnings.catch_warnings():  # a label that starts with _ is in the legend too
-        warnings.simplefilter('error')
-        assert in_process(capsys, 'plot', path, '--params-file', OPEN, '--output',
-                          tmp_path / 'c.png', '--title', '_run', '-q').returncode == 0
+    # A label that starts with _ is in the legend too, with no warning.
+    underscore = cli('plot', *common, tmp_path / 'c.png', '--title', '_run', '-q')
+    assert underscore.returncode == 0 and underscore.stderr == '', underscore
 
 
 def _write(path, text):
@@ -131,7 +120,7 @@ def _write(path, text):
 @pytest.mark.parametrize('case', ['missing', 'png', 'no_column', 'short_row', 'not_number',
                                   'empty', 'wrong_blade', 'beyond_casing', 'pdf',
                                   'bad_param', 'directory'])
-def test_plot_bad_input(case, open_run, tmp_path, monkeypatch, capsys):
+def test_plot_bad_input(case, open_run, tmp_path, monkeypatch):
     good, _ = open_run
     lines = good.read_text(encoding='utf-8').splitlines()
     header = lines[0]
@@ -164,7 +153,7 @@ def test_plot_bad_input(case, open_run, tmp_path, monkeypatch, capsys):
     output = 'fig.pdf' if case == 'pdf' else 'fig.png'
     before = set(os.listdir(tmp_path))
     monkeypatch.chdir(tmp_path)
-    result = in_process(capsys, 'plot', source, *params, '--output', output)
+    result = cli('plot', source, *params, '--output', output)
     assert_usage_error(result, *words)
     assert set(os.listdir(tmp_path)) == before, 'plot left a file behind'
 
@@ -179,15 +168,15 @@ def test_figures_writes_every_png(tmp_path):
         assert_png(tmp_path / 'figs' / name)
 
 
-def test_figures_bad_output_writes_nothing(tmp_path, monkeypatch, capsys):
+def test_figures_bad_output_writes_nothing(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     _write(tmp_path / 'afile', 'x')
-    assert_usage_error(in_process(capsys, 'figures', '--output', 'afile'), 'not a directory')
-    assert_usage_error(in_process(capsys, 'report', '--output', 'no/such/dir'),
+    assert_usage_error(cli('figures', '--output', 'afile'), 'not a directory')
+    assert_usage_error(cli('report', '--output', 'no/such/dir'),
                        'cannot create')
     # One target that cannot be written: nothing else may be written either.
     (tmp_path / 'figs' / 'fig4.png').mkdir(parents=True)
-    assert_usage_error(in_process(capsys, 'figures', '--output', 'figs'), 'fig4.png',
+    assert_usage_error(cli('figures', '--output', 'figs'), 'fig4.png',
                        'directory')
     assert os.listdir(tmp_path / 'figs') == ['fig4.png']
     assert sorted(os.listdir(tmp_path)) == ['afile', 'figs']

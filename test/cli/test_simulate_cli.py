@@ -149,7 +149,6 @@ def test_every_config_runs(cli, tmp_path, name):
 
 
 @IN_PROCESS
-@pytest.mark.slow
 def test_full_run_to_duration_ends_at_duration(cli, tmp_path):
     # At rest on the unbounded blade, stationary: the particle slides out and sticks, a run
     # that no terminal event ends; the last row is at --duration even when dt does not divide it.
@@ -165,7 +164,6 @@ def test_full_run_to_duration_ends_at_duration(cli, tmp_path):
 
 
 @IN_PROCESS
-@pytest.mark.slow
 def test_overrides_apply_after_the_file(cli, tmp_path):
     result = cli('simulate', '--params-file', CONFIG / 'closed.yaml', '-p', 'omega:=20',
                  '-p', 'friction:=0', '-p', 'end_time:=0.05', '-p', 'rtol:=1e-9',
@@ -180,7 +178,6 @@ def test_overrides_apply_after_the_file(cli, tmp_path):
 
 
 @IN_PROCESS
-@pytest.mark.slow
 def test_omega_rpm_is_the_run_at_that_speed_in_rad_s(cli, tmp_path):
     # 191 rpm replaces the file's omega (10 rad/s): the rows are those of -p omega:= typed
     # at the converted speed, byte for byte.
@@ -206,7 +203,6 @@ def test_omega_rpm_is_the_run_at_that_speed_in_rad_s(cli, tmp_path):
 
 
 @IN_PROCESS
-@pytest.mark.slow
 def test_later_params_files_win(cli, tmp_path):
     (tmp_path / 'faster.yaml').write_text('/**:\n  ros__parameters:\n    omega: 12.5\n')
     result = cli('simulate', '--params-file', CONFIG / 'open.yaml', '--params-file',
@@ -219,7 +215,6 @@ def test_later_params_files_win(cli, tmp_path):
 
 
 @IN_PROCESS
-@pytest.mark.slow
 def test_one_file_configures_node_and_cli(cli, tmp_path):
     (tmp_path / 'both.yaml').write_text(
         '/**:\n'
@@ -245,7 +240,6 @@ def test_one_file_configures_node_and_cli(cli, tmp_path):
 
 
 @IN_PROCESS
-@pytest.mark.slow
 def test_existing_output_is_replaced_whole(cli, tmp_path):
     (tmp_path / 'traj.csv').write_text('old\n' * 100000)
     result = cli('simulate', '--duration', 0.01, '--output', 'traj.csv', '-q')
@@ -321,7 +315,6 @@ BAD_INPUTS = [
 
 
 @IN_PROCESS
-@pytest.mark.slow
 @pytest.mark.parametrize('what, extra, changed, words', BAD_INPUTS,
                          ids=[case[0] for case in BAD_INPUTS])
 def test_bad_input_exits_2_with_one_line(cli, tmp_path, what, extra, changed, words):
@@ -347,7 +340,6 @@ def test_bad_input_exits_2_with_one_line(cli, tmp_path, what, extra, changed, wo
 
 
 @IN_PROCESS
-@pytest.mark.slow
 def test_bad_input_leaves_an_existing_output_alone(cli, tmp_path):
     (tmp_path / 'traj.csv').write_text('old\n')
     result = cli('simulate', '-p', 'omega:=fast', '--duration', 1, '--output', 'traj.csv')
@@ -412,7 +404,6 @@ def test_cli_module_imports_no_numpy_or_core():
 
 
 @IN_PROCESS
-@pytest.mark.slow
 def test_special_and_linked_targets(cli, tmp_path):
     # /dev/null is written, not replaced; a symbolic link is followed, not replaced.
     (tmp_path / 'real.csv').write_text('old\n')
@@ -462,7 +453,6 @@ def test_a_reader_going_away_is_a_quiet_exit():
 # --- Size guard and progress: the rows are the core's, however they are cut -----------------
 
 @IN_PROCESS
-@pytest.mark.slow
 def test_the_size_guard_is_refused_at_once_and_its_flag_lets_a_run_through(cli, tmp_path):
     start = time.monotonic()
     refused = cli('simulate', '--duration', 10, '--dt', '1e-6', '--output', 'traj.csv')

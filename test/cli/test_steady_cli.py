@@ -1,8 +1,8 @@
 """
 Stage 2 on the command line: ``helicoid-sim steady`` and the simulate summary's stage-2 fields.
 
-Run in a subprocess (``python -m helicoid_sim.cli`` from this tree) and in-process through
-``main`` where only the exit code and the printed text matter.
+Run through ``main`` in this process: helpers.run_cli, as a subprocess would run it, or
+``main`` alone where only the exit code and the printed text matter.
 
 """
 

@@ -26,7 +26,7 @@ from helicoid_sim.cli.sweep import (_backend, grid, parameter_values, parse_axis
 from helicoid_sim.core import Params, Simulator
 from helicoid_sim.design.power import rad_per_s
 from helicoid_sim.design.throughput import figures
-from helpers import REPO
+from helpers import REPO, run_cli
 import numpy as np
 import pytest
 
@@ -127,7 +127,6 @@ def test_heatmap_is_written_for_a_two_axis_grid(tmp_path):
     assert fig.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize('argv, message', [
     (['-s', 'omega=0:30'], 'expected NAME=START:STOP:COUNT'),
     (['-s', 'omegaa=1,2'], "unknown parameter 'omegaa'"),
@@ -156,10 +155,7 @@ def test_heatmap_is_written_for_a_two_axis_grid(tmp_path):
      '--jobs runs the chunks on this machine, --scheduler on a Dask cluster; give one'),
 ])
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, argv, message):
-    env = dict(os.environ, PYTHONPATH=str(REPO))
-    result = subprocess.run(
-        [sys.executable, '-m', 'helicoid_sim.cli', 'sweep', '--duration', '1', '--output',
-         'out.csv'] + argv, cwd=tmp_path, env=env, capture_output=True, text=True)
+    result = run_cli('sweep', '--duration', '1', '--output', 'out.csv', *argv, cwd=tmp_path)
     assert result.returncode == 2
     assert len(result.stderr.strip().splitlines()) == 1 and message in result.stderr
     assert os.listdir(tmp_path) == []
@@ -294,8 +290,8 @@ def test_a_worker_killed_mid_sweep_loses_nothing(tmp_path):
     finally:
         process.kill()
     assert process.returncode == 0 and stderr == '', stderr
-    reference = start_sweep(tmp_path, LONG + ['--jobs', '1'], 'here.csv')
-    assert reference.communicate(timeout=180)[1] == '' and reference.returncode == 0
+    reference = run_cli('sweep', *LONG, '--jobs', '1', '--output', 'here.csv', cwd=tmp_path)
+    assert reference.stderr == '' and reference.returncode == 0
     assert (tmp_path / 'pool.csv').read_bytes() == (tmp_path / 'here.csv').read_bytes()
 
 
@@ -452,7 +448,7 @@ def test_progress_bar_on_a_terminal_only(tmp_path):
         os.close(leader)
     assert code == 0
     assert b'] 400/400 members' in shown and b'\r[' in shown
-    piped = subprocess.run(argv, cwd=tmp_path, env=env, capture_output=True, text=True)
+    piped = run_cli(*argv[3:], cwd=tmp_path)  # stderr no terminal: no bar
     assert piped.returncode == 0 and piped.stderr == ''
 
 

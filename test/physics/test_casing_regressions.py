@@ -10,13 +10,11 @@ closed forms.
 import math
 import os
 import signal
-import subprocess
-import sys
 
 from helicoid_sim.core import ParameterError, Params, Simulator
 from helicoid_sim.core.params import SPECS
 from helicoid_sim.design import steady
-from helpers import G, REPO
+from helpers import G, run_cli
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -137,9 +135,7 @@ def test_painleve_reached_on_the_edge_is_reported_as_such():
 def test_steady_blade_speed_outside_the_omega_range_exits_2_in_one_line(args, tmp_path):
     # --omega 1e20 used to end in brentq's traceback (exit 1): no climb angle in the
     # bracket reaches that speed. The range is that of the omega parameter.
-    env = dict(os.environ, PYTHONPATH=str(REPO))
-    result = subprocess.run([sys.executable, '-m', 'helicoid_sim.cli', 'steady', *args],
-                            cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+    result = run_cli('steady', *args, cwd=tmp_path)
     assert result.returncode == 2 and result.stdout == ''
     assert len(result.stderr.splitlines()) == 1 and '--omega' in result.stderr
     assert os.listdir(tmp_path) == []
@@ -252,12 +248,10 @@ def test_still_blade_held_by_the_casing_friction_comes_to_rest_not_a_stall():
 
 @pytest.mark.slow
 def test_simulate_says_why_a_run_at_the_casing_failed(tmp_path):
-    env = dict(os.environ, PYTHONPATH=str(REPO))
     args = ['-p', 'helicoid_type:=open', '-p', 'inner_radius:=0.06', '-p', 'helix_angle_deg:=45',
             '-p', 'casing_friction:=5', '-p', 'omega:=20', '-p', 'start_radius:=0.07']
-    result = subprocess.run([sys.executable, '-m', 'helicoid_sim.cli', 'simulate', *args,
-                             '--duration', '0.5', '--output', 'traj.csv'], cwd=tmp_path,
-                            env=env, capture_output=True, text=True, timeout=120)
+    result = run_cli('simulate', *args, '--duration', '0.5', '--output', 'traj.csv',
+                     cwd=tmp_path)
     assert result.returncode == 1
     assert len(result.stderr.splitlines()) == 1 and 'Painleve' in result.stderr
     assert (tmp_path / 'traj.csv').exists()

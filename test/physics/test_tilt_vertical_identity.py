@@ -18,11 +18,9 @@ its values by one ulp and no other value.)
 import csv
 import hashlib
 import json
-import os
 from pathlib import Path
-import subprocess
-import sys
 
+from helpers import run_cli
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
@@ -87,13 +85,9 @@ def digest(path: Path) -> dict:
 def run_command(name: str, where: Path) -> dict:
     """Run one example command in ``where``; return the digests of what it printed and wrote."""
     args, files = COMMANDS[name]
-    env = dict(os.environ)
-    env['PYTHONPATH'] = os.pathsep.join(
-        [str(REPO)] + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
-    done = subprocess.run([sys.executable, '-m', 'helicoid_sim.cli', *args], cwd=where,
-                          env=env, capture_output=True, timeout=600)
-    assert done.returncode == 0, done.stderr.decode()
-    out = {'stdout': _sha(done.stdout)}
+    done = run_cli(*args, cwd=where)
+    assert done.returncode == 0, done.stderr
+    out = {'stdout': _sha(done.stdout.encode())}
     out.update({f: digest(where / f) for f in files})
     return out
 

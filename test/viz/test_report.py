@@ -8,16 +8,13 @@ the committed docs/report/report.md is checked to hold the numbers the core give
 """
 
 from io import BytesIO
-import os
 import re
-import subprocess
-import sys
 
 from helicoid_sim.core import Params, Simulator
 from helicoid_sim.design import steady
 from helicoid_sim.parameters.files import load_params_file
 from helicoid_sim.viz import plotting, report
-from helpers import REPO
+from helpers import REPO, run_cli
 from matplotlib.image import imread
 import numpy as np
 import pytest
@@ -154,12 +151,7 @@ def test_report_numbers_are_the_core(runs):
 @pytest.mark.slow
 def test_regenerated_report_has_the_committed_numbers(tmp_path):
     """`helicoid-sim report` into a temp dir gives the numbers of docs/report/report.md."""
-    env = dict(os.environ)
-    env['PYTHONPATH'] = os.pathsep.join(
-        [str(REPO)] + [p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p])
-    result = subprocess.run([sys.executable, '-m', 'helicoid_sim.cli', 'report', '--output',
-                             str(tmp_path / 'report')], env=env, capture_output=True,
-                            text=True, timeout=120)
+    result = run_cli('report', '--output', tmp_path / 'report')
     assert result.returncode == 0, result.stderr
     print(result.stdout.strip())  # the wall time, for the record (not asserted)
     fresh = (tmp_path / 'report' / report.REPORT_FILE).read_text(encoding='utf-8')
