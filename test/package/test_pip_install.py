@@ -27,22 +27,27 @@ PACKAGE_FILES = ('setup.py', 'setup.cfg', 'package.xml', 'requirements.txt',
                  'resource', 'config', 'rviz', 'launch', 'scripts', 'helicoid_sim')
 
 
-def venv_env() -> dict:
+def venv_env(host: bool = False) -> dict:
     """
-    Return this environment without PYTHONPATH, for the venv's commands.
+    Return this environment without PYTHONPATH, for the venv's commands (or with host, pip's).
 
-    Under `make test` it holds the colcon install, whose helicoid_sim (and its engine cache)
-    the venv's CLI would import instead of its own.
+    Under `make test` PYTHONPATH holds the colcon install, whose helicoid_sim (and its engine
+    cache) the venv's CLI would import instead of its own. The venv's commands also go
+    without PYTHONDONTWRITEBYTECODE (CI sets it): with it, and pip's byte-compiling left out
+    (install), every command in the venv compiled numpy, scipy, numba and matplotlib from
+    source again, 4 s of CPU each here. A user's Python writes that bytecode at the first
+    import, as the venv's now does. This Python's own pip and venv write none.
 
     """
-    return {k: v for k, v in os.environ.items() if k != 'PYTHONPATH'}
+    drop = ('PYTHONPATH',) if host else ('PYTHONPATH', 'PYTHONDONTWRITEBYTECODE')
+    return {k: v for k, v in os.environ.items() if k not in drop}
 
 
-def run(*args, timeout=300, **kwargs):
+def run(*args, timeout=300, host=False, **kwargs):
     # The timeouts (s) stop a hang, scaled to the machine: the engine's compile alone took
     # more than 300 s at a load of 14 on 2 cores (2026-12-24).
     done = subprocess.run([str(a) for a in args], capture_output=True, text=True,
-                          timeout=harness.deadline(timeout), env=venv_env(), **kwargs)
+                          timeout=harness.deadline(timeout), env=venv_env(host), **kwargs)
     assert done.returncode == 0, f'{args}:\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}'
     return done
 
@@ -58,10 +63,10 @@ def test_pip_install_in_a_fresh_venv_gives_a_cli_that_runs_without_ros(tmp_path)
         else:
             shutil.copy2(path, source / name)
     run(sys.executable, '-m', 'pip', 'wheel', '--quiet', '--no-deps', '--wheel-dir',
-        tmp_path / 'wheels', source, timeout=600, cwd=tmp_path)
+        tmp_path / 'wheels', source, timeout=600, cwd=tmp_path, host=True)
     wheel, = (tmp_path / 'wheels').glob('helicoid_sim-*.whl')
     venv = tmp_path / 'venv'
-    run(sys.executable, '-m', 'venv', '--without-pip', venv)
+    run(sys.executable, '-m', 'venv', '--without-pip', venv, host=True)
     python, cli = venv / 'bin' / 'python', venv / 'bin' / 'helicoid-sim'
     install(python, wheel, tmp_path)
 
@@ -109,7 +114,7 @@ def install(python, wheel, cwd, extras=''):
     # --no-compile: pip's byte-compiling of every module of scipy and numba (11 s here) is no
     # part of the check; the modules the CLI imports are compiled as it imports them.
     run(sys.executable, '-m', 'pip', '--python', python, 'install', '--quiet', '--no-compile',
-        f'{wheel}{extras}', timeout=600, cwd=cwd)
+        f'{wheel}{extras}', timeout=600, cwd=cwd, host=True)
 
 
 def bags_without_ros(python, cli, wheel, tmp_path):
