@@ -184,7 +184,7 @@ def test_a_few_as_subprocesses(argv, tmp_path):
     # What only a process shows: output at interpreter exit (a __del__'s "Exception ignored").
     (tmp_path / 'lift.csv').write_text('omega,v_z\n20,50\n25,60\n30,80\n40,100\n')
     before = cases.snapshot(tmp_path)
-    done = harness.run_cli(*argv, cwd=tmp_path, timeout=limit())
+    done = harness.run_cli_process(*argv, cwd=tmp_path, timeout=limit())
     result = cases.Result(argv, done.returncode, done.stdout, done.stderr, [], before,
                           cases.snapshot(tmp_path))
     cases.check(result, tmp_path)
