@@ -6,7 +6,10 @@
 
 One target: a steady lift speed (m/s), a throughput (t/h), or the least specific energy
 over --omega-range, all from the closed-form steady state at the casing (design/throughput.py:
-every grain is taken to move as the one at the casing, which overestimates the flow).
+every grain is taken to move as the one at the casing, which overestimates the flow). On a
+tilted screw (axis_tilt_deg > 0) from the means of the periodic state at the casing instead
+(design/inclined.py): the bulk is taken to move along the axis at the grain's mean axial
+speed, with the user's fill factor.
 
 """
 
@@ -15,6 +18,8 @@ from .common import (add_params_arguments, json_safe, Outputs, resolve_params,
 
 DEFAULT_RANGE = (0.0, 100.0)  # rad/s
 PLOT_POINTS = 401
+# A tilted screw's plot: each point is a periodic state, a shooting solve (design/inclined.py).
+TILTED_PLOT_POINTS = 41
 # A lift speed this close to the target, relatively, meets it. Near omega_cr one float step
 # of omega changes the lift by about 5e-17 m/s: a target not resolved so gets a note.
 RESOLVED = 1e-3
@@ -29,6 +34,22 @@ REPORT = (
     ('volumetric_efficiency', 'volumetric efficiency'),
     ('drive_power_per_height', 'drive power per metre of height'),
 )
+# A tilted screw's: means over the periodic state's revolution round the casing.
+TILTED_REPORT = (
+    ('omega_rpm', 'speed'), ('froude', 'Froude number R omega^2/g'),
+    ('period', 'period round the casing'), ('axial_speed', 'mean axial speed'),
+    ('lift_speed', 'mean lift speed'), ('mass_flow', 'mass flow'),
+    ('volume_flow', 'volume flow'), ('shaft_torque', 'mean shaft torque'),
+    ('blade_power', 'mean blade power'), ('lift_power', '  lifting'),
+    ('blade_friction_power', '  friction on the blade'),
+    ('casing_friction_power', '  friction on the casing'),
+    ('specific_energy', 'specific energy'), ('lift_efficiency', 'lifting efficiency'),
+    ('volumetric_efficiency', 'volumetric efficiency'),
+    ('drive_power_per_height', 'drive power per metre of screw'),
+)
+TILTED_ASSUMPTION = ('tilted screw: the means of the periodic state at the casing; the bulk '
+                     "moves along the axis at the grain's mean axial speed, with the fill "
+                     'factor given')
 
 
 def add_parser(commands, formatter):
@@ -40,7 +61,12 @@ def add_parser(commands, formatter):
                     'steady state at the casing, and print the design figures there: power '
                     'per unit mass and its split, torque, specific energy, efficiencies, '
                     'throughput. Parameters as for simulate (bulk_density, fill_factor and '
-                    'shaft_diameter set the throughput).')
+                    'shaft_diameter set the throughput). On a tilted screw (axis_tilt_deg > '
+                    '0) from the means of the periodic state at the casing instead: the bulk '
+                    "is taken to move along the axis at the single grain's mean axial "
+
+                    'speed, with the fill factor given, and a lift speed is the mean '
+                    'vertical one.')
     add_params_arguments(design)
     target = design.add_mutually_exclusive_group(required=True)
     target.add_argument('--lift-speed', metavar='V', type=float,
@@ -97,10 +123,11 @@ def _solve(params, args, low: float, high: float):
         note = _resolved(params, omega, args.lift_speed)
         return omega, f'lift speed {args.lift_speed:g} m/s{note}'
     lift = throughput.lift_speed_for_throughput(params, args.throughput)
+    speed = 'axial speed' if params.blade.axis_tilt_deg > 0.0 else 'lift speed'
     try:
-        omega = throughput.speed_for_lift_speed(params, lift, low, high)
+        omega = throughput.speed_for_throughput(params, args.throughput, low, high)
     except throughput.DesignError as error:
-        raise throughput.DesignError(f'throughput {args.throughput:g} t/h (lift speed '
+        raise throughput.DesignError(f'throughput {args.throughput:g} t/h ({speed} '
                                      f'{lift:.6g} m/s): {error}') from None
     return omega, f'throughput {args.throughput:g} t/h' + _resolved(params, omega, lift)
 
@@ -108,6 +135,8 @@ def _solve(params, args, low: float, high: float):
 def _resolved(params, omega: float, lift: float) -> str:
     """Return a note when the lift at omega is not lift (m/s): a target below resolution."""
     from ..design.steady import steady_state
+    if params.blade.axis_tilt_deg > 0.0:  # inclined.speed_for_mean refuses what it misses
+        return ''
     reached = steady_state(params, omega).lift_speed
     if abs(reached - lift) <= RESOLVED * lift:
         return ''
@@ -116,17 +145,23 @@ def _resolved(params, omega: float, lift: float) -> str:
 
 def _print(params, result) -> None:
     import math
+    from ..design.inclined import TILT_COLUMNS
     from ..design.throughput import FIGURE_UNITS
+    units = dict(FIGURE_UNITS, **TILT_COLUMNS)
     blade, part, bulk = params.blade, params.particle, params.bulk
     print(f'{blade.helicoid_type} blade, R = {blade.outer_radius:g} m, beta = '
           f'{blade.helix_angle_deg:g} deg; f1 = {part.friction:g}, f2 = {part.f_casing:g}; '
           f'bulk density {bulk.bulk_density:g} kg/m^3, fill {bulk.fill_factor:g}, shaft '
           f'{2.0 * params.shaft_radius:g} m')
     found = result['figures']
+    report = REPORT
+    if blade.axis_tilt_deg > 0.0:
+        report = TILTED_REPORT
+        print(f'axis tilted {blade.axis_tilt_deg:g} deg; {TILTED_ASSUMPTION}')
     print(f'{result["target"]}: omega = {result["omega"]:.6g} rad/s ({found["regime"]})')
-    width = max(len(label) for _, label in REPORT)
-    for name, label in REPORT:
-        value, unit = found[name], FIGURE_UNITS[name]
+    width = max(len(label) for _, label in report)
+    for name, label in report:
+        value, unit = found[name], units[name]
         text = 'n/a' if not math.isfinite(value) else f'{value:.6g}'
         print(f'  {label.ljust(width)}  {text} {"" if unit == "-" else unit}'.rstrip())
 
@@ -136,8 +171,13 @@ def _write_plot(params, path: str, low: float, high: float, omega: float, target
     import numpy as np
     from ..design.throughput import figures
     from ..viz.plotting import design_curves, figure_bytes
-    omegas = np.linspace(low, high, PLOT_POINTS)
-    rows = [figures(params, w) for w in omegas]
+    if params.blade.axis_tilt_deg > 0.0:
+        from ..design.inclined import scan
+        omegas = np.linspace(low, high, TILTED_PLOT_POINTS)
+        rows = scan(params, omegas)
+    else:
+        omegas = np.linspace(low, high, PLOT_POINTS)
+        rows = [figures(params, w) for w in omegas]
     curves = {name: np.array([row[name] for row in rows], dtype=float)
               for name in rows[0] if name != 'regime'}
     label = f'{target}: {omega:.4g} rad/s'

@@ -32,7 +32,8 @@ def add_parser(commands, formatter):
     add_params_arguments(fit)
     data = fit.add_mutually_exclusive_group(required=True)
     data.add_argument('--lift-speeds', metavar='FILE.csv',
-                      help='CSV with columns omega (rad/s) and v_z (m/s): steady lift speeds')
+                      help='CSV with columns omega (rad/s) and v_z (m/s): steady lift speeds of a '
+                           'vertical screw (axis_tilt_deg 0)')
     data.add_argument('--trajectory', metavar='FILE.csv',
                       help='trajectory CSV with columns t (s, from the start), x, y, z (m)')
     data.add_argument('--bag', metavar='DIR',

@@ -34,7 +34,7 @@ STATE_FIELDS = ('angular_velocity', 'alpha_dot', 'lift_speed', 'climb_angle',
 # What Designs needs of a member, by flat parameter name.
 NAMES = ('helicoid_type', 'inner_radius', 'outer_radius', 'helix_angle_deg', 'omega',
          'friction', 'static_friction', 'casing_friction', 'gravity', 'mass',
-         'bulk_density', 'fill_factor', 'shaft_diameter')
+         'bulk_density', 'fill_factor', 'shaft_diameter', 'axis_tilt_deg')
 
 
 @dataclass(frozen=True)
@@ -80,9 +80,6 @@ def designs_from_values(base: Params, values: Mapping[str, Sequence] = None) -> 
     """
     values = dict(values or {})
     flat = base.flat()
-    tilt = float(np.max(values.get('axis_tilt_deg', flat['axis_tilt_deg'])))
-    if tilt > 0.0:
-        steady.require_vertical(base.with_values(axis_tilt_deg=tilt), 'a design sweep')
     n = max([np.size(v) for v in values.values()] + [1])
     cols = {name: np.broadcast_to(np.asarray(values.get(name, flat[name])), (n,))
             for name in NAMES}
@@ -91,7 +88,8 @@ def designs_from_values(base: Params, values: Mapping[str, Sequence] = None) -> 
     beta = np.radians(num['helix_angle_deg'])
     friction = num['friction']
     blade = SimpleNamespace(outer_radius=outer, beta=beta, p=outer * np.tan(beta),
-                            r=np.where(cols['helicoid_type'] == 'open', inner, 0.0))
+                            r=np.where(cols['helicoid_type'] == 'open', inner, 0.0),
+                            tilt=np.radians(num['axis_tilt_deg']))
     particle = SimpleNamespace(
         mass=num['mass'], friction=friction, gravity=num['gravity'],
         f_static=np.where(num['static_friction'] < 0.0, friction, num['static_friction']),
@@ -363,10 +361,14 @@ def figures(d: Designs) -> dict:
     """
     Return the design figures of each member at its steady state (throughput.figures), as arrays.
 
-    omega, regime, the POWER_COLUMNS and FLOW_COLUMNS: nan without a steady state.
+    omega, regime, the POWER_COLUMNS and FLOW_COLUMNS: nan without a steady state. A member
+    with axis_tilt_deg > 0 has none (regime 'none'): its answers are the periodic state's,
+    a shooting solve of some 0.05 s of CPU a member (docs/performance.md), which a sweep
+    does not take; throughput.figures gives them one member at a time.
 
     """
     states = steady_states(d)
+    states['regime'] = np.where(d.blade.tilt > 0.0, steady.NONE, states['regime'])
     with np.errstate(divide='ignore', invalid='ignore'):
         columns = add_power_columns(steady_columns(d, states), d)
     none = states['regime'] == steady.NONE
@@ -374,7 +376,7 @@ def figures(d: Designs) -> dict:
     for name in POWER_COLUMNS:
         out[name] = columns[name] if name in ('omega_rpm', 'froude') else \
             np.where(none, math.nan, columns[name])
-    lift = states['lift_speed']
+    lift = np.where(none, math.nan, states['lift_speed'])
     area = math.pi * (d.blade.outer_radius ** 2 - d.shaft_radius ** 2)  # annulus_area
     finite = np.isfinite(lift)
     flow = area * d.bulk.fill_factor * np.where(0.0 > lift, 0.0, lift) * SECONDS_PER_HOUR

@@ -5,8 +5,12 @@ f1 (``friction``) and/or f2 (``casing_friction``) are estimated, every other par
 from either
 
 - steady lift speeds v_z at several blade speeds omega, against the closed-form steady state
-  at the casing (steady.py); or
-- a recorded trajectory, positions x, y, z at times t, against Simulator runs.
+  at the casing (steady.py), on a vertical screw only; or
+- a recorded trajectory, positions x, y, z at times t, against Simulator runs, at any tilt.
+
+A lift-speed table of a tilted screw is refused (tilted_table): its model would be the
+periodic state (periodic.py), a shooting solve for each point at each of the fit's some 30
+model evaluations, with derivatives by differences taken within the shooting's tolerance.
 
 scipy.optimize.least_squares minimises the sum of squared residuals (model - data). The
 standard errors are those of the linearised model, sqrt(diag(sigma^2 (J^T J)^-1)) with J the
@@ -124,6 +128,7 @@ def fit_lift_speeds(params: Params, omegas, lift_speeds,
 
     """
     names, params = checked_names(names), fixed_coefficients(params)
+    tilted_table(params)
     omegas = np.asarray(omegas, dtype=float)
     data = np.asarray(lift_speeds, dtype=float)
     _check_data(omegas, data, names)
@@ -136,6 +141,18 @@ def fit_lift_speeds(params: Params, omegas, lift_speeds,
         return lift_speed_model(_with(params, names, values), omegas)
 
     return _least_squares(params, names, model, data, ('lift speeds', 'm/s'))
+
+
+def tilted_table(params: Params) -> None:
+    """Raise FitError on a tilted screw: a lift-speed table is fitted to a vertical one."""
+    tilt = params.blade.axis_tilt_deg
+    if tilt > 0.0:
+        raise FitError(
+            f'a lift-speed table is fitted to the steady lift speed of a vertical screw, and '
+            f'axis_tilt_deg is {tilt:g}: a tilted screw has a periodic state instead, a '
+            'shooting solve of some 0.05 s of CPU a point that a fit takes about 30 times a '
+            'point (docs/design.md); fit a trajectory (--trajectory or --bag), which runs at '
+            'any tilt')
 
 
 def trajectory_model(params: Params, t) -> np.ndarray:

@@ -108,7 +108,8 @@ def _revolution(params: Params, omega: float, big_omega0: float):
     forces = _edge(params, omega)
 
     def rhs(psi, y):
-        big_omega = y[0]
+        # Python floats: casing.py's scalar arithmetic takes twice as long on numpy's.
+        psi, big_omega = float(psi), float(y[0])
         if big_omega <= 0.0:
             raise _Stop('the grain stops going round the casing (Omega falls to 0)')
         acc, n1, n2, a_dot = forces(psi, big_omega)
@@ -135,16 +136,28 @@ def _revolution(params: Params, omega: float, big_omega0: float):
 
 def periodic_state(params: Params, omega: float = None) -> PeriodicState:
     """Return the periodic state at blade speed omega (rad/s; default params.omega)."""
+    return solve(params, omega)[0]
+
+
+def solve(params: Params, omega: float = None, start: float = None):
+    """
+    Return (the periodic state at omega (rad/s), its Omega at psi = 0 (rad/s) or nan).
+
+    The shooting starts from ``start`` (rad/s), or from the vertical screw's steady Omega
+    when it is None: a root finder over omega passes the Omega of a nearby speed, which
+    saves revolutions of the shooting.
+
+    """
     omega = params.omega if omega is None else float(omega)
     if omega <= 0.0:
-        return PeriodicState(omega, 'none', message='omega <= 0: no lift to compute')
+        return PeriodicState(omega, 'none', message='omega <= 0: no lift to compute'), math.nan
     try:
-        big_omega = _fixed_point(params, omega)
-        _, period, blade_loss, casing_loss = _revolution(params, omega, big_omega)
+        big_omega, (_, period, blade_loss, casing_loss) = _fixed_point(params, omega, start)
     except _Stop as stop:
-        return _resting(params, omega, str(stop))
+        return _resting(params, omega, str(stop)), math.nan
     return _state(params, omega, 'periodic', period, blade_loss, casing_loss,
-                  'the grain slides round the casing once a period, the same each revolution')
+                  'the grain slides round the casing once a period, the same each '
+                  'revolution'), float(big_omega)
 
 
 def _state(params, omega, regime, period, blade_loss, casing_loss, message) -> PeriodicState:
@@ -178,15 +191,23 @@ def _resting(params: Params, omega: float, why: str) -> PeriodicState:
     return PeriodicState(omega, 'none', message=why)
 
 
-def _fixed_point(params: Params, omega: float) -> float:
-    """Return Omega0 (rad/s) at psi = 0 whose revolution ends with it: the secant method."""
-    x0 = _start(params, omega)
+def _fixed_point(params: Params, omega: float, start: float = None):
+    """
+    Return (Omega0 (rad/s) at psi = 0 whose revolution ends with it, _revolution of it).
+
+    The secant method on Omega(2 pi) - Omega0, from start (rad/s) where it lies in (0,
+    omega), else from _start.
+
+    """
+    usable = start is not None and 0.0 < start < omega
+    x0 = start if usable else _start(params, omega)
     f0 = _revolution(params, omega, x0)[0] - x0
     x1 = x0 + f0
     for _ in range(MAX_SHOTS):
-        f1 = _revolution(params, omega, x1)[0] - x1
+        revolution = _revolution(params, omega, x1)
+        f1 = revolution[0] - x1
         if abs(f1) < FIXED_POINT_TOL:
-            return x1
+            return x1, revolution
         if f1 == f0:
             break
         x0, f0, x1 = x1, f1, x1 - f1 * (x1 - x0) / (f1 - f0)

@@ -176,18 +176,33 @@ def lift_efficiency(power, vz, gravity):
         return np.where(power > 0.0, gravity * vz / power, np.nan)
 
 
-def volumetric_efficiency(vz, params: Params, omega=None):
+def axial_speed(columns, params: Params):
     """
-    Return v_z / (p omega) (-): the lift speed over that of a grain turning not at all.
+    Return the velocity along the screw's axis (m/s): v . (sin gamma, 0, cos gamma).
 
-    A grain that does not turn rises p omega (a nut on a screw); at the casing
-    v_z = p alpha' = p (omega - Omega), so this is 1 - Omega / omega. nan at p omega = 0.
+    The axis in frame_id (docs/model.md §11); v_z itself on a vertical screw, to the bit.
+
+    """
+    vz = np.asarray(columns['vz'], dtype=float)
+    tilt = params.blade.tilt  # one number, or one per member (design/batch.py)
+    if not np.any(tilt):
+        return vz
+    return np.sin(tilt) * np.asarray(columns['vx'], dtype=float) + np.cos(tilt) * vz
+
+
+def volumetric_efficiency(v_axial, params: Params, omega=None):
+    """
+    Return v_axial / (p omega) (-): the axial speed over that of a grain turning not at all.
+
+    A grain that does not turn advances p omega along the axis (a nut on a screw); at the
+    casing v_axial = p alpha' = p (omega - Omega), so this is 1 - Omega / omega. On a
+    vertical screw v_axial is the lift speed v_z. nan at p omega = 0.
 
     """
     omega = params.omega if omega is None else omega
     screw = params.blade.p * np.asarray(omega, dtype=float)
     with np.errstate(divide='ignore', invalid='ignore'):
-        return np.where(screw != 0.0, np.asarray(vz, dtype=float) / screw, np.nan)
+        return np.where(screw != 0.0, np.asarray(v_axial, dtype=float) / screw, np.nan)
 
 
 def add_power_columns(columns, params: Params) -> dict:
@@ -212,7 +227,7 @@ def add_power_columns(columns, params: Params) -> dict:
                             out['blade_friction_power'] - out['casing_friction_power'])
     out['specific_energy'] = specific_energy(out['blade_power'], vz)
     out['lift_efficiency'] = lift_efficiency(out['blade_power'], vz, params.particle.gravity)
-    out['volumetric_efficiency'] = volumetric_efficiency(vz, params)
+    out['volumetric_efficiency'] = volumetric_efficiency(axial_speed(columns, params), params)
     return out
 
 

@@ -14,6 +14,10 @@ casing, with the axial speed v_z of the steady lift:
 grains nearer the shaft turn with the blade more and rise slower, which DEM studies of
 vertical screws show. v_z <= 0 (carried, or sliding down) gives no flow.
 
+On a tilted screw (axis_tilt_deg > 0) the same answers come from the periodic state's means
+(inclined.py): the bulk is taken to move along the axis at the single grain's mean axial
+speed, with the user's fill factor, and v_z above is that axial speed.
+
 """
 
 from dataclasses import replace
@@ -94,6 +98,9 @@ def figures(params: Params, omega: float = None) -> dict:
 
     """
     omega = params.omega if omega is None else float(omega)
+    if params.blade.axis_tilt_deg > 0.0:
+        from . import inclined
+        return inclined.figures(params, omega)
     state = steady.steady_state(params, omega)
     at = replace(params, omega=omega)
     columns = add_power_columns(steady_columns(at, state), at)
@@ -102,22 +109,52 @@ def figures(params: Params, omega: float = None) -> dict:
     if state.regime == steady.NONE:
         out.update({name: math.nan for name in POWER_COLUMNS if name not in
                     ('omega_rpm', 'froude')})
-    lift = state.lift_speed
-    flow = annulus_area(params) * params.bulk.fill_factor * max(lift, 0.0) * SECONDS_PER_HOUR
-    out.update(lift_speed=lift, volume_flow=flow if math.isfinite(lift) else math.nan,
-               mass_flow=(flow * params.bulk.bulk_density / 1000.0 if math.isfinite(lift)
-                          else math.nan),
-               drive_power_per_height=out['blade_power'] * mass_per_height(params))
+    out['lift_speed'] = state.lift_speed
+    out.update(flows(params, state.lift_speed, out['blade_power']))
     return out
 
 
+def flows(params: Params, axial_speed: float, blade_power: float) -> dict:
+    """
+    Return volume_flow (m^3/h), mass_flow (t/h) and drive_power_per_height (W/m).
+
+    From the speed (m/s) at which the fill moves along the axis and the blade's power per
+    unit mass (W/kg), as the module docstring has them; no flow where axial_speed <= 0.
+
+    """
+    flow = (annulus_area(params) * params.bulk.fill_factor * max(axial_speed, 0.0) *
+            SECONDS_PER_HOUR)
+    known = math.isfinite(axial_speed)
+    return {'volume_flow': flow if known else math.nan,
+            'mass_flow': flow * params.bulk.bulk_density / 1000.0 if known else math.nan,
+            'drive_power_per_height': blade_power * mass_per_height(params)}
+
+
 def lift_speed_for_throughput(params: Params, tonnes_per_hour: float) -> float:
-    """Return the steady lift speed (m/s) that carries tonnes_per_hour (t/h) of grain."""
+    """
+    Return the axial speed (m/s) that carries tonnes_per_hour (t/h) of grain.
+
+    The steady lift speed of a vertical screw, the periodic state's mean axial speed of a
+    tilted one.
+
+    """
     per_second = tonnes_per_hour * 1000.0 / SECONDS_PER_HOUR  # kg/s
     bulk = params.bulk
     if bulk.fill_factor <= 0.0:
         raise DesignError('fill_factor is 0: no speed carries any throughput')
     return per_second / (bulk.bulk_density * bulk.fill_factor * annulus_area(params))
+
+
+def speed_for_throughput(params: Params, tonnes_per_hour: float, low: float = 0.0,
+                         high: float = None) -> float:
+    """Return the blade speed (rad/s) in [low, high] that carries tonnes_per_hour (t/h)."""
+    speed = lift_speed_for_throughput(params, tonnes_per_hour)
+    if params.blade.axis_tilt_deg > 0.0:
+        from . import inclined
+        low, high = omega_range(params, low, high)
+        _check_target(speed)
+        return inclined.speed_for_mean(params, inclined.AXIAL, speed, low, high)
+    return speed_for_lift_speed(params, speed, low, high)
 
 
 def omega_range(params: Params, low: float = 0.0, high: float = None):
@@ -138,13 +175,15 @@ def speed_for_lift_speed(params: Params, lift_speed: float, low: float = 0.0,
     The steady lift speed rises with omega above omega_cr (a test checks it on a fine scan),
     so the root is bracketed by [max(low, omega_cr), high] and found with brentq. A target
     below the lift at the first float above omega_cr (about 5e-17 m/s) gives that speed: no
-    blade speed resolves a smaller lift.
+    blade speed resolves a smaller lift. On a tilted screw the periodic state's mean lift
+    speed is the target (inclined.speed_for_mean).
 
     """
     low, high = omega_range(params, low, high)
-    if not (math.isfinite(lift_speed) and lift_speed > 0.0):
-        raise DesignError(f'the target lift speed must be a positive number of m/s, got '
-                          f'{lift_speed:g}')
+    _check_target(lift_speed)
+    if params.blade.axis_tilt_deg > 0.0:
+        from . import inclined
+        return inclined.speed_for_mean(params, inclined.LIFT, lift_speed, low, high)
     critical = _lifting_from(params, low, high)
     start = max(low, critical)
 
@@ -175,16 +214,27 @@ def speed_for_lift_speed(params: Params, lift_speed: float, low: float = 0.0,
                           f'steps of the root finder in [{start:.6g}, {high:g}] rad/s') from None
 
 
+def _check_target(speed: float) -> None:
+    """Raise DesignError unless speed (m/s) is a positive number."""
+    if not (math.isfinite(speed) and speed > 0.0):
+        raise DesignError(f'the target lift speed must be a positive number of m/s, got '
+                          f'{speed:g}')
+
+
 def least_energy_speed(params: Params, low: float, high: float,
                        points: int = SCAN_POINTS) -> float:
     """
     Return the blade speed (rad/s) in [low, high] of the least steady specific energy.
 
     A scan of ``points`` speeds over the part of the range above omega_cr finds the best,
-    then a bounded scalar minimisation between its neighbours refines it.
+    then a bounded scalar minimisation between its neighbours refines it. On a tilted
+    screw the mean specific energy of the periodic state (inclined.least_energy_speed).
 
     """
     low, high = omega_range(params, low, high)
+    if params.blade.axis_tilt_deg > 0.0:
+        from . import inclined
+        return inclined.least_energy_speed(params, low, high)
     critical = _lifting_from(params, low, high)
     start = max(low, math.nextafter(critical, math.inf))
     omegas = np.linspace(start, high, points)
