@@ -164,7 +164,8 @@ def _state(params, omega, regime, period, blade_loss, casing_loss, message) -> P
     """Return the PeriodicState of a revolution of period T (s) and its mean losses (W/kg)."""
     blade, part = params.blade, params.particle
     axial = blade.p * (omega - 2.0 * math.pi / period)
-    lift = axial * math.cos(blade.tilt)
+    # cos(radians(90)) is 6e-17, not 0: a horizontal screw lifts nothing.
+    lift = 0.0 if blade.axis_tilt_deg == 90.0 else axial * math.cos(blade.tilt)
     lift_power = part.gravity * lift
     power = blade_loss + casing_loss + lift_power
     return PeriodicState(
