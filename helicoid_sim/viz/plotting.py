@@ -350,13 +350,17 @@ def design_curves(params: Params, curves: Mapping[str, np.ndarray], target: floa
     """
     Return power, efficiency and throughput at the steady state against omega (rad/s).
 
+    On a tilted screw at the periodic state (means over a revolution, design/inclined.py).
+
     ``curves`` maps 'omega' (rad/s) and names of design.throughput.figures to arrays over it;
     three panels (labels 'power', 'efficiency', 'throughput'), lines with gids of those
     names, and the target speed as a vertical line in each (gid 'target').
 
     """
     blade, part, bulk = params.blade, params.particle, params.bulk
-    fig = _figure(3, 1, f'Steady state at the casing: {blade.helicoid_type} blade, R = '
+    state = ('Steady state' if blade.axis_tilt_deg == 0.0 else
+             f'Periodic state, axis tilted {blade.axis_tilt_deg:g}°,')
+    fig = _figure(3, 1, f'{state} at the casing: {blade.helicoid_type} blade, R = '
                         f'{blade.outer_radius:g} m, $\\beta$ = {blade.helix_angle_deg:g}°, '
                         f'$f_1$ = {part.friction:g}, $f_2$ = {part.f_casing:g}; fill '
                         f'{bulk.fill_factor:g}, {bulk.bulk_density:g} kg/m³',

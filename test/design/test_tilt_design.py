@@ -133,7 +133,7 @@ def test_no_periodic_state_gives_no_figures_and_says_so():
 def test_design_cli_at_30_deg_states_the_assumption_and_refuses_in_one_line():
     result = cli('design', '--throughput', 5, '-p', 'axis_tilt_deg:=30')
     assert result.returncode == 0 and result.stderr == ''
-    assert "mean axial speed, with the fill factor given" in result.stdout
+    assert 'mean axial speed, with the fill factor given' in result.stdout
     assert '(periodic)' in result.stdout and 'mean axial speed' in result.stdout
     for args, words in [(('--throughput', 0.01), 'jumps from 0 to'),
                         (('--lift-speed', 0.1, '-p', 'axis_tilt_deg:=90'), 'lifts nothing')]:
@@ -183,3 +183,14 @@ def test_fit_cli_refuses_a_lift_speed_table_at_a_tilt_in_one_line(tmp_path):
     assert failed.returncode == 2 and failed.stdout == ''
     lines = failed.stderr.splitlines()
     assert len(lines) == 1 and 'vertical screw' in lines[0] and '--trajectory' in lines[0]
+
+
+def test_fit_cli_gives_both_frictions_back_from_a_simulate_csv_at_30_deg(tmp_path):
+    tilt = ('-p', 'helicoid_type:=open', '-p', 'axis_tilt_deg:=30', '-p', 'omega:=20')
+    made = cli('simulate', *tilt, '-p', 'friction:=0.35', '-p', 'casing_friction:=0.25',
+               '--duration', 0.3, '--output', 'traj.csv', cwd=tmp_path)
+    assert made.returncode == 0
+    result = cli('fit', *tilt, '--trajectory', 'traj.csv', '--json', cwd=tmp_path)
+    assert result.returncode == 0
+    found = json.loads(result.stdout)['estimates']
+    assert found == pytest.approx({'friction': 0.35, 'casing_friction': 0.25}, abs=1e-6)
