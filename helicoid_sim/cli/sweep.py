@@ -20,7 +20,8 @@ come from --params-file and -p as for ``simulate``. One CSV row per member: the 
 - ``omega_rpm``, ``froude`` (R omega^2 / g), and the closed-form steady state at the casing:
   ``steady_lift_speed`` (m/s), ``steady_blade_power`` (W/kg), ``steady_specific_energy``
   (J/(kg m)), ``steady_lift_efficiency``, ``steady_mass_flow`` (t/h) (design/throughput.py,
-  computed for all the members of a chunk at once by design/batch.py).
+  computed for all the members of a chunk at once by design/batch.py); empty for a member
+  with axis_tilt_deg > 0, which has no steady state (docs/design.md).
 
 Members run in chunks (``--chunk-size``): in this process one after the other, the engine
 on every core (``--jobs 1``, the default), in a pool of spawned processes, one per core

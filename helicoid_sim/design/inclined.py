@@ -74,7 +74,7 @@ class Shooting:
         near = sorted(self.known.items(), key=lambda item: abs(item[0] - omega))[:2]
         if not near:
             return None
-        if len(near) == 1:  # Omega at psi = 0 changes little with omega (0.07 at 30 deg)
+        if len(near) == 1:  # it changes little with omega: 0.07 rad/s per rad/s at 30 deg
             return near[0][1]
         (w0, s0), (w1, s1) = near
         return s0 + (s1 - s0) * (omega - w0) / (w1 - w0)
