@@ -6,7 +6,8 @@ Rz(phi(t)), gravity (0, 0, -g), flights as parabolas, landings that lose the nor
 velocity, stick and slip by the holding force of Newton's law) runs the same start as the
 Simulator, casing false, and the positions the Simulator reports (frame_id) agree to 1e-8 m
 at every output time, its events at the same times, for both blades at gamma 30, 60 and 90
-degrees; and a grain that sticks and slips within a revolution (gamma 10).
+degrees; and a grain that sticks and slips within a revolution (gamma 10, and four times
+in turn at gamma 30, the holding margin checked at each stick).
 
 """
 
@@ -112,3 +113,33 @@ def test_energy_balance_closes_at_gamma_45_through_flight_and_landing(kind):
         assert events[:2] == ['lift_off', 'landing'] and work.impact_losses > 0.0
     assert work.blade > 0.0
     assert abs(work.residual) < 1e-8 * work.scale
+
+
+@pytest.mark.slow
+def test_at_30_degrees_the_grain_sticks_and_slips_in_turn_each_revolution():
+    """
+    At gamma 30 a grain on a slow blade sticks and slips in turn, four times in 6 s.
+
+    At each stick Newton's law in frame_id gives a positive holding margin f_s N - |F| at the
+    stuck place while the Simulator says stuck, 0 where it slips, negative just after; each
+    stick and the slip after it are within one revolution.
+
+    """
+    omega, friction = 5.0, 1.0
+    flat = dict(BASE, helicoid_type='closed', omega=omega, friction=friction,
+                axis_tilt_deg=30.0, start_radius=0.06)
+    events = Simulator(Params.from_flat(flat)).run(6.0).events
+    assert [e.type for e in events][:8] == ['stick', 'slip'] * 4
+    model = CartesianModel.from_flat(flat)
+    for stick, slip in zip(events[0:8:2], events[1:8:2]):
+        assert slip.t - stick.t < 2.0 * math.pi / omega
+
+        def margin(t, stick=stick):
+            normal, hold = model.at_rest(t, stick.sample.u, stick.sample.alpha)
+            return friction * normal - hold
+
+        held = np.linspace(stick.t, slip.t, 501)[:-1]
+        assert min(margin(t) for t in held) > 0.0
+        assert abs(margin(slip.t)) < 1e-9                        # m/s^2
+        assert margin(slip.t + 1e-3) < 0.0
+        assert (slip.sample.u, slip.sample.alpha) == (stick.sample.u, stick.sample.alpha)
