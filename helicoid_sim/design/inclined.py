@@ -28,6 +28,7 @@ import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from . import periodic
+from .bulk import DesignError, flows
 from .power import froude_number, rpm, specific_energy
 from ..core.params import Params
 
@@ -82,7 +83,6 @@ class Shooting:
 
 def figures(params: Params, omega: float, state: periodic.PeriodicState = None) -> dict:
     """Return throughput.figures of a tilted screw at omega (rad/s), from its periodic state."""
-    from .throughput import flows
     state = Shooting(params).state(omega) if state is None else state
     power = state.blade_power
     out = {'omega': omega, 'regime': state.regime, 'omega_rpm': rpm(omega),
@@ -101,18 +101,19 @@ def figures(params: Params, omega: float, state: periodic.PeriodicState = None) 
     return out
 
 
-def speed_for_mean(params: Params, name: str, target: float, low: float,
-                   high: float) -> float:
+def speed_for_mean(params: Params, name: str, target: float, low: float, high: float,
+                   vertical_speed) -> float:
     """
     Return the blade speed (rad/s) in [low, high] whose periodic mean ``name`` is target (m/s).
 
     name is AXIAL or LIFT. The search starts at the vertical screw's speed for the same axial
-    speed, steps away from it doubling the step until the target is bracketed, then brentq.
+    speed, vertical_speed(params, axial, low, high). That is throughput.speed_for_lift_speed,
+    passed in since throughput.py builds on this module. It steps away from it doubling the
+    step until the target is bracketed, then brentq.
     Where there is no periodic state the mean counts as 0. DesignError when the target is
     beyond [low, high], or lies in a jump of the mean (where the periodic state begins).
 
     """
-    from .throughput import DesignError
     what = 'mean lift speed' if name == LIFT else 'mean axial speed'
     if name == LIFT and params.blade.axis_tilt_deg == 90.0:
         raise DesignError('a horizontal screw (axis_tilt_deg 90) lifts nothing: give a '
@@ -128,7 +129,8 @@ def speed_for_mean(params: Params, name: str, target: float, low: float,
         why = top.message if top.regime == 'none' else \
             f'{getattr(top, name):.6g} m/s there, {top.regime}'
         raise DesignError(f'{words} needs more than {high:g} rad/s ({why})')
-    guess = _vertical_speed(params, target / _lift_share(params, name), low, high)
+    guess = _vertical_speed(vertical_speed, params, target / _lift_share(params, name),
+                            low, high)
     lo, hi = _bracket(shots, mismatch, guess, low, high, words)
     omega = brentq(mismatch, lo, hi, xtol=SPEED_XTOL, rtol=SPEED_RTOL, maxiter=200)
     reached = shots.state(omega)
@@ -146,11 +148,11 @@ def _lift_share(params: Params, name: str) -> float:
     return math.cos(params.blade.tilt) if name == LIFT else 1.0
 
 
-def _vertical_speed(params: Params, axial: float, low: float, high: float) -> float:
-    """Return the vertical screw's speed (rad/s) for a lift of axial (m/s), or mid-range."""
-    from .throughput import DesignError, speed_for_lift_speed
+def _vertical_speed(vertical_speed, params: Params, axial: float, low: float,
+                    high: float) -> float:
+    """Return vertical_speed of the screw made vertical for axial (m/s), or mid-range."""
     try:
-        return speed_for_lift_speed(params.with_values(axis_tilt_deg=0.0), axial, low, high)
+        return vertical_speed(params.with_values(axis_tilt_deg=0.0), axial, low, high)
     except DesignError:
         return 0.5 * (low + high)
 
@@ -162,7 +164,6 @@ def _bracket(shots: Shooting, mismatch, guess: float, low: float, high: float, w
     mismatch(high) >= 0 (speed_for_mean checks it first).
 
     """
-    from .throughput import DesignError
     step = FIRST_STEP * max(guess, 1.0)
     if mismatch(guess) < 0.0:
         a = guess
@@ -192,7 +193,6 @@ def least_energy_speed(params: Params, low: float, high: float,
     state ends, as the vertical screw's falls to omega_cr).
 
     """
-    from .throughput import DesignError
     if params.blade.axis_tilt_deg == 90.0:
         raise DesignError('a horizontal screw (axis_tilt_deg 90) lifts nothing: no specific '
                           'energy per metre of lift to minimise')

@@ -27,13 +27,15 @@ import sys
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
-from . import steady
+from . import inclined, steady
+# The bulk's flow (bulk.py), which callers also take from this module.
+from .bulk import (annulus_area, DesignError, flows, mass_per_height,  # noqa: F401
+                   SECONDS_PER_HOUR)
 from .power import add_power_columns, POWER_COLUMNS
 from ..core import casing
 from ..core.params import Params, SPECS
 from ..core.results import CARRIED, LIFTING
 
-SECONDS_PER_HOUR = 3600.0
 FLOW_COLUMNS = {
     'lift_speed': 'm/s',
     'volume_flow': 'm^3/h',
@@ -45,20 +47,6 @@ FIGURE_UNITS = dict(POWER_COLUMNS, **FLOW_COLUMNS)
 SCAN_POINTS = 201  # blade speeds of the scan before the least-energy minimisation
 # brentq's steps: halving [5e-324, 1000] rad/s down to a float step takes about 1,100.
 MAX_ITERATIONS = 4000
-
-
-class DesignError(ValueError):
-    """No blade speed meets the target: the message says why, in one line."""
-
-
-def annulus_area(params: Params) -> float:
-    """Return pi (R^2 - r_shaft^2) (m^2): the cross-section between shaft and casing."""
-    return math.pi * (params.blade.outer_radius ** 2 - params.shaft_radius ** 2)
-
-
-def mass_per_height(params: Params) -> float:
-    """Return the grain's mass per metre of screw (kg/m): bulk density x fill x annulus."""
-    return params.bulk.bulk_density * params.bulk.fill_factor * annulus_area(params)
 
 
 def steady_columns(params: Params, state: steady.SteadyState) -> dict:
@@ -99,7 +87,6 @@ def figures(params: Params, omega: float = None) -> dict:
     """
     omega = params.omega if omega is None else float(omega)
     if params.blade.axis_tilt_deg > 0.0:
-        from . import inclined
         return inclined.figures(params, omega)
     state = steady.steady_state(params, omega)
     at = replace(params, omega=omega)
@@ -112,22 +99,6 @@ def figures(params: Params, omega: float = None) -> dict:
     out['lift_speed'] = state.lift_speed
     out.update(flows(params, state.lift_speed, out['blade_power']))
     return out
-
-
-def flows(params: Params, axial_speed: float, blade_power: float) -> dict:
-    """
-    Return volume_flow (m^3/h), mass_flow (t/h) and drive_power_per_height (W/m).
-
-    From the speed (m/s) at which the fill moves along the axis and the blade's power per
-    unit mass (W/kg), as the module docstring has them; no flow where axial_speed <= 0.
-
-    """
-    flow = (annulus_area(params) * params.bulk.fill_factor * max(axial_speed, 0.0) *
-            SECONDS_PER_HOUR)
-    known = math.isfinite(axial_speed)
-    return {'volume_flow': flow if known else math.nan,
-            'mass_flow': flow * params.bulk.bulk_density / 1000.0 if known else math.nan,
-            'drive_power_per_height': blade_power * mass_per_height(params)}
 
 
 def lift_speed_for_throughput(params: Params, tonnes_per_hour: float) -> float:
@@ -150,10 +121,10 @@ def speed_for_throughput(params: Params, tonnes_per_hour: float, low: float = 0.
     """Return the blade speed (rad/s) in [low, high] that carries tonnes_per_hour (t/h)."""
     speed = lift_speed_for_throughput(params, tonnes_per_hour)
     if params.blade.axis_tilt_deg > 0.0:
-        from . import inclined
         low, high = omega_range(params, low, high)
         _check_target(speed)
-        return inclined.speed_for_mean(params, inclined.AXIAL, speed, low, high)
+        return inclined.speed_for_mean(params, inclined.AXIAL, speed, low, high,
+                                       speed_for_lift_speed)
     return speed_for_lift_speed(params, speed, low, high)
 
 
@@ -182,8 +153,8 @@ def speed_for_lift_speed(params: Params, lift_speed: float, low: float = 0.0,
     low, high = omega_range(params, low, high)
     _check_target(lift_speed)
     if params.blade.axis_tilt_deg > 0.0:
-        from . import inclined
-        return inclined.speed_for_mean(params, inclined.LIFT, lift_speed, low, high)
+        return inclined.speed_for_mean(params, inclined.LIFT, lift_speed, low, high,
+                                       speed_for_lift_speed)
     critical = _lifting_from(params, low, high)
     start = max(low, critical)
 
@@ -233,7 +204,6 @@ def least_energy_speed(params: Params, low: float, high: float,
     """
     low, high = omega_range(params, low, high)
     if params.blade.axis_tilt_deg > 0.0:
-        from . import inclined
         return inclined.least_energy_speed(params, low, high)
     critical = _lifting_from(params, low, high)
     start = max(low, math.nextafter(critical, math.inf))
