@@ -104,30 +104,36 @@ def derive_sliding_equations(ramped: bool = False, tilted: bool = False):
         expr = expr.subs({u_t.diff(t): ud, a_t.diff(t): ad})
         return expr.subs({u_t: u, a_t: a})
 
+    turn = phi if ramped else omega * t  # sympy writes sin(-omega t) as -sin(omega t)
+
+    def cancel(expr):
+        """Return expr with cos^2 + sin^2 = 1 used for the turn phi and for alpha, expanded."""
+        return _cancel_squares(expr, (turn, a_t))
+
     # Absolute kinetic energy per unit mass; the trigonometry of omega t cancels.
     velocity = position.diff(t)
-    kinetic = sp.trigsimp(sp.expand(velocity.dot(velocity) / 2))
+    kinetic = cancel(velocity.dot(velocity) / 2)
     lagrangian = kinetic + gravity.dot(position)
 
     s_u, s_a = surface.diff(u_t), surface.diff(a_t)
     normal_raw = s_u.cross(s_a)            # (p cos a, p sin a, u): z component u >= 0
     # Normal reaction from the normal component of Newton's law, in blade axes.
-    accel_blade = sp.trigsimp(sp.expand(rot.T * position.diff(t, 2)))
-    n_per_m = plain(sp.simplify((accel_blade - rot.T * gravity).dot(normal_raw)))
-    n_per_m = n_per_m / sp.sqrt(plain(normal_raw.dot(normal_raw)))
-    if sp.simplify(n_per_m.diff(udd)) != 0 or sp.simplify(n_per_m.diff(add)) != 0:
+    accel_blade = (rot.T * position.diff(t, 2)).applyfunc(cancel)
+    n_per_m = plain(cancel((accel_blade - rot.T * gravity).dot(normal_raw)))
+    n_per_m = n_per_m / sp.sqrt(plain(cancel(normal_raw.dot(normal_raw))))
+    if sp.expand(n_per_m.diff(udd)) != 0 or sp.expand(n_per_m.diff(add)) != 0:
         raise AssertionError('N depends on the tangential accelerations: derivation error')
-    n_per_m = sp.simplify(n_per_m.subs({udd: 0, add: 0}))
+    n_per_m = n_per_m.subs({udd: 0, add: 0})
 
     v_rel = s_u * u_t.diff(t) + s_a * a_t.diff(t)
-    speed = sp.sqrt(sp.trigsimp(sp.expand(plain(v_rel.dot(v_rel)))))
+    speed = sp.sqrt(plain(cancel(v_rel.dot(v_rel))))
     equations = []
     for q, s_q in ((u_t, s_u), (a_t, s_a)):
         euler_lagrange = lagrangian.diff(q.diff(t)).diff(t) - lagrangian.diff(q)
-        generalised_friction = -f * n_per_m * sp.trigsimp(sp.expand(plain(v_rel.dot(s_q)))) / speed
+        generalised_friction = -f * n_per_m * plain(cancel(v_rel.dot(s_q))) / speed
         equations.append(plain(euler_lagrange) - generalised_friction)
     equations = sp.Matrix(equations)
-    mass_matrix = sp.simplify(equations.jacobian([udd, add]))
+    mass_matrix = equations.jacobian([udd, add]).applyfunc(sp.expand)
     forcing = -equations.subs({udd: 0, add: 0})
     solution = mass_matrix.LUsolve(forcing)
     symbols = (u, ud, ad, r, R, beta, omega, f, g) + ((omega_dot,) if ramped else ()) + (
@@ -136,6 +142,27 @@ def derive_sliding_equations(ramped: bool = False, tilted: bool = False):
     if leftover:
         raise AssertionError(f'the sliding equations depend on {leftover}: derivation error')
     return symbols, solution[0], solution[1], n_per_m
+
+
+def _cancel_squares(expr, angles):
+    """
+    Return expr expanded, with sin(x)^2 written 1 - cos(x)^2 for each angle x of angles.
+
+    The identity trigsimp would find, at a tenth of its cost: the turn of the blade cancels
+    from the kinetic energy and the blade-frame acceleration this way, exactly.
+
+    """
+    import sympy as sp
+
+    expr = sp.expand(expr)
+    for angle in angles:
+        s, c = sp.Dummy('s'), sp.Dummy('c')
+        expr = sp.expand(expr.subs({sp.sin(angle): s, sp.cos(angle): c}))
+        expr = expr.replace(lambda e: e.is_Pow and e.base == s and e.exp.is_Integer
+                            and e.exp >= 2,
+                            lambda e: s ** (e.exp % 2) * (1 - c ** 2) ** (e.exp // 2))
+        expr = sp.expand(expr).subs({s: sp.sin(angle), c: sp.cos(angle)})
+    return expr
 
 
 @functools.lru_cache(maxsize=None)
