@@ -18,7 +18,8 @@ from helicoid_sim.core import Params, Sample
 from helicoid_sim.core.geometry import quaternion_to_frame_id, to_frame_id
 from helicoid_sim.core.mesh import (blade_mesh, RADIAL_SEGMENTS, rotation_z_quaternion,
                                     triangle_points)
-from helicoid_sim.core.results import CARRIED, FLIGHT, LIFTING, ON_CASING, SLIDING, STUCK
+from helicoid_sim.core.results import (CARRIED, FLIGHT, LIFTING, ON_CASING, SLIDING, STUCK,
+                                       STUCK_ON_CASING)
 from helicoid_sim.ros.messages import to_stamp
 from helicoid_sim.ros.msgtypes import MessageTypes, rclpy_types
 
@@ -31,7 +32,8 @@ SHAFT_COLOR = (0.35, 0.35, 0.4, 1.0)
 HOLE_COLOR = (0.9, 0.5, 0.1, 1.0)
 PHASE_COLORS = {SLIDING: (0.1, 0.8, 0.2, 1.0), STUCK: (0.2, 0.4, 1.0, 1.0),
                 FLIGHT: (1.0, 0.6, 0.0, 1.0), LIFTING: (0.7, 0.2, 0.9, 1.0),
-                CARRIED: (0.0, 0.8, 0.8, 1.0), ON_CASING: (1.0, 0.4, 0.7, 1.0)}
+                CARRIED: (0.0, 0.8, 0.8, 1.0), ON_CASING: (1.0, 0.4, 0.7, 1.0),
+                STUCK_ON_CASING: (0.55, 0.15, 0.35, 1.0)}
 ENDED_COLOR = (0.9, 0.1, 0.1, 1.0)  # any other terminal phase, and error
 PARTICLE_DIAMETER = 0.08  # of the outer radius R: visible at any scale of the blade
 HOLE_LINE_WIDTH = 0.02  # of R

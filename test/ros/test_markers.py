@@ -4,7 +4,8 @@ import math
 
 from helicoid_sim.core import geometry
 from helicoid_sim.core import Params, Simulator
-from helicoid_sim.ros.markers import BladeMarkers, PathHistory, Views
+from helicoid_sim.core.results import MOVING_PHASES
+from helicoid_sim.ros.markers import BladeMarkers, PathHistory, PHASE_COLORS, Views
 from helicoid_sim.ros.messages import state_messages
 import node_harness as harness
 import numpy as np
@@ -69,6 +70,12 @@ def test_the_mesh_posed_by_the_marker_is_the_turned_blade_under_the_particle(cas
     assert np.allclose(at, (sample.x, sample.y, sample.z), atol=1e-9)
     cell = 2 * math.pi * params.blade.outer_radius / 48 + params.blade.outer_radius / 6
     assert np.min(np.linalg.norm(world - at, axis=1)) < cell
+
+
+def test_each_moving_phase_has_a_colour_of_its_own():
+    # A phase without one is drawn in the red of the ended runs.
+    assert set(PHASE_COLORS) == set(MOVING_PHASES)
+    assert len(set(PHASE_COLORS.values())) == len(PHASE_COLORS)
 
 
 def test_path_is_bounded_and_keeps_the_newest_poses():
