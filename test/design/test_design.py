@@ -1,11 +1,8 @@
 """Design answers (design/throughput.py, ``helicoid-sim design``) against fine scans."""
 
-from contextlib import redirect_stderr, redirect_stdout
-import io
 import json
 import math
 import random
-import warnings
 
 from helicoid_sim.core import Params
 from helicoid_sim.design import steady, throughput
@@ -150,13 +147,9 @@ def test_the_worked_example_in_docs_is_what_the_command_prints(capsys):
 
 # Targets and parameters at the ends of their ranges (issue 21): an answer or one line.
 def run_design(*args):
-    """Return (exit code, stdout, stderr) of ``helicoid-sim design`` run in this process."""
-    from helicoid_sim.cli import main
-    out, err = io.StringIO(), io.StringIO()
-    with redirect_stdout(out), redirect_stderr(err), warnings.catch_warnings():
-        warnings.simplefilter('error')      # a warning is a failure too
-        code = main(['design', *[str(a) for a in args]])
-    return code, out.getvalue(), err.getvalue()
+    """Return (exit code, stdout, stderr) of ``helicoid-sim design`` (helpers.run_cli)."""
+    done = cli('design', *args)  # a warning shows on stderr, which the tests check
+    return done.returncode, done.stdout, done.stderr
 
 
 @pytest.mark.parametrize('target', [
