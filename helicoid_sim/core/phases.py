@@ -193,8 +193,7 @@ def on_wall_from_rest(prm, st, ev, w, prev):
     """
     cross, f2, g = prm[P.G_CROSS], prm[P.F_CASING], prm[P.G_AXIAL]
     if casing.wall_holding(w[0], g, cross)[0] <= 0.0:
-        pos, _ = wall_kinematics(prm, w)
-        start_flight(prm, st, pos, (0.0, 0.0, 0.0), edge_angle(prm, st, 0.0, w[0], st[S.TURNS]))
+        _fly_off_wall(prm, st, w)
         record(prm, st, ev, EV.LEAVE_CASING, 0.0, AUX.NONE, 0.0)
     elif casing.wall_holds(w[0], f2, g, cross):
         _wall_rest(prm, st, w)
@@ -204,6 +203,13 @@ def on_wall_from_rest(prm, st, ev, w, prev):
         _integrated(prm, st, w, PHASE.ON_CASING)
         if prev == PHASE.STUCK_ON_CASING:
             record(prm, st, ev, EV.SLIP, 0.0, AUX.NONE, 0.0)
+
+
+@jitable
+def _fly_off_wall(prm, st, w):
+    """Start a flight from wall state w, over the edge below it."""
+    pos, vel = wall_kinematics(prm, w)
+    start_flight(prm, st, pos, vel, edge_angle(prm, st, 0.0, w[0], st[S.TURNS]))
 
 
 @jitable
@@ -468,8 +474,7 @@ def handle(prm, st, ev):
         w = evaluate(st, tau)  # on the wall alone, its state (y is the edge's below)
         begin(prm, st, tau, prev)
         if prev == PHASE.ON_CASING:  # off the wall alone: a flight over the edge below
-            pos, vel = wall_kinematics(prm, w)
-            start_flight(prm, st, pos, vel, edge_angle(prm, st, 0.0, w[0], st[S.TURNS]))
+            _fly_off_wall(prm, st, w)
         else:
             _integrated(prm, st, y, PHASE.SLIDING)
         record(prm, st, ev, EV.LEAVE_CASING, 0.0, AUX.NONE, 0.0)
