@@ -10,6 +10,7 @@ range, and the combinations the model or the cloud cannot run, are refused with 
 
 """
 
+import contextlib
 import math
 
 import node_harness as harness
@@ -73,6 +74,17 @@ def resume(tester) -> None:
     assert response.success, response.message
 
 
+@contextlib.contextmanager
+def held(tester):
+    """Pause the node (hold) for the block; resume it after, also when the block fails."""
+    # A failure while paused would otherwise leave the module's node paused for the next test.
+    t_pause = hold(tester)
+    try:
+        yield t_pause
+    finally:
+        resume(tester)
+
+
 def orientation(marker) -> np.ndarray:
     """Return the rotation matrix of a marker's pose."""
     q = marker.pose.orientation
@@ -91,13 +103,13 @@ def test_axial_advance_is_published_and_equals_lift_height_on_the_vertical_screw
         assert info.qos_profile.reliability.name == 'RELIABLE'
         assert info.qos_profile.durability.name == 'VOLATILE'
     assert isinstance(tester.received['/axial_advance'][0], Float64)
-    t_held = hold(tester)
-    sample = harness.assert_poses_match_offline(poses(tester), harness.closed_unbounded())[-1]
-    assert sample.t == t_held / 1e9
-    assert last(tester, '/lift_height') > 0.01  # it has risen: the equality says something
-    assert last(tester, '/axial_advance') == last(tester, '/lift_height')
-    assert abs(last(tester, '/axial_advance') - sample.axial_advance) < TOL
-    resume(tester)
+    with held(tester) as t_held:
+        sample = harness.assert_poses_match_offline(poses(tester),
+                                                    harness.closed_unbounded())[-1]
+        assert sample.t == t_held / 1e9
+        assert last(tester, '/lift_height') > 0.01  # it has risen: the equality says something
+        assert last(tester, '/axial_advance') == last(tester, '/lift_height')
+        assert abs(last(tester, '/axial_advance') - sample.axial_advance) < TOL
 
 
 def test_axis_tilt_set_live_restarts_the_particle_on_the_tilted_screw(node, tester, markers):
@@ -109,9 +121,14 @@ def test_axis_tilt_set_live_restarts_the_particle_on_the_tilted_screw(node, test
     node.changes.append((t_ns, 'params', {'axis_tilt_deg': GAMMA}))
     assert tester.get_parameters(NODE, ['axis_tilt_deg'])['axis_tilt_deg'] == (
         ParameterType.PARAMETER_DOUBLE, GAMMA)
-    tester.wait_for_stamp_after('/pose', t_ns)
-    tester.wait_for_messages('/pose', 30)
-    t_held = hold(tester)
+    # 0.1 s on the tilted screw: the advance along the axis is 0.03 m above the lift by then.
+    # (A count of poses would be met by those from before the change.)
+    tester.wait_for_stamp_after('/pose', t_ns + 100_000_000)
+    with held(tester) as t_held:
+        _check_the_tilted_run(node, tester, markers, t_ns, t_held)
+
+
+def _check_the_tilted_run(node, tester, markers, t_ns, t_held):
     # Before the change the vertical run, after it the tilted run from its start, to 1e-9 m.
     offline = harness.assert_poses_match_offline(poses(tester), harness.closed_unbounded(),
                                                  node.changes)
@@ -137,7 +154,6 @@ def test_axis_tilt_set_live_restarts_the_particle_on_the_tilted_screw(node, test
     centre = by_ns['shaft'].pose.position
     assert np.allclose(np.cross((centre.x, centre.y, centre.z), AXIS), 0.0, atol=1e-12)
     assert by_ns['casing'].action == Marker.DELETE
-    resume(tester)
 
 
 BAD = [
