@@ -121,7 +121,8 @@ def test_axis_tilt_set_live_restarts_the_particle_on_the_tilted_screw(node, test
     node.changes.append((t_ns, 'params', {'axis_tilt_deg': GAMMA}))
     assert tester.get_parameters(NODE, ['axis_tilt_deg'])['axis_tilt_deg'] == (
         ParameterType.PARAMETER_DOUBLE, GAMMA)
-    # 0.1 s on the tilted screw: the advance along the axis is 0.03 m above the lift by then.
+    # 0.1 s on the tilted screw: by then the grain is 1 mm or more from where a restart on
+    # the vertical screw puts it, from any angle of the blade at the restart.
     # (A count of poses would be met by those from before the change.)
     tester.wait_for_stamp_after('/pose', t_ns + 100_000_000)
     with held(tester) as t_held:
@@ -139,7 +140,13 @@ def _check_the_tilted_run(node, tester, markers, t_ns, t_held):
     assert abs(advance - float(np.dot(AXIS, (p.x, p.y, p.z)))) < TOL
     assert abs(advance - sample.axial_advance) < TOL
     assert abs(last(tester, '/lift_height') - sample.lift_height) < TOL
-    assert abs(advance - last(tester, '/lift_height')) > 1e-6, 'the tilt does not show'
+    # The tilt shows: 0.1 s after the change the grain is not where a restart on the vertical
+    # screw puts it. (The advance and the lift alone can agree there: from some of the
+    # blade's angles at the restart the grain slides down to the shaft at the start's height.)
+    vertical = harness.replay(harness.closed_unbounded(),
+                              node.changes[:-1] + [(t_ns, 'reset', None)], [t_held])[-1]
+    moved = max(abs(a - b) for a, b in zip((p.x, p.y, p.z), (vertical.x, vertical.y, vertical.z)))
+    assert moved > 1e-3, f"the tilt does not show: {moved} m from the vertical screw's run"
 
     # The change published the tilted screw's markers at once.
     assert tester.spin_until(lambda: any(
