@@ -97,7 +97,7 @@ def blade_coordinates(blade: Blade, phi: float, x: float, y: float,
     u = np.sqrt(np.maximum(rho * rho - blade.r ** 2, 0.0))
     # The point r (cos a, sin a) + u (-sin a, cos a) has polar angle a + atan2(u, r).
     a = np.arctan2(by, bx) - np.arctan2(u, blade.r)
-    a = a + 2.0 * np.pi * np.round((a_near - a) / (2.0 * np.pi))
+    a = a + 2.0 * np.pi * np.rint((a_near - a) / (2.0 * np.pi))
     return u, a
 
 

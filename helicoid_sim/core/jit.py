@@ -9,6 +9,7 @@ That cache is keyed on the sources of the whole core, not only on the entry poin
 """
 
 from collections import namedtuple
+import contextlib
 import hashlib
 import inspect
 import os
@@ -154,5 +155,33 @@ def ready(dispatcher) -> None:
         return
     if will_compile(dispatcher):
         _report[0](dispatcher.compile_line)
-    dispatcher.compile(dispatcher.entry_signature)
+        dispatcher.compile(dispatcher.entry_signature)
+    else:
+        with _unrefreshed_load(dispatcher._cache):
+            dispatcher.compile(dispatcher.entry_signature)
     dispatcher.disable_compile()
+
+
+@contextlib.contextmanager
+def _unrefreshed_load(cache):
+    """
+    Within it, the cache loads an entry point without numba's registries of implementations.
+
+    numba's FunctionCache.load_overload refreshes the target context first: it imports and
+    installs every implementation numba has, numpy's, the typed containers' and the rest.
+    Only a compile uses them, and numba's compiler refreshes the context itself, so a load
+    that falls through to a compile still has them. The refresh was 0.6 s of CPU of each
+    start of the CLI or the node, two thirds of the load (docs/performance.md).
+    `_guard_against_spurious_io_errors` and `_load_overload` are numba's own, not documented
+    API: the two steps of load_overload after the refresh, the same in 0.58 and 0.68.
+
+    """
+    def load_overload(signature, target_context):
+        with cache._guard_against_spurious_io_errors():
+            return cache._load_overload(signature, target_context)
+
+    cache.load_overload = load_overload  # shadows the method on this instance
+    try:
+        yield
+    finally:
+        del cache.load_overload

@@ -88,3 +88,26 @@ def test_the_engines_entry_points_would_compile_with_an_empty_cache(tmp_path):
             'print(jit.will_compile(engine.one), jit.will_compile(engine.many))')
     done = python(code, tmp_path, NUMBA_CACHE_DIR=str(tmp_path / 'cache'))
     assert done.stdout == 'True True\n'
+
+
+# numba's implementations (of numpy and the rest), which only a compile uses; the BLAS check
+# of numba.np.arraymath imports scipy.linalg.
+IMPLEMENTATIONS = "('numba.np.npyimpl', 'numba.np.arraymath', 'scipy.linalg')"
+IMPORTED = f'import sys; print([m for m in {IMPLEMENTATIONS} if m in sys.modules])'
+
+
+def test_a_cached_entry_point_loads_without_numbas_implementations(tmp_path):
+    # Importing them was 0.6 s of CPU of each start of the CLI or the node (jit.py).
+    compiled = use_tiny(tmp_path, before='import sys; ')
+    assert compiled.stderr == LINE
+    loaded = python(f'import tiny; from helicoid_sim.core.jit import ready; ready(tiny.twice); '
+                    f'print(tiny.twice(2)); {IMPORTED}', tmp_path)
+    assert loaded.stdout == '4.0\n[]\n'
+
+
+def test_the_engine_loads_without_numbas_implementations(tmp_path):
+    # Nothing of the compiled engine refers to numba.np.arraymath (np.rint, not np.round).
+    code = ('from helicoid_sim.core import engine, jit, Params, Simulator; '
+            'cold = jit.will_compile(engine.one); Simulator(Params()).run(0.1); '
+            f'print(cold); {IMPORTED}')
+    assert python(code, tmp_path).stdout == 'False\n[]\n', 'make build fills the cache first'
