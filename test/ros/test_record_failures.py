@@ -48,6 +48,27 @@ def fast_node(env, tmp_path_factory):
         yield node
 
 
+# Fast DDS's participant profile for a recorder that the test kills: the others drop a
+# participant that left without a word when its lease runs out, 20 s by default.
+SHORT_LEASE = """\
+<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <participant profile_name="short_lease" is_default_profile="true">
+    <rtps><builtin><discovery_config>
+      <leaseDuration><sec>2</sec></leaseDuration>
+      <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
+    </discovery_config></builtin></rtps>
+  </participant>
+</profiles>
+"""
+
+
+def short_lease(env, work) -> dict:
+    """Return env with a participant lease of 2 s (Fast DDS's default profile file)."""
+    (work / 'short_lease.xml').write_text(SHORT_LEASE)
+    return {**env, 'FASTRTPS_DEFAULT_PROFILES_FILE': str(work / 'short_lease.xml')}
+
+
 def recording(env, bag, work, node, namespace=NAMESPACE):
     """Start a recorder of the fast node into bag; return it once its data arrives."""
     recorder = start_recorder(env, bag, work, '--namespace', namespace)
@@ -82,7 +103,7 @@ def test_kill_9_then_bag_repair_then_rosbags_and_read_columns_open_it(env, tmp_p
     # discovery declares that participant gone, which the other tests should not wait out.
     bag = tmp_path / 'killed'
     with running_fast_node(env, tmp_path, '/killed') as node:
-        recorder = recording(env, bag, tmp_path, node, '/killed')
+        recorder = recording(short_lease(env, tmp_path), bag, tmp_path, node, '/killed')
         mcap = bag / 'killed.mcap'
         try:  # a first chunk (1 MiB) on disk, and some of the next one
             assert harness.wait_until(lambda: mcap.stat().st_size > 1_200_000, timeout=30.0)
@@ -100,8 +121,8 @@ def test_kill_9_then_bag_repair_then_rosbags_and_read_columns_open_it(env, tmp_p
         again = harness.run_cli('bag-repair', str(bag), cwd=tmp_path)  # complete: no harm
         assert again.returncode == 0 and '(complete)' in again.stdout, again.stdout
         assert len(read_columns(bag)['t']) == len(columns['t'])
-        # The killed recorder leaves discovery when its lease runs out (20 s): here, not in
-        # the middle of a later test's teardown (see NodeProcess.kill).
+        # The killed recorder leaves discovery when its lease runs out: here, not in the
+        # middle of a later test's teardown (see NodeProcess.kill).
         assert node.tester.spin_until(
             lambda: 'helicoid_sim_record' not in node.tester.node.get_node_names(), 40.0)
 
