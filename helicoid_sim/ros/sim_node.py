@@ -19,14 +19,13 @@ import time
 from typing import Dict, List, Optional, Sequence
 
 from diagnostic_msgs.msg import DiagnosticArray
-from helicoid_sim.core import jit, ParameterError, Params, Sample, Simulator
+from helicoid_sim.core import ParameterError, Params, Sample
 from helicoid_sim.core.results import ERROR
 from helicoid_sim.parameters.files import ParamsFileError
 from helicoid_sim.parameters.node_arguments import check_node_arguments
 from helicoid_sim.parameters.table import checked, NODE_NAME, SPECS
 from helicoid_sim.ros.diagnostics import (diagnostic_array, PERIOD_S as DIAGNOSTICS_PERIOD_S,
                                           simulation_status, TickCount, Window)
-from helicoid_sim.ros.live_run import LiveRun
 from helicoid_sim.ros.markers import Views
 from helicoid_sim.ros.messages import clock_message, PoseArrayEncoder, tick_messages
 from helicoid_sim.ros.rclpy_parameters import (as_doubles, declare_parameters,
@@ -68,6 +67,10 @@ class SimNode(Node):
 
         self._frame_id = values['frame_id']
         self._rate_hz = values['rate_hz']
+        # The engine (numba) is imported only now, so that bad start-up input is refused
+        # without it: 0.4 s of CPU sooner (as core/__init__.py's first use).
+        from helicoid_sim.core import jit, Simulator
+        from helicoid_sim.ros.live_run import LiveRun
         # A start that must compile the engine (no cache for this install) says so first.
         jit.report_compiles_to(self.get_logger().info)
         # Particle 0 and grains 1 .. particles - 1 of the cloud (live_run.py, stream.py).

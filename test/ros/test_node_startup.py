@@ -101,6 +101,16 @@ def test_a_bad_start_value_exits_2_naming_the_problem(nodes):
     assert 'Traceback' not in out
 
 
+def test_the_node_checks_its_input_before_it_imports_the_engine(env):
+    # sim_node imports numba as it builds its Simulator, once its arguments and parameters
+    # are checked: a refusal costs no numba (0.4 s of CPU).
+    import sys
+    probe = 'import sys; from helicoid_sim.ros import sim_node; print("numba" in sys.modules)'
+    done = subprocess.run([sys.executable, '-c', probe], env=env, capture_output=True,
+                          text=True, timeout=harness.deadline(120))
+    assert done.stdout == 'False\n', done.stderr
+
+
 def test_params_files_with_integers_for_doubles_take_effect(nodes, tester):
     got = tester.get_parameters('/helicoid_sim',
                                 ['helicoid_type', 'omega', 'helix_angle_deg', 'rate_hz'])

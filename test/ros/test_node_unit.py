@@ -233,9 +233,10 @@ def context():
 
 
 def make_node(context, monkeypatch, overrides=(), simulator=None):
+    from helicoid_sim import core
     from helicoid_sim.ros import sim_node
-    if simulator is not None:
-        monkeypatch.setattr(sim_node, 'Simulator', simulator)
+    if simulator is not None:  # the node imports the core's Simulator as it starts
+        monkeypatch.setattr(core, 'Simulator', simulator)
     node = sim_node.SimNode(context=context, parameter_overrides=list(overrides))
     # The ticks are not started (start_ticking): the test calls the tick itself.
     node.recorders = {name: Recorder() for name in node._pubs}
