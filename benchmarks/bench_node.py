@@ -2,11 +2,14 @@
 Benchmark the node: achieved publish rate, simulated-time tracking and CPU use.
 
 For each rate (default 100 and 1000 Hz) it starts the colcon-built sim_node on a domain of
-its own, subscribes to ``pose`` and ``/clock`` and, over a window of ``--seconds`` (default
-10 s) after the first message, measures:
+its own, subscribes to ``pose`` and, with ``--subscribe all`` (the default), to every other
+topic of the node's table as ``ros2 bag record -a`` would. The node sends a volatile topic
+only while something subscribes to it, so ``--subscribe pose`` measures a node that sends
+little more than ``pose``. Over a window of ``--seconds`` (default 10 s) after the first
+message, it measures:
 
 - the publish rate: poses received in the window / window length (target: within 2 %);
-- the tracking of simulated time: for each /clock message, |sim - sim0 - (wall - wall0) * rtf|
+- the tracking of simulated time: for each pose, |sim - sim0 - (wall - wall0) * rtf|
   with wall the steady time at which the node stamped it, estimated from the receive time
   (reported: max and 99th percentile, target: within 1 ms; receive latency is included, so
   the figure is an upper bound);
@@ -15,7 +18,7 @@ its own, subscribes to ``pose`` and ``/clock`` and, over a window of ``--seconds
 Run it after ``make build`` (``make bench`` does both)::
 
     .venv/bin/python benchmarks/bench_node.py [--rates 100 1000] [--seconds 10]
-        [--particles 10000] [-p end_time:=1.0]
+        [--particles 10000] [-p end_time:=1.0] [--subscribe pose]
 
 """
 
@@ -30,6 +33,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'test'))
 import node_harness as harness  # noqa: E402, I100 (the test helpers: build, env, process)
 
 from geometry_msgs.msg import PoseStamped  # noqa: E402, I100
+from helicoid_sim.ros.topics import message_class, qos_profile, TOPICS  # noqa: E402, I100
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402, I100
 
 
@@ -40,7 +44,7 @@ def cpu_seconds(pid: int) -> float:
 
 
 def measure(rate_hz: float, seconds: float, rtf: float, params_file: str,
-            overrides=()) -> dict:
+            overrides=(), subscribe: str = 'all') -> dict:
     """Run one node at ``rate_hz`` and return the figures of a ``seconds`` window."""
     env = harness.sourced_environment(harness.install_base())
     args = ['--params-file', params_file, '-p', f'rate_hz:={rate_hz}',
@@ -48,7 +52,13 @@ def measure(rate_hz: float, seconds: float, rtf: float, params_file: str,
     for override in overrides:
         args += ['-p', override]
     node = harness.NodeProcess(harness.find_executable(env), env, args)
-    tester = harness.Tester(watch=False)  # only pose here; the node publishes every topic
+    tester = harness.Tester(watch=False)
+    if subscribe == 'all':  # kept as bytes, not decoded: the tester must keep up at 1 kHz
+        for topic in TOPICS:
+            if topic.name != 'pose':
+                tester.node.create_subscription(message_class(topic.type), topic.name,
+                                                lambda m: None, qos_profile(topic.qos),
+                                                raw=True)
     received = []  # (steady receive time, ns; pose stamp = simulated time, ns)
     tester.node.create_subscription(
         PoseStamped, 'pose',
@@ -110,15 +120,19 @@ def main(argv=None) -> int:
                         metavar='NAME:=VALUE',
                         help='parameter overrides (default: end_time:=0.0, so that the '
                              'particle slides for the whole window)')
+    parser.add_argument('--subscribe', choices=('all', 'pose'), default='all',
+                        help="the topics subscribed to: every one of the node's, or pose")
     args = parser.parse_args(argv)
     overrides = args.overrides if args.overrides is not None else ['end_time:=0.0']
     overrides = overrides + [f'particles:={args.particles}']
     ok = True
     for rate in args.rates:
-        r = measure(rate, args.seconds, args.real_time_factor, args.params_file, overrides)
+        r = measure(rate, args.seconds, args.real_time_factor, args.params_file, overrides,
+                    args.subscribe)
         passed = abs(r['rate_error_pct']) <= 2.0 and abs(r['drift_ms']) <= 1.0
         ok = ok and passed
-        print(f"rate_hz {r['rate_hz']:g}, particles {args.particles}: {r['count']} poses "
+        print(f"rate_hz {r['rate_hz']:g}, particles {args.particles}, subscribed "
+              f"{args.subscribe}: {r['count']} poses "
               f"received in {r['window_s']:.2f} s = {r['received_rate_hz']:.2f} Hz "
               f"({r['rate_error_pct']:+.2f} %), {r['sim_rate_hz']:.2f} per simulated s, "
               f"{r['late']} late ticks, {r['skipped']} skipped; sim time vs steady clock: "

@@ -11,7 +11,7 @@ without ROS; the fields are mapped here either way.
 """
 
 import struct
-from typing import Dict, List, Optional, Tuple
+from typing import Container, Dict, List, Optional, Tuple
 
 from helicoid_sim.core import Params, Sample
 from helicoid_sim.design.power import sample_figures
@@ -59,7 +59,8 @@ def pose_message(sample: Sample, header, types: MessageTypes):
 
 def state_messages(sample: Optional[Sample], t_ns: int, frame_id: str,
                    phase: Optional[str] = None, *, params: Params,
-                   types: Optional[MessageTypes] = None) -> Dict[str, object]:
+                   types: Optional[MessageTypes] = None,
+                   topics: Optional[Container[str]] = None) -> Dict[str, object]:
     """
     Return the state topics' messages of one tick, by relative topic name, in publish order.
 
@@ -67,37 +68,62 @@ def state_messages(sample: Optional[Sample], t_ns: int, frame_id: str,
     ``phase`` replaces the sample's phase (the node's ``error``); with no sample (the core
     failed before any good state) only ``phase`` is there. ``params``, those in force, give
     ``power`` (W) and ``specific_energy`` (J/(kg m)) (design/power.py). ``types``: the
-    message classes (default rclpy's).
+    message classes (default rclpy's). ``topics``, when given, names the topics wanted, and
+    no other is built. ``pose`` and ``phase`` are always there: the path keeps every pose,
+    and the phase is latched.
 
     """
     types = types or rclpy_types()
+    wanted = _wanted(topics)
     out = {}
     if sample is not None:
         header = types.Header(stamp=to_stamp(t_ns, types), frame_id=frame_id)
         out['pose'] = pose_message(sample, header, types)
-        twist = types.TwistStamped(header=header)
-        v = twist.twist.linear
-        v.x, v.y, v.z = float(sample.vx), float(sample.vy), float(sample.vz)
-        out['velocity'] = twist
-        out['blade_coordinates'] = types.JointState(
-            header=header, name=list(BLADE_COORDINATES),
-            position=[float(sample.u), float(sample.alpha)],
-            velocity=[float(sample.u_dot), float(sample.alpha_dot)],
-            # Not a measured effort: zeros rather than an empty sequence, which Fast CDR pads
-            # at the end of the message in a way rosbags 0.11 refuses to read.
-            effort=[0.0, 0.0])
-        out['normal_force'] = types.Float64(data=float(sample.normal_force))
-        out['lift_height'] = types.Float64(data=float(sample.lift_height))
-        out['axial_advance'] = types.Float64(data=float(sample.axial_advance))
-        out['casing_force'] = types.Float64(data=float(sample.casing_force))
-        figures = sample_figures(sample, params)
-        out['power'] = types.Float64(data=float(params.particle.mass * figures['blade_power']))
-        out['specific_energy'] = types.Float64(data=float(figures['specific_energy']))
-        # The particle alone (particles = 1); the node puts its other grains after it.
-        out['cloud'] = types.PoseArray(header=header, poses=[types.Pose(position=types.Point(
-            x=float(sample.x), y=float(sample.y), z=float(sample.z)))])
+        if wanted('velocity'):
+            twist = types.TwistStamped(header=header)
+            v = twist.twist.linear
+            v.x, v.y, v.z = float(sample.vx), float(sample.vy), float(sample.vz)
+            out['velocity'] = twist
+        if wanted('blade_coordinates'):
+            out['blade_coordinates'] = types.JointState(
+                header=header, name=list(BLADE_COORDINATES),
+                position=[float(sample.u), float(sample.alpha)],
+                velocity=[float(sample.u_dot), float(sample.alpha_dot)],
+                # Not a measured effort: zeros rather than an empty sequence, which Fast CDR
+                # pads at the end of the message in a way rosbags 0.11 refuses to read.
+                effort=[0.0, 0.0])
+        for name, value in _scalars(sample, params, wanted):
+            out[name] = types.Float64(data=value)
+        if wanted('cloud'):
+            # The particle alone (particles = 1); the node puts its other grains after it.
+            out['cloud'] = types.PoseArray(header=header, poses=[types.Pose(
+                position=types.Point(x=float(sample.x), y=float(sample.y), z=float(sample.z)))])
     out['phase'] = types.String(data=phase if phase is not None else sample.phase)
     return out
+
+
+def _wanted(topics: Optional[Container[str]]):
+    """Return the test of a topic name: in ``topics``, or any name when topics is None."""
+    return (lambda name: True) if topics is None else topics.__contains__
+
+
+def _scalars(sample: Sample, params: Params, wanted):
+    """
+    Yield (topic, value) of the Float64 topics wanted, in publish order.
+
+    The values are N, m, m, N, then W and J/(kg m). The power figures are computed only
+    when one of them is wanted: they are the costliest part of a tick's messages.
+
+    """
+    for name in ('normal_force', 'lift_height', 'axial_advance', 'casing_force'):
+        if wanted(name):
+            yield name, float(getattr(sample, name))
+    if wanted('power') or wanted('specific_energy'):
+        figures = sample_figures(sample, params)
+        if wanted('power'):
+            yield 'power', float(params.particle.mass * figures['blade_power'])
+        if wanted('specific_energy'):
+            yield 'specific_energy', float(figures['specific_energy'])
 
 
 def blade_state_message(header, phi: float, omega: float, types: MessageTypes):
@@ -116,7 +142,8 @@ def blade_state_message(header, phi: float, omega: float, types: MessageTypes):
 
 def tick_messages(t_ns: int, sample: Optional[Sample], phi: float, omega: float, views,
                   params, frame_id: str, phase: Optional[str] = None, clock: bool = True,
-                  cloud: Optional[bytes] = None) -> List[Tuple[str, object]]:
+                  cloud: Optional[bytes] = None,
+                  topics: Optional[Container[str]] = None) -> List[Tuple[str, object]]:
     """
     Return the (topic, message) pairs of one tick, in publish order, every one stamped t_ns.
 
@@ -124,19 +151,24 @@ def tick_messages(t_ns: int, sample: Optional[Sample], phi: float, omega: float,
     (angle phi, rad, and speed omega, rad/s, at t_ns), then ``path`` and ``markers`` when
     ``views`` (a markers.Views of ``params``) says they are due. ``cloud``, when given, is the
     cloud already serialized (the node's many grains), sent in place of the one-pose message.
-    Topic names are relative, except /clock. The messages are of ``views.types``.
+    ``topics``, when given, names the relative topics wanted; the others are left out, and
+    ``views`` still keeps its path and schedule. Topic names are relative, except /clock.
+    The messages are of ``views.types``.
 
     """
     types = views.types
+    wanted = _wanted(topics)
     out = [(CLOCK.name, clock_message(t_ns, types))] if clock else []
-    messages = state_messages(sample, t_ns, frame_id, phase, params=params, types=types)
+    messages = state_messages(sample, t_ns, frame_id, phase, params=params, types=types,
+                              topics=topics)
     if cloud is not None and 'cloud' in messages:
         messages['cloud'] = cloud
-    messages['blade_state'] = blade_state_message(
-        types.Header(stamp=to_stamp(t_ns, types), frame_id=frame_id), phi, omega, types)
+    if wanted('blade_state'):
+        messages['blade_state'] = blade_state_message(
+            types.Header(stamp=to_stamp(t_ns, types), frame_id=frame_id), phi, omega, types)
     messages.update(views.messages(t_ns, params, phi, sample, messages.get('pose'),
                                    frame_id, phase))
-    out.extend(messages.items())
+    out.extend((name, msg) for name, msg in messages.items() if wanted(name))
     return out
 
 

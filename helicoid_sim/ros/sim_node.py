@@ -7,7 +7,8 @@ to the simulated time ``t = t0 + (steady - steady0) * real_time_factor`` (ros/re
 converts the state there to messages (ros/messages.py) and publishes them, all with that
 stamp and ``frame_id``. The topics, their types, QoS and meanings are the table in
 ros/topics.py: ``TOPICS`` once per tick, ``CLOCK`` with ``publish_clock``, ``DIAGNOSTICS``
-once a second (ros/diagnostics.py), and ``OMEGA_CMD``, the one it subscribes to. The
+once a second (ros/diagnostics.py), and ``OMEGA_CMD``, the one it subscribes to. A volatile
+topic of ``TOPICS`` goes out only while it has a subscriber, a latched one always. The
 parameters are the table in helicoid_sim/parameters/table.py. Services: ``reset``
 (std_srvs/Trigger) and ``pause`` (std_srvs/SetBool). The node computes no physics itself.
 
@@ -42,7 +43,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64
@@ -89,6 +90,11 @@ class SimNode(Node):
         # paused node) get the last markers and phase at once.
         self._pubs = {topic.name: self._publisher(
             message_class(topic.type), topic.name, qos_profile(topic.qos)) for topic in TOPICS}
+        # A volatile topic is built and sent only while something subscribes to it. A
+        # transient local one always is, so that a subscriber joining later gets the last.
+        self._latched = frozenset(
+            name for name, pub in self._pubs.items()
+            if pub.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL)
         self._views = Views(values['blade_turns'], values['path_length'],
                             values['markers_rate_hz'], values['path_rate_hz'])
         self._pub_clock = (self.create_publisher(ClockMsg, CLOCK.name, qos_profile(CLOCK.qos))
@@ -313,12 +319,15 @@ class SimNode(Node):
 
     def _publish(self, t_ns: int, sample: Optional[Sample]) -> None:
         """Publish one tick's messages (messages.tick_messages), every one stamped t_ns."""
+        topics = self._latched.union(
+            name for name, pub in self._pubs.items() if pub.get_subscription_count())
         cloud = (self._cloud_bytes(t_ns, sample)
-                 if sample is not None and self._run.cloud.count else None)
+                 if sample is not None and self._run.cloud.count and 'cloud' in topics
+                 else None)
         for topic, msg in tick_messages(
                 t_ns, sample, self._sim.blade_angle, self._sim.blade_speed, self._views,
                 self._params, self._frame_id, ERROR if sample is None else None,
-                clock=self._pub_clock is not None, cloud=cloud):
+                clock=self._pub_clock is not None, cloud=cloud, topics=topics):
             (self._pub_clock if topic == CLOCK.name else self._pubs[topic]).publish(msg)
 
     def _cloud_bytes(self, t_ns: int, sample: Sample) -> bytes:

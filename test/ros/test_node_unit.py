@@ -115,13 +115,17 @@ def test_the_ticker_skips_deadlines_it_cannot_keep():
 
 
 class Recorder:
-    """Stands in for a publisher: keeps what is published."""
+    """Stands in for a publisher with ``subscribers`` subscriptions: keeps what is published."""
 
-    def __init__(self):
+    def __init__(self, subscribers: int = 1):
         self.messages = []
+        self.subscribers = subscribers
 
     def publish(self, msg):
         self.messages.append(msg)
+
+    def get_subscription_count(self) -> int:
+        return self.subscribers
 
 
 class FailingSimulator:
@@ -191,12 +195,15 @@ class FailingSimulator:
 
 
 class Discard:
-    """Stands in for a publisher: counts what is published and keeps nothing."""
+    """Stands in for a publisher with a subscriber: counts what is published, keeps nothing."""
 
     count = 0
 
     def publish(self, msg):
         self.count += 1
+
+    def get_subscription_count(self) -> int:
+        return 1
 
 
 class Logger:
@@ -311,6 +318,33 @@ def test_one_tick_publishes_every_topic_once_with_one_stamp_and_the_blade(
         blade = node.recorders['blade_state'].messages[0]
         assert list(blade.name) == ['blade_joint']
         assert list(blade.position) == [-0.25] and list(blade.velocity) == [-10.0]
+    finally:
+        node.destroy_node()
+
+
+def test_a_volatile_topic_goes_out_only_while_subscribed_and_a_latched_one_always(
+        context, monkeypatch):
+    import helicoid_sim.ros.messages as messages
+    figures, sample_figures = [], messages.sample_figures
+    monkeypatch.setattr(messages, 'sample_figures',
+                        lambda *a: figures.append(1) or sample_figures(*a))
+    node = make_node(context, monkeypatch)
+    try:
+        assert node._latched == {'phase', 'markers'}
+        for recorder in node._pubs.values():
+            recorder.subscribers = 0
+        node._on_tick()
+        published = {name for name, rec in node.recorders.items() if rec.messages}
+        assert published == {'phase', 'markers', 'clock'}
+        assert figures == []  # the power figures, the costliest, not even computed
+        node._pubs['power'].subscribers = node._pubs['pose'].subscribers = 1
+        node._on_tick()
+        published = {name for name, rec in node.recorders.items() if rec.messages}
+        assert published == {'phase', 'markers', 'clock', 'power', 'pose'}
+        assert len(figures) == 1
+        # The path kept both poses, the one published and the one not: a late subscriber
+        # gets the whole path.
+        assert len(node._views.path.message().poses) == 2
     finally:
         node.destroy_node()
 
