@@ -164,16 +164,14 @@ def specific_energy(power, vz):
     nan where the grain does not rise (v_z <= 0).
 
     """
-    power, vz = np.asarray(power, dtype=float), np.asarray(vz, dtype=float)
-    with np.errstate(divide='ignore', invalid='ignore'):
-        return np.where(vz > 0.0, power / vz, np.nan)
+    vz = np.asarray(vz, dtype=float)
+    return ratio(power, vz, vz > 0.0)
 
 
 def lift_efficiency(power, vz, gravity):
     """Return g v_z / P (-): the share of the blade's power that lifts; nan where P <= 0."""
-    power, vz = np.asarray(power, dtype=float), np.asarray(vz, dtype=float)
-    with np.errstate(divide='ignore', invalid='ignore'):
-        return np.where(power > 0.0, gravity * vz / power, np.nan)
+    power = np.asarray(power, dtype=float)
+    return ratio(gravity * np.asarray(vz, dtype=float), power, power > 0.0)
 
 
 def axial_speed(columns, params: Params):
@@ -201,8 +199,20 @@ def volumetric_efficiency(v_axial, params: Params, omega=None):
     """
     omega = params.omega if omega is None else omega
     screw = params.blade.p * np.asarray(omega, dtype=float)
-    with np.errstate(divide='ignore', invalid='ignore'):
-        return np.where(screw != 0.0, np.asarray(v_axial, dtype=float) / screw, np.nan)
+    return ratio(v_axial, screw, screw != 0.0)
+
+
+def ratio(numerator, denominator, defined):
+    """
+    Return numerator / denominator where ``defined``, and nan elsewhere.
+
+    Also nan where the quotient overflows. A denominator of 1e-308 or so, as at a blade speed
+    that small, gives no figure worth printing, and no warning either.
+
+    """
+    with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
+        quotient = np.asarray(numerator, dtype=float) / np.asarray(denominator, dtype=float)
+    return np.where(defined & np.isfinite(quotient), quotient, np.nan)
 
 
 def add_power_columns(columns, params: Params) -> dict:

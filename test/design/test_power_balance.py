@@ -177,3 +177,18 @@ def test_simulate_writes_the_power_columns_and_the_work_block(tmp_path):
     work = json.loads((tmp_path / 'run.json').read_text())['work']
     assert abs(work['residual']) < 1e-8 * work['scale']
     assert work == pytest.approx(run_work(params, 0.3).as_dict(), rel=1e-12, abs=1e-15)
+
+
+def test_a_blade_speed_near_the_least_double_gives_ratios_or_nan_and_no_warning(tmp_path):
+    # Found by `make fuzz`: with omega near 1e-308 the blade's power is as small, and g v_z / P
+    # overflowed with a RuntimeWarning and an inf in the CSV.
+    import csv
+    done = helpers.run_cli('simulate', '-p', 'omega:=2.779383008376935e-308', '-p', 'casing:=true',
+                           '--duration', '0.05', '--dt', '1e-3', '--output',
+                           tmp_path / 'run.csv', '--summary', tmp_path / 'run.json', '-q')
+    assert done.returncode == 0 and done.stderr == '', done.stderr
+    with open(tmp_path / 'run.csv', newline='') as stream:
+        rows = list(csv.DictReader(stream))
+    for name in ('specific_energy', 'lift_efficiency', 'volumetric_efficiency'):
+        values = np.array([float(row[name]) for row in rows])
+        assert not np.isinf(values).any(), name
