@@ -98,7 +98,12 @@ def _look(prm, st, looks, a_near, tops):
     if e >= 0:
         code = TABLE[int(st[S.PHASE])][e]
         if flight and code == PEND.LANDING and t_hit == 0.0:
-            t_hit = t_new  # a flight of no length would start again where it ends
+            # A flight of no length would start again where it ends: it lands at the step's
+            # end instead. At the segment's bound the bound comes first: a landing there that
+            # lifts off at once, with no time left, would do so forever (end_time 2.2e-16 s).
+            t_hit = t_new
+            if t_new >= st[S.TAU_BOUND]:
+                code = bound_code(st)
         st[S.TAU] = t_hit
         pend(st, code, t_hit, state_at(prm, st, t_hit))
         return

@@ -6,6 +6,7 @@ import sys
 
 from helicoid_sim.core import MOVING_PHASES, Params, Simulator, TERMINAL_PHASES
 from helpers import PAPER, TIGHT
+import node_harness as harness
 import numpy as np
 import pytest
 
@@ -155,6 +156,18 @@ def test_end_time_ends_the_run():
     run = Simulator(params).run(1.0)
     assert run.phase == 'ended' and run.events[-1].type == 'end_time'
     assert run.column('t')[-1] == pytest.approx(0.5)
+
+
+@pytest.mark.timeout(harness.deadline(60))
+@pytest.mark.parametrize('end_time', [2.220446049250313e-16, 1e-300])
+def test_an_end_time_inside_the_first_flight_step_ends_it_there(end_time):
+    # Found by `make fuzz`: the open blade's start lifts off at once, and with an end time
+    # of an ulp the flight landed at the bound and lifted off again there, forever.
+    params = Params.from_flat(dict(PAPER, helicoid_type='open', omega=10.0, start_radius=0.03,
+                                   end_time=end_time))
+    run = Simulator(params).run(0.2)
+    assert [(e.type, e.t) for e in run.events] == [('lift_off', 0.0), ('end_time', end_time)]
+    assert run.phase == 'ended' and run.column('t')[-1] == end_time
 
 
 def test_advance_to_in_uneven_ticks_gives_the_same_trajectory_as_run():
