@@ -96,6 +96,7 @@ def repair_bag(bag_dir) -> Salvage:
         found = ', '.join(f.name for f in files) or 'none'
         raise RepairError(f'{path}: expected one .mcap file, found {found}')
     mcap, old_metadata = files[0], _old_metadata(path)
+    times = _times(path, mcap)
     cut_tail = None
     with open(mcap, 'r+b') as stream:
         size = os.fstat(stream.fileno()).st_size
@@ -111,7 +112,7 @@ def repair_bag(bag_dir) -> Salvage:
     write_metadata(path, mcap.name, salvage)
     problem = _read_back(path, salvage)
     if problem is not None:
-        _put_back(path, mcap, cut_tail, old_metadata)
+        _put_back(path, mcap, cut_tail, old_metadata, times)
         raise RepairError(f'{path}: not readable after the repair: {problem}')
     return salvage
 
@@ -351,15 +352,30 @@ def _statistics(salvage: Salvage) -> bytes:
             + _U32.pack(len(counts)) + counts)
 
 
-def _old_metadata(path: pathlib.Path) -> Optional[str]:
-    """Return the text of path/metadata.yaml, or None when there is none to read."""
+def _old_metadata(path: pathlib.Path) -> Optional[bytes]:
+    """Return the bytes of path/metadata.yaml, or None when there is none to read."""
     try:
-        return (path / 'metadata.yaml').read_text(encoding='utf-8')
-    except (OSError, UnicodeDecodeError):
+        return (path / 'metadata.yaml').read_bytes()
+    except OSError:
         return None
 
 
-def _count_lost(salvage: Salvage, old_metadata: Optional[str]) -> None:
+def _times(path: pathlib.Path, mcap: pathlib.Path) -> dict:
+    """Return {path: (atime, mtime) in ns} of the bag's files, then of its directory."""
+    items = [path / 'metadata.yaml', mcap, path]
+    return {item: (info.st_atime_ns, info.st_mtime_ns)
+            for item, info in ((item, _stat(item)) for item in items) if info is not None}
+
+
+def _stat(path: pathlib.Path):
+    """Return os.stat of path, or None when it is not there."""
+    try:
+        return path.stat()
+    except OSError:
+        return None
+
+
+def _count_lost(salvage: Salvage, old_metadata: Optional[bytes]) -> None:
     """Count the messages lost from metadata.yaml's count, when it had one; else a bound."""
     if salvage.complete:
         salvage.lost, salvage.lost_exact = 0, True
@@ -385,8 +401,14 @@ def _read_back(path: pathlib.Path, salvage: Salvage) -> Optional[str]:
     return None
 
 
-def _put_back(path: pathlib.Path, mcap: pathlib.Path, cut_tail, old_metadata) -> None:
-    """Put the MCAP file and metadata.yaml back as they were before the repair."""
+def _put_back(path: pathlib.Path, mcap: pathlib.Path, cut_tail, old_metadata,
+              times: dict) -> None:
+    """
+    Put the MCAP file and metadata.yaml back as they were, bytes and times (``_times``).
+
+    The directory's times go back last, since the writes in it changed them.
+
+    """
     if cut_tail is not None:
         cut, tail = cut_tail
         with open(mcap, 'r+b') as stream:
@@ -396,7 +418,9 @@ def _put_back(path: pathlib.Path, mcap: pathlib.Path, cut_tail, old_metadata) ->
     if old_metadata is None:
         (path / 'metadata.yaml').unlink()
     else:
-        (path / 'metadata.yaml').write_text(old_metadata, encoding='utf-8')
+        (path / 'metadata.yaml').write_bytes(old_metadata)
+    for item, (atime_ns, mtime_ns) in times.items():
+        os.utime(item, ns=(atime_ns, mtime_ns))
 
 
 def write_metadata(bag_dir: pathlib.Path, mcap_name: str, salvage: Salvage) -> None:

@@ -135,19 +135,26 @@ def test_a_damaged_qos_profile_is_refused_and_the_file_left_as_it_was(recorded, 
     assert mcap.read_bytes() == damaged
 
 
+@pytest.mark.parametrize('metadata', ['rosbag2', None, b'\xff not UTF-8'])
 def test_a_repair_that_does_not_read_back_puts_the_files_back(recorded, tmp_path, capsys,
-                                                              monkeypatch):
-    # A fuzz finding: a mutated bag read back 346 of its 377 messages, and the refusal left
-    # the file cut and closed. The reader is made to disagree here, as it did there.
+                                                              monkeypatch, metadata):
+    # Fuzz findings: a mutated bag read back 346 of its 377 messages, and the refusal left
+    # the file cut and closed; later, the refusal left the bytes but not the directory's
+    # time. The reader is made to disagree here, as it did there.
     from helicoid_sim.ros import bag_reader
-    copy, mcap = cut_copy(recorded[0], tmp_path, cut=5000)
-    before, metadata = mcap.read_bytes(), (copy / 'metadata.yaml').read_bytes()
+    copy, mcap = cut_copy(recorded[0], tmp_path, cut=5000, metadata=metadata is not None)
+    if isinstance(metadata, bytes):
+        (copy / 'metadata.yaml').write_bytes(metadata)
+    files = sorted(copy.iterdir())
+    before = {path: path.read_bytes() for path in files}
+    times = {path: path.stat().st_mtime_ns for path in files + [copy]}
     monkeypatch.setattr(bag_reader, 'count_messages', lambda path: 346)
     code, out, err = repair(capsys, copy)
     assert code == 2 and out == '' and err.count('\n') == 1, err
     assert 'not readable after the repair: 346 of its' in err
-    assert mcap.read_bytes() == before
-    assert (copy / 'metadata.yaml').read_bytes() == metadata
+    assert sorted(copy.iterdir()) == files
+    assert {path: path.read_bytes() for path in files} == before
+    assert {path: path.stat().st_mtime_ns for path in files + [copy]} == times
 
 
 def test_a_damaged_record_is_refused_and_the_file_left_as_it_was(recorded, tmp_path, capsys):
