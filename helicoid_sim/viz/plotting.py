@@ -262,6 +262,9 @@ def heatmap(grid_x: Sequence[float], grid_y: Sequence[float], values: np.ndarray
                          f'{(y.size, x.size)}, got {values.shape}')
     fig = _figure(1, 1, title, width=1.2)
     ax = fig.add_subplot(1, 1, 1, label='heatmap')
+    # No grid over the cells, and before the mesh: matplotlib 3.5 to 3.7 (Ubuntu 24.04's
+    # 3.6.3) warn when pcolormesh has to take the grid away itself.
+    ax.grid(False)
     colours = matplotlib.colormaps[cmap].with_extremes(bad='0.75')
     mesh = ax.pcolormesh(_edges(x), _edges(y), np.ma.masked_invalid(values), cmap=colours,
                          shading='flat')
@@ -269,7 +272,6 @@ def heatmap(grid_x: Sequence[float], grid_y: Sequence[float], values: np.ndarray
     fig.colorbar(mesh, ax=ax, label=value_label)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
-    ax.grid(False)
     return fig
 
 

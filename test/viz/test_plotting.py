@@ -153,6 +153,16 @@ def test_heatmap_holds_the_values():
         plotting.heatmap(x, y, values.T, 'x', 'y', 'v')
 
 
+def test_a_heatmap_draws_without_a_warning():
+    # With matplotlib 3.6.3, Ubuntu 24.04's, pcolormesh warned that it took the grid away.
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        fig = plotting.heatmap([0.0, 1.0], [0.0, 1.0], np.ones((2, 2)), 'x', 'y', 'v')
+        plotting.figure_bytes(fig, 'png')
+    assert not fig.axes[0].xaxis.get_gridlines()[0].get_visible()
+
+
 def test_core_and_cli_do_not_load_matplotlib():
     code = ('import sys, helicoid_sim.core, helicoid_sim.cli; '
             'print(any(m.startswith("matplotlib") for m in sys.modules))')
